@@ -1,0 +1,144 @@
+//! Lift and drag over the whole angle-of-attack range, from the true
+//! air-relative velocity (wind included).
+//!
+//! The paper linearises around level flight (V ≈ u, α ≈ θ); the simulator
+//! uses the true V and α so hover, descent and the transition dive are
+//! modelled too (vskye-model.md §2).
+
+use crate::frames::wrap_pi;
+use crate::params::Airframe;
+use nalgebra::{UnitQuaternion, Vector3};
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Below this airspeed (m/s) the aerodynamic force is taken as zero.
+pub const MIN_AIRSPEED_M_S: f64 = 0.1;
+
+/// Lift coefficient over α ∈ (-π, π] (rad).
+pub fn lift_coefficient(af: &Airframe, alpha: f64) -> f64 {
+    let a = wrap_pi(alpha);
+    let a_s = af.alpha_stall_deg.to_radians();
+    let cl_max = af.cl_max();
+    if a.abs() <= a_s {
+        cl_max * (FRAC_PI_2 / a_s * a).sin()
+    } else if a.abs() <= FRAC_PI_2 {
+        let t = (a.abs() - a_s) / (FRAC_PI_2 - a_s);
+        a.signum() * cl_max * (1.0 - 3.0 * t * t + 2.0 * t * t * t)
+    } else {
+        // Flow from behind: flat-plate symmetry about 90°.
+        -lift_coefficient(af, wrap_pi(PI - a))
+    }
+}
+
+/// Drag coefficient: the paper's polar plus a flat-plate broadside term.
+pub fn drag_coefficient(af: &Airframe, alpha: f64) -> f64 {
+    let cl = lift_coefficient(af, alpha);
+    let s = alpha.sin();
+    af.cd0 + af.k_induced * cl * cl + af.cd90 * s * s
+}
+
+/// Air data and aerodynamic loads at one instant.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AeroState {
+    /// Air-relative velocity in body axes (m/s).
+    pub v_air_body: Vector3<f64>,
+    /// Airspeed |v_air| (m/s).
+    pub airspeed: f64,
+    /// Angle of attack atan2(w_a, u_a) (rad).
+    pub alpha: f64,
+    /// Sideslip asin(v_a / V) (rad).
+    pub beta: f64,
+    /// Lift magnitude (N, signed with C_L).
+    pub lift_n: f64,
+    /// Drag magnitude (N, ≥ 0).
+    pub drag_n: f64,
+    /// Aerodynamic force in body axes (N).
+    pub force_body: Vector3<f64>,
+    /// Aerodynamic moment about the CG in body axes (N·m).
+    pub moment_body: Vector3<f64>,
+}
+
+/// Aerodynamic force and moment for body velocity `v_body`, attitude
+/// `q_body_to_ned` and wind `wind_ned` (m/s, NED).
+pub fn aero_loads(
+    af: &Airframe,
+    v_body: &Vector3<f64>,
+    q_body_to_ned: &UnitQuaternion<f64>,
+    wind_ned: &Vector3<f64>,
+) -> AeroState {
+    let v_air_body = v_body - q_body_to_ned.inverse_transform_vector(wind_ned);
+    let airspeed = v_air_body.norm();
+    let alpha = v_air_body.z.atan2(v_air_body.x);
+    let mut out = AeroState { v_air_body, airspeed, alpha, ..Default::default() };
+    if airspeed < MIN_AIRSPEED_M_S {
+        return out;
+    }
+    out.beta = (v_air_body.y / airspeed).clamp(-1.0, 1.0).asin();
+    let qbar_s = 0.5 * af.air_density * airspeed * airspeed * af.wing_area_m2;
+    out.lift_n = qbar_s * lift_coefficient(af, alpha);
+    out.drag_n = qbar_s * drag_coefficient(af, alpha);
+    let lift_dir = Vector3::new(alpha.sin(), 0.0, -alpha.cos());
+    out.force_body = -out.drag_n * v_air_body / airspeed + out.lift_n * lift_dir;
+    let r_ac_body = Vector3::new(-af.x_ac_m, 0.0, 0.0);
+    out.moment_body = r_ac_body.cross(&out.force_body);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lift_curve_shape() {
+        let af = Airframe::default();
+        let eps = 1e-6;
+        // Slope at zero is C_Lα.
+        let slope = (lift_coefficient(&af, eps) - lift_coefficient(&af, -eps)) / (2.0 * eps);
+        assert!((slope - af.cl_alpha_per_rad).abs() < 1e-6, "{slope}");
+        // Peak at stall.
+        let a_s = af.alpha_stall_deg.to_radians();
+        assert!((lift_coefficient(&af, a_s) - af.cl_max()).abs() < 1e-12);
+        assert!((af.cl_max() - 0.4444).abs() < 1e-3);
+        // Odd in α.
+        for a in [-3.0, -1.0, -0.1, 0.05, 0.9, 2.5] {
+            assert!((lift_coefficient(&af, a) + lift_coefficient(&af, -a)).abs() < 1e-12);
+        }
+        assert_eq!(lift_coefficient(&af, FRAC_PI_2), 0.0);
+    }
+
+    #[test]
+    fn coefficients_are_continuous_at_the_breakpoints() {
+        let af = Airframe::default();
+        let a_s = af.alpha_stall_deg.to_radians();
+        let h = 1e-9;
+        for &a in &[a_s, -a_s, FRAC_PI_2, -FRAC_PI_2, PI, -PI] {
+            for f in [lift_coefficient, drag_coefficient] {
+                let below = f(&af, a - h);
+                let above = f(&af, a + h);
+                assert!((below - above).abs() < 1e-7, "jump at {a}: {below} vs {above}");
+            }
+        }
+    }
+
+    #[test]
+    fn drag_opposes_air_velocity_and_lift_is_perpendicular() {
+        let af = Airframe::default();
+        let q = UnitQuaternion::identity();
+        let v = Vector3::new(15.0, 1.0, 0.7);
+        let a = aero_loads(&af, &v, &q, &Vector3::zeros());
+        let lift_dir = Vector3::new(a.alpha.sin(), 0.0, -a.alpha.cos());
+        assert!(lift_dir.dot(&Vector3::new(v.x, 0.0, v.z)).abs() < 1e-12);
+        let drag_part = a.force_body - a.lift_n * lift_dir;
+        assert!((drag_part.normalize() + v.normalize()).norm() < 1e-12);
+        // Wind equal to the motion gives no air load.
+        let still = aero_loads(&af, &v, &q, &v);
+        assert_eq!(still.force_body, Vector3::zeros());
+    }
+
+    #[test]
+    fn pitching_moment_is_minus_x_ac_times_lift_at_small_alpha() {
+        let af = Airframe::default();
+        let a = aero_loads(&af, &Vector3::new(15.0, 0.0, 0.5), &UnitQuaternion::identity(), &Vector3::zeros());
+        let my_small = -af.x_ac_m * a.lift_n * a.alpha.cos() - af.x_ac_m * a.drag_n * a.alpha.sin();
+        assert!((a.moment_body.y - my_small).abs() < 1e-9, "{} vs {}", a.moment_body.y, my_small);
+    }
+}

@@ -1,0 +1,240 @@
+//! Reference frames and attitude parameterisations.
+//!
+//! Earth frame: NED (x north, y east, z down), origin at the take-off point.
+//! Body frame: FRD (X_B nose, Y_B right wing, Z_B belly). Attitude is a unit
+//! quaternion, scalar first, rotating body vectors into NED (`v_ned = q v_body`).
+//!
+//! Two Euler sets are provided because each is singular where the other is
+//! not: the usual 3-2-1 angles (singular at θ = ±90°, i.e. in hover) and the
+//! paper's *vertical* Euler angles, a 1-2-3 sequence from the nose-down
+//! attitude (singular in level flight).
+
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+use std::f64::consts::FRAC_PI_4;
+
+/// 3-2-1 Euler angles (rad): roll φ about X, pitch θ about Y, yaw ψ about Z.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Euler {
+    pub roll: f64,
+    pub pitch: f64,
+    pub yaw: f64,
+}
+
+/// The paper's vertical Euler angles (rad), defined by
+/// `q = q_nd ⊗ q_x(phi_v) ⊗ q_y(theta_v) ⊗ q_z(psi_v)`.
+///
+/// `phi_v` is the heading while hovering; `+theta_v` tilts the thrust toward
+/// -x (north of the heading frame), `+psi_v` toward -y.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct VerticalEuler {
+    pub phi_v: f64,
+    pub theta_v: f64,
+    pub psi_v: f64,
+}
+
+/// The nose-down hover attitude: a -90° rotation about Y_B.
+pub fn q_nose_down() -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(Quaternion::new(FRAC_PI_4.cos(), 0.0, -FRAC_PI_4.sin(), 0.0))
+}
+
+fn qx(a: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(Quaternion::new((a / 2.0).cos(), (a / 2.0).sin(), 0.0, 0.0))
+}
+fn qy(a: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(Quaternion::new((a / 2.0).cos(), 0.0, (a / 2.0).sin(), 0.0))
+}
+fn qz(a: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(Quaternion::new((a / 2.0).cos(), 0.0, 0.0, (a / 2.0).sin()))
+}
+
+/// Quaternion from 3-2-1 Euler angles: `q = q_z(ψ) ⊗ q_y(θ) ⊗ q_x(φ)`.
+pub fn quat_from_euler(e: Euler) -> UnitQuaternion<f64> {
+    qz(e.yaw) * qy(e.pitch) * qx(e.roll)
+}
+
+/// 3-2-1 Euler angles of a body→NED quaternion. At θ = ±90° exactly the
+/// roll/yaw split is arbitrary; roll is then set to 0.
+pub fn euler_from_quat(q: &UnitQuaternion<f64>) -> Euler {
+    let r = q.to_rotation_matrix().into_inner();
+    euler_from_matrix(&r)
+}
+
+fn euler_from_matrix(r: &Matrix3<f64>) -> Euler {
+    let cos_pitch = r[(2, 1)].hypot(r[(2, 2)]);
+    let pitch = (-r[(2, 0)]).atan2(cos_pitch);
+    let roll = if cos_pitch < 1e-12 { 0.0 } else { r[(2, 1)].atan2(r[(2, 2)]) };
+    // Yaw from what remains once roll and pitch are taken out, so the three
+    // angles always rebuild the rotation, even next to gimbal lock.
+    let rest = r * (rot_y(pitch) * rot_x(roll)).transpose();
+    Euler { roll, pitch, yaw: rest[(1, 0)].atan2(rest[(0, 0)]) }
+}
+
+fn rot_x(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+fn rot_y(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// Quaternion from vertical Euler angles.
+pub fn quat_from_vertical(v: VerticalEuler) -> UnitQuaternion<f64> {
+    q_nose_down() * qx(v.phi_v) * qy(v.theta_v) * qz(v.psi_v)
+}
+
+/// Vertical Euler angles of a body→NED quaternion (§4 of the model):
+/// `φ_v = atan2(-R23, -R13)`, `θ_v = asin(R33)`, `ψ_v = atan2(-R32, R31)`.
+/// At θ_v = ±90° (level flight) φ_v is set to 0.
+pub fn vertical_from_quat(q: &UnitQuaternion<f64>) -> VerticalEuler {
+    let r = q.to_rotation_matrix().into_inner();
+    let c = r[(0, 2)].hypot(r[(1, 2)]);
+    let theta_v = r[(2, 2)].atan2(r[(2, 0)].hypot(r[(2, 1)]));
+    let phi_v = if c < 1e-12 { 0.0 } else { (-r[(1, 2)]).atan2(-r[(0, 2)]) };
+    // ψ_v from Rz(ψ_v) = (Rnd Rx Ry)ᵀ R, so the angles rebuild R exactly.
+    let rnd = q_nose_down().to_rotation_matrix().into_inner();
+    let rest = (rnd * rot_x(phi_v) * rot_y(theta_v)).transpose() * r;
+    VerticalEuler { phi_v, theta_v, psi_v: rest[(1, 0)].atan2(rest[(0, 0)]) }
+}
+
+/// Wraps an angle into (-π, π].
+pub fn wrap_pi(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut x = (a + PI).rem_euclid(TAU) - PI;
+    if x <= -PI {
+        x += TAU;
+    }
+    x
+}
+
+/// Angle (rad) between the nose axis X_B and straight down: 0 when hovering
+/// nose down, π/2 in level flight.
+pub fn nose_tilt_from_down(q: &UnitQuaternion<f64>) -> f64 {
+    let nose_ned = q * Vector3::x();
+    nose_ned.z.clamp(-1.0, 1.0).acos()
+}
+
+/// Yaw-like heading of the nose projected on the ground (rad), usable in any
+/// attitude except nose exactly vertical: atan2(nose_y, nose_x).
+pub fn course_of(v_ned: &Vector3<f64>) -> f64 {
+    v_ned.y.atan2(v_ned.x)
+}
+
+/// Rotation vector (rad, body axes) that takes attitude `q` to `q_ref`:
+/// the small-angle attitude error, non-singular everywhere (it takes the
+/// shorter way round).
+pub fn attitude_error_body(q: &UnitQuaternion<f64>, q_ref: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let mut qe = q.inverse() * q_ref;
+    if qe.w < 0.0 {
+        qe = UnitQuaternion::new_unchecked(-qe.into_inner());
+    }
+    qe.scaled_axis()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn same_rotation(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, tol: f64) -> bool {
+        // Component distance up to the double cover (acos-based angles lose
+        // precision near zero).
+        let (a, b) = (a.coords, b.coords);
+        (a - b).norm().min((a + b).norm()) < tol
+    }
+
+    #[test]
+    fn nose_down_points_the_nose_down() {
+        let nose = q_nose_down() * Vector3::x();
+        assert!((nose - Vector3::z()).norm() < 1e-15);
+        let e = euler_from_quat(&q_nose_down());
+        assert!((e.pitch + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn euler_round_trips_everywhere_including_near_gimbal_lock() {
+        let pitches = [-1.5707963, -1.5, -0.7, 0.0, 0.3, 1.2, 1.5707, 1.57079632];
+        for &pitch in &pitches {
+            for &roll in &[-3.0, -1.0, 0.0, 0.5, 2.9] {
+                for &yaw in &[-3.1, -0.4, 0.0, 1.0, 3.0] {
+                    let e = Euler { roll, pitch, yaw };
+                    let q = quat_from_euler(e);
+                    let back = euler_from_quat(&q);
+                    // The rotation always round-trips exactly.
+                    assert!(same_rotation(&quat_from_euler(back), &q, 1e-9), "{e:?} -> {back:?}");
+                    // Angles round-trip while conditioning allows (error ~ eps / cos θ).
+                    if pitch.cos() > 1e-3 {
+                        assert!((back.pitch - pitch).abs() < 1e-9);
+                        assert!(wrap_pi(back.roll - roll).abs() < 1e-9, "{e:?} {back:?}");
+                        assert!(wrap_pi(back.yaw - yaw).abs() < 1e-9);
+                    }
+                }
+            }
+        }
+        // Exactly at the singularity the rotation is still recovered.
+        let q = quat_from_euler(Euler { roll: 0.4, pitch: -std::f64::consts::FRAC_PI_2, yaw: 1.1 });
+        let back = euler_from_quat(&q);
+        assert!(same_rotation(&quat_from_euler(back), &q, 1e-7));
+    }
+
+    #[test]
+    fn vertical_euler_round_trips_including_near_level_flight() {
+        let thetas = [-1.5707963, -1.4, -0.5, 0.0, 0.2, 1.0, 1.5707, 1.57079632];
+        for &theta_v in &thetas {
+            for &phi_v in &[-3.0, -1.2, 0.0, 0.7, 3.1] {
+                for &psi_v in &[-2.9, -0.3, 0.0, 0.9, 3.0] {
+                    let v = VerticalEuler { phi_v, theta_v, psi_v };
+                    let q = quat_from_vertical(v);
+                    let back = vertical_from_quat(&q);
+                    assert!(same_rotation(&quat_from_vertical(back), &q, 1e-9), "{v:?} {back:?}");
+                    if theta_v.cos() > 1e-3 {
+                        assert!((back.theta_v - theta_v).abs() < 1e-9);
+                        assert!(wrap_pi(back.phi_v - phi_v).abs() < 1e-9);
+                        assert!(wrap_pi(back.psi_v - psi_v).abs() < 1e-9);
+                    }
+                }
+            }
+        }
+        // Level flight is the vertical set's singularity; hover is regular.
+        let level = quat_from_euler(Euler { roll: 0.0, pitch: 0.0, yaw: 0.5 });
+        let back = vertical_from_quat(&level);
+        assert!((back.theta_v.abs() - std::f64::consts::FRAC_PI_2).abs() < 1e-7);
+        assert!(same_rotation(&quat_from_vertical(back), &level, 1e-6));
+    }
+
+    #[test]
+    fn vertical_angles_tilt_thrust_as_documented() {
+        // Thrust in hover points along -X_B.
+        let thrust_dir = |v: VerticalEuler| quat_from_vertical(v) * -Vector3::x();
+        let t = thrust_dir(VerticalEuler { theta_v: 0.1, ..Default::default() });
+        assert!(t.x < -0.09 && t.z < -0.99);
+        let t = thrust_dir(VerticalEuler { psi_v: 0.1, ..Default::default() });
+        assert!(t.y < -0.09 && t.z < -0.99);
+        // φ_v is a heading: the wing's right tip turns from east toward south.
+        let right = quat_from_vertical(VerticalEuler { phi_v: 0.3, ..Default::default() }) * Vector3::y();
+        assert!((right - Vector3::new(-(0.3f64).sin(), 0.3f64.cos(), 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn euler_sets_agree_in_between() {
+        // A 45° nose-down attitude is regular in both sets.
+        let q = quat_from_euler(Euler { roll: 0.1, pitch: -0.8, yaw: 0.2 });
+        let v = vertical_from_quat(&q);
+        assert!(same_rotation(&quat_from_vertical(v), &q, 1e-12));
+    }
+
+    #[test]
+    fn attitude_error_is_regular_at_minus_90() {
+        let q = q_nose_down();
+        let q_ref = quat_from_euler(Euler { roll: 0.0, pitch: -1.4, yaw: 0.0 });
+        let e = attitude_error_body(&q, &q_ref);
+        assert!((e - Vector3::new(0.0, 1.5707963267948966 - 1.4, 0.0)).norm() < 1e-12);
+        assert!(attitude_error_body(&q, &q).norm() < 1e-15);
+    }
+
+    #[test]
+    fn wrap_pi_range() {
+        assert!((wrap_pi(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_pi(-std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_pi(0.5) - 0.5).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,17 @@
+//! vskye-viz: the V-Skye bi-rotor tilt-rotor tail-sitter in a 6-DoF
+//! simulation, with the paper's cascade PIDs, missions from TOML, and a
+//! Rerun logger.
+//!
+//! Physics modules are pure functions of state and input
+//! (`frames`, `aerodynamics`, `rotors`, `dynamics`); control modules hold
+//! only their loop memories (`pid`, `mixer`, `vtol`); `sim` steps plant
+//! and controller; the binary's threads only move data.
+
+pub mod aerodynamics;
+pub mod dynamics;
+pub mod frames;
+pub mod mixer;
+pub mod params;
+pub mod pid;
+pub mod rotors;
+pub mod vtol;

@@ -1,0 +1,223 @@
+//! Airframe and simulation parameters as data.
+//!
+//! Every value has a V-Skye default (from `vskye-model.md` §3) and can be
+//! overridden from TOML (`--airframe FILE` or an `[airframe]` table in a
+//! mission). Values the paper does not publish are marked *estimate*.
+
+use serde::{Deserialize, Serialize};
+
+/// Physical parameters of the airframe, its rotors and its actuators.
+///
+/// Units are SI; angle-valued fields carry their unit in the name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Airframe {
+    /// Total mass (kg): 2 × 0.071 motors + 0.19043 foam + 0.416 rest.
+    pub mass_kg: f64,
+    /// Gravity (m/s²).
+    pub gravity_m_s2: f64,
+    /// Inertia about X_B, the nose axis (kg·m²).
+    pub ixx: f64,
+    /// Inertia about Y_B, the span axis (kg·m²).
+    pub iyy: f64,
+    /// Inertia about Z_B, the belly axis (kg·m²).
+    pub izz: f64,
+    /// Product of inertia in the symmetry plane (kg·m²).
+    pub ixz: f64,
+    /// Rotor hubs behind the CG along -X_B (m).
+    pub rotor_x_m: f64,
+    /// Rotor hubs either side of the centre line (m).
+    pub rotor_y_m: f64,
+    /// Thrust per unit throttle, per rotor (N).
+    pub k_thrust_n: f64,
+    /// Reaction torque per unit throttle, per rotor (N·m).
+    pub k_torque_nm: f64,
+    /// Air density (kg/m³). *estimate* (ISA sea level).
+    pub air_density: f64,
+    /// Wing reference area (m²). *estimate* (1.2 m × 0.5 m triangle).
+    pub wing_area_m2: f64,
+    /// Wing span (m).
+    pub span_m: f64,
+    /// Mean aerodynamic chord (m).
+    pub chord_m: f64,
+    /// Lift-curve slope at α = 0 (1/rad). *estimate*.
+    pub cl_alpha_per_rad: f64,
+    /// Stall angle of attack (deg); C_L peaks there.
+    pub alpha_stall_deg: f64,
+    /// Zero-lift drag coefficient. *estimate*.
+    pub cd0: f64,
+    /// Induced-drag factor K in C_D = C_D0 + K C_L². *estimate*.
+    pub k_induced: f64,
+    /// Flat-plate broadside drag coefficient (0 recovers the paper). *estimate*.
+    pub cd90: f64,
+    /// Aerodynamic centre behind the CG (m). *estimate*.
+    pub x_ac_m: f64,
+    /// Tilt servo range |λ| ≤ this (rad). *estimate*.
+    pub tilt_limit_rad: f64,
+    /// First-order tilt servo time constant (s); 0 = ideal.
+    pub servo_tau_s: f64,
+    /// Tilt servo rate limit (rad/s); 0 = unlimited.
+    pub servo_rate_rad_s: f64,
+    /// First-order motor (throttle) time constant (s); 0 = ideal.
+    pub motor_tau_s: f64,
+    /// Time a rotor needs to reverse its sense of rotation (s), with no
+    /// thrust meanwhile; 0 = instantaneous.
+    pub reversal_time_s: f64,
+    /// Touchdown faster than this (m/s, Earth-down speed) is a crash.
+    pub crash_speed_m_s: f64,
+    /// Touchdown with the nose more than this from straight down (deg) is a crash.
+    pub crash_tilt_deg: f64,
+}
+
+impl Default for Airframe {
+    fn default() -> Self {
+        Self {
+            mass_kg: 0.74843,
+            gravity_m_s2: 9.81,
+            ixx: 0.033418,
+            iyy: 0.016478,
+            izz: 0.049882,
+            ixz: 4.71e-6,
+            rotor_x_m: 0.275,
+            rotor_y_m: 0.35,
+            k_thrust_n: 9.8,
+            k_torque_nm: 0.1585,
+            air_density: 1.225,
+            wing_area_m2: 0.30,
+            span_m: 1.2,
+            chord_m: 0.333,
+            cl_alpha_per_rad: 4.0,
+            alpha_stall_deg: 10.0,
+            cd0: 0.03,
+            k_induced: 0.083,
+            cd90: 1.2,
+            x_ac_m: 0.008,
+            tilt_limit_rad: 0.7,
+            servo_tau_s: 0.0,
+            servo_rate_rad_s: 0.0,
+            motor_tau_s: 0.0,
+            reversal_time_s: 0.0,
+            crash_speed_m_s: 3.0,
+            crash_tilt_deg: 35.0,
+        }
+    }
+}
+
+impl Airframe {
+    /// Throttle magnitude per rotor that balances the weight: m g / 2 k_T.
+    pub fn hover_throttle(&self) -> f64 {
+        self.mass_kg * self.gravity_m_s2 / (2.0 * self.k_thrust_n)
+    }
+
+    /// Maximum lift coefficient, reached at the stall angle.
+    pub fn cl_max(&self) -> f64 {
+        // C_L = C_Lmax sin(k α) with k α_s = 90°, slope k C_Lmax at zero.
+        self.cl_alpha_per_rad * self.alpha_stall_deg.to_radians() / std::f64::consts::FRAC_PI_2
+    }
+
+    /// Level-flight stall speed (m/s) at C_Lmax.
+    pub fn stall_speed_m_s(&self) -> f64 {
+        (2.0 * self.mass_kg * self.gravity_m_s2
+            / (self.air_density * self.wing_area_m2 * self.cl_max()))
+        .sqrt()
+    }
+
+    /// Checks that the values describe a flyable rigid body.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("mass_kg", self.mass_kg),
+            ("gravity_m_s2", self.gravity_m_s2),
+            ("ixx", self.ixx),
+            ("iyy", self.iyy),
+            ("izz", self.izz),
+            ("k_thrust_n", self.k_thrust_n),
+            ("air_density", self.air_density),
+            ("wing_area_m2", self.wing_area_m2),
+            ("span_m", self.span_m),
+            ("chord_m", self.chord_m),
+            ("alpha_stall_deg", self.alpha_stall_deg),
+            ("tilt_limit_rad", self.tilt_limit_rad),
+            ("crash_speed_m_s", self.crash_speed_m_s),
+            ("crash_tilt_deg", self.crash_tilt_deg),
+        ];
+        let non_negative = [
+            ("ixz", self.ixz.abs()),
+            ("rotor_x_m", self.rotor_x_m),
+            ("rotor_y_m", self.rotor_y_m),
+            ("k_torque_nm", self.k_torque_nm),
+            ("cl_alpha_per_rad", self.cl_alpha_per_rad),
+            ("cd0", self.cd0),
+            ("k_induced", self.k_induced),
+            ("cd90", self.cd90),
+            ("servo_tau_s", self.servo_tau_s),
+            ("servo_rate_rad_s", self.servo_rate_rad_s),
+            ("motor_tau_s", self.motor_tau_s),
+            ("reversal_time_s", self.reversal_time_s),
+        ];
+        for (name, v) in positive {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(format!("airframe.{name} must be a finite number > 0, got {v}"));
+            }
+        }
+        for (name, v) in non_negative {
+            if !v.is_finite() || v < 0.0 {
+                return Err(format!("airframe.{name} must be a finite number ≥ 0, got {v}"));
+            }
+        }
+        if !self.x_ac_m.is_finite() {
+            return Err(format!("airframe.x_ac_m must be finite, got {}", self.x_ac_m));
+        }
+        if self.alpha_stall_deg >= 90.0 {
+            return Err(format!(
+                "airframe.alpha_stall_deg must be below 90, got {}",
+                self.alpha_stall_deg
+            ));
+        }
+        // The inertia tensor must be positive definite.
+        if self.ixx * self.izz <= self.ixz * self.ixz {
+            return Err("airframe: ixx·izz must exceed ixz² (inertia not positive definite)".into());
+        }
+        Ok(())
+    }
+}
+
+/// Integration and control timing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Timing {
+    /// Physics (RK4) step (s).
+    pub physics_dt_s: f64,
+    /// Control period (s); every PID runs at this rate.
+    pub control_period_s: f64,
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Self { physics_dt_s: 0.001, control_period_s: 0.02 }
+    }
+}
+
+impl Timing {
+    /// Physics steps per control step; the control period must be a whole
+    /// multiple of the physics step so time can be counted exactly.
+    pub fn substeps(&self) -> Result<u32, String> {
+        if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0) {
+            return Err(format!("timing.physics_dt_s must be > 0, got {}", self.physics_dt_s));
+        }
+        if !(self.control_period_s.is_finite() && self.control_period_s > 0.0) {
+            return Err(format!(
+                "timing.control_period_s must be > 0, got {}",
+                self.control_period_s
+            ));
+        }
+        let n = self.control_period_s / self.physics_dt_s;
+        let r = n.round();
+        if r < 1.0 || (n - r).abs() > 1e-9 * n.max(1.0) {
+            return Err(format!(
+                "timing.control_period_s ({}) must be a whole multiple of physics_dt_s ({})",
+                self.control_period_s, self.physics_dt_s
+            ));
+        }
+        Ok(r as u32)
+    }
+}
