@@ -1,1 +1,251 @@
-fn main() {}
+//! The `vskye-viz` command line. See README.md.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use vskye_viz::csvlog::CsvWriter;
+use vskye_viz::mission::{GainSet, Mission};
+use vskye_viz::run::{run, EventPrinter, Pacing, RunOptions, Sink};
+use vskye_viz::sim::{Report, Simulation, StepOutput};
+
+/// Flies the V-Skye tilt-rotor tail-sitter in simulation and streams the
+/// flight to the Rerun viewer, live or to an .rrd file.
+#[derive(Parser, Debug)]
+#[command(name = "vskye-viz", version, args_conflicts_with_subcommands = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    fly: FlyArgs,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Validate a mission without flying and print its plan.
+    Check { mission: PathBuf },
+    /// Print the hover and level-flight trim points and linear models.
+    Trim {
+        /// Level-flight airspeed (m/s).
+        #[arg(long, default_value_t = 15.0)]
+        airspeed: f64,
+        #[arg(long)]
+        airframe: Option<PathBuf>,
+    },
+    /// Rerun the gain design and print the tuned gains as TOML.
+    Tune {
+        #[arg(long)]
+        airframe: Option<PathBuf>,
+    },
+    /// Measure simulation speed (simulated seconds per wall second).
+    Bench {
+        /// Mission to fly (default: the step schedule).
+        mission: Option<PathBuf>,
+        /// Repetitions.
+        #[arg(long, default_value_t = 5)]
+        repeat: u32,
+    },
+}
+
+#[derive(Args, Debug)]
+struct FlyArgs {
+    /// Mission file (TOML); default: the built-in mission.
+    mission: Option<PathBuf>,
+    /// Run as fast as possible (default when no live viewer is attached).
+    #[arg(long)]
+    fast: bool,
+    /// Run at this many times wall-clock speed.
+    #[arg(long, conflicts_with = "fast")]
+    speed: Option<f64>,
+    /// Cap the flight at this many simulated seconds.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Write a CSV row per control step.
+    #[arg(long, value_name = "FILE.csv")]
+    csv: Option<PathBuf>,
+    /// Write the run report as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    report: Option<PathBuf>,
+    /// Airframe parameters (TOML), applied under the mission's [airframe].
+    #[arg(long, value_name = "FILE.toml")]
+    airframe: Option<PathBuf>,
+    /// Gain set: `tuned` or `published` (overrides the mission).
+    #[arg(long)]
+    gains: Option<String>,
+    /// Don't print events and the summary.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+const DEFAULT_MISSION: &str = include_str!("../missions/vtol-steps.toml");
+const DEFAULT_MISSION_NAME: &str = "built-in:missions/vtol-steps.toml";
+
+fn read_table(path: &Path) -> Result<toml::Table> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    text.parse::<toml::Table>().map_err(|e| {
+        let loc = e.span().map(|s| vskye_viz::mission::line_col(&text, s.start));
+        match loc {
+            Some((l, c)) => anyhow::anyhow!("{}:{l}:{c}: {}", path.display(), e.message().trim()),
+            None => anyhow::anyhow!("{}: {}", path.display(), e.message().trim()),
+        }
+    })
+}
+
+fn load_mission(path: Option<&Path>, airframe: Option<&Path>) -> Result<Mission> {
+    let base = airframe.map(read_table).transpose()?;
+    let m = match path {
+        Some(p) => {
+            let bytes = std::fs::read(p).with_context(|| format!("reading mission {}", p.display()))?;
+            let text = String::from_utf8(bytes).map_err(|e| {
+                let (l, c) = vskye_viz::mission::line_col(&String::from_utf8_lossy(e.as_bytes()), e.utf8_error().valid_up_to());
+                anyhow::anyhow!("{}:{l}:{c}: the file is not valid UTF-8", p.display())
+            })?;
+            Mission::from_toml(&text, &p.display().to_string(), base.as_ref())?
+        }
+        None => Mission::from_toml(DEFAULT_MISSION, DEFAULT_MISSION_NAME, base.as_ref())?,
+    };
+    Ok(m)
+}
+
+struct CsvSink {
+    w: Option<CsvWriter<std::io::BufWriter<std::fs::File>>>,
+    path: PathBuf,
+}
+
+impl Sink for CsvSink {
+    fn name(&self) -> &str {
+        "csv"
+    }
+    fn sample(&mut self, out: &StepOutput) -> Result<()> {
+        if let Some(w) = &mut self.w {
+            w.write(&out.sample).with_context(|| format!("writing {}", self.path.display()))?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self, _: &Report, _: u64) -> Result<()> {
+        if let Some(w) = self.w.take() {
+            w.finish().with_context(|| format!("writing {}", self.path.display()))?;
+        }
+        Ok(())
+    }
+}
+
+fn fly(args: FlyArgs) -> Result<i32> {
+    let mut mission = load_mission(args.mission.as_deref(), args.airframe.as_deref())?;
+    if let Some(g) = &args.gains {
+        mission.gains = match g.as_str() {
+            "tuned" => GainSet::Tuned,
+            "published" => GainSet::Published,
+            other => bail!("--gains: unknown gain set `{other}` (expected `tuned` or `published`)"),
+        };
+    }
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration must be a positive number of seconds, got {d}");
+        }
+        mission.duration_s = Some(mission.duration_s.map_or(d, |m| m.min(d)));
+    }
+    if let Some(x) = args.speed {
+        if !(x.is_finite() && x > 0.0) {
+            bail!("--speed must be a positive factor, got {x}");
+        }
+    }
+    let headless_outputs = args.csv.is_some() || args.report.is_some();
+    if !headless_outputs {
+        bail!(
+            "no output selected: give --csv FILE.csv and/or --report FILE.json \
+             (the Rerun viewer outputs --save/--spawn/--connect/--serve are not in this build)"
+        );
+    }
+    let sim = Simulation::new(mission).map_err(|e| anyhow::anyhow!(e))?;
+    let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
+    if let Some(p) = &args.csv {
+        let f = std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
+        sinks.push(Box::new(CsvSink { w: Some(CsvWriter::new(std::io::BufWriter::new(f))?), path: p.clone() }));
+    }
+    if !args.quiet {
+        sinks.push(Box::new(EventPrinter));
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || stop.store(true, std::sync::atomic::Ordering::SeqCst))
+            .context("installing the Ctrl-C/SIGTERM handler")?;
+    }
+    let pacing = match args.speed {
+        Some(x) => Pacing::Speed(x),
+        None => Pacing::Fast,
+    };
+    let result = run(sim, sinks, RunOptions { pacing, lossless: true, stop, controls: None, status: None });
+    if let Some(p) = &args.report {
+        let json = serde_json::to_string_pretty(&result.report)?;
+        std::fs::write(p, json).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if !args.quiet {
+        print!("{}", result.report.summary());
+    }
+    for e in &result.sink_errors {
+        eprintln!("error: {e}");
+    }
+    if !result.sink_errors.is_empty() {
+        return Ok(1);
+    }
+    Ok(0)
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let code = match real_main(cli) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            2
+        }
+    };
+    std::process::exit(code);
+}
+
+fn real_main(cli: Cli) -> Result<i32> {
+    match cli.command {
+        None => fly(cli.fly),
+        Some(Command::Check { mission }) => {
+            let m = load_mission(Some(&mission), None)?;
+            println!("{}: ok — {} phase(s)", mission.display(), m.phases.len());
+            Ok(0)
+        }
+        Some(Command::Trim { .. }) => bail!("trim is not available in this build"),
+        Some(Command::Tune { airframe }) => {
+            let af = match airframe {
+                Some(p) => vskye_viz::mission::merge_airframe(Some(&read_table(&p)?), None).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
+                None => vskye_viz::params::Airframe::default(),
+            };
+            let g = vskye_viz::vtol::VtolGains::tuned(&af);
+            println!("# VTOL gains by pole placement on the linearised hover model\n[controller.vtol]");
+            print!("{}", toml::to_string(&g)?);
+            Ok(0)
+        }
+        Some(Command::Bench { mission, repeat }) => {
+            let m = load_mission(mission.as_deref(), None)?;
+            let mut best = f64::INFINITY;
+            let mut sim_s = 0.0;
+            for _ in 0..repeat.max(1) {
+                let mut sim = Simulation::new(m.clone()).map_err(|e| anyhow::anyhow!(e))?;
+                let t0 = std::time::Instant::now();
+                while sim.outcome().is_none() {
+                    std::hint::black_box(sim.step());
+                }
+                best = best.min(t0.elapsed().as_secs_f64());
+                sim_s = sim.time();
+            }
+            let steps = sim_s / m.timing.physics_dt_s;
+            println!("mission: {}", m.source);
+            println!("simulated {sim_s:.2} s at {} ms physics ({} RK4 steps), best of {repeat}: {best:.4} s wall", m.timing.physics_dt_s * 1e3, steps as u64);
+            println!("speed: {:.0}× real time, {:.0} ns per physics step (incl. control)", sim_s / best, best / steps * 1e9);
+            Ok(0)
+        }
+    }
+}

@@ -109,13 +109,27 @@ impl Pid {
 
     /// One sample with reference `r` and measurement `y`.
     pub fn update(&mut self, r: f64, y: f64) -> f64 {
+        self.update_inner(r, y, None)
+    }
+
+    /// One sample where the measurement's rate `y_rate` is known (e.g. a
+    /// velocity): with `d_on_measurement` the derivative term is then
+    /// `−Kc·Td·y_rate` instead of a finite difference.
+    pub fn update_with_rate(&mut self, r: f64, y: f64, y_rate: f64) -> f64 {
+        self.update_inner(r, y, Some(y_rate))
+    }
+
+    fn update_inner(&mut self, r: f64, y: f64, y_rate: Option<f64>) -> f64 {
         let e = r - y;
         let g = self.gains;
         let d_signal = if g.d_on_measurement { -y } else { e };
         let prev = self.prev.unwrap_or(d_signal);
         self.prev = Some(d_signal);
         let p = g.kc * e;
-        let d = g.kc * g.td / self.ts * (d_signal - prev);
+        let d = match (g.d_on_measurement, y_rate) {
+            (true, Some(rate)) => -g.kc * g.td * rate,
+            _ => g.kc * g.td / self.ts * (d_signal - prev),
+        };
         let inc = if self.has_integral() { g.kc * self.ts / g.ti * e } else { 0.0 };
         let raw = g.offset + p + self.integral + inc + d;
         if raw > g.max || raw < g.min {

@@ -104,10 +104,10 @@ impl VtolGains {
     ///   at −3 rad/s;
     /// - heading rate p and vertical speed (integrators): PI, ω 10 and
     ///   5 rad/s, ζ 0.8 and 0.9;
-    /// - x, y (ẍ = ∓g·angle): PD, ω 1.2 rad/s, ζ 0.9, derivative on the
+    /// - x, y (ẍ = ∓g·angle): PD, ω 2.2 rad/s, ζ 0.8, derivative on the
     ///   measurement so setpoint steps give no kick; no slow integrators
     ///   (they only add overshoot in still air);
-    /// - altitude: P, 0.8 /s, into a ±3 m/s vertical-speed reference;
+    /// - altitude: P, 1.2 /s, into a ±4 m/s vertical-speed reference;
     /// - heading: P, 2 /s, into a ±1 rad/s rate reference.
     ///
     /// Rerun the design with `vskye-viz tune`.
@@ -124,7 +124,7 @@ impl VtolGains {
         let (kc, ti) = pi_for_integrator(e.z_ddot_u4, 5.0, 0.9);
         let vz = PidGains::new(kc, ti, 0.0, -0.8, 0.0).with_offset(-af.hover_throttle());
         // ẍ_h = −g θ_v and ÿ_h = −g ψ_v: PD with s² + 2ζω s + ω².
-        let (w, z) = (1.2, 0.9);
+        let (w, z) = (XY_OMEGA, XY_ZETA);
         let kp = -w * w / g;
         let td_xy = 2.0 * z / w;
         Self {
@@ -134,7 +134,7 @@ impl VtolGains {
             vz,
             x: PidGains::new(kp, 0.0, td_xy, -deg10, deg10).d_on_measurement(),
             y: PidGains::new(kp, 0.0, td_xy, -deg10, deg10).d_on_measurement(),
-            z: PidGains::new(0.8, 0.0, 0.0, -3.0, 3.0),
+            z: PidGains::new(ALT_KP, 0.0, 0.0, -4.0, 4.0),
             heading: Some(PidGains::new(2.0, 0.0, 0.0, -1.0, 1.0)),
         }
     }
@@ -183,6 +183,11 @@ pub struct VtolMeasurement {
     pub vertical: VerticalEuler,
     pub w_body: Vector3<f64>,
 }
+
+/// Outer-loop design targets (see `VtolGains::tuned`).
+pub const XY_OMEGA: f64 = 2.2;
+pub const XY_ZETA: f64 = 0.8;
+pub const ALT_KP: f64 = 1.2;
 
 /// The VTOL controller with its loop memories.
 #[derive(Debug, Clone)]
@@ -233,12 +238,14 @@ impl VtolController {
     pub fn update(&mut self, r: &VtolRefs, m: &VtolMeasurement) -> VtolOutput {
         let h = m.vertical.phi_v;
         let (s, c) = h.sin_cos();
-        // Positions in the heading frame (x_h along the heading).
+        // Errors and velocities in the heading frame (x_h along the heading).
+        // Rotating the error, not the absolute position, keeps a turning
+        // heading from looking like motion.
         let to_h = |p: &Vector3<f64>| (c * p.x + s * p.y, -s * p.x + c * p.y);
-        let (xr, yr) = to_h(&r.p_ned);
-        let (xm, ym) = to_h(&m.p_ned);
-        let theta_v_ref = self.x.update(xr, xm);
-        let psi_v_ref = self.y.update(yr, ym);
+        let (ex, ey) = to_h(&(r.p_ned - m.p_ned));
+        let (vx, vy) = to_h(&m.v_ned);
+        let theta_v_ref = self.x.update_with_rate(ex, 0.0, vx);
+        let psi_v_ref = self.y.update_with_rate(ey, 0.0, vy);
         let vz_ref = (self.z.update(r.p_ned.z, m.p_ned.z) + r.vz_ff).clamp(self.z.gains.min, self.z.gains.max);
         let p_ref = match &mut self.heading {
             // Heading error wrapped so the short way round is taken.

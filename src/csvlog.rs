@@ -1,0 +1,61 @@
+//! The per-control-step CSV (`--csv`): SI units, radians, NED, quaternion
+//! scalar first rotating body vectors into NED.
+//!
+//! Every field is a number or a fixed mode word, so no quoting is needed and
+//! a plain buffered writer is enough (no CSV crate).
+
+use crate::telemetry::Sample;
+use std::io::{self, Write};
+
+/// Column names, in order.
+pub const COLUMNS: &[&str] = &[
+    "t", "x", "y", "z", "u", "v", "w", "q0", "q1", "q2", "q3", "p", "q", "r", "roll", "pitch", "yaw", "phi_v",
+    "theta_v", "psi_v", "airspeed", "alpha", "beta", "delta_r", "delta_l", "lambda_r", "lambda_l", "delta_r_actual",
+    "delta_l_actual", "lambda_r_actual", "lambda_l_actual", "x_ref", "y_ref", "z_ref", "vz_ref", "heading_ref",
+    "theta_v_ref", "psi_v_ref", "roll_ref", "pitch_ref", "yaw_ref", "airspeed_ref", "lift", "drag", "load_factor",
+    "mode", "phase",
+];
+
+pub struct CsvWriter<W: Write> {
+    out: W,
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x}"))
+}
+
+impl<W: Write> CsvWriter<W> {
+    pub fn new(mut out: W) -> io::Result<Self> {
+        writeln!(out, "{}", COLUMNS.join(","))?;
+        Ok(Self { out })
+    }
+
+    pub fn write(&mut self, s: &Sample) -> io::Result<()> {
+        let st = &s.state;
+        let r = &s.refs;
+        writeln!(
+            self.out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            s.t,
+            st.p_ned.x, st.p_ned.y, st.p_ned.z,
+            st.v_body.x, st.v_body.y, st.v_body.z,
+            st.q.w, st.q.i, st.q.j, st.q.k,
+            st.w_body.x, st.w_body.y, st.w_body.z,
+            s.euler.roll, s.euler.pitch, s.euler.yaw,
+            s.vertical.phi_v, s.vertical.theta_v, s.vertical.psi_v,
+            s.airspeed, s.alpha, s.beta,
+            s.cmd.delta_r, s.cmd.delta_l, s.cmd.lambda_r, s.cmd.lambda_l,
+            s.actual.delta_r, s.actual.delta_l, s.actual.lambda_r, s.actual.lambda_l,
+            r.p_ned.x, r.p_ned.y, r.p_ned.z,
+            opt(r.vz), opt(r.heading), opt(r.theta_v), opt(r.psi_v),
+            opt(r.roll), opt(r.pitch), opt(r.yaw), opt(r.airspeed),
+            s.lift_n, s.drag_n, s.load_factor,
+            s.mode.name(), s.phase,
+        )
+    }
+
+    pub fn finish(mut self) -> io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}

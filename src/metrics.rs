@@ -1,0 +1,218 @@
+//! Performance indices per flight phase (paper §5.2): ISE = ∫e² dt,
+//! settling time, maximum error and overshoot for every controlled
+//! variable, plus waypoint and transition figures.
+//!
+//! Settling time: for every reference step inside a phase (a change of the
+//! reference larger than the band), the time from the step until the error
+//! enters and stays in the band `max(2 % of the step, floor)` until the next
+//! step or the phase end; the phase's figure is the worst over its steps.
+//! The floor is 0.05 m for positions, 0.1 m/s for speeds and 0.5° for
+//! angles. A step that never settles gives `null`. Overshoot is the largest
+//! excursion past the new reference, in percent of the step size.
+//!
+//! Inner-loop variables whose reference comes from an outer loop (θ_v, ψ_v,
+//! roll, pitch) move continuously, so steps mean nothing there: they are
+//! tracked as *regulation*, with settling time measured from the phase start
+//! until the error stays within the floor band, and no overshoot.
+
+use serde::Serialize;
+
+/// How a variable is measured, for its settling band.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Quantity {
+    Position,
+    Speed,
+    Angle,
+}
+
+impl Quantity {
+    pub fn floor(self) -> f64 {
+        match self {
+            Quantity::Position => 0.05,
+            Quantity::Speed => 0.1,
+            Quantity::Angle => 0.5f64.to_radians(),
+        }
+    }
+}
+
+/// The figures of one variable over one phase.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VariableMetrics {
+    pub name: String,
+    /// Unit of `max_abs_error` (`m`, `m/s`, `rad`); ISE is in unit²·s.
+    pub unit: &'static str,
+    pub ise: f64,
+    pub settling_time_s: Option<f64>,
+    pub max_abs_error: f64,
+    /// Percent of the largest step; 0 when the phase has no step.
+    pub overshoot: f64,
+    pub steps: usize,
+}
+
+#[derive(Debug, Clone)]
+struct StepTrack {
+    t0: f64,
+    from: f64,
+    to: f64,
+    last_outside: Option<f64>,
+    max_past: f64,
+}
+
+/// Accumulates one variable's error over a phase.
+#[derive(Debug, Clone)]
+pub struct Tracker {
+    pub name: String,
+    pub quantity: Quantity,
+    dt: f64,
+    ise: f64,
+    max_abs: f64,
+    last_ref: Option<f64>,
+    current: Option<StepTrack>,
+    settled: Vec<Option<f64>>,
+    overshoots: Vec<f64>,
+    t_end: f64,
+    regulation: bool,
+    t_first: Option<f64>,
+    last_outside: Option<f64>,
+}
+
+impl Tracker {
+    pub fn new(name: &str, quantity: Quantity, dt: f64) -> Self {
+        Self {
+            name: name.to_string(),
+            quantity,
+            dt,
+            ise: 0.0,
+            max_abs: 0.0,
+            last_ref: None,
+            current: None,
+            settled: Vec::new(),
+            overshoots: Vec::new(),
+            t_end: 0.0,
+            regulation: false,
+            t_first: None,
+            last_outside: None,
+        }
+    }
+
+    /// A tracker for a variable with a continuously moving reference.
+    pub fn regulation(name: &str, quantity: Quantity, dt: f64) -> Self {
+        Self { regulation: true, ..Self::new(name, quantity, dt) }
+    }
+
+    fn band(&self, step: f64) -> f64 {
+        (0.02 * step.abs()).max(self.quantity.floor())
+    }
+
+    /// Adds one sample (rectangle rule over the control period).
+    pub fn add(&mut self, t: f64, reference: f64, actual: f64) {
+        let e = reference - actual;
+        self.ise += e * e * self.dt;
+        self.max_abs = self.max_abs.max(e.abs());
+        self.t_end = t;
+        self.t_first.get_or_insert(t);
+        if self.regulation {
+            if e.abs() > self.quantity.floor() {
+                self.last_outside = Some(t);
+            }
+            return;
+        }
+        if let Some(prev) = self.last_ref {
+            if (reference - prev).abs() > self.band(0.0) {
+                self.close_step();
+                self.current = Some(StepTrack { t0: t, from: prev, to: reference, last_outside: Some(t), max_past: 0.0 });
+            } else if let Some(s) = &mut self.current {
+                // Small drifts of a moving reference follow the step.
+                s.to = reference;
+            }
+        }
+        self.last_ref = Some(reference);
+        let band = self.current.as_ref().map(|s| self.band(s.to - s.from));
+        if let (Some(s), Some(band)) = (&mut self.current, band) {
+            if e.abs() > band {
+                s.last_outside = Some(t);
+            }
+            let dir = (s.to - s.from).signum();
+            s.max_past = s.max_past.max((actual - s.to) * dir);
+        }
+    }
+
+    fn close_step(&mut self) {
+        if let Some(s) = self.current.take() {
+            let settled = match s.last_outside {
+                Some(t) if t >= self.t_end - 1e-9 => None,
+                Some(t) => Some(t + self.dt - s.t0),
+                None => Some(0.0),
+            };
+            self.settled.push(settled);
+            let size = (s.to - s.from).abs();
+            self.overshoots.push(if size > 0.0 { 100.0 * s.max_past.max(0.0) / size } else { 0.0 });
+        }
+    }
+
+    pub fn finish(mut self, unit: &'static str) -> VariableMetrics {
+        self.close_step();
+        let settling_time_s = if self.regulation {
+            match self.last_outside {
+                None => Some(0.0),
+                Some(t) if t >= self.t_end - 1e-9 => None,
+                Some(t) => Some(t + self.dt - self.t_first.unwrap_or(0.0)),
+            }
+        } else if self.settled.is_empty() {
+            // No step: settled from the start if the error stayed in the floor band.
+            (self.max_abs <= self.quantity.floor()).then_some(0.0)
+        } else if self.settled.iter().all(|s| s.is_some()) {
+            self.settled.iter().flatten().cloned().reduce(f64::max)
+        } else {
+            None
+        };
+        VariableMetrics {
+            name: self.name,
+            unit,
+            ise: self.ise,
+            settling_time_s,
+            max_abs_error: self.max_abs,
+            overshoot: self.overshoots.iter().cloned().fold(0.0, f64::max),
+            steps: self.settled.len(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_order_step_settles_at_the_analytic_time() {
+        // y = 1 - exp(-t/τ) after a unit step at t = 1 s: the 2 % band is
+        // entered at t = τ ln 50 = 3.912 τ.
+        let dt = 0.001;
+        let tau = 0.5;
+        let mut tr = Tracker::new("x", Quantity::Position, dt);
+        for k in 0..10_000 {
+            let t = k as f64 * dt;
+            let (r, y) = if t < 1.0 { (0.0, 0.0) } else { (1.0, 1.0 - (-(t - 1.0) / tau).exp()) };
+            tr.add(t, r, y);
+        }
+        let m = tr.finish("m");
+        let expect = tau * 50f64.ln();
+        assert!((m.settling_time_s.unwrap() - expect).abs() < 2.0 * dt, "{:?}", m.settling_time_s);
+        // ISE of e = exp(-t/τ) is τ/2.
+        assert!((m.ise - tau / 2.0).abs() < 1e-3, "{}", m.ise);
+        assert_eq!(m.overshoot, 0.0);
+        assert_eq!(m.steps, 1);
+    }
+
+    #[test]
+    fn overshoot_and_unsettled_steps() {
+        let dt = 0.01;
+        let mut tr = Tracker::new("x", Quantity::Position, dt);
+        tr.add(0.0, 0.0, 0.0);
+        tr.add(0.01, 2.0, 0.0);
+        tr.add(0.02, 2.0, 2.5);
+        tr.add(0.03, 2.0, 1.0);
+        let m = tr.finish("m");
+        assert!((m.overshoot - 25.0).abs() < 1e-9);
+        assert_eq!(m.settling_time_s, None);
+    }
+}

@@ -1,0 +1,193 @@
+//! Runs a simulation on its own thread and feeds its samples to sinks on
+//! another: the threads only move data.
+//!
+//! The simulation thread never waits on a live viewer: samples go through a
+//! bounded channel, and when no sink needs every sample (live streaming
+//! only) a full channel drops the sample and counts it. When a file is being
+//! written the send blocks instead, so nothing meant for the file is lost.
+
+use crate::sim::{Report, Simulation, StepOutput};
+use crate::telemetry::{Event, EventKind};
+use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Where samples go. Implementations do I/O; errors stop that sink only.
+pub trait Sink: Send {
+    fn name(&self) -> &str;
+    fn sample(&mut self, out: &StepOutput) -> anyhow::Result<()>;
+    /// Called once at the end with the final report and the drop count.
+    fn finish(&mut self, report: &Report, dropped: u64) -> anyhow::Result<()>;
+}
+
+/// Time pacing of the simulation thread.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pacing {
+    /// As fast as possible.
+    Fast,
+    /// `x` simulated seconds per wall second.
+    Speed(f64),
+}
+
+/// Commands into the simulation thread (keyboard, tests).
+pub enum Control {
+    Apply(crate::sim::SetpointCommand),
+    Pause(bool),
+    SetSpeed(f64),
+    Stop,
+}
+
+/// Options of a run.
+pub struct RunOptions {
+    pub pacing: Pacing,
+    /// Every sample must reach the sinks (a file is written).
+    pub lossless: bool,
+    pub stop: Arc<AtomicBool>,
+    pub controls: Option<Receiver<Control>>,
+    /// Status updates (every control step) for a UI, lossy.
+    pub status: Option<Sender<crate::telemetry::Sample>>,
+}
+
+/// What a run produced.
+pub struct RunResult {
+    pub report: Report,
+    pub dropped: u64,
+    pub sink_errors: Vec<String>,
+}
+
+enum Msg {
+    Step(Box<StepOutput>),
+    End(Box<Report>, u64),
+}
+
+/// Runs `sim` to its end (or until `stop`) with `sinks`, returning the report.
+pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions) -> RunResult {
+    let (tx, rx) = bounded::<Msg>(4096);
+    let consumer = std::thread::Builder::new()
+        .name("sinks".into())
+        .spawn(move || {
+            let mut errors = Vec::new();
+            let mut alive: Vec<bool> = vec![true; sinks.len()];
+            let mut result = None;
+            for msg in rx {
+                match msg {
+                    Msg::Step(out) => {
+                        for (i, s) in sinks.iter_mut().enumerate() {
+                            if alive[i] {
+                                if let Err(e) = s.sample(&out) {
+                                    errors.push(format!("{}: {e:#}", s.name()));
+                                    alive[i] = false;
+                                }
+                            }
+                        }
+                    }
+                    Msg::End(report, dropped) => {
+                        for s in sinks.iter_mut() {
+                            if let Err(e) = s.finish(&report, dropped) {
+                                errors.push(format!("{}: {e:#}", s.name()));
+                            }
+                        }
+                        result = Some((*report, dropped));
+                        break;
+                    }
+                }
+            }
+            (result, errors)
+        })
+        .expect("spawning the sink thread");
+
+    let started = Instant::now();
+    let mut dropped = 0u64;
+    let mut pacing = opts.pacing;
+    let mut paused = false;
+    let mut paced_from = (Instant::now(), sim.time());
+    let ts = sim.control_period();
+    loop {
+        if let Some(rx) = &opts.controls {
+            while let Ok(c) = rx.try_recv() {
+                match c {
+                    Control::Apply(cmd) => sim.apply(cmd),
+                    Control::Pause(p) => {
+                        paused = p;
+                        paced_from = (Instant::now(), sim.time());
+                    }
+                    Control::SetSpeed(x) => {
+                        pacing = Pacing::Speed(x);
+                        paced_from = (Instant::now(), sim.time());
+                    }
+                    Control::Stop => opts.stop.store(true, Ordering::SeqCst),
+                }
+            }
+        }
+        if opts.stop.load(Ordering::SeqCst) {
+            sim.stop();
+        }
+        if paused && sim.outcome().is_none() {
+            std::thread::sleep(Duration::from_millis(10));
+            continue;
+        }
+        let done_before = sim.outcome().is_some();
+        let out = sim.step();
+        if let Some(st) = &opts.status {
+            let _ = st.try_send(out.sample.clone());
+        }
+        let msg = Msg::Step(Box::new(out));
+        if opts.lossless {
+            if tx.send(msg).is_err() {
+                break;
+            }
+        } else {
+            match tx.try_send(msg) {
+                Ok(()) => {}
+                Err(TrySendError::Full(_)) => dropped += 1,
+                Err(TrySendError::Disconnected(_)) => break,
+            }
+        }
+        if done_before || sim.outcome().is_some() {
+            break;
+        }
+        if let Pacing::Speed(x) = pacing {
+            let due = paced_from.0 + Duration::from_secs_f64((sim.time() - paced_from.1) / x.max(1e-6));
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            } else if now - due > Duration::from_secs_f64(1.0) {
+                // Far behind (slow sink or machine): re-anchor instead of racing.
+                paced_from = (now, sim.time());
+            }
+        }
+        let _ = ts;
+    }
+    let report = sim.report(started.elapsed().as_secs_f64());
+    let _ = tx.send(Msg::End(Box::new(report.clone()), dropped));
+    drop(tx);
+    let (result, sink_errors) = consumer.join().unwrap_or((None, vec!["the sink thread panicked".into()]));
+    let (report, dropped) = result.unwrap_or((report, dropped));
+    RunResult { report, dropped, sink_errors }
+}
+
+/// Prints events to stderr as they happen (the terminal's event log).
+pub struct EventPrinter;
+
+impl Sink for EventPrinter {
+    fn name(&self) -> &str {
+        "events"
+    }
+    fn sample(&mut self, out: &StepOutput) -> anyhow::Result<()> {
+        for e in &out.events {
+            if !matches!(e.kind, EventKind::SetpointChange { .. }) {
+                eprintln!("{e}");
+            }
+        }
+        Ok(())
+    }
+    fn finish(&mut self, _: &Report, _: u64) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
+/// Collects every event (for tests and the script recorder).
+pub fn events_of(out: &StepOutput) -> &[Event] {
+    &out.events
+}

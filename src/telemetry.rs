@@ -1,0 +1,163 @@
+//! What the simulation thread publishes each control step: one `Sample`
+//! plus the events that happened during it. Sinks (CSV, Rerun, metrics)
+//! only read these.
+
+use crate::dynamics::State;
+use crate::frames::{Euler, VerticalEuler};
+use crate::rotors::Actuators;
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::fmt;
+
+/// Flight mode of the state machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Resting on the ground before take-off or after landing.
+    Ground,
+    Takeoff,
+    Vtol,
+    Transition,
+    FixedWing,
+    BackTransition,
+    Landing,
+    /// Open-loop actuator run: no controller.
+    OpenLoop,
+    Crashed,
+}
+
+impl Mode {
+    /// Plain-word name, as in the CSV `mode` column.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Ground => "ground",
+            Mode::Takeoff => "takeoff",
+            Mode::Vtol => "vtol",
+            Mode::Transition => "transition",
+            Mode::FixedWing => "fixed_wing",
+            Mode::BackTransition => "back_transition",
+            Mode::Landing => "landing",
+            Mode::OpenLoop => "open_loop",
+            Mode::Crashed => "crashed",
+        }
+    }
+
+    pub const ALL: [Mode; 9] = [
+        Mode::Ground,
+        Mode::Takeoff,
+        Mode::Vtol,
+        Mode::Transition,
+        Mode::FixedWing,
+        Mode::BackTransition,
+        Mode::Landing,
+        Mode::OpenLoop,
+        Mode::Crashed,
+    ];
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The active references. Entries a mode does not control are `None`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct References {
+    /// Position reference (m, NED); in fixed wing x/y are the waypoint being
+    /// flown to and z the altitude reference.
+    pub p_ned: Vector3<f64>,
+    /// Vertical-speed reference (m/s, NED down +).
+    pub vz: Option<f64>,
+    /// Hover heading φ_v reference (rad).
+    pub heading: Option<f64>,
+    pub theta_v: Option<f64>,
+    pub psi_v: Option<f64>,
+    /// Heading-rate reference p (rad/s).
+    pub rate_p: Option<f64>,
+    pub roll: Option<f64>,
+    pub pitch: Option<f64>,
+    pub yaw: Option<f64>,
+    /// Bearing to the target (rad), fixed wing.
+    pub bearing: Option<f64>,
+    pub airspeed: Option<f64>,
+}
+
+/// One control step's snapshot, taken at the start of the step (the
+/// command shown is the one applied from `t` to `t + Ts`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Control step index; `t = step · Ts` exactly.
+    pub step: u64,
+    /// Simulated time (s).
+    pub t: f64,
+    pub state: State,
+    pub v_ned: Vector3<f64>,
+    pub euler: Euler,
+    pub vertical: VerticalEuler,
+    pub airspeed: f64,
+    pub alpha: f64,
+    pub beta: f64,
+    pub lift_n: f64,
+    pub drag_n: f64,
+    /// Actuator command from the controller (or open-loop table).
+    pub cmd: Actuators,
+    /// Actuator positions actually reached (differ with lags/reversal).
+    pub actual: Actuators,
+    /// Rotor thrust vectors (N, body axes): right, left.
+    pub thrust_r_body: Vector3<f64>,
+    pub thrust_l_body: Vector3<f64>,
+    pub refs: References,
+    pub mode: Mode,
+    /// Index of the mission phase being flown.
+    pub phase: usize,
+    pub on_ground: bool,
+    /// Load factor: aerodynamic + rotor force over weight.
+    pub load_factor: f64,
+}
+
+/// Something that happened, with the simulated time it happened at.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Event {
+    pub t: f64,
+    #[serde(flatten)]
+    pub kind: EventKind,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum EventKind {
+    ModeChange { from: Mode, to: Mode, reason: String },
+    PhaseStart { index: usize, name: String },
+    WaypointReached { phase: usize, index: usize, miss_distance_m: f64 },
+    SetpointChange { description: String },
+    LiftOff,
+    Touchdown { speed_m_s: f64, tilt_deg: f64 },
+    Crash { reason: String },
+    Info { message: String },
+}
+
+impl fmt::Display for EventKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EventKind::ModeChange { from, to, reason } => write!(f, "mode {from} → {to}: {reason}"),
+            EventKind::PhaseStart { index, name } => write!(f, "phase {index} ({name}) starts"),
+            EventKind::WaypointReached { phase, index, miss_distance_m } => {
+                write!(f, "waypoint {index} of phase {phase} reached (miss {miss_distance_m:.2} m)")
+            }
+            EventKind::SetpointChange { description } => write!(f, "setpoint: {description}"),
+            EventKind::LiftOff => f.write_str("lift-off"),
+            EventKind::Touchdown { speed_m_s, tilt_deg } => {
+                write!(f, "touchdown at {speed_m_s:.2} m/s, nose {tilt_deg:.1}° from vertical")
+            }
+            EventKind::Crash { reason } => write!(f, "CRASH: {reason}"),
+            EventKind::Info { message } => f.write_str(message),
+        }
+    }
+}
+
+impl fmt::Display for Event {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "[{:8.2} s] {}", self.t, self.kind)
+    }
+}
