@@ -14,6 +14,7 @@ pub mod mixer;
 pub mod params;
 pub mod pid;
 pub mod rotors;
+pub mod trim;
 pub mod vtol;
 pub mod metrics;
 pub mod mission;

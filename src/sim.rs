@@ -293,8 +293,16 @@ impl Simulation {
         Ok(sim)
     }
 
+    /// Simulated time of the current step, counted in steps (not summed):
+    /// `step / rate` when the control rate is a whole number of hertz, so
+    /// times print as exact decimals.
     pub fn time(&self) -> f64 {
-        self.step as f64 * self.ts
+        let rate = 1.0 / self.ts;
+        if (rate - rate.round()).abs() < 1e-9 {
+            self.step as f64 / rate.round()
+        } else {
+            self.step as f64 * self.ts
+        }
     }
     pub fn mode(&self) -> Mode {
         self.mode

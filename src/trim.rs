@@ -1,0 +1,753 @@
+//! Trim points and linearised SISO models (paper §5.1, eqs. 84-91).
+//!
+//! Everything here is computed from the real non-linear model
+//! ([`dynamics::derivative`]) by Newton iteration and central finite
+//! differences, never from hand-simplified equations, so the numbers follow
+//! any airframe override.
+//!
+//! - [`hover_trim`] / [`level_trim`]: equilibria (nose-down hover; wings-level
+//!   flight heading north at a given airspeed, no wind).
+//! - [`linearise`]: `ẋ = A x + B u` about a trim, with a 12-state
+//!   perturbation (NED position, body velocity, a body-axis rotation vector
+//!   for the attitude, body rates) and the virtual inputs u1..u4 of the mixer.
+//! - [`TransferFunction`]: one input, one output, the other loops open,
+//!   `C (sI - A)⁻¹ B` reduced to its minimal realisation, with near
+//!   pole/zero cancellations removed so it prints readably.
+
+use crate::aerodynamics::aero_loads;
+use crate::dynamics::{derivative, inertia, State};
+use crate::frames::{euler_from_quat, quat_from_euler, vertical_from_quat, wrap_pi, Euler};
+use crate::mixer::{mix, unmix, Virtual};
+use crate::params::Airframe;
+use crate::rotors::Actuators;
+use nalgebra::{Complex, DMatrix, DVector, Matrix3, SMatrix, SVector, Schur, UnitQuaternion, Vector3};
+use std::fmt;
+
+/// Number of perturbation states: δp (3), δv (3), δattitude (3), δω (3).
+pub const NX: usize = 12;
+/// Number of virtual inputs u1..u4.
+pub const NU: usize = 4;
+
+/// A trimmed (equilibrium) flight condition.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrimPoint {
+    /// Airspeed (m/s); 0 in hover.
+    pub airspeed_m_s: f64,
+    /// 3-2-1 pitch θ (rad): −π/2 in hover, = α in level flight.
+    pub pitch_rad: f64,
+    /// Angle of attack (rad); 0 in hover, where there is no airflow.
+    pub alpha_rad: f64,
+    /// Collective tilt λ_R = λ_L (rad).
+    pub lambda_rad: f64,
+    /// Throttle δ_R = δ_L (< 0 pulling in hover, > 0 pushing in flight).
+    pub delta: f64,
+    /// The equilibrium state (at the NED origin, heading north).
+    pub state: State,
+    /// The equilibrium actuator positions.
+    pub actuators: Actuators,
+    /// Largest |component| of v̇ (m/s²) and ω̇ (rad/s²) left at the trim.
+    pub residual: f64,
+    /// Newton iterations used.
+    pub iterations: usize,
+}
+
+impl TrimPoint {
+    /// The trim as virtual inputs.
+    pub fn virtual_inputs(&self) -> Virtual {
+        unmix(&self.actuators)
+    }
+
+    /// Total thrust magnitude (N).
+    pub fn thrust_n(&self, af: &Airframe) -> f64 {
+        2.0 * af.k_thrust_n * self.delta.abs()
+    }
+
+    /// Lift and drag (N) at the trim; zero in hover.
+    pub fn lift_drag_n(&self, af: &Airframe) -> (f64, f64) {
+        let a = aero_loads(af, &self.state.v_body, &self.state.attitude(), &Vector3::zeros());
+        (a.lift_n, a.drag_n)
+    }
+
+    /// The same trim at another position (NED, m).
+    pub fn state_at(&self, p_ned: Vector3<f64>) -> State {
+        State { p_ned, ..self.state }
+    }
+}
+
+/// Trim unknowns x = (θ, λ, δ) → (state, actuators), flying north with the
+/// flight path level (γ = 0, so α = θ when V > 0).
+fn trim_condition(airspeed: f64, x: &Vector3<f64>) -> (State, Actuators) {
+    let (theta, lambda, delta) = (x[0], x[1], x[2]);
+    let q = quat_from_euler(Euler { roll: 0.0, pitch: theta, yaw: 0.0 });
+    let state = State {
+        p_ned: Vector3::zeros(),
+        v_body: airspeed * Vector3::new(theta.cos(), 0.0, theta.sin()),
+        q: q.into_inner(),
+        w_body: Vector3::zeros(),
+    };
+    let act = Actuators { delta_r: delta, delta_l: delta, lambda_r: lambda, lambda_l: lambda };
+    (state, act)
+}
+
+/// Residual used by the trim: the longitudinal accelerations (u̇, ẇ, q̇)
+/// from the full `derivative`. The lateral ones vanish by symmetry.
+fn trim_residual(af: &Airframe, j: &Matrix3<f64>, j_inv: &Matrix3<f64>, airspeed: f64, x: &Vector3<f64>) -> Vector3<f64> {
+    let (s, act) = trim_condition(airspeed, x);
+    let d = derivative(af, j, j_inv, &s, &act, &Vector3::zeros());
+    Vector3::new(d.v_body.x, d.v_body.z, d.w_body.y)
+}
+
+fn full_residual(af: &Airframe, s: &State, act: &Actuators) -> f64 {
+    let j = inertia(af);
+    let j_inv = j.try_inverse().expect("validated airframe has an invertible inertia");
+    let d = derivative(af, &j, &j_inv, s, act, &Vector3::zeros());
+    d.v_body.amax().max(d.w_body.amax())
+}
+
+/// Newton iteration with a central-difference Jacobian and step halving.
+fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimPoint, String> {
+    let j = inertia(af);
+    let j_inv = j.try_inverse().ok_or("inertia not invertible")?;
+    let f = |x: &Vector3<f64>| trim_residual(af, &j, &j_inv, airspeed, x);
+    let mut x = guess;
+    let mut r = f(&x);
+    let mut iterations = 0;
+    // Step for the Jacobian: balances truncation (h²) and round-off (ε/h).
+    let h = 1e-6;
+    while r.amax() > 1e-13 && iterations < 60 {
+        iterations += 1;
+        let mut jac = Matrix3::zeros();
+        for k in 0..3 {
+            let mut xp = x;
+            let mut xm = x;
+            xp[k] += h;
+            xm[k] -= h;
+            jac.set_column(k, &((f(&xp) - f(&xm)) / (2.0 * h)));
+        }
+        let step = jac.lu().solve(&(-r)).ok_or("singular trim Jacobian")?;
+        let mut t = 1.0;
+        loop {
+            let xn = x + step * t;
+            let rn = f(&xn);
+            if rn.amax() < r.amax() || t < 1e-4 {
+                x = xn;
+                r = rn;
+                break;
+            }
+            t *= 0.5;
+        }
+    }
+    if !(r.amax() < 1e-10) {
+        return Err(format!("trim at {airspeed} m/s did not converge (residual {:.3e})", r.amax()));
+    }
+    let (state, actuators) = trim_condition(airspeed, &x);
+    if actuators.lambda_r.abs() > af.tilt_limit_rad || actuators.delta_r.abs() > 1.0 {
+        return Err(format!(
+            "trim at {airspeed} m/s needs λ = {:.3} rad, δ = {:.3}: outside the actuator range",
+            x[1], x[2]
+        ));
+    }
+    Ok(TrimPoint {
+        airspeed_m_s: airspeed,
+        pitch_rad: x[0],
+        alpha_rad: if airspeed > 0.0 { x[0] } else { 0.0 },
+        lambda_rad: x[1],
+        delta: x[2],
+        state,
+        actuators,
+        residual: full_residual(af, &state, &actuators),
+        iterations,
+    })
+}
+
+/// Nose-down hover, heading north (φ_v = 0), at rest: θ = −90°, λ = 0,
+/// δ = −m g / 2 k_T (pulling).
+pub fn hover_trim(af: &Airframe) -> Result<TrimPoint, String> {
+    let guess = Vector3::new(-std::f64::consts::FRAC_PI_2 + 0.01, 0.01, -af.hover_throttle() * 0.9);
+    let mut t = solve_trim(af, 0.0, guess)?;
+    t.alpha_rad = 0.0;
+    Ok(t)
+}
+
+/// Wings-level flight north at `airspeed_m_s` (no wind, γ = 0): solves for
+/// α (= θ), the collective tilt λ and the throttle δ > 0 (pushing) that zero
+/// u̇, ẇ and q̇ of the full model.
+pub fn level_trim(af: &Airframe, airspeed_m_s: f64) -> Result<TrimPoint, String> {
+    if !(airspeed_m_s.is_finite() && airspeed_m_s > af.stall_speed_m_s()) {
+        return Err(format!(
+            "level trim needs an airspeed above the stall speed {:.2} m/s, got {airspeed_m_s}",
+            af.stall_speed_m_s()
+        ));
+    }
+    // Small-angle guesses: lift = weight, thrust = drag, rotor moment = x_AC·L.
+    let w = af.mass_kg * af.gravity_m_s2;
+    let qs = 0.5 * af.air_density * airspeed_m_s * airspeed_m_s * af.wing_area_m2;
+    let cl = w / qs;
+    let alpha = (cl / af.cl_alpha_per_rad).min(af.alpha_stall_deg.to_radians() * 0.8);
+    let drag = qs * (af.cd0 + af.k_induced * cl * cl);
+    let delta = (drag / (2.0 * af.k_thrust_n)).max(0.01);
+    let lambda = (-(af.x_ac_m * w) / (2.0 * af.rotor_x_m * af.k_thrust_n * delta)).clamp(-0.6, 0.6);
+    let t = solve_trim(af, airspeed_m_s, Vector3::new(alpha, lambda, delta))?;
+    if t.delta <= 0.0 {
+        return Err(format!("level trim at {airspeed_m_s} m/s needs a pulling throttle {:.4}", t.delta));
+    }
+    Ok(t)
+}
+
+// ---------------------------------------------------------------------------
+// Linearisation
+
+/// `ẋ = A x + B u` about a trim. State order: δp_NED (0..3), δv_body (3..6),
+/// δe (6..9, body-axis rotation vector, q = q_trim ⊗ exp(δe)), δω (9..12).
+/// Inputs: δu1..δu4 (mixer virtual inputs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linearisation {
+    pub trim: TrimPoint,
+    pub a: SMatrix<f64, NX, NX>,
+    pub b: SMatrix<f64, NX, NU>,
+}
+
+/// Outputs the SISO models can be taken on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Output {
+    /// Vertical Euler θ_v (rad).
+    ThetaV,
+    /// Vertical Euler ψ_v (rad).
+    PsiV,
+    /// Vertical Euler φ_v (rad), the hover heading.
+    PhiV,
+    /// Body roll rate p (rad/s).
+    RateP,
+    /// NED vertical speed (m/s, down +).
+    VzNed,
+    /// 3-2-1 roll φ (rad).
+    Roll,
+    /// 3-2-1 pitch θ (rad).
+    Pitch,
+    /// 3-2-1 yaw ψ (rad).
+    Yaw,
+    /// Airspeed (m/s), no wind.
+    Airspeed,
+    /// Sideslip β (rad).
+    Sideslip,
+    /// Altitude −z (m).
+    Altitude,
+    /// Ground-track course atan2(v_E, v_N) (rad).
+    Course,
+}
+
+impl Output {
+    /// Short name used in printouts (`G_<name>`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Output::ThetaV => "theta_v",
+            Output::PsiV => "psi_v",
+            Output::PhiV => "phi_v",
+            Output::RateP => "p",
+            Output::VzNed => "V_z",
+            Output::Roll => "phi",
+            Output::Pitch => "theta",
+            Output::Yaw => "psi",
+            Output::Airspeed => "V",
+            Output::Sideslip => "beta",
+            Output::Altitude => "h",
+            Output::Course => "chi",
+        }
+    }
+
+    fn is_angle(self) -> bool {
+        matches!(self, Output::ThetaV | Output::PsiV | Output::PhiV | Output::Roll | Output::Pitch | Output::Yaw | Output::Course)
+    }
+
+    /// Value of the output at state `s` (no wind).
+    pub fn value(self, af: &Airframe, s: &State) -> f64 {
+        let q = s.attitude();
+        match self {
+            Output::ThetaV => vertical_from_quat(&q).theta_v,
+            Output::PsiV => vertical_from_quat(&q).psi_v,
+            Output::PhiV => vertical_from_quat(&q).phi_v,
+            Output::RateP => s.w_body.x,
+            Output::VzNed => s.v_ned().z,
+            Output::Roll => euler_from_quat(&q).roll,
+            Output::Pitch => euler_from_quat(&q).pitch,
+            Output::Yaw => euler_from_quat(&q).yaw,
+            Output::Airspeed => s.v_body.norm(),
+            Output::Sideslip => aero_loads(af, &s.v_body, &q, &Vector3::zeros()).beta,
+            Output::Altitude => -s.p_ned.z,
+            Output::Course => {
+                let v = s.v_ned();
+                v.y.atan2(v.x)
+            }
+        }
+    }
+}
+
+/// Right-Jacobian inverse of SO(3): ė = J_r⁻¹(e) ω for q = q₀ ⊗ exp(e).
+fn jr_inv(e: &Vector3<f64>) -> Matrix3<f64> {
+    let th = e.norm();
+    let k = e.cross_matrix();
+    if th < 1e-6 {
+        return Matrix3::identity() + 0.5 * k + k * k / 12.0;
+    }
+    let c = 1.0 / (th * th) - (1.0 + th.cos()) / (2.0 * th * th.sin());
+    Matrix3::identity() + 0.5 * k + c * k * k
+}
+
+/// Applies a 12-state perturbation to a trim state.
+pub fn perturb(x0: &State, dx: &SVector<f64, NX>) -> State {
+    let q0 = x0.attitude();
+    let e = Vector3::new(dx[6], dx[7], dx[8]);
+    let q = q0 * UnitQuaternion::from_scaled_axis(e);
+    State {
+        p_ned: x0.p_ned + Vector3::new(dx[0], dx[1], dx[2]),
+        v_body: x0.v_body + Vector3::new(dx[3], dx[4], dx[5]),
+        q: q.into_inner(),
+        w_body: x0.w_body + Vector3::new(dx[9], dx[10], dx[11]),
+    }
+}
+
+/// Step of the central differences: truncation error ~h², round-off ~ε/h;
+/// 1e-5 keeps both near 1e-10 relative for the model's O(1..100) slopes.
+const FD_STEP: f64 = 1e-5;
+
+/// Linearises the full model about `trim` by central differences.
+pub fn linearise(af: &Airframe, trim: &TrimPoint) -> Linearisation {
+    let j = inertia(af);
+    let j_inv = j.try_inverse().expect("validated airframe has an invertible inertia");
+    let u0 = trim.virtual_inputs();
+    let f = |dx: &SVector<f64, NX>, du: &SVector<f64, NU>| -> SVector<f64, NX> {
+        let s = perturb(&trim.state, dx);
+        let u = Virtual { u1: u0.u1 + du[0], u2: u0.u2 + du[1], u3: u0.u3 + du[2], u4: u0.u4 + du[3] };
+        let d = derivative(af, &j, &j_inv, &s, &mix(&u), &Vector3::zeros());
+        let e = Vector3::new(dx[6], dx[7], dx[8]);
+        let e_dot = jr_inv(&e) * s.w_body;
+        let mut out = SVector::<f64, NX>::zeros();
+        out.fixed_rows_mut::<3>(0).copy_from(&d.p_ned);
+        out.fixed_rows_mut::<3>(3).copy_from(&d.v_body);
+        out.fixed_rows_mut::<3>(6).copy_from(&e_dot);
+        out.fixed_rows_mut::<3>(9).copy_from(&d.w_body);
+        out
+    };
+    let zx = SVector::<f64, NX>::zeros();
+    let zu = SVector::<f64, NU>::zeros();
+    let mut a = SMatrix::<f64, NX, NX>::zeros();
+    for k in 0..NX {
+        let mut dp = zx;
+        dp[k] = FD_STEP;
+        a.set_column(k, &((f(&dp, &zu) - f(&(-dp), &zu)) / (2.0 * FD_STEP)));
+    }
+    let mut b = SMatrix::<f64, NX, NU>::zeros();
+    for k in 0..NU {
+        let mut dp = zu;
+        dp[k] = FD_STEP;
+        b.set_column(k, &((f(&zx, &dp) - f(&zx, &(-dp))) / (2.0 * FD_STEP)));
+    }
+    Linearisation { trim: *trim, a, b }
+}
+
+impl Linearisation {
+    /// Output row C (1 × 12) of `y` about the trim, by central differences.
+    pub fn output_row(&self, af: &Airframe, y: Output) -> SMatrix<f64, 1, NX> {
+        let mut c = SMatrix::<f64, 1, NX>::zeros();
+        for k in 0..NX {
+            let mut dp = SVector::<f64, NX>::zeros();
+            dp[k] = FD_STEP;
+            let yp = y.value(af, &perturb(&self.trim.state, &dp));
+            let ym = y.value(af, &perturb(&self.trim.state, &(-dp)));
+            let dy = if y.is_angle() { wrap_pi(yp - ym) } else { yp - ym };
+            c[k] = dy / (2.0 * FD_STEP);
+        }
+        c
+    }
+
+    /// `y(s)/u_k(s)` for virtual input `input` ∈ 1..=4, the others held.
+    pub fn siso(&self, af: &Airframe, y: Output, input: usize) -> TransferFunction {
+        assert!((1..=NU).contains(&input), "virtual inputs are u1..u4");
+        let b = self.b.column(input - 1).into_owned();
+        let name = format!("{}/u{input}", y.name());
+        TransferFunction::from_state_space(&name, y.name(), &self.a, &b, &self.output_row(af, y))
+    }
+
+    /// `y(s)/v(s)` for an input entering through an arbitrary column
+    /// `b_col` (e.g. a decoupled combination of the virtual inputs).
+    pub fn siso_with_input(&self, af: &Airframe, y: Output, b_col: &SVector<f64, NX>, label: &str) -> TransferFunction {
+        let name = format!("{}/{label}", y.name());
+        TransferFunction::from_state_space(&name, y.name(), &self.a, b_col, &self.output_row(af, y))
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Transfer functions
+
+/// A SISO transfer function `num(s)/den(s)` (descending powers, monic
+/// denominator), with its poles and zeros.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TransferFunction {
+    /// e.g. `theta/u2`.
+    pub name: String,
+    /// Output label used by `Display` (`G_<label>(s)`).
+    pub label: String,
+    /// Numerator coefficients, highest power first.
+    pub num: Vec<f64>,
+    /// Denominator coefficients, highest power first (monic).
+    pub den: Vec<f64>,
+    pub poles: Vec<Complex<f64>>,
+    pub zeros: Vec<Complex<f64>>,
+}
+
+/// Relative tolerance of the Krylov (controllable/observable subspace)
+/// reduction: directions whose residual is below this fraction of ‖A‖ are
+/// numerically unreachable. The finite-difference noise in A is ~1e-10
+/// relative, physical couplings are many orders larger.
+const KRYLOV_TOL: f64 = 1e-8;
+/// A zero within this relative distance of a pole cancels it: the mode is
+/// then at most 1e-4 of the response (residue ∝ the distance), invisible at
+/// the 4 significant figures printed.
+const CANCEL_TOL: f64 = 1e-4;
+
+impl TransferFunction {
+    /// Minimal realisation of (A, b, c) and its transfer function.
+    pub fn from_state_space(
+        name: &str,
+        label: &str,
+        a: &SMatrix<f64, NX, NX>,
+        b: &SVector<f64, NX>,
+        c: &SMatrix<f64, 1, NX>,
+    ) -> Self {
+        let a = DMatrix::from_column_slice(NX, NX, a.as_slice());
+        let b = DVector::from_column_slice(b.as_slice());
+        let c = DVector::from_column_slice(c.as_slice());
+        let anorm = a.norm().max(1.0);
+        // Controllable subspace, then the observable part of it.
+        let v = krylov_basis(&a, &b, anorm);
+        let (a1, b1, c1) = (v.transpose() * &a * &v, v.transpose() * &b, v.transpose() * &c);
+        let w = krylov_basis(&a1.transpose(), &c1, anorm);
+        let (ar, br, cr) = (w.transpose() * &a1 * &w, w.transpose() * &b1, w.transpose() * &c1);
+        let n = ar.nrows();
+        let mut tf = Self { name: name.into(), label: label.into(), num: vec![0.0], den: vec![1.0], poles: vec![], zeros: vec![] };
+        if n == 0 {
+            return tf;
+        }
+        let poles = eigenvalues(&ar);
+        let den = poly_from_roots(&poles);
+        // Markov parameters m_k = c A^k b give the numerator exactly:
+        // b_k = Σ_{j<k} a_j m_{k-1-j} (coefficient of s^{n-k}).
+        let mut markov = Vec::with_capacity(n);
+        let mut x = br.clone();
+        for _ in 0..n {
+            markov.push(cr.dot(&x));
+            x = &ar * x;
+        }
+        let mut num: Vec<f64> = (1..=n).map(|k| (0..k).map(|j| den[j] * markov[k - 1 - j]).sum()).collect();
+        // Leading coefficients negligible at the model's frequency scale
+        // (weighted by ρ^power) are round-off: drop them.
+        let rho = poles.iter().map(|p| p.norm()).fold(1.0, f64::max);
+        let weight = |i: usize, v: &[f64]| v[i].abs() * rho.powi((v.len() - 1 - i) as i32);
+        let wmax = (0..num.len()).map(|i| weight(i, &num)).fold(0.0, f64::max);
+        if wmax == 0.0 {
+            tf.den = den;
+            tf.poles = poles;
+            tf.num = vec![0.0];
+            return tf;
+        }
+        while num.len() > 1 && weight(0, &num) < 1e-9 * wmax {
+            num.remove(0);
+        }
+        let mut gain = num[0];
+        let mut zeros = poly_roots(&num);
+        // Zeros far beyond every pole are at infinity: fold them into the gain.
+        zeros.retain(|z| {
+            if z.norm() > 1e6 * rho {
+                gain *= -z.re;
+                false
+            } else {
+                true
+            }
+        });
+        let mut poles = poles;
+        // Cancel near pole/zero pairs.
+        let mut i = 0;
+        while i < zeros.len() {
+            let z = zeros[i];
+            let best = poles
+                .iter()
+                .enumerate()
+                .map(|(k, p)| (k, (p - z).norm()))
+                .min_by(|x, y| x.1.total_cmp(&y.1));
+            match best {
+                Some((k, d)) if d <= CANCEL_TOL * z.norm().max(poles[k].norm()).max(1e-3) => {
+                    poles.remove(k);
+                    zeros.remove(i);
+                }
+                _ => i += 1,
+            }
+        }
+        let snap = |r: &mut Vec<Complex<f64>>| {
+            for p in r.iter_mut() {
+                if p.norm() < 1e-7 * rho {
+                    *p = Complex::new(0.0, 0.0);
+                }
+                if p.im.abs() < 1e-9 * rho {
+                    p.im = 0.0;
+                }
+            }
+            r.sort_by(|a, b| a.norm().total_cmp(&b.norm()).then(a.im.total_cmp(&b.im)));
+        };
+        snap(&mut poles);
+        snap(&mut zeros);
+        tf.den = poly_from_roots(&poles);
+        tf.num = poly_from_roots(&zeros).iter().map(|c| c * gain).collect();
+        tf.poles = poles;
+        tf.zeros = zeros;
+        tf
+    }
+
+    /// Evaluates the transfer function at complex `s`.
+    pub fn eval(&self, s: Complex<f64>) -> Complex<f64> {
+        poly_eval(&self.num, s) / poly_eval(&self.den, s)
+    }
+
+    /// Order of the denominator.
+    pub fn order(&self) -> usize {
+        self.den.len() - 1
+    }
+
+    /// Leading numerator coefficient (the high-frequency gain: G ≈ K/s^r).
+    pub fn gain(&self) -> f64 {
+        self.num[0]
+    }
+
+    /// Number of poles at the origin (free integrators).
+    pub fn integrators(&self) -> usize {
+        self.poles.iter().filter(|p| p.norm() == 0.0).count()
+    }
+}
+
+impl fmt::Display for TransferFunction {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "G_{}(s) = ({}) / ({})", self.label, poly_string(&self.num), poly_string(&self.den))
+    }
+}
+
+/// Orthonormal basis of span{b, Ab, A²b, ...} (Arnoldi with twice-repeated
+/// Gram-Schmidt), stopping when the new direction is numerically inside.
+fn krylov_basis(a: &DMatrix<f64>, b: &DVector<f64>, anorm: f64) -> DMatrix<f64> {
+    let n = a.nrows();
+    let mut basis: Vec<DVector<f64>> = Vec::new();
+    let bn = b.norm();
+    if bn <= KRYLOV_TOL * anorm * 1e-3 {
+        return DMatrix::zeros(n, 0);
+    }
+    basis.push(b / bn);
+    while basis.len() < n {
+        let mut w = a * basis.last().expect("non-empty");
+        for _ in 0..2 {
+            for v in &basis {
+                let d = v.dot(&w);
+                w -= v * d;
+            }
+        }
+        let wn = w.norm();
+        if wn <= KRYLOV_TOL * anorm {
+            break;
+        }
+        basis.push(w / wn);
+    }
+    DMatrix::from_columns(&basis)
+}
+
+fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
+    if a.nrows() == 0 {
+        return vec![];
+    }
+    // Bounded iteration count: nalgebra's unbounded Schur can spin forever.
+    let schur = Schur::try_new(a.clone(), 1e-15, 100_000).expect("Schur decomposition converges");
+    let mut ev: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
+    // Make conjugate pairs exact so the polynomial is real.
+    for p in ev.iter_mut() {
+        if p.im.abs() < 1e-12 * p.norm().max(1.0) {
+            p.im = 0.0;
+        }
+    }
+    ev
+}
+
+/// Real monic polynomial (descending) with the given roots (conjugate pairs).
+fn poly_from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
+    let mut c = vec![Complex::new(1.0, 0.0)];
+    for r in roots {
+        let mut next = vec![Complex::new(0.0, 0.0); c.len() + 1];
+        for (i, ci) in c.iter().enumerate() {
+            next[i] += ci;
+            next[i + 1] -= ci * r;
+        }
+        c = next;
+    }
+    c.iter().map(|z| z.re).collect()
+}
+
+/// Roots of a real polynomial (descending) from its companion matrix.
+pub fn poly_roots(p: &[f64]) -> Vec<Complex<f64>> {
+    let n = p.len() - 1;
+    if n == 0 {
+        return vec![];
+    }
+    let mut m = DMatrix::zeros(n, n);
+    for k in 0..n {
+        m[(0, k)] = -p[k + 1] / p[0];
+    }
+    for k in 1..n {
+        m[(k, k - 1)] = 1.0;
+    }
+    eigenvalues(&m)
+}
+
+/// Horner evaluation of a real polynomial (descending) at complex `s`.
+pub fn poly_eval(p: &[f64], s: Complex<f64>) -> Complex<f64> {
+    p.iter().fold(Complex::new(0.0, 0.0), |acc, c| acc * s + c)
+}
+
+/// A number with 4 significant figures, trailing zeros removed.
+pub fn sig4(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    let e = x.abs().log10().floor() as i32;
+    if !(-3..6).contains(&e) {
+        return format!("{x:.3e}");
+    }
+    let decimals = (3 - e).max(0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+fn poly_string(p: &[f64]) -> String {
+    let n = p.len() - 1;
+    let mut out = String::new();
+    for (i, &c) in p.iter().enumerate() {
+        let pow = n - i;
+        if c == 0.0 && !(n == 0) {
+            continue;
+        }
+        let mag = c.abs();
+        let coef = if (mag - 1.0).abs() < 5e-5 && pow > 0 { String::new() } else { sig4(mag) };
+        let var = match pow {
+            0 => String::new(),
+            1 => "s".into(),
+            k => format!("s^{k}"),
+        };
+        let term = match (coef.is_empty(), var.is_empty()) {
+            (true, _) => var,
+            (false, true) => coef,
+            (false, false) => format!("{coef} {var}"),
+        };
+        if out.is_empty() {
+            if c < 0.0 {
+                out.push('-');
+            }
+            out.push_str(&term);
+        } else {
+            out.push_str(if c < 0.0 { " - " } else { " + " });
+            out.push_str(&term);
+        }
+    }
+    if out.is_empty() {
+        out.push('0');
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------
+// The paper's SISO models
+
+/// Hover models (paper eqs. 84-87): θ_v/u2, ψ_v/u1, p/u3, φ_v/u3, V_z/u4.
+pub fn vtol_models(af: &Airframe) -> Result<Vec<TransferFunction>, String> {
+    let t = hover_trim(af)?;
+    let lin = linearise(af, &t);
+    Ok(vec![
+        lin.siso(af, Output::ThetaV, 2),
+        lin.siso(af, Output::PsiV, 1),
+        lin.siso(af, Output::RateP, 3),
+        lin.siso(af, Output::PhiV, 3),
+        lin.siso(af, Output::VzNed, 4),
+    ])
+}
+
+/// Level-flight models (paper eqs. 88-91): θ/u2, ψ/u1, φ/u3, V/u4.
+pub fn fixed_wing_models(af: &Airframe, airspeed_m_s: f64) -> Result<Vec<TransferFunction>, String> {
+    let t = level_trim(af, airspeed_m_s)?;
+    let lin = linearise(af, &t);
+    Ok(vec![
+        lin.siso(af, Output::Pitch, 2),
+        lin.siso(af, Output::Yaw, 1),
+        lin.siso(af, Output::Roll, 3),
+        lin.siso(af, Output::Airspeed, 4),
+    ])
+}
+
+/// Both trim points and the SISO models, as text (`vskye-viz trim`).
+pub fn trim_report(af: &Airframe, airspeed_m_s: f64) -> Result<String, String> {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let hover = hover_trim(af)?;
+    let level = level_trim(af, airspeed_m_s)?;
+    let w = |s: &mut String, line: String| {
+        s.push_str(&line);
+        s.push('\n');
+    };
+    w(&mut s, "Trim points (full non-linear model, Newton on dynamics::derivative)".into());
+    w(&mut s, String::new());
+    w(&mut s, "Hover (nose down, heading north, at rest):".into());
+    w(&mut s, format!("  pitch θ          {:8.3} deg", hover.pitch_rad.to_degrees()));
+    w(&mut s, format!("  tilt λ_R = λ_L   {:8.4} rad ({:.3} deg)", hover.lambda_rad, hover.lambda_rad.to_degrees()));
+    w(&mut s, format!("  throttle δ       {:8.4} (pulling)", hover.delta));
+    w(&mut s, format!("  thrust           {:8.3} N", hover.thrust_n(af)));
+    w(&mut s, format!("  residual         {:8.1e}", hover.residual));
+    w(&mut s, String::new());
+    let (lift, drag) = level.lift_drag_n(af);
+    w(&mut s, format!("Level flight at {airspeed_m_s} m/s (wings level, heading north, no wind):"));
+    w(&mut s, format!("  α = θ            {:8.3} deg", level.alpha_rad.to_degrees()));
+    w(&mut s, format!("  tilt λ_R = λ_L   {:8.4} rad ({:.3} deg)", level.lambda_rad, level.lambda_rad.to_degrees()));
+    w(&mut s, format!("  throttle δ       {:8.4} (pushing)", level.delta));
+    w(&mut s, format!("  thrust           {:8.3} N", level.thrust_n(af)));
+    w(&mut s, format!("  lift, drag       {:8.3} N, {:.3} N (L/D {:.2})", lift, drag, lift / drag));
+    w(&mut s, format!("  residual         {:8.1e}", level.residual));
+    w(&mut s, format!("  stall speed      {:8.2} m/s", af.stall_speed_m_s()));
+    w(&mut s, String::new());
+    w(&mut s, "VTOL models about hover (paper eqs. 84-87; other loops open):".into());
+    for tf in vtol_models(af)? {
+        let _ = writeln!(s, "  {:<10} {tf}", tf.name);
+    }
+    w(&mut s, String::new());
+    w(&mut s, format!("Fixed-wing models about level flight at {airspeed_m_s} m/s (paper eqs. 88-91):"));
+    for tf in fixed_wing_models(af, airspeed_m_s)? {
+        let _ = writeln!(s, "  {:<10} {tf}", tf.name);
+        let poles: Vec<String> = tf.poles.iter().map(|p| complex_string(*p)).collect();
+        let zeros: Vec<String> = tf.zeros.iter().map(|p| complex_string(*p)).collect();
+        let _ = writeln!(s, "  {:<10} poles [{}]  zeros [{}]", "", poles.join(", "), zeros.join(", "));
+    }
+    Ok(s)
+}
+
+/// A complex number with 4 significant figures.
+pub fn complex_string(z: Complex<f64>) -> String {
+    if z.im == 0.0 {
+        sig4(z.re)
+    } else {
+        format!("{}{}{}j", sig4(z.re), if z.im < 0.0 { "-" } else { "+" }, sig4(z.im.abs()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn print_report() {
+        println!("{}", trim_report(&Airframe::default(), 15.0).unwrap());
+    }
+}

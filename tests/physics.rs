@@ -1,0 +1,193 @@
+//! Physics checks against equilibria, conservation laws and analytic
+//! responses of the 6-DoF model.
+
+use nalgebra::{Matrix3, Vector3};
+use vskye_viz::dynamics::{derivative, inertia, rk4_step, State};
+use vskye_viz::frames::{q_nose_down, quat_from_vertical, VerticalEuler};
+use vskye_viz::mixer::{mix, Virtual};
+use vskye_viz::params::Airframe;
+use vskye_viz::rotors::Actuators;
+
+fn deriv(af: &Airframe, s: &State, act: &Actuators) -> State {
+    let j = inertia(af);
+    derivative(af, &j, &j.try_inverse().unwrap(), s, act, &Vector3::zeros())
+}
+
+fn hover(af: &Airframe, heading: f64) -> (State, Actuators) {
+    let h = af.hover_throttle();
+    let q = quat_from_vertical(VerticalEuler { phi_v: heading, theta_v: 0.0, psi_v: 0.0 });
+    (
+        State { p_ned: Vector3::new(3.0, -2.0, -200.0), v_body: Vector3::zeros(), q: q.into_inner(), w_body: Vector3::zeros() },
+        Actuators { delta_r: -h, delta_l: -h, lambda_r: 0.0, lambda_l: 0.0 },
+    )
+}
+
+#[test]
+fn hover_at_the_exact_throttle_is_an_equilibrium_at_any_heading() {
+    let af = Airframe::default();
+    for heading in [0.0, 0.7, -2.5] {
+        let (s, act) = hover(&af, heading);
+        let d = deriv(&af, &s, &act);
+        assert!(d.v_body.norm() < 1e-9, "linear acceleration {:?}", d.v_body);
+        assert!(d.w_body.norm() < 1e-9, "angular acceleration {:?}", d.w_body);
+        assert!(d.p_ned.norm() < 1e-12);
+    }
+    // And it stays put over 10 s of integration (1 ms RK4).
+    let (mut s, act) = hover(&af, 0.3);
+    let j = inertia(&af);
+    let ji = j.try_inverse().unwrap();
+    let p0 = s.p_ned;
+    for _ in 0..10_000 {
+        s = rk4_step(&af, &j, &ji, &s, &act, &Vector3::zeros(), 1e-3);
+    }
+    assert!((s.p_ned - p0).norm() < 1e-6, "drifted {:?}", s.p_ned - p0);
+}
+
+#[test]
+fn torque_free_tumbling_conserves_energy_and_angular_momentum() {
+    // No gravity, no air, no thrust: Euler's equations of a free body.
+    let af = Airframe { gravity_m_s2: 0.0, air_density: 0.0, ixz: 0.004, ..Airframe::default() };
+    let j: Matrix3<f64> = inertia(&af);
+    let ji = j.try_inverse().unwrap();
+    let mut s = State { p_ned: Vector3::zeros(), v_body: Vector3::zeros(), q: q_nose_down().into_inner(), w_body: Vector3::new(1.3, -2.1, 0.6) };
+    let energy = |s: &State| 0.5 * s.w_body.dot(&(j * s.w_body));
+    let momentum_ned = |s: &State| s.attitude() * (j * s.w_body);
+    let (e0, h0) = (energy(&s), momentum_ned(&s));
+    let act = Actuators::default();
+    for _ in 0..10_000 {
+        s = rk4_step(&af, &j, &ji, &s, &act, &Vector3::zeros(), 1e-3);
+    }
+    let de = (energy(&s) - e0).abs() / e0;
+    let dh = (momentum_ned(&s) - h0).norm() / h0.norm();
+    assert!(de < 1e-9, "relative energy change {de:e}");
+    assert!(dh < 1e-9, "relative angular momentum change {dh:e}");
+    // It really tumbled (intermediate-axis motion), so the test means something.
+    assert!((s.w_body - Vector3::new(1.3, -2.1, 0.6)).norm() > 0.1);
+}
+
+#[test]
+fn free_fall_matches_g() {
+    let af = Airframe { air_density: 0.0, ..Airframe::default() };
+    let j = inertia(&af);
+    let ji = j.try_inverse().unwrap();
+    let (mut s, _) = hover(&af, 0.4);
+    let z0 = s.p_ned.z;
+    for _ in 0..2000 {
+        s = rk4_step(&af, &j, &ji, &s, &Actuators::default(), &Vector3::zeros(), 1e-3);
+    }
+    // z = z0 + ½ g t² and v = g t at t = 2 s (RK4 is exact on this quadratic).
+    assert!((s.p_ned.z - z0 - 0.5 * 9.81 * 4.0).abs() < 1e-9, "{}", s.p_ned.z - z0);
+    assert!((s.v_ned() - Vector3::new(0.0, 0.0, 9.81 * 2.0)).norm() < 1e-9);
+}
+
+#[test]
+fn falling_with_air_reaches_the_broadside_terminal_speed() {
+    // Nose down, falling along X_B: α = 0, so D = ½ρV²S·C_D0 balances mg.
+    let af = Airframe::default();
+    let j = inertia(&af);
+    let ji = j.try_inverse().unwrap();
+    let (mut s, _) = hover(&af, 0.0);
+    for _ in 0..120_000 {
+        s = rk4_step(&af, &j, &ji, &s, &Actuators::default(), &Vector3::zeros(), 1e-3);
+    }
+    let v_t = (2.0 * af.mass_kg * af.gravity_m_s2 / (af.air_density * af.wing_area_m2 * af.cd0)).sqrt();
+    assert!((s.v_ned().z - v_t).abs() < 1e-3 * v_t, "{} vs {v_t}", s.v_ned().z);
+}
+
+#[test]
+fn counter_rotating_reaction_torques_cancel_in_symmetric_hover() {
+    let af = Airframe::default();
+    let (s, act) = hover(&af, 0.0);
+    let d = deriv(&af, &s, &act);
+    assert!(d.w_body.x.abs() < 1e-12 && d.w_body.z.abs() < 1e-12);
+    // With one rotor's reaction torque alone the aircraft would spin about X_B.
+    let one = Airframe { k_thrust_n: 0.0, ..af.clone() };
+    let d1 = deriv(&one, &s, &Actuators { delta_l: 0.0, ..act });
+    assert!((d1.w_body.x - af.k_torque_nm * act.delta_r / af.ixx).abs() < 1e-3, "{}", d1.w_body.x);
+}
+
+#[test]
+fn control_effectiveness_in_hover_matches_section_3() {
+    // Finite differences of the full model about hover, per unit virtual input.
+    let af = Airframe::default();
+    let (s, act0) = hover(&af, 0.0);
+    let u0 = Virtual { u4: -af.hover_throttle(), ..Default::default() };
+    assert_eq!(mix(&u0), act0);
+    let h = 1e-6;
+    let d0 = deriv(&af, &s, &act0);
+    let probe = |u: Virtual| {
+        let d = deriv(&af, &s, &mix(&u));
+        let accel_ned = s.attitude() * (d.v_body - d0.v_body) / h;
+        ((d.w_body - d0.w_body) / h, accel_ned)
+    };
+    let (w1, _) = probe(Virtual { u1: h, ..u0 });
+    let (w2, _) = probe(Virtual { u2: h, ..u0 });
+    let (w3, _) = probe(Virtual { u3: h, ..u0 });
+    let (_, a4) = probe(Virtual { u4: u0.u4 + h, ..u0 });
+    // §3 quotes one decimal (±0.05). Its 38.5 is 38.449 rounded twice
+    // (y_m k_T δ_h / Ixx = 38.449), hence ±0.06 on that one.
+    assert!((w1.z - 137.5).abs() < 0.05, "u1 → ṙ {}", w1.z);
+    assert!((w2.y + 61.3).abs() < 0.05, "u2 → q̇ {}", w2.y);
+    assert!((w3.x - 38.5).abs() < 0.06, "u3 → ṗ {}", w3.x);
+    assert!((a4.z - 26.2).abs() < 0.05, "u4 → z̈ {}", a4.z);
+}
+
+#[test]
+fn ground_holds_the_aircraft_until_thrust_exceeds_weight() {
+    use vskye_viz::dynamics::{GroundEvent, Plant};
+    let af = Airframe::default();
+    let s = State { p_ned: Vector3::zeros(), v_body: Vector3::zeros(), q: q_nose_down().into_inner(), w_body: Vector3::zeros() };
+    let h = af.hover_throttle();
+    let mut plant = Plant::new(af.clone(), s, true, Actuators::default());
+    // 99 % of the hover thrust: stays on the ground, exactly.
+    let low = Actuators { delta_r: -0.99 * h, delta_l: -0.99 * h, ..Default::default() };
+    for _ in 0..1000 {
+        assert_eq!(plant.step(&low, 1e-3), None);
+    }
+    assert_eq!(plant.state.p_ned, Vector3::zeros());
+    // 110 %: lifts off and climbs at 0.1 g.
+    let high = Actuators { delta_r: -1.1 * h, delta_l: -1.1 * h, ..Default::default() };
+    assert_eq!(plant.step(&high, 1e-3), Some(GroundEvent::LiftOff));
+    for _ in 0..999 {
+        plant.step(&high, 1e-3);
+    }
+    let z_expect = -0.5 * 0.1 * 9.81 * 1.0;
+    assert!((plant.state.p_ned.z - z_expect).abs() < 2e-3, "{}", plant.state.p_ned.z);
+    // 90 % thrust: it sinks back at 0.1 g, touches down softly and rests.
+    let sink = Actuators { delta_r: -0.9 * h, delta_l: -0.9 * h, ..Default::default() };
+    let mut touchdown = None;
+    for _ in 0..6000 {
+        if let Some(e) = plant.step(&sink, 1e-3) {
+            touchdown = Some(e);
+        }
+        assert!(plant.state.p_ned.z <= 0.0);
+    }
+    match touchdown {
+        Some(GroundEvent::Touchdown { speed_m_s, .. }) => {
+            // 1 s up at +0.1 g, 1 s braking at −0.1 g: apex 0.981 m, so the
+            // touchdown is at √(2·0.1g·0.981) = 1.387 m/s less ~0.5 % of drag.
+            assert!((speed_m_s - 1.387).abs() < 0.015, "{speed_m_s}")
+        }
+        other => panic!("expected a touchdown, got {other:?}"),
+    }
+    assert!(plant.on_ground && !plant.crashed);
+}
+
+#[test]
+fn a_fast_impact_is_a_crash() {
+    use vskye_viz::dynamics::{GroundEvent, Plant};
+    let af = Airframe::default();
+    let s = State { p_ned: Vector3::new(0.0, 0.0, -20.0), v_body: Vector3::zeros(), q: q_nose_down().into_inner(), w_body: Vector3::zeros() };
+    let mut plant = Plant::new(af, s, false, Actuators::default());
+    let mut last = None;
+    for _ in 0..5000 {
+        if let Some(e) = plant.step(&Actuators::default(), 1e-3) {
+            last = Some(e);
+        }
+    }
+    match last {
+        Some(GroundEvent::Crash { speed_m_s, .. }) => assert!(speed_m_s > 15.0, "{speed_m_s}"),
+        other => panic!("expected a crash, got {other:?}"),
+    }
+    assert!(plant.crashed && plant.state.p_ned.z == 0.0);
+}
