@@ -235,7 +235,7 @@ fn real_main(cli: Cli) -> Result<i32> {
             for _ in 0..repeat.max(1) {
                 let mut sim = Simulation::new(m.clone()).map_err(|e| anyhow::anyhow!(e))?;
                 let t0 = std::time::Instant::now();
-                while sim.outcome().is_none() {
+                while !sim.finished() {
                     std::hint::black_box(sim.step());
                 }
                 best = best.min(t0.elapsed().as_secs_f64());

@@ -123,11 +123,10 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
         if opts.stop.load(Ordering::SeqCst) {
             sim.stop();
         }
-        if paused && sim.outcome().is_none() {
+        if paused && !sim.finished() {
             std::thread::sleep(Duration::from_millis(10));
             continue;
         }
-        let done_before = sim.outcome().is_some();
         let out = sim.step();
         if let Some(st) = &opts.status {
             let _ = st.try_send(out.sample.clone());
@@ -144,7 +143,7 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
                 Err(TrySendError::Disconnected(_)) => break,
             }
         }
-        if done_before || sim.outcome().is_some() {
+        if sim.finished() {
             break;
         }
         if let Pacing::Speed(x) = pacing {

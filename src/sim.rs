@@ -206,6 +206,9 @@ pub struct Simulation {
     landing: bool,
     /// Commands applied so far, with the control step they took effect at.
     applied: Vec<(u64, SetpointCommand)>,
+    /// The last sample emitted shows the final state.
+    final_emitted: bool,
+    last_sample_t: f64,
     /// Scripted commands still to apply: (step, command).
     scripted: std::collections::VecDeque<(u64, SetpointCommand)>,
 }
@@ -265,6 +268,8 @@ impl Simulation {
             cap_s,
             manual: false,
             landing: false,
+            final_emitted: false,
+            last_sample_t: 0.0,
             applied: Vec::new(),
             scripted: Default::default(),
             mission,
@@ -309,6 +314,10 @@ impl Simulation {
     }
     pub fn outcome(&self) -> Option<Outcome> {
         self.outcome
+    }
+    /// The run is over and its last sample (e.g. the crash) was emitted.
+    pub fn finished(&self) -> bool {
+        self.final_emitted
     }
     pub fn control_period(&self) -> f64 {
         self.ts
@@ -516,7 +525,10 @@ impl Simulation {
                 self.emit(EventKind::Info { message: format!("duration cap of {} s reached", self.cap_s) });
             }
         }
-        if self.outcome.is_none() {
+        self.last_sample_t = t;
+        if self.outcome.is_some() {
+            self.final_emitted = true;
+        } else {
             self.integrate(&cmd);
         }
         self.step += 1;
@@ -717,7 +729,7 @@ impl Simulation {
             gains: self.mission.gains.name(),
             seed: self.mission.seed,
             outcome,
-            sim_time_s: self.time(),
+            sim_time_s: self.last_sample_t,
             wall_time_s,
             control_steps: self.step,
             phases,
@@ -731,7 +743,7 @@ impl Simulation {
     /// Runs to the end with no sink; returns every sample (for tests).
     pub fn run_collect(&mut self) -> Vec<Sample> {
         let mut out = Vec::new();
-        while self.outcome.is_none() {
+        while !self.finished() {
             out.push(self.step().sample);
         }
         out

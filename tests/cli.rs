@@ -1,0 +1,124 @@
+//! The command line as a user runs it: headless runs, CSV, report, errors.
+
+mod common;
+
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
+}
+
+fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines.map(|l| l.split(',').map(String::from).collect()).collect();
+    (header, rows)
+}
+
+#[test]
+fn step_schedule_writes_csv_and_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, json) = (dir.path().join("f.csv"), dir.path().join("f.json"));
+    let out = bin()
+        .arg(common::repo().join("missions/vtol-steps.toml"))
+        .args(["--fast", "--csv"])
+        .arg(&csv)
+        .arg("--report")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("completed") && stdout.contains("ISE") && stdout.contains("settling"), "{stdout}");
+
+    let (header, rows) = read_csv(&csv);
+    let required = "t,x,y,z,u,v,w,q0,q1,q2,q3,p,q,r,roll,pitch,yaw,airspeed,alpha,delta_r,delta_l,lambda_r,lambda_l,x_ref,y_ref,z_ref,mode";
+    for col in required.split(',') {
+        assert!(header.iter().any(|h| h == col), "missing column {col}");
+    }
+    // 97 s at 50 Hz, both ends included; time is step/50 exactly.
+    assert_eq!(rows.len(), 4851);
+    let ti = header.iter().position(|h| h == "t").unwrap();
+    for (k, r) in rows.iter().enumerate() {
+        let t: f64 = r[ti].parse().unwrap();
+        assert_eq!(t, k as f64 / 50.0, "row {k}");
+        assert!(r[ti].len() <= 6, "time printed as {}", r[ti]);
+    }
+    let mi = header.iter().position(|h| h == "mode").unwrap();
+    assert!(rows.iter().all(|r| r[mi] == "vtol"));
+    // The quaternion is a unit quaternion in every row.
+    let q: Vec<usize> = ["q0", "q1", "q2", "q3"].iter().map(|c| header.iter().position(|h| h == c).unwrap()).collect();
+    for r in &rows {
+        let n: f64 = q.iter().map(|&i| r[i].parse::<f64>().unwrap().powi(2)).sum();
+        assert!((n - 1.0).abs() < 1e-12);
+    }
+
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["outcome"], "completed");
+    assert_eq!(report["sim_time_s"], 97.0);
+    assert!(report["wall_time_s"].as_f64().unwrap() > 0.0);
+    let phase = &report["phases"][0];
+    for k in ["name", "kind", "start_s", "end_s"] {
+        assert!(!phase[k].is_null(), "phase.{k}");
+    }
+    let vars = phase["variables"].as_array().unwrap();
+    let x = vars.iter().find(|v| v["name"] == "x").unwrap();
+    for k in ["ise", "settling_time_s", "max_abs_error", "overshoot"] {
+        assert!(x[k].is_number(), "x.{k} = {}", x[k]);
+    }
+}
+
+#[test]
+fn same_mission_same_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str| {
+        let p = dir.path().join(name);
+        let st = bin().arg(common::repo().join("missions/takeoff.toml")).args(["--quiet", "--duration", "30", "--csv"]).arg(&p).status().unwrap();
+        assert!(st.success());
+        std::fs::read(p).unwrap()
+    };
+    assert_eq!(run("a.csv"), run("b.csv"));
+}
+
+#[test]
+fn open_loop_run_follows_the_table_with_no_controller() {
+    use vskye_viz::dynamics::Plant;
+    use vskye_viz::sim::Simulation;
+    let m = common::mission_file("open-loop.toml");
+    let mut sim = Simulation::new(m.clone()).unwrap();
+    let samples = sim.run_collect();
+    assert_eq!(samples.len(), 201);
+    assert!(samples.iter().all(|s| s.mode == vskye_viz::telemetry::Mode::OpenLoop));
+    // Bit-for-bit the plant driven directly by the table.
+    let ic = &m.initial;
+    let mut plant = Plant::new(m.airframe.clone(), ic.state, ic.on_ground, ic.actuators);
+    for (k, s) in samples.iter().enumerate() {
+        assert_eq!(s.state, plant.state, "step {k}");
+        let t = k as f64 / 50.0;
+        let e = m.open_loop.iter().rev().find(|e| e.t <= t + 1e-9).unwrap();
+        assert_eq!((s.cmd.delta_r, s.cmd.lambda_r), (e.delta_r, e.lambda_r));
+        let cmd = s.cmd;
+        for _ in 0..20 {
+            plant.step(&cmd, 1e-3);
+        }
+    }
+    // The tilt pulse pitched it (θ_v > 0 from +λ), the differential pulse yawed ψ_v.
+    assert!(samples[100].vertical.theta_v.abs() > 1e-3);
+    assert!(samples[200].vertical.psi_v.abs() > 1e-3);
+}
+
+#[test]
+fn bad_input_gives_a_located_error_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.toml");
+    std::fs::write(&p, "name = \"x\"\n[initial]\nkind = \"hover\"\nposition_ned = [0.0, 0.0, -10.0]\n[[phases]]\nkind = \"vtol\"\nwaypoints = [{ position_ned = [0.0, 0.0, -5.0], acceptance_radius_m = -1.0 }]\n").unwrap();
+    let out = bin().arg(&p).args(["--csv"]).arg(dir.path().join("o.csv")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml:7:") && err.contains("acceptance_radius_m") && err.contains("must be > 0"), "{err}");
+    assert!(!err.contains("panicked"));
+    let out = bin().arg(dir.path().join("missing.toml")).args(["--csv", "x.csv"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.toml"));
+}
