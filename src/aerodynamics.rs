@@ -58,7 +58,7 @@ pub struct AeroState {
 }
 
 /// Aerodynamic force and moment for body velocity `v_body`, attitude
-/// `q_body_to_ned` and wind `wind_ned` (m/s, NED).
+/// `q_body_to_ned` and wind `wind_ned` (m/s, NED), with the air data.
 pub fn aero_loads(
     af: &Airframe,
     v_body: &Vector3<f64>,
@@ -66,20 +66,35 @@ pub fn aero_loads(
     wind_ned: &Vector3<f64>,
 ) -> AeroState {
     let v_air_body = v_body - q_body_to_ned.inverse_transform_vector(wind_ned);
+    let mut out = aero_from_air_velocity(af, &v_air_body);
+    if out.airspeed >= MIN_AIRSPEED_M_S {
+        out.beta = (v_air_body.y / out.airspeed).clamp(-1.0, 1.0).asin();
+    }
+    out
+}
+
+/// Loads from the air-relative velocity in body axes. The hot path of the
+/// integrator: one atan2 and one sine; sin α and cos α come from the
+/// velocity components (sideslip β is left at 0 here).
+pub fn aero_from_air_velocity(af: &Airframe, v_air_body: &Vector3<f64>) -> AeroState {
     let airspeed = v_air_body.norm();
     let alpha = v_air_body.z.atan2(v_air_body.x);
-    let mut out = AeroState { v_air_body, airspeed, alpha, ..Default::default() };
+    let mut out = AeroState { v_air_body: *v_air_body, airspeed, alpha, ..Default::default() };
     if airspeed < MIN_AIRSPEED_M_S {
         return out;
     }
-    out.beta = (v_air_body.y / airspeed).clamp(-1.0, 1.0).asin();
+    let v_xz = v_air_body.x.hypot(v_air_body.z);
+    let (sin_a, cos_a) = if v_xz > 0.0 { (v_air_body.z / v_xz, v_air_body.x / v_xz) } else { (0.0, 1.0) };
     let qbar_s = 0.5 * af.air_density * airspeed * airspeed * af.wing_area_m2;
-    out.lift_n = qbar_s * lift_coefficient(af, alpha);
-    out.drag_n = qbar_s * drag_coefficient(af, alpha);
-    let lift_dir = Vector3::new(alpha.sin(), 0.0, -alpha.cos());
+    let cl = lift_coefficient(af, alpha);
+    let cd = af.cd0 + af.k_induced * cl * cl + af.cd90 * sin_a * sin_a;
+    out.lift_n = qbar_s * cl;
+    out.drag_n = qbar_s * cd;
+    let lift_dir = Vector3::new(sin_a, 0.0, -cos_a);
     out.force_body = -out.drag_n * v_air_body / airspeed + out.lift_n * lift_dir;
-    let r_ac_body = Vector3::new(-af.x_ac_m, 0.0, 0.0);
-    out.moment_body = r_ac_body.cross(&out.force_body);
+    // r_AC × F with r_AC = (−x_AC, 0, 0).
+    let f = out.force_body;
+    out.moment_body = Vector3::new(0.0, af.x_ac_m * f.z, -af.x_ac_m * f.y);
     out
 }
 

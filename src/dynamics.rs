@@ -5,7 +5,7 @@
 //! integrator, the actuator dynamics and the ground, which are the only
 //! stateful parts.
 
-use crate::aerodynamics::{aero_loads, AeroState};
+use crate::aerodynamics::{aero_from_air_velocity, aero_loads, AeroState};
 use crate::frames::nose_tilt_from_down;
 use crate::params::Airframe;
 use crate::rotors::{rotor_loads, ActuatorDynamics, Actuators};
@@ -77,6 +77,38 @@ pub fn loads(af: &Airframe, s: &State, act: &Actuators, wind_ned: &Vector3<f64>)
     }
 }
 
+/// Constant parts of one integration step: the inertia and the rotor
+/// loads, which depend only on the held actuator positions.
+struct StepInputs<'a> {
+    af: &'a Airframe,
+    j: &'a Matrix3<f64>,
+    j_inv: &'a Matrix3<f64>,
+    f_rotor_body: Vector3<f64>,
+    m_rotor_body: Vector3<f64>,
+    wind_ned: &'a Vector3<f64>,
+}
+
+fn derivative_fast(c: &StepInputs, s: &State) -> State {
+    let q = s.attitude();
+    let af = c.af;
+    let gravity_body = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, af.mass_kg * af.gravity_m_s2));
+    let v_air_body = if *c.wind_ned == Vector3::zeros() {
+        s.v_body
+    } else {
+        s.v_body - q.inverse_transform_vector(c.wind_ned)
+    };
+    let aero = aero_from_air_velocity(af, &v_air_body);
+    let force = gravity_body + c.f_rotor_body + aero.force_body;
+    let moment = c.m_rotor_body + aero.moment_body;
+    let w = s.w_body;
+    State {
+        p_ned: q * s.v_body,
+        v_body: force / af.mass_kg - w.cross(&s.v_body),
+        q: s.q * Quaternion::new(0.0, w.x, w.y, w.z) * 0.5,
+        w_body: c.j_inv * (moment - w.cross(&(c.j * w))),
+    }
+}
+
 /// Time derivative of the state: Newton-Euler in body axes,
 /// `q̇ = ½ q ⊗ (0, ω)`, `ṗ = R(q) v_B`.
 pub fn derivative(
@@ -87,13 +119,8 @@ pub fn derivative(
     act: &Actuators,
     wind_ned: &Vector3<f64>,
 ) -> State {
-    let l = loads(af, s, act, wind_ned);
-    let w = s.w_body;
-    let v_dot = l.force_body / af.mass_kg - w.cross(&s.v_body);
-    let w_dot = j_inv * (l.moment_body - w.cross(&(j * w)));
-    let q_dot = s.q * Quaternion::new(0.0, w.x, w.y, w.z) * 0.5;
-    let p_dot = s.attitude() * s.v_body;
-    State { p_ned: p_dot, v_body: v_dot, q: q_dot, w_body: w_dot }
+    let (f_rotor_body, m_rotor_body) = rotor_loads(af, act);
+    derivative_fast(&StepInputs { af, j, j_inv, f_rotor_body, m_rotor_body, wind_ned }, s)
 }
 
 /// One classical RK4 step with the inputs held, then renormalisation.
@@ -106,10 +133,12 @@ pub fn rk4_step(
     wind_ned: &Vector3<f64>,
     dt: f64,
 ) -> State {
-    let k1 = derivative(af, j, j_inv, s, act, wind_ned);
-    let k2 = derivative(af, j, j_inv, &s.axpy(dt / 2.0, &k1), act, wind_ned);
-    let k3 = derivative(af, j, j_inv, &s.axpy(dt / 2.0, &k2), act, wind_ned);
-    let k4 = derivative(af, j, j_inv, &s.axpy(dt, &k3), act, wind_ned);
+    let (f_rotor_body, m_rotor_body) = rotor_loads(af, act);
+    let c = StepInputs { af, j, j_inv, f_rotor_body, m_rotor_body, wind_ned };
+    let k1 = derivative_fast(&c, s);
+    let k2 = derivative_fast(&c, &s.axpy(dt / 2.0, &k1));
+    let k3 = derivative_fast(&c, &s.axpy(dt / 2.0, &k2));
+    let k4 = derivative_fast(&c, &s.axpy(dt, &k3));
     let mut next = State {
         p_ned: s.p_ned + (k1.p_ned + k2.p_ned * 2.0 + k3.p_ned * 2.0 + k4.p_ned) * (dt / 6.0),
         v_body: s.v_body + (k1.v_body + k2.v_body * 2.0 + k3.v_body * 2.0 + k4.v_body) * (dt / 6.0),

@@ -9,11 +9,13 @@
 
 pub mod aerodynamics;
 pub mod dynamics;
+pub mod fixed_wing;
 pub mod frames;
 pub mod mixer;
 pub mod params;
 pub mod pid;
 pub mod rotors;
+pub mod transition;
 pub mod trim;
 pub mod vtol;
 pub mod metrics;
@@ -22,3 +24,7 @@ pub mod sim;
 pub mod telemetry;
 pub mod csvlog;
 pub mod run;
+pub mod plan;
+pub mod keyboard;
+#[cfg(feature = "viz")]
+pub mod logger;

@@ -76,6 +76,12 @@ struct FlyArgs {
     /// Don't print events and the summary.
     #[arg(long, short)]
     quiet: bool,
+    /// Fly live from the keyboard, in real time unless --speed; `?` shows the keys.
+    #[arg(long, conflicts_with = "fast")]
+    keys: bool,
+    /// With --keys: write the session as a mission that replays it exactly.
+    #[arg(long, value_name = "FILE.toml", requires = "keys")]
+    record_script: Option<PathBuf>,
 }
 
 const DEFAULT_MISSION: &str = include_str!("../missions/vtol-steps.toml");
@@ -164,7 +170,7 @@ fn fly(args: FlyArgs) -> Result<i32> {
         let f = std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
         sinks.push(Box::new(CsvSink { w: Some(CsvWriter::new(std::io::BufWriter::new(f))?), path: p.clone() }));
     }
-    if !args.quiet {
+    if !args.quiet && !args.keys {
         sinks.push(Box::new(EventPrinter));
     }
     let stop = Arc::new(AtomicBool::new(false));
@@ -175,9 +181,20 @@ fn fly(args: FlyArgs) -> Result<i32> {
     }
     let pacing = match args.speed {
         Some(x) => Pacing::Speed(x),
+        None if args.keys => Pacing::Speed(1.0),
         None => Pacing::Fast,
     };
-    let result = run(sim, sinks, RunOptions { pacing, lossless: true, stop, controls: None, status: None });
+    let opts = RunOptions { pacing, lossless: true, stop, controls: None, status: None };
+    let result = if args.keys {
+        let mission_text = match &args.mission {
+            Some(p) => std::fs::read_to_string(p).with_context(|| format!("reading mission {}", p.display()))?,
+            None => DEFAULT_MISSION.to_string(),
+        };
+        let keys = vskye_viz::keyboard::KeysOptions { record_script: args.record_script.clone(), mission_text, show_events: !args.quiet };
+        vskye_viz::keyboard::fly(sim, sinks, opts, keys)?
+    } else {
+        run(sim, sinks, opts)
+    };
     if let Some(p) = &args.report {
         let json = serde_json::to_string_pretty(&result.report)?;
         std::fs::write(p, json).with_context(|| format!("writing {}", p.display()))?;
@@ -213,8 +230,14 @@ fn real_main(cli: Cli) -> Result<i32> {
     match cli.command {
         None => fly(cli.fly),
         Some(Command::Check { mission }) => {
+            // Validates and plans without flying; the first error (file,
+            // line, column, field, reason) exits with status 2.
             let m = load_mission(Some(&mission), None)?;
-            println!("{}: ok — {} phase(s)", mission.display(), m.phases.len());
+            println!("{}: ok", mission.display());
+            print!("{}", vskye_viz::plan::describe(&m));
+            if let Err(e) = Simulation::new(m) {
+                println!("  note: valid, but this build cannot fly it yet: {e}");
+            }
             Ok(0)
         }
         Some(Command::Trim { .. }) => bail!("trim is not available in this build"),

@@ -184,21 +184,21 @@ mod tests {
 
     #[test]
     fn first_order_step_settles_at_the_analytic_time() {
-        // y = 1 - exp(-t/τ) after a unit step at t = 1 s: the 2 % band is
-        // entered at t = τ ln 50 = 3.912 τ.
+        // y = A(1 - exp(-t/τ)) after a step of A = 10 m at t = 1 s: the 2 %
+        // band (0.2 m, above the 0.05 m floor) is entered at τ ln 50 = 3.912 τ.
         let dt = 0.001;
         let tau = 0.5;
         let mut tr = Tracker::new("x", Quantity::Position, dt);
         for k in 0..10_000 {
             let t = k as f64 * dt;
-            let (r, y) = if t < 1.0 { (0.0, 0.0) } else { (1.0, 1.0 - (-(t - 1.0) / tau).exp()) };
+            let (r, y) = if t < 1.0 { (0.0, 0.0) } else { (10.0, 10.0 * (1.0 - (-(t - 1.0) / tau).exp())) };
             tr.add(t, r, y);
         }
         let m = tr.finish("m");
         let expect = tau * 50f64.ln();
         assert!((m.settling_time_s.unwrap() - expect).abs() < 2.0 * dt, "{:?}", m.settling_time_s);
-        // ISE of e = exp(-t/τ) is τ/2.
-        assert!((m.ise - tau / 2.0).abs() < 1e-3, "{}", m.ise);
+        // ISE of e = A exp(-t/τ) is A² τ/2 (rectangle rule: error ~A² dt/2).
+        assert!((m.ise - 100.0 * tau / 2.0).abs() < 0.1, "{}", m.ise);
         assert_eq!(m.overshoot, 0.0);
         assert_eq!(m.steps, 1);
     }

@@ -385,6 +385,117 @@ impl Ctx<'_> {
         let (line, col) = locate(self.src, &field).map_or((None, None), |(l, c)| (Some(l), Some(c)));
         MissionError { file: self.file.to_string(), line, col, field: Some(field), message: message.into() }
     }
+
+    /// An error from a validator whose message starts with the dotted path
+    /// of the field (`airframe.mass_kg must be …`): located at that field
+    /// when it is under `table`, else at `table`.
+    fn err_at_path(&self, table: &str, message: String) -> MissionError {
+        let (head, rest) = message.split_once(' ').unwrap_or((&message, ""));
+        let head = head.trim_end_matches(':');
+        let is_path = head.starts_with(&format!("{table}.")) && head.chars().all(|c| c.is_alphanumeric() || c == '_' || c == '.');
+        if is_path && !rest.is_empty() {
+            self.err(head, rest.trim_start())
+        } else {
+            let stripped = message.strip_prefix(&format!("{table}: ")).unwrap_or(&message).to_string();
+            self.err(table, stripped)
+        }
+    }
+}
+
+/// The dotted path (`phases[1].waypoints[0].hold_s`) of the key or value
+/// at byte `offset`, from the spanned parse tree.
+pub fn field_at(src: &str, offset: usize) -> Option<String> {
+    use toml::de::{DeTable, DeValue};
+    fn in_span(span: &std::ops::Range<usize>, o: usize) -> bool {
+        span.start <= o && (o < span.end || span.start == span.end && o == span.start)
+    }
+    fn walk_value(v: &toml::Spanned<DeValue>, o: usize, path: &mut String) {
+        match v.get_ref() {
+            DeValue::Table(t) => walk_table(t, o, path),
+            DeValue::Array(a) => {
+                for (i, e) in a.iter().enumerate() {
+                    if in_span(&e.span(), o) || contains_deep(e, o) {
+                        path.push_str(&format!("[{i}]"));
+                        walk_value(e, o, path);
+                        return;
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    fn walk_table(t: &DeTable, o: usize, path: &mut String) {
+        for (k, v) in t.iter() {
+            let hit_key = in_span(&k.span(), o);
+            if hit_key || in_span(&v.span(), o) || contains_deep(v, o) {
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(k.get_ref());
+                if !hit_key {
+                    walk_value(v, o, path);
+                }
+                return;
+            }
+        }
+    }
+    // Tables and arrays of tables have spans that may not cover their
+    // contents (a `[header]` and its keys): look inside.
+    fn contains_deep(v: &toml::Spanned<DeValue>, o: usize) -> bool {
+        match v.get_ref() {
+            DeValue::Table(t) => t.iter().any(|(k, v)| in_span(&k.span(), o) || in_span(&v.span(), o) || contains_deep(v, o)),
+            DeValue::Array(a) => a.iter().any(|e| in_span(&e.span(), o) || contains_deep(e, o)),
+            _ => false,
+        }
+    }
+    let root = DeTable::parse(src).ok()?;
+    let mut path = String::new();
+    walk_table(root.get_ref(), offset, &mut path);
+    (!path.is_empty()).then_some(path)
+}
+
+/// Backticked words of a serde message, in order.
+fn backticked(msg: &str) -> Vec<&str> {
+    msg.split('`').skip(1).step_by(2).collect()
+}
+
+/// Rewords serde's messages: unknown keys and variants name the nearest
+/// valid one.
+fn explain_serde(msg: &str) -> String {
+    let msg = msg.trim();
+    for (prefix, what) in [("unknown field `", "key"), ("unknown variant `", "value")] {
+        if msg.starts_with(prefix) {
+            let words = backticked(msg);
+            let (bad, known) = (words[0], &words[1..]);
+            let valid = if known.is_empty() {
+                " (no keys are allowed here)".to_string()
+            } else {
+                format!("; valid {what}s: {}", known.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "))
+            };
+            return format!("unknown {what} `{bad}`{}{valid}", suggest(bad, known));
+        }
+    }
+    msg.to_string()
+}
+
+/// `[airframe]` overrides: every key a known parameter, every value a
+/// finite number.
+fn check_airframe_keys(ctx: &Ctx, over: &toml::Table) -> Result<(), MissionError> {
+    let defaults = toml::Table::try_from(Airframe::default()).map_err(|e| ctx.err("airframe", e.to_string()))?;
+    let known: Vec<&str> = defaults.keys().map(|s| s.as_str()).collect();
+    for (k, v) in over {
+        let field = format!("airframe.{k}");
+        if !defaults.contains_key(k) {
+            return Err(ctx.err(field, format!("unknown airframe parameter `{k}`{}", suggest(k, &known))));
+        }
+        let x = match v {
+            toml::Value::Float(x) => *x,
+            toml::Value::Integer(i) => *i as f64,
+            other => return Err(ctx.err(field, format!("must be a number, got a {}", other.type_str()))),
+        };
+        finite(ctx, &field, x)?;
+    }
+    Ok(())
 }
 
 /// 1-based line and column of a byte offset.
@@ -488,16 +599,20 @@ impl Mission {
                 let (l, c) = line_col(src, s.start);
                 (Some(l), Some(c))
             });
-            MissionError { file: file.to_string(), line, col, field: None, message: e.message().trim().to_string() }
+            let field = e.span().and_then(|s| field_at(src, s.start));
+            MissionError { file: file.to_string(), line, col, field, message: explain_serde(e.message()) }
         })?;
         let ctx = Ctx { file, src };
         Self::check(spec, &ctx, airframe_base)
     }
 
     fn check(spec: MissionSpec, ctx: &Ctx, airframe_base: Option<&toml::Table>) -> Result<Mission, MissionError> {
-        let airframe = merge_airframe(airframe_base, spec.airframe.as_ref()).map_err(|m| ctx.err("airframe", m))?;
-        airframe.validate().map_err(|m| ctx.err("airframe", m))?;
-        spec.timing.substeps().map_err(|m| ctx.err("timing", m))?;
+        if let Some(over) = &spec.airframe {
+            check_airframe_keys(ctx, over)?;
+        }
+        let airframe = merge_airframe(airframe_base, spec.airframe.as_ref()).map_err(|m| ctx.err_at_path("airframe", m))?;
+        airframe.validate().map_err(|m| ctx.err_at_path("airframe", m))?;
+        spec.timing.substeps().map_err(|m| ctx.err_at_path("timing", m))?;
         let duration_s = match spec.duration {
             Some(d) => Some(positive(ctx, "duration", d)?),
             None => None,
@@ -546,8 +661,17 @@ impl Mission {
             }
             phases.push(planned);
         }
-        let inputs = check_inputs(ctx, &spec.inputs)?;
-        Ok(Mission {
+        if !spec.actuators.is_empty() && !spec.inputs.is_empty() {
+            return Err(ctx.err("inputs", "an open-loop mission takes no [[inputs]] (no controller runs)"));
+        }
+        let inputs = check_inputs(ctx, &spec.inputs, spec.timing.control_period_s, duration_s)?;
+        if let Some(over) = &spec.controller.vtol {
+            check_gain_overrides(ctx, "controller.vtol", over, Some(&vtol_loop_names(&airframe)))?;
+        }
+        if let Some(over) = &spec.controller.fixed_wing {
+            check_gain_overrides(ctx, "controller.fixed_wing", over, fixed_wing_names(&airframe).as_ref())?;
+        }
+        let mission = Mission {
             inputs,
             name: spec.name,
             description: spec.description,
@@ -563,7 +687,91 @@ impl Mission {
             initial,
             open_loop: spec.actuators,
             phases,
+        };
+        if mission.vtol_overrides.is_some() {
+            crate::sim::vtol_gains(&mission).map_err(|m| ctx.err_at_path("controller.vtol", m.replacen("vtol.", "controller.vtol.", 1)))?;
+        }
+        Ok(mission)
+    }
+}
+
+/// Names a gain table accepts: loop → its keys (empty for a scalar).
+type GainNames = Vec<(String, Vec<String>)>;
+
+fn names_of(table: &toml::Table) -> GainNames {
+    table
+        .iter()
+        .map(|(k, v)| match v {
+            toml::Value::Table(t) => (k.clone(), t.keys().cloned().collect()),
+            _ => (k.clone(), Vec::new()),
         })
+        .collect()
+}
+
+fn pid_keys() -> Vec<String> {
+    let t = toml::Table::try_from(crate::pid::PidGains::new(1.0, 0.0, 0.0, -1.0, 1.0)).unwrap_or_default();
+    t.keys().cloned().collect()
+}
+
+fn vtol_loop_names(af: &Airframe) -> GainNames {
+    let mut names = toml::Table::try_from(crate::vtol::VtolGains::tuned(af)).map(|t| names_of(&t)).unwrap_or_default();
+    if !names.iter().any(|(k, _)| k == "heading") {
+        names.push(("heading".into(), pid_keys()));
+    }
+    names
+}
+
+/// The fixed-wing gain names, or `None` (names not checked) when the
+/// design cannot run on this airframe.
+fn fixed_wing_names(af: &Airframe) -> Option<GainNames> {
+    crate::fixed_wing::FixedWingGains::tuned(af).ok().and_then(|g| toml::Table::try_from(g).ok()).map(|t| names_of(&t))
+}
+
+/// `[controller.vtol]` / `[controller.fixed_wing]`: every loop and gain a
+/// known name (nearest one suggested), every value a finite number.
+fn check_gain_overrides(ctx: &Ctx, at: &str, over: &toml::Table, names: Option<&GainNames>) -> Result<(), MissionError> {
+    for (loop_name, v) in over {
+        let field = format!("{at}.{loop_name}");
+        let known = names.and_then(|n| n.iter().find(|(k, _)| k == loop_name));
+        if let (Some(n), None) = (names, known) {
+            let all: Vec<&str> = n.iter().map(|(k, _)| k.as_str()).collect();
+            return Err(ctx.err(field, format!("unknown loop or parameter `{loop_name}`{}", suggest(loop_name, &all))));
+        }
+        match v {
+            toml::Value::Table(gains) => {
+                if known.is_some_and(|(_, keys)| keys.is_empty()) {
+                    return Err(ctx.err(field, "is a number, not a table of gains"));
+                }
+                for (k, g) in gains {
+                    let gfield = format!("{field}.{k}");
+                    if let Some((_, keys)) = known {
+                        if !keys.iter().any(|x| x == k) {
+                            let all: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
+                            return Err(ctx.err(gfield, format!("unknown gain `{k}`{}; valid gains: {}", suggest(k, &all), all.join(", "))));
+                        }
+                    }
+                    gain_value(ctx, &gfield, k, g)?;
+                }
+            }
+            other => {
+                if known.is_some_and(|(_, keys)| !keys.is_empty()) {
+                    return Err(ctx.err(&field, format!("must be a table of gains (e.g. [{field}] kc = …), got a {}", other.type_str())));
+                }
+                gain_value(ctx, &field, loop_name, other)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn gain_value(ctx: &Ctx, field: &str, key: &str, v: &toml::Value) -> Result<(), MissionError> {
+    match v {
+        toml::Value::Boolean(_) => Ok(()),
+        toml::Value::Integer(_) => Ok(()),
+        // An infinite integral time means no integral.
+        toml::Value::Float(x) if key == "ti" && x.is_infinite() && *x > 0.0 => Ok(()),
+        toml::Value::Float(x) => finite(ctx, field, *x).map(|_| ()),
+        other => Err(ctx.err(field, format!("must be a number, got a {}", other.type_str()))),
     }
 }
 
@@ -817,6 +1025,27 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
                     return Err(ctx.err(g("t_s"), format!("must be within the phase, 0..{d} s, got {}", s.t_s)));
                 }
                 prev = s.t_s;
+                let given = [
+                    ("position_ned", s.position_ned.is_some(), false),
+                    ("heading_deg", s.heading_deg.is_some(), false),
+                    ("altitude_m", s.altitude_m.is_some(), true),
+                    ("airspeed_m_s", s.airspeed_m_s.is_some(), true),
+                    ("bearing_deg", s.bearing_deg.is_some(), true),
+                ];
+                if !given.iter().any(|g| g.1) {
+                    let what = if fixed_wing_ok { "`altitude_m`, `airspeed_m_s` or `bearing_deg`" } else { "`position_ned` or `heading_deg`" };
+                    return Err(ctx.err(format!("phases[{i}].steps[{j}]"), format!("sets nothing: give {what}")));
+                }
+                for (n, is, fw_only) in given {
+                    if is && fw_only != fixed_wing_ok {
+                        let msg = if fw_only {
+                            "is a fixed-wing setpoint; before a `transition` (VTOL flight) a step takes `position_ned` and `heading_deg`"
+                        } else {
+                            "is a VTOL setpoint; in fixed-wing flight a step takes `altitude_m`, `airspeed_m_s` and `bearing_deg`"
+                        };
+                        return Err(ctx.err(g(n), msg));
+                    }
+                }
                 if let Some(pn) = s.position_ned {
                     let v = finite3(ctx, &g("position_ned"), pn)?;
                     above_ground(ctx, &g("position_ned"), &v)?;
@@ -875,21 +1104,33 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
         }
         PhaseKind::Land => Phase::Land { climb_rate_m_s: positive(ctx, &f("climb_rate_m_s"), p.climb_rate_m_s.unwrap_or(0.8))? },
     };
-    if matches!(kind, PhaseKind::Takeoff | PhaseKind::Setpoints | PhaseKind::Vtol | PhaseKind::Land) && fixed_wing_ok {
+    if matches!(kind, PhaseKind::Takeoff | PhaseKind::Vtol | PhaseKind::Land) && fixed_wing_ok {
         return Err(ctx.err(f("kind"), format!("a `{}` phase cannot follow fixed-wing flight without a `back_transition`", kind.name())));
     }
     Ok(PlannedPhase { name, kind, phase, timeout_s })
 }
 
-fn check_inputs(ctx: &Ctx, inputs: &[InputSpec]) -> Result<Vec<TimedInput>, MissionError> {
+fn check_inputs(ctx: &Ctx, inputs: &[InputSpec], ts: f64, duration_s: Option<f64>) -> Result<Vec<TimedInput>, MissionError> {
     use crate::sim::SetpointCommand as C;
     let mut prev = 0.0;
     let mut out = Vec::new();
     for (i, s) in inputs.iter().enumerate() {
         let f = |n: &str| format!("inputs[{i}].{n}");
         finite(ctx, &f("t"), s.t)?;
+        if s.t < 0.0 {
+            return Err(ctx.err(f("t"), format!("must be ≥ 0 s, got {}", s.t)));
+        }
         if s.t < prev {
             return Err(ctx.err(f("t"), format!("input times must not go backwards ({} after {prev})", s.t)));
+        }
+        let k = (s.t / ts).round();
+        if (s.t / ts - k).abs() > 1e-6 {
+            return Err(ctx.err(f("t"), format!("must fall on a control step (a multiple of {ts} s), got {}", s.t)));
+        }
+        if let Some(d) = duration_s {
+            if s.t > d + 1e-9 {
+                return Err(ctx.err(f("t"), format!("is after the end of the flight (duration = {d} s), got {}", s.t)));
+            }
         }
         prev = s.t;
         let fields = [
@@ -933,3 +1174,4 @@ fn check_inputs(ctx: &Ctx, inputs: &[InputSpec]) -> Result<Vec<TimedInput>, Miss
     }
     Ok(out)
 }
+

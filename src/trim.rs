@@ -20,7 +20,9 @@ use crate::frames::{euler_from_quat, quat_from_euler, vertical_from_quat, wrap_p
 use crate::mixer::{mix, unmix, Virtual};
 use crate::params::Airframe;
 use crate::rotors::Actuators;
-use nalgebra::{Complex, DMatrix, DVector, Matrix3, SMatrix, SVector, Schur, UnitQuaternion, Vector3};
+use nalgebra::{
+    Complex, DMatrix, DVector, Matrix3, SMatrix, SVector, Schur, UnitQuaternion, Vector3,
+};
 use std::fmt;
 
 /// Number of perturbation states: δp (3), δv (3), δattitude (3), δω (3).
@@ -64,13 +66,21 @@ impl TrimPoint {
 
     /// Lift and drag (N) at the trim; zero in hover.
     pub fn lift_drag_n(&self, af: &Airframe) -> (f64, f64) {
-        let a = aero_loads(af, &self.state.v_body, &self.state.attitude(), &Vector3::zeros());
+        let a = aero_loads(
+            af,
+            &self.state.v_body,
+            &self.state.attitude(),
+            &Vector3::zeros(),
+        );
         (a.lift_n, a.drag_n)
     }
 
     /// The same trim at another position (NED, m).
     pub fn state_at(&self, p_ned: Vector3<f64>) -> State {
-        State { p_ned, ..self.state }
+        State {
+            p_ned,
+            ..self.state
+        }
     }
 }
 
@@ -78,20 +88,35 @@ impl TrimPoint {
 /// flight path level (γ = 0, so α = θ when V > 0).
 fn trim_condition(airspeed: f64, x: &Vector3<f64>) -> (State, Actuators) {
     let (theta, lambda, delta) = (x[0], x[1], x[2]);
-    let q = quat_from_euler(Euler { roll: 0.0, pitch: theta, yaw: 0.0 });
+    let q = quat_from_euler(Euler {
+        roll: 0.0,
+        pitch: theta,
+        yaw: 0.0,
+    });
     let state = State {
         p_ned: Vector3::zeros(),
         v_body: airspeed * Vector3::new(theta.cos(), 0.0, theta.sin()),
         q: q.into_inner(),
         w_body: Vector3::zeros(),
     };
-    let act = Actuators { delta_r: delta, delta_l: delta, lambda_r: lambda, lambda_l: lambda };
+    let act = Actuators {
+        delta_r: delta,
+        delta_l: delta,
+        lambda_r: lambda,
+        lambda_l: lambda,
+    };
     (state, act)
 }
 
 /// Residual used by the trim: the longitudinal accelerations (u̇, ẇ, q̇)
 /// from the full `derivative`. The lateral ones vanish by symmetry.
-fn trim_residual(af: &Airframe, j: &Matrix3<f64>, j_inv: &Matrix3<f64>, airspeed: f64, x: &Vector3<f64>) -> Vector3<f64> {
+fn trim_residual(
+    af: &Airframe,
+    j: &Matrix3<f64>,
+    j_inv: &Matrix3<f64>,
+    airspeed: f64,
+    x: &Vector3<f64>,
+) -> Vector3<f64> {
     let (s, act) = trim_condition(airspeed, x);
     let d = derivative(af, j, j_inv, &s, &act, &Vector3::zeros());
     Vector3::new(d.v_body.x, d.v_body.z, d.w_body.y)
@@ -99,7 +124,9 @@ fn trim_residual(af: &Airframe, j: &Matrix3<f64>, j_inv: &Matrix3<f64>, airspeed
 
 fn full_residual(af: &Airframe, s: &State, act: &Actuators) -> f64 {
     let j = inertia(af);
-    let j_inv = j.try_inverse().expect("validated airframe has an invertible inertia");
+    let j_inv = j
+        .try_inverse()
+        .expect("validated airframe has an invertible inertia");
     let d = derivative(af, &j, &j_inv, s, act, &Vector3::zeros());
     d.v_body.amax().max(d.w_body.amax())
 }
@@ -138,7 +165,10 @@ fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimP
         }
     }
     if !(r.amax() < 1e-10) {
-        return Err(format!("trim at {airspeed} m/s did not converge (residual {:.3e})", r.amax()));
+        return Err(format!(
+            "trim at {airspeed} m/s did not converge (residual {:.3e})",
+            r.amax()
+        ));
     }
     let (state, actuators) = trim_condition(airspeed, &x);
     if actuators.lambda_r.abs() > af.tilt_limit_rad || actuators.delta_r.abs() > 1.0 {
@@ -163,7 +193,11 @@ fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimP
 /// Nose-down hover, heading north (φ_v = 0), at rest: θ = −90°, λ = 0,
 /// δ = −m g / 2 k_T (pulling).
 pub fn hover_trim(af: &Airframe) -> Result<TrimPoint, String> {
-    let guess = Vector3::new(-std::f64::consts::FRAC_PI_2 + 0.01, 0.01, -af.hover_throttle() * 0.9);
+    let guess = Vector3::new(
+        -std::f64::consts::FRAC_PI_2 + 0.01,
+        0.01,
+        -af.hover_throttle() * 0.9,
+    );
     let mut t = solve_trim(af, 0.0, guess)?;
     t.alpha_rad = 0.0;
     Ok(t)
@@ -189,7 +223,10 @@ pub fn level_trim(af: &Airframe, airspeed_m_s: f64) -> Result<TrimPoint, String>
     let lambda = (-(af.x_ac_m * w) / (2.0 * af.rotor_x_m * af.k_thrust_n * delta)).clamp(-0.6, 0.6);
     let t = solve_trim(af, airspeed_m_s, Vector3::new(alpha, lambda, delta))?;
     if t.delta <= 0.0 {
-        return Err(format!("level trim at {airspeed_m_s} m/s needs a pulling throttle {:.4}", t.delta));
+        return Err(format!(
+            "level trim at {airspeed_m_s} m/s needs a pulling throttle {:.4}",
+            t.delta
+        ));
     }
     Ok(t)
 }
@@ -256,7 +293,16 @@ impl Output {
     }
 
     fn is_angle(self) -> bool {
-        matches!(self, Output::ThetaV | Output::PsiV | Output::PhiV | Output::Roll | Output::Pitch | Output::Yaw | Output::Course)
+        matches!(
+            self,
+            Output::ThetaV
+                | Output::PsiV
+                | Output::PhiV
+                | Output::Roll
+                | Output::Pitch
+                | Output::Yaw
+                | Output::Course
+        )
     }
 
     /// Value of the output at state `s` (no wind).
@@ -313,11 +359,18 @@ const FD_STEP: f64 = 1e-5;
 /// Linearises the full model about `trim` by central differences.
 pub fn linearise(af: &Airframe, trim: &TrimPoint) -> Linearisation {
     let j = inertia(af);
-    let j_inv = j.try_inverse().expect("validated airframe has an invertible inertia");
+    let j_inv = j
+        .try_inverse()
+        .expect("validated airframe has an invertible inertia");
     let u0 = trim.virtual_inputs();
     let f = |dx: &SVector<f64, NX>, du: &SVector<f64, NU>| -> SVector<f64, NX> {
         let s = perturb(&trim.state, dx);
-        let u = Virtual { u1: u0.u1 + du[0], u2: u0.u2 + du[1], u3: u0.u3 + du[2], u4: u0.u4 + du[3] };
+        let u = Virtual {
+            u1: u0.u1 + du[0],
+            u2: u0.u2 + du[1],
+            u3: u0.u3 + du[2],
+            u4: u0.u4 + du[3],
+        };
         let d = derivative(af, &j, &j_inv, &s, &mix(&u), &Vector3::zeros());
         let e = Vector3::new(dx[6], dx[7], dx[8]);
         let e_dot = jr_inv(&e) * s.w_body;
@@ -354,7 +407,11 @@ impl Linearisation {
             dp[k] = FD_STEP;
             let yp = y.value(af, &perturb(&self.trim.state, &dp));
             let ym = y.value(af, &perturb(&self.trim.state, &(-dp)));
-            let dy = if y.is_angle() { wrap_pi(yp - ym) } else { yp - ym };
+            let dy = if y.is_angle() {
+                wrap_pi(yp - ym)
+            } else {
+                yp - ym
+            };
             c[k] = dy / (2.0 * FD_STEP);
         }
         c
@@ -370,7 +427,13 @@ impl Linearisation {
 
     /// `y(s)/v(s)` for an input entering through an arbitrary column
     /// `b_col` (e.g. a decoupled combination of the virtual inputs).
-    pub fn siso_with_input(&self, af: &Airframe, y: Output, b_col: &SVector<f64, NX>, label: &str) -> TransferFunction {
+    pub fn siso_with_input(
+        &self,
+        af: &Airframe,
+        y: Output,
+        b_col: &SVector<f64, NX>,
+        label: &str,
+    ) -> TransferFunction {
         let name = format!("{}/{label}", y.name());
         TransferFunction::from_state_space(&name, y.name(), &self.a, b_col, &self.output_row(af, y))
     }
@@ -420,11 +483,26 @@ impl TransferFunction {
         let anorm = a.norm().max(1.0);
         // Controllable subspace, then the observable part of it.
         let v = krylov_basis(&a, &b, anorm);
-        let (a1, b1, c1) = (v.transpose() * &a * &v, v.transpose() * &b, v.transpose() * &c);
+        let (a1, b1, c1) = (
+            v.transpose() * &a * &v,
+            v.transpose() * &b,
+            v.transpose() * &c,
+        );
         let w = krylov_basis(&a1.transpose(), &c1, anorm);
-        let (ar, br, cr) = (w.transpose() * &a1 * &w, w.transpose() * &b1, w.transpose() * &c1);
+        let (ar, br, cr) = (
+            w.transpose() * &a1 * &w,
+            w.transpose() * &b1,
+            w.transpose() * &c1,
+        );
         let n = ar.nrows();
-        let mut tf = Self { name: name.into(), label: label.into(), num: vec![0.0], den: vec![1.0], poles: vec![], zeros: vec![] };
+        let mut tf = Self {
+            name: name.into(),
+            label: label.into(),
+            num: vec![0.0],
+            den: vec![1.0],
+            poles: vec![],
+            zeros: vec![],
+        };
         if n == 0 {
             return tf;
         }
@@ -438,7 +516,9 @@ impl TransferFunction {
             markov.push(cr.dot(&x));
             x = &ar * x;
         }
-        let mut num: Vec<f64> = (1..=n).map(|k| (0..k).map(|j| den[j] * markov[k - 1 - j]).sum()).collect();
+        let mut num: Vec<f64> = (1..=n)
+            .map(|k| (0..k).map(|j| den[j] * markov[k - 1 - j]).sum())
+            .collect();
         // Leading coefficients negligible at the model's frequency scale
         // (weighted by ρ^power) are round-off: drop them.
         let rho = poles.iter().map(|p| p.norm()).fold(1.0, f64::max);
@@ -525,7 +605,13 @@ impl TransferFunction {
 
 impl fmt::Display for TransferFunction {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "G_{}(s) = ({}) / ({})", self.label, poly_string(&self.num), poly_string(&self.den))
+        write!(
+            f,
+            "G_{}(s) = ({}) / ({})",
+            self.label,
+            poly_string(&self.num),
+            poly_string(&self.den)
+        )
     }
 }
 
@@ -634,7 +720,11 @@ fn poly_string(p: &[f64]) -> String {
             continue;
         }
         let mag = c.abs();
-        let coef = if (mag - 1.0).abs() < 5e-5 && pow > 0 { String::new() } else { sig4(mag) };
+        let coef = if (mag - 1.0).abs() < 5e-5 && pow > 0 {
+            String::new()
+        } else {
+            sig4(mag)
+        };
         let var = match pow {
             0 => String::new(),
             1 => "s".into(),
@@ -678,7 +768,10 @@ pub fn vtol_models(af: &Airframe) -> Result<Vec<TransferFunction>, String> {
 }
 
 /// Level-flight models (paper eqs. 88-91): θ/u2, ψ/u1, φ/u3, V/u4.
-pub fn fixed_wing_models(af: &Airframe, airspeed_m_s: f64) -> Result<Vec<TransferFunction>, String> {
+pub fn fixed_wing_models(
+    af: &Airframe,
+    airspeed_m_s: f64,
+) -> Result<Vec<TransferFunction>, String> {
     let t = level_trim(af, airspeed_m_s)?;
     let lin = linearise(af, &t);
     Ok(vec![
@@ -699,36 +792,109 @@ pub fn trim_report(af: &Airframe, airspeed_m_s: f64) -> Result<String, String> {
         s.push_str(&line);
         s.push('\n');
     };
-    w(&mut s, "Trim points (full non-linear model, Newton on dynamics::derivative)".into());
+    w(
+        &mut s,
+        "Trim points (full non-linear model, Newton on dynamics::derivative)".into(),
+    );
     w(&mut s, String::new());
     w(&mut s, "Hover (nose down, heading north, at rest):".into());
-    w(&mut s, format!("  pitch θ          {:8.3} deg", hover.pitch_rad.to_degrees()));
-    w(&mut s, format!("  tilt λ_R = λ_L   {:8.4} rad ({:.3} deg)", hover.lambda_rad, hover.lambda_rad.to_degrees()));
-    w(&mut s, format!("  throttle δ       {:8.4} (pulling)", hover.delta));
-    w(&mut s, format!("  thrust           {:8.3} N", hover.thrust_n(af)));
-    w(&mut s, format!("  residual         {:8.1e}", hover.residual));
+    w(
+        &mut s,
+        format!(
+            "  pitch θ          {:8.3} deg",
+            hover.pitch_rad.to_degrees()
+        ),
+    );
+    w(
+        &mut s,
+        format!(
+            "  tilt λ_R = λ_L   {:8.4} rad ({:.3} deg)",
+            hover.lambda_rad,
+            hover.lambda_rad.to_degrees()
+        ),
+    );
+    w(
+        &mut s,
+        format!("  throttle δ       {:8.4} (pulling)", hover.delta),
+    );
+    w(
+        &mut s,
+        format!("  thrust           {:8.3} N", hover.thrust_n(af)),
+    );
+    w(
+        &mut s,
+        format!("  residual         {:8.1e}", hover.residual),
+    );
     w(&mut s, String::new());
     let (lift, drag) = level.lift_drag_n(af);
-    w(&mut s, format!("Level flight at {airspeed_m_s} m/s (wings level, heading north, no wind):"));
-    w(&mut s, format!("  α = θ            {:8.3} deg", level.alpha_rad.to_degrees()));
-    w(&mut s, format!("  tilt λ_R = λ_L   {:8.4} rad ({:.3} deg)", level.lambda_rad, level.lambda_rad.to_degrees()));
-    w(&mut s, format!("  throttle δ       {:8.4} (pushing)", level.delta));
-    w(&mut s, format!("  thrust           {:8.3} N", level.thrust_n(af)));
-    w(&mut s, format!("  lift, drag       {:8.3} N, {:.3} N (L/D {:.2})", lift, drag, lift / drag));
-    w(&mut s, format!("  residual         {:8.1e}", level.residual));
-    w(&mut s, format!("  stall speed      {:8.2} m/s", af.stall_speed_m_s()));
+    w(
+        &mut s,
+        format!("Level flight at {airspeed_m_s} m/s (wings level, heading north, no wind):"),
+    );
+    w(
+        &mut s,
+        format!(
+            "  α = θ            {:8.3} deg",
+            level.alpha_rad.to_degrees()
+        ),
+    );
+    w(
+        &mut s,
+        format!(
+            "  tilt λ_R = λ_L   {:8.4} rad ({:.3} deg)",
+            level.lambda_rad,
+            level.lambda_rad.to_degrees()
+        ),
+    );
+    w(
+        &mut s,
+        format!("  throttle δ       {:8.4} (pushing)", level.delta),
+    );
+    w(
+        &mut s,
+        format!("  thrust           {:8.3} N", level.thrust_n(af)),
+    );
+    w(
+        &mut s,
+        format!(
+            "  lift, drag       {:8.3} N, {:.3} N (L/D {:.2})",
+            lift,
+            drag,
+            lift / drag
+        ),
+    );
+    w(
+        &mut s,
+        format!("  residual         {:8.1e}", level.residual),
+    );
+    w(
+        &mut s,
+        format!("  stall speed      {:8.2} m/s", af.stall_speed_m_s()),
+    );
     w(&mut s, String::new());
-    w(&mut s, "VTOL models about hover (paper eqs. 84-87; other loops open):".into());
+    w(
+        &mut s,
+        "VTOL models about hover (paper eqs. 84-87; other loops open):".into(),
+    );
     for tf in vtol_models(af)? {
         let _ = writeln!(s, "  {:<10} {tf}", tf.name);
     }
     w(&mut s, String::new());
-    w(&mut s, format!("Fixed-wing models about level flight at {airspeed_m_s} m/s (paper eqs. 88-91):"));
+    w(
+        &mut s,
+        format!("Fixed-wing models about level flight at {airspeed_m_s} m/s (paper eqs. 88-91):"),
+    );
     for tf in fixed_wing_models(af, airspeed_m_s)? {
         let _ = writeln!(s, "  {:<10} {tf}", tf.name);
         let poles: Vec<String> = tf.poles.iter().map(|p| complex_string(*p)).collect();
         let zeros: Vec<String> = tf.zeros.iter().map(|p| complex_string(*p)).collect();
-        let _ = writeln!(s, "  {:<10} poles [{}]  zeros [{}]", "", poles.join(", "), zeros.join(", "));
+        let _ = writeln!(
+            s,
+            "  {:<10} poles [{}]  zeros [{}]",
+            "",
+            poles.join(", "),
+            zeros.join(", ")
+        );
     }
     Ok(s)
 }
@@ -738,16 +904,253 @@ pub fn complex_string(z: Complex<f64>) -> String {
     if z.im == 0.0 {
         sig4(z.re)
     } else {
-        format!("{}{}{}j", sig4(z.re), if z.im < 0.0 { "-" } else { "+" }, sig4(z.im.abs()))
+        format!(
+            "{}{}{}j",
+            sig4(z.re),
+            if z.im < 0.0 { "-" } else { "+" },
+            sig4(z.im.abs())
+        )
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vtol::HoverEffectiveness;
+    use nalgebra::DMatrix;
 
     #[test]
-    fn print_report() {
-        println!("{}", trim_report(&Airframe::default(), 15.0).unwrap());
+    fn level_trim_at_15_m_s_reproduces_section_3() {
+        let af = Airframe::default();
+        let t = level_trim(&af, 15.0).unwrap();
+        // vskye-model.md §3 prints α 2.67°, λ −0.150 rad, δ 0.0749, thrust
+        // 1.47 N, L/D 5.1: each tolerance is half a unit of the last printed
+        // digit (the doc's rounding).
+        assert!(
+            (t.alpha_rad.to_degrees() - 2.67).abs() <= 0.005,
+            "{}",
+            t.alpha_rad.to_degrees()
+        );
+        assert_eq!(t.pitch_rad, t.alpha_rad);
+        assert!((t.lambda_rad + 0.150).abs() <= 0.0005, "{}", t.lambda_rad);
+        assert!((t.delta - 0.0749).abs() <= 0.00005, "{}", t.delta);
+        assert!((t.thrust_n(&af) - 1.47).abs() <= 0.005);
+        let (lift, drag) = t.lift_drag_n(&af);
+        assert!((lift / drag - 5.1).abs() <= 0.05, "{}", lift / drag);
+        // Equilibrium of the full model, every component (lateral included).
+        assert!(t.residual < 1e-9, "{}", t.residual);
+        assert_eq!(t.actuators.delta_r, t.actuators.delta_l);
+        assert_eq!(t.actuators.lambda_r, t.actuators.lambda_l);
+        assert!((t.state.v_body.norm() - 15.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hover_trim_is_nose_down_at_the_hover_throttle() {
+        let af = Airframe::default();
+        let t = hover_trim(&af).unwrap();
+        // Newton to round-off: exact values, 1e-9 tolerances.
+        assert!((t.pitch_rad + std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+        assert!(t.lambda_rad.abs() < 1e-9);
+        assert!((t.delta + af.hover_throttle()).abs() < 1e-12);
+        assert!(t.residual < 1e-9, "{}", t.residual);
+        assert_eq!(t.airspeed_m_s, 0.0);
+    }
+
+    #[test]
+    fn trims_fail_cleanly_outside_the_envelope() {
+        let af = Airframe::default();
+        assert!(
+            level_trim(&af, 9.0).is_err(),
+            "below the 9.48 m/s stall speed"
+        );
+        // Far aft aerodynamic centre: the tilt range cannot balance it.
+        let aft = Airframe {
+            x_ac_m: 0.2,
+            ..Airframe::default()
+        };
+        assert!(level_trim(&aft, 15.0).is_err());
+    }
+
+    #[test]
+    fn hover_models_match_the_section_3_effectiveness() {
+        let af = Airframe::default();
+        let m = vtol_models(&af).unwrap();
+        let e = HoverEffectiveness::of(&af);
+        let (theta, psi, p, phi, vz) = (&m[0], &m[1], &m[2], &m[3], &m[4]);
+        // Exact double integrators (the hover has no aerodynamic stiffness)
+        // and, for V_z, a first-order integrator (the erratum of eq. 87).
+        for (tf, order) in [(theta, 2), (psi, 2), (p, 1), (phi, 2), (vz, 1)] {
+            assert_eq!(tf.num.len(), 1, "{tf}");
+            assert_eq!(tf.order(), order, "{tf}");
+            assert_eq!(tf.integrators(), order, "{tf}");
+        }
+        // §3 prints −61.3, 137.5, 26.2: half a unit of the last digit. For
+        // u3 it prints 38.5, but the closed form is 38.449 (0.35·9.8·0.3746
+        // / 0.033418), which that figure rounds up via 38.45: half a unit of
+        // 38.45's last digit.
+        assert!((theta.gain() + 61.3).abs() <= 0.05, "{theta}");
+        assert!((psi.gain() - 137.5).abs() <= 0.05, "{psi}");
+        assert!((p.gain() - 38.45).abs() <= 0.005, "{p}");
+        assert!((phi.gain() - 38.45).abs() <= 0.005, "{phi}");
+        assert!((vz.gain() - 26.2).abs() <= 0.05, "{vz}");
+        // And the closed forms of vtol.rs, which leave out I_xz: its cross
+        // terms are ~I_xz/I_zz ≈ 1e-4 of the other axis's moment, far above
+        // the finite differences' 1e-10, so 1e-4 relative.
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        assert!(rel(theta.gain(), e.q_dot_u2) < 1e-4);
+        assert!(rel(psi.gain(), e.r_dot_u1) < 1e-4);
+        assert!(rel(p.gain(), e.p_dot_u3) < 1e-4);
+        assert!(rel(vz.gain(), e.z_ddot_u4) < 1e-4);
+        assert_eq!(format!("{theta}"), "G_theta_v(s) = (-61.27) / (s^2)");
+        assert_eq!(format!("{vz}"), "G_V_z(s) = (26.19) / (s)");
+    }
+
+    #[test]
+    fn level_flight_models_have_the_rotor_effectiveness_as_high_frequency_gain() {
+        let af = Airframe::default();
+        let t = level_trim(&af, 15.0).unwrap();
+        let m = fixed_wing_models(&af, 15.0).unwrap();
+        let (theta, psi, phi, v) = (&m[0], &m[1], &m[2], &m[3]);
+        // Closed forms at the trim (λ, δ, α = θ): per unit u, the rotor
+        // moments are M_y/u2 = x_m k_T δ cos λ; M/u1 = 2(y_m k_T sin λ −
+        // k_τ cos λ, 0, y_m k_T cos λ + k_τ sin λ); M/u3 = (−y_m k_T δ cos λ
+        // − k_τ δ sin λ, 0, y_m k_T δ sin λ − k_τ δ cos λ), taken through
+        // J⁻¹ and the 3-2-1 kinematics at θ: ψ̈ = ṙ/cos θ, φ̈ = ṗ + tan θ ṙ;
+        // and V̇/u4 = 2 k_T cos(α + λ)/m.
+        let (l, d, th) = (t.lambda_rad, t.delta, t.pitch_rad);
+        let j_inv = inertia(&af).try_inverse().unwrap();
+        let (kt, kq, xm, ym) = (af.k_thrust_n, af.k_torque_nm, af.rotor_x_m, af.rotor_y_m);
+        let m_u1 = Vector3::new(
+            2.0 * (ym * kt * l.sin() - kq * l.cos()),
+            0.0,
+            2.0 * (ym * kt * l.cos() + kq * l.sin()),
+        );
+        let m_u3 = Vector3::new(
+            -ym * kt * d * l.cos() - kq * d * l.sin(),
+            0.0,
+            ym * kt * d * l.sin() - kq * d * l.cos(),
+        );
+        let w_u1 = j_inv * m_u1;
+        let w_u3 = j_inv * m_u3;
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        // Finite differences ~1e-9 relative: 1e-6 is generous.
+        assert!(
+            rel(theta.gain(), xm * kt * d * l.cos() / af.iyy) < 1e-6,
+            "{theta}"
+        );
+        assert!(rel(psi.gain(), w_u1.z / th.cos()) < 1e-6, "{psi}");
+        assert!(rel(phi.gain(), w_u3.x + th.tan() * w_u3.z) < 1e-6, "{phi}");
+        assert!(
+            rel(v.gain(), 2.0 * kt * (t.alpha_rad + l).cos() / af.mass_kg) < 1e-6,
+            "{v}"
+        );
+        // vskye-model.md §4: φ̈/u3 ≈ −7.6 (its rounding, ±0.05).
+        assert!((phi.gain() + 7.6).abs() < 0.05);
+        // Structure: θ/u2 and V/u4 share the longitudinal poles (u, w, q, θ:
+        // 4th order), ψ/u1 has the heading integrator on top of the
+        // lateral ones, and the short period is stable and well damped.
+        // (Different Krylov bases: equal to round-off, 1e-9 relative.)
+        assert_eq!(theta.den.len(), v.den.len());
+        assert!(theta
+            .den
+            .iter()
+            .zip(&v.den)
+            .all(|(a, b)| (a - b).abs() <= 1e-9 * a.abs().max(1.0)));
+        assert_eq!(theta.order(), 4);
+        assert_eq!(psi.order(), phi.order() + 1);
+        let sp: Vec<_> = theta.poles.iter().filter(|p| p.im.abs() > 1.0).collect();
+        assert_eq!(sp.len(), 2);
+        assert!(
+            sp.iter().all(|p| p.re < 0.0 && -p.re / p.norm() > 0.5),
+            "{sp:?}"
+        );
+    }
+
+    /// C (sI − A)⁻¹ b by a complex linear solve.
+    fn direct(
+        a: &SMatrix<f64, NX, NX>,
+        b: &SVector<f64, NX>,
+        c: &SMatrix<f64, 1, NX>,
+        s: Complex<f64>,
+    ) -> Complex<f64> {
+        let m = DMatrix::from_fn(
+            NX,
+            NX,
+            |i, j| if i == j { s } else { Complex::new(0.0, 0.0) } - Complex::new(a[(i, j)], 0.0),
+        );
+        let rhs = DVector::from_fn(NX, |i, _| Complex::new(b[i], 0.0));
+        let x = m.lu().solve(&rhs).unwrap();
+        (0..NX).map(|i| x[i] * c[i]).sum()
+    }
+
+    #[test]
+    fn reduced_transfer_functions_equal_the_state_space_response() {
+        let af = Airframe::default();
+        let hover = linearise(&af, &hover_trim(&af).unwrap());
+        let level = linearise(&af, &level_trim(&af, 15.0).unwrap());
+        let cases = [
+            (&hover, Output::ThetaV, 2),
+            (&hover, Output::PsiV, 1),
+            (&hover, Output::RateP, 3),
+            (&hover, Output::VzNed, 4),
+            (&level, Output::Pitch, 2),
+            (&level, Output::Yaw, 1),
+            (&level, Output::Roll, 3),
+            (&level, Output::Airspeed, 4),
+            (&level, Output::Sideslip, 1),
+            (&level, Output::Altitude, 2),
+        ];
+        for (lin, y, k) in cases {
+            let tf = lin.siso(&af, y, k);
+            let b = lin.b.column(k - 1).into_owned();
+            let c = lin.output_row(&af, y);
+            for s in [
+                Complex::new(0.7, 2.3),
+                Complex::new(-0.3, 9.0),
+                Complex::new(4.0, 0.5),
+            ] {
+                let g = direct(&lin.a, &b, &c, s);
+                // A cancelled pair within 1e-4 (CANCEL_TOL) changes G by
+                // about that fraction away from it: 1e-3 relative.
+                assert!(
+                    (tf.eval(s) - g).norm() <= 1e-3 * g.norm(),
+                    "{tf}: {} vs {g} at {s}",
+                    tf.eval(s)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn numbers_and_polynomials_print_readably() {
+        assert_eq!(sig4(-61.2744), "-61.27");
+        assert_eq!(sig4(137.5), "137.5");
+        assert_eq!(sig4(163.04), "163");
+        assert_eq!(sig4(0.5548), "0.5548");
+        assert_eq!(sig4(2.236e7), "2.236e7");
+        assert_eq!(
+            poly_string(&[1.0, 13.84, 77.31, 13.36, -0.5548]),
+            "s^4 + 13.84 s^3 + 77.31 s^2 + 13.36 s - 0.5548"
+        );
+        assert_eq!(poly_string(&[1.0, 0.0, 0.0]), "s^2");
+        assert_eq!(poly_string(&[-7.6, 0.0, -1.772]), "-7.6 s^2 - 1.772");
+        assert_eq!(poly_string(&[0.0]), "0");
+    }
+
+    #[test]
+    fn the_report_prints_both_trims_and_all_models() {
+        let r = trim_report(&Airframe::default(), 15.0).unwrap();
+        for needle in [
+            "2.674 deg",
+            "-0.1502 rad",
+            "0.0749 (pushing)",
+            "-0.3746 (pulling)",
+            "L/D 5.13",
+            "G_theta_v(s) = (-61.27) / (s^2)",
+            "G_V(s) = (26.05 s^3",
+        ] {
+            assert!(r.contains(needle), "missing {needle:?} in\n{r}");
+        }
+        assert_eq!(r.matches("G_").count(), 9);
     }
 }

@@ -1,0 +1,1065 @@
+//! The fixed-wing cascade (paper §4.2), designed for this airframe.
+//!
+//! Inner loops act on the quaternion attitude error in body axes
+//! ([`attitude_error_body`]), which is regular everywhere — the paper's
+//! transition hands over from nose-down hover, where 3-2-1 angles are
+//! singular. Each axis has an ISA PID that outputs an angular-acceleration
+//! demand (rad/s²); [`Allocator`] turns the three demands into u1..u3 by
+//! inverting the rotors' moment map at the current throttle:
+//!
+//! - roll (body x) → mainly differential tilt u3,
+//! - pitch (body y) → collective tilt u2 (the rotors are the elevator),
+//! - yaw (body z) → differential throttle u1.
+//!
+//! Inverting the map is the throttle schedule: the tilt moments scale with
+//! thrust (q̇/u2 = +12.1 rad/s² at the 15 m/s trim δ = 0.075, −61.3 in hover
+//! at δ = −0.375), so the demand is divided by the effectiveness of the
+//! moment. It also removes the strong roll coupling of differential throttle
+//! (at cruise, ṗ/u1 ≈ −40 rad/s² against ṗ/u3 ≈ −7.6): u3 is solved after u1
+//! so that the roll moment of u1 is cancelled.
+//!
+//! Signs (from `trim::linearise` at 15 m/s): +u2 pitches the nose up,
+//! +u3 rolls left (ṗ < 0), +u1 yaws right (ṙ > 0) and rolls left. With the
+//! allocation in between, every PID has a positive gain: a positive error
+//! about a body axis asks for a positive acceleration about it.
+//!
+//! Outer loops: collective throttle u4 holds the airspeed (with a floor, so
+//! the tilt authority never vanishes and the motors never reverse); altitude
+//! → pitch reference, about a feed-forward α_trim (V_trim/V)²; course
+//! (bearing) → roll reference. A flying wing has no fin, so the yaw
+//! reference is the current yaw plus the sideslip: the yaw loop turns the
+//! nose into the air-relative velocity and β → 0.
+
+use crate::aerodynamics::aero_loads;
+use crate::dynamics::{inertia, State};
+use crate::frames::{attitude_error_body, euler_from_quat, quat_from_euler, wrap_pi, Euler};
+use crate::mixer::{mix, Virtual};
+use crate::params::Airframe;
+use crate::pid::{Pid, PidGains};
+use crate::rotors::rotor_loads;
+use crate::trim::{
+    level_trim, linearise, poly_eval, poly_roots, Linearisation, Output, TransferFunction, NX,
+};
+use nalgebra::{Complex, Matrix3, SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+// ---------------------------------------------------------------------------
+// Control allocation
+
+/// Maps angular-acceleration demands onto the virtual inputs u1..u3 by
+/// inverting the rotors' moment map (rotors::rotor_loads, J⁻¹) about the
+/// last command. Aerodynamic moments are left to the feedback loops.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Allocator {
+    af: Airframe,
+    j_inv: Matrix3<f64>,
+}
+
+impl Allocator {
+    pub fn new(af: &Airframe) -> Self {
+        let j_inv = inertia(af)
+            .try_inverse()
+            .expect("validated airframe has an invertible inertia");
+        Self {
+            af: af.clone(),
+            j_inv,
+        }
+    }
+
+    /// Angular acceleration (rad/s², body) produced by the rotors alone.
+    pub fn rotor_accel(&self, u: &Virtual) -> Vector3<f64> {
+        self.j_inv * rotor_loads(&self.af, &mix(u)).1
+    }
+
+    /// ∂(ṗ, q̇, ṙ)/∂(u1, u2, u3) at `u` (central differences; the map is
+    /// linear in throttle and smooth in tilt, 1e-6 is far inside both).
+    pub fn effectiveness(&self, u: &Virtual) -> Matrix3<f64> {
+        let h = 1e-6;
+        let mut m = Matrix3::zeros();
+        for k in 0..3 {
+            let mut up = *u;
+            let mut um = *u;
+            match k {
+                0 => {
+                    up.u1 += h;
+                    um.u1 -= h;
+                }
+                1 => {
+                    up.u2 += h;
+                    um.u2 -= h;
+                }
+                _ => {
+                    up.u3 += h;
+                    um.u3 -= h;
+                }
+            }
+            m.set_column(
+                k,
+                &((self.rotor_accel(&up) - self.rotor_accel(&um)) / (2.0 * h)),
+            );
+        }
+        m
+    }
+
+    /// The u1..u3 that give rotor angular acceleration `a_des` with
+    /// collective throttle `u4`, linearising about `u_prev` (one Newton step
+    /// per control period). Priorities when something saturates: pitch (u2)
+    /// first, then yaw (u1, kept so that both motors stay between
+    /// `motor_floor` and 1 in the sense of `u4`), then roll (u3 re-solved
+    /// with the u1 and u2 actually used, so the roll of u1 is cancelled).
+    pub fn allocate(
+        &self,
+        a_des: &Vector3<f64>,
+        u4: f64,
+        u_prev: &Virtual,
+        motor_floor: f64,
+    ) -> Virtual {
+        let lim2 = 2.0 * self.af.tilt_limit_rad;
+        let u1_max = (u4.abs() - motor_floor).min(1.0 - u4.abs()).max(0.0);
+        let mut op = Virtual { u4, ..*u_prev };
+        op.u1 = op.u1.clamp(-u1_max, u1_max);
+        op.u2 = op.u2.clamp(-(lim2 - 0.05), lim2 - 0.05);
+        op.u3 = op.u3.clamp(-(lim2 - op.u2.abs()), lim2 - op.u2.abs());
+        let a0 = self.rotor_accel(&op);
+        let b = self.effectiveness(&op);
+        let Some(step) = b.try_inverse().map(|inv| inv * (a_des - a0)) else {
+            return op;
+        };
+        if !step.iter().all(|x| x.is_finite()) {
+            return op;
+        }
+        let u2 = (op.u2 + step[1]).clamp(-(lim2 - 0.05), lim2 - 0.05);
+        let u1 = (op.u1 + step[0]).clamp(-u1_max, u1_max);
+        let u3 = if b[(0, 2)].abs() > 1e-9 {
+            op.u3
+                + (a_des.x - a0.x - b[(0, 0)] * (u1 - op.u1) - b[(0, 1)] * (u2 - op.u2)) / b[(0, 2)]
+        } else {
+            op.u3
+        };
+        let u3_max = lim2 - u2.abs();
+        Virtual {
+            u1,
+            u2,
+            u3: u3.clamp(-u3_max, u3_max),
+            u4,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Gains and their design
+
+/// Gains of the fixed-wing cascade. Angles in rad, accelerations in rad/s².
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FixedWingGains {
+    /// Body-x attitude error → roll acceleration demand.
+    pub roll: PidGains,
+    /// Body-y attitude error → pitch acceleration demand (its integral
+    /// holds the trim moment that balances the wing's, −x_AC·L).
+    pub pitch: PidGains,
+    /// Body-z attitude error (≈ sideslip) → yaw acceleration demand.
+    pub yaw: PidGains,
+    /// Airspeed → collective throttle u4 (offset = trim throttle, min =
+    /// the throttle floor).
+    pub airspeed: PidGains,
+    /// Altitude → pitch reference about the α feed-forward.
+    pub altitude: PidGains,
+    /// Course error (wrapped) → roll reference.
+    pub bearing: PidGains,
+    /// Trim used for the feed-forwards and the design (m/s, rad).
+    pub trim_airspeed_m_s: f64,
+    pub trim_alpha_rad: f64,
+    /// Rotor pitch acceleration (rad/s²) that balances the wing's pitching
+    /// moment in level flight (≈ x_AC·m g / I_yy, the same at any speed
+    /// since L ≈ W): where the pitch integral starts.
+    pub trim_pitch_accel_rad_s2: f64,
+    /// Minimum throttle of each motor (pushing): keeps tilt authority and
+    /// never asks for a reversal.
+    pub motor_floor: f64,
+    /// Slew limits of the roll and pitch references (rad/s), so a bearing
+    /// or altitude step does not kick the D terms.
+    pub roll_ref_rate_rad_s: f64,
+    pub pitch_ref_rate_rad_s: f64,
+    /// Below this airspeed (m/s) the yaw reference holds the bearing
+    /// instead of following the (meaningless) sideslip; full sideslip
+    /// tracking is reached at twice it.
+    pub sideslip_min_airspeed_m_s: f64,
+    /// Stall guard: the pitch reference is capped at γ + this · cos φ, so
+    /// the angle of attack it asks for stays below stall (rad).
+    pub alpha_guard_rad: f64,
+}
+
+/// Closed-loop targets of the design, all rerunnable on any airframe.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FwDesignSpec {
+    /// Trim airspeed the loops are designed at (m/s).
+    pub airspeed_m_s: f64,
+    /// Attitude loops: dominant pair (ω rad/s, ζ) and the third real pole (rad/s).
+    pub roll: (f64, f64, f64),
+    pub pitch: (f64, f64, f64),
+    pub yaw: (f64, f64, f64),
+    /// Airspeed PI: (ω, ζ) on the first-order speed model.
+    pub airspeed: (f64, f64),
+    /// Altitude PI: (ω, ζ) on ḣ = V·θ.
+    pub altitude: (f64, f64),
+    /// Course P: closed-loop pole (rad/s) on χ̇ = (g/V)·φ.
+    pub bearing_pole: f64,
+    /// Bank limit (rad), pitch-reference band about the feed-forward (rad).
+    pub max_bank_rad: f64,
+    pub max_pitch_offset_rad: f64,
+    /// Throttle floor per motor and overall ceiling of u4.
+    pub motor_floor: f64,
+    pub max_throttle: f64,
+}
+
+impl Default for FwDesignSpec {
+    fn default() -> Self {
+        Self {
+            airspeed_m_s: 15.0,
+            roll: (6.0, 0.8, 3.0),
+            pitch: (10.0, 0.6, 3.0),
+            yaw: (6.0, 0.8, 3.0),
+            airspeed: (0.8, 1.0),
+            altitude: (0.5, 1.0),
+            bearing_pole: 0.8,
+            max_bank_rad: 30f64.to_radians(),
+            max_pitch_offset_rad: 10f64.to_radians(),
+            motor_floor: 0.03,
+            max_throttle: 0.9,
+        }
+    }
+}
+
+/// The models the design used and where it put the closed-loop poles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FwDesignReport {
+    /// θ/a_q, φ/a_p, −β/a_r: attitude plants seen through the allocation.
+    pub pitch_plant: TransferFunction,
+    pub roll_plant: TransferFunction,
+    pub yaw_plant: TransferFunction,
+    /// Speed model V̇ = b·u4 − a·(V − V₀): (b, a).
+    pub speed_model: (f64, f64),
+    /// All closed-loop poles of each attitude loop (continuous time).
+    pub pitch_poles: Vec<Complex<f64>>,
+    pub roll_poles: Vec<Complex<f64>>,
+    pub yaw_poles: Vec<Complex<f64>>,
+}
+
+/// PID (Kc, Ti, Td) for plant `tf` in `u = C(s)(r − y)` that puts a
+/// closed-loop pair at ω, ζ and a real pole at −a: three linear equations
+/// in (Kc, Kc/Ti, Kc·Td) from `s·den(s) + (kd s² + kp s + ki)·num(s) = 0`.
+/// Returns the gains and every closed-loop pole.
+pub fn place_pid(
+    tf: &TransferFunction,
+    omega: f64,
+    zeta: f64,
+    a: f64,
+) -> Result<((f64, f64, f64), Vec<Complex<f64>>), String> {
+    let s1 = Complex::new(-zeta * omega, omega * (1.0 - zeta * zeta).max(0.0).sqrt());
+    let s2 = Complex::new(-a, 0.0);
+    let row = |s: Complex<f64>| {
+        let n = poly_eval(&tf.num, s);
+        let rhs = -s * poly_eval(&tf.den, s);
+        ([n * s * s, n * s, n], rhs)
+    };
+    let (r1, q1) = row(s1);
+    let (r2, q2) = row(s2);
+    let m = Matrix3::new(
+        r1[1].re, r1[2].re, r1[0].re, r1[1].im, r1[2].im, r1[0].im, r2[1].re, r2[2].re, r2[0].re,
+    );
+    let rhs = Vector3::new(q1.re, q1.im, q2.re);
+    let x = m
+        .lu()
+        .solve(&rhs)
+        .ok_or_else(|| format!("{}: pole placement is singular", tf.name))?;
+    let (kp, ki, kd) = (x[0], x[1], x[2]);
+    if kp <= 0.0 || ki < 0.0 || kd < 0.0 {
+        return Err(format!(
+            "{}: placement needs non-ISA gains kp {kp}, ki {ki}, kd {kd}",
+            tf.name
+        ));
+    }
+    let poles = closed_loop_poles(tf, kp, ki, kd);
+    Ok(((kp, kp / ki, kd / kp), poles))
+}
+
+/// Roots of `s·den + (kd s² + kp s + ki)·num`.
+pub fn closed_loop_poles(tf: &TransferFunction, kp: f64, ki: f64, kd: f64) -> Vec<Complex<f64>> {
+    let mut sd = tf.den.clone();
+    sd.push(0.0);
+    let c = [kd, kp, ki];
+    let cn = poly_mul(&c, &tf.num);
+    let n = sd.len().max(cn.len());
+    let mut p = vec![0.0; n];
+    for (i, v) in sd.iter().enumerate() {
+        p[n - sd.len() + i] += v;
+    }
+    for (i, v) in cn.iter().enumerate() {
+        p[n - cn.len() + i] += v;
+    }
+    while p.len() > 1 && p[0] == 0.0 {
+        p.remove(0);
+    }
+    poly_roots(&p)
+}
+
+fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            out[i + j] += x * y;
+        }
+    }
+    out
+}
+
+/// The input column of the linear model for a unit angular-acceleration
+/// demand about body axis `k`, through the allocation at the trim.
+fn allocated_column(
+    lin: &Linearisation,
+    alloc: &Allocator,
+    k: usize,
+) -> Result<SVector<f64, NX>, String> {
+    let u0 = lin.trim.virtual_inputs();
+    let b_inv = alloc
+        .effectiveness(&u0)
+        .try_inverse()
+        .ok_or("rotor moment map is singular at the trim")?;
+    let du = b_inv.column(k).into_owned();
+    let b3 = lin.b.fixed_columns::<3>(0);
+    Ok(b3 * du)
+}
+
+impl FixedWingGains {
+    /// This project's default: [`FixedWingGains::design`] with
+    /// [`FwDesignSpec::default`] (15 m/s trim).
+    pub fn tuned(af: &Airframe) -> Result<Self, String> {
+        Self::design(af, &FwDesignSpec::default()).map(|(g, _)| g)
+    }
+
+    /// Designs every loop from the model of `af` (rerunnable):
+    ///
+    /// 1. trim and linearise the full model at the spec airspeed
+    ///    (`trim::level_trim`, `trim::linearise`);
+    /// 2. attitude plants seen through the allocation (a unit acceleration
+    ///    demand about one body axis): θ/a_q, φ/a_p and −β/a_r (the yaw loop
+    ///    regulates the sideslip); on each, a PID by exact placement of a
+    ///    pair (ω, ζ) and a real pole ([`place_pid`]);
+    /// 3. airspeed: PI on the first-order speed model V̇ = b·u4 − a·ΔV
+    ///    taken from the linearisation along the trim velocity, closed-loop
+    ///    s² + 2ζω s + ω²;
+    /// 4. altitude: PI on ḣ = V·θ (the pitch loop fast against it), same
+    ///    polynomial;
+    /// 5. course: P on χ̇ = (g/V)·φ, pole at −bearing_pole.
+    pub fn design(af: &Airframe, spec: &FwDesignSpec) -> Result<(Self, FwDesignReport), String> {
+        let trim = level_trim(af, spec.airspeed_m_s)?;
+        let lin = linearise(af, &trim);
+        let alloc = Allocator::new(af);
+        let plant = |out: Output, k: usize, label: &str| -> Result<TransferFunction, String> {
+            let col = allocated_column(&lin, &alloc, k)?;
+            Ok(lin.siso_with_input(af, out, &col, label))
+        };
+        let pitch_plant = plant(Output::Pitch, 1, "a_q")?;
+        let roll_plant = plant(Output::Roll, 0, "a_p")?;
+        let mut yaw_plant = plant(Output::Sideslip, 2, "a_r")?;
+        // y = −β so that the loop error 0 − y = β asks for +r.
+        yaw_plant.num.iter_mut().for_each(|c| *c = -*c);
+        yaw_plant.name = "-beta/a_r".into();
+        yaw_plant.label = "-beta".into();
+
+        let acc_lim = 200.0;
+        let att = |tf: &TransferFunction,
+                   (w, z, a): (f64, f64, f64)|
+         -> Result<(PidGains, Vec<Complex<f64>>), String> {
+            let ((kc, ti, td), poles) = place_pid(tf, w, z, a)?;
+            Ok((PidGains::new(kc, ti, td, -acc_lim, acc_lim), poles))
+        };
+        let (pitch, pitch_poles) = att(&pitch_plant, spec.pitch)?;
+        let (roll, roll_poles) = att(&roll_plant, spec.roll)?;
+        let (yaw, yaw_poles) = att(&yaw_plant, spec.yaw)?;
+
+        // Speed model along the trim velocity direction v̂ (attitude held).
+        let v0 = trim.state.v_body;
+        let vhat = v0 / v0.norm();
+        let a_vv = lin.a.fixed_view::<3, 3>(3, 3);
+        let b_v = vhat.dot(&lin.b.fixed_view::<3, 1>(3, 3).into_owned());
+        let a_v = -vhat.dot(&(a_vv * vhat));
+        let (w, z) = spec.airspeed;
+        let kc = (2.0 * z * w - a_v) / b_v;
+        let ti = b_v * kc / (w * w);
+        let floor_u4 = spec.motor_floor;
+        let airspeed =
+            PidGains::new(kc, ti, 0.0, floor_u4, spec.max_throttle).with_offset(trim.delta);
+
+        let v = spec.airspeed_m_s;
+        let (w, z) = spec.altitude;
+        let altitude = PidGains::new(
+            2.0 * z * w / v,
+            2.0 * z / w,
+            0.0,
+            -spec.max_pitch_offset_rad,
+            spec.max_pitch_offset_rad,
+        );
+        let bearing = PidGains::new(
+            spec.bearing_pole * v / af.gravity_m_s2,
+            0.0,
+            0.0,
+            -spec.max_bank_rad,
+            spec.max_bank_rad,
+        );
+
+        let gains = Self {
+            roll,
+            pitch,
+            yaw,
+            airspeed,
+            altitude,
+            bearing,
+            trim_airspeed_m_s: v,
+            trim_alpha_rad: trim.alpha_rad,
+            trim_pitch_accel_rad_s2: alloc.rotor_accel(&trim.virtual_inputs()).y,
+            motor_floor: spec.motor_floor,
+            roll_ref_rate_rad_s: 1.0,
+            pitch_ref_rate_rad_s: 0.5,
+            sideslip_min_airspeed_m_s: 0.5 * af.stall_speed_m_s(),
+            alpha_guard_rad: 0.8 * af.alpha_stall_deg.to_radians(),
+        };
+        let report = FwDesignReport {
+            pitch_plant,
+            roll_plant,
+            yaw_plant,
+            speed_model: (b_v, a_v),
+            pitch_poles,
+            roll_poles,
+            yaw_poles,
+        };
+        Ok((gains, report))
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        self.roll.validate("fixed_wing.roll")?;
+        self.pitch.validate("fixed_wing.pitch")?;
+        self.yaw.validate("fixed_wing.yaw")?;
+        self.airspeed.validate("fixed_wing.airspeed")?;
+        self.altitude.validate("fixed_wing.altitude")?;
+        self.bearing.validate("fixed_wing.bearing")?;
+        let positive = [
+            ("trim_airspeed_m_s", self.trim_airspeed_m_s),
+            ("roll_ref_rate_rad_s", self.roll_ref_rate_rad_s),
+            ("pitch_ref_rate_rad_s", self.pitch_ref_rate_rad_s),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("fixed_wing.{name} must be > 0, got {v}"));
+            }
+        }
+        if !(self.motor_floor.is_finite() && (0.0..0.5).contains(&self.motor_floor)) {
+            return Err(format!(
+                "fixed_wing.motor_floor must be in [0, 0.5), got {}",
+                self.motor_floor
+            ));
+        }
+        if !(self.alpha_guard_rad.is_finite() && self.alpha_guard_rad > 0.0) {
+            return Err(format!(
+                "fixed_wing.alpha_guard_rad must be > 0, got {}",
+                self.alpha_guard_rad
+            ));
+        }
+        if !(self.trim_alpha_rad.is_finite()
+            && self.trim_pitch_accel_rad_s2.is_finite()
+            && self.sideslip_min_airspeed_m_s.is_finite()
+            && self.sideslip_min_airspeed_m_s >= 0.0)
+        {
+            return Err("fixed_wing.trim_alpha_rad and sideslip_min_airspeed_m_s must be finite (the latter ≥ 0)".into());
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The controller
+
+/// References of the fixed-wing cascade.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FwRefs {
+    /// Altitude above the ground plane (m, = −z).
+    pub altitude_m: f64,
+    pub airspeed_m_s: f64,
+    /// Desired course over the ground (rad from north, clockwise).
+    pub bearing_rad: f64,
+}
+
+/// What the controller measures: the rigid-body state and the air data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FwMeasurement {
+    pub state: State,
+    pub airspeed_m_s: f64,
+    pub sideslip_rad: f64,
+}
+
+impl FwMeasurement {
+    /// Air data from `aerodynamics::aero_loads` with the given wind.
+    pub fn new(af: &Airframe, state: &State, wind_ned: &Vector3<f64>) -> Self {
+        let a = aero_loads(af, &state.v_body, &state.attitude(), wind_ned);
+        Self {
+            state: *state,
+            airspeed_m_s: a.airspeed,
+            sideslip_rad: a.beta,
+        }
+    }
+}
+
+/// What the cascade commanded, for logging and metrics.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FwOutput {
+    pub u: Virtual,
+    /// 3-2-1 attitude references (rad).
+    pub roll_ref: f64,
+    pub pitch_ref: f64,
+    pub yaw_ref: f64,
+    /// Measured course (rad) and its error to the bearing (rad).
+    pub course: f64,
+    pub bearing_error: f64,
+    /// Body-axis attitude error (rad) and angular-acceleration demand (rad/s²).
+    pub attitude_error: Vector3<f64>,
+    pub accel_demand: Vector3<f64>,
+}
+
+/// The fixed-wing controller with its loop memories.
+#[derive(Debug, Clone)]
+pub struct FixedWingController {
+    gains: FixedWingGains,
+    alloc: Allocator,
+    roll: Pid,
+    pitch: Pid,
+    yaw: Pid,
+    airspeed: Pid,
+    altitude: Pid,
+    bearing: Pid,
+    u_prev: Virtual,
+    roll_ref: Option<f64>,
+    pitch_ref: Option<f64>,
+    /// When set, u4 is held at this value (the paper's transition).
+    throttle_override: Option<f64>,
+}
+
+impl FixedWingController {
+    /// `af` provides the rotor geometry the allocation inverts.
+    pub fn new(af: &Airframe, gains: &FixedWingGains, ts: f64) -> Self {
+        let mut c = Self {
+            gains: gains.clone(),
+            alloc: Allocator::new(af),
+            roll: Pid::new(gains.roll, ts),
+            pitch: Pid::new(gains.pitch, ts),
+            yaw: Pid::new(gains.yaw, ts),
+            airspeed: Pid::new(gains.airspeed, ts),
+            altitude: Pid::new(gains.altitude, ts),
+            bearing: Pid::new(gains.bearing, ts),
+            u_prev: Virtual::default(),
+            roll_ref: None,
+            pitch_ref: None,
+            throttle_override: None,
+        };
+        c.reset();
+        c
+    }
+
+    pub fn gains(&self) -> &FixedWingGains {
+        &self.gains
+    }
+
+    /// Clears every loop memory; the allocation restarts from the trim
+    /// tilt (u2 of the design trim is not known here: from zero).
+    pub fn reset(&mut self) {
+        for p in [
+            &mut self.roll,
+            &mut self.pitch,
+            &mut self.yaw,
+            &mut self.airspeed,
+            &mut self.altitude,
+            &mut self.bearing,
+        ] {
+            p.reset();
+        }
+        self.u_prev = Virtual {
+            u4: self.gains.airspeed.offset,
+            ..Virtual::default()
+        };
+        self.roll_ref = None;
+        self.pitch_ref = None;
+    }
+
+    /// Holds the collective throttle at `u4` (None: airspeed loop).
+    pub fn set_throttle_override(&mut self, u4: Option<f64>) {
+        self.throttle_override = u4;
+    }
+
+    /// Bumpless hand-over: starts the loops as if `u` had been commanded in
+    /// the measured condition: the throttle integral at `u.u4`, the pitch
+    /// integral at the level-flight trim moment (what the wing needs once
+    /// level; from a trimmed start it equals the moment of `u`), roll and
+    /// yaw integrals at zero, the altitude integral so that the pitch
+    /// reference starts at the measured pitch, and the reference slews at
+    /// the measured attitude; the allocation linearises about `u`.
+    pub fn preload(&mut self, u: &Virtual, m: &FwMeasurement) {
+        self.reset();
+        self.airspeed.preload(u.u4);
+        self.pitch.preload(self.gains.trim_pitch_accel_rad_s2);
+        let e = euler_from_quat(&m.state.attitude());
+        let ff = self.pitch_feed_forward(m.airspeed_m_s);
+        self.altitude
+            .preload((e.pitch - ff).clamp(self.gains.altitude.min, self.gains.altitude.max));
+        self.u_prev = *u;
+        self.roll_ref = Some(e.roll);
+        self.pitch_ref = Some(e.pitch);
+    }
+
+    /// Pitch feed-forward: the trim α scaled as lift ∝ V² α, capped below stall.
+    fn pitch_feed_forward(&self, airspeed: f64) -> f64 {
+        let g = &self.gains;
+        let v = airspeed.max(0.5 * g.trim_airspeed_m_s);
+        (g.trim_alpha_rad * (g.trim_airspeed_m_s / v).powi(2)).min(4.0 * g.trim_alpha_rad.abs())
+    }
+
+    pub fn update(&mut self, r: &FwRefs, m: &FwMeasurement) -> FwOutput {
+        let g = self.gains.clone();
+        let s = &m.state;
+        let q = s.attitude();
+        let e = euler_from_quat(&q);
+        let v_ned = s.v_ned();
+        let ts = self.airspeed.ts;
+
+        let u4 = match self.throttle_override {
+            Some(u4) => u4,
+            None => self.airspeed.update(r.airspeed_m_s, m.airspeed_m_s),
+        };
+
+        // Altitude → pitch reference about the α feed-forward, slewed.
+        let ff = self.pitch_feed_forward(m.airspeed_m_s);
+        let mut pitch_cmd = ff + self.altitude.update(r.altitude_m, -s.p_ned.z);
+        // Stall guard (only with a defined flow: α ≈ (θ − γ)/cos φ).
+        if m.airspeed_m_s > g.sideslip_min_airspeed_m_s {
+            let speed = v_ned.norm().max(1e-6);
+            let gamma = (-v_ned.z / speed).clamp(-1.0, 1.0).asin();
+            pitch_cmd = pitch_cmd.min(gamma + g.alpha_guard_rad * e.roll.cos().max(0.0));
+        }
+        let pitch_ref = slew(self.pitch_ref, pitch_cmd, g.pitch_ref_rate_rad_s * ts);
+        self.pitch_ref = Some(pitch_ref);
+
+        // Course → roll reference. At low ground speed the course is
+        // undefined: use the yaw instead.
+        let ground = v_ned.x.hypot(v_ned.y);
+        let course = if ground > 1.0 {
+            v_ned.y.atan2(v_ned.x)
+        } else {
+            e.yaw
+        };
+        let bearing_error = wrap_pi(r.bearing_rad - course);
+        let roll_cmd = self.bearing.update(bearing_error, 0.0);
+        let roll_ref = slew(self.roll_ref, roll_cmd, g.roll_ref_rate_rad_s * ts);
+        self.roll_ref = Some(roll_ref);
+
+        // Yaw reference: into the air-relative velocity (ψ + β) once there
+        // is enough airflow, the bearing before.
+        let vmin = g.sideslip_min_airspeed_m_s;
+        let w = ((m.airspeed_m_s - vmin) / vmin.max(1e-6)).clamp(0.0, 1.0);
+        let yaw_ref = e.yaw + w * m.sideslip_rad + (1.0 - w) * wrap_pi(r.bearing_rad - e.yaw);
+
+        let q_ref = quat_from_euler(Euler {
+            roll: roll_ref,
+            pitch: pitch_ref,
+            yaw: yaw_ref,
+        });
+        let err = attitude_error_body(&q, &q_ref);
+        let accel = Vector3::new(
+            self.roll.update(err.x, 0.0),
+            self.pitch.update(err.y, 0.0),
+            self.yaw.update(err.z, 0.0),
+        );
+        let u = self.alloc.allocate(&accel, u4, &self.u_prev, g.motor_floor);
+        self.u_prev = u;
+        FwOutput {
+            u,
+            roll_ref,
+            pitch_ref,
+            yaw_ref: wrap_pi(yaw_ref),
+            course,
+            bearing_error,
+            attitude_error: err,
+            accel_demand: accel,
+        }
+    }
+}
+
+/// Moves `prev` toward `target` by at most `max_step` (starts at target).
+fn slew(prev: Option<f64>, target: f64, max_step: f64) -> f64 {
+    match prev {
+        Some(p) => p + (target - p).clamp(-max_step, max_step),
+        None => target,
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::dynamics::Plant;
+    use crate::trim::TrimPoint;
+
+    /// Physics step and control period of every closed-loop test: 1 ms RK4,
+    /// control at 50 Hz, actuators held in between.
+    pub(crate) const DT: f64 = 0.001;
+    pub(crate) const SUBSTEPS: usize = 20;
+
+    /// One logged control sample.
+    #[derive(Debug, Clone, Copy)]
+    pub(crate) struct Sample {
+        pub t: f64,
+        pub state: State,
+        pub airspeed: f64,
+        pub alpha: f64,
+        pub beta: f64,
+        pub out: FwOutput,
+    }
+
+    pub(crate) fn trimmed_plant(af: &Airframe, trim: &TrimPoint, altitude: f64) -> Plant {
+        Plant::new(
+            af.clone(),
+            trim.state_at(Vector3::new(0.0, 0.0, -altitude)),
+            false,
+            trim.actuators,
+        )
+    }
+
+    /// Flies `duration` seconds with references from `refs(t)`.
+    pub(crate) fn fly(
+        plant: &mut Plant,
+        ctl: &mut FixedWingController,
+        duration: f64,
+        refs: impl Fn(f64) -> FwRefs,
+    ) -> Vec<Sample> {
+        let mut log = Vec::new();
+        let steps = (duration / (DT * SUBSTEPS as f64)).round() as usize;
+        for k in 0..steps {
+            let t = k as f64 * DT * SUBSTEPS as f64;
+            let m = FwMeasurement::new(&plant.af, &plant.state, &plant.wind_ned);
+            let out = ctl.update(&refs(t), &m);
+            let a = plant.loads().aero;
+            log.push(Sample {
+                t,
+                state: plant.state,
+                airspeed: m.airspeed_m_s,
+                alpha: a.alpha,
+                beta: a.beta,
+                out,
+            });
+            let cmd = mix(&out.u);
+            for _ in 0..SUBSTEPS {
+                plant.step(&cmd, DT);
+            }
+            assert!(
+                plant.state.is_finite() && !plant.crashed,
+                "flight ended at t = {t}"
+            );
+        }
+        log
+    }
+
+    fn setup(af: &Airframe) -> (Plant, FixedWingController, TrimPoint) {
+        let trim = level_trim(af, 15.0).unwrap();
+        let plant = trimmed_plant(af, &trim, 200.0);
+        let gains = FixedWingGains::tuned(af).unwrap();
+        let mut ctl = FixedWingController::new(af, &gains, 0.02);
+        ctl.preload(
+            &trim.virtual_inputs(),
+            &FwMeasurement::new(af, &plant.state, &plant.wind_ned),
+        );
+        (plant, ctl, trim)
+    }
+
+    fn cruise(altitude_m: f64, airspeed_m_s: f64, bearing_rad: f64) -> impl Fn(f64) -> FwRefs {
+        move |_| FwRefs {
+            altitude_m,
+            airspeed_m_s,
+            bearing_rad,
+        }
+    }
+
+    fn altitude(s: &Sample) -> f64 {
+        -s.state.p_ned.z
+    }
+
+    /// Largest |f − target| over the samples at or after `from` (s).
+    fn max_dev(log: &[Sample], from: f64, target: f64, f: impl Fn(&Sample) -> f64) -> f64 {
+        log.iter()
+            .filter(|s| s.t >= from)
+            .map(|s| (f(s) - target).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// First time after which |f − target| ≤ band until the end of the log.
+    fn settling_time(
+        log: &[Sample],
+        target: f64,
+        band: f64,
+        f: impl Fn(&Sample) -> f64,
+    ) -> Option<f64> {
+        let last_out = log.iter().rposition(|s| (f(s) - target).abs() > band);
+        match last_out {
+            None => Some(0.0),
+            Some(i) if i + 1 < log.len() => Some(log[i + 1].t),
+            Some(_) => None,
+        }
+    }
+
+    /// A gust-like kick on the trimmed state: +0.5 m/s vertical (Δα ≈ 1.9°)
+    /// and 0.1 rad/s of roll and yaw rate.
+    fn kicked(plant: &mut Plant) {
+        plant.state.v_body.z += 0.5;
+        plant.state.w_body += Vector3::new(0.1, 0.0, 0.1);
+    }
+
+    const BEARING_90: f64 = std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn allocation_inverts_the_rotor_moments_at_cruise_and_in_hover() {
+        let af = Airframe::default();
+        let alloc = Allocator::new(&af);
+        let trim = level_trim(&af, 15.0).unwrap();
+        let h = crate::trim::hover_trim(&af).unwrap();
+        for (u0, a_des) in [
+            (trim.virtual_inputs(), Vector3::new(2.0, 5.0, -3.0)),
+            (h.virtual_inputs(), Vector3::new(10.0, -20.0, 15.0)),
+        ] {
+            // Newton steps (one per control period in flight): the moment
+            // map is smooth, so six steps reach round-off (1e-9 of ~20 rad/s²).
+            let mut u = u0;
+            for _ in 0..6 {
+                u = alloc.allocate(&a_des, u0.u4, &u, 0.03);
+            }
+            let got = alloc.rotor_accel(&u);
+            assert!((got - a_des).norm() < 1e-9, "{got} vs {a_des}");
+        }
+        // Signs written in the module doc: at cruise +u2 pitches up, +u3
+        // rolls left, +u1 yaws right and rolls left.
+        let b = alloc.effectiveness(&trim.virtual_inputs());
+        assert!(b[(1, 1)] > 0.0 && b[(0, 2)] < 0.0 && b[(2, 0)] > 0.0 && b[(0, 0)] < 0.0);
+        // vskye-model.md §4: φ̈/u1 ≈ −40, φ̈/u3 ≈ −7.6 (the doc's rounding:
+        // ±0.5 and ±0.05).
+        assert!(
+            (b[(0, 0)] + 40.0).abs() < 0.5 && (b[(0, 2)] + 7.6).abs() < 0.05,
+            "{b}"
+        );
+        // A pure yaw demand is met without rolling: the roll of u1 is
+        // cancelled by u3. One linear step on a smooth map: the residual
+        // roll is second order in the step (~1e-3 of the 4 rad/s² asked).
+        let a_trim = alloc.rotor_accel(&trim.virtual_inputs()).y;
+        let u = alloc.allocate(
+            &Vector3::new(0.0, a_trim, 4.0),
+            trim.delta,
+            &trim.virtual_inputs(),
+            0.03,
+        );
+        assert!(u.u1 > 0.0 && u.u3 < 0.0, "{u:?}");
+        assert!(
+            alloc.rotor_accel(&u).x.abs() < 4e-3,
+            "{}",
+            alloc.rotor_accel(&u)
+        );
+    }
+
+    #[test]
+    fn allocation_schedules_tilt_on_throttle_and_keeps_the_motors_pushing() {
+        let af = Airframe::default();
+        let alloc = Allocator::new(&af);
+        let a = Vector3::new(0.0, 3.0, 0.0);
+        let solve = |u4: f64| {
+            let mut u = Virtual::default();
+            for _ in 0..4 {
+                u = alloc.allocate(&a, u4, &u, 0.03);
+            }
+            u
+        };
+        let (u_lo, u_hi) = (solve(0.075), solve(0.15));
+        // Pitch moment = 2 x_m k_T δ sin(u2/2): twice the throttle gives
+        // sin(u_lo/2) = 2 sin(u_hi/2) exactly (round-off tolerance).
+        assert!(
+            ((u_lo.u2 / 2.0).sin() - 2.0 * (u_hi.u2 / 2.0).sin()).abs() < 1e-9,
+            "{} {}",
+            u_lo.u2,
+            u_hi.u2
+        );
+        assert!(u_lo.u2 > 0.2 && u_hi.u2 > 0.1);
+        // A large yaw demand saturates u1 at u4 − floor: both motors stay
+        // pushing at ≥ the floor, so no reversal is ever commanded.
+        let u = alloc.allocate(
+            &Vector3::new(0.0, 0.0, 500.0),
+            0.075,
+            &Virtual::default(),
+            0.03,
+        );
+        let act = mix(&u);
+        assert!(
+            (act.delta_r - 0.03).abs() < 1e-12 && act.delta_l > 0.03,
+            "{act:?}"
+        );
+    }
+
+    #[test]
+    fn pole_placement_matches_the_double_integrator_formula() {
+        // On b/s² the three-point placement is the closed form of vtol.rs.
+        let tf = TransferFunction {
+            name: "test".into(),
+            label: "y".into(),
+            num: vec![61.3],
+            den: vec![1.0, 0.0, 0.0],
+            poles: vec![Complex::new(0.0, 0.0); 2],
+            zeros: vec![],
+        };
+        let ((kc, ti, td), poles) = place_pid(&tf, 8.0, 0.7, 3.0).unwrap();
+        let (kc2, ti2, td2) = crate::vtol::pid_for_double_integrator(61.3, 8.0, 0.7, 3.0);
+        // Both solve the same 3×3 system exactly: round-off only.
+        assert!((kc - kc2).abs() < 1e-9 && (ti - ti2).abs() < 1e-9 && (td - td2).abs() < 1e-9);
+        assert_eq!(poles.len(), 3);
+        // A negative-gain plant is reported, not silently accepted.
+        let neg = TransferFunction {
+            num: vec![-61.3],
+            ..tf
+        };
+        assert!(place_pid(&neg, 8.0, 0.7, 3.0).is_err());
+    }
+
+    #[test]
+    fn design_places_the_requested_poles_and_every_loop_is_stable() {
+        let af = Airframe::default();
+        let spec = FwDesignSpec::default();
+        let (g, r) = FixedWingGains::design(&af, &spec).unwrap();
+        g.validate().unwrap();
+        // The allocated plants start like 1/s²: unit high-frequency gain,
+        // cos α for the sideslip (β̇ = p sin α − r cos α + …); the
+        // finite-difference noise is ~1e-9, so 1e-6 is generous.
+        let cos_a = g.trim_alpha_rad.cos();
+        for (tf, k) in [
+            (&r.pitch_plant, 1.0),
+            (&r.roll_plant, 1.0),
+            (&r.yaw_plant, cos_a),
+        ] {
+            assert_eq!(tf.order() - (tf.num.len() - 1), 2, "{tf}");
+            assert!((tf.gain() - k).abs() < 1e-6, "{tf}");
+        }
+        for (poles, (w, z, a)) in [
+            (&r.pitch_poles, spec.pitch),
+            (&r.roll_poles, spec.roll),
+            (&r.yaw_poles, spec.yaw),
+        ] {
+            let want = [
+                Complex::new(-z * w, w * (1.0 - z * z).sqrt()),
+                Complex::new(-a, 0.0),
+            ];
+            for p in want {
+                // Companion-matrix roots of a degree ≤ 5 polynomial: 1e-6 relative.
+                assert!(
+                    poles.iter().any(|q| (q - p).norm() < 1e-6 * w),
+                    "{p} not in {poles:?}"
+                );
+            }
+        }
+        // Pitch and roll: every closed-loop pole stable. The yaw loop alone
+        // keeps the spiral mode (+0.03 /s): the roll and course loops
+        // stabilise it, so that single slow pole may stay right of zero.
+        assert!(r
+            .pitch_poles
+            .iter()
+            .chain(r.roll_poles.iter())
+            .all(|p| p.re < 0.0));
+        assert!(r.yaw_poles.iter().filter(|p| p.re >= 0.0).count() <= 1);
+        assert!(r.yaw_poles.iter().all(|p| p.re < 0.05));
+        // The speed model is the throttle's 2k_T/m (26.19, less the tilt's
+        // cos) with drag damping 2D/(mV) = 0.26 /s; ±0.05 and ±0.005 are
+        // the printed rounding of these hand checks.
+        let (b, a) = r.speed_model;
+        assert!(
+            (b - 26.05).abs() < 0.05 && (a - 0.26).abs() < 0.005,
+            "{b} {a}"
+        );
+    }
+
+    #[test]
+    fn gains_round_trip_through_toml_and_reject_unknown_keys() {
+        let g = FixedWingGains::tuned(&Airframe::default()).unwrap();
+        let text = toml::to_string(&g).unwrap();
+        let back: FixedWingGains = toml::from_str(&text).unwrap();
+        assert_eq!(back, g);
+        let bad = format!("bogus = 1\n{text}");
+        assert!(toml::from_str::<FixedWingGains>(&bad).is_err());
+    }
+
+    /// Measured (1 ms RK4, 50 Hz control): altitude within 0.073 m,
+    /// airspeed within 0.032 m/s, course within 0.06° over 60 s. The same
+    /// kick with the trim actuators held departs and hits the ground.
+    #[test]
+    fn holds_trimmed_level_flight_for_60_s_after_a_kick() {
+        let af = Airframe::default();
+        let (mut plant, mut ctl, trim) = setup(&af);
+        kicked(&mut plant);
+        let log = fly(&mut plant, &mut ctl, 60.0, cruise(200.0, 15.0, 0.0));
+        assert!(max_dev(&log, 0.0, 200.0, altitude) < 0.5);
+        assert!(max_dev(&log, 0.0, 15.0, |s| s.airspeed) < 0.3);
+        // Open loop: the phugoid and spiral modes are unstable.
+        let mut plant = trimmed_plant(&af, &trim, 200.0);
+        kicked(&mut plant);
+        let mut worst = 0.0f64;
+        for _ in 0..60_000 {
+            plant.step(&trim.actuators, DT);
+            worst = worst.max((200.0 + plant.state.p_ned.z).abs());
+        }
+        assert!(worst > 5.0, "open loop stayed within {worst} m");
+    }
+
+    /// Measured: course within 5° (for good) after 5.22 s; altitude within
+    /// 0.10 m, airspeed within 0.07 m/s; α ≤ 3.42°, |β| ≤ 0.80°, bank peak
+    /// 36.2° (30° commanded).
+    #[test]
+    fn a_90_degree_bearing_change_completes_in_under_10_s() {
+        let af = Airframe::default();
+        let (mut plant, mut ctl, _) = setup(&af);
+        let log = fly(&mut plant, &mut ctl, 30.0, cruise(200.0, 15.0, BEARING_90));
+        let t = settling_time(&log, BEARING_90, 5f64.to_radians(), |s| s.out.course)
+            .expect("course settles");
+        assert!(t < 10.0, "{t}");
+        assert!(max_dev(&log, 0.0, 200.0, altitude) < 5.0);
+        assert!(max_dev(&log, 0.0, 15.0, |s| s.airspeed) < 1.5);
+        assert!(log.iter().all(|s| s.alpha.abs() < 10f64.to_radians()));
+        // No fin: the yaw loop keeps the nose in the wind (sideslip < 3°).
+        assert!(log.iter().all(|s| s.beta.abs() < 3f64.to_radians()));
+    }
+
+    /// Measured: within ±1 m (5 %) of 220 m for good after 7.8 s, within
+    /// ±0.2 m after 13.6 s, overshoot 0.32 m, airspeed within 0.87 m/s,
+    /// α ≤ 5.5°.
+    #[test]
+    fn an_altitude_step_of_20_m_settles() {
+        let af = Airframe::default();
+        let (mut plant, mut ctl, _) = setup(&af);
+        let log = fly(&mut plant, &mut ctl, 40.0, cruise(220.0, 15.0, 0.0));
+        let t = settling_time(&log, 220.0, 1.0, altitude).expect("altitude settles");
+        assert!(t < 12.0, "{t}");
+        assert!(settling_time(&log, 220.0, 0.2, altitude).is_some_and(|t| t < 20.0));
+        assert!(log.iter().map(altitude).fold(0.0, f64::max) < 221.0);
+        assert!(max_dev(&log, 0.0, 15.0, |s| s.airspeed) < 1.5);
+        assert!(log.iter().all(|s| s.alpha.abs() < 10f64.to_radians()));
+    }
+
+    /// Measured: within ±0.25 m/s (5 %) of 20 m/s for good after 4.0 s,
+    /// ±0.05 after 7.2 s, overshoot 0.32 m/s; altitude within 0.02 m.
+    #[test]
+    fn an_airspeed_step_of_5_m_s_settles() {
+        let af = Airframe::default();
+        let (mut plant, mut ctl, _) = setup(&af);
+        let log = fly(&mut plant, &mut ctl, 40.0, cruise(200.0, 20.0, 0.0));
+        let t = settling_time(&log, 20.0, 0.25, |s| s.airspeed).expect("airspeed settles");
+        assert!(t < 8.0, "{t}");
+        assert!(settling_time(&log, 20.0, 0.05, |s| s.airspeed).is_some_and(|t| t < 15.0));
+        assert!(max_dev(&log, 0.0, 200.0, altitude) < 0.5);
+    }
+}
