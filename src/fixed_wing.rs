@@ -28,7 +28,12 @@
 //! → pitch reference, about a feed-forward α_trim (V_trim/V)²; course
 //! (bearing) → roll reference. A flying wing has no fin, so the yaw
 //! reference is the current yaw plus the sideslip: the yaw loop turns the
-//! nose into the air-relative velocity and β → 0.
+//! nose into the air-relative velocity and β → 0. A stall guard caps the
+//! pitch reference at γ + 0.8 α_stall·cos φ.
+//!
+//! Gains: [`FixedWingGains::tuned`] designs them from the airframe at run
+//! time (pole placement on the linearised level-flight models of
+//! `trim`); see [`FixedWingGains::design`] for the method.
 
 use crate::aerodynamics::aero_loads;
 use crate::dynamics::{inertia, State};
@@ -249,13 +254,13 @@ pub struct FwDesignReport {
 /// PID (Kc, Ti, Td) for plant `tf` in `u = C(s)(r − y)` that puts a
 /// closed-loop pair at ω, ζ and a real pole at −a: three linear equations
 /// in (Kc, Kc/Ti, Kc·Td) from `s·den(s) + (kd s² + kp s + ki)·num(s) = 0`.
-/// Returns the gains and every closed-loop pole.
+/// Returns the ISA gains and every closed-loop pole.
 pub fn place_pid(
     tf: &TransferFunction,
     omega: f64,
     zeta: f64,
     a: f64,
-) -> Result<((f64, f64, f64), Vec<Complex<f64>>), String> {
+) -> Result<PlacedPid, String> {
     let s1 = Complex::new(-zeta * omega, omega * (1.0 - zeta * zeta).max(0.0).sqrt());
     let s2 = Complex::new(-a, 0.0);
     let row = |s: Complex<f64>| {
@@ -281,7 +286,22 @@ pub fn place_pid(
         ));
     }
     let poles = closed_loop_poles(tf, kp, ki, kd);
-    Ok(((kp, kp / ki, kd / kp), poles))
+    Ok(PlacedPid {
+        kc: kp,
+        ti: kp / ki,
+        td: kd / kp,
+        poles,
+    })
+}
+
+/// Result of [`place_pid`]: ISA gains (Ti = ∞ when no integral is needed)
+/// and all closed-loop poles of the continuous-time loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedPid {
+    pub kc: f64,
+    pub ti: f64,
+    pub td: f64,
+    pub poles: Vec<Complex<f64>>,
 }
 
 /// Roots of `s·den + (kd s² + kp s + ki)·num`.
@@ -368,12 +388,13 @@ impl FixedWingGains {
         yaw_plant.name = "-beta/a_r".into();
         yaw_plant.label = "-beta".into();
 
+        // Demand limit far above what the rotors can give at cruise (≈ 16
+        // rad/s² in pitch): the allocation's actuator limits bind first, the
+        // PID limit only bounds the integrals.
         let acc_lim = 200.0;
-        let att = |tf: &TransferFunction,
-                   (w, z, a): (f64, f64, f64)|
-         -> Result<(PidGains, Vec<Complex<f64>>), String> {
-            let ((kc, ti, td), poles) = place_pid(tf, w, z, a)?;
-            Ok((PidGains::new(kc, ti, td, -acc_lim, acc_lim), poles))
+        let att = |tf: &TransferFunction, (w, z, a): (f64, f64, f64)| {
+            place_pid(tf, w, z, a)
+                .map(|p| (PidGains::new(p.kc, p.ti, p.td, -acc_lim, acc_lim), p.poles))
         };
         let (pitch, pitch_poles) = att(&pitch_plant, spec.pitch)?;
         let (roll, roll_poles) = att(&roll_plant, spec.roll)?;
@@ -569,8 +590,8 @@ impl FixedWingController {
         &self.gains
     }
 
-    /// Clears every loop memory; the allocation restarts from the trim
-    /// tilt (u2 of the design trim is not known here: from zero).
+    /// Clears every loop memory. Until the first update the allocation
+    /// linearises about zero tilt at the trim throttle.
     pub fn reset(&mut self) {
         for p in [
             &mut self.roll,
@@ -590,8 +611,13 @@ impl FixedWingController {
         self.pitch_ref = None;
     }
 
-    /// Holds the collective throttle at `u4` (None: airspeed loop).
+    /// Holds the collective throttle at `u4` (None: airspeed loop). Going
+    /// back to the airspeed loop starts its integral at the held value, so
+    /// the release is bumpless.
     pub fn set_throttle_override(&mut self, u4: Option<f64>) {
+        if let (Some(held), None) = (self.throttle_override, u4) {
+            self.airspeed.preload(held);
+        }
         self.throttle_override = u4;
     }
 
@@ -916,7 +942,7 @@ pub(crate) mod tests {
             poles: vec![Complex::new(0.0, 0.0); 2],
             zeros: vec![],
         };
-        let ((kc, ti, td), poles) = place_pid(&tf, 8.0, 0.7, 3.0).unwrap();
+        let PlacedPid { kc, ti, td, poles } = place_pid(&tf, 8.0, 0.7, 3.0).unwrap();
         let (kc2, ti2, td2) = crate::vtol::pid_for_double_integrator(61.3, 8.0, 0.7, 3.0);
         // Both solve the same 3×3 system exactly: round-off only.
         assert!((kc - kc2).abs() < 1e-9 && (ti - ti2).abs() < 1e-9 && (td - td2).abs() < 1e-9);

@@ -323,12 +323,12 @@ pub fn fly(sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, mut opts: RunOptions,
             let _ = screen.line(&e.to_string());
         }
     }
-    let last = match &ui {
-        Ok(last) => status_rx.try_iter().last().or(last.clone()),
-        Err(_) => None,
-    };
-    if let Some(s) = last {
-        let _ = screen.status(&status_line(&s, speed, false));
+    if let Ok(latest) = &ui {
+        let mut latest = latest.clone();
+        status_rx.try_iter().for_each(|s| latest.update(s));
+        if let Some(s) = &latest.sample {
+            let _ = screen.status(&status_line(s, &latest.refs, speed, false));
+        }
     }
     drop(guard);
     let result = match result {
@@ -364,14 +364,14 @@ fn ui_loop(
     speed: &mut f64,
     sent: &mut Vec<SetpointCommand>,
     show_events: bool,
-) -> Result<Option<Sample>> {
+) -> Result<Latest> {
     let mut screen = Screen { out: std::io::stdout(), width: 80 };
     let name = if mission.name.is_empty() { mission.source.as_str() } else { mission.name.as_str() };
     screen.line(&format!("flying `{name}` from the keyboard — ? for the key map, q to quit"))?;
     if !mission.open_loop.is_empty() {
         screen.line("open-loop mission: setpoint keys do nothing (no controller runs)")?;
     }
-    let mut last: Option<Sample> = None;
+    let mut last = Latest::default();
     let mut paused = false;
     let mut quitting = false;
     loop {
@@ -386,7 +386,7 @@ fn ui_loop(
         if event::poll(Duration::from_millis(40)).context("reading the terminal")? {
             if let TermEvent::Key(key) = event::read().context("reading the terminal")? {
                 if matches!(key.kind, KeyEventKind::Press | KeyEventKind::Repeat) && !quitting {
-                    let mode = last.as_ref().map_or(Mode::Vtol, |s| s.mode);
+                    let mode = last.sample.as_ref().map_or(Mode::Vtol, |s| s.mode);
                     match action_for(&key, mode) {
                         Action::Command(c) => {
                             sent.push(c);
@@ -419,19 +419,33 @@ fn ui_loop(
                 }
             }
         }
-        if let Some(s) = status.try_iter().last() {
-            last = Some(s);
-        }
+        status.try_iter().for_each(|s| last.update(s));
         for e in events.try_iter() {
             if show_events {
                 screen.line(&e.to_string())?;
             }
         }
-        if let Some(s) = &last {
-            screen.status(&status_line(s, *speed, paused))?;
+        if let Some(s) = &last.sample {
+            screen.status(&status_line(s, &last.refs, *speed, paused))?;
         }
     }
-    Ok(status.try_iter().last().or(last))
+    Ok(last)
+}
+
+/// The newest sample, and the newest references actually flown.
+#[derive(Clone, Default)]
+struct Latest {
+    sample: Option<Sample>,
+    refs: References,
+}
+
+impl Latest {
+    fn update(&mut self, s: Sample) {
+        if s.refs != References::default() {
+            self.refs = s.refs;
+        }
+        self.sample = Some(s);
+    }
 }
 
 /// The setpoint changes of a run, with the times they took effect,
@@ -460,10 +474,9 @@ pub fn recorded_inputs(events: &[Event], scripted: &[TimedInput], live: &[Setpoi
     Ok(out)
 }
 
-/// One `[[inputs]]` entry.
-fn input_table(t: f64, c: &SetpointCommand) -> toml::Table {
-    let mut tab = toml::Table::new();
-    tab.insert("t".into(), toml::Value::Float(t));
+/// One `[[inputs]]` entry, as (key, TOML value) in order.
+fn input_fields(t: f64, c: &SetpointCommand) -> Vec<(&'static str, toml::Value)> {
+    let mut tab = vec![("t", toml::Value::Float(t))];
     let (name, fields): (&str, Vec<(&str, f64)>) = match *c {
         SetpointCommand::Move { north_m, east_m, up_m } => ("move", vec![("north_m", north_m), ("east_m", east_m), ("up_m", up_m)]),
         SetpointCommand::Turn { delta_deg } => ("turn", vec![("delta_deg", delta_deg)]),
@@ -473,9 +486,9 @@ fn input_table(t: f64, c: &SetpointCommand) -> toml::Table {
         SetpointCommand::BackTransition => ("back_transition", vec![]),
         SetpointCommand::Land => ("land", vec![]),
     };
-    tab.insert("command".into(), toml::Value::String(name.into()));
+    tab.push(("command", toml::Value::String(name.into())));
     for (k, v) in fields {
-        tab.insert(k.into(), toml::Value::Float(v));
+        tab.push((k, toml::Value::Float(v)));
     }
     tab
 }
@@ -502,8 +515,7 @@ pub fn script_toml(mission_text: &str, mission: &Mission, inputs: &[(f64, Setpoi
     } else {
         table.insert("airframe".into(), toml::Value::Table(diff));
     }
-    let list = inputs.iter().map(|(t, c)| toml::Value::Table(input_table(*t, c))).collect();
-    table.insert("inputs".into(), toml::Value::Array(list));
+    table.remove("inputs");
     let source = mission.source.as_str();
     let description = table.get("description").and_then(|d| d.as_str()).unwrap_or("").to_string();
     table.insert(
@@ -514,7 +526,15 @@ pub fn script_toml(mission_text: &str, mission: &Mission, inputs: &[(f64, Setpoi
             duration_s.map_or(String::new(), |d| format!(" in {d} s"))
         )),
     );
-    let body = toml::to_string(&table).context("writing the script")?;
+    let mut body = toml::to_string(&table).context("writing the script")?;
+    // The inputs last, `t` and `command` first in each.
+    body.push_str("\n# The session's setpoint changes, at the control steps they took effect.\n");
+    for (t, c) in inputs {
+        body.push_str("\n[[inputs]]\n");
+        for (k, v) in input_fields(*t, c) {
+            body.push_str(&format!("{k} = {v}\n"));
+        }
+    }
     Ok(format!(
         "# Recorded by `vskye-viz --keys --record-script` from {source}.\n\
          # Fly it again with `vskye-viz FILE.toml …`: same mission, same seed,\n\

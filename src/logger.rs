@@ -73,8 +73,8 @@ pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 pub const INSTALL_HINT: &str = "pip install rerun-sdk==0.36.3";
 /// Thrust arrows: metres of arrow per newton.
 pub const THRUST_M_PER_N: f32 = 0.1;
-/// Rows per file chunk (at 50 Hz: 20 s).
-pub const FILE_CHUNK_ROWS: usize = 1000;
+/// Rows per file chunk (at 50 Hz: 82 s).
+pub const FILE_CHUNK_ROWS: usize = 4096;
 /// The file is also flushed this often (wall time), so that little is lost
 /// on a kill and a viewer tailing the file sees progress.
 pub const FILE_FLUSH_WALL: Duration = Duration::from_secs(2);
@@ -83,7 +83,7 @@ pub const LIVE_FLUSH_WALL: Duration = Duration::from_millis(40);
 /// Chunks queued per viewer before chunks are dropped.
 pub const LIVE_QUEUE: usize = 8192;
 /// Trajectory: a point every this many simulated seconds...
-const TRAJ_DT: f64 = 0.2;
+const TRAJ_DT: f64 = 0.1;
 /// ... in segment entities of this many points (only the last one grows).
 const TRAJ_SEGMENT: usize = 25;
 
@@ -115,17 +115,19 @@ pub mod paths {
     pub const SETPOINT: &str = "world/setpoint";
     /// The flown trajectory: `world/trajectory/<mode>/<segment>`.
     pub const TRAJECTORY: &str = "world/trajectory";
-    /// Last trajectory point to the aircraft.
-    pub const TRAJECTORY_HEAD: &str = "world/trajectory/head";
     /// The aircraft: body frame (FRD, origin at the CG) in NED.
     pub const AIRCRAFT: &str = "world/aircraft";
     /// The airframe mesh.
     pub const MODEL: &str = "world/aircraft/model";
     /// Body axes (hidden in the default layout; toggle them in the blueprint panel).
     pub const BODY_AXES: &str = "world/aircraft/body_axes";
-    /// Rotor frames: body axes rotated about y_B by the tilt λ, at the hubs.
-    pub const ROTOR_R: &str = "world/aircraft/rotor_r";
-    pub const ROTOR_L: &str = "world/aircraft/rotor_l";
+    /// Rotor hubs (static translation in body axes).
+    pub const HUB_R: &str = "world/aircraft/rotor_r";
+    pub const HUB_L: &str = "world/aircraft/rotor_l";
+    /// Rotor frames: body axes rotated about y_B by the tilt λ, at the hubs;
+    /// children: `model`, `disc`, `disc_rim`, `thrust` (arrow, N).
+    pub const ROTOR_R: &str = "world/aircraft/rotor_r/frame";
+    pub const ROTOR_L: &str = "world/aircraft/rotor_l/frame";
     /// Flight-mode and phase lanes.
     pub const MODE: &str = "modes/flight_mode";
     pub const PHASE: &str = "modes/phase";
@@ -460,38 +462,47 @@ const fn p(path: &'static str, title: &'static str, series: &'static [(&'static 
 }
 
 mod ix {
-    pub const X: usize = 0;
-    pub const Y: usize = 1;
-    pub const ALT: usize = 2;
-    pub const VZ: usize = 3;
-    pub const THETA_V: usize = 4;
-    pub const PSI_V: usize = 5;
-    pub const HEADING: usize = 6;
-    pub const RATE_P: usize = 7;
-    pub const ROLL: usize = 8;
-    pub const PITCH: usize = 9;
-    pub const YAW: usize = 10;
-    pub const AIRSPEED: usize = 11;
-    pub const THROTTLE: usize = 12;
-    pub const TILT: usize = 13;
-    pub const THRUST: usize = 14;
-    pub const ALPHA: usize = 15;
-    pub const FORCES: usize = 16;
-    pub const LOAD: usize = 17;
+    pub const POS_NE: usize = 0;
+    pub const ALT: usize = 1;
+    pub const VZ: usize = 2;
+    pub const ATT_V: usize = 3;
+    pub const HEADING: usize = 4;
+    pub const RATE_P: usize = 5;
+    pub const ROLL_PITCH: usize = 6;
+    pub const YAW: usize = 7;
+    pub const AIRSPEED: usize = 8;
+    pub const THROTTLE: usize = 9;
+    pub const TILT: usize = 10;
+    pub const THRUST: usize = 11;
+    pub const ALPHA: usize = 12;
+    pub const FORCES: usize = 13;
+    pub const LOAD: usize = 14;
 }
 
+const X_C: (u8, u8, u8) = (80, 170, 255);
+const Y_C: (u8, u8, u8) = (120, 225, 120);
+const X_REF: (u8, u8, u8) = (255, 165, 60);
+const Y_REF: (u8, u8, u8) = (240, 110, 200);
+
+/// Measured series come first and references after, so that a row without
+/// references (no controller) keeps every series at its instance index.
 const PLOTS: &[PlotDef] = &[
-    p("plots/vtol/x", "x, north (m)", &[("x (m)", MEAS), ("x ref (m)", REF)]),
-    p("plots/vtol/y", "y, east (m)", &[("y (m)", MEAS), ("y ref (m)", REF)]),
+    p("plots/vtol/position", "x north, y east (m)", &[("x (m)", X_C), ("y (m)", Y_C), ("x ref (m)", X_REF), ("y ref (m)", Y_REF)]),
     p("plots/vtol/altitude", "altitude h = −z (m)", &[("h (m)", MEAS), ("h ref (m)", REF)]),
     p("plots/vtol/vz", "vertical speed v_z, down + (m/s)", &[("v_z (m/s)", MEAS), ("v_z ref (m/s)", REF)]),
-    p("plots/vtol/theta_v", "θ_v, vertical pitch (deg)", &[("θ_v (deg)", MEAS), ("θ_v ref (deg)", REF)]),
-    p("plots/vtol/psi_v", "ψ_v, vertical roll (deg)", &[("ψ_v (deg)", MEAS), ("ψ_v ref (deg)", REF)]),
+    p(
+        "plots/vtol/attitude",
+        "vertical Euler θ_v, ψ_v (deg)",
+        &[("θ_v (deg)", X_C), ("ψ_v (deg)", Y_C), ("θ_v ref (deg)", X_REF), ("ψ_v ref (deg)", Y_REF)],
+    ),
     p("plots/vtol/heading", "heading φ_v (deg)", &[("φ_v (deg)", MEAS), ("φ_v ref (deg)", REF)]),
     p("plots/vtol/rate_p", "heading rate p (deg/s)", &[("p (deg/s)", MEAS), ("p ref (deg/s)", REF)]),
-    p("plots/fixed_wing/roll", "roll φ, 3-2-1 (deg)", &[("roll (deg)", MEAS), ("roll ref (deg)", REF)]),
-    p("plots/fixed_wing/pitch", "pitch θ, 3-2-1 (deg)", &[("pitch (deg)", MEAS), ("pitch ref (deg)", REF)]),
-    p("plots/fixed_wing/yaw", "yaw ψ, 3-2-1 (deg)", &[("yaw (deg)", MEAS), ("yaw ref (deg)", REF)]),
+    p(
+        "plots/fixed_wing/roll_pitch",
+        "3-2-1 Euler: roll φ, pitch θ (deg)",
+        &[("roll (deg)", X_C), ("pitch (deg)", Y_C), ("roll ref (deg)", X_REF), ("pitch ref (deg)", Y_REF)],
+    ),
+    p("plots/fixed_wing/yaw", "3-2-1 Euler: yaw ψ (deg)", &[("yaw (deg)", MEAS), ("yaw ref (deg)", REF)]),
     p("plots/airspeed", "airspeed V (m/s)", &[("V (m/s)", MEAS), ("V ref (m/s)", REF)]),
     PlotDef {
         path: "plots/actuators/throttle",
@@ -535,6 +546,14 @@ impl ScalarBuf {
             None => self.push(&[meas]),
         }
     }
+    /// Two measured values and their references (NaN for a missing one).
+    fn push4(&mut self, a: f64, b: f64, ra: Option<f64>, rb: Option<f64>) {
+        match (ra, rb) {
+            (None, None) => self.push(&[a, b]),
+            (Some(ra), None) => self.push(&[a, b, ra]),
+            (ra, Some(rb)) => self.push(&[a, b, ra.unwrap_or(f64::NAN), rb]),
+        }
+    }
     fn clear(&mut self) {
         self.values.clear();
         self.lengths.clear();
@@ -547,16 +566,13 @@ fn push_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     let pos = r.p_ned;
     let ctl = controlled(s).then_some(());
     let st = &s.state;
-    bufs[ix::X].push2(st.p_ned.x, ctl.map(|_| pos.x));
-    bufs[ix::Y].push2(st.p_ned.y, ctl.map(|_| pos.y));
+    bufs[ix::POS_NE].push4(st.p_ned.x, st.p_ned.y, ctl.map(|_| pos.x), ctl.map(|_| pos.y));
     bufs[ix::ALT].push2(-st.p_ned.z, ctl.map(|_| -pos.z));
     bufs[ix::VZ].push2(s.v_ned.z, r.vz);
-    bufs[ix::THETA_V].push2(deg(s.vertical.theta_v), r.theta_v.map(deg));
-    bufs[ix::PSI_V].push2(deg(s.vertical.psi_v), r.psi_v.map(deg));
+    bufs[ix::ATT_V].push4(deg(s.vertical.theta_v), deg(s.vertical.psi_v), r.theta_v.map(deg), r.psi_v.map(deg));
     bufs[ix::HEADING].push2(deg(s.vertical.phi_v), r.heading.map(deg));
     bufs[ix::RATE_P].push2(deg(st.w_body.x), r.rate_p.map(deg));
-    bufs[ix::ROLL].push2(deg(s.euler.roll), r.roll.map(deg));
-    bufs[ix::PITCH].push2(deg(s.euler.pitch), r.pitch.map(deg));
+    bufs[ix::ROLL_PITCH].push4(deg(s.euler.roll), deg(s.euler.pitch), r.roll.map(deg), r.pitch.map(deg));
     bufs[ix::YAW].push2(deg(s.euler.yaw), r.yaw.map(deg));
     bufs[ix::AIRSPEED].push2(s.airspeed, r.airspeed);
     bufs[ix::THROTTLE].push(&[s.cmd.delta_r, s.cmd.delta_l, s.actual.delta_r, s.actual.delta_l]);
@@ -592,50 +608,51 @@ struct Rows {
     pos: Vec<[f32; 3]>,
     quat: Vec<Quaternion>,
     rotor_q: [Vec<Quaternion>; 2],
-    /// Hub positions (body axes), repeated in every row of the rotor frames.
-    hubs: [[f32; 3]; 2],
     thrust_vec: [Vec<[f32; 3]>; 2],
-    thrust_col: [Vec<Color>; 2],
+    /// The setpoint only when it moves (the viewer holds the last value).
+    setpoint_t: Vec<f64>,
     setpoint: Vec<[f32; 3]>,
     setpoint_len: Vec<usize>,
-    head: Vec<Vec<[f32; 3]>>,
-    head_col: Vec<Color>,
     plots: Vec<ScalarBuf>,
 }
 
+/// What changes rarely is logged only when it changes.
+#[derive(Default)]
+struct Held {
+    setpoint: Option<Option<[f32; 3]>>,
+    pull: [Option<bool>; 2],
+}
+
 impl Rows {
-    fn new(hubs: [[f32; 3]; 2]) -> Self {
-        Self { plots: PLOTS.iter().map(|_| ScalarBuf::default()).collect(), hubs, ..Default::default() }
+    fn new() -> Self {
+        Self { plots: PLOTS.iter().map(|_| ScalarBuf::default()).collect(), ..Default::default() }
     }
 
     fn len(&self) -> usize {
         self.t.len()
     }
 
-    fn push(&mut self, s: &Sample, head_from: [f32; 3]) {
+    fn push(&mut self, s: &Sample, setpoint: Option<Option<[f32; 3]>>) {
         self.t.push(s.t);
-        let p = f3(&s.state.p_ned);
-        self.pos.push(p);
+        self.pos.push(f3(&s.state.p_ned));
         let q = &s.state.q;
         self.quat.push(Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]));
         let (tr, tl) = axial_thrust(s);
-        for (i, (lambda, delta, thrust)) in
-            [(s.actual.lambda_r, s.actual.delta_r, tr), (s.actual.lambda_l, s.actual.delta_l, tl)].into_iter().enumerate()
-        {
+        for (i, (lambda, thrust)) in [(s.actual.lambda_r, tr), (s.actual.lambda_l, tl)].into_iter().enumerate() {
             self.rotor_q[i].push(quat_about_y(lambda));
             // The arrow starts at the propeller and shows the thrust on the aircraft.
             self.thrust_vec[i].push([thrust as f32 * THRUST_M_PER_N, 0.0, 0.0]);
-            let c = if delta < 0.0 { PULL } else { PUSH };
-            self.thrust_col[i].push(rgb(c.0, c.1, c.2));
         }
-        if controlled(s) {
-            self.setpoint.push(f3(&s.refs.p_ned));
-            self.setpoint_len.push(1);
-        } else {
-            self.setpoint_len.push(0);
+        if let Some(sp) = setpoint {
+            self.setpoint_t.push(s.t);
+            match sp {
+                Some(p) => {
+                    self.setpoint.push(p);
+                    self.setpoint_len.push(1);
+                }
+                None => self.setpoint_len.push(0),
+            }
         }
-        self.head.push(vec![head_from, p]);
-        self.head_col.push(mode_color(s.mode));
         push_plots(&mut self.plots, s);
     }
 
@@ -644,7 +661,6 @@ impl Rows {
         if self.t.is_empty() {
             return Ok(());
         }
-        let n = self.t.len();
         let time = || TimeColumn::new_duration_secs(TIMELINE, self.t.iter().copied());
         rec.send_columns(
             paths::AIRCRAFT,
@@ -658,34 +674,21 @@ impl Rows {
             rec.send_columns(
                 path,
                 [time()],
-                // Translation and rotation in every row: a transform row replaces the whole transform.
-                Transform3D::update_fields()
-                    .with_many_translation(std::iter::repeat_n(self.hubs[i], n))
-                    .with_many_quaternion(self.rotor_q[i].drain(..))
-                    .columns_of_unit_batches()?,
+                Transform3D::update_fields().with_many_quaternion(self.rotor_q[i].drain(..)).columns_of_unit_batches()?,
             )?;
             rec.send_columns(
                 format!("{path}/thrust"),
                 [time()],
-                Arrows3D::update_fields()
-                    .with_vectors(self.thrust_vec[i].drain(..))
-                    .with_colors(self.thrust_col[i].drain(..))
-                    .columns_of_unit_batches()?,
+                Arrows3D::update_fields().with_vectors(self.thrust_vec[i].drain(..)).columns_of_unit_batches()?,
             )?;
         }
-        rec.send_columns(
-            paths::SETPOINT,
-            [time()],
-            Points3D::update_fields().with_positions(self.setpoint.drain(..)).columns(std::mem::take(&mut self.setpoint_len))?,
-        )?;
-        rec.send_columns(
-            paths::TRAJECTORY_HEAD,
-            [time()],
-            LineStrips3D::update_fields()
-                .with_strips(self.head.drain(..))
-                .with_colors(self.head_col.drain(..))
-                .columns_of_unit_batches()?,
-        )?;
+        if !self.setpoint_t.is_empty() {
+            rec.send_columns(
+                paths::SETPOINT,
+                [TimeColumn::new_duration_secs(TIMELINE, self.setpoint_t.drain(..))],
+                Points3D::update_fields().with_positions(self.setpoint.drain(..)).columns(std::mem::take(&mut self.setpoint_len))?,
+            )?;
+        }
         for (def, buf) in PLOTS.iter().zip(self.plots.iter_mut()) {
             rec.send_columns(def.path, [time()], Scalars::new(buf.values.drain(..)).columns(std::mem::take(&mut buf.lengths))?)?;
             buf.clear();
@@ -704,8 +707,8 @@ struct Dest {
 }
 
 impl Dest {
-    fn new(rec: RecordingStream, hubs: [[f32; 3]; 2], max_rows: usize, max_wall: Duration) -> Self {
-        Self { rec, rows: Rows::new(hubs), max_rows, max_wall, last_flush: Instant::now() }
+    fn new(rec: RecordingStream, max_rows: usize, max_wall: Duration) -> Self {
+        Self { rec, rows: Rows::new(), max_rows, max_wall, last_flush: Instant::now() }
     }
     fn flush(&mut self) -> Result<()> {
         self.last_flush = Instant::now();
@@ -749,6 +752,7 @@ pub struct RerunSink {
     next_log_t: f64,
     logged_rows: u64,
     traj: Trajectory,
+    held: Held,
     mode: Option<Mode>,
     phase_name: Option<String>,
     last_t: f64,
@@ -873,9 +877,22 @@ impl RerunSink {
     fn log_row(&mut self, s: &Sample) -> Result<()> {
         self.logged_rows += 1;
         self.trajectory(s)?;
-        let head_from = *self.traj.points.last().unwrap_or(&f3(&s.state.p_ned));
+        let sp = controlled(s).then(|| f3(&s.refs.p_ned));
+        let sp_changed = (self.held.setpoint != Some(sp)).then(|| {
+            self.held.setpoint = Some(sp);
+            sp
+        });
+        for (i, delta) in [s.actual.delta_r, s.actual.delta_l].into_iter().enumerate() {
+            let pull = delta < 0.0;
+            if self.held.pull[i] != Some(pull) {
+                self.held.pull[i] = Some(pull);
+                let c = if pull { PULL } else { PUSH };
+                let path = format!("{}/thrust", [paths::ROTOR_R, paths::ROTOR_L][i]);
+                self.each(s.t, |rec| Ok(rec.log(path.as_str(), &Arrows3D::update_fields().with_colors([rgb(c.0, c.1, c.2)]))?))?;
+            }
+        }
         for d in self.dests() {
-            d.rows.push(s, head_from);
+            d.rows.push(s, sp_changed);
             d.maybe_flush()?;
         }
         Ok(())
@@ -1017,15 +1034,13 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
     let name = mission.name.clone();
     let builder = || RecordingStreamBuilder::new(APP_ID).recording_id(id.clone()).recording_name(name.clone());
     let mut banner = Vec::new();
-    let (hub_r, hub_l) = crate::rotors::rotor_positions_body(&mission.airframe);
-    let hubs = [f3(&hub_r), f3(&hub_l)];
 
     let file = match &cfg.save {
         Some(path) => {
             check_writable(path)?;
             let rec = builder().save(path).map_err(|e| anyhow!("--save: cannot create {}: {e}", path.display()))?;
             banner.push(format!("saving the recording to {}", path.display()));
-            Some(Dest::new(rec, hubs, FILE_CHUNK_ROWS, FILE_FLUSH_WALL))
+            Some(Dest::new(rec, FILE_CHUNK_ROWS, FILE_FLUSH_WALL))
         }
         None => None,
     };
@@ -1047,7 +1062,7 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
             if sinks.len() == 1 { sinks.pop().expect("one") } else { Box::new(rerun::sink::MultiSink::new(sinks)) };
         let (_, store_info, props, batcher, hooks, _) = builder().into_args();
         let rec = RecordingStream::new(store_info, props, batcher, hooks, sink)?;
-        Some(Dest::new(rec, hubs, usize::MAX, LIVE_FLUSH_WALL))
+        Some(Dest::new(rec, usize::MAX, LIVE_FLUSH_WALL))
     };
 
     let blueprint = blueprint(mission)?;
@@ -1082,6 +1097,7 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         next_log_t: 0.0,
         logged_rows: 0,
         traj: Trajectory { index: 0, mode: None, points: Vec::new(), last_t: 0.0, runs: 0 },
+        held: Held::default(),
         mode: None,
         phase_name: None,
         last_t: 0.0,
@@ -1259,7 +1275,6 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
         )?;
     }
     rec.log_static(paths::SETPOINT, &Points3D::update_fields().with_radii([0.1_f32]).with_colors([rgb(255, 60, 220)]).with_labels(["setpoint"]).with_show_labels(false))?;
-    rec.log_static(paths::TRAJECTORY_HEAD, &LineStrips3D::update_fields().with_radii([-2.0_f32]))?;
 
     // The aircraft: its model, body axes, rotor frames.
     rec.log_static(paths::MODEL, &Asset3D::from_file_contents(model::VSKYE_GLB.to_vec(), Some(rerun::MediaType::glb())))?;
@@ -1278,10 +1293,11 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
         disc_v.push([model::PROP_X, model::PROP_R * a.cos(), model::PROP_R * a.sin()]);
     }
     let disc_i: Vec<[u32; 3]> = (0..disc_n as u32).map(|k| [0, 1 + k, 1 + (k + 1) % disc_n as u32]).collect();
-    for (path, hub, label) in [(paths::ROTOR_R, hub_r, "R"), (paths::ROTOR_L, hub_l, "L")] {
-        let _ = hub;
+    for (hub_path, path, hub, label) in [(paths::HUB_R, paths::ROTOR_R, hub_r, "R"), (paths::HUB_L, paths::ROTOR_L, hub_l, "L")] {
+        // The hub is a static translation; its child, the rotor frame, turns with the tilt.
+        rec.log_static(hub_path, &Transform3D::from_translation(f3(&hub)))?;
         rec.log_static(
-            format!("{path}/rotor"),
+            format!("{path}/model"),
             &Asset3D::from_file_contents(model::ROTOR_GLB.to_vec(), Some(rerun::MediaType::glb())),
         )?;
         rec.log_static(
@@ -1481,8 +1497,8 @@ fn blueprint(m: &Mission) -> Result<Vec<LogMsg>> {
     let left = bp.container(bpc::ContainerKind::Vertical, "left", &[&v3d, &modes, &logs], &[0.64, 0.1, 0.26], None)?;
 
     use ix::*;
-    let vtol = bp.plots("VTOL loops", &[X, Y, ALT, VZ, THETA_V, PSI_V, HEADING, RATE_P])?;
-    let fw = bp.plots("fixed-wing loops", &[ROLL, PITCH, YAW, AIRSPEED])?;
+    let vtol = bp.plots("VTOL loops", &[POS_NE, ALT, VZ, ATT_V, HEADING, RATE_P])?;
+    let fw = bp.plots("fixed-wing loops", &[ROLL_PITCH, YAW, AIRSPEED])?;
     let aero = bp.plots("aerodynamics", &[ALPHA, AIRSPEED, FORCES, LOAD])?;
     let loops = bp.container(bpc::ContainerKind::Tabs, "loops", &[&vtol, &fw, &aero], &[], Some(&vtol))?;
     let act_nodes: Vec<Node> = [THROTTLE, TILT, THRUST]

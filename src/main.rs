@@ -82,6 +82,49 @@ struct FlyArgs {
     /// With --keys: write the session as a mission that replays it exactly.
     #[arg(long, value_name = "FILE.toml", requires = "keys")]
     record_script: Option<PathBuf>,
+    /// Save the flight as a Rerun recording (open it with `rerun FILE.rrd`).
+    #[arg(long, value_name = "FILE.rrd", help_heading = "Rerun viewer")]
+    save: Option<PathBuf>,
+    /// Start a local Rerun viewer and stream the flight to it (real time unless --speed/--fast).
+    #[arg(long, help_heading = "Rerun viewer")]
+    spawn: bool,
+    /// Stream to a running Rerun viewer [default: rerun+http://127.0.0.1:9876/proxy].
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = DEFAULT_CONNECT_URL, help_heading = "Rerun viewer")]
+    connect: Option<String>,
+    /// Serve the web viewer and the data (view a headless machine from a browser); keeps
+    /// serving after the flight until Ctrl-C.
+    #[arg(long, help_heading = "Rerun viewer")]
+    serve: bool,
+    /// Address --serve listens on (0.0.0.0 for other machines).
+    #[arg(long, value_name = "IP", default_value = "127.0.0.1", help_heading = "Rerun viewer")]
+    bind: String,
+    /// gRPC port of the viewer for --spawn and --serve.
+    #[arg(long, value_name = "PORT", default_value_t = 9876, help_heading = "Rerun viewer")]
+    grpc_port: u16,
+    /// HTTP port of the web viewer for --serve.
+    #[arg(long, value_name = "PORT", default_value_t = 9090, help_heading = "Rerun viewer")]
+    web_port: u16,
+    /// Samples per simulated second in the recording [default: every control step, 50 Hz].
+    #[arg(long, value_name = "HZ", help_heading = "Rerun viewer")]
+    log_rate: Option<f64>,
+    /// Testing hook: fail on purpose (`panic@SECONDS` in the sink thread, `error@SECONDS`).
+    #[arg(long, hide = true, value_name = "KIND@SECONDS")]
+    fault: Option<String>,
+}
+
+const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+impl FlyArgs {
+    /// `--connect missions/x.toml`: the default URL, and that mission.
+    fn connect_fixed(mut self) -> Self {
+        if let Some(v) = &self.connect {
+            if self.mission.is_none() && !v.contains("://") {
+                self.mission = Some(PathBuf::from(v));
+                self.connect = Some(DEFAULT_CONNECT_URL.into());
+            }
+        }
+        self
+    }
 }
 
 const DEFAULT_MISSION: &str = include_str!("../missions/vtol-steps.toml");
@@ -138,6 +181,7 @@ impl Sink for CsvSink {
 }
 
 fn fly(args: FlyArgs) -> Result<i32> {
+    let args = args.connect_fixed();
     let mut mission = load_mission(args.mission.as_deref(), args.airframe.as_deref())?;
     if let Some(g) = &args.gains {
         mission.gains = match g.as_str() {
@@ -157,18 +201,76 @@ fn fly(args: FlyArgs) -> Result<i32> {
             bail!("--speed must be a positive factor, got {x}");
         }
     }
+    // Outputs: --csv/--report are headless; --save/--spawn/--connect/--serve go through Rerun.
     let headless_outputs = args.csv.is_some() || args.report.is_some();
-    if !headless_outputs {
-        bail!(
-            "no output selected: give --csv FILE.csv and/or --report FILE.json \
-             (the Rerun viewer outputs --save/--spawn/--connect/--serve are not in this build)"
-        );
+    let mut spawn = args.spawn;
+    if !headless_outputs && args.save.is_none() && !args.spawn && args.connect.is_none() && !args.serve {
+        if cfg!(feature = "viz") && rerun_on_path() {
+            eprintln!(
+                "no output given: starting the Rerun viewer (as --spawn). Other outputs: --save FILE.rrd, \
+                 --connect [URL], --serve, --csv FILE.csv, --report FILE.json"
+            );
+            spawn = true;
+        } else {
+            bail!(
+                "no output given, and no Rerun viewer (`rerun`) on PATH to show the flight in. Choose outputs:\n  \
+                 --save FILE.rrd   save a Rerun recording\n  \
+                 --spawn           start a Rerun viewer (install it: pip install rerun-sdk==0.36.3)\n  \
+                 --connect [URL]   stream to a running viewer (default rerun+http://127.0.0.1:9876/proxy)\n  \
+                 --serve           serve the web viewer to a browser\n  \
+                 --csv FILE.csv    write one CSV row per control step\n  \
+                 --report FILE.json  write the run report"
+            );
+        }
+    }
+    let live_viewer = spawn || args.connect.is_some() || args.serve;
+    // A file needs every sample; a viewer alone may lose some (counted) rather than slow the flight.
+    let lossless = args.save.is_some() || args.csv.is_some();
+    #[cfg(feature = "viz")]
+    let (rerun_opened, serving) = if args.save.is_some() || live_viewer {
+        use vskye_viz::logger::{open, LiveTarget, RerunConfig};
+        let mut live = Vec::new();
+        if spawn {
+            live.push(LiveTarget::Spawn { port: args.grpc_port });
+        }
+        if let Some(url) = &args.connect {
+            live.push(LiveTarget::Connect { url: url.clone() });
+        }
+        if args.serve {
+            live.push(LiveTarget::Serve { bind: args.bind.clone(), grpc_port: args.grpc_port, web_port: args.web_port });
+        }
+        let cfg = RerunConfig {
+            save: args.save.clone(),
+            live,
+            log_rate_hz: args.log_rate.unwrap_or(1.0 / mission.timing.control_period_s),
+            quiet: args.quiet,
+        };
+        let opened = open(&cfg, &mission)?;
+        if !args.quiet {
+            for line in &opened.banner {
+                eprintln!("{line}");
+            }
+        }
+        (Some(opened.sink), opened.serving)
+    } else {
+        (None, None)
+    };
+    #[cfg(not(feature = "viz"))]
+    if args.save.is_some() || live_viewer {
+        bail!("--save/--spawn/--connect/--serve: this build has no Rerun support (the `viz` feature is off)");
     }
     let sim = Simulation::new(mission).map_err(|e| anyhow::anyhow!(e))?;
     let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
     if let Some(p) = &args.csv {
         let f = std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
         sinks.push(Box::new(CsvSink { w: Some(CsvWriter::new(std::io::BufWriter::new(f))?), path: p.clone() }));
+    }
+    #[cfg(feature = "viz")]
+    if let Some(s) = rerun_opened {
+        sinks.push(Box::new(s));
+    }
+    if let Some(spec) = &args.fault {
+        sinks.push(Box::new(vskye_viz::run::FaultSink::parse(spec).map_err(|e| anyhow::anyhow!(e))?));
     }
     if !args.quiet && !args.keys {
         sinks.push(Box::new(EventPrinter));
@@ -182,9 +284,11 @@ fn fly(args: FlyArgs) -> Result<i32> {
     let pacing = match args.speed {
         Some(x) => Pacing::Speed(x),
         None if args.keys => Pacing::Speed(1.0),
+        // Watching live: real time; only saving: as fast as possible.
+        None if live_viewer && !args.fast => Pacing::Speed(1.0),
         None => Pacing::Fast,
     };
-    let opts = RunOptions { pacing, lossless: true, stop, controls: None, status: None };
+    let opts = RunOptions { pacing, lossless, stop: stop.clone(), controls: None, status: None };
     let result = if args.keys {
         let mission_text = match &args.mission {
             Some(p) => std::fs::read_to_string(p).with_context(|| format!("reading mission {}", p.display()))?,
@@ -205,10 +309,27 @@ fn fly(args: FlyArgs) -> Result<i32> {
     for e in &result.sink_errors {
         eprintln!("error: {e}");
     }
+    #[cfg(feature = "viz")]
+    if let Some(s) = serving {
+        if result.report.outcome != vskye_viz::sim::Outcome::Stopped {
+            eprintln!("the flight is over; still serving {} (Ctrl-C to stop)", s.viewer_url);
+            s.wait(&stop);
+        }
+    }
     if !result.sink_errors.is_empty() {
         return Ok(1);
     }
     Ok(0)
+}
+
+#[cfg(feature = "viz")]
+fn rerun_on_path() -> bool {
+    vskye_viz::logger::rerun_on_path()
+}
+
+#[cfg(not(feature = "viz"))]
+fn rerun_on_path() -> bool {
+    false
 }
 
 fn main() {

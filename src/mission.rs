@@ -382,7 +382,9 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     fn err(&self, field: impl Into<String>, message: impl Into<String>) -> MissionError {
         let field = field.into();
-        let (line, col) = locate(self.src, &field).map_or((None, None), |(l, c)| (Some(l), Some(c)));
+        // A field that is missing altogether is reported at the top.
+        let (line, col) = locate(self.src, &field).unwrap_or((1, 1));
+        let (line, col) = (Some(line), Some(col));
         MissionError { file: self.file.to_string(), line, col, field: Some(field), message: message.into() }
     }
 
@@ -468,14 +470,14 @@ fn explain_serde(msg: &str) -> String {
             let words = backticked(msg);
             let (bad, known) = (words[0], &words[1..]);
             let valid = if known.is_empty() {
-                " (no keys are allowed here)".to_string()
+                "no keys are allowed here".to_string()
             } else {
-                format!("; valid {what}s: {}", known.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "))
+                format!("valid {what}s: {}", known.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "))
             };
-            return format!("unknown {what} `{bad}`{}{valid}", suggest(bad, known));
+            return format!("unknown {what} `{bad}`{} ({valid})", suggest(bad, known));
         }
     }
-    msg.to_string()
+    msg.replace("expected f64", "expected a number").replace("expected u64", "expected a whole number ≥ 0")
 }
 
 /// `[airframe]` overrides: every key a known parameter, every value a
@@ -747,7 +749,8 @@ fn check_gain_overrides(ctx: &Ctx, at: &str, over: &toml::Table, names: Option<&
                     if let Some((_, keys)) = known {
                         if !keys.iter().any(|x| x == k) {
                             let all: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
-                            return Err(ctx.err(gfield, format!("unknown gain `{k}`{}; valid gains: {}", suggest(k, &all), all.join(", "))));
+                            let valid: Vec<String> = all.iter().map(|k| format!("`{k}`")).collect();
+                            return Err(ctx.err(gfield, format!("unknown gain `{k}`{} (valid gains: {})", suggest(k, &all), valid.join(", "))));
                         }
                     }
                     gain_value(ctx, &gfield, k, g)?;
@@ -1148,11 +1151,20 @@ fn check_inputs(ctx: &Ctx, inputs: &[InputSpec], ts: f64, duration_s: Option<f64
             InputKind::Airspeed => &["delta_m_s"],
             _ => &[],
         };
+        let command = match s.command {
+            InputKind::Move => "move",
+            InputKind::Turn => "turn",
+            InputKind::Altitude => "altitude",
+            InputKind::Airspeed => "airspeed",
+            InputKind::Transition => "transition",
+            InputKind::BackTransition => "back_transition",
+            InputKind::Land => "land",
+        };
         for (n, v) in fields {
             match v {
-                Some(x) if !wanted.contains(&n) => {
-                    let _ = x;
-                    return Err(ctx.err(f(n), "is not used by this command"));
+                Some(_) if !wanted.contains(&n) => {
+                    let takes = if wanted.is_empty() { "no fields".to_string() } else { wanted.iter().map(|w| format!("`{w}`")).collect::<Vec<_>>().join(", ") };
+                    return Err(ctx.err(f(n), format!("is not used by a `{command}` command (it takes {takes})")));
                 }
                 Some(x) => {
                     finite(ctx, &f(n), x)?;

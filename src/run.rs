@@ -99,64 +99,84 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
 
     let started = Instant::now();
     let mut dropped = 0u64;
-    let mut pacing = opts.pacing;
-    let mut paused = false;
-    let mut paced_from = (Instant::now(), sim.time());
-    let ts = sim.control_period();
-    loop {
-        if let Some(rx) = &opts.controls {
-            while let Ok(c) = rx.try_recv() {
-                match c {
-                    Control::Apply(cmd) => sim.apply(cmd),
-                    Control::Pause(p) => {
-                        paused = p;
-                        paced_from = (Instant::now(), sim.time());
+    let mut carried: Vec<Event> = Vec::new();
+    // A panic in the simulation must not kill the sink thread mid-write:
+    // catch it, let the sinks finish (files get their footers), re-raise.
+    let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut pacing = opts.pacing;
+        let mut paused = false;
+        let mut paced_from = (Instant::now(), sim.time());
+        let ts = sim.control_period();
+        loop {
+            if let Some(rx) = &opts.controls {
+                while let Ok(c) = rx.try_recv() {
+                    match c {
+                        Control::Apply(cmd) => sim.apply(cmd),
+                        Control::Pause(p) => {
+                            paused = p;
+                            paced_from = (Instant::now(), sim.time());
+                        }
+                        Control::SetSpeed(x) => {
+                            pacing = Pacing::Speed(x);
+                            paced_from = (Instant::now(), sim.time());
+                        }
+                        Control::Stop => opts.stop.store(true, Ordering::SeqCst),
                     }
-                    Control::SetSpeed(x) => {
-                        pacing = Pacing::Speed(x);
-                        paced_from = (Instant::now(), sim.time());
-                    }
-                    Control::Stop => opts.stop.store(true, Ordering::SeqCst),
                 }
             }
-        }
-        if opts.stop.load(Ordering::SeqCst) {
-            sim.stop();
-        }
-        if paused && !sim.finished() {
-            std::thread::sleep(Duration::from_millis(10));
-            continue;
-        }
-        let out = sim.step();
-        if let Some(st) = &opts.status {
-            let _ = st.try_send(out.sample.clone());
-        }
-        let msg = Msg::Step(Box::new(out));
-        if opts.lossless {
-            if tx.send(msg).is_err() {
+            if opts.stop.load(Ordering::SeqCst) {
+                sim.stop();
+            }
+            if paused && !sim.finished() {
+                std::thread::sleep(Duration::from_millis(10));
+                continue;
+            }
+            let out = sim.step();
+            if let Some(st) = &opts.status {
+                let _ = st.try_send(out.sample.clone());
+            }
+            let mut out = out;
+            if !carried.is_empty() {
+                // Events of dropped samples ride on the next sample that gets through.
+                out.events.splice(0..0, carried.drain(..));
+            }
+            let msg = Msg::Step(Box::new(out));
+            if opts.lossless {
+                if tx.send(msg).is_err() {
+                    break;
+                }
+            } else {
+                match tx.try_send(msg) {
+                    Ok(()) => {}
+                    Err(TrySendError::Full(msg)) => {
+                        dropped += 1;
+                        if let Msg::Step(out) = msg {
+                            carried.extend(out.events);
+                        }
+                    }
+                    Err(TrySendError::Disconnected(_)) => break,
+                }
+            }
+            if sim.finished() {
                 break;
             }
-        } else {
-            match tx.try_send(msg) {
-                Ok(()) => {}
-                Err(TrySendError::Full(_)) => dropped += 1,
-                Err(TrySendError::Disconnected(_)) => break,
+            if let Pacing::Speed(x) = pacing {
+                let due = paced_from.0 + Duration::from_secs_f64((sim.time() - paced_from.1) / x.max(1e-6));
+                let now = Instant::now();
+                if due > now {
+                    std::thread::sleep(due - now);
+                } else if now - due > Duration::from_secs_f64(1.0) {
+                    // Far behind (slow sink or machine): re-anchor instead of racing.
+                    paced_from = (now, sim.time());
+                }
             }
-        }
-        if sim.finished() {
-            break;
-        }
-        if let Pacing::Speed(x) = pacing {
-            let due = paced_from.0 + Duration::from_secs_f64((sim.time() - paced_from.1) / x.max(1e-6));
-            let now = Instant::now();
-            if due > now {
-                std::thread::sleep(due - now);
-            } else if now - due > Duration::from_secs_f64(1.0) {
-                // Far behind (slow sink or machine): re-anchor instead of racing.
-                paced_from = (now, sim.time());
-            }
-        }
         let _ = ts;
+        }
+    }));
+    if let Err(panic) = stepped {
+        drop(tx);
+        let _ = consumer.join();
+        std::panic::resume_unwind(panic);
     }
     let report = sim.report(started.elapsed().as_secs_f64());
     let _ = tx.send(Msg::End(Box::new(report.clone()), dropped));
@@ -189,4 +209,52 @@ impl Sink for EventPrinter {
 /// Collects every event (for tests and the script recorder).
 pub fn events_of(out: &StepOutput) -> &[Event] {
     &out.events
+}
+
+/// A deliberate failure (`--fault`, a testing hook): what happens to the
+/// other sinks when one fails mid-flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fault {
+    /// The sink thread panics.
+    Panic,
+    /// This sink returns an error (and is dropped by the runner).
+    Error,
+}
+
+/// A sink that fails on purpose at simulated time `at_s`.
+pub struct FaultSink {
+    pub fault: Fault,
+    pub at_s: f64,
+}
+
+impl FaultSink {
+    /// Parses `panic@T` or `error@T` (T in simulated seconds).
+    pub fn parse(spec: &str) -> Result<Self, String> {
+        let (kind, at) = spec.split_once('@').ok_or_else(|| format!("--fault: expected KIND@SECONDS, got `{spec}`"))?;
+        let fault = match kind {
+            "panic" => Fault::Panic,
+            "error" => Fault::Error,
+            other => return Err(format!("--fault: unknown kind `{other}` (panic, error)")),
+        };
+        let at_s = at.parse::<f64>().map_err(|_| format!("--fault: `{at}` is not a time in seconds"))?;
+        Ok(Self { fault, at_s })
+    }
+}
+
+impl Sink for FaultSink {
+    fn name(&self) -> &str {
+        "fault"
+    }
+    fn sample(&mut self, out: &StepOutput) -> anyhow::Result<()> {
+        if out.sample.t >= self.at_s {
+            match self.fault {
+                Fault::Panic => panic!("injected fault (--fault) at t = {} s", out.sample.t),
+                Fault::Error => anyhow::bail!("injected error (--fault) at t = {} s", out.sample.t),
+            }
+        }
+        Ok(())
+    }
+    fn finish(&mut self, _: &Report, _: u64) -> anyhow::Result<()> {
+        Ok(())
+    }
 }

@@ -5,18 +5,25 @@
 //! - [`Strategy::Paper`]: what the paper does — switch straight to the
 //!   fixed-wing loops with the collective throttle held at its fixed-wing
 //!   trim value. The thrust reverses at once (pushing, 1.5 N against a
-//!   7.3 N weight) and the aircraft falls nose first until the wing pulls it
-//!   out; in this model that can mean a large altitude loss or a deep stall.
+//!   7.3 N weight) and the aircraft dives nose first until the wing pulls it
+//!   out. Measured here: 24.8 m lost (26.6 m with a 0.3 s reversal time),
+//!   then, throttle still held, it cannot regain 13 m/s while climbing back
+//!   and mushes at the fixed-wing stall guard's α ≈ 8°; without that guard
+//!   it ends in the stable deep stall of the reference study (α ≈ 100°).
 //! - [`Strategy::PitchUp`] (default): keep the thrust reversed (pulling,
-//!   δ < 0, so the tilt and differential-tilt authority is large), rotate
-//!   the nose up toward level along a pitch ramp with a quaternion attitude
-//!   error (regular at θ = −90°) while the collective holds the altitude,
-//!   reverse the thrust (δ sign change to pushing) once the pitch passes
-//!   `reverse_at_pitch_deg` (≈ −10°), accelerate at high throttle with the
-//!   nose slightly up, and hand over to the [`FixedWingController`] at the
-//!   hand-over airspeed. Rotating with pulling thrust tilts the thrust
-//!   backwards, so the rotation is kept fast: the aircraft drifts only a
-//!   little tail-first before the thrust is reversed.
+//!   δ < 0, so the tilt and differential-tilt authority is large) and
+//!   rotate the nose up toward level along a fast pitch ramp, with a
+//!   quaternion attitude error (regular at θ = −90°), while the collective
+//!   holds the altitude. Reverse the thrust (δ sign change to pushing) once
+//!   the pitch passes `reverse_at_pitch_deg` (−10°), accelerate at high
+//!   throttle with the nose 15° up, and hand over to the
+//!   [`FixedWingController`] at the hand-over airspeed. Pulling thrust
+//!   tilts backwards as the nose comes up (and the collective saturates
+//!   near −20°), so the rotation is fast (240°/s) and the aircraft drifts
+//!   only a little tail-first. The ramp slows down on the last few degrees
+//!   so that, if the reversal takes time (no thrust and no tilt authority
+//!   meanwhile), the nose does not coast far past level. Measured: 0.72 m
+//!   lost and level at 2.2 s; 1.83 m and 3.0 s with a 0.3 s reversal time.
 //!
 //! Completion (both strategies), checked every control step: the
 //! transition is **done** once |θ| < `max_pitch_deg` (15°), |φ| <
@@ -217,7 +224,9 @@ impl TransitionController {
         ts: f64,
     ) -> Self {
         let (w, z) = (params.attitude_omega_rad_s, params.attitude_zeta);
-        // PD on the allocated double integrator: s² + 2ζω s + ω².
+        // PD on the allocated double integrator: s² + 2ζω s + ω². The limit
+        // is above the hover authority (≈ 80 rad/s² in pitch): the
+        // allocation's actuator limits bind first.
         let lim = 400.0;
         let att = PidGains::new(w * w, 0.0, 2.0 * z / w, -lim, lim);
         let (w, z) = (params.altitude_omega_rad_s, params.altitude_zeta);
@@ -255,7 +264,8 @@ impl TransitionController {
     }
 
     /// The fixed-wing controller to continue with after `done` (its loop
-    /// memories carry on, so the hand-over is bumpless).
+    /// memories carry on, so the hand-over is bumpless; once done, the
+    /// Paper strategy's held throttle is released to the airspeed loop).
     pub fn fixed_wing(&self) -> &FixedWingController {
         &self.fw
     }
@@ -265,7 +275,8 @@ impl TransitionController {
     }
 
     /// Starts the transition from the measured state with the virtual
-    /// inputs currently applied (e.g. the hover trim).
+    /// inputs currently applied (e.g. the hover trim). Call it once before
+    /// the first [`TransitionController::update`].
     pub fn start(&mut self, u_now: &Virtual, m: &FwMeasurement) {
         self.u_prev = *u_now;
         self.t = 0.0;
@@ -341,7 +352,9 @@ impl TransitionController {
                     if up_per_u4 < -1e-3 {
                         (need / up_per_u4).clamp(-1.0, -0.05)
                     } else {
-                        -1.0
+                        // Nose at or above the horizon: pulling thrust
+                        // would push down, so pull as little as allowed.
+                        -0.05
                     }
                 } else {
                     p.accelerate_throttle
@@ -412,8 +425,9 @@ impl TransitionController {
             );
         if level {
             let since = *self.level_since.get_or_insert(self.t);
-            if self.t - since >= p.hold_s - 1e-9 {
+            if self.t - since >= p.hold_s - 1e-9 && self.phase != TransitionPhase::Done {
                 self.phase = TransitionPhase::Done;
+                self.fw.set_throttle_override(None);
             }
         } else if self.phase != TransitionPhase::Done {
             self.level_since = None;

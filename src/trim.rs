@@ -164,7 +164,7 @@ fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimP
             t *= 0.5;
         }
     }
-    if !(r.amax() < 1e-10) {
+    if r.amax().is_nan() || r.amax() >= 1e-10 {
         return Err(format!(
             "trim at {airspeed} m/s did not converge (residual {:.3e})",
             r.amax()
@@ -716,7 +716,7 @@ fn poly_string(p: &[f64]) -> String {
     let mut out = String::new();
     for (i, &c) in p.iter().enumerate() {
         let pow = n - i;
-        if c == 0.0 && !(n == 0) {
+        if c == 0.0 && n != 0 {
             continue;
         }
         let mag = c.abs();

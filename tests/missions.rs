@@ -1,0 +1,195 @@
+//! Mission files: malformed ones give located errors, every shipped one checks.
+
+mod common;
+
+use vskye_viz::mission::Mission;
+
+const BASE: &str = "name = \"t\"\n[initial]\nkind = \"hover\"\nposition_ned = [0.0, 0.0, -100.0]\n";
+
+/// (what, mission text, "line:col", substrings the message must contain)
+fn malformed() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
+    let hold = |extra: &str| format!("{BASE}{extra}[[phases]]\nkind = \"setpoints\"\nduration_s = 10.0\nsteps = [{{ t_s = 0.0, position_ned = [0.0, 0.0, -100.0] }}]\n");
+    let with = |phases: &str| format!("{BASE}{phases}");
+    vec![
+        ("unknown top-level key", format!("nmae = \"x\"\n{}", &hold("")[11..]), "1:1", vec!["`nmae`", "unknown key `nmae`, did you mean `name`?"]),
+        ("unknown phase key", with("[[phases]]\nkind = \"takeoff\"\naltitde_m = 10.0\n"), "7:1", vec!["`phases[0].altitde_m`", "did you mean `altitude_m`?"]),
+        ("unknown phase kind", with("[[phases]]\nkind = \"takeof\"\naltitude_m = 10.0\n"), "6:8", vec!["`phases[0].kind`", "unknown value `takeof`, did you mean `takeoff`?"]),
+        ("wrong type", with("[[phases]]\nkind = \"takeoff\"\naltitude_m = \"high\"\n"), "7:14", vec!["`phases[0].altitude_m`", "invalid type: string \"high\", expected a number"]),
+        ("NaN", with("[[phases]]\nkind = \"takeoff\"\naltitude_m = nan\n"), "7:1", vec!["`phases[0].altitude_m`", "must be a finite number, got NaN"]),
+        ("inf wind", hold("[wind]\nvelocity_ned = [inf, 0.0, 0.0]\n"), "6:1", vec!["`wind.velocity_ned`", "must be a finite number, got inf"]),
+        ("zero acceptance radius", with("[[phases]]\nkind = \"vtol\"\nwaypoints = [\n  { position_ned = [0.0, 0.0, -10.0], acceptance_radius_m = 0.0 },\n]\n"), "8:39", vec!["`phases[0].waypoints[0].acceptance_radius_m`", "must be > 0, got 0"]),
+        ("waypoint below the ground", with("[[phases]]\nkind = \"vtol\"\nwaypoints = [\n  { position_ned = [0.0, 0.0, -10.0] },\n  { position_ned = [5.0, 0.0, 2.0] },\n]\n"), "9:5", vec!["`phases[0].waypoints[1].position_ned`", "is below the ground"]),
+        ("airspeed below stall", with("[[phases]]\nkind = \"transition\"\n[[phases]]\nkind = \"fixed_wing\"\nairspeed_m_s = 4.0\nwaypoints = [{ position_ned = [500.0, 0.0, -100.0] }]\n"), "9:1", vec!["`phases[1].airspeed_m_s`", "4 m/s is below the stall speed"]),
+        ("fixed wing without transition", with("[[phases]]\nkind = \"fixed_wing\"\nwaypoints = [{ position_ned = [500.0, 0.0, -100.0] }]\n"), "6:1", vec!["`phases[0].kind`", "needs a `transition` phase before it"]),
+        ("empty phase list", BASE.to_string(), "1:1", vec!["`phases`", "the mission has no [[phases]]"]),
+        ("setpoint time backwards", with("[[phases]]\nkind = \"setpoints\"\nduration_s = 20.0\nsteps = [\n  { t_s = 0.0, position_ned = [0.0, 0.0, -100.0] },\n  { t_s = 10.0, position_ned = [1.0, 0.0, -100.0] },\n  { t_s = 5.0, position_ned = [2.0, 0.0, -100.0] },\n]\n"), "11:5", vec!["`phases[0].steps[2].t_s`", "must not go backwards (5 after 10)"]),
+        ("not TOML", format!("{BASE}[[phases]\nkind = \"takeoff\"\n"), "5:10", vec!["unclosed array table"]),
+        ("array of the wrong length", with("[[phases]]\nkind = \"vtol\"\nwaypoints = [{ position_ned = [1.0, 2.0] }]\n"), "7:31", vec!["`phases[0].waypoints[0].position_ned`", "invalid length 2, expected an array of length 3"]),
+        ("missing required key", with("[[phases]]\nkind = \"vtol\"\nwaypoints = [{ acceptance_radius_m = 1.0 }]\n"), "7:14", vec!["`phases[0].waypoints[0]`", "missing field `position_ned`"]),
+        ("take-off without altitude", with("[[phases]]\nkind = \"takeoff\"\nclimb_rate_m_s = 1.0\n"), "6:1", vec!["`phases[0].kind`", "needs `altitude_m`"]),
+        ("unknown airframe parameter", hold("[airframe]\nmass = 0.8\n"), "6:1", vec!["`airframe.mass`", "did you mean `mass_kg`?"]),
+        ("negative airframe mass", hold("[airframe]\nmass_kg = -0.8\n"), "6:1", vec!["`airframe.mass_kg`", "must be a finite number > 0, got -0.8"]),
+        ("unknown VTOL loop", hold("[controller.vtol.thetav]\nkc = 0.1\n"), "5:18", vec!["`controller.vtol.thetav`", "did you mean `theta_v`?"]),
+        ("unknown gain", hold("[controller.vtol.theta_v]\nkp = 0.1\n"), "6:1", vec!["`controller.vtol.theta_v.kp`", "unknown gain `kp`", "`kc`"]),
+        ("gain limits crossed", hold("[controller.vtol.theta_v]\nmin = 1.0\nmax = -1.0\n"), "5:18", vec!["`controller.vtol.theta_v`", "min (1) must not exceed max (-1)"]),
+        ("unknown gain set", hold("[controller]\ngains = \"fast\"\n"), "6:9", vec!["`controller.gains`", "unknown value `fast`", "`tuned`, `published`"]),
+        ("fixed-wing setpoint in VTOL", with("[[phases]]\nkind = \"setpoints\"\nduration_s = 10.0\nsteps = [{ t_s = 0.0, airspeed_m_s = 15.0 }]\n"), "8:23", vec!["`phases[0].steps[0].airspeed_m_s`", "is a fixed-wing setpoint"]),
+        ("step that sets nothing", with("[[phases]]\nkind = \"setpoints\"\nduration_s = 10.0\nsteps = [{ t_s = 0.0 }]\n"), "8:10", vec!["`phases[0].steps[0]`", "sets nothing"]),
+        ("negative hold", with("[[phases]]\nkind = \"vtol\"\nwaypoints = [{ position_ned = [0.0, 0.0, -10.0], hold_s = -1.0 }]\n"), "7:50", vec!["`phases[0].waypoints[0].hold_s`", "must be ≥ 0, got -1"]),
+        ("input time backwards", hold("[[inputs]]\nt = 2.0\ncommand = \"turn\"\ndelta_deg = 10.0\n[[inputs]]\nt = 1.0\ncommand = \"land\"\n"), "10:1", vec!["`inputs[1].t`", "must not go backwards (1 after 2)"]),
+        ("input between control steps", hold("[[inputs]]\nt = 1.234\ncommand = \"land\"\n"), "6:1", vec!["`inputs[0].t`", "must fall on a control step"]),
+        ("input field of another command", hold("[[inputs]]\nt = 1.0\ncommand = \"turn\"\nnorth_m = 1.0\n"), "8:1", vec!["`inputs[0].north_m`", "is not used by a `turn` command (it takes `delta_deg`)"]),
+        ("ground start above the ground", format!("[initial]\nkind = \"ground\"\nposition_ned = [0.0, 0.0, -5.0]\n[[phases]]\nkind = \"takeoff\"\naltitude_m = 10.0\n"), "3:1", vec!["`initial.position_ned`", "kind = \"ground\" needs z = 0"]),
+        ("control period not a multiple", hold("[timing]\nphysics_dt_s = 0.003\n"), "5:2", vec!["`timing.control_period_s`", "must be a whole multiple of physics_dt_s"]),
+        ("open loop with phases", format!("duration = 1.0\n{}", hold("[[actuators]]\nt = 0.0\ndelta_r = 0.0\ndelta_l = 0.0\nlambda_r = 0.0\nlambda_l = 0.0\n")), "6:3", vec!["`actuators`", "cannot also have [[phases]]"]),
+        ("open-loop throttle out of range", format!("duration = 1.0\n[initial]\nposition_ned = [0.0, 0.0, -100.0]\n[[actuators]]\nt = 0.0\ndelta_r = 1.5\ndelta_l = 0.0\nlambda_r = 0.0\nlambda_l = 0.0\n"), "6:1", vec!["`actuators[0].delta_r`", "within [-1, 1], got 1.5"]),
+        ("landing in fixed-wing flight", with("[[phases]]\nkind = \"transition\"\n[[phases]]\nkind = \"land\"\n"), "8:1", vec!["`phases[1].kind`", "cannot follow fixed-wing flight without a `back_transition`"]),
+        ("back-transition in hover", with("[[phases]]\nkind = \"back_transition\"\n"), "6:1", vec!["`phases[0].kind`", "needs fixed-wing flight before it"]),
+        ("transition reverse pitch out of range", with("[[phases]]\nkind = \"transition\"\nreverse_at_pitch_deg = 30.0\n"), "7:1", vec!["`phases[0].reverse_at_pitch_deg`", "must be within -90..0 deg, got 30"]),
+    ]
+}
+
+#[test]
+fn malformed_missions_give_located_reasons() {
+    let cases = malformed();
+    assert!(cases.len() >= 20);
+    for (what, src, loc, needles) in cases {
+        let err = match Mission::from_toml(&src, "bad.toml", None) {
+            Ok(_) => panic!("{what}: accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(err.starts_with(&format!("bad.toml:{loc}: ")), "{what}: expected bad.toml:{loc}, got: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{what}: `{n}` missing from: {err}");
+        }
+    }
+}
+
+fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
+}
+
+#[test]
+fn check_reports_bad_files_without_flying_or_panicking() {
+    let dir = tempfile::tempdir().unwrap();
+    // Not UTF-8: the byte 0xff on line 2.
+    let latin1 = dir.path().join("latin1.toml");
+    std::fs::write(&latin1, b"name = \"x\"\ndescription = \"caf\xff\"\n").unwrap();
+    let e = Mission::load(&latin1).unwrap_err().to_string();
+    assert!(e.contains("latin1.toml:2:") && e.contains("UTF-8"), "{e}");
+    for (what, src, loc, needles) in malformed().into_iter().take(12) {
+        let p = dir.path().join("bad.toml");
+        std::fs::write(&p, &src).unwrap();
+        let out = bin().arg("check").arg(&p).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains(&format!("bad.toml:{loc}: ")) && err.contains(needles.last().unwrap()), "{what}: {err}");
+        assert!(!err.contains("panicked"), "{what}: {err}");
+        assert!(out.stdout.is_empty(), "{what}: printed a plan");
+    }
+    let out = bin().arg("check").arg(&latin1).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("latin1.toml:2:"));
+    // A bad file is never flown: no CSV appears.
+    let p = dir.path().join("bad.toml");
+    std::fs::write(&p, &malformed()[6].1).unwrap();
+    let csv = dir.path().join("never.csv");
+    let out = bin().arg(&p).arg("--csv").arg(&csv).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!csv.exists());
+}
+
+fn mission_files() -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(common::repo().join("missions"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_shipped_mission_checks_and_the_flyable_ones_fly() {
+    use vskye_viz::sim::Simulation;
+    let files = mission_files();
+    for name in ["paper", "vtol-steps", "takeoff", "hover", "fixed-wing-circuit", "vtol-steps-windy", "open-loop", "vtol-box"] {
+        assert!(files.iter().any(|f| f.file_stem().unwrap() == name), "missions/{name}.toml is missing");
+    }
+    let mut flown = 0;
+    for f in &files {
+        let out = bin().arg("check").arg(f).output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{}: {}", f.display(), String::from_utf8_lossy(&out.stderr));
+        assert!(stdout.contains(": ok") && stdout.contains("phases:") && stdout.contains("total: ≈"), "{stdout}");
+        let mut m = Mission::load(f).unwrap();
+        let cap = m.duration_s.map_or(5.0, |d| d.min(5.0));
+        m.duration_s = Some(cap);
+        // Fixed-wing and transition flight are not wired into the
+        // simulation yet: those missions are checked only.
+        let Ok(mut sim) = Simulation::new(m) else { continue };
+        let samples = sim.run_collect();
+        let r = sim.report(0.0);
+        assert!(r.crash.is_none(), "{}: {:?}", f.display(), r.crash);
+        assert_eq!(samples.last().unwrap().t, cap, "{}", f.display());
+        flown += 1;
+    }
+    assert!(flown >= 6, "only {flown} missions flew");
+}
+
+#[test]
+fn the_vtol_box_flies_to_the_end_and_lands_softly() {
+    use vskye_viz::sim::{Outcome, Simulation};
+    let mut sim = Simulation::new(common::mission_file("vtol-box.toml")).unwrap();
+    let samples = sim.run_collect();
+    let r = sim.report(0.0);
+    assert_eq!(r.outcome, Outcome::Completed, "{}", r.summary());
+    assert!(r.waypoints.iter().all(|w| w.reached_s.is_some()));
+    let last = samples.last().unwrap();
+    assert!(last.on_ground && last.state.p_ned.norm() < 0.2, "{:?}", last.state.p_ned);
+    assert!(r.touchdowns.iter().all(|&v| v < 1.0), "{:?}", r.touchdowns);
+}
+
+#[test]
+fn the_windy_schedule_holds_every_step_against_the_wind() {
+    use vskye_viz::sim::{Outcome, Simulation};
+    let m = common::mission_file("vtol-steps-windy.toml");
+    assert!(m.wind_ned.norm() > 1.9);
+    let mut sim = Simulation::new(m).unwrap();
+    let samples = sim.run_collect();
+    assert_eq!(sim.report(0.0).outcome, Outcome::Completed);
+    let end = samples.last().unwrap();
+    let target = nalgebra::Vector3::new(0.0, 0.0, -215.0);
+    let off = (end.state.p_ned - target).norm();
+    eprintln!("offset at the end in wind: {off:.3} m");
+    assert!(off < 0.5, "{off} m off the last step");
+}
+
+#[test]
+fn the_plan_lists_phases_legs_and_a_rough_duration() {
+    use vskye_viz::plan::Plan;
+    let m = common::mission_file("paper.toml");
+    let plan = Plan::of(&m);
+    let kinds: Vec<_> = plan.phases.iter().map(|p| p.kind).collect();
+    assert_eq!(kinds, ["takeoff", "vtol", "transition", "fixed_wing"]);
+    let vtol = &plan.phases[1];
+    assert_eq!(vtol.legs.len(), 5);
+    assert_eq!(vtol.legs.last().unwrap().to_ned, nalgebra::Vector3::new(50.0, 50.0, -200.0));
+    // Straight up 190 m, then 50 m east and 50 m north.
+    assert!((vtol.distance_m - 290.0).abs() < 1e-9, "{}", vtol.distance_m);
+    let fw = &plan.phases[3];
+    assert_eq!(fw.legs.len(), 4);
+    assert!(fw.distance_m > 3000.0 && fw.distance_m < 6000.0, "circuit of {} m", fw.distance_m);
+    // Each fixed-wing leg at 15 m/s.
+    for l in &fw.legs {
+        assert!((l.duration_s - l.distance_m / 15.0).abs() < 1e-9);
+    }
+    assert!(plan.duration_s > 300.0 && plan.duration_s < 600.0, "{}", plan.duration_s);
+    let text = vskye_viz::plan::describe(&m);
+    for needle in ["mission `paper`", "takeoff", "waypoint 4 [50, 50, -200]", "heading 90°", "toward [200, 50, -200]", "1.00 km", "total: ≈"] {
+        assert!(text.contains(needle), "`{needle}` missing from:\n{text}");
+    }
+    let out = bin().arg("check").arg(common::repo().join("missions/paper.toml")).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("cannot fly it yet") || !stdout.contains("note:"), "{stdout}");
+}
