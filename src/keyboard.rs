@@ -89,20 +89,30 @@ pub fn action_for(key: &KeyEvent, mode: Mode) -> Action {
         };
     }
     let fw = fixed_wing_keys(mode);
-    let mv = |n: f64, e: f64, u: f64| Action::Command(C::Move { north_m: n, east_m: e, up_m: u });
+    let mv = |n: f64, e: f64, u: f64| {
+        Action::Command(C::Move {
+            north_m: n,
+            east_m: e,
+            up_m: u,
+        })
+    };
     let turn = |d: f64| Action::Command(C::Turn { delta_deg: d });
     let s = MOVE_STEP_M;
     match key.code {
         KeyCode::Up | KeyCode::Char('w') => {
             if fw {
-                Action::Command(C::Airspeed { delta_m_s: AIRSPEED_STEP_M_S })
+                Action::Command(C::Airspeed {
+                    delta_m_s: AIRSPEED_STEP_M_S,
+                })
             } else {
                 mv(s, 0.0, 0.0)
             }
         }
         KeyCode::Down | KeyCode::Char('s') => {
             if fw {
-                Action::Command(C::Airspeed { delta_m_s: -AIRSPEED_STEP_M_S })
+                Action::Command(C::Airspeed {
+                    delta_m_s: -AIRSPEED_STEP_M_S,
+                })
             } else {
                 mv(-s, 0.0, 0.0)
             }
@@ -123,14 +133,18 @@ pub fn action_for(key: &KeyEvent, mode: Mode) -> Action {
         }
         KeyCode::PageUp | KeyCode::Char('r') => {
             if fw {
-                Action::Command(C::Altitude { delta_m: ALTITUDE_STEP_M })
+                Action::Command(C::Altitude {
+                    delta_m: ALTITUDE_STEP_M,
+                })
             } else {
                 mv(0.0, 0.0, s)
             }
         }
         KeyCode::PageDown | KeyCode::Char('f') => {
             if fw {
-                Action::Command(C::Altitude { delta_m: -ALTITUDE_STEP_M })
+                Action::Command(C::Altitude {
+                    delta_m: -ALTITUDE_STEP_M,
+                })
             } else {
                 mv(0.0, 0.0, -s)
             }
@@ -234,13 +248,22 @@ pub fn status_line(s: &Sample, refs: &References, speed: f64, paused: bool) -> S
         }
         v.join(" ")
     } else {
-        let mut v = format!("N {:.1} E {:.1} alt {:.1} m", r.p_ned.x + 0.0, r.p_ned.y + 0.0, alt(r.p_ned.z));
+        let mut v = format!(
+            "N {:.1} E {:.1} alt {:.1} m",
+            r.p_ned.x + 0.0,
+            r.p_ned.y + 0.0,
+            alt(r.p_ned.z)
+        );
         if let Some(h) = r.heading {
             v.push_str(&format!(" hdg {:.0}°", h.to_degrees().rem_euclid(360.0)));
         }
         v
     };
-    let speed = if speed.is_finite() { format!("×{}", fmt_speed(speed)) } else { "max".into() };
+    let speed = if speed.is_finite() {
+        format!("×{}", fmt_speed(speed))
+    } else {
+        "max".into()
+    };
     format!(
         "{} {:<6} t {:>7.2} s {}{} | pos N {:.1} E {:.1} alt {:.1} m | set {} | airspeed {:.1} m/s | ? keys, q quit",
         if paused { "PAUSED" } else { "▶" },
@@ -271,7 +294,13 @@ struct Screen {
 
 impl Screen {
     fn line(&mut self, text: &str) -> Result<()> {
-        queue!(self.out, cursor::MoveToColumn(0), terminal::Clear(terminal::ClearType::CurrentLine), style::Print(text), style::Print("\r\n"))?;
+        queue!(
+            self.out,
+            cursor::MoveToColumn(0),
+            terminal::Clear(terminal::ClearType::CurrentLine),
+            style::Print(text),
+            style::Print("\r\n")
+        )?;
         Ok(())
     }
     fn status(&mut self, text: &str) -> Result<()> {
@@ -279,7 +308,12 @@ impl Screen {
             self.width = w.max(20) as usize;
         }
         let clipped: String = text.chars().take(self.width.saturating_sub(1)).collect();
-        queue!(self.out, cursor::MoveToColumn(0), terminal::Clear(terminal::ClearType::CurrentLine), style::Print(clipped))?;
+        queue!(
+            self.out,
+            cursor::MoveToColumn(0),
+            terminal::Clear(terminal::ClearType::CurrentLine),
+            style::Print(clipped)
+        )?;
         self.out.flush()?;
         Ok(())
     }
@@ -288,7 +322,12 @@ impl Screen {
 /// Flies `sim` from the keyboard until the mission ends or the user
 /// quits; returns the run's result once the sinks are finished and the
 /// terminal is restored. `opts.controls` and `opts.status` are set here.
-pub fn fly(sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, mut opts: RunOptions, keys: KeysOptions) -> Result<RunResult> {
+pub fn fly(
+    sim: Simulation,
+    mut sinks: Vec<Box<dyn Sink>>,
+    mut opts: RunOptions,
+    keys: KeysOptions,
+) -> Result<RunResult> {
     if !std::io::stdin().is_terminal() || !std::io::stdout().is_terminal() {
         bail!("--keys needs an interactive terminal (stdin and stdout must be a TTY)");
     }
@@ -307,9 +346,22 @@ pub fn fly(sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, mut opts: RunOptions,
     let stop = opts.stop.clone();
 
     let guard = TerminalGuard::enter()?;
-    let runner = std::thread::Builder::new().name("simulation".into()).spawn(move || run(sim, sinks, opts)).context("spawning the simulation thread")?;
+    let runner = std::thread::Builder::new()
+        .name("simulation".into())
+        .spawn(move || run(sim, sinks, opts))
+        .context("spawning the simulation thread")?;
     let mut sent = Vec::new();
-    let ui = ui_loop(&mission, &ctl_tx, &status_rx, &event_rx, &stop, &runner, &mut speed, &mut sent, keys.show_events);
+    let ui = ui_loop(
+        &mission,
+        &ctl_tx,
+        &status_rx,
+        &event_rx,
+        &stop,
+        &runner,
+        &mut speed,
+        &mut sent,
+        keys.show_events,
+    );
     // Whatever ended the loop, end the run and wait for the sinks.
     if !runner.is_finished() {
         let _ = ctl_tx.send(Control::Pause(false));
@@ -317,7 +369,10 @@ pub fn fly(sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, mut opts: RunOptions,
         stop.store(true, Ordering::SeqCst);
     }
     let result = runner.join();
-    let mut screen = Screen { out: std::io::stdout(), width: 80 };
+    let mut screen = Screen {
+        out: std::io::stdout(),
+        width: 80,
+    };
     if keys.show_events {
         for e in event_rx.try_iter() {
             let _ = screen.line(&e.to_string());
@@ -346,9 +401,14 @@ pub fn fly(sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, mut opts: RunOptions,
             mission.duration_s
         };
         let text = script_toml(&keys.mission_text, &mission, &inputs, duration)?;
-        Mission::from_toml(&text, &path.display().to_string(), None).map_err(|e| anyhow::anyhow!("the recorded script does not check: {e}"))?;
+        Mission::from_toml(&text, &path.display().to_string(), None)
+            .map_err(|e| anyhow::anyhow!("the recorded script does not check: {e}"))?;
         std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
-        eprintln!("recorded {} setpoint change(s) to {}", inputs.len(), path.display());
+        eprintln!(
+            "recorded {} setpoint change(s) to {}",
+            inputs.len(),
+            path.display()
+        );
     }
     Ok(result)
 }
@@ -365,9 +425,18 @@ fn ui_loop(
     sent: &mut Vec<SetpointCommand>,
     show_events: bool,
 ) -> Result<Latest> {
-    let mut screen = Screen { out: std::io::stdout(), width: 80 };
-    let name = if mission.name.is_empty() { mission.source.as_str() } else { mission.name.as_str() };
-    screen.line(&format!("flying `{name}` from the keyboard — ? for the key map, q to quit"))?;
+    let mut screen = Screen {
+        out: std::io::stdout(),
+        width: 80,
+    };
+    let name = if mission.name.is_empty() {
+        mission.source.as_str()
+    } else {
+        mission.name.as_str()
+    };
+    screen.line(&format!(
+        "flying `{name}` from the keyboard — ? for the key map, q to quit"
+    ))?;
     if !mission.open_loop.is_empty() {
         screen.line("open-loop mission: setpoint keys do nothing (no controller runs)")?;
     }
@@ -397,11 +466,19 @@ fn ui_loop(
                             let _ = ctl.send(Control::Pause(paused));
                         }
                         Action::Faster => {
-                            *speed = if speed.is_finite() { (*speed * 2.0).min(MAX_SPEED) } else { MAX_SPEED };
+                            *speed = if speed.is_finite() {
+                                (*speed * 2.0).min(MAX_SPEED)
+                            } else {
+                                MAX_SPEED
+                            };
                             let _ = ctl.send(Control::SetSpeed(*speed));
                         }
                         Action::Slower => {
-                            *speed = if speed.is_finite() { (*speed / 2.0).max(MIN_SPEED) } else { MAX_SPEED };
+                            *speed = if speed.is_finite() {
+                                (*speed / 2.0).max(MIN_SPEED)
+                            } else {
+                                MAX_SPEED
+                            };
                             let _ = ctl.send(Control::SetSpeed(*speed));
                         }
                         Action::Help => {
@@ -453,13 +530,22 @@ impl Latest {
 /// `SetpointChange` event at its control step, in the order applied — the
 /// mission's own `[[inputs]]` at their steps, and the live ones in the
 /// order they were sent.
-pub fn recorded_inputs(events: &[Event], scripted: &[TimedInput], live: &[SetpointCommand], ts: f64) -> Result<Vec<(f64, SetpointCommand)>, String> {
+pub fn recorded_inputs(
+    events: &[Event],
+    scripted: &[TimedInput],
+    live: &[SetpointCommand],
+    ts: f64,
+) -> Result<Vec<(f64, SetpointCommand)>, String> {
     let step = |t: f64| (t / ts).round() as i64;
     let (mut si, mut li) = (0, 0);
     let mut out = Vec::new();
     for e in events {
-        let EventKind::SetpointChange { description } = &e.kind else { continue };
-        let from_script = scripted.get(si).filter(|s| step(s.t) == step(e.t) && &s.command.describe() == description);
+        let EventKind::SetpointChange { description } = &e.kind else {
+            continue;
+        };
+        let from_script = scripted
+            .get(si)
+            .filter(|s| step(s.t) == step(e.t) && &s.command.describe() == description);
         let cmd = if let Some(s) = from_script {
             si += 1;
             s.command
@@ -467,7 +553,10 @@ pub fn recorded_inputs(events: &[Event], scripted: &[TimedInput], live: &[Setpoi
             li += 1;
             *c
         } else {
-            return Err(format!("the setpoint change `{description}` at t = {} s matches no command sent", e.t));
+            return Err(format!(
+                "the setpoint change `{description}` at t = {} s matches no command sent",
+                e.t
+            ));
         };
         out.push((e.t, cmd));
     }
@@ -478,7 +567,14 @@ pub fn recorded_inputs(events: &[Event], scripted: &[TimedInput], live: &[Setpoi
 fn input_fields(t: f64, c: &SetpointCommand) -> Vec<(&'static str, toml::Value)> {
     let mut tab = vec![("t", toml::Value::Float(t))];
     let (name, fields): (&str, Vec<(&str, f64)>) = match *c {
-        SetpointCommand::Move { north_m, east_m, up_m } => ("move", vec![("north_m", north_m), ("east_m", east_m), ("up_m", up_m)]),
+        SetpointCommand::Move {
+            north_m,
+            east_m,
+            up_m,
+        } => (
+            "move",
+            vec![("north_m", north_m), ("east_m", east_m), ("up_m", up_m)],
+        ),
         SetpointCommand::Turn { delta_deg } => ("turn", vec![("delta_deg", delta_deg)]),
         SetpointCommand::Altitude { delta_m } => ("altitude", vec![("delta_m", delta_m)]),
         SetpointCommand::Airspeed { delta_m_s } => ("airspeed", vec![("delta_m_s", delta_m_s)]),
@@ -497,19 +593,32 @@ fn input_fields(t: f64, c: &SetpointCommand) -> Vec<(&'static str, toml::Value)>
 /// with the settings the run actually used (duration, gain set, airframe
 /// as changed by `--airframe`/`--gains`/`--duration`) and the session's
 /// setpoint changes as `[[inputs]]`.
-pub fn script_toml(mission_text: &str, mission: &Mission, inputs: &[(f64, SetpointCommand)], duration_s: Option<f64>) -> Result<String> {
+pub fn script_toml(
+    mission_text: &str,
+    mission: &Mission,
+    inputs: &[(f64, SetpointCommand)],
+    duration_s: Option<f64>,
+) -> Result<String> {
     let mut table: toml::Table = mission_text.parse().context("re-reading the mission")?;
     match duration_s {
         Some(d) => table.insert("duration".into(), toml::Value::Float(d)),
         None => table.remove("duration"),
     };
-    let controller = table.entry("controller").or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    let controller = table
+        .entry("controller")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
     if let toml::Value::Table(c) = controller {
-        c.insert("gains".into(), toml::Value::String(mission.gains.name().into()));
+        c.insert(
+            "gains".into(),
+            toml::Value::String(mission.gains.name().into()),
+        );
     }
     let defaults = toml::Table::try_from(crate::params::Airframe::default())?;
     let flown = toml::Table::try_from(mission.airframe.clone())?;
-    let diff: toml::Table = flown.into_iter().filter(|(k, v)| defaults.get(k) != Some(v)).collect();
+    let diff: toml::Table = flown
+        .into_iter()
+        .filter(|(k, v)| defaults.get(k) != Some(v))
+        .collect();
     if diff.is_empty() {
         table.remove("airframe");
     } else {
@@ -517,7 +626,11 @@ pub fn script_toml(mission_text: &str, mission: &Mission, inputs: &[(f64, Setpoi
     }
     table.remove("inputs");
     let source = mission.source.as_str();
-    let description = table.get("description").and_then(|d| d.as_str()).unwrap_or("").to_string();
+    let description = table
+        .get("description")
+        .and_then(|d| d.as_str())
+        .unwrap_or("")
+        .to_string();
     table.insert(
         "description".into(),
         toml::Value::String(format!(

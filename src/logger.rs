@@ -115,6 +115,8 @@ pub mod paths {
     pub const SETPOINT: &str = "world/setpoint";
     /// The flown trajectory: `world/trajectory/<mode>/<segment>`.
     pub const TRAJECTORY: &str = "world/trajectory";
+    /// A vertical line from the aircraft down to the ground (updated with the trajectory).
+    pub const ALTITUDE_LINE: &str = "world/altitude_line";
     /// The aircraft: body frame (FRD, origin at the CG) in NED.
     pub const AIRCRAFT: &str = "world/aircraft";
     /// The airframe mesh.
@@ -158,6 +160,9 @@ pub struct RerunConfig {
     pub log_rate_hz: f64,
     /// Don't print the end-of-run lines.
     pub quiet: bool,
+    /// Plots of the live viewers show this many seconds before the time
+    /// cursor (an oscilloscope for real-time flights); `None`: the whole flight.
+    pub live_plot_window_s: Option<f64>,
 }
 
 /// Whether an executable named `rerun` is on PATH.
@@ -443,6 +448,7 @@ const RIGHT: (u8, u8, u8) = (60, 205, 95);
 const LEFT: (u8, u8, u8) = (245, 85, 85);
 const RIGHT_ACT: (u8, u8, u8) = (150, 235, 170);
 const LEFT_ACT: (u8, u8, u8) = (250, 170, 170);
+
 /// Thrust toward the tail (δ < 0, VTOL sense: the rotors pull).
 const PULL: (u8, u8, u8) = (255, 150, 30);
 /// Thrust toward the nose (δ > 0, fixed-wing sense: the rotors push).
@@ -476,7 +482,6 @@ mod ix {
     pub const THRUST: usize = 11;
     pub const ALPHA: usize = 12;
     pub const FORCES: usize = 13;
-    pub const LOAD: usize = 14;
 }
 
 const X_C: (u8, u8, u8) = (80, 170, 255);
@@ -504,12 +509,8 @@ const PLOTS: &[PlotDef] = &[
     ),
     p("plots/fixed_wing/yaw", "3-2-1 Euler: yaw ψ (deg)", &[("yaw (deg)", MEAS), ("yaw ref (deg)", REF)]),
     p("plots/airspeed", "airspeed V (m/s)", &[("V (m/s)", MEAS), ("V ref (m/s)", REF)]),
-    PlotDef {
-        path: "plots/actuators/throttle",
-        title: "throttle δ (−1…1; < 0 = thrust to the tail)",
-        series: &[("δ_R", RIGHT), ("δ_L", LEFT), ("δ_R actual", RIGHT_ACT), ("δ_L actual", LEFT_ACT)],
-        hidden_from: 2,
-    },
+    // Commanded; the throttle reached shows in the thrust plot (T = k_T δ).
+    p("plots/actuators/throttle", "throttle δ commanded (−1…1; < 0: thrust to the tail)", &[("δ_R", RIGHT), ("δ_L", LEFT)]),
     PlotDef {
         path: "plots/actuators/tilt",
         title: "tilt λ (deg)",
@@ -519,7 +520,6 @@ const PLOTS: &[PlotDef] = &[
     p("plots/actuators/thrust", "thrust along the rotor axis (N)", &[("T_R (N)", RIGHT), ("T_L (N)", LEFT)]),
     p("plots/aero/alpha_beta", "angle of attack α, sideslip β (deg)", &[("α (deg)", MEAS), ("β (deg)", (190, 130, 255))]),
     p("plots/aero/forces", "lift L, drag D (N)", &[("L (N)", MEAS), ("D (N)", (255, 110, 80))]),
-    p("plots/aero/load_factor", "load factor n (g)", &[("n (g)", (230, 225, 120))]),
 ];
 
 /// Whether a controller is flying (references exist).
@@ -536,7 +536,9 @@ struct ScalarBuf {
 
 impl ScalarBuf {
     fn push(&mut self, v: &[f64]) {
-        self.values.extend_from_slice(v);
+        // Plots need no more than single precision; the zeroed low bits
+        // make the file compress better (the CSV keeps full precision).
+        self.values.extend(v.iter().map(|x| *x as f32 as f64));
         self.lengths.push(v.len());
     }
     /// Measured value and, when it exists, its reference.
@@ -575,13 +577,12 @@ fn push_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     bufs[ix::ROLL_PITCH].push4(deg(s.euler.roll), deg(s.euler.pitch), r.roll.map(deg), r.pitch.map(deg));
     bufs[ix::YAW].push2(deg(s.euler.yaw), r.yaw.map(deg));
     bufs[ix::AIRSPEED].push2(s.airspeed, r.airspeed);
-    bufs[ix::THROTTLE].push(&[s.cmd.delta_r, s.cmd.delta_l, s.actual.delta_r, s.actual.delta_l]);
+    bufs[ix::THROTTLE].push(&[s.cmd.delta_r, s.cmd.delta_l]);
     bufs[ix::TILT].push(&[deg(s.cmd.lambda_r), deg(s.cmd.lambda_l), deg(s.actual.lambda_r), deg(s.actual.lambda_l)]);
     let (tr, tl) = axial_thrust(s);
     bufs[ix::THRUST].push(&[tr, tl]);
     bufs[ix::ALPHA].push(&[deg(s.alpha), deg(s.beta)]);
     bufs[ix::FORCES].push(&[s.lift_n, s.drag_n]);
-    bufs[ix::LOAD].push(&[s.load_factor]);
 }
 
 /// Signed thrust along each rotor axis (N): < 0 toward the tail.
@@ -817,7 +818,13 @@ impl RerunSink {
     fn log_segment(&mut self, t: f64) -> Result<()> {
         let path = self.traj.path();
         let strip = self.traj.points.clone();
-        self.each(t, |rec| Ok(rec.log(path.as_str(), &LineStrips3D::update_fields().with_strips([strip.clone()]))?))
+        let last = *strip.last().unwrap_or(&[0.0; 3]);
+        let drop_line = [last, [last[0], last[1], 0.0]];
+        self.each(t, |rec| {
+            rec.log(path.as_str(), &LineStrips3D::update_fields().with_strips([strip.clone()]))?;
+            rec.log(paths::ALTITUDE_LINE, &LineStrips3D::update_fields().with_strips([drop_line]))?;
+            Ok(())
+        })
     }
 
     fn start_segment(&mut self, t: f64, mode: Mode, first: Vec<[f32; 3]>) -> Result<()> {
@@ -1065,12 +1072,11 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         Some(Dest::new(rec, usize::MAX, LIVE_FLUSH_WALL))
     };
 
-    let blueprint = blueprint(mission)?;
-    for d in file.iter().chain(live.iter()) {
+    for (d, window) in file.iter().map(|d| (d, None)).chain(live.iter().map(|d| (d, cfg.live_plot_window_s))) {
         d.rec.set_log_tick_enabled(false);
         d.rec.set_log_time_enabled(false);
         log_static_scene(&d.rec, mission)?;
-        send_blueprint(&d.rec, &blueprint);
+        send_blueprint(&d.rec, &blueprint(mission, window)?);
     }
 
     let serving = serving_url.map(|url| Serving {
@@ -1274,6 +1280,10 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
             &LineStrips3D::new([plan.path.clone()]).with_colors([Color::from_unmultiplied_rgba(255, 255, 255, 110)]).with_radii([-1.0_f32]),
         )?;
     }
+    rec.log_static(
+        paths::ALTITUDE_LINE,
+        &LineStrips3D::update_fields().with_colors([Color::from_unmultiplied_rgba(255, 255, 255, 70)]).with_radii([-1.0_f32]),
+    )?;
     rec.log_static(paths::SETPOINT, &Points3D::update_fields().with_radii([0.1_f32]).with_colors([rgb(255, 60, 220)]).with_labels(["setpoint"]).with_show_labels(false))?;
 
     // The aircraft: its model, body axes, rotor frames.
@@ -1368,6 +1378,8 @@ fn uuid_str(b: &[u8; 16]) -> String {
 struct Bp {
     rec: RecordingStream,
     seed: u64,
+    /// Time axis of the plots.
+    time_range: rerun::datatypes::TimeRange,
 }
 
 impl Bp {
@@ -1445,27 +1457,38 @@ impl Bp {
         Ok(Node { path, id })
     }
 
+    fn plot(&mut self, i: usize) -> Result<Node> {
+        let d = &PLOTS[i];
+        let v = self.view("TimeSeries", d.title, d.path, &["$origin"])?;
+        self.prop(&v, "PlotLegend", &bpa::PlotLegend::new().with_corner(bpc::Corner2D::RightTop))?;
+        self.prop(&v, "TimeAxis", &bpa::TimeAxis::new().with_view_range(bpc::TimeRange(self.time_range.clone())))?;
+        Ok(v)
+    }
+
     fn plots(&mut self, group: &str, items: &[usize]) -> Result<Node> {
-        let mut nodes = Vec::new();
-        for &i in items {
-            let d = &PLOTS[i];
-            let v = self.view("TimeSeries", d.title, d.path, &["$origin"])?;
-            self.prop(&v, "PlotLegend", &bpa::PlotLegend::new().with_corner(bpc::Corner2D::LeftTop))?;
-            nodes.push(v);
-        }
+        let nodes = items.iter().map(|&i| self.plot(i)).collect::<Result<Vec<_>>>()?;
         let refs: Vec<&Node> = nodes.iter().collect();
         self.container(bpc::ContainerKind::Grid, group, &refs, &[], None)
     }
 }
 
-/// Builds the default layout as blueprint messages.
-fn blueprint(m: &Mission) -> Result<Vec<LogMsg>> {
+/// Builds the default layout as blueprint messages; `window`: plots show
+/// that many seconds before the cursor instead of the whole flight.
+fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>> {
     let (rec, storage) = RecordingStreamBuilder::new(APP_ID)
         .recording_id(format!("{}-blueprint", new_recording_id()))
         .blueprint()
         .memory()?;
     rec.set_time_sequence("blueprint", 0);
-    let mut bp = Bp { rec, seed: 0 };
+    use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary};
+    let time_range = match window {
+        Some(w) => TimeRange {
+            start: TimeRangeBoundary::CursorRelative(TimeInt((-w * 1e9) as i64)),
+            end: TimeRangeBoundary::CursorRelative(TimeInt(0)),
+        },
+        None => TimeRange::EVERYTHING,
+    };
+    let mut bp = Bp { rec, seed: 0, time_range };
 
     let v3d = bp.view("3D", "3D — NED world (trajectory colour = flight mode)", "/world", &["/world/**"])?;
     let p0 = m.initial.state.p_ned;
@@ -1475,7 +1498,7 @@ fn blueprint(m: &Mission) -> Result<Vec<LogMsg>> {
         "EyeControls3D",
         &bpa::EyeControls3D::new()
             .with_kind(bpc::Eye3DKind::Orbital)
-            .with_position([target[0] - 5.0, target[1] - 4.0, target[2] - 2.5])
+            .with_position([target[0] - 2.6, target[1] - 2.2, target[2] - 1.3])
             .with_look_target(target)
             .with_eye_up([0.0_f32, 0.0, -1.0])
             .with_tracking_entity(rerun::components::EntityPath(paths::AIRCRAFT.into())),
@@ -1494,22 +1517,14 @@ fn blueprint(m: &Mission) -> Result<Vec<LogMsg>> {
     let mission_doc = bp.view("TextDocument", "mission", "/mission", &["$origin"])?;
     let report_doc = bp.view("TextDocument", "report", "/report", &["$origin"])?;
     let logs = bp.container(bpc::ContainerKind::Tabs, "log", &[&events, &mission_doc, &report_doc], &[], Some(&events))?;
-    let left = bp.container(bpc::ContainerKind::Vertical, "left", &[&v3d, &modes, &logs], &[0.64, 0.1, 0.26], None)?;
+    let left = bp.container(bpc::ContainerKind::Vertical, "left", &[&v3d, &modes, &logs], &[0.62, 0.14, 0.24], None)?;
 
     use ix::*;
     let vtol = bp.plots("VTOL loops", &[POS_NE, ALT, VZ, ATT_V, HEADING, RATE_P])?;
     let fw = bp.plots("fixed-wing loops", &[ROLL_PITCH, YAW, AIRSPEED])?;
-    let aero = bp.plots("aerodynamics", &[ALPHA, AIRSPEED, FORCES, LOAD])?;
+    let aero = bp.plots("aerodynamics", &[ALPHA, AIRSPEED, FORCES])?;
     let loops = bp.container(bpc::ContainerKind::Tabs, "loops", &[&vtol, &fw, &aero], &[], Some(&vtol))?;
-    let act_nodes: Vec<Node> = [THROTTLE, TILT, THRUST]
-        .iter()
-        .map(|&i| {
-            let d = &PLOTS[i];
-            let v = bp.view("TimeSeries", d.title, d.path, &["$origin"])?;
-            bp.prop(&v, "PlotLegend", &bpa::PlotLegend::new().with_corner(bpc::Corner2D::LeftTop))?;
-            Ok(v)
-        })
-        .collect::<Result<_>>()?;
+    let act_nodes = [THROTTLE, TILT, THRUST].iter().map(|&i| bp.plot(i)).collect::<Result<Vec<_>>>()?;
     let act_refs: Vec<&Node> = act_nodes.iter().collect();
     let actuators = bp.container(bpc::ContainerKind::Horizontal, "actuators", &act_refs, &[1.0, 1.0, 1.0], None)?;
     let right = bp.container(bpc::ContainerKind::Vertical, "right", &[&loops, &actuators], &[0.72, 0.28], None)?;
@@ -1526,7 +1541,13 @@ fn blueprint(m: &Mission) -> Result<Vec<LogMsg>> {
     bp.rec.log("selection_panel", &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed))?;
     bp.rec.log(
         "time_panel",
-        &bpa::TimePanelBlueprint::new().with_state(bpc::PanelState::Collapsed).with_timeline(TIMELINE),
+        // Follow the latest data: live, the view keeps up with the flight; a
+        // file opens at its end, with the whole flight in view (press Home then
+        // play to replay it).
+        &bpa::TimePanelBlueprint::new()
+            .with_state(bpc::PanelState::Collapsed)
+            .with_timeline(TIMELINE)
+            .with_play_state(bpc::PlayState::Following),
     )?;
     let _ = (&left.id, &right.id);
     bp.rec.flush_blocking().map_err(|e| anyhow!("building the layout: {e}"))?;

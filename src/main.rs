@@ -244,6 +244,8 @@ fn fly(args: FlyArgs) -> Result<i32> {
             live,
             log_rate_hz: args.log_rate.unwrap_or(1.0 / mission.timing.control_period_s),
             quiet: args.quiet,
+            // Flown in real time (or a multiple): the viewers' plots scroll over the last minute.
+            live_plot_window_s: (!args.fast && (args.speed.is_some() || args.keys || live_viewer)).then_some(60.0),
         };
         let opened = open(&cfg, &mission)?;
         if !args.quiet {

@@ -2,8 +2,8 @@
 //! settling time, maximum error and overshoot for every controlled
 //! variable, plus waypoint and transition figures.
 //!
-//! Settling time: for every reference step inside a phase (a change of the
-//! reference larger than the band), the time from the step until the error
+//! Settling time: for every reference step inside a phase (a jump of the
+//! reference by more than ten floor bands in one sample), the time from the step until the error
 //! enters and stays in the band `max(2 % of the step, floor)` until the next
 //! step or the phase end; the phase's figure is the worst over its steps.
 //! The floor is 0.05 m for positions, 0.1 m/s for speeds and 0.5° for
@@ -13,7 +13,8 @@
 //! Inner-loop variables whose reference comes from an outer loop (θ_v, ψ_v,
 //! roll, pitch) move continuously, so steps mean nothing there: they are
 //! tracked as *regulation*, with settling time measured from the phase start
-//! until the error stays within the floor band, and no overshoot.
+//! until the error stays within the floor band, and no overshoot. A variable
+//! whose reference never steps in the phase is measured the same way.
 
 use serde::Serialize;
 
@@ -74,6 +75,7 @@ pub struct Tracker {
     regulation: bool,
     t_first: Option<f64>,
     last_outside: Option<f64>,
+    floor: Option<f64>,
 }
 
 impl Tracker {
@@ -92,7 +94,13 @@ impl Tracker {
             regulation: false,
             t_first: None,
             last_outside: None,
+            floor: None,
         }
+    }
+
+    /// A step tracker with its own band floor (e.g. metres for fixed wing).
+    pub fn with_floor(name: &str, quantity: Quantity, dt: f64, floor: f64) -> Self {
+        Self { floor: Some(floor), ..Self::new(name, quantity, dt) }
     }
 
     /// A tracker for a variable with a continuously moving reference.
@@ -100,8 +108,12 @@ impl Tracker {
         Self { regulation: true, ..Self::new(name, quantity, dt) }
     }
 
+    fn floor(&self) -> f64 {
+        self.floor.unwrap_or(self.quantity.floor())
+    }
+
     fn band(&self, step: f64) -> f64 {
-        (0.02 * step.abs()).max(self.quantity.floor())
+        (0.02 * step.abs()).max(self.floor())
     }
 
     /// Adds one sample (rectangle rule over the control period).
@@ -111,14 +123,16 @@ impl Tracker {
         self.max_abs = self.max_abs.max(e.abs());
         self.t_end = t;
         self.t_first.get_or_insert(t);
+        if e.abs() > self.floor() {
+            self.last_outside = Some(t);
+        }
         if self.regulation {
-            if e.abs() > self.quantity.floor() {
-                self.last_outside = Some(t);
-            }
             return;
         }
         if let Some(prev) = self.last_ref {
-            if (reference - prev).abs() > self.band(0.0) {
+            // A jump of more than 10 floor bands in one sample is a step;
+            // smaller changes (a ramping reference) move the current target.
+            if (reference - prev).abs() > 10.0 * self.band(0.0) {
                 self.close_step();
                 self.current = Some(StepTrack { t0: t, from: prev, to: reference, last_outside: Some(t), max_past: 0.0 });
             } else if let Some(s) = &mut self.current {
@@ -152,15 +166,12 @@ impl Tracker {
 
     pub fn finish(mut self, unit: &'static str) -> VariableMetrics {
         self.close_step();
-        let settling_time_s = if self.regulation {
+        let settling_time_s = if self.regulation || self.settled.is_empty() {
             match self.last_outside {
                 None => Some(0.0),
                 Some(t) if t >= self.t_end - 1e-9 => None,
                 Some(t) => Some(t + self.dt - self.t_first.unwrap_or(0.0)),
             }
-        } else if self.settled.is_empty() {
-            // No step: settled from the start if the error stayed in the floor band.
-            (self.max_abs <= self.quantity.floor()).then_some(0.0)
         } else if self.settled.iter().all(|s| s.is_some()) {
             self.settled.iter().flatten().cloned().reduce(f64::max)
         } else {

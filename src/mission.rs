@@ -75,6 +75,10 @@ pub struct ControllerSpec {
     /// Overrides of individual fixed-wing loops.
     #[serde(default)]
     pub fixed_wing: Option<toml::Table>,
+    /// Overrides of the transition parameters (`transition::TransitionParams`);
+    /// a transition phase's own keys win over them.
+    #[serde(default)]
+    pub transition: Option<toml::Table>,
 }
 
 /// `[wind]`: a constant wind.
@@ -320,13 +324,32 @@ pub struct Waypoint {
 /// A checked phase.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Phase {
-    Takeoff { altitude_m: f64, climb_rate_m_s: f64 },
-    Setpoints { duration_s: f64, steps: Vec<SetpointStep> },
-    Vtol { waypoints: Vec<Waypoint>, speed_m_s: f64 },
-    Transition { strategy: TransitionStrategy, toward_ned: Option<Vector3<f64>>, airspeed_m_s: f64, reverse_at_pitch_deg: f64 },
-    FixedWing { waypoints: Vec<Waypoint>, airspeed_m_s: f64 },
+    Takeoff {
+        altitude_m: f64,
+        climb_rate_m_s: f64,
+    },
+    Setpoints {
+        duration_s: f64,
+        steps: Vec<SetpointStep>,
+    },
+    Vtol {
+        waypoints: Vec<Waypoint>,
+        speed_m_s: f64,
+    },
+    Transition {
+        strategy: TransitionStrategy,
+        toward_ned: Option<Vector3<f64>>,
+        airspeed_m_s: f64,
+        reverse_at_pitch_deg: f64,
+    },
+    FixedWing {
+        waypoints: Vec<Waypoint>,
+        airspeed_m_s: f64,
+    },
     BackTransition,
-    Land { climb_rate_m_s: f64 },
+    Land {
+        climb_rate_m_s: f64,
+    },
 }
 
 /// A checked phase with its display name and time limit.
@@ -345,6 +368,8 @@ pub struct InitialCondition {
     pub on_ground: bool,
     /// Actuator positions at t = 0 (hover or trim throttle).
     pub actuators: Actuators,
+    /// Starts in trimmed level flight: the fixed-wing loops fly from t = 0.
+    pub kind_level: bool,
 }
 
 /// A mission ready to fly.
@@ -359,6 +384,8 @@ pub struct Mission {
     pub gains: GainSet,
     pub vtol_overrides: Option<toml::Table>,
     pub fixed_wing_overrides: Option<toml::Table>,
+    /// `[controller.transition]`, checked against `TransitionParams`.
+    pub transition_overrides: Option<toml::Table>,
     pub timing: Timing,
     pub wind_ned: Vector3<f64>,
     pub initial: InitialCondition,
@@ -385,7 +412,13 @@ impl Ctx<'_> {
         // A field that is missing altogether is reported at the top.
         let (line, col) = locate(self.src, &field).unwrap_or((1, 1));
         let (line, col) = (Some(line), Some(col));
-        MissionError { file: self.file.to_string(), line, col, field: Some(field), message: message.into() }
+        MissionError {
+            file: self.file.to_string(),
+            line,
+            col,
+            field: Some(field),
+            message: message.into(),
+        }
     }
 
     /// An error from a validator whose message starts with the dotted path
@@ -394,11 +427,17 @@ impl Ctx<'_> {
     fn err_at_path(&self, table: &str, message: String) -> MissionError {
         let (head, rest) = message.split_once(' ').unwrap_or((&message, ""));
         let head = head.trim_end_matches(':');
-        let is_path = head.starts_with(&format!("{table}.")) && head.chars().all(|c| c.is_alphanumeric() || c == '_' || c == '.');
+        let is_path = head.starts_with(&format!("{table}."))
+            && head
+                .chars()
+                .all(|c| c.is_alphanumeric() || c == '_' || c == '.');
         if is_path && !rest.is_empty() {
             self.err(head, rest.trim_start())
         } else {
-            let stripped = message.strip_prefix(&format!("{table}: ")).unwrap_or(&message).to_string();
+            let stripped = message
+                .strip_prefix(&format!("{table}: "))
+                .unwrap_or(&message)
+                .to_string();
             self.err(table, stripped)
         }
     }
@@ -445,8 +484,12 @@ pub fn field_at(src: &str, offset: usize) -> Option<String> {
     // contents (a `[header]` and its keys): look inside.
     fn contains_deep(v: &toml::Spanned<DeValue>, o: usize) -> bool {
         match v.get_ref() {
-            DeValue::Table(t) => t.iter().any(|(k, v)| in_span(&k.span(), o) || in_span(&v.span(), o) || contains_deep(v, o)),
-            DeValue::Array(a) => a.iter().any(|e| in_span(&e.span(), o) || contains_deep(e, o)),
+            DeValue::Table(t) => t.iter().any(|(k, v)| {
+                in_span(&k.span(), o) || in_span(&v.span(), o) || contains_deep(v, o)
+            }),
+            DeValue::Array(a) => a
+                .iter()
+                .any(|e| in_span(&e.span(), o) || contains_deep(e, o)),
             _ => false,
         }
     }
@@ -472,28 +515,45 @@ fn explain_serde(msg: &str) -> String {
             let valid = if known.is_empty() {
                 "no keys are allowed here".to_string()
             } else {
-                format!("valid {what}s: {}", known.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "))
+                format!(
+                    "valid {what}s: {}",
+                    known
+                        .iter()
+                        .map(|k| format!("`{k}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
             };
             return format!("unknown {what} `{bad}`{} ({valid})", suggest(bad, known));
         }
     }
-    msg.replace("expected f64", "expected a number").replace("expected u64", "expected a whole number ≥ 0")
+    msg.replace("expected f64", "expected a number")
+        .replace("expected u64", "expected a whole number ≥ 0")
 }
 
 /// `[airframe]` overrides: every key a known parameter, every value a
 /// finite number.
 fn check_airframe_keys(ctx: &Ctx, over: &toml::Table) -> Result<(), MissionError> {
-    let defaults = toml::Table::try_from(Airframe::default()).map_err(|e| ctx.err("airframe", e.to_string()))?;
+    let defaults = toml::Table::try_from(Airframe::default())
+        .map_err(|e| ctx.err("airframe", e.to_string()))?;
     let known: Vec<&str> = defaults.keys().map(|s| s.as_str()).collect();
     for (k, v) in over {
         let field = format!("airframe.{k}");
         if !defaults.contains_key(k) {
-            return Err(ctx.err(field, format!("unknown airframe parameter `{k}`{}", suggest(k, &known))));
+            return Err(ctx.err(
+                field,
+                format!("unknown airframe parameter `{k}`{}", suggest(k, &known)),
+            ));
         }
         let x = match v {
             toml::Value::Float(x) => *x,
             toml::Value::Integer(i) => *i as f64,
-            other => return Err(ctx.err(field, format!("must be a number, got a {}", other.type_str()))),
+            other => {
+                return Err(ctx.err(
+                    field,
+                    format!("must be a number, got a {}", other.type_str()),
+                ))
+            }
         };
         finite(ctx, &field, x)?;
     }
@@ -526,7 +586,9 @@ pub fn locate(src: &str, path: &str) -> Option<(usize, usize)> {
             (None, Some(DeValue::Table(t))) => t,
             _ => break,
         };
-        let Some((k, v)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == key) else { break };
+        let Some((k, v)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == key) else {
+            break;
+        };
         best = Some(k.span().start);
         let mut cur = v;
         for idx in indices.split(['[', ']']).filter(|s| !s.is_empty()) {
@@ -570,7 +632,10 @@ fn positive(ctx: &Ctx, field: &str, v: f64) -> Result<f64, MissionError> {
 
 fn above_ground(ctx: &Ctx, field: &str, p: &Vector3<f64>) -> Result<(), MissionError> {
     if p.z > 0.0 {
-        return Err(ctx.err(field, format!("is below the ground (z = {} m; NED z must be ≤ 0)", p.z)));
+        return Err(ctx.err(
+            field,
+            format!("is below the ground (z = {} m; NED z must be ≤ 0)", p.z),
+        ));
     }
     Ok(())
 }
@@ -587,34 +652,62 @@ impl Mission {
             message: format!("cannot read: {e}"),
         })?;
         let src = String::from_utf8(bytes).map_err(|e| {
-            let (line, col) = line_col(&String::from_utf8_lossy(e.as_bytes()), e.utf8_error().valid_up_to());
-            MissionError { file: file.clone(), line: Some(line), col: Some(col), field: None, message: "is not valid UTF-8".into() }
+            let (line, col) = line_col(
+                &String::from_utf8_lossy(e.as_bytes()),
+                e.utf8_error().valid_up_to(),
+            );
+            MissionError {
+                file: file.clone(),
+                line: Some(line),
+                col: Some(col),
+                field: None,
+                message: "is not valid UTF-8".into(),
+            }
         })?;
         Self::from_toml(&src, &file, None)
     }
 
     /// Parses and checks mission text. `airframe_base` (from `--airframe`)
     /// sits between the built-in defaults and the mission's `[airframe]`.
-    pub fn from_toml(src: &str, file: &str, airframe_base: Option<&toml::Table>) -> Result<Mission, MissionError> {
+    pub fn from_toml(
+        src: &str,
+        file: &str,
+        airframe_base: Option<&toml::Table>,
+    ) -> Result<Mission, MissionError> {
         let spec: MissionSpec = toml::from_str(src).map_err(|e| {
             let (line, col) = e.span().map_or((None, None), |s| {
                 let (l, c) = line_col(src, s.start);
                 (Some(l), Some(c))
             });
             let field = e.span().and_then(|s| field_at(src, s.start));
-            MissionError { file: file.to_string(), line, col, field, message: explain_serde(e.message()) }
+            MissionError {
+                file: file.to_string(),
+                line,
+                col,
+                field,
+                message: explain_serde(e.message()),
+            }
         })?;
         let ctx = Ctx { file, src };
         Self::check(spec, &ctx, airframe_base)
     }
 
-    fn check(spec: MissionSpec, ctx: &Ctx, airframe_base: Option<&toml::Table>) -> Result<Mission, MissionError> {
+    fn check(
+        spec: MissionSpec,
+        ctx: &Ctx,
+        airframe_base: Option<&toml::Table>,
+    ) -> Result<Mission, MissionError> {
         if let Some(over) = &spec.airframe {
             check_airframe_keys(ctx, over)?;
         }
-        let airframe = merge_airframe(airframe_base, spec.airframe.as_ref()).map_err(|m| ctx.err_at_path("airframe", m))?;
-        airframe.validate().map_err(|m| ctx.err_at_path("airframe", m))?;
-        spec.timing.substeps().map_err(|m| ctx.err_at_path("timing", m))?;
+        let airframe = merge_airframe(airframe_base, spec.airframe.as_ref())
+            .map_err(|m| ctx.err_at_path("airframe", m))?;
+        airframe
+            .validate()
+            .map_err(|m| ctx.err_at_path("airframe", m))?;
+        spec.timing
+            .substeps()
+            .map_err(|m| ctx.err_at_path("timing", m))?;
         let duration_s = match spec.duration {
             Some(d) => Some(positive(ctx, "duration", d)?),
             None => None,
@@ -623,14 +716,23 @@ impl Mission {
         let initial = resolve_initial(ctx, &spec.initial, &airframe)?;
 
         if !spec.actuators.is_empty() && !spec.phases.is_empty() {
-            return Err(ctx.err("actuators", "an open-loop mission cannot also have [[phases]]"));
+            return Err(ctx.err(
+                "actuators",
+                "an open-loop mission cannot also have [[phases]]",
+            ));
         }
         let mut prev_t = f64::NEG_INFINITY;
         for (i, a) in spec.actuators.iter().enumerate() {
             let f = |n: &str| format!("actuators[{i}].{n}");
             finite(ctx, &f("t"), a.t)?;
             if a.t < 0.0 || a.t <= prev_t {
-                return Err(ctx.err(f("t"), format!("times must start at ≥ 0 and increase, got {} after {}", a.t, prev_t)));
+                return Err(ctx.err(
+                    f("t"),
+                    format!(
+                        "times must start at ≥ 0 and increase, got {} after {}",
+                        a.t, prev_t
+                    ),
+                ));
             }
             prev_t = a.t;
             for (n, v) in [("delta_r", a.delta_r), ("delta_l", a.delta_l)] {
@@ -642,15 +744,27 @@ impl Mission {
             for (n, v) in [("lambda_r", a.lambda_r), ("lambda_l", a.lambda_l)] {
                 finite(ctx, &f(n), v)?;
                 if v.abs() > airframe.tilt_limit_rad {
-                    return Err(ctx.err(f(n), format!("tilt must be within ±{} rad (servo range), got {v}", airframe.tilt_limit_rad)));
+                    return Err(ctx.err(
+                        f(n),
+                        format!(
+                            "tilt must be within ±{} rad (servo range), got {v}",
+                            airframe.tilt_limit_rad
+                        ),
+                    ));
                 }
             }
         }
         if !spec.actuators.is_empty() && duration_s.is_none() {
-            return Err(ctx.err("duration", "an open-loop mission needs a top-level `duration` (s)"));
+            return Err(ctx.err(
+                "duration",
+                "an open-loop mission needs a top-level `duration` (s)",
+            ));
         }
         if spec.actuators.is_empty() && spec.phases.is_empty() {
-            return Err(ctx.err("phases", "the mission has no [[phases]] (and no open-loop [[actuators]])"));
+            return Err(ctx.err(
+                "phases",
+                "the mission has no [[phases]] (and no open-loop [[actuators]])",
+            ));
         }
         let mut phases = Vec::new();
         let mut fixed_wing_ok = false;
@@ -664,14 +778,30 @@ impl Mission {
             phases.push(planned);
         }
         if !spec.actuators.is_empty() && !spec.inputs.is_empty() {
-            return Err(ctx.err("inputs", "an open-loop mission takes no [[inputs]] (no controller runs)"));
+            return Err(ctx.err(
+                "inputs",
+                "an open-loop mission takes no [[inputs]] (no controller runs)",
+            ));
         }
         let inputs = check_inputs(ctx, &spec.inputs, spec.timing.control_period_s, duration_s)?;
         if let Some(over) = &spec.controller.vtol {
-            check_gain_overrides(ctx, "controller.vtol", over, Some(&vtol_loop_names(&airframe)))?;
+            check_gain_overrides(
+                ctx,
+                "controller.vtol",
+                over,
+                Some(&vtol_loop_names(&airframe)),
+            )?;
         }
         if let Some(over) = &spec.controller.fixed_wing {
-            check_gain_overrides(ctx, "controller.fixed_wing", over, fixed_wing_names(&airframe).as_ref())?;
+            check_gain_overrides(
+                ctx,
+                "controller.fixed_wing",
+                over,
+                fixed_wing_names(&airframe).as_ref(),
+            )?;
+        }
+        if let Some(over) = &spec.controller.transition {
+            transition_params(over).map_err(|(field, m)| ctx.err(field, m))?;
         }
         let mission = Mission {
             inputs,
@@ -684,6 +814,7 @@ impl Mission {
             gains: spec.controller.gains,
             vtol_overrides: spec.controller.vtol,
             fixed_wing_overrides: spec.controller.fixed_wing,
+            transition_overrides: spec.controller.transition,
             timing: spec.timing,
             wind_ned,
             initial,
@@ -691,10 +822,68 @@ impl Mission {
             phases,
         };
         if mission.vtol_overrides.is_some() {
-            crate::sim::vtol_gains(&mission).map_err(|m| ctx.err_at_path("controller.vtol", m.replacen("vtol.", "controller.vtol.", 1)))?;
+            crate::sim::vtol_gains(&mission).map_err(|m| {
+                ctx.err_at_path(
+                    "controller.vtol",
+                    m.replacen("vtol.", "controller.vtol.", 1),
+                )
+            })?;
         }
         Ok(mission)
     }
+}
+
+/// The transition parameters with `[controller.transition]` applied; an
+/// error names the field (dotted path) and the reason.
+pub fn transition_params(
+    over: &toml::Table,
+) -> Result<crate::transition::TransitionParams, (String, String)> {
+    use crate::transition::TransitionParams;
+    let at = |k: &str| format!("controller.transition.{k}");
+    let mut table = toml::Table::try_from(TransitionParams::default())
+        .map_err(|e| ("controller.transition".to_string(), e.to_string()))?;
+    let known: Vec<String> = table.keys().cloned().collect();
+    let known: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
+    for (k, v) in over {
+        if !table.contains_key(k) {
+            return Err((
+                at(k),
+                format!("unknown transition parameter `{k}`{}", suggest(k, &known)),
+            ));
+        }
+        if let toml::Value::Float(x) = v {
+            if !x.is_finite() {
+                return Err((at(k), format!("must be a finite number, got {x}")));
+            }
+        }
+        let v = match v {
+            toml::Value::Integer(i) if k != "strategy" => toml::Value::Float(*i as f64),
+            o => o.clone(),
+        };
+        // One key at a time, so a type error names its key.
+        let mut one = table.clone();
+        one.insert(k.clone(), v.clone());
+        toml::Value::Table(one)
+            .try_into::<TransitionParams>()
+            .map_err(|e| (at(k), explain_serde(e.message())))?;
+        table.insert(k.clone(), v);
+    }
+    let params: TransitionParams = toml::Value::Table(table).try_into().map_err(|e| {
+        (
+            "controller.transition".to_string(),
+            explain_serde(e.message()),
+        )
+    })?;
+    params.validate().map_err(|m| {
+        let m = m.replacen("transition.", "controller.transition.", 1);
+        match m.split_once(' ') {
+            Some((field, rest)) if field.starts_with("controller.transition.") => {
+                (field.to_string(), rest.to_string())
+            }
+            _ => ("controller.transition".to_string(), m),
+        }
+    })?;
+    Ok(params)
 }
 
 /// Names a gain table accepts: loop → its keys (empty for a scalar).
@@ -711,12 +900,15 @@ fn names_of(table: &toml::Table) -> GainNames {
 }
 
 fn pid_keys() -> Vec<String> {
-    let t = toml::Table::try_from(crate::pid::PidGains::new(1.0, 0.0, 0.0, -1.0, 1.0)).unwrap_or_default();
+    let t = toml::Table::try_from(crate::pid::PidGains::new(1.0, 0.0, 0.0, -1.0, 1.0))
+        .unwrap_or_default();
     t.keys().cloned().collect()
 }
 
 fn vtol_loop_names(af: &Airframe) -> GainNames {
-    let mut names = toml::Table::try_from(crate::vtol::VtolGains::tuned(af)).map(|t| names_of(&t)).unwrap_or_default();
+    let mut names = toml::Table::try_from(crate::vtol::VtolGains::tuned(af))
+        .map(|t| names_of(&t))
+        .unwrap_or_default();
     if !names.iter().any(|(k, _)| k == "heading") {
         names.push(("heading".into(), pid_keys()));
     }
@@ -726,18 +918,32 @@ fn vtol_loop_names(af: &Airframe) -> GainNames {
 /// The fixed-wing gain names, or `None` (names not checked) when the
 /// design cannot run on this airframe.
 fn fixed_wing_names(af: &Airframe) -> Option<GainNames> {
-    crate::fixed_wing::FixedWingGains::tuned(af).ok().and_then(|g| toml::Table::try_from(g).ok()).map(|t| names_of(&t))
+    crate::fixed_wing::FixedWingGains::tuned(af)
+        .ok()
+        .and_then(|g| toml::Table::try_from(g).ok())
+        .map(|t| names_of(&t))
 }
 
 /// `[controller.vtol]` / `[controller.fixed_wing]`: every loop and gain a
 /// known name (nearest one suggested), every value a finite number.
-fn check_gain_overrides(ctx: &Ctx, at: &str, over: &toml::Table, names: Option<&GainNames>) -> Result<(), MissionError> {
+fn check_gain_overrides(
+    ctx: &Ctx,
+    at: &str,
+    over: &toml::Table,
+    names: Option<&GainNames>,
+) -> Result<(), MissionError> {
     for (loop_name, v) in over {
         let field = format!("{at}.{loop_name}");
         let known = names.and_then(|n| n.iter().find(|(k, _)| k == loop_name));
         if let (Some(n), None) = (names, known) {
             let all: Vec<&str> = n.iter().map(|(k, _)| k.as_str()).collect();
-            return Err(ctx.err(field, format!("unknown loop or parameter `{loop_name}`{}", suggest(loop_name, &all))));
+            return Err(ctx.err(
+                field,
+                format!(
+                    "unknown loop or parameter `{loop_name}`{}",
+                    suggest(loop_name, &all)
+                ),
+            ));
         }
         match v {
             toml::Value::Table(gains) => {
@@ -750,7 +956,14 @@ fn check_gain_overrides(ctx: &Ctx, at: &str, over: &toml::Table, names: Option<&
                         if !keys.iter().any(|x| x == k) {
                             let all: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
                             let valid: Vec<String> = all.iter().map(|k| format!("`{k}`")).collect();
-                            return Err(ctx.err(gfield, format!("unknown gain `{k}`{} (valid gains: {})", suggest(k, &all), valid.join(", "))));
+                            return Err(ctx.err(
+                                gfield,
+                                format!(
+                                    "unknown gain `{k}`{} (valid gains: {})",
+                                    suggest(k, &all),
+                                    valid.join(", ")
+                                ),
+                            ));
                         }
                     }
                     gain_value(ctx, &gfield, k, g)?;
@@ -758,7 +971,13 @@ fn check_gain_overrides(ctx: &Ctx, at: &str, over: &toml::Table, names: Option<&
             }
             other => {
                 if known.is_some_and(|(_, keys)| !keys.is_empty()) {
-                    return Err(ctx.err(&field, format!("must be a table of gains (e.g. [{field}] kc = …), got a {}", other.type_str())));
+                    return Err(ctx.err(
+                        &field,
+                        format!(
+                            "must be a table of gains (e.g. [{field}] kc = …), got a {}",
+                            other.type_str()
+                        ),
+                    ));
                 }
                 gain_value(ctx, &field, loop_name, other)?;
             }
@@ -774,19 +993,28 @@ fn gain_value(ctx: &Ctx, field: &str, key: &str, v: &toml::Value) -> Result<(), 
         // An infinite integral time means no integral.
         toml::Value::Float(x) if key == "ti" && x.is_infinite() && *x > 0.0 => Ok(()),
         toml::Value::Float(x) => finite(ctx, field, *x).map(|_| ()),
-        other => Err(ctx.err(field, format!("must be a number, got a {}", other.type_str()))),
+        other => Err(ctx.err(
+            field,
+            format!("must be a number, got a {}", other.type_str()),
+        )),
     }
 }
 
 /// Built-in defaults ← `base` ← `overrides`, then checked by serde (unknown
 /// keys rejected).
-pub fn merge_airframe(base: Option<&toml::Table>, overrides: Option<&toml::Table>) -> Result<Airframe, String> {
+pub fn merge_airframe(
+    base: Option<&toml::Table>,
+    overrides: Option<&toml::Table>,
+) -> Result<Airframe, String> {
     let mut table = toml::Table::try_from(Airframe::default()).map_err(|e| e.to_string())?;
     for layer in [base, overrides].into_iter().flatten() {
         for (k, v) in layer {
             if !table.contains_key(k) {
                 let known: Vec<&str> = table.keys().map(|s| s.as_str()).collect();
-                return Err(format!("unknown airframe parameter `{k}`{}", suggest(k, &known)));
+                return Err(format!(
+                    "unknown airframe parameter `{k}`{}",
+                    suggest(k, &known)
+                ));
             }
             let v = match v {
                 toml::Value::Integer(i) => toml::Value::Float(*i as f64),
@@ -795,7 +1023,9 @@ pub fn merge_airframe(base: Option<&toml::Table>, overrides: Option<&toml::Table
             table.insert(k.clone(), v);
         }
     }
-    toml::Value::Table(table).try_into::<Airframe>().map_err(|e| e.message().trim().to_string())
+    toml::Value::Table(table)
+        .try_into::<Airframe>()
+        .map_err(|e| e.message().trim().to_string())
 }
 
 /// ", did you mean `x`?" for the nearest known name, if close enough.
@@ -808,9 +1038,20 @@ pub fn suggest(word: &str, known: &[&str]) -> String {
         .map_or(String::new(), |(_, k)| format!(", did you mean `{k}`?"))
 }
 
-fn resolve_initial(ctx: &Ctx, s: &InitialSpec, af: &Airframe) -> Result<InitialCondition, MissionError> {
-    let any_state = s.velocity_body.is_some() || s.quaternion.is_some() || s.euler_deg.is_some() || s.rates_body.is_some();
-    let kind = s.kind.unwrap_or(if any_state || s.position_ned.is_some() { InitialKind::State } else { InitialKind::Ground });
+fn resolve_initial(
+    ctx: &Ctx,
+    s: &InitialSpec,
+    af: &Airframe,
+) -> Result<InitialCondition, MissionError> {
+    let any_state = s.velocity_body.is_some()
+        || s.quaternion.is_some()
+        || s.euler_deg.is_some()
+        || s.rates_body.is_some();
+    let kind = s.kind.unwrap_or(if any_state || s.position_ned.is_some() {
+        InitialKind::State
+    } else {
+        InitialKind::Ground
+    });
     let p = match s.position_ned {
         Some(p) => finite3(ctx, "initial.position_ned", p)?,
         None => Vector3::zeros(),
@@ -821,10 +1062,18 @@ fn resolve_initial(ctx: &Ctx, s: &InitialSpec, af: &Airframe) -> Result<InitialC
         None => 0.0,
     };
     let h = af.hover_throttle();
-    let hover_act = Actuators { delta_r: -h, delta_l: -h, lambda_r: 0.0, lambda_l: 0.0 };
+    let hover_act = Actuators {
+        delta_r: -h,
+        delta_l: -h,
+        lambda_r: 0.0,
+        lambda_l: 0.0,
+    };
     let forbid = |name: &str, present: bool| -> Result<(), MissionError> {
         if present {
-            Err(ctx.err(format!("initial.{name}"), format!("is not used with kind = \"{}\"", kind_name(kind))))
+            Err(ctx.err(
+                format!("initial.{name}"),
+                format!("is not used with kind = \"{}\"", kind_name(kind)),
+            ))
         } else {
             Ok(())
         }
@@ -836,21 +1085,41 @@ fn resolve_initial(ctx: &Ctx, s: &InitialSpec, af: &Airframe) -> Result<InitialC
             forbid("euler_deg", s.euler_deg.is_some())?;
             forbid("rates_body", s.rates_body.is_some())?;
             forbid("airspeed_m_s", s.airspeed_m_s.is_some())?;
-            let q = quat_from_vertical(VerticalEuler { phi_v: heading, theta_v: 0.0, psi_v: 0.0 });
+            let q = quat_from_vertical(VerticalEuler {
+                phi_v: heading,
+                theta_v: 0.0,
+                psi_v: 0.0,
+            });
             let on_ground = kind == InitialKind::Ground;
             let mut p = p;
             if on_ground {
                 if p.z != 0.0 {
-                    return Err(ctx.err("initial.position_ned", format!("kind = \"ground\" needs z = 0, got {}", p.z)));
+                    return Err(ctx.err(
+                        "initial.position_ned",
+                        format!("kind = \"ground\" needs z = 0, got {}", p.z),
+                    ));
                 }
                 p.z = 0.0;
             } else if p.z >= 0.0 {
-                return Err(ctx.err("initial.position_ned", "kind = \"hover\" needs a position above the ground (z < 0)"));
+                return Err(ctx.err(
+                    "initial.position_ned",
+                    "kind = \"hover\" needs a position above the ground (z < 0)",
+                ));
             }
             Ok(InitialCondition {
-                state: State { p_ned: p, v_body: Vector3::zeros(), q: q.into_inner(), w_body: Vector3::zeros() },
+                state: State {
+                    p_ned: p,
+                    v_body: Vector3::zeros(),
+                    q: q.into_inner(),
+                    w_body: Vector3::zeros(),
+                },
                 on_ground,
-                actuators: if on_ground { Actuators::default() } else { hover_act },
+                actuators: if on_ground {
+                    Actuators::default()
+                } else {
+                    hover_act
+                },
+                kind_level: false,
             })
         }
         InitialKind::Level => {
@@ -858,27 +1127,56 @@ fn resolve_initial(ctx: &Ctx, s: &InitialSpec, af: &Airframe) -> Result<InitialC
             forbid("quaternion", s.quaternion.is_some())?;
             forbid("euler_deg", s.euler_deg.is_some())?;
             forbid("rates_body", s.rates_body.is_some())?;
-            let v = positive(ctx, "initial.airspeed_m_s", s.airspeed_m_s.unwrap_or(CRUISE_M_S))?;
+            let v = positive(
+                ctx,
+                "initial.airspeed_m_s",
+                s.airspeed_m_s.unwrap_or(CRUISE_M_S),
+            )?;
             if v < af.stall_speed_m_s() {
-                return Err(ctx.err("initial.airspeed_m_s", format!("{v} m/s is below the stall speed ({:.1} m/s)", af.stall_speed_m_s())));
+                return Err(ctx.err(
+                    "initial.airspeed_m_s",
+                    format!(
+                        "{v} m/s is below the stall speed ({:.1} m/s)",
+                        af.stall_speed_m_s()
+                    ),
+                ));
             }
             if p.z >= 0.0 {
-                return Err(ctx.err("initial.position_ned", "kind = \"level\" needs a position above the ground (z < 0)"));
+                return Err(ctx.err(
+                    "initial.position_ned",
+                    "kind = \"level\" needs a position above the ground (z < 0)",
+                ));
             }
-            let (alpha, actuators) = crate::sim::level_trim_for(af, v).map_err(|m| ctx.err("initial.airspeed_m_s", m))?;
-            let q = quat_from_euler(Euler { roll: 0.0, pitch: alpha, yaw: heading });
+            let (alpha, actuators) = crate::sim::level_trim_for(af, v)
+                .map_err(|m| ctx.err("initial.airspeed_m_s", m))?;
+            let q = quat_from_euler(Euler {
+                roll: 0.0,
+                pitch: alpha,
+                yaw: heading,
+            });
             let v_body = Vector3::new(v * alpha.cos(), 0.0, v * alpha.sin());
             Ok(InitialCondition {
-                state: State { p_ned: p, v_body, q: q.into_inner(), w_body: Vector3::zeros() },
+                state: State {
+                    p_ned: p,
+                    v_body,
+                    q: q.into_inner(),
+                    w_body: Vector3::zeros(),
+                },
                 on_ground: false,
                 actuators,
+                kind_level: true,
             })
         }
         InitialKind::State => {
             forbid("heading_deg", s.heading_deg.is_some())?;
             forbid("airspeed_m_s", s.airspeed_m_s.is_some())?;
             let q = match (s.quaternion, s.euler_deg) {
-                (Some(_), Some(_)) => return Err(ctx.err("initial.euler_deg", "give either `quaternion` or `euler_deg`, not both")),
+                (Some(_), Some(_)) => {
+                    return Err(ctx.err(
+                        "initial.euler_deg",
+                        "give either `quaternion` or `euler_deg`, not both",
+                    ))
+                }
                 (Some(q), None) => {
                     for x in q {
                         finite(ctx, "initial.quaternion", x)?;
@@ -886,23 +1184,44 @@ fn resolve_initial(ctx: &Ctx, s: &InitialSpec, af: &Airframe) -> Result<InitialC
                     let quat = Quaternion::new(q[0], q[1], q[2], q[3]);
                     let n = quat.norm();
                     if (n - 1.0).abs() > 1e-3 {
-                        return Err(ctx.err("initial.quaternion", format!("must be a unit quaternion (norm {n:.6})")));
+                        return Err(ctx.err(
+                            "initial.quaternion",
+                            format!("must be a unit quaternion (norm {n:.6})"),
+                        ));
                     }
                     UnitQuaternion::new_normalize(quat)
                 }
                 (None, Some(e)) => {
                     let e = finite3(ctx, "initial.euler_deg", e)?;
-                    quat_from_euler(Euler { roll: e.x.to_radians(), pitch: e.y.to_radians(), yaw: e.z.to_radians() })
+                    quat_from_euler(Euler {
+                        roll: e.x.to_radians(),
+                        pitch: e.y.to_radians(),
+                        yaw: e.z.to_radians(),
+                    })
                 }
                 (None, None) => q_nose_down(),
             };
-            let v_body = finite3(ctx, "initial.velocity_body", s.velocity_body.unwrap_or_default())?;
+            let v_body = finite3(
+                ctx,
+                "initial.velocity_body",
+                s.velocity_body.unwrap_or_default(),
+            )?;
             let w_body = finite3(ctx, "initial.rates_body", s.rates_body.unwrap_or_default())?;
             let on_ground = p.z == 0.0 && v_body == Vector3::zeros() && w_body == Vector3::zeros();
             Ok(InitialCondition {
-                state: State { p_ned: p, v_body, q: q.into_inner(), w_body },
+                state: State {
+                    p_ned: p,
+                    v_body,
+                    q: q.into_inner(),
+                    w_body,
+                },
                 on_ground,
-                actuators: if on_ground { Actuators::default() } else { hover_act },
+                actuators: if on_ground {
+                    Actuators::default()
+                } else {
+                    hover_act
+                },
+                kind_level: false,
             })
         }
     }
@@ -917,7 +1236,13 @@ fn kind_name(k: InitialKind) -> &'static str {
     }
 }
 
-fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok: bool) -> Result<PlannedPhase, MissionError> {
+fn check_phase(
+    ctx: &Ctx,
+    i: usize,
+    p: &PhaseSpec,
+    af: &Airframe,
+    fixed_wing_ok: bool,
+) -> Result<PlannedPhase, MissionError> {
     let f = |n: &str| format!("phases[{i}].{n}");
     let kind = p.kind;
     let unused = |name: &str, present: bool| -> Result<(), MissionError> {
@@ -931,7 +1256,12 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
         PhaseKind::Takeoff => &["altitude_m", "climb_rate_m_s"],
         PhaseKind::Setpoints => &["duration_s", "steps"],
         PhaseKind::Vtol => &["waypoints", "speed_m_s"],
-        PhaseKind::Transition => &["strategy", "toward_ned", "airspeed_m_s", "reverse_at_pitch_deg"],
+        PhaseKind::Transition => &[
+            "strategy",
+            "toward_ned",
+            "airspeed_m_s",
+            "reverse_at_pitch_deg",
+        ],
         PhaseKind::FixedWing => &["waypoints", "airspeed_m_s"],
         PhaseKind::BackTransition => &[],
         PhaseKind::Land => &["climb_rate_m_s"],
@@ -957,17 +1287,29 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
         Some(t) => Some(positive(ctx, &f("timeout_s"), t)?),
         None => None,
     };
-    let name = p.name.clone().unwrap_or_else(|| format!("{} {}", kind.name(), i));
+    let name = p
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("{} {}", kind.name(), i));
     let airspeed = |ctx: &Ctx, field: &str, v: Option<f64>| -> Result<f64, MissionError> {
         let v = positive(ctx, field, v.unwrap_or(CRUISE_M_S))?;
         if v < af.stall_speed_m_s() {
-            return Err(ctx.err(field, format!("{v} m/s is below the stall speed ({:.1} m/s)", af.stall_speed_m_s())));
+            return Err(ctx.err(
+                field,
+                format!(
+                    "{v} m/s is below the stall speed ({:.1} m/s)",
+                    af.stall_speed_m_s()
+                ),
+            ));
         }
         Ok(v)
     };
     let waypoints = |ctx: &Ctx, fw: bool| -> Result<Vec<Waypoint>, MissionError> {
         if p.waypoints.is_empty() {
-            return Err(ctx.err(f("kind"), format!("a `{}` phase needs at least one waypoint", kind.name())));
+            return Err(ctx.err(
+                f("kind"),
+                format!("a `{}` phase needs at least one waypoint", kind.name()),
+            ));
         }
         p.waypoints
             .iter()
@@ -976,20 +1318,37 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
                 let g = |n: &str| format!("phases[{i}].waypoints[{j}].{n}");
                 let p_ned = finite3(ctx, &g("position_ned"), w.position_ned)?;
                 above_ground(ctx, &g("position_ned"), &p_ned)?;
-                let default_r = if fw { FW_ACCEPTANCE_M } else { VTOL_ACCEPTANCE_M };
-                let acceptance_radius_m = positive(ctx, &g("acceptance_radius_m"), w.acceptance_radius_m.unwrap_or(default_r))?;
+                let default_r = if fw {
+                    FW_ACCEPTANCE_M
+                } else {
+                    VTOL_ACCEPTANCE_M
+                };
+                let acceptance_radius_m = positive(
+                    ctx,
+                    &g("acceptance_radius_m"),
+                    w.acceptance_radius_m.unwrap_or(default_r),
+                )?;
                 let hold_s = finite(ctx, &g("hold_s"), w.hold_s.unwrap_or(0.0))?;
                 if hold_s < 0.0 {
                     return Err(ctx.err(g("hold_s"), format!("must be ≥ 0, got {hold_s}")));
                 }
                 if fw && w.hold_s.is_some() {
-                    return Err(ctx.err(g("hold_s"), "a fixed-wing aircraft cannot hold at a waypoint"));
+                    return Err(ctx.err(
+                        g("hold_s"),
+                        "a fixed-wing aircraft cannot hold at a waypoint",
+                    ));
                 }
                 if fw && w.heading_deg.is_some() {
-                    return Err(ctx.err(g("heading_deg"), "fixed-wing waypoints set no heading (the bearing follows the leg)"));
+                    return Err(ctx.err(
+                        g("heading_deg"),
+                        "fixed-wing waypoints set no heading (the bearing follows the leg)",
+                    ));
                 }
                 if !fw && w.airspeed_m_s.is_some() {
-                    return Err(ctx.err(g("airspeed_m_s"), "VTOL waypoints take no airspeed (use the phase's speed_m_s)"));
+                    return Err(ctx.err(
+                        g("airspeed_m_s"),
+                        "VTOL waypoints take no airspeed (use the phase's speed_m_s)",
+                    ));
                 }
                 let heading = match w.heading_deg {
                     Some(h) => Some(finite(ctx, &g("heading_deg"), h)?.to_radians()),
@@ -1000,32 +1359,69 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
                     None => None,
                 };
                 if fw && -p_ned.z < 20.0 {
-                    return Err(ctx.err(g("position_ned"), format!("fixed-wing waypoints must be ≥ 20 m above the ground, got {} m", -p_ned.z)));
+                    return Err(ctx.err(
+                        g("position_ned"),
+                        format!(
+                            "fixed-wing waypoints must be ≥ 20 m above the ground, got {} m",
+                            -p_ned.z
+                        ),
+                    ));
                 }
-                Ok(Waypoint { p_ned, acceptance_radius_m, hold_s, heading, airspeed_m_s })
+                Ok(Waypoint {
+                    p_ned,
+                    acceptance_radius_m,
+                    hold_s,
+                    heading,
+                    airspeed_m_s,
+                })
             })
             .collect()
     };
     let phase = match kind {
         PhaseKind::Takeoff => {
-            let alt = positive(ctx, &f("altitude_m"), p.altitude_m.ok_or_else(|| ctx.err(f("kind"), "a `takeoff` phase needs `altitude_m`"))?)?;
+            let alt = positive(
+                ctx,
+                &f("altitude_m"),
+                p.altitude_m
+                    .ok_or_else(|| ctx.err(f("kind"), "a `takeoff` phase needs `altitude_m`"))?,
+            )?;
             let rate = positive(ctx, &f("climb_rate_m_s"), p.climb_rate_m_s.unwrap_or(1.5))?;
-            Phase::Takeoff { altitude_m: alt, climb_rate_m_s: rate }
+            Phase::Takeoff {
+                altitude_m: alt,
+                climb_rate_m_s: rate,
+            }
         }
         PhaseKind::Setpoints => {
-            let d = positive(ctx, &f("duration_s"), p.duration_s.ok_or_else(|| ctx.err(f("kind"), "a `setpoints` phase needs `duration_s`"))?)?;
+            let d = positive(
+                ctx,
+                &f("duration_s"),
+                p.duration_s
+                    .ok_or_else(|| ctx.err(f("kind"), "a `setpoints` phase needs `duration_s`"))?,
+            )?;
             if p.steps.is_empty() {
-                return Err(ctx.err(f("kind"), "a `setpoints` phase needs at least one of [[phases.steps]]"));
+                return Err(ctx.err(
+                    f("kind"),
+                    "a `setpoints` phase needs at least one of [[phases.steps]]",
+                ));
             }
             let mut prev = f64::NEG_INFINITY;
             for (j, s) in p.steps.iter().enumerate() {
                 let g = |n: &str| format!("phases[{i}].steps[{j}].{n}");
                 finite(ctx, &g("t_s"), s.t_s)?;
                 if s.t_s < prev {
-                    return Err(ctx.err(g("t_s"), format!("setpoint times must not go backwards ({} after {})", s.t_s, prev)));
+                    return Err(ctx.err(
+                        g("t_s"),
+                        format!(
+                            "setpoint times must not go backwards ({} after {})",
+                            s.t_s, prev
+                        ),
+                    ));
                 }
                 if s.t_s < 0.0 || s.t_s > d {
-                    return Err(ctx.err(g("t_s"), format!("must be within the phase, 0..{d} s, got {}", s.t_s)));
+                    return Err(ctx.err(
+                        g("t_s"),
+                        format!("must be within the phase, 0..{d} s, got {}", s.t_s),
+                    ));
                 }
                 prev = s.t_s;
                 let given = [
@@ -1036,8 +1432,15 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
                     ("bearing_deg", s.bearing_deg.is_some(), true),
                 ];
                 if !given.iter().any(|g| g.1) {
-                    let what = if fixed_wing_ok { "`altitude_m`, `airspeed_m_s` or `bearing_deg`" } else { "`position_ned` or `heading_deg`" };
-                    return Err(ctx.err(format!("phases[{i}].steps[{j}]"), format!("sets nothing: give {what}")));
+                    let what = if fixed_wing_ok {
+                        "`altitude_m`, `airspeed_m_s` or `bearing_deg`"
+                    } else {
+                        "`position_ned` or `heading_deg`"
+                    };
+                    return Err(ctx.err(
+                        format!("phases[{i}].steps[{j}]"),
+                        format!("sets nothing: give {what}"),
+                    ));
                 }
                 for (n, is, fw_only) in given {
                     if is && fw_only != fixed_wing_ok {
@@ -1053,21 +1456,30 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
                     let v = finite3(ctx, &g("position_ned"), pn)?;
                     above_ground(ctx, &g("position_ned"), &v)?;
                 }
-                for (n, v) in [("heading_deg", s.heading_deg), ("altitude_m", s.altitude_m), ("bearing_deg", s.bearing_deg)] {
+                for (n, v) in [
+                    ("heading_deg", s.heading_deg),
+                    ("altitude_m", s.altitude_m),
+                    ("bearing_deg", s.bearing_deg),
+                ] {
                     if let Some(v) = v {
                         finite(ctx, &g(n), v)?;
                     }
                 }
                 if let Some(a) = s.altitude_m {
                     if a < 0.0 {
-                        return Err(ctx.err(g("altitude_m"), format!("is below the ground ({a} m)")));
+                        return Err(
+                            ctx.err(g("altitude_m"), format!("is below the ground ({a} m)"))
+                        );
                     }
                 }
                 if s.airspeed_m_s.is_some() {
                     airspeed(ctx, &g("airspeed_m_s"), s.airspeed_m_s)?;
                 }
             }
-            Phase::Setpoints { duration_s: d, steps: p.steps.clone() }
+            Phase::Setpoints {
+                duration_s: d,
+                steps: p.steps.clone(),
+            }
         }
         PhaseKind::Vtol => Phase::Vtol {
             waypoints: waypoints(ctx, false)?,
@@ -1082,9 +1494,16 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
                 }
                 None => None,
             };
-            let rev = finite(ctx, &f("reverse_at_pitch_deg"), p.reverse_at_pitch_deg.unwrap_or(-10.0))?;
+            let rev = finite(
+                ctx,
+                &f("reverse_at_pitch_deg"),
+                p.reverse_at_pitch_deg.unwrap_or(-10.0),
+            )?;
             if !(-90.0..=0.0).contains(&rev) {
-                return Err(ctx.err(f("reverse_at_pitch_deg"), format!("must be within -90..0 deg, got {rev}")));
+                return Err(ctx.err(
+                    f("reverse_at_pitch_deg"),
+                    format!("must be within -90..0 deg, got {rev}"),
+                ));
             }
             Phase::Transition {
                 strategy: p.strategy.unwrap_or_default(),
@@ -1095,25 +1514,52 @@ fn check_phase(ctx: &Ctx, i: usize, p: &PhaseSpec, af: &Airframe, fixed_wing_ok:
         }
         PhaseKind::FixedWing => {
             if !fixed_wing_ok {
-                return Err(ctx.err(f("kind"), "a `fixed_wing` phase needs a `transition` phase before it"));
+                return Err(ctx.err(
+                    f("kind"),
+                    "a `fixed_wing` phase needs a `transition` phase before it",
+                ));
             }
-            Phase::FixedWing { waypoints: waypoints(ctx, true)?, airspeed_m_s: airspeed(ctx, &f("airspeed_m_s"), p.airspeed_m_s)? }
+            Phase::FixedWing {
+                waypoints: waypoints(ctx, true)?,
+                airspeed_m_s: airspeed(ctx, &f("airspeed_m_s"), p.airspeed_m_s)?,
+            }
         }
         PhaseKind::BackTransition => {
             if !fixed_wing_ok {
-                return Err(ctx.err(f("kind"), "a `back_transition` phase needs fixed-wing flight before it"));
+                return Err(ctx.err(
+                    f("kind"),
+                    "a `back_transition` phase needs fixed-wing flight before it",
+                ));
             }
             Phase::BackTransition
         }
-        PhaseKind::Land => Phase::Land { climb_rate_m_s: positive(ctx, &f("climb_rate_m_s"), p.climb_rate_m_s.unwrap_or(0.8))? },
+        PhaseKind::Land => Phase::Land {
+            climb_rate_m_s: positive(ctx, &f("climb_rate_m_s"), p.climb_rate_m_s.unwrap_or(0.8))?,
+        },
     };
     if matches!(kind, PhaseKind::Takeoff | PhaseKind::Vtol | PhaseKind::Land) && fixed_wing_ok {
-        return Err(ctx.err(f("kind"), format!("a `{}` phase cannot follow fixed-wing flight without a `back_transition`", kind.name())));
+        return Err(ctx.err(
+            f("kind"),
+            format!(
+                "a `{}` phase cannot follow fixed-wing flight without a `back_transition`",
+                kind.name()
+            ),
+        ));
     }
-    Ok(PlannedPhase { name, kind, phase, timeout_s })
+    Ok(PlannedPhase {
+        name,
+        kind,
+        phase,
+        timeout_s,
+    })
 }
 
-fn check_inputs(ctx: &Ctx, inputs: &[InputSpec], ts: f64, duration_s: Option<f64>) -> Result<Vec<TimedInput>, MissionError> {
+fn check_inputs(
+    ctx: &Ctx,
+    inputs: &[InputSpec],
+    ts: f64,
+    duration_s: Option<f64>,
+) -> Result<Vec<TimedInput>, MissionError> {
     use crate::sim::SetpointCommand as C;
     let mut prev = 0.0;
     let mut out = Vec::new();
@@ -1124,15 +1570,30 @@ fn check_inputs(ctx: &Ctx, inputs: &[InputSpec], ts: f64, duration_s: Option<f64
             return Err(ctx.err(f("t"), format!("must be ≥ 0 s, got {}", s.t)));
         }
         if s.t < prev {
-            return Err(ctx.err(f("t"), format!("input times must not go backwards ({} after {prev})", s.t)));
+            return Err(ctx.err(
+                f("t"),
+                format!("input times must not go backwards ({} after {prev})", s.t),
+            ));
         }
         let k = (s.t / ts).round();
         if (s.t / ts - k).abs() > 1e-6 {
-            return Err(ctx.err(f("t"), format!("must fall on a control step (a multiple of {ts} s), got {}", s.t)));
+            return Err(ctx.err(
+                f("t"),
+                format!(
+                    "must fall on a control step (a multiple of {ts} s), got {}",
+                    s.t
+                ),
+            ));
         }
         if let Some(d) = duration_s {
             if s.t > d + 1e-9 {
-                return Err(ctx.err(f("t"), format!("is after the end of the flight (duration = {d} s), got {}", s.t)));
+                return Err(ctx.err(
+                    f("t"),
+                    format!(
+                        "is after the end of the flight (duration = {d} s), got {}",
+                        s.t
+                    ),
+                ));
             }
         }
         prev = s.t;
@@ -1163,8 +1624,19 @@ fn check_inputs(ctx: &Ctx, inputs: &[InputSpec], ts: f64, duration_s: Option<f64
         for (n, v) in fields {
             match v {
                 Some(_) if !wanted.contains(&n) => {
-                    let takes = if wanted.is_empty() { "no fields".to_string() } else { wanted.iter().map(|w| format!("`{w}`")).collect::<Vec<_>>().join(", ") };
-                    return Err(ctx.err(f(n), format!("is not used by a `{command}` command (it takes {takes})")));
+                    let takes = if wanted.is_empty() {
+                        "no fields".to_string()
+                    } else {
+                        wanted
+                            .iter()
+                            .map(|w| format!("`{w}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    };
+                    return Err(ctx.err(
+                        f(n),
+                        format!("is not used by a `{command}` command (it takes {takes})"),
+                    ));
                 }
                 Some(x) => {
                     finite(ctx, &f(n), x)?;
@@ -1174,10 +1646,20 @@ fn check_inputs(ctx: &Ctx, inputs: &[InputSpec], ts: f64, duration_s: Option<f64
         }
         let g = |v: Option<f64>| v.unwrap_or(0.0);
         let command = match s.command {
-            InputKind::Move => C::Move { north_m: g(s.north_m), east_m: g(s.east_m), up_m: g(s.up_m) },
-            InputKind::Turn => C::Turn { delta_deg: g(s.delta_deg) },
-            InputKind::Altitude => C::Altitude { delta_m: g(s.delta_m) },
-            InputKind::Airspeed => C::Airspeed { delta_m_s: g(s.delta_m_s) },
+            InputKind::Move => C::Move {
+                north_m: g(s.north_m),
+                east_m: g(s.east_m),
+                up_m: g(s.up_m),
+            },
+            InputKind::Turn => C::Turn {
+                delta_deg: g(s.delta_deg),
+            },
+            InputKind::Altitude => C::Altitude {
+                delta_m: g(s.delta_m),
+            },
+            InputKind::Airspeed => C::Airspeed {
+                delta_m_s: g(s.delta_m_s),
+            },
             InputKind::Transition => C::Transition,
             InputKind::BackTransition => C::BackTransition,
             InputKind::Land => C::Land,
@@ -1186,4 +1668,3 @@ fn check_inputs(ctx: &Ctx, inputs: &[InputSpec], ts: f64, duration_s: Option<f64
     }
     Ok(out)
 }
-

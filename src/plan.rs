@@ -59,12 +59,20 @@ fn fmt_ned(p: &Vector3<f64>) -> String {
 fn num(x: f64) -> String {
     let s = format!("{x:.2}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
 }
 
 fn fmt_s(t: f64) -> String {
     if t >= 120.0 {
-        format!("{} min {:02} s", (t / 60.0).floor() as u64, (t % 60.0).round() as u64)
+        format!(
+            "{} min {:02} s",
+            (t / 60.0).floor() as u64,
+            (t % 60.0).round() as u64
+        )
     } else {
         format!("{} s", num(t))
     }
@@ -102,13 +110,20 @@ impl Plan {
                 index: 0,
                 name: "open loop".into(),
                 kind: "actuators",
-                summary: format!("{} actuator settings held in turn, no controller", m.open_loop.len()),
+                summary: format!(
+                    "{} actuator settings held in turn, no controller",
+                    m.open_loop.len()
+                ),
                 legs: Vec::new(),
                 details,
                 duration_s: d,
                 distance_m: 0.0,
             };
-            return Plan { phases: vec![phase], duration_s: d, distance_m: 0.0 };
+            return Plan {
+                phases: vec![phase],
+                duration_s: d,
+                distance_m: 0.0,
+            };
         }
         let mut pos = m.initial.state.p_ned;
         let mut heading = vertical_from_quat(&m.initial.state.attitude()).phi_v;
@@ -118,35 +133,65 @@ impl Plan {
         }
         let duration_s = phases.iter().map(|p| p.duration_s).sum();
         let distance_m = phases.iter().map(|p| p.distance_m).sum();
-        Plan { phases, duration_s, distance_m }
+        Plan {
+            phases,
+            duration_s,
+            distance_m,
+        }
     }
 }
 
-fn legs_through(pos: &mut Vector3<f64>, waypoints: &[Waypoint], speed: impl Fn(&Waypoint) -> f64, settle: f64) -> Vec<Leg> {
+fn legs_through(
+    pos: &mut Vector3<f64>,
+    waypoints: &[Waypoint],
+    speed: impl Fn(&Waypoint) -> f64,
+    settle: f64,
+) -> Vec<Leg> {
     waypoints
         .iter()
         .map(|w| {
             let d = (w.p_ned - *pos).norm();
-            let leg = Leg { from_ned: *pos, to_ned: w.p_ned, distance_m: d, duration_s: d / speed(w) + w.hold_s + settle };
+            let leg = Leg {
+                from_ned: *pos,
+                to_ned: w.p_ned,
+                distance_m: d,
+                duration_s: d / speed(w) + w.hold_s + settle,
+            };
             *pos = w.p_ned;
             leg
         })
         .collect()
 }
 
-fn plan_phase(index: usize, p: &PlannedPhase, pos: &mut Vector3<f64>, heading: &mut f64) -> PlanPhase {
+fn plan_phase(
+    index: usize,
+    p: &PlannedPhase,
+    pos: &mut Vector3<f64>,
+    heading: &mut f64,
+) -> PlanPhase {
     let mut legs = Vec::new();
     let mut details = Vec::new();
     let mut setpoint_distance = 0.0;
     let (summary, duration_s) = match &p.phase {
-        Phase::Takeoff { altitude_m, climb_rate_m_s } => {
+        Phase::Takeoff {
+            altitude_m,
+            climb_rate_m_s,
+        } => {
             let from = *pos;
             let to = Vector3::new(pos.x, pos.y, -altitude_m);
             let d = (to - from).norm();
             let t = d / climb_rate_m_s + SETTLE_S;
-            legs.push(Leg { from_ned: from, to_ned: to, distance_m: d, duration_s: t });
+            legs.push(Leg {
+                from_ned: from,
+                to_ned: to,
+                distance_m: d,
+                duration_s: t,
+            });
             *pos = to;
-            (format!("climb to {} m at {} m/s", num(*altitude_m), climb_rate_m_s), t)
+            (
+                format!("climb to {} m at {} m/s", num(*altitude_m), climb_rate_m_s),
+                t,
+            )
         }
         Phase::Setpoints { duration_s, steps } => {
             let mut moved = 0.0;
@@ -154,7 +199,11 @@ fn plan_phase(index: usize, p: &PlannedPhase, pos: &mut Vector3<f64>, heading: &
                 let mut what = Vec::new();
                 if let Some(pn) = s.position_ned {
                     let pn = Vector3::from(pn);
-                    what.push(format!("position {} ({} from the last)", fmt_ned(&pn), fmt_m((pn - *pos).norm())));
+                    what.push(format!(
+                        "position {} ({} from the last)",
+                        fmt_ned(&pn),
+                        fmt_m((pn - *pos).norm())
+                    ));
                     moved += (pn - *pos).norm();
                     *pos = pn;
                 }
@@ -175,17 +224,35 @@ fn plan_phase(index: usize, p: &PlannedPhase, pos: &mut Vector3<f64>, heading: &
                 details.push(format!("t = {} s: {}", s.t_s, what.join(", ")));
             }
             setpoint_distance = moved;
-            (format!("{} timed setpoint step(s) over {}", steps.len(), fmt_s(*duration_s)), *duration_s)
+            (
+                format!(
+                    "{} timed setpoint step(s) over {}",
+                    steps.len(),
+                    fmt_s(*duration_s)
+                ),
+                *duration_s,
+            )
         }
-        Phase::Vtol { waypoints, speed_m_s } => {
+        Phase::Vtol {
+            waypoints,
+            speed_m_s,
+        } => {
             legs = legs_through(pos, waypoints, |_| *speed_m_s, SETTLE_S);
             if let Some(h) = waypoints.iter().rev().find_map(|w| w.heading) {
                 *heading = h;
             }
             let t = legs.iter().map(|l| l.duration_s).sum();
-            (format!("{} waypoint(s) at {} m/s", waypoints.len(), speed_m_s), t)
+            (
+                format!("{} waypoint(s) at {} m/s", waypoints.len(), speed_m_s),
+                t,
+            )
         }
-        Phase::Transition { strategy, toward_ned, airspeed_m_s, reverse_at_pitch_deg } => {
+        Phase::Transition {
+            strategy,
+            toward_ned,
+            airspeed_m_s,
+            reverse_at_pitch_deg,
+        } => {
             let dir = match toward_ned {
                 Some(t) if (t - *pos).xy().norm() > 1e-9 => {
                     let d = (t - *pos).xy().normalize();
@@ -197,17 +264,39 @@ fn plan_phase(index: usize, p: &PlannedPhase, pos: &mut Vector3<f64>, heading: &
             // About half the airspeed on average over the transition.
             let d = 0.5 * airspeed_m_s * TRANSITION_S;
             let to = *pos + dir * d;
-            legs.push(Leg { from_ned: *pos, to_ned: to, distance_m: d, duration_s: TRANSITION_S });
+            legs.push(Leg {
+                from_ned: *pos,
+                to_ned: to,
+                distance_m: d,
+                duration_s: TRANSITION_S,
+            });
             *pos = to;
             let how = match strategy {
-                TransitionStrategy::Paper => "paper strategy (fixed-wing loops at once)".to_string(),
-                TransitionStrategy::PitchUp => format!("pitch-up strategy, thrust reversed at {reverse_at_pitch_deg}°"),
+                TransitionStrategy::Paper => {
+                    "paper strategy (fixed-wing loops at once)".to_string()
+                }
+                TransitionStrategy::PitchUp => {
+                    format!("pitch-up strategy, thrust reversed at {reverse_at_pitch_deg}°")
+                }
             };
-            let toward = toward_ned.map_or(format!("along the heading {}", deg(*heading)), |t| format!("toward {}", fmt_ned(&t)));
-            (format!("to fixed wing at {airspeed_m_s} m/s {toward}, {how}"), TRANSITION_S)
+            let toward = toward_ned.map_or(format!("along the heading {}", deg(*heading)), |t| {
+                format!("toward {}", fmt_ned(&t))
+            });
+            (
+                format!("to fixed wing at {airspeed_m_s} m/s {toward}, {how}"),
+                TRANSITION_S,
+            )
         }
-        Phase::FixedWing { waypoints, airspeed_m_s } => {
-            legs = legs_through(pos, waypoints, |w| w.airspeed_m_s.unwrap_or(*airspeed_m_s), 0.0);
+        Phase::FixedWing {
+            waypoints,
+            airspeed_m_s,
+        } => {
+            legs = legs_through(
+                pos,
+                waypoints,
+                |w| w.airspeed_m_s.unwrap_or(*airspeed_m_s),
+                0.0,
+            );
             if let Some(l) = legs.last() {
                 let d = l.to_ned - l.from_ned;
                 if d.xy().norm() > 1e-9 {
@@ -215,14 +304,22 @@ fn plan_phase(index: usize, p: &PlannedPhase, pos: &mut Vector3<f64>, heading: &
                 }
             }
             let t = legs.iter().map(|l| l.duration_s).sum();
-            (format!("{} waypoint(s) at {airspeed_m_s} m/s", waypoints.len()), t)
+            (
+                format!("{} waypoint(s) at {airspeed_m_s} m/s", waypoints.len()),
+                t,
+            )
         }
         Phase::BackTransition => ("back to hover".to_string(), TRANSITION_S),
         Phase::Land { climb_rate_m_s } => {
             let to = Vector3::new(pos.x, pos.y, 0.0);
             let d = -pos.z;
             let t = d / climb_rate_m_s + SETTLE_S;
-            legs.push(Leg { from_ned: *pos, to_ned: to, distance_m: d, duration_s: t });
+            legs.push(Leg {
+                from_ned: *pos,
+                to_ned: to,
+                distance_m: d,
+                duration_s: t,
+            });
             *pos = to;
             (format!("descend at {climb_rate_m_s} m/s and land"), t)
         }
@@ -231,14 +328,27 @@ fn plan_phase(index: usize, p: &PlannedPhase, pos: &mut Vector3<f64>, heading: &
         details.push(format!("gives up after {}", fmt_s(limit)));
     }
     let distance_m = legs.iter().map(|l| l.distance_m).sum::<f64>() + setpoint_distance;
-    PlanPhase { index, name: p.name.clone(), kind: p.kind.name(), summary, legs, details, duration_s, distance_m }
+    PlanPhase {
+        index,
+        name: p.name.clone(),
+        kind: p.kind.name(),
+        summary,
+        legs,
+        details,
+        duration_s,
+        distance_m,
+    }
 }
 
 /// The plan as `check` prints it.
 pub fn describe(m: &Mission) -> String {
     let plan = Plan::of(m);
     let mut s = String::new();
-    let name = if m.name.is_empty() { "(unnamed)" } else { &m.name };
+    let name = if m.name.is_empty() {
+        "(unnamed)"
+    } else {
+        &m.name
+    };
     let _ = writeln!(s, "mission `{name}`");
     for line in m.description.trim().lines() {
         let _ = writeln!(s, "  | {}", line.trim_end());
@@ -250,9 +360,17 @@ pub fn describe(m: &Mission) -> String {
     } else if ic.on_ground {
         format!("on the ground at {}", fmt_ned(&st.p_ned))
     } else if st.v_body.norm() > 1.0 {
-        format!("flying at {} ({} m/s)", fmt_ned(&st.p_ned), num(st.v_body.norm()))
+        format!(
+            "flying at {} ({} m/s)",
+            fmt_ned(&st.p_ned),
+            num(st.v_body.norm())
+        )
     } else {
-        format!("in hover at {} (altitude {} m)", fmt_ned(&st.p_ned), num(-st.p_ned.z))
+        format!(
+            "in hover at {} (altitude {} m)",
+            fmt_ned(&st.p_ned),
+            num(-st.p_ned.z)
+        )
     };
     let heading = vertical_from_quat(&st.attitude()).phi_v;
     let _ = writeln!(s, "  start: {start}, heading {}", deg(heading));
@@ -261,14 +379,26 @@ pub fn describe(m: &Mission) -> String {
         let _ = writeln!(s, "  wind: calm");
     } else {
         let from = (-w.y).atan2(-w.x);
-        let _ = writeln!(s, "  wind: {} m/s from {} (velocity_ned {})", num(w.norm()), deg(from), fmt_ned(&w));
+        let _ = writeln!(
+            s,
+            "  wind: {} m/s from {} (velocity_ned {})",
+            num(w.norm()),
+            deg(from),
+            fmt_ned(&w)
+        );
     }
     let mut overrides = Vec::new();
     if let Some(t) = &m.vtol_overrides {
-        overrides.push(format!("controller.vtol ({})", t.keys().cloned().collect::<Vec<_>>().join(", ")));
+        overrides.push(format!(
+            "controller.vtol ({})",
+            t.keys().cloned().collect::<Vec<_>>().join(", ")
+        ));
     }
     if let Some(t) = &m.fixed_wing_overrides {
-        overrides.push(format!("controller.fixed_wing ({})", t.keys().cloned().collect::<Vec<_>>().join(", ")));
+        overrides.push(format!(
+            "controller.fixed_wing ({})",
+            t.keys().cloned().collect::<Vec<_>>().join(", ")
+        ));
     }
     if m.airframe != crate::params::Airframe::default() {
         overrides.push("airframe".into());
@@ -277,7 +407,11 @@ pub fn describe(m: &Mission) -> String {
         s,
         "  gains: {}{}",
         m.gains.name(),
-        if overrides.is_empty() { String::new() } else { format!("; overrides: {}", overrides.join(", ")) }
+        if overrides.is_empty() {
+            String::new()
+        } else {
+            format!("; overrides: {}", overrides.join(", "))
+        }
     );
     let _ = writeln!(
         s,
@@ -285,11 +419,20 @@ pub fn describe(m: &Mission) -> String {
         num(1.0 / m.timing.control_period_s),
         m.timing.physics_dt_s * 1e3,
         m.seed,
-        m.duration_s.map_or(format!("none (default {})", fmt_s(DEFAULT_CAP_S)), fmt_s)
+        m.duration_s
+            .map_or(format!("none (default {})", fmt_s(DEFAULT_CAP_S)), fmt_s)
     );
     let _ = writeln!(s, "  phases:");
     for p in &plan.phases {
-        let _ = writeln!(s, "  {:>3}. {} `{}`: {}  [≈ {}]", p.index, p.kind, p.name, p.summary, fmt_s(p.duration_s));
+        let _ = writeln!(
+            s,
+            "  {:>3}. {} `{}`: {}  [≈ {}]",
+            p.index,
+            p.kind,
+            p.name,
+            p.summary,
+            fmt_s(p.duration_s)
+        );
         for (j, l) in p.legs.iter().enumerate() {
             let extra = match m.phases.get(p.index).map(|x| &x.phase) {
                 Some(Phase::Vtol { waypoints, .. }) | Some(Phase::FixedWing { waypoints, .. }) => {
@@ -308,7 +451,12 @@ pub fn describe(m: &Mission) -> String {
                 }
                 _ => format!("{} → {}", fmt_ned(&l.from_ned), fmt_ned(&l.to_ned)),
             };
-            let _ = writeln!(s, "         {extra}: leg {}, ≈ {}", fmt_m(l.distance_m), fmt_s(l.duration_s));
+            let _ = writeln!(
+                s,
+                "         {extra}: leg {}, ≈ {}",
+                fmt_m(l.distance_m),
+                fmt_s(l.duration_s)
+            );
         }
         for d in &p.details {
             let _ = writeln!(s, "         {d}");
@@ -317,12 +465,25 @@ pub fn describe(m: &Mission) -> String {
     if !m.inputs.is_empty() {
         let first = m.inputs.first().map_or(0.0, |i| i.t);
         let last = m.inputs.last().map_or(0.0, |i| i.t);
-        let _ = writeln!(s, "  inputs: {} scripted setpoint change(s) from t = {first} s to {last} s", m.inputs.len());
+        let _ = writeln!(
+            s,
+            "  inputs: {} scripted setpoint change(s) from t = {first} s to {last} s",
+            m.inputs.len()
+        );
     }
-    let _ = writeln!(s, "  total: ≈ {}, {} flown", fmt_s(plan.duration_s), fmt_m(plan.distance_m));
+    let _ = writeln!(
+        s,
+        "  total: ≈ {}, {} flown",
+        fmt_s(plan.duration_s),
+        fmt_m(plan.distance_m)
+    );
     if let Some(cap) = m.duration_s {
         if m.open_loop.is_empty() && cap < plan.duration_s {
-            let _ = writeln!(s, "  note: the duration cap ({}) ends the flight before the plan does", fmt_s(cap));
+            let _ = writeln!(
+                s,
+                "  note: the duration cap ({}) ends the flight before the plan does",
+                fmt_s(cap)
+            );
         }
     }
     s

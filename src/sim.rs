@@ -7,10 +7,12 @@
 //! period. It does no I/O: threads and sinks live in the binary.
 
 use crate::dynamics::{GroundEvent, Plant};
-use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
+use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
+use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, VerticalEuler};
 use crate::metrics::{Quantity, Tracker, VariableMetrics};
-use crate::mission::{GainSet, Mission, Phase, PhaseKind, Waypoint};
-use crate::mixer::mix;
+use crate::mission::{GainSet, Mission, Phase, PhaseKind, TransitionStrategy, Waypoint};
+use crate::mixer::{mix, unmix};
+use crate::transition::{Strategy, TransitionController, TransitionParams};
 use crate::params::Airframe;
 use crate::rotors::{thrust_vectors_body, Actuators};
 use crate::telemetry::{Event, EventKind, Mode, References, Sample};
@@ -83,8 +85,123 @@ impl SetpointCommand {
 }
 
 /// Trim (α, actuators) of level flight at `airspeed` m/s.
-pub fn level_trim_for(_af: &Airframe, _airspeed: f64) -> Result<(f64, Actuators), String> {
-    Err("level-flight initial conditions need the trim solver".into())
+pub fn level_trim_for(af: &Airframe, airspeed: f64) -> Result<(f64, Actuators), String> {
+    crate::trim::level_trim(af, airspeed).map(|t| (t.alpha_rad, t.actuators))
+}
+
+/// Default time limit of a transition phase (s): the paper's recipe can end
+/// in a stable deep stall that never levels out.
+pub const TRANSITION_TIMEOUT_S: f64 = 30.0;
+
+/// Acceleration of the VTOL moving reference along a leg (m/s²).
+pub const VTOL_ACCEL_M_S2: f64 = 0.5;
+
+/// Course within this of the new leg (deg) completes a fixed-wing turn.
+pub const TURN_DONE_DEG: f64 = 5.0;
+
+/// Resolves the fixed-wing gains of a mission: the tuned design, then overrides.
+pub fn fixed_wing_gains(m: &Mission) -> Result<FixedWingGains, String> {
+    let base = FixedWingGains::tuned(&m.airframe)?;
+    let gains = match &m.fixed_wing_overrides {
+        None => base,
+        Some(over) => {
+            let table = toml::Table::try_from(&base).map_err(|e| e.to_string())?;
+            let merged = merge_tables(table, over, "controller.fixed_wing")?;
+            toml::Value::Table(merged)
+                .try_into::<FixedWingGains>()
+                .map_err(|e| format!("controller.fixed_wing: {}", e.message().trim()))?
+        }
+    };
+    gains.validate()?;
+    Ok(gains)
+}
+
+/// Overlays `over` on `base` one level deep (tables of loop gains), turning
+/// integers into floats; unknown names are errors with a suggestion.
+fn merge_tables(mut base: toml::Table, over: &toml::Table, what: &str) -> Result<toml::Table, String> {
+    let known: Vec<String> = base.keys().cloned().collect();
+    for (k, v) in over {
+        let v = match v {
+            toml::Value::Integer(i) => toml::Value::Float(*i as f64),
+            o => o.clone(),
+        };
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(dst)), toml::Value::Table(src)) => {
+                for (kk, vv) in src {
+                    let vv = match vv {
+                        toml::Value::Integer(i) => toml::Value::Float(i as f64),
+                        o => o,
+                    };
+                    dst.insert(kk, vv);
+                }
+            }
+            (Some(dst), v) => *dst = v,
+            (None, _) => {
+                let names: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
+                return Err(format!("{what}: unknown entry `{k}`{}", crate::mission::suggest(k, &names)));
+            }
+        }
+    }
+    Ok(base)
+}
+
+/// The controller flying the aircraft.
+enum Active {
+    Vtol,
+    Transition(Box<TransitionController>),
+    FixedWing(Box<FixedWingController>),
+}
+
+/// A controlled variable the metrics follow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Var {
+    X,
+    Y,
+    Altitude,
+    ThetaV,
+    PsiV,
+    Heading,
+    Airspeed,
+    Course,
+    Roll,
+    Pitch,
+    Yaw,
+}
+
+impl Var {
+    fn unit(self) -> &'static str {
+        match self {
+            Var::X | Var::Y | Var::Altitude => "m",
+            Var::Airspeed => "m/s",
+            _ => "rad",
+        }
+    }
+}
+
+/// The figures of one transition (`--report`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TransitionReport {
+    pub phase: usize,
+    pub strategy: &'static str,
+    pub reversal_time_s: f64,
+    pub start_s: f64,
+    /// When the completion criterion was met (s), `None` if never.
+    pub completed_s: Option<f64>,
+    pub duration_s: Option<f64>,
+    /// Start altitude minus the lowest altitude during the transition (m).
+    pub altitude_loss_m: f64,
+    /// Largest horizontal distance from the line through the start point
+    /// along the transition bearing (m).
+    pub lateral_deviation_m: f64,
+    pub peak_alpha_deg: f64,
+    pub peak_load_factor: f64,
+    pub end_airspeed_m_s: f64,
+}
+
+struct TransitionRecorder {
+    report: TransitionReport,
+    start_p: Vector3<f64>,
+    bearing: f64,
 }
 
 /// Resolves the VTOL gains of a mission: the named set, then overrides.
@@ -146,6 +263,9 @@ pub struct WaypointReport {
     pub reached_s: Option<f64>,
     /// Closest approach (m).
     pub miss_distance_m: f64,
+    /// Fixed wing: time from the previous waypoint (or the transition's end)
+    /// until the course is within 5° of this leg's bearing (s).
+    pub turn_s: Option<f64>,
 }
 
 /// The run's report (`--report`).
@@ -162,6 +282,7 @@ pub struct Report {
     pub phases: Vec<PhaseReport>,
     pub waypoints: Vec<WaypointReport>,
     pub touchdowns: Vec<f64>,
+    pub transitions: Vec<TransitionReport>,
     pub crash: Option<String>,
     pub events: Vec<Event>,
 }
@@ -175,6 +296,7 @@ struct Guidance {
     inside_since: Option<f64>,
     closest: f64,
     heading: f64,
+    carrot_speed: f64,
 }
 
 /// The simulation of one mission.
@@ -211,6 +333,18 @@ pub struct Simulation {
     last_sample_t: f64,
     /// Scripted commands still to apply: (step, command).
     scripted: std::collections::VecDeque<(u64, SetpointCommand)>,
+    active: Active,
+    last_cmd: Actuators,
+    /// The fixed-wing design, or why it failed for this airframe (only an
+    /// error when fixed-wing flight is asked for).
+    fw_gains: Result<FixedWingGains, String>,
+    fw_refs: FwRefs,
+    var_trackers: Vec<Var>,
+    transition: Option<TransitionRecorder>,
+    transitions: Vec<TransitionReport>,
+    /// Fixed-wing leg start (m, NED) and the turn being timed: (start t, leg bearing, waypoint report index).
+    leg_start: Vector3<f64>,
+    turn: Option<(f64, f64, usize)>,
 }
 
 /// One step's output.
@@ -228,14 +362,25 @@ impl Simulation {
         let gains = vtol_gains(&mission)?;
         let ic = mission.initial.clone();
         for p in &mission.phases {
-            if matches!(p.kind, PhaseKind::Transition | PhaseKind::FixedWing | PhaseKind::BackTransition) {
-                return Err(format!("phase `{}`: {} flight is not available in this build", p.name, p.kind.name()));
+            if p.kind == PhaseKind::BackTransition {
+                return Err(format!("phase `{}`: back-transition is not available in this build", p.name));
             }
         }
+        let fw_gains = fixed_wing_gains(&mission);
+        let needs_fw = mission.initial.kind_level
+            || mission.phases.iter().any(|p| matches!(p.kind, PhaseKind::Transition | PhaseKind::FixedWing));
+        if needs_fw {
+            if let Err(e) = &fw_gains {
+                return Err(format!("fixed-wing gains: {e}"));
+            }
+        }
+        let level_start = mission.initial.kind_level;
         let mut plant = Plant::new(mission.airframe.clone(), ic.state, ic.on_ground, ic.actuators);
         plant.wind_ned = mission.wind_ned;
         let mode = if !mission.open_loop.is_empty() {
             Mode::OpenLoop
+        } else if level_start {
+            Mode::FixedWing
         } else if ic.on_ground {
             Mode::Ground
         } else {
@@ -256,7 +401,7 @@ impl Simulation {
             phase: 0,
             phase_start_s: 0.0,
             guidance: Guidance::default(),
-            refs: VtolRefs { p_ned: ic.state.p_ned, vz_ff: 0.0, heading },
+            refs: VtolRefs { p_ned: ic.state.p_ned, vz_ff: 0.0, v_ff_ned: Vector3::zeros(), heading },
             pending: Vec::new(),
             events: Vec::new(),
             trackers: Vec::new(),
@@ -268,6 +413,19 @@ impl Simulation {
             cap_s,
             manual: false,
             landing: false,
+            active: Active::Vtol,
+            last_cmd: ic.actuators,
+            fw_refs: FwRefs {
+                altitude_m: -ic.state.p_ned.z,
+                airspeed_m_s: crate::mission::CRUISE_M_S,
+                bearing_rad: euler_from_quat(&ic.state.attitude()).yaw,
+            },
+            fw_gains,
+            var_trackers: Vec::new(),
+            transition: None,
+            transitions: Vec::new(),
+            leg_start: ic.state.p_ned,
+            turn: None,
             final_emitted: false,
             last_sample_t: 0.0,
             applied: Vec::new(),
@@ -278,8 +436,17 @@ impl Simulation {
             let step = (inp.t / ts).round() as u64;
             sim.scripted.push_back((step, inp.command));
         }
+        if level_start {
+            let airspeed = sim.plant.loads().aero.airspeed;
+            sim.fw_refs.airspeed_m_s = airspeed;
+            let gains = sim.fw_gains.clone()?;
+            let mut fw = FixedWingController::new(&sim.mission.airframe, &gains, ts);
+            let m = FwMeasurement::new(&sim.plant.af, &sim.plant.state, &sim.plant.wind_ned);
+            fw.preload(&unmix(&ic.actuators), &m);
+            sim.active = Active::FixedWing(Box::new(fw));
+        }
         for (pi, p) in sim.mission.phases.iter().enumerate() {
-            if let Phase::Vtol { waypoints, .. } = &p.phase {
+            if let Phase::Vtol { waypoints, .. } | Phase::FixedWing { waypoints, .. } = &p.phase {
                 for (i, w) in waypoints.iter().enumerate() {
                     sim.waypoints.push(WaypointReport {
                         phase: pi,
@@ -287,6 +454,7 @@ impl Simulation {
                         position_ned: [w.p_ned.x, w.p_ned.y, w.p_ned.z],
                         reached_s: None,
                         miss_distance_m: f64::INFINITY,
+                        turn_s: None,
                     });
                 }
             }
@@ -349,7 +517,7 @@ impl Simulation {
             self.emit(EventKind::Info { message: "mission completed".into() });
             return;
         };
-        let (name, kind) = (p.name.clone(), p.kind);
+        let (name, kind, phase_spec) = (p.name.clone(), p.kind, p.phase.clone());
         self.emit(EventKind::PhaseStart { index, name });
         let pos = self.plant.state.p_ned;
         self.guidance = Guidance {
@@ -358,19 +526,44 @@ impl Simulation {
             inside_since: None,
             closest: f64::INFINITY,
             heading: self.guidance.heading,
+            carrot_speed: 0.0,
         };
         if kind == PhaseKind::Takeoff {
             self.guidance.carrot = pos;
         }
         let ts = self.ts;
-        self.trackers = vec![
-            Tracker::new("x", Quantity::Position, ts),
-            Tracker::new("y", Quantity::Position, ts),
-            Tracker::new("altitude", Quantity::Position, ts),
-            Tracker::regulation("theta_v", Quantity::Angle, ts),
-            Tracker::regulation("psi_v", Quantity::Angle, ts),
-            Tracker::new("heading", Quantity::Angle, ts),
-        ];
+        let vars: Vec<(Var, Tracker)> = match kind {
+            // Roll and yaw are singular at the nose-down start: not tracked.
+            PhaseKind::Transition | PhaseKind::BackTransition => vec![
+                (Var::Altitude, Tracker::with_floor("altitude", Quantity::Position, ts, 1.0)),
+                (Var::Airspeed, Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5)),
+                (Var::Course, Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians())),
+                (Var::Pitch, Tracker::regulation("pitch", Quantity::Angle, ts)),
+            ],
+            PhaseKind::FixedWing => vec![
+                (Var::Altitude, Tracker::with_floor("altitude", Quantity::Position, ts, 1.0)),
+                (Var::Airspeed, Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5)),
+                (Var::Course, Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians())),
+                (Var::Roll, Tracker::regulation("roll", Quantity::Angle, ts)),
+                (Var::Pitch, Tracker::regulation("pitch", Quantity::Angle, ts)),
+                (Var::Yaw, Tracker::regulation("yaw", Quantity::Angle, ts)),
+            ],
+            _ => vec![
+                (Var::X, Tracker::new("x", Quantity::Position, ts)),
+                (Var::Y, Tracker::new("y", Quantity::Position, ts)),
+                (Var::Altitude, Tracker::new("altitude", Quantity::Position, ts)),
+                (Var::ThetaV, Tracker::regulation("theta_v", Quantity::Angle, ts)),
+                (Var::PsiV, Tracker::regulation("psi_v", Quantity::Angle, ts)),
+                (Var::Heading, Tracker::new("heading", Quantity::Angle, ts)),
+            ],
+        };
+        (self.var_trackers, self.trackers) = vars.into_iter().unzip();
+        if let Phase::Transition { strategy, toward_ned, airspeed_m_s, reverse_at_pitch_deg } = phase_spec {
+            self.begin_transition(index, strategy, toward_ned, airspeed_m_s, reverse_at_pitch_deg);
+        }
+        if kind == PhaseKind::FixedWing {
+            self.leg_start = pos;
+        }
         if !self.plant.on_ground && matches!(self.mode, Mode::Ground | Mode::Takeoff) && kind != PhaseKind::Takeoff {
             self.set_mode(Mode::Vtol, "take-off complete");
         }
@@ -381,8 +574,11 @@ impl Simulation {
             return;
         }
         let Some(p) = self.mission.phases.get(self.phase) else { return };
-        let units = ["m", "m", "m", "rad", "rad", "rad"];
+        let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
         let variables = std::mem::take(&mut self.trackers).into_iter().zip(units).map(|(t, u)| t.finish(u)).collect();
+        if let Some(rec) = self.transition.take() {
+            self.transitions.push(rec.report);
+        }
         self.phase_reports.push(PhaseReport {
             name: p.name.clone(),
             kind: p.kind,
@@ -459,35 +655,7 @@ impl Simulation {
             })
         } else {
             self.guide(t, &v_ned);
-            let m = VtolMeasurement { p_ned: s.p_ned, v_ned, vertical, w_body: s.w_body };
-            let out = self.vtol.update(&self.refs, &m);
-            refs_out.p_ned = self.refs.p_ned;
-            refs_out.vz = Some(out.vz_ref);
-            refs_out.heading = Some(self.refs.heading);
-            refs_out.theta_v = Some(out.theta_v_ref);
-            refs_out.psi_v = Some(out.psi_v_ref);
-            refs_out.rate_p = Some(out.p_ref);
-            let errs = [
-                (self.refs.p_ned.x, s.p_ned.x),
-                (self.refs.p_ned.y, s.p_ned.y),
-                (-self.refs.p_ned.z, -s.p_ned.z),
-                (out.theta_v_ref, vertical.theta_v),
-                (out.psi_v_ref, vertical.psi_v),
-                (self.refs.heading, self.refs.heading - wrap_pi(self.refs.heading - vertical.phi_v)),
-            ];
-            for (tr, (r, y)) in self.trackers.iter_mut().zip(errs) {
-                tr.add(t, r, y);
-            }
-            if self.mode == Mode::Ground && self.plant.on_ground {
-                // Idle on the ground until a take-off phase spools up.
-                if self.mission.phases.get(self.phase).map(|p| p.kind) == Some(PhaseKind::Takeoff) {
-                    mix(&out.u)
-                } else {
-                    Actuators::default()
-                }
-            } else {
-                mix(&out.u)
-            }
+            self.control(t, vertical, v_ned, &mut refs_out)
         };
         let cmd = cmd.clamped(&self.plant.af);
         let loads = self.plant.loads();
@@ -526,6 +694,7 @@ impl Simulation {
             }
         }
         self.last_sample_t = t;
+        self.record_transition(&sample);
         if self.outcome.is_some() {
             self.final_emitted = true;
         } else {
@@ -596,6 +765,7 @@ impl Simulation {
         }
         if self.manual {
             self.refs.vz_ff = 0.0;
+            self.refs.v_ff_ned = Vector3::zeros();
             return;
         }
         let Some(p) = self.mission.phases.get(self.phase).cloned() else { return };
@@ -610,6 +780,7 @@ impl Simulation {
         }
         let pos = self.plant.state.p_ned;
         self.refs.vz_ff = 0.0;
+        self.refs.v_ff_ned = Vector3::zeros();
         match &p.phase {
             Phase::Takeoff { altitude_m, climb_rate_m_s } => {
                 let target = -altitude_m;
@@ -647,7 +818,20 @@ impl Simulation {
                     self.start_phase(self.phase + 1);
                 }
             }
-            Phase::Transition { .. } | Phase::FixedWing { .. } | Phase::BackTransition => {}
+            Phase::Transition { strategy, .. } => {
+                let limit = p.timeout_s.unwrap_or(TRANSITION_TIMEOUT_S);
+                if tp > limit {
+                    let lost = self.transition.as_ref().map_or(0.0, |r| r.report.altitude_loss_m);
+                    let name = if *strategy == TransitionStrategy::Paper { "paper" } else { "pitch_up" };
+                    self.emit(EventKind::Info {
+                        message: format!("transition ({name}) FAILED: no level flight within {limit} s ({lost:.1} m lost)"),
+                    });
+                    self.close_phase(false);
+                    self.outcome = Some(Outcome::TimedOut);
+                }
+            }
+            Phase::FixedWing { waypoints, airspeed_m_s } => self.fly_fixed_wing(t, waypoints, *airspeed_m_s),
+            Phase::BackTransition => {}
         }
     }
 
@@ -658,9 +842,24 @@ impl Simulation {
         };
         let pos = self.plant.state.p_ned;
         // The reference moves toward the waypoint at the leg speed.
+        // Trapezoidal speed profile: accelerate at VTOL_ACCEL, brake to
+        // arrive at rest, so the references stay smooth.
         let to_go = w.p_ned - self.guidance.carrot;
-        let stepv = speed * self.ts;
-        self.guidance.carrot = if to_go.norm() <= stepv { w.p_ned } else { self.guidance.carrot + to_go.normalize() * stepv };
+        let dist = to_go.norm();
+        let v = (self.guidance.carrot_speed + VTOL_ACCEL_M_S2 * self.ts)
+            .min(speed)
+            .min((2.0 * VTOL_ACCEL_M_S2 * dist).sqrt());
+        let stepv = v * self.ts;
+        if dist <= stepv.max(1e-9) {
+            self.guidance.carrot = w.p_ned;
+            self.guidance.carrot_speed = 0.0;
+        } else {
+            let dir = to_go / dist;
+            self.guidance.carrot += dir * stepv;
+            self.guidance.carrot_speed = v;
+            self.refs.v_ff_ned = dir * v;
+            self.refs.vz_ff = dir.z * v;
+        }
         self.refs.p_ned = self.guidance.carrot;
         if let Some(h) = w.heading {
             self.refs.heading = h;
@@ -693,6 +892,246 @@ impl Simulation {
         }
     }
 
+    /// The active controller: references, command and the metrics' values.
+    fn control(&mut self, t: f64, vertical: VerticalEuler, v_ned: Vector3<f64>, refs_out: &mut References) -> Actuators {
+        let s = self.plant.state;
+        let mut values: Vec<(Var, f64, f64)> = Vec::with_capacity(6);
+        let fw_refs = self.fw_refs;
+        let m_fw = || FwMeasurement::new(&self.plant.af, &s, &self.plant.wind_ned);
+        let course = v_ned.y.atan2(v_ned.x);
+        let e = euler_from_quat(&s.attitude());
+        let unwrap_to = |r: f64, y: f64| r - wrap_pi(r - y);
+        let fw_values = |values: &mut Vec<(Var, f64, f64)>, roll: f64, pitch: f64, yaw: f64, airspeed: f64| {
+            values.push((Var::Altitude, fw_refs.altitude_m, -s.p_ned.z));
+            values.push((Var::Airspeed, fw_refs.airspeed_m_s, airspeed));
+            values.push((Var::Course, fw_refs.bearing_rad, unwrap_to(fw_refs.bearing_rad, course)));
+            values.push((Var::Roll, roll, e.roll));
+            values.push((Var::Pitch, pitch, e.pitch));
+            values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
+        };
+        let mut handed_over = false;
+        let cmd = match &mut self.active {
+            Active::Vtol => {
+                let m = VtolMeasurement { p_ned: s.p_ned, v_ned, vertical, w_body: s.w_body };
+                let out = self.vtol.update(&self.refs, &m);
+                refs_out.p_ned = self.refs.p_ned;
+                refs_out.vz = Some(out.vz_ref);
+                refs_out.heading = Some(self.refs.heading);
+                refs_out.theta_v = Some(out.theta_v_ref);
+                refs_out.psi_v = Some(out.psi_v_ref);
+                refs_out.rate_p = Some(out.p_ref);
+                values.extend([
+                    (Var::X, self.refs.p_ned.x, s.p_ned.x),
+                    (Var::Y, self.refs.p_ned.y, s.p_ned.y),
+                    (Var::Altitude, -self.refs.p_ned.z, -s.p_ned.z),
+                    (Var::ThetaV, out.theta_v_ref, vertical.theta_v),
+                    (Var::PsiV, out.psi_v_ref, vertical.psi_v),
+                    (Var::Heading, self.refs.heading, unwrap_to(self.refs.heading, vertical.phi_v)),
+                ]);
+                let idle = self.mode == Mode::Ground
+                    && self.plant.on_ground
+                    && self.mission.phases.get(self.phase).map(|p| p.kind) != Some(PhaseKind::Takeoff);
+                // Idle on the ground unless a take-off phase spools up.
+                if idle {
+                    Actuators::default()
+                } else {
+                    mix(&out.u)
+                }
+            }
+            Active::Transition(tc) => {
+                let m = m_fw();
+                let (u, done, log) = tc.update(&fw_refs, &m);
+                refs_out.roll = Some(log.roll_ref);
+                refs_out.pitch = Some(log.pitch_ref);
+                refs_out.yaw = Some(log.yaw_ref);
+                fw_values(&mut values, log.roll_ref, log.pitch_ref, log.yaw_ref, m.airspeed_m_s);
+                handed_over = done;
+                mix(&u)
+            }
+            Active::FixedWing(fw) => {
+                let m = m_fw();
+                let out = fw.update(&fw_refs, &m);
+                refs_out.roll = Some(out.roll_ref);
+                refs_out.pitch = Some(out.pitch_ref);
+                refs_out.yaw = Some(out.yaw_ref);
+                fw_values(&mut values, out.roll_ref, out.pitch_ref, out.yaw_ref, m.airspeed_m_s);
+                mix(&out.u)
+            }
+        };
+        if !matches!(self.active, Active::Vtol) {
+            refs_out.p_ned = Vector3::new(self.refs.p_ned.x, self.refs.p_ned.y, -fw_refs.altitude_m);
+            refs_out.bearing = Some(fw_refs.bearing_rad);
+            refs_out.airspeed = Some(fw_refs.airspeed_m_s);
+        }
+        for (tr, var) in self.trackers.iter_mut().zip(&self.var_trackers) {
+            if let Some((_, r, y)) = values.iter().find(|(v, _, _)| v == var) {
+                tr.add(t, *r, *y);
+            }
+        }
+        if handed_over {
+            self.finish_transition(t, course);
+        }
+        self.last_cmd = cmd;
+        cmd
+    }
+
+    fn begin_transition(&mut self, index: usize, strategy: TransitionStrategy, toward: Option<Vector3<f64>>, airspeed: f64, reverse_at_pitch_deg: f64) {
+        let t = self.time();
+        let pos = self.plant.state.p_ned;
+        let params = TransitionParams {
+            strategy: match strategy {
+                TransitionStrategy::Paper => Strategy::Paper,
+                TransitionStrategy::PitchUp => Strategy::PitchUp,
+            },
+            reverse_at_pitch_deg,
+            ..TransitionParams::default()
+        };
+        let gains = match &self.fw_gains {
+            Ok(g) => g.clone(),
+            Err(e) => {
+                self.emit(EventKind::Info { message: format!("no transition: fixed-wing gains unavailable ({e})") });
+                return;
+            }
+        };
+        let mut tc = TransitionController::new(&self.plant.af, &params, &gains, self.ts);
+        let m = FwMeasurement::new(&self.plant.af, &self.plant.state, &self.plant.wind_ned);
+        tc.start(&unmix(&self.last_cmd), &m);
+        let heading = vertical_from_quat(&self.plant.state.attitude()).phi_v;
+        let bearing = toward.filter(|p| (p - pos).xy().norm() > 1.0).map_or(heading, |p| (p.y - pos.y).atan2(p.x - pos.x));
+        self.fw_refs = FwRefs { altitude_m: -pos.z, airspeed_m_s: airspeed, bearing_rad: bearing };
+        self.refs.p_ned = toward.unwrap_or(pos + Vector3::new(bearing.cos(), bearing.sin(), 0.0) * 150.0);
+        self.refs.p_ned.z = pos.z;
+        self.active = Active::Transition(Box::new(tc));
+        let name = if strategy == TransitionStrategy::Paper { "paper" } else { "pitch_up" };
+        self.set_mode(Mode::Transition, &format!("transition ({name} strategy) toward bearing {:.0}°", bearing.to_degrees()));
+        self.transition = Some(TransitionRecorder {
+            report: TransitionReport {
+                phase: index,
+                strategy: name,
+                reversal_time_s: self.plant.af.reversal_time_s,
+                start_s: t,
+                completed_s: None,
+                duration_s: None,
+                altitude_loss_m: 0.0,
+                lateral_deviation_m: 0.0,
+                peak_alpha_deg: 0.0,
+                peak_load_factor: 0.0,
+                end_airspeed_m_s: 0.0,
+            },
+            start_p: pos,
+            bearing,
+        });
+    }
+
+    fn finish_transition(&mut self, t: f64, course: f64) {
+        let Active::Transition(tc) = std::mem::replace(&mut self.active, Active::Vtol) else { return };
+        self.active = Active::FixedWing(Box::new(tc.into_fixed_wing()));
+        let airspeed = self.plant.loads().aero.airspeed;
+        if let Some(rec) = &mut self.transition {
+            rec.report.completed_s = Some(t);
+            rec.report.duration_s = Some(t - rec.report.start_s);
+        }
+        self.set_mode(Mode::FixedWing, &format!("level flight at {airspeed:.1} m/s"));
+        self.turn = None;
+        self.leg_start = self.plant.state.p_ned;
+        let _ = course;
+        if self.manual {
+            if let Some(rec) = self.transition.take() {
+                self.transitions.push(rec.report);
+            }
+        } else {
+            self.start_phase(self.phase + 1);
+        }
+    }
+
+    /// Transition figures from each sample while a transition is flown.
+    fn record_transition(&mut self, s: &Sample) {
+        let Some(rec) = &mut self.transition else { return };
+        if rec.report.completed_s.is_some() {
+            return;
+        }
+        let r = &mut rec.report;
+        r.altitude_loss_m = r.altitude_loss_m.max(s.state.p_ned.z - rec.start_p.z);
+        let d = s.state.p_ned - rec.start_p;
+        let lateral = (-rec.bearing.sin() * d.x + rec.bearing.cos() * d.y).abs();
+        r.lateral_deviation_m = r.lateral_deviation_m.max(lateral);
+        // α means little at walking speed (hovering it is just the fall direction).
+        if s.airspeed >= 3.0 {
+            r.peak_alpha_deg = r.peak_alpha_deg.max(s.alpha.abs().to_degrees());
+        }
+        r.peak_load_factor = r.peak_load_factor.max(s.load_factor);
+        r.end_airspeed_m_s = s.airspeed;
+    }
+
+    fn all_transitions(&self) -> Vec<TransitionReport> {
+        let mut v = self.transitions.clone();
+        if let Some(rec) = &self.transition {
+            v.push(rec.report.clone());
+        }
+        v
+    }
+
+    fn fly_fixed_wing(&mut self, t: f64, waypoints: &[Waypoint], airspeed: f64) {
+        let Some(w) = waypoints.get(self.guidance.waypoint).copied() else {
+            self.start_phase(self.phase + 1);
+            return;
+        };
+        let s = self.plant.state;
+        let pos = s.p_ned;
+        let phase = self.phase;
+        let idx = self.guidance.waypoint;
+        let report_idx = self.waypoints.iter().position(|r| r.phase == phase && r.index == idx);
+        // Follow the leg line: aim at a point L ahead of the projection on
+        // it (L1-like), which converges onto the leg instead of crabbing.
+        let lookahead = 50.0;
+        let leg = (w.p_ned - self.leg_start).xy();
+        let target = if leg.norm() < 1.0 || (w.p_ned - pos).xy().norm() < lookahead {
+            w.p_ned.xy()
+        } else {
+            let dir = leg.normalize();
+            let along = (pos - self.leg_start).xy().dot(&dir);
+            let ahead = (along + lookahead).min(leg.norm());
+            self.leg_start.xy() + dir * ahead
+        };
+        let to = target - pos.xy();
+        let leg_bearing = if leg.norm() > 1.0 { leg.y.atan2(leg.x) } else { to.y.atan2(to.x) };
+        self.fw_refs.bearing_rad = to.y.atan2(to.x);
+        self.fw_refs.altitude_m = -w.p_ned.z;
+        self.fw_refs.airspeed_m_s = w.airspeed_m_s.unwrap_or(airspeed);
+        self.refs.p_ned = w.p_ned;
+        if self.turn.is_none_or(|(_, _, i)| Some(i) != report_idx) {
+            if let Some(i) = report_idx {
+                if self.waypoints[i].turn_s.is_none() {
+                    self.turn = Some((t, leg_bearing, i));
+                }
+            }
+        }
+        let v = s.v_ned();
+        if let Some((t0, b, i)) = self.turn {
+            if self.waypoints[i].turn_s.is_none() && wrap_pi(v.y.atan2(v.x) - b).abs() < TURN_DONE_DEG.to_radians() {
+                self.waypoints[i].turn_s = Some(t - t0);
+            }
+        }
+        let d = (pos - w.p_ned).norm();
+        self.guidance.closest = self.guidance.closest.min(d);
+        if let Some(i) = report_idx {
+            self.waypoints[i].miss_distance_m = self.waypoints[i].miss_distance_m.min(d);
+        }
+        if d <= w.acceptance_radius_m {
+            let miss = self.guidance.closest;
+            if let Some(i) = report_idx {
+                self.waypoints[i].reached_s = Some(t);
+            }
+            self.emit(EventKind::WaypointReached { phase, index: idx, miss_distance_m: miss });
+            self.guidance.waypoint += 1;
+            self.guidance.closest = f64::INFINITY;
+            self.leg_start = w.p_ned;
+            if self.guidance.waypoint >= waypoints.len() {
+                self.start_phase(self.phase + 1);
+            }
+        }
+    }
+
     /// Ends the run early (user stop), closing the phase being flown.
     pub fn stop(&mut self) {
         if self.outcome.is_none() {
@@ -708,7 +1147,7 @@ impl Simulation {
         // A phase still being flown is reported as not completed.
         if !self.trackers.is_empty() {
             if let Some(p) = self.mission.phases.get(self.phase) {
-                let units = ["m", "m", "m", "rad", "rad", "rad"];
+                let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
                 phases.push(PhaseReport {
                     name: p.name.clone(),
                     kind: p.kind,
@@ -735,6 +1174,7 @@ impl Simulation {
             phases,
             waypoints: self.waypoints.clone(),
             touchdowns: self.touchdowns.clone(),
+            transitions: self.all_transitions(),
             crash: self.crash.clone(),
             events: self.events.clone(),
         }

@@ -161,6 +161,10 @@ pub struct VtolRefs {
     pub p_ned: Vector3<f64>,
     /// Vertical-speed feed-forward (m/s, NED down +), e.g. a climb ramp.
     pub vz_ff: f64,
+    /// Horizontal velocity of the reference (m/s, NED; z unused): the x/y
+    /// loops damp the velocity *relative* to it, so a moving reference is
+    /// followed without a lag of v·Td.
+    pub v_ff_ned: Vector3<f64>,
     /// Heading φ_v (rad).
     pub heading: f64,
 }
@@ -243,7 +247,7 @@ impl VtolController {
         // heading from looking like motion.
         let to_h = |p: &Vector3<f64>| (c * p.x + s * p.y, -s * p.x + c * p.y);
         let (ex, ey) = to_h(&(r.p_ned - m.p_ned));
-        let (vx, vy) = to_h(&m.v_ned);
+        let (vx, vy) = to_h(&(m.v_ned - r.v_ff_ned));
         let theta_v_ref = self.x.update_with_rate(ex, 0.0, vx);
         let psi_v_ref = self.y.update_with_rate(ey, 0.0, vy);
         let vz_ref = (self.z.update(r.p_ned.z, m.p_ned.z) + r.vz_ff).clamp(self.z.gains.min, self.z.gains.max);

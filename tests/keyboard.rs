@@ -22,22 +22,64 @@ fn key(code: KeyCode) -> KeyEvent {
 fn keys_nudge_the_setpoint_of_the_mode_flown() {
     use SetpointCommand as C;
     let v = Mode::Vtol;
-    assert_eq!(action_for(&key(KeyCode::Up), v), Action::Command(C::Move { north_m: 1.0, east_m: 0.0, up_m: 0.0 }));
-    assert_eq!(action_for(&key(KeyCode::Char('a')), v), Action::Command(C::Move { north_m: 0.0, east_m: -1.0, up_m: 0.0 }));
-    assert_eq!(action_for(&key(KeyCode::PageUp), v), Action::Command(C::Move { north_m: 0.0, east_m: 0.0, up_m: 1.0 }));
-    assert_eq!(action_for(&key(KeyCode::Char('.')), v), Action::Command(C::Turn { delta_deg: 10.0 }));
-    assert_eq!(action_for(&key(KeyCode::Char('t')), v), Action::Command(C::Transition));
+    assert_eq!(
+        action_for(&key(KeyCode::Up), v),
+        Action::Command(C::Move {
+            north_m: 1.0,
+            east_m: 0.0,
+            up_m: 0.0
+        })
+    );
+    assert_eq!(
+        action_for(&key(KeyCode::Char('a')), v),
+        Action::Command(C::Move {
+            north_m: 0.0,
+            east_m: -1.0,
+            up_m: 0.0
+        })
+    );
+    assert_eq!(
+        action_for(&key(KeyCode::PageUp), v),
+        Action::Command(C::Move {
+            north_m: 0.0,
+            east_m: 0.0,
+            up_m: 1.0
+        })
+    );
+    assert_eq!(
+        action_for(&key(KeyCode::Char('.')), v),
+        Action::Command(C::Turn { delta_deg: 10.0 })
+    );
+    assert_eq!(
+        action_for(&key(KeyCode::Char('t')), v),
+        Action::Command(C::Transition)
+    );
     let fw = Mode::FixedWing;
-    assert_eq!(action_for(&key(KeyCode::Up), fw), Action::Command(C::Airspeed { delta_m_s: 1.0 }));
-    assert_eq!(action_for(&key(KeyCode::Left), fw), Action::Command(C::Turn { delta_deg: -10.0 }));
-    assert_eq!(action_for(&key(KeyCode::Char('f')), fw), Action::Command(C::Altitude { delta_m: -5.0 }));
-    assert_eq!(action_for(&key(KeyCode::Char('b')), fw), Action::Command(C::BackTransition));
+    assert_eq!(
+        action_for(&key(KeyCode::Up), fw),
+        Action::Command(C::Airspeed { delta_m_s: 1.0 })
+    );
+    assert_eq!(
+        action_for(&key(KeyCode::Left), fw),
+        Action::Command(C::Turn { delta_deg: -10.0 })
+    );
+    assert_eq!(
+        action_for(&key(KeyCode::Char('f')), fw),
+        Action::Command(C::Altitude { delta_m: -5.0 })
+    );
+    assert_eq!(
+        action_for(&key(KeyCode::Char('b')), fw),
+        Action::Command(C::BackTransition)
+    );
     assert_eq!(action_for(&key(KeyCode::Char(' ')), v), Action::TogglePause);
     assert_eq!(action_for(&key(KeyCode::Char(']')), v), Action::Faster);
     assert_eq!(action_for(&key(KeyCode::Char('[')), v), Action::Slower);
     assert_eq!(action_for(&key(KeyCode::Char('?')), v), Action::Help);
     assert_eq!(action_for(&key(KeyCode::Char('q')), v), Action::Quit);
-    assert_eq!(action_for(&KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL), v), Action::Quit);
+    assert_eq!(
+        action_for(&KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL), v),
+        Action::Quit
+    );
 }
 
 /// Keeps every sample a run produced.
@@ -69,14 +111,32 @@ fn a_live_session_over_a_scripted_one_replays_bit_for_bit() {
     let samples = Arc::new(Mutex::new(Vec::new()));
     let (tx, rx) = crossbeam_channel::unbounded();
     let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let opts = RunOptions { pacing: Pacing::Speed(10.0), lossless: true, stop, controls: Some(rx), status: None };
+    let opts = RunOptions {
+        pacing: Pacing::Speed(10.0),
+        lossless: true,
+        stop,
+        controls: Some(rx),
+        status: None,
+    };
     let sinks: Vec<Box<dyn Sink>> = vec![Box::new(Collect(samples.clone()))];
     let runner = std::thread::spawn(move || run(sim, sinks, opts));
     let live = [
-        C::Move { north_m: 0.0, east_m: 1.0, up_m: 0.0 },
+        C::Move {
+            north_m: 0.0,
+            east_m: 1.0,
+            up_m: 0.0,
+        },
         C::Turn { delta_deg: -10.0 },
-        C::Move { north_m: 0.0, east_m: 0.0, up_m: 1.0 },
-        C::Move { north_m: 0.0, east_m: 1.0, up_m: 0.0 },
+        C::Move {
+            north_m: 0.0,
+            east_m: 0.0,
+            up_m: 1.0,
+        },
+        C::Move {
+            north_m: 0.0,
+            east_m: 1.0,
+            up_m: 0.0,
+        },
         C::Airspeed { delta_m_s: 1.0 },
     ];
     for c in live {
@@ -92,7 +152,8 @@ fn a_live_session_over_a_scripted_one_replays_bit_for_bit() {
     assert_eq!(inputs.len(), 3 + live.len(), "{inputs:?}");
     let stop_t = result.report.sim_time_s;
     let script = script_toml(&text, &mission, &inputs, Some(stop_t)).unwrap();
-    let replayed = Mission::from_toml(&script, "script.toml", None).unwrap_or_else(|e| panic!("{e}\n{script}"));
+    let replayed = Mission::from_toml(&script, "script.toml", None)
+        .unwrap_or_else(|e| panic!("{e}\n{script}"));
     assert_eq!(replayed.inputs.len(), inputs.len());
     let mut sim = Simulation::new(replayed).unwrap();
     let again = sim.run_collect();
@@ -118,13 +179,34 @@ struct Tmux {
 
 impl Tmux {
     fn start(dir: &Path, name: &str, command: &str) -> Option<Tmux> {
-        if Command::new("tmux").arg("-V").output().map(|o| !o.status.success()).unwrap_or(true) {
+        if Command::new("tmux")
+            .arg("-V")
+            .output()
+            .map(|o| !o.status.success())
+            .unwrap_or(true)
+        {
             eprintln!("tmux is not installed: skipping the terminal test");
             return None;
         }
         let socket = format!("vskye-test-{}-{name}", std::process::id());
         let t = Tmux { socket };
-        let st = t.cmd().args(["new-session", "-d", "-s", "k", "-x", "200", "-y", "50", "-c"]).arg(dir).arg(command).status().unwrap();
+        let st = t
+            .cmd()
+            .args([
+                "new-session",
+                "-d",
+                "-s",
+                "k",
+                "-x",
+                "200",
+                "-y",
+                "50",
+                "-c",
+            ])
+            .arg(dir)
+            .arg(command)
+            .status()
+            .unwrap();
         assert!(st.success(), "tmux new-session failed");
         Some(t)
     }
@@ -135,11 +217,20 @@ impl Tmux {
         c
     }
     fn send(&self, keys: &[&str]) {
-        let st = self.cmd().args(["send-keys", "-t", "k"]).args(keys).status().unwrap();
+        let st = self
+            .cmd()
+            .args(["send-keys", "-t", "k"])
+            .args(keys)
+            .status()
+            .unwrap();
         assert!(st.success());
     }
     fn screen(&self) -> String {
-        let out = self.cmd().args(["capture-pane", "-p", "-t", "k"]).output().unwrap();
+        let out = self
+            .cmd()
+            .args(["capture-pane", "-p", "-t", "k"])
+            .output()
+            .unwrap();
         String::from_utf8_lossy(&out.stdout).into_owned()
     }
     /// Waits until the screen satisfies `ok`, returning it.
@@ -150,7 +241,10 @@ impl Tmux {
             if ok(&s) {
                 return s;
             }
-            assert!(t0.elapsed() < Duration::from_secs(30), "timed out waiting for {what}; screen:\n{s}");
+            assert!(
+                t0.elapsed() < Duration::from_secs(30),
+                "timed out waiting for {what}; screen:\n{s}"
+            );
             std::thread::sleep(Duration::from_millis(100));
         }
     }
@@ -165,7 +259,11 @@ impl Drop for Tmux {
 fn wait_file(p: &Path) -> String {
     let t0 = Instant::now();
     while !p.exists() || std::fs::read_to_string(p).unwrap().is_empty() {
-        assert!(t0.elapsed() < Duration::from_secs(30), "{} never appeared", p.display());
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "{} never appeared",
+            p.display()
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
     std::thread::sleep(Duration::from_millis(100));
@@ -176,20 +274,28 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines.map(|l| l.split(',').map(String::from).collect()).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
     (header, rows)
 }
 
 /// The terminal is back in cooked mode, echoing.
 fn assert_cooked(stty: &str) {
     let words: Vec<&str> = stty.split_whitespace().collect();
-    assert!(words.contains(&"icanon") && words.contains(&"echo"), "terminal left raw: {stty}");
+    assert!(
+        words.contains(&"icanon") && words.contains(&"echo"),
+        "terminal left raw: {stty}"
+    );
 }
 
 fn session_command(extra: &str) -> String {
     let bin = env!("CARGO_BIN_EXE_vskye-viz");
     let mission = common::repo().join("missions/hover.toml");
-    format!("'{bin}' --keys '{}' {extra}; echo $? > exit.txt; stty -a > stty.txt; sleep 60", mission.display())
+    format!(
+        "'{bin}' --keys '{}' {extra}; echo $? > exit.txt; stty -a > stty.txt; sleep 60",
+        mission.display()
+    )
 }
 
 #[test]
@@ -197,46 +303,106 @@ fn fly_from_the_keyboard_in_a_terminal_then_replay_the_script() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let cmd = session_command("--csv a.csv --report r.json --record-script s.toml --speed 4");
-    let Some(tmux) = Tmux::start(d, "fly", &cmd) else { return };
-    tmux.wait_for("the status line", |s| s.contains("vtol") && s.contains("pos N 0.0 E 0.0 alt 200.0 m"));
+    let Some(tmux) = Tmux::start(d, "fly", &cmd) else {
+        return;
+    };
+    tmux.wait_for("the status line", |s| {
+        s.contains("vtol") && s.contains("pos N 0.0 E 0.0 alt 200.0 m")
+    });
     tmux.send(&["Up"]);
-    tmux.wait_for("the first nudge", |s| s.contains("set N 1.0 E 0.0 alt 200.0 m"));
+    tmux.wait_for("the first nudge", |s| {
+        s.contains("set N 1.0 E 0.0 alt 200.0 m")
+    });
     tmux.send(&["Right", "r", "."]);
-    tmux.wait_for("the other nudges", |s| s.contains("set N 1.0 E 1.0 alt 201.0 m hdg 10°"));
+    tmux.wait_for("the other nudges", |s| {
+        s.contains("set N 1.0 E 1.0 alt 201.0 m hdg 10°")
+    });
     tmux.send(&["?"]);
-    tmux.wait_for("the key map", |s| s.contains("north +1 m") && s.contains("back-transition"));
+    tmux.wait_for("the key map", |s| {
+        s.contains("north +1 m") && s.contains("back-transition")
+    });
     tmux.send(&["p"]);
     tmux.wait_for("pause", |s| s.contains("PAUSED"));
     tmux.send(&["p", "]"]);
-    let screen = tmux.wait_for("resume at ×8", |s| s.lines().any(|l| l.contains("▶") && l.contains("×8")));
+    let screen = tmux.wait_for("resume at ×8", |s| {
+        s.lines().any(|l| l.contains("▶") && l.contains("×8"))
+    });
     // The aircraft follows: 1 m north, 1 m east, 1 m up.
     let _ = screen;
-    tmux.wait_for("the aircraft to follow", |s| s.contains("pos N 1.0 E 1.0 alt 201.0 m"));
+    tmux.wait_for("the aircraft to follow", |s| {
+        s.contains("pos N 1.0 E 1.0 alt 201.0 m")
+    });
     tmux.send(&["q"]);
-    assert_eq!(wait_file(&d.join("exit.txt")).trim(), "0", "screen:\n{}", tmux.screen());
+    assert_eq!(
+        wait_file(&d.join("exit.txt")).trim(),
+        "0",
+        "screen:\n{}",
+        tmux.screen()
+    );
     assert_cooked(&wait_file(&d.join("stty.txt")));
     let screen = tmux.screen();
-    assert!(screen.contains("stopped by the user") && screen.contains("recorded 4 setpoint change(s)"), "{screen}");
+    assert!(
+        screen.contains("stopped by the user") && screen.contains("recorded 4 setpoint change(s)"),
+        "{screen}"
+    );
 
     // The recording: the references moved and the events say why.
     let (header, rows) = read_csv(&d.join("a.csv"));
     let col = |n: &str| header.iter().position(|h| h == n).unwrap();
     let last_ref = &rows[rows.len() - 2];
-    assert_eq!((&*last_ref[col("x_ref")], &*last_ref[col("y_ref")], &*last_ref[col("z_ref")]), ("1", "1", "-201"));
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("r.json")).unwrap()).unwrap();
+    assert_eq!(
+        (
+            &*last_ref[col("x_ref")],
+            &*last_ref[col("y_ref")],
+            &*last_ref[col("z_ref")]
+        ),
+        ("1", "1", "-201")
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("r.json")).unwrap()).unwrap();
     assert_eq!(report["outcome"], "stopped");
-    let changes: Vec<&str> = report["events"].as_array().unwrap().iter().filter(|e| e["event"] == "setpoint_change").map(|e| e["description"].as_str().unwrap()).collect();
-    assert_eq!(changes, ["move N +1 m, E +0 m, up +0 m", "move N +0 m, E +1 m, up +0 m", "move N +0 m, E +0 m, up +1 m", "turn +10°"]);
+    let changes: Vec<&str> = report["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["event"] == "setpoint_change")
+        .map(|e| e["description"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        changes,
+        [
+            "move N +1 m, E +0 m, up +0 m",
+            "move N +0 m, E +1 m, up +0 m",
+            "move N +0 m, E +0 m, up +1 m",
+            "turn +10°"
+        ]
+    );
 
     // The script checks and replays the flight.
     let script = d.join("s.toml");
     let m = Mission::load(&script).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(m.inputs.len(), 4);
     assert_eq!(m.duration_s, Some(report["sim_time_s"].as_f64().unwrap()));
-    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz")).arg("check").arg(&script).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz")).current_dir(d).args(["s.toml", "--quiet", "--csv", "b.csv"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
+        .arg("check")
+        .arg(&script)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
+        .current_dir(d)
+        .args(["s.toml", "--quiet", "--csv", "b.csv"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let (h2, replay) = read_csv(&d.join("b.csv"));
     assert_eq!(h2, header);
     assert_eq!(replay.len(), rows.len());
@@ -244,7 +410,10 @@ fn fly_from_the_keyboard_in_a_terminal_then_replay_the_script() {
     // Row for row the same text (same f64 bits), but the last row's
     // command and reference columns, which the live stop leaves empty.
     assert_eq!(&replay[..n - 1], &rows[..n - 1]);
-    let state_cols = ["t", "x", "y", "z", "u", "v", "w", "q0", "q1", "q2", "q3", "p", "q", "r", "airspeed", "mode"];
+    let state_cols = [
+        "t", "x", "y", "z", "u", "v", "w", "q0", "q1", "q2", "q3", "p", "q", "r", "airspeed",
+        "mode",
+    ];
     for c in state_cols {
         assert_eq!(replay[n - 1][col(c)], rows[n - 1][col(c)], "last row, {c}");
     }
@@ -255,12 +424,21 @@ fn ctrl_c_in_raw_mode_quits_cleanly_and_restores_the_terminal() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let cmd = session_command("--csv c.csv --record-script c.toml");
-    let Some(tmux) = Tmux::start(d, "ctrlc", &cmd) else { return };
-    tmux.wait_for("the status line", |s| s.contains("vtol") && s.contains("pos N"));
+    let Some(tmux) = Tmux::start(d, "ctrlc", &cmd) else {
+        return;
+    };
+    tmux.wait_for("the status line", |s| {
+        s.contains("vtol") && s.contains("pos N")
+    });
     tmux.send(&["Left"]);
     tmux.wait_for("the nudge", |s| s.contains("set N 0.0 E -1.0"));
     tmux.send(&["C-c"]);
-    assert_eq!(wait_file(&d.join("exit.txt")).trim(), "0", "screen:\n{}", tmux.screen());
+    assert_eq!(
+        wait_file(&d.join("exit.txt")).trim(),
+        "0",
+        "screen:\n{}",
+        tmux.screen()
+    );
     assert_cooked(&wait_file(&d.join("stty.txt")));
     // The CSV was finished: every row complete.
     let (header, rows) = read_csv(&d.join("c.csv"));
@@ -283,6 +461,49 @@ fn keys_without_a_terminal_is_an_error_not_a_hang() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("needs an interactive terminal"));
     // --record-script only makes sense with --keys.
-    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz")).args(["--record-script", "s.toml", "--csv", "x.csv"]).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
+        .args(["--record-script", "s.toml", "--csv", "x.csv"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
+}
+
+#[test]
+fn sigterm_ends_the_session_and_restores_the_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cmd = session_command("--csv t.csv");
+    let Some(tmux) = Tmux::start(d, "term", &cmd) else {
+        return;
+    };
+    tmux.wait_for("the status line", |s| {
+        s.contains("vtol") && s.contains("pos N")
+    });
+    // The shell in the pane, then its child: the simulator.
+    let out = tmux
+        .cmd()
+        .args(["list-panes", "-t", "k", "-F", "#{pane_pid}"])
+        .output()
+        .unwrap();
+    let shell: u32 = String::from_utf8_lossy(&out.stdout).trim().parse().unwrap();
+    let children = std::fs::read_to_string(format!("/proc/{shell}/task/{shell}/children")).unwrap();
+    let pid: u32 = children
+        .split_whitespace()
+        .next()
+        .expect("the simulator runs")
+        .parse()
+        .unwrap();
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status()
+        .unwrap()
+        .success());
+    assert_eq!(
+        wait_file(&d.join("exit.txt")).trim(),
+        "0",
+        "screen:\n{}",
+        tmux.screen()
+    );
+    assert_cooked(&wait_file(&d.join("stty.txt")));
+    assert!(tmux.screen().contains("stopped by the user"));
 }

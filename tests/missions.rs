@@ -8,7 +8,9 @@ const BASE: &str = "name = \"t\"\n[initial]\nkind = \"hover\"\nposition_ned = [0
 
 /// (what, mission text, "line:col", substrings the message must contain)
 fn malformed() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
-    let hold = |extra: &str| format!("{BASE}{extra}[[phases]]\nkind = \"setpoints\"\nduration_s = 10.0\nsteps = [{{ t_s = 0.0, position_ned = [0.0, 0.0, -100.0] }}]\n");
+    let hold = |extra: &str| {
+        format!("{BASE}{extra}[[phases]]\nkind = \"setpoints\"\nduration_s = 10.0\nsteps = [{{ t_s = 0.0, position_ned = [0.0, 0.0, -100.0] }}]\n")
+    };
     let with = |phases: &str| format!("{BASE}{phases}");
     vec![
         ("unknown top-level key", format!("nmae = \"x\"\n{}", &hold("")[11..]), "1:1", vec!["`nmae`", "unknown key `nmae`, did you mean `name`?"]),
@@ -39,12 +41,14 @@ fn malformed() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
         ("input time backwards", hold("[[inputs]]\nt = 2.0\ncommand = \"turn\"\ndelta_deg = 10.0\n[[inputs]]\nt = 1.0\ncommand = \"land\"\n"), "10:1", vec!["`inputs[1].t`", "must not go backwards (1 after 2)"]),
         ("input between control steps", hold("[[inputs]]\nt = 1.234\ncommand = \"land\"\n"), "6:1", vec!["`inputs[0].t`", "must fall on a control step"]),
         ("input field of another command", hold("[[inputs]]\nt = 1.0\ncommand = \"turn\"\nnorth_m = 1.0\n"), "8:1", vec!["`inputs[0].north_m`", "is not used by a `turn` command (it takes `delta_deg`)"]),
-        ("ground start above the ground", format!("[initial]\nkind = \"ground\"\nposition_ned = [0.0, 0.0, -5.0]\n[[phases]]\nkind = \"takeoff\"\naltitude_m = 10.0\n"), "3:1", vec!["`initial.position_ned`", "kind = \"ground\" needs z = 0"]),
+        ("ground start above the ground", "[initial]\nkind = \"ground\"\nposition_ned = [0.0, 0.0, -5.0]\n[[phases]]\nkind = \"takeoff\"\naltitude_m = 10.0\n".to_string(), "3:1", vec!["`initial.position_ned`", "kind = \"ground\" needs z = 0"]),
         ("control period not a multiple", hold("[timing]\nphysics_dt_s = 0.003\n"), "5:2", vec!["`timing.control_period_s`", "must be a whole multiple of physics_dt_s"]),
         ("open loop with phases", format!("duration = 1.0\n{}", hold("[[actuators]]\nt = 0.0\ndelta_r = 0.0\ndelta_l = 0.0\nlambda_r = 0.0\nlambda_l = 0.0\n")), "6:3", vec!["`actuators`", "cannot also have [[phases]]"]),
-        ("open-loop throttle out of range", format!("duration = 1.0\n[initial]\nposition_ned = [0.0, 0.0, -100.0]\n[[actuators]]\nt = 0.0\ndelta_r = 1.5\ndelta_l = 0.0\nlambda_r = 0.0\nlambda_l = 0.0\n"), "6:1", vec!["`actuators[0].delta_r`", "within [-1, 1], got 1.5"]),
+        ("open-loop throttle out of range", "duration = 1.0\n[initial]\nposition_ned = [0.0, 0.0, -100.0]\n[[actuators]]\nt = 0.0\ndelta_r = 1.5\ndelta_l = 0.0\nlambda_r = 0.0\nlambda_l = 0.0\n".to_string(), "6:1", vec!["`actuators[0].delta_r`", "within [-1, 1], got 1.5"]),
         ("landing in fixed-wing flight", with("[[phases]]\nkind = \"transition\"\n[[phases]]\nkind = \"land\"\n"), "8:1", vec!["`phases[1].kind`", "cannot follow fixed-wing flight without a `back_transition`"]),
         ("back-transition in hover", with("[[phases]]\nkind = \"back_transition\"\n"), "6:1", vec!["`phases[0].kind`", "needs fixed-wing flight before it"]),
+        ("unknown transition parameter", hold("[controller.transition]\npitch_rate = 90.0\n"), "6:1", vec!["`controller.transition.pitch_rate`", "did you mean `pitch_rate_deg_s`?"]),
+        ("transition parameter out of range", hold("[controller.transition]\naccelerate_throttle = 1.5\n"), "6:1", vec!["`controller.transition.accelerate_throttle`", "must be in (0, 1], got 1.5"]),
         ("transition reverse pitch out of range", with("[[phases]]\nkind = \"transition\"\nreverse_at_pitch_deg = 30.0\n"), "7:1", vec!["`phases[0].reverse_at_pitch_deg`", "must be within -90..0 deg, got 30"]),
     ]
 }
@@ -58,7 +62,10 @@ fn malformed_missions_give_located_reasons() {
             Ok(_) => panic!("{what}: accepted"),
             Err(e) => e.to_string(),
         };
-        assert!(err.starts_with(&format!("bad.toml:{loc}: ")), "{what}: expected bad.toml:{loc}, got: {err}");
+        assert!(
+            err.starts_with(&format!("bad.toml:{loc}: ")),
+            "{what}: expected bad.toml:{loc}, got: {err}"
+        );
         for n in needles {
             assert!(err.contains(n), "{what}: `{n}` missing from: {err}");
         }
@@ -83,7 +90,10 @@ fn check_reports_bad_files_without_flying_or_panicking() {
         let out = bin().arg("check").arg(&p).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{what}: {err}");
-        assert!(err.contains(&format!("bad.toml:{loc}: ")) && err.contains(needles.last().unwrap()), "{what}: {err}");
+        assert!(
+            err.contains(&format!("bad.toml:{loc}: ")) && err.contains(needles.last().unwrap()),
+            "{what}: {err}"
+        );
         assert!(!err.contains("panicked"), "{what}: {err}");
         assert!(out.stdout.is_empty(), "{what}: printed a plan");
     }
@@ -113,21 +123,43 @@ fn mission_files() -> Vec<std::path::PathBuf> {
 fn every_shipped_mission_checks_and_the_flyable_ones_fly() {
     use vskye_viz::sim::Simulation;
     let files = mission_files();
-    for name in ["paper", "vtol-steps", "takeoff", "hover", "fixed-wing-circuit", "vtol-steps-windy", "open-loop", "vtol-box"] {
-        assert!(files.iter().any(|f| f.file_stem().unwrap() == name), "missions/{name}.toml is missing");
+    for name in [
+        "paper",
+        "vtol-steps",
+        "takeoff",
+        "hover",
+        "fixed-wing-circuit",
+        "vtol-steps-windy",
+        "open-loop",
+        "vtol-box",
+    ] {
+        assert!(
+            files.iter().any(|f| f.file_stem().unwrap() == name),
+            "missions/{name}.toml is missing"
+        );
     }
     let mut flown = 0;
     for f in &files {
         let out = bin().arg("check").arg(f).output().unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(out.status.success(), "{}: {}", f.display(), String::from_utf8_lossy(&out.stderr));
-        assert!(stdout.contains(": ok") && stdout.contains("phases:") && stdout.contains("total: ≈"), "{stdout}");
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            f.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            stdout.contains(": ok") && stdout.contains("phases:") && stdout.contains("total: ≈"),
+            "{stdout}"
+        );
         let mut m = Mission::load(f).unwrap();
         let cap = m.duration_s.map_or(5.0, |d| d.min(5.0));
         m.duration_s = Some(cap);
         // Fixed-wing and transition flight are not wired into the
         // simulation yet: those missions are checked only.
-        let Ok(mut sim) = Simulation::new(m) else { continue };
+        let Ok(mut sim) = Simulation::new(m) else {
+            continue;
+        };
         let samples = sim.run_collect();
         let r = sim.report(0.0);
         assert!(r.crash.is_none(), "{}: {:?}", f.display(), r.crash);
@@ -146,7 +178,11 @@ fn the_vtol_box_flies_to_the_end_and_lands_softly() {
     assert_eq!(r.outcome, Outcome::Completed, "{}", r.summary());
     assert!(r.waypoints.iter().all(|w| w.reached_s.is_some()));
     let last = samples.last().unwrap();
-    assert!(last.on_ground && last.state.p_ned.norm() < 0.2, "{:?}", last.state.p_ned);
+    assert!(
+        last.on_ground && last.state.p_ned.norm() < 0.2,
+        "{:?}",
+        last.state.p_ned
+    );
     assert!(r.touchdowns.iter().all(|&v| v < 1.0), "{:?}", r.touchdowns);
 }
 
@@ -174,22 +210,52 @@ fn the_plan_lists_phases_legs_and_a_rough_duration() {
     assert_eq!(kinds, ["takeoff", "vtol", "transition", "fixed_wing"]);
     let vtol = &plan.phases[1];
     assert_eq!(vtol.legs.len(), 5);
-    assert_eq!(vtol.legs.last().unwrap().to_ned, nalgebra::Vector3::new(50.0, 50.0, -200.0));
+    assert_eq!(
+        vtol.legs.last().unwrap().to_ned,
+        nalgebra::Vector3::new(50.0, 50.0, -200.0)
+    );
     // Straight up 190 m, then 50 m east and 50 m north.
-    assert!((vtol.distance_m - 290.0).abs() < 1e-9, "{}", vtol.distance_m);
+    assert!(
+        (vtol.distance_m - 290.0).abs() < 1e-9,
+        "{}",
+        vtol.distance_m
+    );
     let fw = &plan.phases[3];
     assert_eq!(fw.legs.len(), 4);
-    assert!(fw.distance_m > 3000.0 && fw.distance_m < 6000.0, "circuit of {} m", fw.distance_m);
+    assert!(
+        fw.distance_m > 3000.0 && fw.distance_m < 6000.0,
+        "circuit of {} m",
+        fw.distance_m
+    );
     // Each fixed-wing leg at 15 m/s.
     for l in &fw.legs {
         assert!((l.duration_s - l.distance_m / 15.0).abs() < 1e-9);
     }
-    assert!(plan.duration_s > 300.0 && plan.duration_s < 600.0, "{}", plan.duration_s);
+    assert!(
+        plan.duration_s > 300.0 && plan.duration_s < 600.0,
+        "{}",
+        plan.duration_s
+    );
     let text = vskye_viz::plan::describe(&m);
-    for needle in ["mission `paper`", "takeoff", "waypoint 4 [50, 50, -200]", "heading 90°", "toward [200, 50, -200]", "1.00 km", "total: ≈"] {
+    for needle in [
+        "mission `paper`",
+        "takeoff",
+        "waypoint 4 [50, 50, -200]",
+        "hold 5 s",
+        "toward [200, 50, -200]",
+        "1.00 km",
+        "total: ≈",
+    ] {
         assert!(text.contains(needle), "`{needle}` missing from:\n{text}");
     }
-    let out = bin().arg("check").arg(common::repo().join("missions/paper.toml")).output().unwrap();
+    let out = bin()
+        .arg("check")
+        .arg(common::repo().join("missions/paper.toml"))
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("cannot fly it yet") || !stdout.contains("note:"), "{stdout}");
+    assert!(
+        stdout.contains("cannot fly it yet") || !stdout.contains("note:"),
+        "{stdout}"
+    );
 }
