@@ -15,9 +15,11 @@ pub const MIN_AIRSPEED_M_S: f64 = 0.1;
 
 /// Lift coefficient over α ∈ (-π, π] (rad).
 pub fn lift_coefficient(af: &Airframe, alpha: f64) -> f64 {
-    let a = wrap_pi(alpha);
-    let a_s = af.alpha_stall_deg.to_radians();
-    let cl_max = af.cl_max();
+    cl_wrapped(af.alpha_stall_deg.to_radians(), af.cl_max(), wrap_pi(alpha))
+}
+
+/// C_L for α already in (-π, π], stall angle `a_s` (rad), peak `cl_max`.
+fn cl_wrapped(a_s: f64, cl_max: f64, a: f64) -> f64 {
     if a.abs() <= a_s {
         cl_max * (FRAC_PI_2 / a_s * a).sin()
     } else if a.abs() <= FRAC_PI_2 {
@@ -25,13 +27,15 @@ pub fn lift_coefficient(af: &Airframe, alpha: f64) -> f64 {
         a.signum() * cl_max * (1.0 - 3.0 * t * t + 2.0 * t * t * t)
     } else {
         // Flow from behind: flat-plate symmetry about 90°.
-        -lift_coefficient(af, wrap_pi(PI - a))
+        let mirrored = if a > 0.0 { PI - a } else { -PI - a };
+        -cl_wrapped(a_s, cl_max, mirrored)
     }
 }
 
 /// Drag coefficient: the paper's polar plus a flat-plate broadside term.
 pub fn drag_coefficient(af: &Airframe, alpha: f64) -> f64 {
-    let cl = lift_coefficient(af, alpha);
+    // atan2 already returns α in (-π, π].
+    let cl = cl_wrapped(af.alpha_stall_deg.to_radians(), af.cl_max(), alpha);
     let s = alpha.sin();
     af.cd0 + af.k_induced * cl * cl + af.cd90 * s * s
 }
@@ -78,15 +82,25 @@ pub fn aero_loads(
 /// velocity components (sideslip β is left at 0 here).
 pub fn aero_from_air_velocity(af: &Airframe, v_air_body: &Vector3<f64>) -> AeroState {
     let airspeed = v_air_body.norm();
-    let alpha = v_air_body.z.atan2(v_air_body.x);
-    let mut out = AeroState { v_air_body: *v_air_body, airspeed, alpha, ..Default::default() };
+    let alpha = fast_atan2(v_air_body.z, v_air_body.x);
+    let mut out = AeroState {
+        v_air_body: *v_air_body,
+        airspeed,
+        alpha,
+        ..Default::default()
+    };
     if airspeed < MIN_AIRSPEED_M_S {
         return out;
     }
-    let v_xz = v_air_body.x.hypot(v_air_body.z);
-    let (sin_a, cos_a) = if v_xz > 0.0 { (v_air_body.z / v_xz, v_air_body.x / v_xz) } else { (0.0, 1.0) };
+    let v_xz = (v_air_body.x * v_air_body.x + v_air_body.z * v_air_body.z).sqrt();
+    let (sin_a, cos_a) = if v_xz > 0.0 {
+        (v_air_body.z / v_xz, v_air_body.x / v_xz)
+    } else {
+        (0.0, 1.0)
+    };
     let qbar_s = 0.5 * af.air_density * airspeed * airspeed * af.wing_area_m2;
-    let cl = lift_coefficient(af, alpha);
+    // atan2 already returns α in (-π, π].
+    let cl = cl_wrapped(af.alpha_stall_deg.to_radians(), af.cl_max(), alpha);
     let cd = af.cd0 + af.k_induced * cl * cl + af.cd90 * sin_a * sin_a;
     out.lift_n = qbar_s * cl;
     out.drag_n = qbar_s * cd;
@@ -129,7 +143,10 @@ mod tests {
             for f in [lift_coefficient, drag_coefficient] {
                 let below = f(&af, a - h);
                 let above = f(&af, a + h);
-                assert!((below - above).abs() < 1e-7, "jump at {a}: {below} vs {above}");
+                assert!(
+                    (below - above).abs() < 1e-7,
+                    "jump at {a}: {below} vs {above}"
+                );
             }
         }
     }
@@ -152,8 +169,100 @@ mod tests {
     #[test]
     fn pitching_moment_is_minus_x_ac_times_lift_at_small_alpha() {
         let af = Airframe::default();
-        let a = aero_loads(&af, &Vector3::new(15.0, 0.0, 0.5), &UnitQuaternion::identity(), &Vector3::zeros());
+        let a = aero_loads(
+            &af,
+            &Vector3::new(15.0, 0.0, 0.5),
+            &UnitQuaternion::identity(),
+            &Vector3::zeros(),
+        );
         let my_small = -af.x_ac_m * a.lift_n * a.alpha.cos() - af.x_ac_m * a.drag_n * a.alpha.sin();
-        assert!((a.moment_body.y - my_small).abs() < 1e-9, "{} vs {}", a.moment_body.y, my_small);
+        assert!(
+            (a.moment_body.y - my_small).abs() < 1e-9,
+            "{} vs {}",
+            a.moment_body.y,
+            my_small
+        );
+    }
+}
+
+/// atan2 with the Cephes range reduction and rational approximation
+/// (relative error ~1e-16, like libm's), without libm's special-case and
+/// multi-precision paths: it runs four times per RK4 step.
+#[inline]
+pub fn fast_atan2(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_4, PI};
+    if x == 0.0 && y == 0.0 {
+        return if x.is_sign_negative() {
+            PI.copysign(y)
+        } else {
+            0.0f64.copysign(y)
+        };
+    }
+    if !(x.is_finite() && y.is_finite()) {
+        return y.atan2(x);
+    }
+    let (ax, ay) = (x.abs(), y.abs());
+    // atan of ratio in [0, 1], then fold into the octant.
+    let (num, den, swap) = if ay > ax {
+        (ax, ay, true)
+    } else {
+        (ay, ax, false)
+    };
+    let z = num / den;
+    // Cephes atan on [0, 1]: reduce about tan(π/8), rational P/Q of degree 4/5.
+    let (base, arg) = if z > 0.66 {
+        (FRAC_PI_4, (z - 1.0) / (z + 1.0))
+    } else {
+        (0.0, z)
+    };
+    let zz = arg * arg;
+    let p = (((-8.750_608_600_031_904e-1 * zz - 1.615_753_718_733_365_2e1) * zz
+        - 7.500_855_792_314_705e1)
+        * zz
+        - 1.228_866_684_490_136_1e2)
+        * zz
+        - 6.485_021_904_942_025e1;
+    let q = ((((zz + 2.485_846_490_142_306_4e1) * zz + 1.650_270_098_316_988_6e2) * zz
+        + 4.328_810_604_912_903e2)
+        * zz
+        + 4.853_903_996_359_137e2)
+        * zz
+        + 1.945_506_571_482_614e2;
+    let mut r = base + arg + arg * zz * p / q;
+    if swap {
+        r = std::f64::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    r.copysign(y)
+}
+
+#[cfg(test)]
+mod fast_math_tests {
+    use super::*;
+
+    #[test]
+    fn fast_atan2_agrees_with_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..2000 {
+            let a = -3.2 + 6.4 * i as f64 / 1999.0;
+            for r in [1e-6, 0.3, 1.0, 17.0] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                worst = worst.max((fast_atan2(y, x) - y.atan2(x)).abs());
+            }
+        }
+        for (y, x) in [
+            (0.0, 1.0),
+            (0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (1e-300, 1.0),
+            (1.0, 1e-300),
+            (-0.0, -1.0),
+        ] {
+            worst = worst.max((fast_atan2(y, x) - f64::atan2(y, x)).abs());
+        }
+        assert!(worst < 1e-15, "{worst:e}");
     }
 }

@@ -67,7 +67,8 @@ pub struct Loads {
 /// Total force and moment on the body (body axes).
 pub fn loads(af: &Airframe, s: &State, act: &Actuators, wind_ned: &Vector3<f64>) -> Loads {
     let q = s.attitude();
-    let gravity_body = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, af.mass_kg * af.gravity_m_s2));
+    let gravity_body =
+        q.inverse_transform_vector(&Vector3::new(0.0, 0.0, af.mass_kg * af.gravity_m_s2));
     let (f_rotor, m_rotor) = rotor_loads(af, act);
     let aero = aero_loads(af, &s.v_body, &q, wind_ned);
     Loads {
@@ -88,21 +89,45 @@ struct StepInputs<'a> {
     wind_ned: &'a Vector3<f64>,
 }
 
+/// Body → NED rotation matrix of a quaternion that need not be exactly
+/// unit (RK4 stages drift by O(dt²)): scaled by 1/|q|², which equals
+/// normalising first, without a square root.
+fn rotation_matrix(q: &Quaternion<f64>) -> Matrix3<f64> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let s = 2.0 / (w * w + x * x + y * y + z * z);
+    let (xx, yy, zz) = (x * x * s, y * y * s, z * z * s);
+    let (xy, xz, yz) = (x * y * s, x * z * s, y * z * s);
+    let (wx, wy, wz) = (w * x * s, w * y * s, w * z * s);
+    Matrix3::new(
+        1.0 - yy - zz,
+        xy - wz,
+        xz + wy,
+        xy + wz,
+        1.0 - xx - zz,
+        yz - wx,
+        xz - wy,
+        yz + wx,
+        1.0 - xx - yy,
+    )
+}
+
 fn derivative_fast(c: &StepInputs, s: &State) -> State {
-    let q = s.attitude();
+    let r = rotation_matrix(&s.q);
     let af = c.af;
-    let gravity_body = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, af.mass_kg * af.gravity_m_s2));
+    // Rᵀ (0, 0, m g): the third row of R, scaled.
+    let gravity_body =
+        Vector3::new(r[(2, 0)], r[(2, 1)], r[(2, 2)]) * (af.mass_kg * af.gravity_m_s2);
     let v_air_body = if *c.wind_ned == Vector3::zeros() {
         s.v_body
     } else {
-        s.v_body - q.inverse_transform_vector(c.wind_ned)
+        s.v_body - r.transpose() * c.wind_ned
     };
     let aero = aero_from_air_velocity(af, &v_air_body);
     let force = gravity_body + c.f_rotor_body + aero.force_body;
     let moment = c.m_rotor_body + aero.moment_body;
     let w = s.w_body;
     State {
-        p_ned: q * s.v_body,
+        p_ned: r * s.v_body,
         v_body: force / af.mass_kg - w.cross(&s.v_body),
         q: s.q * Quaternion::new(0.0, w.x, w.y, w.z) * 0.5,
         w_body: c.j_inv * (moment - w.cross(&(c.j * w))),
@@ -120,7 +145,17 @@ pub fn derivative(
     wind_ned: &Vector3<f64>,
 ) -> State {
     let (f_rotor_body, m_rotor_body) = rotor_loads(af, act);
-    derivative_fast(&StepInputs { af, j, j_inv, f_rotor_body, m_rotor_body, wind_ned }, s)
+    derivative_fast(
+        &StepInputs {
+            af,
+            j,
+            j_inv,
+            f_rotor_body,
+            m_rotor_body,
+            wind_ned,
+        },
+        s,
+    )
 }
 
 /// One classical RK4 step with the inputs held, then renormalisation.
@@ -133,8 +168,28 @@ pub fn rk4_step(
     wind_ned: &Vector3<f64>,
     dt: f64,
 ) -> State {
-    let (f_rotor_body, m_rotor_body) = rotor_loads(af, act);
-    let c = StepInputs { af, j, j_inv, f_rotor_body, m_rotor_body, wind_ned };
+    rk4_with_rotor_loads(af, j, j_inv, s, rotor_loads(af, act), wind_ned, dt)
+}
+
+/// RK4 with the rotor loads (body force, moment) given: they depend only on
+/// the actuators, which the plant holds for many steps.
+fn rk4_with_rotor_loads(
+    af: &Airframe,
+    j: &Matrix3<f64>,
+    j_inv: &Matrix3<f64>,
+    s: &State,
+    (f_rotor_body, m_rotor_body): (Vector3<f64>, Vector3<f64>),
+    wind_ned: &Vector3<f64>,
+    dt: f64,
+) -> State {
+    let c = StepInputs {
+        af,
+        j,
+        j_inv,
+        f_rotor_body,
+        m_rotor_body,
+        wind_ned,
+    };
     let k1 = derivative_fast(&c, s);
     let k2 = derivative_fast(&c, &s.axpy(dt / 2.0, &k1));
     let k3 = derivative_fast(&c, &s.axpy(dt / 2.0, &k2));
@@ -154,9 +209,15 @@ pub fn rk4_step(
 pub enum GroundEvent {
     LiftOff,
     /// Touched down at this Earth-down speed (m/s) and nose tilt (rad).
-    Touchdown { speed_m_s: f64, tilt_rad: f64 },
+    Touchdown {
+        speed_m_s: f64,
+        tilt_rad: f64,
+    },
     /// Touched down too fast or too far from nose-down.
-    Crash { speed_m_s: f64, tilt_rad: f64 },
+    Crash {
+        speed_m_s: f64,
+        tilt_rad: f64,
+    },
 }
 
 /// The simulated aircraft: state, actuators and ground contact.
@@ -171,12 +232,17 @@ pub struct Plant {
     pub wind_ned: Vector3<f64>,
     j: Matrix3<f64>,
     j_inv: Matrix3<f64>,
+    /// Rotor loads of the last actuator positions.
+    rotor_cache: (Actuators, (Vector3<f64>, Vector3<f64>)),
 }
 
 impl Plant {
     pub fn new(af: Airframe, state: State, on_ground: bool, act: Actuators) -> Self {
         let j = inertia(&af);
-        let j_inv = j.try_inverse().expect("validated airframe has an invertible inertia");
+        let j_inv = j
+            .try_inverse()
+            .expect("validated airframe has an invertible inertia");
+        let rotor_cache = (act, rotor_loads(&af, &act));
         Self {
             af,
             state,
@@ -184,14 +250,35 @@ impl Plant {
             on_ground,
             crashed: false,
             wind_ned: Vector3::zeros(),
+            rotor_cache,
             j,
             j_inv,
         }
     }
 
+    fn rk4(&mut self, act: &Actuators, dt: f64) -> State {
+        if self.rotor_cache.0 != *act {
+            self.rotor_cache = (*act, rotor_loads(&self.af, act));
+        }
+        rk4_with_rotor_loads(
+            &self.af,
+            &self.j,
+            &self.j_inv,
+            &self.state,
+            self.rotor_cache.1,
+            &self.wind_ned,
+            dt,
+        )
+    }
+
     /// Current loads with the actual actuator positions.
     pub fn loads(&self) -> Loads {
-        loads(&self.af, &self.state, &self.actuators.actual, &self.wind_ned)
+        loads(
+            &self.af,
+            &self.state,
+            &self.actuators.actual,
+            &self.wind_ned,
+        )
     }
 
     /// Advances by `dt` with actuator command `cmd`. The ground is the plane
@@ -209,12 +296,12 @@ impl Plant {
                 return None;
             }
             self.on_ground = false;
-            let next = rk4_step(&self.af, &self.j, &self.j_inv, &self.state, &act, &self.wind_ned, dt);
+            let next = self.rk4(&act, dt);
             self.state = next;
             self.state.p_ned.z = self.state.p_ned.z.min(0.0);
             return Some(GroundEvent::LiftOff);
         }
-        let next = rk4_step(&self.af, &self.j, &self.j_inv, &self.state, &act, &self.wind_ned, dt);
+        let next = self.rk4(&act, dt);
         self.state = next;
         if self.state.p_ned.z <= 0.0 {
             return None;
@@ -230,13 +317,19 @@ impl Plant {
             v.z = 0.0;
             self.state.v_body = q.inverse_transform_vector(&v);
             self.crashed = true;
-            return Some(GroundEvent::Crash { speed_m_s, tilt_rad });
+            return Some(GroundEvent::Crash {
+                speed_m_s,
+                tilt_rad,
+            });
         }
         // A survivable touchdown: the gear and friction bring it to rest.
         self.state.v_body = Vector3::zeros();
         self.state.w_body = Vector3::zeros();
         self.on_ground = true;
-        Some(GroundEvent::Touchdown { speed_m_s, tilt_rad })
+        Some(GroundEvent::Touchdown {
+            speed_m_s,
+            tilt_rad,
+        })
     }
 }
 
@@ -259,9 +352,21 @@ mod tests {
         let af = Airframe::default();
         let h = af.hover_throttle();
         assert!((h - 0.374597).abs() < 1e-6);
-        let act = Actuators { delta_r: -h, delta_l: -h, lambda_r: 0.0, lambda_l: 0.0 };
+        let act = Actuators {
+            delta_r: -h,
+            delta_l: -h,
+            lambda_r: 0.0,
+            lambda_l: 0.0,
+        };
         let j = inertia(&af);
-        let d = derivative(&af, &j, &j.try_inverse().unwrap(), &hover_state(), &act, &Vector3::zeros());
+        let d = derivative(
+            &af,
+            &j,
+            &j.try_inverse().unwrap(),
+            &hover_state(),
+            &act,
+            &Vector3::zeros(),
+        );
         assert!(d.v_body.norm() < 1e-9, "{:?}", d.v_body);
         assert!(d.w_body.norm() < 1e-9, "{:?}", d.w_body);
     }

@@ -62,11 +62,19 @@ pub fn euler_from_quat(q: &UnitQuaternion<f64>) -> Euler {
 fn euler_from_matrix(r: &Matrix3<f64>) -> Euler {
     let cos_pitch = r[(2, 1)].hypot(r[(2, 2)]);
     let pitch = (-r[(2, 0)]).atan2(cos_pitch);
-    let roll = if cos_pitch < 1e-12 { 0.0 } else { r[(2, 1)].atan2(r[(2, 2)]) };
+    let roll = if cos_pitch < 1e-12 {
+        0.0
+    } else {
+        r[(2, 1)].atan2(r[(2, 2)])
+    };
     // Yaw from what remains once roll and pitch are taken out, so the three
     // angles always rebuild the rotation, even next to gimbal lock.
     let rest = r * (rot_y(pitch) * rot_x(roll)).transpose();
-    Euler { roll, pitch, yaw: rest[(1, 0)].atan2(rest[(0, 0)]) }
+    Euler {
+        roll,
+        pitch,
+        yaw: rest[(1, 0)].atan2(rest[(0, 0)]),
+    }
 }
 
 fn rot_x(a: f64) -> Matrix3<f64> {
@@ -90,11 +98,19 @@ pub fn vertical_from_quat(q: &UnitQuaternion<f64>) -> VerticalEuler {
     let r = q.to_rotation_matrix().into_inner();
     let c = r[(0, 2)].hypot(r[(1, 2)]);
     let theta_v = r[(2, 2)].atan2(r[(2, 0)].hypot(r[(2, 1)]));
-    let phi_v = if c < 1e-12 { 0.0 } else { (-r[(1, 2)]).atan2(-r[(0, 2)]) };
+    let phi_v = if c < 1e-12 {
+        0.0
+    } else {
+        (-r[(1, 2)]).atan2(-r[(0, 2)])
+    };
     // ψ_v from Rz(ψ_v) = (Rnd Rx Ry)ᵀ R, so the angles rebuild R exactly.
     let rnd = q_nose_down().to_rotation_matrix().into_inner();
     let rest = (rnd * rot_x(phi_v) * rot_y(theta_v)).transpose() * r;
-    VerticalEuler { phi_v, theta_v, psi_v: rest[(1, 0)].atan2(rest[(0, 0)]) }
+    VerticalEuler {
+        phi_v,
+        theta_v,
+        psi_v: rest[(1, 0)].atan2(rest[(0, 0)]),
+    }
 }
 
 /// Wraps an angle into (-π, π].
@@ -160,7 +176,10 @@ mod tests {
                     let q = quat_from_euler(e);
                     let back = euler_from_quat(&q);
                     // The rotation always round-trips exactly.
-                    assert!(same_rotation(&quat_from_euler(back), &q, 1e-9), "{e:?} -> {back:?}");
+                    assert!(
+                        same_rotation(&quat_from_euler(back), &q, 1e-9),
+                        "{e:?} -> {back:?}"
+                    );
                     // Angles round-trip while conditioning allows (error ~ eps / cos θ).
                     if pitch.cos() > 1e-3 {
                         assert!((back.pitch - pitch).abs() < 1e-9);
@@ -171,7 +190,11 @@ mod tests {
             }
         }
         // Exactly at the singularity the rotation is still recovered.
-        let q = quat_from_euler(Euler { roll: 0.4, pitch: -std::f64::consts::FRAC_PI_2, yaw: 1.1 });
+        let q = quat_from_euler(Euler {
+            roll: 0.4,
+            pitch: -std::f64::consts::FRAC_PI_2,
+            yaw: 1.1,
+        });
         let back = euler_from_quat(&q);
         assert!(same_rotation(&quat_from_euler(back), &q, 1e-7));
     }
@@ -182,10 +205,17 @@ mod tests {
         for &theta_v in &thetas {
             for &phi_v in &[-3.0, -1.2, 0.0, 0.7, 3.1] {
                 for &psi_v in &[-2.9, -0.3, 0.0, 0.9, 3.0] {
-                    let v = VerticalEuler { phi_v, theta_v, psi_v };
+                    let v = VerticalEuler {
+                        phi_v,
+                        theta_v,
+                        psi_v,
+                    };
                     let q = quat_from_vertical(v);
                     let back = vertical_from_quat(&q);
-                    assert!(same_rotation(&quat_from_vertical(back), &q, 1e-9), "{v:?} {back:?}");
+                    assert!(
+                        same_rotation(&quat_from_vertical(back), &q, 1e-9),
+                        "{v:?} {back:?}"
+                    );
                     if theta_v.cos() > 1e-3 {
                         assert!((back.theta_v - theta_v).abs() < 1e-9);
                         assert!(wrap_pi(back.phi_v - phi_v).abs() < 1e-9);
@@ -195,7 +225,11 @@ mod tests {
             }
         }
         // Level flight is the vertical set's singularity; hover is regular.
-        let level = quat_from_euler(Euler { roll: 0.0, pitch: 0.0, yaw: 0.5 });
+        let level = quat_from_euler(Euler {
+            roll: 0.0,
+            pitch: 0.0,
+            yaw: 0.5,
+        });
         let back = vertical_from_quat(&level);
         assert!((back.theta_v.abs() - std::f64::consts::FRAC_PI_2).abs() < 1e-7);
         assert!(same_rotation(&quat_from_vertical(back), &level, 1e-6));
@@ -205,19 +239,32 @@ mod tests {
     fn vertical_angles_tilt_thrust_as_documented() {
         // Thrust in hover points along -X_B.
         let thrust_dir = |v: VerticalEuler| quat_from_vertical(v) * -Vector3::x();
-        let t = thrust_dir(VerticalEuler { theta_v: 0.1, ..Default::default() });
+        let t = thrust_dir(VerticalEuler {
+            theta_v: 0.1,
+            ..Default::default()
+        });
         assert!(t.x < -0.09 && t.z < -0.99);
-        let t = thrust_dir(VerticalEuler { psi_v: 0.1, ..Default::default() });
+        let t = thrust_dir(VerticalEuler {
+            psi_v: 0.1,
+            ..Default::default()
+        });
         assert!(t.y < -0.09 && t.z < -0.99);
         // φ_v is a heading: the wing's right tip turns from east toward south.
-        let right = quat_from_vertical(VerticalEuler { phi_v: 0.3, ..Default::default() }) * Vector3::y();
+        let right = quat_from_vertical(VerticalEuler {
+            phi_v: 0.3,
+            ..Default::default()
+        }) * Vector3::y();
         assert!((right - Vector3::new(-(0.3f64).sin(), 0.3f64.cos(), 0.0)).norm() < 1e-12);
     }
 
     #[test]
     fn euler_sets_agree_in_between() {
         // A 45° nose-down attitude is regular in both sets.
-        let q = quat_from_euler(Euler { roll: 0.1, pitch: -0.8, yaw: 0.2 });
+        let q = quat_from_euler(Euler {
+            roll: 0.1,
+            pitch: -0.8,
+            yaw: 0.2,
+        });
         let v = vertical_from_quat(&q);
         assert!(same_rotation(&quat_from_vertical(v), &q, 1e-12));
     }
@@ -225,7 +272,11 @@ mod tests {
     #[test]
     fn attitude_error_is_regular_at_minus_90() {
         let q = q_nose_down();
-        let q_ref = quat_from_euler(Euler { roll: 0.0, pitch: -1.4, yaw: 0.0 });
+        let q_ref = quat_from_euler(Euler {
+            roll: 0.0,
+            pitch: -1.4,
+            yaw: 0.0,
+        });
         let e = attitude_error_body(&q, &q_ref);
         assert!((e - Vector3::new(0.0, 1.5707963267948966 - 1.4, 0.0)).norm() < 1e-12);
         assert!(attitude_error_body(&q, &q).norm() < 1e-15);

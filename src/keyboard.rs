@@ -12,13 +12,14 @@
 //! flag ends the run, then the guard) and panic (a hook).
 //!
 //! `--record-script FILE.toml` writes the mission that was flown with the
-//! setpoint changes of the session as `[[inputs]]`, at the control steps
-//! they took effect: flying that file reproduces the trajectory.
+//! setpoint changes of the session (`Report::inputs`, the commands the
+//! simulation applied) as `[[inputs]]`, at the control steps they took
+//! effect: flying that file reproduces the trajectory.
 
-use crate::mission::{Mission, TimedInput};
+use crate::mission::Mission;
 use crate::run::{run, Control, Pacing, RunOptions, RunResult, Sink};
-use crate::sim::{Outcome, SetpointCommand, Simulation, StepOutput};
-use crate::telemetry::{Event, EventKind, Mode, References, Sample};
+use crate::sim::{Outcome, Report, SetpointCommand, Simulation, StepOutput};
+use crate::telemetry::{Event, Mode, References, Sample};
 use anyhow::{bail, Context, Result};
 use crossbeam_channel::{bounded, unbounded, Receiver, Sender};
 use crossterm::event::{self, Event as TermEvent, KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
@@ -186,7 +187,7 @@ impl Sink for EventTap {
         }
         Ok(())
     }
-    fn finish(&mut self, _: &crate::sim::Report, _: u64) -> Result<()> {
+    fn finish(&mut self, _: &Report, _: u64) -> Result<()> {
         Ok(())
     }
 }
@@ -350,7 +351,6 @@ pub fn fly(
         .name("simulation".into())
         .spawn(move || run(sim, sinks, opts))
         .context("spawning the simulation thread")?;
-    let mut sent = Vec::new();
     let ui = ui_loop(
         &mission,
         &ctl_tx,
@@ -359,7 +359,6 @@ pub fn fly(
         &stop,
         &runner,
         &mut speed,
-        &mut sent,
         keys.show_events,
     );
     // Whatever ended the loop, end the run and wait for the sinks.
@@ -392,8 +391,7 @@ pub fn fly(
     };
     ui?;
     if let Some(path) = &keys.record_script {
-        let inputs = recorded_inputs(&result.report.events, &mission.inputs, &sent, ts)
-            .map_err(|e| anyhow::anyhow!("cannot record the script: {e}"))?;
+        let inputs = recorded_inputs(&result.report, ts);
         let duration = if result.report.outcome == Outcome::Stopped {
             // The replay ends where the session was quit.
             Some(result.report.sim_time_s.max(ts))
@@ -422,7 +420,6 @@ fn ui_loop(
     stop: &AtomicBool,
     runner: &std::thread::JoinHandle<RunResult>,
     speed: &mut f64,
-    sent: &mut Vec<SetpointCommand>,
     show_events: bool,
 ) -> Result<Latest> {
     let mut screen = Screen {
@@ -458,7 +455,6 @@ fn ui_loop(
                     let mode = last.sample.as_ref().map_or(Mode::Vtol, |s| s.mode);
                     match action_for(&key, mode) {
                         Action::Command(c) => {
-                            sent.push(c);
                             let _ = ctl.send(Control::Apply(c));
                         }
                         Action::TogglePause => {
@@ -525,42 +521,21 @@ impl Latest {
     }
 }
 
-/// The setpoint changes of a run, with the times they took effect,
-/// rebuilt from its event log: every applied command left one
-/// `SetpointChange` event at its control step, in the order applied — the
-/// mission's own `[[inputs]]` at their steps, and the live ones in the
-/// order they were sent.
-pub fn recorded_inputs(
-    events: &[Event],
-    scripted: &[TimedInput],
-    live: &[SetpointCommand],
-    ts: f64,
-) -> Result<Vec<(f64, SetpointCommand)>, String> {
-    let step = |t: f64| (t / ts).round() as i64;
-    let (mut si, mut li) = (0, 0);
-    let mut out = Vec::new();
-    for e in events {
-        let EventKind::SetpointChange { description } = &e.kind else {
-            continue;
-        };
-        let from_script = scripted
-            .get(si)
-            .filter(|s| step(s.t) == step(e.t) && &s.command.describe() == description);
-        let cmd = if let Some(s) = from_script {
-            si += 1;
-            s.command
-        } else if let Some(c) = live.get(li).filter(|c| &c.describe() == description) {
-            li += 1;
-            *c
-        } else {
-            return Err(format!(
-                "the setpoint change `{description}` at t = {} s matches no command sent",
-                e.t
-            ));
-        };
-        out.push((e.t, cmd));
-    }
-    Ok(out)
+/// The setpoint changes a run applied (`Report::inputs`: live and
+/// scripted, ignored ones too, in order), with their times written as the
+/// exact control-step times (`k / rate`) so they print as short decimals
+/// and map back to the same step.
+pub fn recorded_inputs(report: &Report, ts: f64) -> Vec<(f64, SetpointCommand)> {
+    let rate = 1.0 / ts;
+    let whole_rate = (rate - rate.round()).abs() < 1e-9;
+    report
+        .inputs
+        .iter()
+        .map(|(t, c)| {
+            let k = (t / ts).round();
+            (if whole_rate { k / rate.round() } else { k * ts }, *c)
+        })
+        .collect()
 }
 
 /// One `[[inputs]]` entry, as (key, TOML value) in order.

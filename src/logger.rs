@@ -48,9 +48,9 @@ use rerun::external::re_sdk_types::blueprint::components as bpc;
 use rerun::external::re_uri;
 use rerun::sink::{GrpcSink, GrpcSinkConnectionState, LogSink, SinkFlushError};
 use rerun::{
-    Arrows3D, AsComponents, Asset3D, Color, LineStrips3D, Mesh3D, Points3D, Quaternion, RecordingStream,
-    RecordingStreamBuilder, Scalars, SeriesLines, StateChange, StateConfiguration, TextDocument, TextLog, TextLogLevel,
-    TimeColumn, Transform3D, ViewCoordinates,
+    Arrows3D, AsComponents, Asset3D, Color, LineStrips3D, Mesh3D, Points3D, Quaternion,
+    RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, StateChange, StateConfiguration,
+    TextDocument, TextLog, TextLogLevel, TimeColumn, Transform3D, ViewCoordinates,
 };
 use std::fmt::Write as _;
 use std::net::{TcpListener, TcpStream, ToSocketAddrs};
@@ -121,6 +121,8 @@ pub mod paths {
     pub const AIRCRAFT: &str = "world/aircraft";
     /// The airframe mesh.
     pub const MODEL: &str = "world/aircraft/model";
+    /// Invisible points around the CG that the 3D view's eye tracks.
+    pub const CAMERA_TARGET: &str = "world/aircraft/camera_target";
     /// Body axes (hidden in the default layout; toggle them in the blueprint panel).
     pub const BODY_AXES: &str = "world/aircraft/body_axes";
     /// Rotor hubs (static translation in body axes).
@@ -148,7 +150,11 @@ pub enum LiveTarget {
     /// A running viewer or gRPC proxy.
     Connect { url: String },
     /// Host a gRPC server and the web viewer.
-    Serve { bind: String, grpc_port: u16, web_port: u16 },
+    Serve {
+        bind: String,
+        grpc_port: u16,
+        web_port: u16,
+    },
 }
 
 /// What the logger writes where.
@@ -167,7 +173,9 @@ pub struct RerunConfig {
 
 /// Whether an executable named `rerun` is on PATH.
 pub fn rerun_on_path() -> bool {
-    let Some(path) = std::env::var_os("PATH") else { return false };
+    let Some(path) = std::env::var_os("PATH") else {
+        return false;
+    };
     std::env::split_paths(&path).any(|dir| {
         let p = dir.join("rerun");
         std::fs::metadata(&p).map(|m| m.is_file()).unwrap_or(false)
@@ -275,7 +283,13 @@ impl Forwarder {
                 })
                 .expect("spawning the viewer thread");
         }
-        Self { tx: Mutex::new(Some(tx)), pending, stats, inner, done }
+        Self {
+            tx: Mutex::new(Some(tx)),
+            pending,
+            stats,
+            inner,
+            done,
+        }
     }
 }
 
@@ -294,7 +308,9 @@ impl LogSink for Forwarder {
                 self.pending.fetch_sub(1, Ordering::SeqCst);
                 let msg = e.into_inner();
                 self.stats.dropped_msgs.fetch_add(1, Ordering::Relaxed);
-                self.stats.dropped_rows.fetch_add(rows_of(&msg), Ordering::Relaxed);
+                self.stats
+                    .dropped_rows
+                    .fetch_add(rows_of(&msg), Ordering::Relaxed);
             }
         }
     }
@@ -312,7 +328,11 @@ impl LogSink for Forwarder {
             }
             std::thread::sleep(Duration::from_millis(2));
         }
-        self.inner.sink().flush_blocking(timeout.saturating_sub(start.elapsed()).max(Duration::from_millis(100)))
+        self.inner.sink().flush_blocking(
+            timeout
+                .saturating_sub(start.elapsed())
+                .max(Duration::from_millis(100)),
+        )
     }
 
     fn default_batcher_config(&self) -> rerun::log::ChunkBatcherConfig {
@@ -330,7 +350,10 @@ impl Drop for Forwarder {
 }
 
 fn probe(addr: &str, what: &str) -> Result<()> {
-    let addrs: Vec<_> = addr.to_socket_addrs().with_context(|| format!("{what}: cannot resolve {addr}"))?.collect();
+    let addrs: Vec<_> = addr
+        .to_socket_addrs()
+        .with_context(|| format!("{what}: cannot resolve {addr}"))?
+        .collect();
     let mut last = None;
     for a in &addrs {
         match TcpStream::connect_timeout(a, Duration::from_secs(2)) {
@@ -338,14 +361,21 @@ fn probe(addr: &str, what: &str) -> Result<()> {
             Err(e) => last = Some(e),
         }
     }
-    Err(anyhow!("{}", last.map_or("no address".to_string(), |e| e.to_string())))
+    Err(anyhow!(
+        "{}",
+        last.map_or("no address".to_string(), |e| e.to_string())
+    ))
 }
 
 fn port_open(port: u16) -> bool {
     TcpStream::connect_timeout(&([127, 0, 0, 1], port).into(), Duration::from_millis(500)).is_ok()
 }
 
-fn open_live(target: &LiveTarget, stats: &Arc<LiveStats>, banner: &mut Vec<String>) -> Result<(Forwarder, Option<String>)> {
+fn open_live(
+    target: &LiveTarget,
+    stats: &Arc<LiveStats>,
+    banner: &mut Vec<String>,
+) -> Result<(Forwarder, Option<String>)> {
     match target {
         LiveTarget::Connect { url } => {
             let uri: re_uri::ProxyUri = url.parse().map_err(|e| {
@@ -359,14 +389,23 @@ fn open_live(target: &LiveTarget, stats: &Arc<LiveStats>, banner: &mut Vec<Strin
                 )
             })?;
             banner.push(format!("streaming to the viewer at {url}"));
-            Ok((Forwarder::new(Inner::Grpc(GrpcSink::new(uri)), stats.clone()), None))
+            Ok((
+                Forwarder::new(Inner::Grpc(GrpcSink::new(uri)), stats.clone()),
+                None,
+            ))
         }
         LiveTarget::Spawn { port } => {
             let port = *port;
             if port_open(port) {
-                banner.push(format!("streaming to the Rerun viewer already listening on port {port}"));
+                banner.push(format!(
+                    "streaming to the Rerun viewer already listening on port {port}"
+                ));
             } else {
-                let opts = rerun::SpawnOptions { port, hide_welcome_screen: true, ..Default::default() };
+                let opts = rerun::SpawnOptions {
+                    port,
+                    hide_welcome_screen: true,
+                    ..Default::default()
+                };
                 rerun::spawn(&opts).map_err(|e| match e {
                     rerun::SpawnError::ExecutableNotFoundInPath { .. } | rerun::SpawnError::ExecutableNotFound { .. } => {
                         anyhow!(
@@ -389,10 +428,19 @@ fn open_live(target: &LiveTarget, stats: &Arc<LiveStats>, banner: &mut Vec<Strin
                 }
                 banner.push(format!("started the Rerun viewer (port {port})"));
             }
-            let uri: re_uri::ProxyUri = format!("rerun+http://127.0.0.1:{port}/proxy").parse().map_err(|e| anyhow!("{e}"))?;
-            Ok((Forwarder::new(Inner::Grpc(GrpcSink::new(uri)), stats.clone()), None))
+            let uri: re_uri::ProxyUri = format!("rerun+http://127.0.0.1:{port}/proxy")
+                .parse()
+                .map_err(|e| anyhow!("{e}"))?;
+            Ok((
+                Forwarder::new(Inner::Grpc(GrpcSink::new(uri)), stats.clone()),
+                None,
+            ))
         }
-        LiveTarget::Serve { bind, grpc_port, web_port } => {
+        LiveTarget::Serve {
+            bind,
+            grpc_port,
+            web_port,
+        } => {
             for (port, flag) in [(*grpc_port, "--grpc-port"), (*web_port, "--web-port")] {
                 TcpListener::bind((bind.as_str(), port)).map_err(|e| {
                     anyhow!("--serve: cannot listen on {bind}:{port}: {e} (another viewer running? choose another {flag})")
@@ -402,12 +450,26 @@ fn open_live(target: &LiveTarget, stats: &Arc<LiveStats>, banner: &mut Vec<Strin
                 memory_limit: rerun::MemoryLimit::from_fraction_of_total(0.25),
                 ..Default::default()
             };
-            let sink = rerun::web_viewer::new_sink(false, bind, (*web_port).into(), None, *grpc_port, options)
-                .map_err(|e| anyhow!("--serve: {e}"))?;
-            let host = if bind == "0.0.0.0" || bind == "::" { "localhost" } else { bind.as_str() };
-            let url = format!("http://{host}:{web_port}/?url=rerun%2Bhttp://{host}:{grpc_port}/proxy");
+            let sink = rerun::web_viewer::new_sink(
+                false,
+                bind,
+                (*web_port).into(),
+                None,
+                *grpc_port,
+                options,
+            )
+            .map_err(|e| anyhow!("--serve: {e}"))?;
+            let host = if bind == "0.0.0.0" || bind == "::" {
+                "localhost"
+            } else {
+                bind.as_str()
+            };
+            let url =
+                format!("http://{host}:{web_port}/?url=rerun%2Bhttp://{host}:{grpc_port}/proxy");
             banner.push(format!("serving the web viewer: open {url}"));
-            banner.push(format!("  (native viewer: rerun --connect rerun+http://{host}:{grpc_port}/proxy)"));
+            banner.push(format!(
+                "  (native viewer: rerun --connect rerun+http://{host}:{grpc_port}/proxy)"
+            ));
             Ok((Forwarder::new(Inner::Other(sink), stats.clone()), Some(url)))
         }
     }
@@ -435,7 +497,12 @@ pub fn mode_color(mode: Mode) -> Color {
         Mode::Crashed => rgb(255, 40, 40),
         // Modes added later get a colour from a fixed palette.
         other => {
-            const PALETTE: [(u8, u8, u8); 4] = [(0, 200, 200), (200, 200, 0), (200, 100, 100), (100, 200, 150)];
+            const PALETTE: [(u8, u8, u8); 4] = [
+                (0, 200, 200),
+                (200, 200, 0),
+                (200, 100, 100),
+                (100, 200, 150),
+            ];
             let i = Mode::ALL.iter().position(|m| *m == other).unwrap_or(0) % PALETTE.len();
             rgb(PALETTE[i].0, PALETTE[i].1, PALETTE[i].2)
         }
@@ -463,8 +530,17 @@ struct PlotDef {
     hidden_from: usize,
 }
 
-const fn p(path: &'static str, title: &'static str, series: &'static [(&'static str, (u8, u8, u8))]) -> PlotDef {
-    PlotDef { path, title, series, hidden_from: usize::MAX }
+const fn p(
+    path: &'static str,
+    title: &'static str,
+    series: &'static [(&'static str, (u8, u8, u8))],
+) -> PlotDef {
+    PlotDef {
+        path,
+        title,
+        series,
+        hidden_from: usize::MAX,
+    }
 }
 
 mod ix {
@@ -492,40 +568,109 @@ const Y_REF: (u8, u8, u8) = (240, 110, 200);
 /// Measured series come first and references after, so that a row without
 /// references (no controller) keeps every series at its instance index.
 const PLOTS: &[PlotDef] = &[
-    p("plots/vtol/position", "x north, y east (m)", &[("x (m)", X_C), ("y (m)", Y_C), ("x ref (m)", X_REF), ("y ref (m)", Y_REF)]),
-    p("plots/vtol/altitude", "altitude h = −z (m)", &[("h (m)", MEAS), ("h ref (m)", REF)]),
-    p("plots/vtol/vz", "vertical speed v_z, down + (m/s)", &[("v_z (m/s)", MEAS), ("v_z ref (m/s)", REF)]),
+    p(
+        "plots/vtol/position",
+        "x north, y east (m)",
+        &[
+            ("x (m)", X_C),
+            ("y (m)", Y_C),
+            ("x ref (m)", X_REF),
+            ("y ref (m)", Y_REF),
+        ],
+    ),
+    p(
+        "plots/vtol/altitude",
+        "altitude h = −z (m)",
+        &[("h (m)", MEAS), ("h ref (m)", REF)],
+    ),
+    p(
+        "plots/vtol/vz",
+        "vertical speed v_z, down + (m/s)",
+        &[("v_z (m/s)", MEAS), ("v_z ref (m/s)", REF)],
+    ),
     p(
         "plots/vtol/attitude",
         "vertical Euler θ_v, ψ_v (deg)",
-        &[("θ_v (deg)", X_C), ("ψ_v (deg)", Y_C), ("θ_v ref (deg)", X_REF), ("ψ_v ref (deg)", Y_REF)],
+        &[
+            ("θ_v (deg)", X_C),
+            ("ψ_v (deg)", Y_C),
+            ("θ_v ref (deg)", X_REF),
+            ("ψ_v ref (deg)", Y_REF),
+        ],
     ),
-    p("plots/vtol/heading", "heading φ_v (deg)", &[("φ_v (deg)", MEAS), ("φ_v ref (deg)", REF)]),
-    p("plots/vtol/rate_p", "heading rate p (deg/s)", &[("p (deg/s)", MEAS), ("p ref (deg/s)", REF)]),
+    p(
+        "plots/vtol/heading",
+        "heading φ_v (deg)",
+        &[("φ_v (deg)", MEAS), ("φ_v ref (deg)", REF)],
+    ),
+    p(
+        "plots/vtol/rate_p",
+        "heading rate p (deg/s)",
+        &[("p (deg/s)", MEAS), ("p ref (deg/s)", REF)],
+    ),
     p(
         "plots/fixed_wing/roll_pitch",
         "3-2-1 Euler: roll φ, pitch θ (deg)",
-        &[("roll (deg)", X_C), ("pitch (deg)", Y_C), ("roll ref (deg)", X_REF), ("pitch ref (deg)", Y_REF)],
+        &[
+            ("roll (deg)", X_C),
+            ("pitch (deg)", Y_C),
+            ("roll ref (deg)", X_REF),
+            ("pitch ref (deg)", Y_REF),
+        ],
     ),
-    p("plots/fixed_wing/yaw", "3-2-1 Euler: yaw ψ (deg)", &[("yaw (deg)", MEAS), ("yaw ref (deg)", REF)]),
-    p("plots/airspeed", "airspeed V (m/s)", &[("V (m/s)", MEAS), ("V ref (m/s)", REF)]),
+    p(
+        "plots/fixed_wing/yaw",
+        "3-2-1 Euler: yaw ψ (deg)",
+        &[("yaw (deg)", MEAS), ("yaw ref (deg)", REF)],
+    ),
+    p(
+        "plots/airspeed",
+        "airspeed V (m/s)",
+        &[("V (m/s)", MEAS), ("V ref (m/s)", REF)],
+    ),
     // Commanded; the throttle reached shows in the thrust plot (T = k_T δ).
-    p("plots/actuators/throttle", "throttle δ commanded (−1…1; < 0: thrust to the tail)", &[("δ_R", RIGHT), ("δ_L", LEFT)]),
+    p(
+        "plots/actuators/throttle",
+        "throttle δ commanded (−1…1; < 0: thrust to the tail)",
+        &[("δ_R", RIGHT), ("δ_L", LEFT)],
+    ),
     PlotDef {
         path: "plots/actuators/tilt",
         title: "tilt λ (deg)",
-        series: &[("λ_R (deg)", RIGHT), ("λ_L (deg)", LEFT), ("λ_R actual (deg)", RIGHT_ACT), ("λ_L actual (deg)", LEFT_ACT)],
+        series: &[
+            ("λ_R (deg)", RIGHT),
+            ("λ_L (deg)", LEFT),
+            ("λ_R actual (deg)", RIGHT_ACT),
+            ("λ_L actual (deg)", LEFT_ACT),
+        ],
         hidden_from: 2,
     },
-    p("plots/actuators/thrust", "thrust along the rotor axis (N)", &[("T_R (N)", RIGHT), ("T_L (N)", LEFT)]),
-    p("plots/aero/alpha_beta", "angle of attack α, sideslip β (deg)", &[("α (deg)", MEAS), ("β (deg)", (190, 130, 255))]),
-    p("plots/aero/forces", "lift L, drag D (N)", &[("L (N)", MEAS), ("D (N)", (255, 110, 80))]),
+    p(
+        "plots/actuators/thrust",
+        "thrust along the rotor axis (N)",
+        &[("T_R (N)", RIGHT), ("T_L (N)", LEFT)],
+    ),
+    p(
+        "plots/aero/alpha_beta",
+        "angle of attack α, sideslip β (deg)",
+        &[("α (deg)", MEAS), ("β (deg)", (190, 130, 255))],
+    ),
+    p(
+        "plots/aero/forces",
+        "lift L, drag D (N)",
+        &[("L (N)", MEAS), ("D (N)", (255, 110, 80))],
+    ),
 ];
 
 /// Whether a controller is flying (references exist).
 fn controlled(s: &Sample) -> bool {
     let r = &s.refs;
-    r.vz.is_some() || r.heading.is_some() || r.theta_v.is_some() || r.roll.is_some() || r.pitch.is_some() || r.airspeed.is_some()
+    r.vz.is_some()
+        || r.heading.is_some()
+        || r.theta_v.is_some()
+        || r.roll.is_some()
+        || r.pitch.is_some()
+        || r.airspeed.is_some()
 }
 
 #[derive(Default)]
@@ -568,17 +713,37 @@ fn push_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     let pos = r.p_ned;
     let ctl = controlled(s).then_some(());
     let st = &s.state;
-    bufs[ix::POS_NE].push4(st.p_ned.x, st.p_ned.y, ctl.map(|_| pos.x), ctl.map(|_| pos.y));
+    bufs[ix::POS_NE].push4(
+        st.p_ned.x,
+        st.p_ned.y,
+        ctl.map(|_| pos.x),
+        ctl.map(|_| pos.y),
+    );
     bufs[ix::ALT].push2(-st.p_ned.z, ctl.map(|_| -pos.z));
     bufs[ix::VZ].push2(s.v_ned.z, r.vz);
-    bufs[ix::ATT_V].push4(deg(s.vertical.theta_v), deg(s.vertical.psi_v), r.theta_v.map(deg), r.psi_v.map(deg));
+    bufs[ix::ATT_V].push4(
+        deg(s.vertical.theta_v),
+        deg(s.vertical.psi_v),
+        r.theta_v.map(deg),
+        r.psi_v.map(deg),
+    );
     bufs[ix::HEADING].push2(deg(s.vertical.phi_v), r.heading.map(deg));
     bufs[ix::RATE_P].push2(deg(st.w_body.x), r.rate_p.map(deg));
-    bufs[ix::ROLL_PITCH].push4(deg(s.euler.roll), deg(s.euler.pitch), r.roll.map(deg), r.pitch.map(deg));
+    bufs[ix::ROLL_PITCH].push4(
+        deg(s.euler.roll),
+        deg(s.euler.pitch),
+        r.roll.map(deg),
+        r.pitch.map(deg),
+    );
     bufs[ix::YAW].push2(deg(s.euler.yaw), r.yaw.map(deg));
     bufs[ix::AIRSPEED].push2(s.airspeed, r.airspeed);
     bufs[ix::THROTTLE].push(&[s.cmd.delta_r, s.cmd.delta_l]);
-    bufs[ix::TILT].push(&[deg(s.cmd.lambda_r), deg(s.cmd.lambda_l), deg(s.actual.lambda_r), deg(s.actual.lambda_l)]);
+    bufs[ix::TILT].push(&[
+        deg(s.cmd.lambda_r),
+        deg(s.cmd.lambda_l),
+        deg(s.actual.lambda_r),
+        deg(s.actual.lambda_l),
+    ]);
     let (tr, tl) = axial_thrust(s);
     bufs[ix::THRUST].push(&[tr, tl]);
     bufs[ix::ALPHA].push(&[deg(s.alpha), deg(s.beta)]);
@@ -588,7 +753,10 @@ fn push_plots(bufs: &mut [ScalarBuf], s: &Sample) {
 /// Signed thrust along each rotor axis (N): < 0 toward the tail.
 fn axial_thrust(s: &Sample) -> (f64, f64) {
     let axis = |l: f64| nalgebra::Vector3::new(l.cos(), 0.0, -l.sin());
-    (s.thrust_r_body.dot(&axis(s.actual.lambda_r)), s.thrust_l_body.dot(&axis(s.actual.lambda_l)))
+    (
+        s.thrust_r_body.dot(&axis(s.actual.lambda_r)),
+        s.thrust_l_body.dot(&axis(s.actual.lambda_l)),
+    )
 }
 
 fn quat_about_y(angle: f64) -> Quaternion {
@@ -626,7 +794,10 @@ struct Held {
 
 impl Rows {
     fn new() -> Self {
-        Self { plots: PLOTS.iter().map(|_| ScalarBuf::default()).collect(), ..Default::default() }
+        Self {
+            plots: PLOTS.iter().map(|_| ScalarBuf::default()).collect(),
+            ..Default::default()
+        }
     }
 
     fn len(&self) -> usize {
@@ -637,9 +808,14 @@ impl Rows {
         self.t.push(s.t);
         self.pos.push(f3(&s.state.p_ned));
         let q = &s.state.q;
-        self.quat.push(Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]));
+        self.quat.push(Quaternion::from_xyzw([
+            q.i as f32, q.j as f32, q.k as f32, q.w as f32,
+        ]));
         let (tr, tl) = axial_thrust(s);
-        for (i, (lambda, thrust)) in [(s.actual.lambda_r, tr), (s.actual.lambda_l, tl)].into_iter().enumerate() {
+        for (i, (lambda, thrust)) in [(s.actual.lambda_r, tr), (s.actual.lambda_l, tl)]
+            .into_iter()
+            .enumerate()
+        {
             self.rotor_q[i].push(quat_about_y(lambda));
             // The arrow starts at the propeller and shows the thrust on the aircraft.
             self.thrust_vec[i].push([thrust as f32 * THRUST_M_PER_N, 0.0, 0.0]);
@@ -675,23 +851,36 @@ impl Rows {
             rec.send_columns(
                 path,
                 [time()],
-                Transform3D::update_fields().with_many_quaternion(self.rotor_q[i].drain(..)).columns_of_unit_batches()?,
+                Transform3D::update_fields()
+                    .with_many_quaternion(self.rotor_q[i].drain(..))
+                    .columns_of_unit_batches()?,
             )?;
             rec.send_columns(
                 format!("{path}/thrust"),
                 [time()],
-                Arrows3D::update_fields().with_vectors(self.thrust_vec[i].drain(..)).columns_of_unit_batches()?,
+                Arrows3D::update_fields()
+                    .with_vectors(self.thrust_vec[i].drain(..))
+                    .columns_of_unit_batches()?,
             )?;
         }
         if !self.setpoint_t.is_empty() {
             rec.send_columns(
                 paths::SETPOINT,
-                [TimeColumn::new_duration_secs(TIMELINE, self.setpoint_t.drain(..))],
-                Points3D::update_fields().with_positions(self.setpoint.drain(..)).columns(std::mem::take(&mut self.setpoint_len))?,
+                [TimeColumn::new_duration_secs(
+                    TIMELINE,
+                    self.setpoint_t.drain(..),
+                )],
+                Points3D::update_fields()
+                    .with_positions(self.setpoint.drain(..))
+                    .columns(std::mem::take(&mut self.setpoint_len))?,
             )?;
         }
         for (def, buf) in PLOTS.iter().zip(self.plots.iter_mut()) {
-            rec.send_columns(def.path, [time()], Scalars::new(buf.values.drain(..)).columns(std::mem::take(&mut buf.lengths))?)?;
+            rec.send_columns(
+                def.path,
+                [time()],
+                Scalars::new(buf.values.drain(..)).columns(std::mem::take(&mut buf.lengths))?,
+            )?;
             buf.clear();
         }
         self.t.clear();
@@ -709,14 +898,22 @@ struct Dest {
 
 impl Dest {
     fn new(rec: RecordingStream, max_rows: usize, max_wall: Duration) -> Self {
-        Self { rec, rows: Rows::new(), max_rows, max_wall, last_flush: Instant::now() }
+        Self {
+            rec,
+            rows: Rows::new(),
+            max_rows,
+            max_wall,
+            last_flush: Instant::now(),
+        }
     }
     fn flush(&mut self) -> Result<()> {
         self.last_flush = Instant::now();
         self.rows.send(&self.rec)
     }
     fn maybe_flush(&mut self) -> Result<()> {
-        if self.rows.len() >= self.max_rows || (self.rows.len() > 0 && self.last_flush.elapsed() >= self.max_wall) {
+        if self.rows.len() >= self.max_rows
+            || (self.rows.len() > 0 && self.last_flush.elapsed() >= self.max_wall)
+        {
             self.flush()?;
         }
         Ok(())
@@ -737,7 +934,12 @@ struct Trajectory {
 
 impl Trajectory {
     fn path(&self) -> String {
-        format!("{}/{}/{:04}", paths::TRAJECTORY, self.mode.map_or("none", Mode::name), self.index)
+        format!(
+            "{}/{}/{:04}",
+            paths::TRAJECTORY,
+            self.mode.map_or("none", Mode::name),
+            self.index
+        )
     }
 }
 
@@ -778,10 +980,16 @@ impl RerunSink {
         let (level, color) = match &e.kind {
             EventKind::Crash { .. } => (TextLogLevel::CRITICAL, Some(rgb(255, 60, 60))),
             EventKind::ModeChange { to, .. } => (TextLogLevel::INFO, Some(mode_color(*to))),
-            EventKind::Touchdown { .. } | EventKind::LiftOff => (TextLogLevel::INFO, Some(rgb(255, 205, 50))),
-            EventKind::PhaseStart { .. } | EventKind::WaypointReached { .. } => (TextLogLevel::INFO, None),
+            EventKind::Touchdown { .. } | EventKind::LiftOff => {
+                (TextLogLevel::INFO, Some(rgb(255, 205, 50)))
+            }
+            EventKind::PhaseStart { .. } | EventKind::WaypointReached { .. } => {
+                (TextLogLevel::INFO, None)
+            }
             EventKind::SetpointChange { .. } => (TextLogLevel::DEBUG, None),
-            EventKind::Info { message } if message.contains("timed out") || message.contains("cap") => {
+            EventKind::Info { message }
+                if message.contains("timed out") || message.contains("cap") =>
+            {
                 (TextLogLevel::WARN, None)
             }
             EventKind::Info { .. } => (TextLogLevel::INFO, None),
@@ -799,7 +1007,9 @@ impl RerunSink {
             EventKind::ModeChange { to, .. } => self.log_mode(e.t, *to)?,
             EventKind::PhaseStart { name, .. } => {
                 let name = name.clone();
-                self.each(e.t, |rec| Ok(rec.log(paths::PHASE, &StateChange::single(name.as_str()))?))?;
+                self.each(e.t, |rec| {
+                    Ok(rec.log(paths::PHASE, &StateChange::single(name.as_str()))?)
+                })?;
                 self.phase_name = Some(name);
             }
             _ => {}
@@ -809,7 +1019,9 @@ impl RerunSink {
 
     fn log_mode(&mut self, t: f64, mode: Mode) -> Result<()> {
         if self.mode != Some(mode) {
-            self.each(t, |rec| Ok(rec.log(paths::MODE, &StateChange::single(mode.name()))?))?;
+            self.each(t, |rec| {
+                Ok(rec.log(paths::MODE, &StateChange::single(mode.name()))?)
+            })?;
             self.mode = Some(mode);
         }
         Ok(())
@@ -821,8 +1033,14 @@ impl RerunSink {
         let last = *strip.last().unwrap_or(&[0.0; 3]);
         let drop_line = [last, [last[0], last[1], 0.0]];
         self.each(t, |rec| {
-            rec.log(path.as_str(), &LineStrips3D::update_fields().with_strips([strip.clone()]))?;
-            rec.log(paths::ALTITUDE_LINE, &LineStrips3D::update_fields().with_strips([drop_line]))?;
+            rec.log(
+                path.as_str(),
+                &LineStrips3D::update_fields().with_strips([strip.clone()]),
+            )?;
+            rec.log(
+                paths::ALTITUDE_LINE,
+                &LineStrips3D::update_fields().with_strips([drop_line]),
+            )?;
             Ok(())
         })
     }
@@ -838,11 +1056,9 @@ impl RerunSink {
         self.traj.mode = Some(mode);
         self.traj.points = first;
         let path = self.traj.path();
-        let mut style = LineStrips3D::update_fields().with_colors([mode_color(mode)]).with_radii([-2.0_f32]);
-        if new_run {
-            // Label the first segment of every stretch flown in one mode.
-            style = style.with_labels([mode.name()]).with_show_labels(true);
-        }
+        let style = LineStrips3D::update_fields()
+            .with_colors([mode_color(mode)])
+            .with_radii([-2.0_f32]);
         for d in self.dests() {
             d.rec.log_static(path.as_str(), &style)?;
         }
@@ -895,7 +1111,12 @@ impl RerunSink {
                 self.held.pull[i] = Some(pull);
                 let c = if pull { PULL } else { PUSH };
                 let path = format!("{}/thrust", [paths::ROTOR_R, paths::ROTOR_L][i]);
-                self.each(s.t, |rec| Ok(rec.log(path.as_str(), &Arrows3D::update_fields().with_colors([rgb(c.0, c.1, c.2)]))?))?;
+                self.each(s.t, |rec| {
+                    Ok(rec.log(
+                        path.as_str(),
+                        &Arrows3D::update_fields().with_colors([rgb(c.0, c.1, c.2)]),
+                    )?)
+                })?;
             }
         }
         for d in self.dests() {
@@ -912,7 +1133,11 @@ impl RerunSink {
                 "warning: the live viewer ({}) went away at t = {:.2} s; the flight goes on{}",
                 self.live_names.join(", "),
                 self.last_t,
-                if self.file.is_some() { " and the recording file is still written" } else { "" }
+                if self.file.is_some() {
+                    " and the recording file is still written"
+                } else {
+                    ""
+                }
             );
         }
     }
@@ -926,7 +1151,10 @@ impl RerunSink {
             }
         }
         if let Some(d) = self.file.take() {
-            d.rec.flush_blocking().map_err(|e| anyhow!("{e}")).with_context(|| self.save_name())?;
+            d.rec
+                .flush_blocking()
+                .map_err(|e| anyhow!("{e}"))
+                .with_context(|| self.save_name())?;
             // Dropping the last handle finishes the file and writes its footer.
             drop(d);
         }
@@ -938,7 +1166,9 @@ impl RerunSink {
     }
 
     fn save_name(&self) -> String {
-        self.save.as_ref().map_or("the recording".into(), |p| format!("writing {}", p.display()))
+        self.save.as_ref().map_or("the recording".into(), |p| {
+            format!("writing {}", p.display())
+        })
     }
 }
 
@@ -969,12 +1199,22 @@ impl Sink for RerunSink {
         let mut text = String::new();
         let _ = writeln!(text, "# Run report\n\n```text\n{}```", report.summary());
         if dropped > 0 {
-            let _ = writeln!(text, "\n{dropped} samples were dropped on the way to the live viewer.");
+            let _ = writeln!(
+                text,
+                "\n{dropped} samples were dropped on the way to the live viewer."
+            );
         }
-        let outcome = format!("run ended: {} at {:.2} s", report.outcome.name(), report.sim_time_s);
+        let outcome = format!(
+            "run ended: {} at {:.2} s",
+            report.outcome.name(),
+            report.sim_time_s
+        );
         self.each(t, |rec| {
             rec.log(paths::REPORT, &TextDocument::from_markdown(text.as_str()))?;
-            rec.log(paths::EVENTS, &TextLog::new(outcome.as_str()).with_level(TextLogLevel::INFO))?;
+            rec.log(
+                paths::EVENTS,
+                &TextLog::new(outcome.as_str()).with_level(TextLogLevel::INFO),
+            )?;
             Ok(())
         })?;
         let live = self.live.is_some();
@@ -996,11 +1236,17 @@ impl Sink for RerunSink {
         }
         if live {
             let st = &self.live_stats;
-            let (msgs, lost) = (st.dropped_msgs.load(Ordering::Relaxed), st.lost_msgs.load(Ordering::Relaxed));
+            let (msgs, lost) = (
+                st.dropped_msgs.load(Ordering::Relaxed),
+                st.lost_msgs.load(Ordering::Relaxed),
+            );
             let rows_dropped = st.dropped_rows.load(Ordering::Relaxed);
             if dropped > 0 || msgs > 0 || lost > 0 || !self.quiet {
                 let mut line = format!("live viewer: {dropped} samples dropped before logging");
-                let _ = write!(line, ", {msgs} chunks ({rows_dropped} rows) dropped because the viewer fell behind");
+                let _ = write!(
+                    line,
+                    ", {msgs} chunks ({rows_dropped} rows) dropped because the viewer fell behind"
+                );
                 if lost > 0 || st.gone.load(Ordering::Relaxed) {
                     let _ = write!(line, ", {lost} chunks not sent after the viewer went away");
                 }
@@ -1024,14 +1270,19 @@ impl Drop for RerunSink {
 // Opening: streams, the static scene, the blueprint.
 
 fn new_recording_id() -> String {
-    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
     format!("{}-{:x}-{:x}", APP_ID, nanos, std::process::id())
 }
 
 /// Opens the destinations, logs the static scene and the layout.
 pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
     let control_rate = 1.0 / mission.timing.control_period_s;
-    if !(cfg.log_rate_hz.is_finite() && cfg.log_rate_hz > 0.0 && cfg.log_rate_hz <= control_rate * (1.0 + 1e-9)) {
+    if !(cfg.log_rate_hz.is_finite()
+        && cfg.log_rate_hz > 0.0
+        && cfg.log_rate_hz <= control_rate * (1.0 + 1e-9))
+    {
         bail!(
             "--log-rate must be in (0, {control_rate}] Hz (the control rate of this mission), got {}",
             cfg.log_rate_hz
@@ -1039,13 +1290,19 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
     }
     let id = new_recording_id();
     let name = mission.name.clone();
-    let builder = || RecordingStreamBuilder::new(APP_ID).recording_id(id.clone()).recording_name(name.clone());
+    let builder = || {
+        RecordingStreamBuilder::new(APP_ID)
+            .recording_id(id.clone())
+            .recording_name(name.clone())
+    };
     let mut banner = Vec::new();
 
     let file = match &cfg.save {
         Some(path) => {
             check_writable(path)?;
-            let rec = builder().save(path).map_err(|e| anyhow!("--save: cannot create {}: {e}", path.display()))?;
+            let rec = builder()
+                .save(path)
+                .map_err(|e| anyhow!("--save: cannot create {}: {e}", path.display()))?;
             banner.push(format!("saving the recording to {}", path.display()));
             Some(Dest::new(rec, FILE_CHUNK_ROWS, FILE_FLUSH_WALL))
         }
@@ -1065,14 +1322,21 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
             }
             sinks.push(Box::new(fw));
         }
-        let sink: Box<dyn LogSink> =
-            if sinks.len() == 1 { sinks.pop().expect("one") } else { Box::new(rerun::sink::MultiSink::new(sinks)) };
+        let sink: Box<dyn LogSink> = if sinks.len() == 1 {
+            sinks.pop().expect("one")
+        } else {
+            Box::new(rerun::sink::MultiSink::new(sinks))
+        };
         let (_, store_info, props, batcher, hooks, _) = builder().into_args();
         let rec = RecordingStream::new(store_info, props, batcher, hooks, sink)?;
         Some(Dest::new(rec, usize::MAX, LIVE_FLUSH_WALL))
     };
 
-    for (d, window) in file.iter().map(|d| (d, None)).chain(live.iter().map(|d| (d, cfg.live_plot_window_s))) {
+    for (d, window) in file
+        .iter()
+        .map(|d| (d, None))
+        .chain(live.iter().map(|d| (d, cfg.live_plot_window_s)))
+    {
         d.rec.set_log_tick_enabled(false);
         d.rec.set_log_time_enabled(false);
         log_static_scene(&d.rec, mission)?;
@@ -1089,7 +1353,9 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         .map(|t| match t {
             LiveTarget::Spawn { port } => format!("spawned, port {port}"),
             LiveTarget::Connect { url } => url.clone(),
-            LiveTarget::Serve { bind, grpc_port, .. } => format!("served on {bind}:{grpc_port}"),
+            LiveTarget::Serve {
+                bind, grpc_port, ..
+            } => format!("served on {bind}:{grpc_port}"),
         })
         .collect();
     let sink = RerunSink {
@@ -1102,7 +1368,13 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         log_rate_hz: cfg.log_rate_hz,
         next_log_t: 0.0,
         logged_rows: 0,
-        traj: Trajectory { index: 0, mode: None, points: Vec::new(), last_t: 0.0, runs: 0 },
+        traj: Trajectory {
+            index: 0,
+            mode: None,
+            points: Vec::new(),
+            last_t: 0.0,
+            runs: 0,
+        },
         held: Held::default(),
         mode: None,
         phase_name: None,
@@ -1110,7 +1382,11 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         finished: false,
         quiet: cfg.quiet,
     };
-    Ok(Opened { sink, serving, banner })
+    Ok(Opened {
+        sink,
+        serving,
+        banner,
+    })
 }
 
 fn check_writable(path: &Path) -> Result<()> {
@@ -1133,7 +1409,10 @@ struct Plan {
 
 fn plan(m: &Mission) -> Plan {
     let mut cur = m.initial.state.p_ned;
-    let mut plan = Plan { points: Vec::new(), path: vec![f3(&cur)] };
+    let mut plan = Plan {
+        points: Vec::new(),
+        path: vec![f3(&cur)],
+    };
     let add = |plan: &mut Plan, p: nalgebra::Vector3<f64>, label: String, radius: f64| {
         plan.points.push((f3(&p), label, radius as f32));
         plan.path.push(f3(&p));
@@ -1142,7 +1421,12 @@ fn plan(m: &Mission) -> Plan {
         match &ph.phase {
             Phase::Takeoff { altitude_m, .. } => {
                 cur = nalgebra::Vector3::new(cur.x, cur.y, -altitude_m);
-                add(&mut plan, cur, format!("{pi}: take-off to {altitude_m} m"), 0.0);
+                add(
+                    &mut plan,
+                    cur,
+                    format!("{pi}: take-off to {altitude_m} m"),
+                    0.0,
+                );
             }
             Phase::Setpoints { steps, .. } => {
                 for st in steps {
@@ -1166,7 +1450,10 @@ fn plan(m: &Mission) -> Plan {
                     add(&mut plan, cur, format!("{pi}.{i}"), w.acceptance_radius_m);
                 }
             }
-            Phase::Transition { toward_ned: Some(t), .. } => {
+            Phase::Transition {
+                toward_ned: Some(t),
+                ..
+            } => {
                 cur = *t;
                 add(&mut plan, cur, format!("{pi}: transition toward"), 0.0);
             }
@@ -1201,7 +1488,11 @@ fn mission_markdown(m: &Mission) -> String {
         p.x,
         p.y,
         p.z,
-        if m.initial.on_ground { ", on the ground" } else { "" }
+        if m.initial.on_ground {
+            ", on the ground"
+        } else {
+            ""
+        }
     );
     if let Some(d) = m.duration_s {
         let _ = writeln!(s, "- duration cap: {d} s");
@@ -1245,7 +1536,10 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
     )?;
     rec.log_static(
         paths::TAKEOFF,
-        &Points3D::new([pad]).with_radii([0.08_f32]).with_colors([rgb(255, 255, 255)]).with_labels(["take-off"]),
+        &Points3D::new([pad])
+            .with_radii([0.08_f32])
+            .with_colors([rgb(255, 255, 255)])
+            .with_labels(["take-off"]),
     )?;
     rec.log_static(
         format!("{}/north_east", paths::TAKEOFF),
@@ -1270,24 +1564,48 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
         if !spheres.is_empty() {
             rec.log_static(
                 paths::ACCEPTANCE,
-                &rerun::Ellipsoids3D::from_centers_and_radii(spheres.iter().map(|p| p.0), spheres.iter().map(|p| p.2))
-                    .with_colors([Color::from_unmultiplied_rgba(245, 245, 245, 90)])
-                    .with_line_radii([0.01_f32]),
+                &rerun::Ellipsoids3D::from_centers_and_radii(
+                    spheres.iter().map(|p| p.0),
+                    spheres.iter().map(|p| p.2),
+                )
+                .with_colors([Color::from_unmultiplied_rgba(245, 245, 245, 90)])
+                .with_line_radii([0.01_f32]),
             )?;
         }
         rec.log_static(
             paths::PLANNED_PATH,
-            &LineStrips3D::new([plan.path.clone()]).with_colors([Color::from_unmultiplied_rgba(255, 255, 255, 110)]).with_radii([-1.0_f32]),
+            &LineStrips3D::new([plan.path.clone()])
+                .with_colors([Color::from_unmultiplied_rgba(255, 255, 255, 110)])
+                .with_radii([-1.0_f32]),
         )?;
     }
     rec.log_static(
         paths::ALTITUDE_LINE,
-        &LineStrips3D::update_fields().with_colors([Color::from_unmultiplied_rgba(255, 255, 255, 70)]).with_radii([-1.0_f32]),
+        &LineStrips3D::update_fields()
+            .with_colors([Color::from_unmultiplied_rgba(255, 255, 255, 70)])
+            .with_radii([-1.0_f32]),
     )?;
-    rec.log_static(paths::SETPOINT, &Points3D::update_fields().with_radii([0.1_f32]).with_colors([rgb(255, 60, 220)]).with_labels(["setpoint"]).with_show_labels(false))?;
+    rec.log_static(
+        paths::SETPOINT,
+        &Points3D::update_fields()
+            .with_radii([0.1_f32])
+            .with_colors([rgb(255, 60, 220)])
+            .with_labels(["setpoint"])
+            .with_show_labels(false),
+    )?;
 
     // The aircraft: its model, body axes, rotor frames.
-    rec.log_static(paths::MODEL, &Asset3D::from_file_contents(model::VSKYE_GLB.to_vec(), Some(rerun::MediaType::glb())))?;
+    let c = 1.3_f32;
+    rec.log_static(
+        paths::CAMERA_TARGET,
+        &Points3D::new([[-c, -c, -c], [c, c, c]])
+            .with_radii([0.0_f32])
+            .with_colors([Color::from_unmultiplied_rgba(0, 0, 0, 0)]),
+    )?;
+    rec.log_static(
+        paths::MODEL,
+        &Asset3D::from_file_contents(model::VSKYE_GLB.to_vec(), Some(rerun::MediaType::glb())),
+    )?;
     rec.log_static(
         paths::BODY_AXES,
         &Arrows3D::from_vectors([[0.6_f32, 0.0, 0.0], [0.0, 0.6, 0.0], [0.0, 0.0, 0.6]])
@@ -1300,10 +1618,19 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
     let mut disc_v = vec![[model::PROP_X, 0.0, 0.0]];
     for k in 0..disc_n {
         let a = std::f32::consts::TAU * k as f32 / disc_n as f32;
-        disc_v.push([model::PROP_X, model::PROP_R * a.cos(), model::PROP_R * a.sin()]);
+        disc_v.push([
+            model::PROP_X,
+            model::PROP_R * a.cos(),
+            model::PROP_R * a.sin(),
+        ]);
     }
-    let disc_i: Vec<[u32; 3]> = (0..disc_n as u32).map(|k| [0, 1 + k, 1 + (k + 1) % disc_n as u32]).collect();
-    for (hub_path, path, hub, label) in [(paths::HUB_R, paths::ROTOR_R, hub_r, "R"), (paths::HUB_L, paths::ROTOR_L, hub_l, "L")] {
+    let disc_i: Vec<[u32; 3]> = (0..disc_n as u32)
+        .map(|k| [0, 1 + k, 1 + (k + 1) % disc_n as u32])
+        .collect();
+    for (hub_path, path, hub, label) in [
+        (paths::HUB_R, paths::ROTOR_R, hub_r, "R"),
+        (paths::HUB_L, paths::ROTOR_L, hub_l, "L"),
+    ] {
         // The hub is a static translation; its child, the rotor frame, turns with the tilt.
         rec.log_static(hub_path, &Transform3D::from_translation(f3(&hub)))?;
         rec.log_static(
@@ -1321,7 +1648,11 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
             &LineStrips3D::new([(0..=disc_n)
                 .map(|k| {
                     let a = std::f32::consts::TAU * k as f32 / disc_n as f32;
-                    [model::PROP_X, model::PROP_R * a.cos(), model::PROP_R * a.sin()]
+                    [
+                        model::PROP_X,
+                        model::PROP_R * a.cos(),
+                        model::PROP_R * a.sin(),
+                    ]
                 })
                 .collect::<Vec<_>>()])
             .with_colors([rgb(220, 220, 230)])
@@ -1336,7 +1667,10 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
                 .with_show_labels(false),
         )?;
     }
-    let _ = (Position3D::from([0.0, 0.0, 0.0]), Vector3D::from([0.0, 0.0, 0.0]));
+    let _ = (
+        Position3D::from([0.0, 0.0, 0.0]),
+        Vector3D::from([0.0, 0.0, 0.0]),
+    );
 
     // Mode lane: every mode, with the trajectory colours (generic over Mode::ALL).
     rec.log_static(
@@ -1355,10 +1689,18 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
                 .with_names(def.series.iter().map(|s| s.0))
                 .with_colors(def.series.iter().map(|s| rgb(s.1 .0, s.1 .1, s.1 .2)))
                 .with_widths(def.series.iter().map(|_| 1.5_f32))
-                .with_visible_series(def.series.iter().enumerate().map(|(i, _)| i < def.hidden_from)),
+                .with_visible_series(
+                    def.series
+                        .iter()
+                        .enumerate()
+                        .map(|(i, _)| i < def.hidden_from),
+                ),
         )?;
     }
-    rec.log_static(paths::MISSION, &TextDocument::from_markdown(mission_markdown(m)))?;
+    rec.log_static(
+        paths::MISSION,
+        &TextDocument::from_markdown(mission_markdown(m)),
+    )?;
     Ok(())
 }
 
@@ -1372,7 +1714,14 @@ struct Node {
 
 fn uuid_str(b: &[u8; 16]) -> String {
     let h: String = b.iter().map(|x| format!("{x:02x}")).collect();
-    format!("{}-{}-{}-{}-{}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32])
+    format!(
+        "{}-{}-{}-{}-{}",
+        &h[0..8],
+        &h[8..12],
+        &h[12..16],
+        &h[16..20],
+        &h[20..32]
+    )
 }
 
 struct Bp {
@@ -1405,7 +1754,11 @@ impl Bp {
         let path = format!("view/{}", uuid_str(&id));
         self.rec.log(
             format!("{path}/ViewContents"),
-            &bpa::ViewContents::new(contents.iter().map(|q| bpc::QueryExpression(q.to_string().into()))),
+            &bpa::ViewContents::new(
+                contents
+                    .iter()
+                    .map(|q| bpc::QueryExpression(q.to_string().into())),
+            ),
         )?;
         self.rec.log(
             path.as_str(),
@@ -1421,12 +1774,24 @@ impl Bp {
         Ok(())
     }
 
-    fn hide(&self, view: &Node, entity: &str) -> Result<()> {
+    fn behave(&self, view: &Node, entity: &str, behavior: bpa::EntityBehavior) -> Result<()> {
         self.rec.log(
-            format!("{}/ViewContents/overrides/{}/visualizers", view.path, entity.trim_start_matches('/')),
-            &bpa::EntityBehavior::new().with_visible(rerun::components::Visible(false.into())),
+            format!(
+                "{}/ViewContents/overrides/{}/visualizers",
+                view.path,
+                entity.trim_start_matches('/')
+            ),
+            &behavior,
         )?;
         Ok(())
+    }
+
+    fn hide(&self, view: &Node, entity: &str) -> Result<()> {
+        self.behave(
+            view,
+            entity,
+            bpa::EntityBehavior::new().with_visible(rerun::components::Visible(false.into())),
+        )
     }
 
     fn container(
@@ -1441,10 +1806,18 @@ impl Bp {
         let path = format!("container/{}", uuid_str(&id));
         let mut arch = bpa::ContainerBlueprint::new(kind)
             .with_display_name(rerun::components::Name(name.to_string().into()))
-            .with_contents(children.iter().map(|c| bpc::IncludedContent(c.path.clone().into())));
+            .with_contents(
+                children
+                    .iter()
+                    .map(|c| bpc::IncludedContent(c.path.clone().into())),
+            );
         match kind {
-            bpc::ContainerKind::Horizontal => arch = arch.with_col_shares(shares.iter().map(|s| bpc::ColumnShare((*s).into()))),
-            bpc::ContainerKind::Vertical => arch = arch.with_row_shares(shares.iter().map(|s| bpc::RowShare((*s).into()))),
+            bpc::ContainerKind::Horizontal => {
+                arch = arch.with_col_shares(shares.iter().map(|s| bpc::ColumnShare((*s).into())))
+            }
+            bpc::ContainerKind::Vertical => {
+                arch = arch.with_row_shares(shares.iter().map(|s| bpc::RowShare((*s).into())))
+            }
             bpc::ContainerKind::Grid => {
                 arch = arch.with_grid_columns(bpc::GridColumns(2u32.into()));
             }
@@ -1460,13 +1833,24 @@ impl Bp {
     fn plot(&mut self, i: usize) -> Result<Node> {
         let d = &PLOTS[i];
         let v = self.view("TimeSeries", d.title, d.path, &["$origin"])?;
-        self.prop(&v, "PlotLegend", &bpa::PlotLegend::new().with_corner(bpc::Corner2D::RightTop))?;
-        self.prop(&v, "TimeAxis", &bpa::TimeAxis::new().with_view_range(bpc::TimeRange(self.time_range.clone())))?;
+        self.prop(
+            &v,
+            "PlotLegend",
+            &bpa::PlotLegend::new().with_corner(bpc::Corner2D::RightTop),
+        )?;
+        self.prop(
+            &v,
+            "TimeAxis",
+            &bpa::TimeAxis::new().with_view_range(bpc::TimeRange(self.time_range.clone())),
+        )?;
         Ok(v)
     }
 
     fn plots(&mut self, group: &str, items: &[usize]) -> Result<Node> {
-        let nodes = items.iter().map(|&i| self.plot(i)).collect::<Result<Vec<_>>>()?;
+        let nodes = items
+            .iter()
+            .map(|&i| self.plot(i))
+            .collect::<Result<Vec<_>>>()?;
         let refs: Vec<&Node> = nodes.iter().collect();
         self.container(bpc::ContainerKind::Grid, group, &refs, &[], None)
     }
@@ -1488,20 +1872,31 @@ fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>> {
         },
         None => TimeRange::EVERYTHING,
     };
-    let mut bp = Bp { rec, seed: 0, time_range };
+    let mut bp = Bp {
+        rec,
+        seed: 0,
+        time_range,
+    };
 
-    let v3d = bp.view("3D", "3D — NED world (trajectory colour = flight mode)", "/world", &["/world/**"])?;
+    let v3d = bp.view(
+        "3D",
+        "3D — NED world (trajectory colour = flight mode)",
+        "/world",
+        &["/world/**"],
+    )?;
     let p0 = m.initial.state.p_ned;
     let target = [p0.x as f32, p0.y as f32, p0.z as f32];
+    // The eye follows the aircraft: it tracks the centre of the bounding box of
+    // `camera_target` (invisible points around the CG), from the south-west, above.
     bp.prop(
         &v3d,
         "EyeControls3D",
         &bpa::EyeControls3D::new()
             .with_kind(bpc::Eye3DKind::Orbital)
-            .with_position([target[0] - 2.6, target[1] - 2.2, target[2] - 1.3])
+            .with_position([target[0] - 2.6, target[1] - 2.2, target[2] - 1.4])
             .with_look_target(target)
             .with_eye_up([0.0_f32, 0.0, -1.0])
-            .with_tracking_entity(rerun::components::EntityPath(paths::AIRCRAFT.into())),
+            .with_tracking_entity(rerun::components::EntityPath(paths::CAMERA_TARGET.into())),
     )?;
     bp.prop(
         &v3d,
@@ -1511,24 +1906,73 @@ fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>> {
             .with_color(Color::from_unmultiplied_rgba(200, 210, 200, 60)),
     )?;
     bp.hide(&v3d, paths::BODY_AXES)?;
+    bp.behave(
+        &v3d,
+        paths::CAMERA_TARGET,
+        bpa::EntityBehavior::new().with_interactive(rerun::components::Interactive(false.into())),
+    )?;
 
     let events = bp.view("TextLog", "events", "/events", &["$origin"])?;
-    let modes = bp.view("StateTimeline", "flight mode and phase", "/modes", &["$origin/**"])?;
+    let modes = bp.view(
+        "StateTimeline",
+        "flight mode and phase",
+        "/modes",
+        &["$origin/**"],
+    )?;
     let mission_doc = bp.view("TextDocument", "mission", "/mission", &["$origin"])?;
     let report_doc = bp.view("TextDocument", "report", "/report", &["$origin"])?;
-    let logs = bp.container(bpc::ContainerKind::Tabs, "log", &[&events, &mission_doc, &report_doc], &[], Some(&events))?;
-    let left = bp.container(bpc::ContainerKind::Vertical, "left", &[&v3d, &modes, &logs], &[0.62, 0.14, 0.24], None)?;
+    let logs = bp.container(
+        bpc::ContainerKind::Tabs,
+        "log",
+        &[&events, &mission_doc, &report_doc],
+        &[],
+        Some(&events),
+    )?;
+    let left = bp.container(
+        bpc::ContainerKind::Vertical,
+        "left",
+        &[&v3d, &modes, &logs],
+        &[0.62, 0.14, 0.24],
+        None,
+    )?;
 
     use ix::*;
     let vtol = bp.plots("VTOL loops", &[POS_NE, ALT, VZ, ATT_V, HEADING, RATE_P])?;
     let fw = bp.plots("fixed-wing loops", &[ROLL_PITCH, YAW, AIRSPEED])?;
     let aero = bp.plots("aerodynamics", &[ALPHA, AIRSPEED, FORCES])?;
-    let loops = bp.container(bpc::ContainerKind::Tabs, "loops", &[&vtol, &fw, &aero], &[], Some(&vtol))?;
-    let act_nodes = [THROTTLE, TILT, THRUST].iter().map(|&i| bp.plot(i)).collect::<Result<Vec<_>>>()?;
+    let loops = bp.container(
+        bpc::ContainerKind::Tabs,
+        "loops",
+        &[&vtol, &fw, &aero],
+        &[],
+        Some(&vtol),
+    )?;
+    let act_nodes = [THROTTLE, TILT, THRUST]
+        .iter()
+        .map(|&i| bp.plot(i))
+        .collect::<Result<Vec<_>>>()?;
     let act_refs: Vec<&Node> = act_nodes.iter().collect();
-    let actuators = bp.container(bpc::ContainerKind::Horizontal, "actuators", &act_refs, &[1.0, 1.0, 1.0], None)?;
-    let right = bp.container(bpc::ContainerKind::Vertical, "right", &[&loops, &actuators], &[0.72, 0.28], None)?;
-    let root = bp.container(bpc::ContainerKind::Horizontal, "root", &[&left, &right], &[0.52, 0.48], None)?;
+    let actuators = bp.container(
+        bpc::ContainerKind::Horizontal,
+        "actuators",
+        &act_refs,
+        &[1.0, 1.0, 1.0],
+        None,
+    )?;
+    let right = bp.container(
+        bpc::ContainerKind::Vertical,
+        "right",
+        &[&loops, &actuators],
+        &[0.72, 0.28],
+        None,
+    )?;
+    let root = bp.container(
+        bpc::ContainerKind::Horizontal,
+        "root",
+        &[&left, &right],
+        &[0.52, 0.48],
+        None,
+    )?;
 
     bp.rec.log(
         "viewport",
@@ -1537,8 +1981,14 @@ fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>> {
             .with_auto_layout(false)
             .with_auto_views(false),
     )?;
-    bp.rec.log("blueprint_panel", &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed))?;
-    bp.rec.log("selection_panel", &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed))?;
+    bp.rec.log(
+        "blueprint_panel",
+        &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed),
+    )?;
+    bp.rec.log(
+        "selection_panel",
+        &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed),
+    )?;
     bp.rec.log(
         "time_panel",
         // Follow the latest data: live, the view keeps up with the flight; a
@@ -1550,12 +2000,18 @@ fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>> {
             .with_play_state(bpc::PlayState::Following),
     )?;
     let _ = (&left.id, &right.id);
-    bp.rec.flush_blocking().map_err(|e| anyhow!("building the layout: {e}"))?;
+    bp.rec
+        .flush_blocking()
+        .map_err(|e| anyhow!("building the layout: {e}"))?;
     Ok(storage.take())
 }
 
 fn send_blueprint(rec: &RecordingStream, msgs: &[LogMsg]) {
     let Some(first) = msgs.first() else { return };
-    let cmd = BlueprintActivationCommand { blueprint_id: first.store_id().clone(), make_active: true, make_default: true };
+    let cmd = BlueprintActivationCommand {
+        blueprint_id: first.store_id().clone(),
+        make_active: true,
+        make_default: true,
+    };
     rec.send_blueprint(msgs.to_vec(), cmd);
 }

@@ -96,13 +96,28 @@ struct FlyArgs {
     #[arg(long, help_heading = "Rerun viewer")]
     serve: bool,
     /// Address --serve listens on (0.0.0.0 for other machines).
-    #[arg(long, value_name = "IP", default_value = "127.0.0.1", help_heading = "Rerun viewer")]
+    #[arg(
+        long,
+        value_name = "IP",
+        default_value = "127.0.0.1",
+        help_heading = "Rerun viewer"
+    )]
     bind: String,
     /// gRPC port of the viewer for --spawn and --serve.
-    #[arg(long, value_name = "PORT", default_value_t = 9876, help_heading = "Rerun viewer")]
+    #[arg(
+        long,
+        value_name = "PORT",
+        default_value_t = 9876,
+        help_heading = "Rerun viewer"
+    )]
     grpc_port: u16,
     /// HTTP port of the web viewer for --serve.
-    #[arg(long, value_name = "PORT", default_value_t = 9090, help_heading = "Rerun viewer")]
+    #[arg(
+        long,
+        value_name = "PORT",
+        default_value_t = 9090,
+        help_heading = "Rerun viewer"
+    )]
     web_port: u16,
     /// Samples per simulated second in the recording [default: every control step, 50 Hz].
     #[arg(long, value_name = "HZ", help_heading = "Rerun viewer")]
@@ -131,9 +146,12 @@ const DEFAULT_MISSION: &str = include_str!("../missions/vtol-steps.toml");
 const DEFAULT_MISSION_NAME: &str = "built-in:missions/vtol-steps.toml";
 
 fn read_table(path: &Path) -> Result<toml::Table> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     text.parse::<toml::Table>().map_err(|e| {
-        let loc = e.span().map(|s| vskye_viz::mission::line_col(&text, s.start));
+        let loc = e
+            .span()
+            .map(|s| vskye_viz::mission::line_col(&text, s.start));
         match loc {
             Some((l, c)) => anyhow::anyhow!("{}:{l}:{c}: {}", path.display(), e.message().trim()),
             None => anyhow::anyhow!("{}: {}", path.display(), e.message().trim()),
@@ -145,9 +163,13 @@ fn load_mission(path: Option<&Path>, airframe: Option<&Path>) -> Result<Mission>
     let base = airframe.map(read_table).transpose()?;
     let m = match path {
         Some(p) => {
-            let bytes = std::fs::read(p).with_context(|| format!("reading mission {}", p.display()))?;
+            let bytes =
+                std::fs::read(p).with_context(|| format!("reading mission {}", p.display()))?;
             let text = String::from_utf8(bytes).map_err(|e| {
-                let (l, c) = vskye_viz::mission::line_col(&String::from_utf8_lossy(e.as_bytes()), e.utf8_error().valid_up_to());
+                let (l, c) = vskye_viz::mission::line_col(
+                    &String::from_utf8_lossy(e.as_bytes()),
+                    e.utf8_error().valid_up_to(),
+                );
                 anyhow::anyhow!("{}:{l}:{c}: the file is not valid UTF-8", p.display())
             })?;
             Mission::from_toml(&text, &p.display().to_string(), base.as_ref())?
@@ -168,13 +190,15 @@ impl Sink for CsvSink {
     }
     fn sample(&mut self, out: &StepOutput) -> Result<()> {
         if let Some(w) = &mut self.w {
-            w.write(&out.sample).with_context(|| format!("writing {}", self.path.display()))?;
+            w.write(&out.sample)
+                .with_context(|| format!("writing {}", self.path.display()))?;
         }
         Ok(())
     }
     fn finish(&mut self, _: &Report, _: u64) -> Result<()> {
         if let Some(w) = self.w.take() {
-            w.finish().with_context(|| format!("writing {}", self.path.display()))?;
+            w.finish()
+                .with_context(|| format!("writing {}", self.path.display()))?;
         }
         Ok(())
     }
@@ -204,7 +228,12 @@ fn fly(args: FlyArgs) -> Result<i32> {
     // Outputs: --csv/--report are headless; --save/--spawn/--connect/--serve go through Rerun.
     let headless_outputs = args.csv.is_some() || args.report.is_some();
     let mut spawn = args.spawn;
-    if !headless_outputs && args.save.is_none() && !args.spawn && args.connect.is_none() && !args.serve {
+    if !headless_outputs
+        && args.save.is_none()
+        && !args.spawn
+        && args.connect.is_none()
+        && !args.serve
+    {
         if cfg!(feature = "viz") && rerun_on_path() {
             eprintln!(
                 "no output given: starting the Rerun viewer (as --spawn). Other outputs: --save FILE.rrd, \
@@ -231,21 +260,30 @@ fn fly(args: FlyArgs) -> Result<i32> {
         use vskye_viz::logger::{open, LiveTarget, RerunConfig};
         let mut live = Vec::new();
         if spawn {
-            live.push(LiveTarget::Spawn { port: args.grpc_port });
+            live.push(LiveTarget::Spawn {
+                port: args.grpc_port,
+            });
         }
         if let Some(url) = &args.connect {
             live.push(LiveTarget::Connect { url: url.clone() });
         }
         if args.serve {
-            live.push(LiveTarget::Serve { bind: args.bind.clone(), grpc_port: args.grpc_port, web_port: args.web_port });
+            live.push(LiveTarget::Serve {
+                bind: args.bind.clone(),
+                grpc_port: args.grpc_port,
+                web_port: args.web_port,
+            });
         }
         let cfg = RerunConfig {
             save: args.save.clone(),
             live,
-            log_rate_hz: args.log_rate.unwrap_or(1.0 / mission.timing.control_period_s),
+            log_rate_hz: args
+                .log_rate
+                .unwrap_or(1.0 / mission.timing.control_period_s),
             quiet: args.quiet,
             // Flown in real time (or a multiple): the viewers' plots scroll over the last minute.
-            live_plot_window_s: (!args.fast && (args.speed.is_some() || args.keys || live_viewer)).then_some(60.0),
+            live_plot_window_s: (!args.fast && (args.speed.is_some() || args.keys || live_viewer))
+                .then_some(60.0),
         };
         let opened = open(&cfg, &mission)?;
         if !args.quiet {
@@ -265,14 +303,19 @@ fn fly(args: FlyArgs) -> Result<i32> {
     let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
     if let Some(p) = &args.csv {
         let f = std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
-        sinks.push(Box::new(CsvSink { w: Some(CsvWriter::new(std::io::BufWriter::new(f))?), path: p.clone() }));
+        sinks.push(Box::new(CsvSink {
+            w: Some(CsvWriter::new(std::io::BufWriter::new(f))?),
+            path: p.clone(),
+        }));
     }
     #[cfg(feature = "viz")]
     if let Some(s) = rerun_opened {
         sinks.push(Box::new(s));
     }
     if let Some(spec) = &args.fault {
-        sinks.push(Box::new(vskye_viz::run::FaultSink::parse(spec).map_err(|e| anyhow::anyhow!(e))?));
+        sinks.push(Box::new(
+            vskye_viz::run::FaultSink::parse(spec).map_err(|e| anyhow::anyhow!(e))?,
+        ));
     }
     if !args.quiet && !args.keys {
         sinks.push(Box::new(EventPrinter));
@@ -290,13 +333,24 @@ fn fly(args: FlyArgs) -> Result<i32> {
         None if live_viewer && !args.fast => Pacing::Speed(1.0),
         None => Pacing::Fast,
     };
-    let opts = RunOptions { pacing, lossless, stop: stop.clone(), controls: None, status: None };
+    let opts = RunOptions {
+        pacing,
+        lossless,
+        stop: stop.clone(),
+        controls: None,
+        status: None,
+    };
     let result = if args.keys {
         let mission_text = match &args.mission {
-            Some(p) => std::fs::read_to_string(p).with_context(|| format!("reading mission {}", p.display()))?,
+            Some(p) => std::fs::read_to_string(p)
+                .with_context(|| format!("reading mission {}", p.display()))?,
             None => DEFAULT_MISSION.to_string(),
         };
-        let keys = vskye_viz::keyboard::KeysOptions { record_script: args.record_script.clone(), mission_text, show_events: !args.quiet };
+        let keys = vskye_viz::keyboard::KeysOptions {
+            record_script: args.record_script.clone(),
+            mission_text,
+            show_events: !args.quiet,
+        };
         vskye_viz::keyboard::fly(sim, sinks, opts, keys)?
     } else {
         run(sim, sinks, opts)
@@ -314,7 +368,10 @@ fn fly(args: FlyArgs) -> Result<i32> {
     #[cfg(feature = "viz")]
     if let Some(s) = serving {
         if result.report.outcome != vskye_viz::sim::Outcome::Stopped {
-            eprintln!("the flight is over; still serving {} (Ctrl-C to stop)", s.viewer_url);
+            eprintln!(
+                "the flight is over; still serving {} (Ctrl-C to stop)",
+                s.viewer_url
+            );
             s.wait(&stop);
         }
     }
@@ -363,14 +420,30 @@ fn real_main(cli: Cli) -> Result<i32> {
             }
             Ok(0)
         }
-        Some(Command::Trim { .. }) => bail!("trim is not available in this build"),
+        Some(Command::Trim { airspeed, airframe }) => {
+            let af = match airframe {
+                Some(p) => vskye_viz::mission::merge_airframe(Some(&read_table(&p)?), None)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
+                None => vskye_viz::params::Airframe::default(),
+            };
+            if !(airspeed.is_finite() && airspeed > 0.0) {
+                bail!("--airspeed must be a positive speed in m/s, got {airspeed}");
+            }
+            let text = vskye_viz::trim::trim_report(&af, airspeed)
+                .map_err(|e| anyhow::anyhow!("trim at {airspeed} m/s: {e}"))?;
+            print!("{text}");
+            Ok(0)
+        }
         Some(Command::Tune { airframe }) => {
             let af = match airframe {
-                Some(p) => vskye_viz::mission::merge_airframe(Some(&read_table(&p)?), None).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
+                Some(p) => vskye_viz::mission::merge_airframe(Some(&read_table(&p)?), None)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
                 None => vskye_viz::params::Airframe::default(),
             };
             let g = vskye_viz::vtol::VtolGains::tuned(&af);
-            println!("# VTOL gains by pole placement on the linearised hover model\n[controller.vtol]");
+            println!(
+                "# VTOL gains by pole placement on the linearised hover model\n[controller.vtol]"
+            );
             print!("{}", toml::to_string(&g)?);
             Ok(0)
         }
@@ -385,12 +458,16 @@ fn real_main(cli: Cli) -> Result<i32> {
                     std::hint::black_box(sim.step());
                 }
                 best = best.min(t0.elapsed().as_secs_f64());
-                sim_s = sim.time();
+                sim_s = sim.report(0.0).sim_time_s;
             }
             let steps = sim_s / m.timing.physics_dt_s;
             println!("mission: {}", m.source);
             println!("simulated {sim_s:.2} s at {} ms physics ({} RK4 steps), best of {repeat}: {best:.4} s wall", m.timing.physics_dt_s * 1e3, steps as u64);
-            println!("speed: {:.0}× real time, {:.0} ns per physics step (incl. control)", sim_s / best, best / steps * 1e9);
+            println!(
+                "speed: {:.0}× real time, {:.0} ns per physics step (incl. control)",
+                sim_s / best,
+                best / steps * 1e9
+            );
             Ok(0)
         }
     }

@@ -100,12 +100,18 @@ impl Tracker {
 
     /// A step tracker with its own band floor (e.g. metres for fixed wing).
     pub fn with_floor(name: &str, quantity: Quantity, dt: f64, floor: f64) -> Self {
-        Self { floor: Some(floor), ..Self::new(name, quantity, dt) }
+        Self {
+            floor: Some(floor),
+            ..Self::new(name, quantity, dt)
+        }
     }
 
     /// A tracker for a variable with a continuously moving reference.
     pub fn regulation(name: &str, quantity: Quantity, dt: f64) -> Self {
-        Self { regulation: true, ..Self::new(name, quantity, dt) }
+        Self {
+            regulation: true,
+            ..Self::new(name, quantity, dt)
+        }
     }
 
     fn floor(&self) -> f64 {
@@ -134,7 +140,13 @@ impl Tracker {
             // smaller changes (a ramping reference) move the current target.
             if (reference - prev).abs() > 10.0 * self.band(0.0) {
                 self.close_step();
-                self.current = Some(StepTrack { t0: t, from: prev, to: reference, last_outside: Some(t), max_past: 0.0 });
+                self.current = Some(StepTrack {
+                    t0: t,
+                    from: prev,
+                    to: reference,
+                    last_outside: Some(t),
+                    max_past: 0.0,
+                });
             } else if let Some(s) = &mut self.current {
                 // Small drifts of a moving reference follow the step.
                 s.to = reference;
@@ -160,7 +172,11 @@ impl Tracker {
             };
             self.settled.push(settled);
             let size = (s.to - s.from).abs();
-            self.overshoots.push(if size > 0.0 { 100.0 * s.max_past.max(0.0) / size } else { 0.0 });
+            self.overshoots.push(if size > 0.0 {
+                100.0 * s.max_past.max(0.0) / size
+            } else {
+                0.0
+            });
         }
     }
 
@@ -202,12 +218,20 @@ mod tests {
         let mut tr = Tracker::new("x", Quantity::Position, dt);
         for k in 0..10_000 {
             let t = k as f64 * dt;
-            let (r, y) = if t < 1.0 { (0.0, 0.0) } else { (10.0, 10.0 * (1.0 - (-(t - 1.0) / tau).exp())) };
+            let (r, y) = if t < 1.0 {
+                (0.0, 0.0)
+            } else {
+                (10.0, 10.0 * (1.0 - (-(t - 1.0) / tau).exp()))
+            };
             tr.add(t, r, y);
         }
         let m = tr.finish("m");
         let expect = tau * 50f64.ln();
-        assert!((m.settling_time_s.unwrap() - expect).abs() < 2.0 * dt, "{:?}", m.settling_time_s);
+        assert!(
+            (m.settling_time_s.unwrap() - expect).abs() < 2.0 * dt,
+            "{:?}",
+            m.settling_time_s
+        );
         // ISE of e = A exp(-t/τ) is A² τ/2 (rectangle rule: error ~A² dt/2).
         assert!((m.ise - 100.0 * tau / 2.0).abs() < 0.1, "{}", m.ise);
         assert_eq!(m.overshoot, 0.0);

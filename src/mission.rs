@@ -767,7 +767,8 @@ impl Mission {
             ));
         }
         let mut phases = Vec::new();
-        let mut fixed_wing_ok = false;
+        // A level-flight start is already wing-borne.
+        let mut fixed_wing_ok = initial.kind_level;
         for (i, p) in spec.phases.iter().enumerate() {
             let planned = check_phase(ctx, i, p, &airframe, fixed_wing_ok)?;
             match planned.kind {
@@ -1503,6 +1504,12 @@ fn check_phase(
                 return Err(ctx.err(
                     f("reverse_at_pitch_deg"),
                     format!("must be within -90..0 deg, got {rev}"),
+                ));
+            }
+            if fixed_wing_ok {
+                return Err(ctx.err(
+                    f("kind"),
+                    "a `transition` phase needs VTOL flight before it (this is already fixed-wing flight)",
                 ));
             }
             Phase::Transition {

@@ -47,13 +47,23 @@ mod tests {
 
     #[test]
     fn mixer_and_inverse_round_trip() {
-        let u = Virtual { u1: 0.1, u2: -0.3, u3: 0.25, u4: -0.37 };
+        let u = Virtual {
+            u1: 0.1,
+            u2: -0.3,
+            u3: 0.25,
+            u4: -0.37,
+        };
         let back = unmix(&mix(&u));
         assert!((back.u1 - u.u1).abs() < 1e-15);
         assert!((back.u2 - u.u2).abs() < 1e-15);
         assert!((back.u3 - u.u3).abs() < 1e-15);
         assert!((back.u4 - u.u4).abs() < 1e-15);
-        let a = Actuators { delta_r: 0.3, delta_l: -0.2, lambda_r: 0.1, lambda_l: 0.4 };
+        let a = Actuators {
+            delta_r: 0.3,
+            delta_l: -0.2,
+            lambda_r: 0.1,
+            lambda_l: 0.4,
+        };
         let a2 = mix(&unmix(&a));
         assert!((a2.delta_r - a.delta_r).abs() < 1e-15 && (a2.lambda_l - a.lambda_l).abs() < 1e-15);
     }

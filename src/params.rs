@@ -156,16 +156,23 @@ impl Airframe {
         ];
         for (name, v) in positive {
             if !v.is_finite() || v <= 0.0 {
-                return Err(format!("airframe.{name} must be a finite number > 0, got {v}"));
+                return Err(format!(
+                    "airframe.{name} must be a finite number > 0, got {v}"
+                ));
             }
         }
         for (name, v) in non_negative {
             if !v.is_finite() || v < 0.0 {
-                return Err(format!("airframe.{name} must be a finite number ≥ 0, got {v}"));
+                return Err(format!(
+                    "airframe.{name} must be a finite number ≥ 0, got {v}"
+                ));
             }
         }
         if !self.x_ac_m.is_finite() {
-            return Err(format!("airframe.x_ac_m must be finite, got {}", self.x_ac_m));
+            return Err(format!(
+                "airframe.x_ac_m must be finite, got {}",
+                self.x_ac_m
+            ));
         }
         if self.alpha_stall_deg >= 90.0 {
             return Err(format!(
@@ -175,7 +182,9 @@ impl Airframe {
         }
         // The inertia tensor must be positive definite.
         if self.ixx * self.izz <= self.ixz * self.ixz {
-            return Err("airframe: ixx·izz must exceed ixz² (inertia not positive definite)".into());
+            return Err(
+                "airframe: ixx·izz must exceed ixz² (inertia not positive definite)".into(),
+            );
         }
         Ok(())
     }
@@ -193,7 +202,10 @@ pub struct Timing {
 
 impl Default for Timing {
     fn default() -> Self {
-        Self { physics_dt_s: 0.001, control_period_s: 0.02 }
+        Self {
+            physics_dt_s: 0.001,
+            control_period_s: 0.02,
+        }
     }
 }
 
@@ -202,7 +214,10 @@ impl Timing {
     /// multiple of the physics step so time can be counted exactly.
     pub fn substeps(&self) -> Result<u32, String> {
         if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0) {
-            return Err(format!("timing.physics_dt_s must be > 0, got {}", self.physics_dt_s));
+            return Err(format!(
+                "timing.physics_dt_s must be > 0, got {}",
+                self.physics_dt_s
+            ));
         }
         if !(self.control_period_s.is_finite() && self.control_period_s > 0.0) {
             return Err(format!(

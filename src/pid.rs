@@ -39,7 +39,15 @@ pub struct PidGains {
 
 impl PidGains {
     pub const fn new(kc: f64, ti: f64, td: f64, min: f64, max: f64) -> Self {
-        Self { kc, ti, td, min, max, offset: 0.0, d_on_measurement: false }
+        Self {
+            kc,
+            ti,
+            td,
+            min,
+            max,
+            offset: 0.0,
+            d_on_measurement: false,
+        }
     }
 
     pub const fn with_offset(mut self, offset: f64) -> Self {
@@ -53,7 +61,14 @@ impl PidGains {
     }
 
     pub fn validate(&self, name: &str) -> Result<(), String> {
-        for (f, v) in [("kc", self.kc), ("ti", self.ti), ("td", self.td), ("min", self.min), ("max", self.max), ("offset", self.offset)] {
+        for (f, v) in [
+            ("kc", self.kc),
+            ("ti", self.ti),
+            ("td", self.td),
+            ("min", self.min),
+            ("max", self.max),
+            ("offset", self.offset),
+        ] {
             if v.is_nan() || (v.is_infinite() && f != "ti") {
                 return Err(format!("{name}.{f} must be a finite number, got {v}"));
             }
@@ -62,7 +77,10 @@ impl PidGains {
             return Err(format!("{name}: ti and td must be ≥ 0"));
         }
         if self.min > self.max {
-            return Err(format!("{name}: min ({}) must not exceed max ({})", self.min, self.max));
+            return Err(format!(
+                "{name}: min ({}) must not exceed max ({})",
+                self.min, self.max
+            ));
         }
         Ok(())
     }
@@ -82,7 +100,13 @@ pub struct Pid {
 
 impl Pid {
     pub fn new(gains: PidGains, ts: f64) -> Self {
-        Self { gains, ts, integral: 0.0, prev: None, saturated: false }
+        Self {
+            gains,
+            ts,
+            integral: 0.0,
+            prev: None,
+            saturated: false,
+        }
     }
 
     /// Forgets the integral and the previous sample.
@@ -99,7 +123,11 @@ impl Pid {
     /// Preloads the integral so the output starts at `u` for zero error
     /// (bumpless hand-over between controllers).
     pub fn preload(&mut self, u: f64) {
-        self.integral = if self.has_integral() { u - self.gains.offset } else { 0.0 };
+        self.integral = if self.has_integral() {
+            u - self.gains.offset
+        } else {
+            0.0
+        };
         self.prev = None;
     }
 
@@ -130,7 +158,11 @@ impl Pid {
             (true, Some(rate)) => -g.kc * g.td * rate,
             _ => g.kc * g.td / self.ts * (d_signal - prev),
         };
-        let inc = if self.has_integral() { g.kc * self.ts / g.ti * e } else { 0.0 };
+        let inc = if self.has_integral() {
+            g.kc * self.ts / g.ti * e
+        } else {
+            0.0
+        };
         let raw = g.offset + p + self.integral + inc + d;
         if raw > g.max || raw < g.min {
             self.saturated = true;

@@ -126,7 +126,7 @@ impl Plan {
             };
         }
         let mut pos = m.initial.state.p_ned;
-        let mut heading = vertical_from_quat(&m.initial.state.attitude()).phi_v;
+        let mut heading = start_heading(m);
         let mut phases = Vec::new();
         for (i, p) in m.phases.iter().enumerate() {
             phases.push(plan_phase(i, p, &mut pos, &mut heading));
@@ -138,6 +138,18 @@ impl Plan {
             duration_s,
             distance_m,
         }
+    }
+}
+
+/// Heading at the start: the yaw in wing-borne flight, the hover heading
+/// φ_v when the nose points down.
+fn start_heading(m: &Mission) -> f64 {
+    let q = m.initial.state.attitude();
+    let e = crate::frames::euler_from_quat(&q);
+    if e.pitch > -std::f64::consts::FRAC_PI_4 {
+        e.yaw
+    } else {
+        vertical_from_quat(&q).phi_v
     }
 }
 
@@ -372,7 +384,7 @@ pub fn describe(m: &Mission) -> String {
             num(-st.p_ned.z)
         )
     };
-    let heading = vertical_from_quat(&st.attitude()).phi_v;
+    let heading = start_heading(m);
     let _ = writeln!(s, "  start: {start}, heading {}", deg(heading));
     let w = m.wind_ned;
     if w.norm() == 0.0 {

@@ -121,7 +121,11 @@ impl ActuatorDynamics {
             return lag(cur, cmd, af.motor_tau_s, dt);
         }
         let want = sign0(cmd);
-        if self.reversing_s[i] <= 0.0 && want != 0.0 && self.sense[i] != 0.0 && want != self.sense[i] {
+        if self.reversing_s[i] <= 0.0
+            && want != 0.0
+            && self.sense[i] != 0.0
+            && want != self.sense[i]
+        {
             // The rotor has to stop and spin up the other way: no thrust meanwhile.
             self.reversing_s[i] = af.reversal_time_s;
             self.sense[i] = want;
@@ -166,7 +170,12 @@ mod tests {
         let af = Airframe::default();
         for &d in &[-1.0, -0.3746, 0.2, 1.0] {
             for &l in &[-0.5, 0.0, 0.3] {
-                let act = Actuators { delta_r: d, delta_l: d, lambda_r: l, lambda_l: l };
+                let act = Actuators {
+                    delta_r: d,
+                    delta_l: d,
+                    lambda_r: l,
+                    lambda_l: l,
+                };
                 let tau_r = af.k_torque_nm * act.delta_r * rotor_axis_body(act.lambda_r);
                 let tau_l = -af.k_torque_nm * act.delta_l * rotor_axis_body(act.lambda_l);
                 assert!((tau_r + tau_l).norm() < 1e-15);
@@ -179,9 +188,20 @@ mod tests {
 
     #[test]
     fn reversal_gap_gives_no_thrust_for_the_set_time() {
-        let af = Airframe { reversal_time_s: 0.3, ..Airframe::default() };
-        let mut dynamics = ActuatorDynamics::new(Actuators { delta_r: -0.4, delta_l: -0.4, ..Default::default() });
-        let cmd = Actuators { delta_r: 0.2, delta_l: 0.2, ..Default::default() };
+        let af = Airframe {
+            reversal_time_s: 0.3,
+            ..Airframe::default()
+        };
+        let mut dynamics = ActuatorDynamics::new(Actuators {
+            delta_r: -0.4,
+            delta_l: -0.4,
+            ..Default::default()
+        });
+        let cmd = Actuators {
+            delta_r: 0.2,
+            delta_l: 0.2,
+            ..Default::default()
+        };
         let dt = 0.001;
         let mut zero_steps = 0;
         for _ in 0..600 {
@@ -196,9 +216,15 @@ mod tests {
 
     #[test]
     fn first_order_lag_reaches_63_percent_at_tau() {
-        let af = Airframe { servo_tau_s: 0.05, ..Airframe::default() };
+        let af = Airframe {
+            servo_tau_s: 0.05,
+            ..Airframe::default()
+        };
         let mut dynamics = ActuatorDynamics::new(Actuators::default());
-        let cmd = Actuators { lambda_r: 0.1, ..Default::default() };
+        let cmd = Actuators {
+            lambda_r: 0.1,
+            ..Default::default()
+        };
         for _ in 0..50 {
             dynamics.step(&af, &cmd, 0.001);
         }

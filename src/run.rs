@@ -161,7 +161,8 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
                 break;
             }
             if let Pacing::Speed(x) = pacing {
-                let due = paced_from.0 + Duration::from_secs_f64((sim.time() - paced_from.1) / x.max(1e-6));
+                let due = paced_from.0
+                    + Duration::from_secs_f64((sim.time() - paced_from.1) / x.max(1e-6));
                 let now = Instant::now();
                 if due > now {
                     std::thread::sleep(due - now);
@@ -170,7 +171,7 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
                     paced_from = (now, sim.time());
                 }
             }
-        let _ = ts;
+            let _ = ts;
         }
     }));
     if let Err(panic) = stepped {
@@ -181,9 +182,15 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
     let report = sim.report(started.elapsed().as_secs_f64());
     let _ = tx.send(Msg::End(Box::new(report.clone()), dropped));
     drop(tx);
-    let (result, sink_errors) = consumer.join().unwrap_or((None, vec!["the sink thread panicked".into()]));
+    let (result, sink_errors) = consumer
+        .join()
+        .unwrap_or((None, vec!["the sink thread panicked".into()]));
     let (report, dropped) = result.unwrap_or((report, dropped));
-    RunResult { report, dropped, sink_errors }
+    RunResult {
+        report,
+        dropped,
+        sink_errors,
+    }
 }
 
 /// Prints events to stderr as they happen (the terminal's event log).
@@ -230,13 +237,17 @@ pub struct FaultSink {
 impl FaultSink {
     /// Parses `panic@T` or `error@T` (T in simulated seconds).
     pub fn parse(spec: &str) -> Result<Self, String> {
-        let (kind, at) = spec.split_once('@').ok_or_else(|| format!("--fault: expected KIND@SECONDS, got `{spec}`"))?;
+        let (kind, at) = spec
+            .split_once('@')
+            .ok_or_else(|| format!("--fault: expected KIND@SECONDS, got `{spec}`"))?;
         let fault = match kind {
             "panic" => Fault::Panic,
             "error" => Fault::Error,
             other => return Err(format!("--fault: unknown kind `{other}` (panic, error)")),
         };
-        let at_s = at.parse::<f64>().map_err(|_| format!("--fault: `{at}` is not a time in seconds"))?;
+        let at_s = at
+            .parse::<f64>()
+            .map_err(|_| format!("--fault: `{at}` is not a time in seconds"))?;
         Ok(Self { fault, at_s })
     }
 }

@@ -12,10 +12,10 @@ use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, VerticalEuler}
 use crate::metrics::{Quantity, Tracker, VariableMetrics};
 use crate::mission::{GainSet, Mission, Phase, PhaseKind, TransitionStrategy, Waypoint};
 use crate::mixer::{mix, unmix};
-use crate::transition::{Strategy, TransitionController, TransitionParams};
 use crate::params::Airframe;
 use crate::rotors::{thrust_vectors_body, Actuators};
 use crate::telemetry::{Event, EventKind, Mode, References, Sample};
+use crate::transition::{Strategy, TransitionController, TransitionParams};
 use crate::vtol::{VtolController, VtolGains, VtolMeasurement, VtolRefs};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -55,7 +55,11 @@ impl Outcome {
 #[serde(tag = "command", rename_all = "snake_case")]
 pub enum SetpointCommand {
     /// Move the VTOL position setpoint (m).
-    Move { north_m: f64, east_m: f64, up_m: f64 },
+    Move {
+        north_m: f64,
+        east_m: f64,
+        up_m: f64,
+    },
     /// Turn the hover heading (deg), or the bearing in fixed wing.
     Turn { delta_deg: f64 },
     /// Change the fixed-wing altitude setpoint (m).
@@ -73,7 +77,11 @@ pub enum SetpointCommand {
 impl SetpointCommand {
     pub fn describe(&self) -> String {
         match self {
-            SetpointCommand::Move { north_m, east_m, up_m } => format!("move N {north_m:+} m, E {east_m:+} m, up {up_m:+} m"),
+            SetpointCommand::Move {
+                north_m,
+                east_m,
+                up_m,
+            } => format!("move N {north_m:+} m, E {east_m:+} m, up {up_m:+} m"),
             SetpointCommand::Turn { delta_deg } => format!("turn {delta_deg:+}°"),
             SetpointCommand::Altitude { delta_m } => format!("altitude {delta_m:+} m"),
             SetpointCommand::Airspeed { delta_m_s } => format!("airspeed {delta_m_s:+} m/s"),
@@ -92,6 +100,11 @@ pub fn level_trim_for(af: &Airframe, airspeed: f64) -> Result<(f64, Actuators), 
 /// Default time limit of a transition phase (s): the paper's recipe can end
 /// in a stable deep stall that never levels out.
 pub const TRANSITION_TIMEOUT_S: f64 = 30.0;
+
+/// Lowest fixed-wing altitude setpoint and transition start (m).
+pub const FW_MIN_ALTITUDE_M: f64 = 20.0;
+/// Highest fixed-wing airspeed setpoint (m/s).
+pub const FW_MAX_AIRSPEED_M_S: f64 = 25.0;
 
 /// Acceleration of the VTOL moving reference along a leg (m/s²).
 pub const VTOL_ACCEL_M_S2: f64 = 0.5;
@@ -118,7 +131,11 @@ pub fn fixed_wing_gains(m: &Mission) -> Result<FixedWingGains, String> {
 
 /// Overlays `over` on `base` one level deep (tables of loop gains), turning
 /// integers into floats; unknown names are errors with a suggestion.
-fn merge_tables(mut base: toml::Table, over: &toml::Table, what: &str) -> Result<toml::Table, String> {
+fn merge_tables(
+    mut base: toml::Table,
+    over: &toml::Table,
+    what: &str,
+) -> Result<toml::Table, String> {
     let known: Vec<String> = base.keys().cloned().collect();
     for (k, v) in over {
         let v = match v {
@@ -138,7 +155,10 @@ fn merge_tables(mut base: toml::Table, over: &toml::Table, what: &str) -> Result
             (Some(dst), v) => *dst = v,
             (None, _) => {
                 let names: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
-                return Err(format!("{what}: unknown entry `{k}`{}", crate::mission::suggest(k, &names)));
+                return Err(format!(
+                    "{what}: unknown entry `{k}`{}",
+                    crate::mission::suggest(k, &names)
+                ));
             }
         }
     }
@@ -216,14 +236,17 @@ pub fn vtol_gains(m: &Mission) -> Result<VtolGains, String> {
             let mut table = toml::Table::try_from(&base).map_err(|e| e.to_string())?;
             for (loop_name, v) in over {
                 let Some(toml::Value::Table(dst)) = table.get_mut(loop_name) else {
-                    let known: Vec<&str> = ["theta_v", "rate_p", "psi_v", "vz", "x", "y", "z", "heading"].to_vec();
+                    let known: Vec<&str> =
+                        ["theta_v", "rate_p", "psi_v", "vz", "x", "y", "z", "heading"].to_vec();
                     return Err(format!(
                         "controller.vtol: unknown loop `{loop_name}`{}",
                         crate::mission::suggest(loop_name, &known)
                     ));
                 };
                 let toml::Value::Table(src) = v else {
-                    return Err(format!("controller.vtol.{loop_name} must be a table of gains"));
+                    return Err(format!(
+                        "controller.vtol.{loop_name} must be a table of gains"
+                    ));
                 };
                 for (k, val) in src {
                     let val = match val {
@@ -285,6 +308,9 @@ pub struct Report {
     pub transitions: Vec<TransitionReport>,
     pub crash: Option<String>,
     pub events: Vec<Event>,
+    /// Every setpoint change applied (live or scripted, ignored ones too),
+    /// with the time it took effect (s): what `--record-script` replays.
+    pub inputs: Vec<(f64, SetpointCommand)>,
 }
 
 /// Guidance memory of the phase being flown.
@@ -363,19 +389,30 @@ impl Simulation {
         let ic = mission.initial.clone();
         for p in &mission.phases {
             if p.kind == PhaseKind::BackTransition {
-                return Err(format!("phase `{}`: back-transition is not available in this build", p.name));
+                return Err(format!(
+                    "phase `{}`: back-transition is not available in this build",
+                    p.name
+                ));
             }
         }
         let fw_gains = fixed_wing_gains(&mission);
         let needs_fw = mission.initial.kind_level
-            || mission.phases.iter().any(|p| matches!(p.kind, PhaseKind::Transition | PhaseKind::FixedWing));
+            || mission
+                .phases
+                .iter()
+                .any(|p| matches!(p.kind, PhaseKind::Transition | PhaseKind::FixedWing));
         if needs_fw {
             if let Err(e) = &fw_gains {
                 return Err(format!("fixed-wing gains: {e}"));
             }
         }
         let level_start = mission.initial.kind_level;
-        let mut plant = Plant::new(mission.airframe.clone(), ic.state, ic.on_ground, ic.actuators);
+        let mut plant = Plant::new(
+            mission.airframe.clone(),
+            ic.state,
+            ic.on_ground,
+            ic.actuators,
+        );
         plant.wind_ned = mission.wind_ned;
         let mode = if !mission.open_loop.is_empty() {
             Mode::OpenLoop
@@ -401,7 +438,12 @@ impl Simulation {
             phase: 0,
             phase_start_s: 0.0,
             guidance: Guidance::default(),
-            refs: VtolRefs { p_ned: ic.state.p_ned, vz_ff: 0.0, v_ff_ned: Vector3::zeros(), heading },
+            refs: VtolRefs {
+                p_ned: ic.state.p_ned,
+                vz_ff: 0.0,
+                v_ff_ned: Vector3::zeros(),
+                heading,
+            },
             pending: Vec::new(),
             events: Vec::new(),
             trackers: Vec::new(),
@@ -495,7 +537,10 @@ impl Simulation {
     }
 
     fn emit(&mut self, kind: EventKind) {
-        let e = Event { t: self.time(), kind };
+        let e = Event {
+            t: self.time(),
+            kind,
+        };
         self.pending.push(e.clone());
         self.events.push(e);
     }
@@ -504,7 +549,11 @@ impl Simulation {
         if to != self.mode {
             let from = self.mode;
             self.mode = to;
-            self.emit(EventKind::ModeChange { from, to, reason: reason.to_string() });
+            self.emit(EventKind::ModeChange {
+                from,
+                to,
+                reason: reason.to_string(),
+            });
         }
     }
 
@@ -514,7 +563,9 @@ impl Simulation {
         self.phase_start_s = self.time();
         let Some(p) = self.mission.phases.get(index) else {
             self.outcome = Some(Outcome::Completed);
-            self.emit(EventKind::Info { message: "mission completed".into() });
+            self.emit(EventKind::Info {
+                message: "mission completed".into(),
+            });
             return;
         };
         let (name, kind, phase_spec) = (p.name.clone(), p.kind, p.phase.clone());
@@ -535,36 +586,81 @@ impl Simulation {
         let vars: Vec<(Var, Tracker)> = match kind {
             // Roll and yaw are singular at the nose-down start: not tracked.
             PhaseKind::Transition | PhaseKind::BackTransition => vec![
-                (Var::Altitude, Tracker::with_floor("altitude", Quantity::Position, ts, 1.0)),
-                (Var::Airspeed, Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5)),
-                (Var::Course, Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians())),
-                (Var::Pitch, Tracker::regulation("pitch", Quantity::Angle, ts)),
+                (
+                    Var::Altitude,
+                    Tracker::with_floor("altitude", Quantity::Position, ts, 1.0),
+                ),
+                (
+                    Var::Airspeed,
+                    Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5),
+                ),
+                (
+                    Var::Course,
+                    Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians()),
+                ),
+                (
+                    Var::Pitch,
+                    Tracker::regulation("pitch", Quantity::Angle, ts),
+                ),
             ],
             PhaseKind::FixedWing => vec![
-                (Var::Altitude, Tracker::with_floor("altitude", Quantity::Position, ts, 1.0)),
-                (Var::Airspeed, Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5)),
-                (Var::Course, Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians())),
+                (
+                    Var::Altitude,
+                    Tracker::with_floor("altitude", Quantity::Position, ts, 1.0),
+                ),
+                (
+                    Var::Airspeed,
+                    Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5),
+                ),
+                (
+                    Var::Course,
+                    Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians()),
+                ),
                 (Var::Roll, Tracker::regulation("roll", Quantity::Angle, ts)),
-                (Var::Pitch, Tracker::regulation("pitch", Quantity::Angle, ts)),
+                (
+                    Var::Pitch,
+                    Tracker::regulation("pitch", Quantity::Angle, ts),
+                ),
                 (Var::Yaw, Tracker::regulation("yaw", Quantity::Angle, ts)),
             ],
             _ => vec![
                 (Var::X, Tracker::new("x", Quantity::Position, ts)),
                 (Var::Y, Tracker::new("y", Quantity::Position, ts)),
-                (Var::Altitude, Tracker::new("altitude", Quantity::Position, ts)),
-                (Var::ThetaV, Tracker::regulation("theta_v", Quantity::Angle, ts)),
+                (
+                    Var::Altitude,
+                    Tracker::new("altitude", Quantity::Position, ts),
+                ),
+                (
+                    Var::ThetaV,
+                    Tracker::regulation("theta_v", Quantity::Angle, ts),
+                ),
                 (Var::PsiV, Tracker::regulation("psi_v", Quantity::Angle, ts)),
                 (Var::Heading, Tracker::new("heading", Quantity::Angle, ts)),
             ],
         };
         (self.var_trackers, self.trackers) = vars.into_iter().unzip();
-        if let Phase::Transition { strategy, toward_ned, airspeed_m_s, reverse_at_pitch_deg } = phase_spec {
-            self.begin_transition(index, strategy, toward_ned, airspeed_m_s, reverse_at_pitch_deg);
+        if let Phase::Transition {
+            strategy,
+            toward_ned,
+            airspeed_m_s,
+            reverse_at_pitch_deg,
+        } = phase_spec
+        {
+            self.begin_transition(
+                index,
+                strategy,
+                toward_ned,
+                airspeed_m_s,
+                reverse_at_pitch_deg,
+            );
         }
         if kind == PhaseKind::FixedWing {
             self.leg_start = pos;
         }
-        if !self.plant.on_ground && matches!(self.mode, Mode::Ground | Mode::Takeoff) && kind != PhaseKind::Takeoff {
+        if !self.plant.on_ground
+            && matches!(self.mode, Mode::Ground | Mode::Takeoff)
+            && kind != PhaseKind::Takeoff
+        {
             self.set_mode(Mode::Vtol, "take-off complete");
         }
     }
@@ -573,9 +669,15 @@ impl Simulation {
         if self.trackers.is_empty() {
             return;
         }
-        let Some(p) = self.mission.phases.get(self.phase) else { return };
+        let Some(p) = self.mission.phases.get(self.phase) else {
+            return;
+        };
         let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
-        let variables = std::mem::take(&mut self.trackers).into_iter().zip(units).map(|(t, u)| t.finish(u)).collect();
+        let variables = std::mem::take(&mut self.trackers)
+            .into_iter()
+            .zip(units)
+            .map(|(t, u)| t.finish(u))
+            .collect();
         if let Some(rec) = self.transition.take() {
             self.transitions.push(rec.report);
         }
@@ -597,29 +699,81 @@ impl Simulation {
         self.applied.push((self.step, cmd));
         if !self.manual {
             self.manual = true;
-            self.emit(EventKind::Info { message: "user control: mission guidance suspended".into() });
+            self.emit(EventKind::Info {
+                message: "user control: mission guidance suspended".into(),
+            });
         }
+        let vtol = matches!(self.active, Active::Vtol);
+        let stall = self.plant.af.stall_speed_m_s();
         match cmd {
-            SetpointCommand::Move { north_m, east_m, up_m } => {
+            SetpointCommand::Move {
+                north_m,
+                east_m,
+                up_m,
+            } if vtol => {
                 self.refs.p_ned += Vector3::new(north_m, east_m, -up_m);
                 self.refs.p_ned.z = self.refs.p_ned.z.min(0.0);
             }
-            SetpointCommand::Turn { delta_deg } => {
+            SetpointCommand::Move { up_m, .. } => {
+                self.fw_refs.altitude_m = (self.fw_refs.altitude_m + up_m).max(FW_MIN_ALTITUDE_M);
+            }
+            SetpointCommand::Turn { delta_deg } if vtol => {
                 self.refs.heading = wrap_pi(self.refs.heading + delta_deg.to_radians());
                 self.guidance.heading = self.refs.heading;
             }
-            SetpointCommand::Altitude { delta_m } => {
+            SetpointCommand::Turn { delta_deg } => {
+                self.fw_refs.bearing_rad =
+                    wrap_pi(self.fw_refs.bearing_rad + delta_deg.to_radians());
+            }
+            SetpointCommand::Altitude { delta_m } if vtol => {
                 self.refs.p_ned.z = (self.refs.p_ned.z - delta_m).min(0.0);
             }
-            SetpointCommand::Airspeed { .. } | SetpointCommand::Transition | SetpointCommand::BackTransition => {
-                self.emit(EventKind::Info { message: format!("`{}` needs fixed-wing flight (not available)", cmd.describe()) });
+            SetpointCommand::Altitude { delta_m } => {
+                self.fw_refs.altitude_m =
+                    (self.fw_refs.altitude_m + delta_m).max(FW_MIN_ALTITUDE_M);
             }
-            SetpointCommand::Land => {
+            SetpointCommand::Airspeed { delta_m_s } if !vtol => {
+                self.fw_refs.airspeed_m_s =
+                    (self.fw_refs.airspeed_m_s + delta_m_s).clamp(1.1 * stall, FW_MAX_AIRSPEED_M_S);
+            }
+            SetpointCommand::Transition
+                if vtol
+                    && !self.plant.on_ground
+                    && -self.plant.state.p_ned.z >= FW_MIN_ALTITUDE_M =>
+            {
+                let phase = self.phase;
+                self.begin_transition(
+                    phase,
+                    TransitionStrategy::PitchUp,
+                    None,
+                    crate::mission::CRUISE_M_S,
+                    -10.0,
+                );
+            }
+            SetpointCommand::Land if vtol => {
                 self.guidance.carrot = self.refs.p_ned;
                 self.phase_start_s = self.time();
                 self.manual = false;
                 self.landing = true;
                 self.set_mode(Mode::Landing, "land command");
+            }
+            _ => {
+                let why = match cmd {
+                    SetpointCommand::Airspeed { .. } => {
+                        "airspeed is a fixed-wing setpoint".to_string()
+                    }
+                    SetpointCommand::Transition => {
+                        format!("transition needs VTOL flight at ≥ {FW_MIN_ALTITUDE_M} m")
+                    }
+                    SetpointCommand::BackTransition => {
+                        "back-transition is not available in this build".to_string()
+                    }
+                    _ => "land from VTOL flight".to_string(),
+                };
+                self.emit(EventKind::Info {
+                    message: format!("`{}` ignored: {why}", cmd.describe()),
+                });
+                return;
             }
         }
         let d = cmd.describe();
@@ -628,7 +782,10 @@ impl Simulation {
 
     /// Commands applied so far, with the time they took effect (s).
     pub fn applied_inputs(&self) -> Vec<(f64, SetpointCommand)> {
-        self.applied.iter().map(|(k, c)| (*k as f64 * self.ts, *c)).collect()
+        self.applied
+            .iter()
+            .map(|(k, c)| (*k as f64 * self.ts, *c))
+            .collect()
     }
 
     /// Advances one control period.
@@ -646,7 +803,12 @@ impl Simulation {
         let cmd = if self.outcome.is_some() || self.plant.crashed {
             Actuators::default()
         } else if self.mode == Mode::OpenLoop {
-            let entry = self.mission.open_loop.iter().rev().find(|e| e.t <= t + 1e-9);
+            let entry = self
+                .mission
+                .open_loop
+                .iter()
+                .rev()
+                .find(|e| e.t <= t + 1e-9);
             entry.map_or(Actuators::default(), |e| Actuators {
                 delta_r: e.delta_r,
                 delta_l: e.delta_l,
@@ -682,7 +844,10 @@ impl Simulation {
             mode: self.mode,
             phase: self.phase,
             on_ground: self.plant.on_ground,
-            load_factor: (loads.force_body - q.inverse_transform_vector(&Vector3::new(0.0, 0.0, weight))).norm() / weight,
+            load_factor: (loads.force_body
+                - q.inverse_transform_vector(&Vector3::new(0.0, 0.0, weight)))
+            .norm()
+                / weight,
         };
         if self.outcome.is_none() && t >= self.cap_s - 1e-9 {
             if self.mode == Mode::OpenLoop {
@@ -690,7 +855,9 @@ impl Simulation {
             } else {
                 self.close_phase(false);
                 self.outcome = Some(Outcome::TimedOut);
-                self.emit(EventKind::Info { message: format!("duration cap of {} s reached", self.cap_s) });
+                self.emit(EventKind::Info {
+                    message: format!("duration cap of {} s reached", self.cap_s),
+                });
             }
         }
         self.last_sample_t = t;
@@ -701,7 +868,10 @@ impl Simulation {
             self.integrate(&cmd);
         }
         self.step += 1;
-        StepOutput { sample, events: std::mem::take(&mut self.pending) }
+        StepOutput {
+            sample,
+            events: std::mem::take(&mut self.pending),
+        }
     }
 
     fn integrate(&mut self, cmd: &Actuators) {
@@ -714,14 +884,23 @@ impl Simulation {
                         self.set_mode(Mode::Takeoff, "thrust exceeds weight");
                     }
                 }
-                Some(GroundEvent::Touchdown { speed_m_s, tilt_rad }) => {
+                Some(GroundEvent::Touchdown {
+                    speed_m_s,
+                    tilt_rad,
+                }) => {
                     self.touchdowns.push(speed_m_s);
-                    self.emit(EventKind::Touchdown { speed_m_s, tilt_deg: tilt_rad.to_degrees() });
+                    self.emit(EventKind::Touchdown {
+                        speed_m_s,
+                        tilt_deg: tilt_rad.to_degrees(),
+                    });
                     if self.mode != Mode::OpenLoop {
                         self.set_mode(Mode::Ground, "touchdown");
                     }
                 }
-                Some(GroundEvent::Crash { speed_m_s, tilt_rad }) => {
+                Some(GroundEvent::Crash {
+                    speed_m_s,
+                    tilt_rad,
+                }) => {
                     let reason = format!(
                         "ground contact at {speed_m_s:.2} m/s down, nose {:.1}° from vertical (limits {} m/s, {}°)",
                         tilt_rad.to_degrees(),
@@ -759,7 +938,9 @@ impl Simulation {
             if self.plant.on_ground {
                 self.landing = false;
                 self.outcome = Some(Outcome::Completed);
-                self.emit(EventKind::Info { message: "landed".into() });
+                self.emit(EventKind::Info {
+                    message: "landed".into(),
+                });
             }
             return;
         }
@@ -768,11 +949,15 @@ impl Simulation {
             self.refs.v_ff_ned = Vector3::zeros();
             return;
         }
-        let Some(p) = self.mission.phases.get(self.phase).cloned() else { return };
+        let Some(p) = self.mission.phases.get(self.phase).cloned() else {
+            return;
+        };
         let tp = t - self.phase_start_s;
         if let Some(limit) = p.timeout_s {
             if tp > limit {
-                self.emit(EventKind::Info { message: format!("phase `{}` timed out after {limit} s", p.name) });
+                self.emit(EventKind::Info {
+                    message: format!("phase `{}` timed out after {limit} s", p.name),
+                });
                 self.close_phase(false);
                 self.outcome = Some(Outcome::TimedOut);
                 return;
@@ -782,11 +967,15 @@ impl Simulation {
         self.refs.vz_ff = 0.0;
         self.refs.v_ff_ned = Vector3::zeros();
         match &p.phase {
-            Phase::Takeoff { altitude_m, climb_rate_m_s } => {
+            Phase::Takeoff {
+                altitude_m,
+                climb_rate_m_s,
+            } => {
                 let target = -altitude_m;
                 let start = self.guidance.carrot.z;
                 let z_ref = (start - climb_rate_m_s * tp).max(target);
-                self.refs.p_ned = Vector3::new(self.guidance.carrot.x, self.guidance.carrot.y, z_ref);
+                self.refs.p_ned =
+                    Vector3::new(self.guidance.carrot.x, self.guidance.carrot.y, z_ref);
                 if z_ref > target {
                     self.refs.vz_ff = -climb_rate_m_s;
                 }
@@ -809,11 +998,15 @@ impl Simulation {
                     self.start_phase(self.phase + 1);
                 }
             }
-            Phase::Vtol { waypoints, speed_m_s } => self.fly_waypoints(t, waypoints, *speed_m_s),
+            Phase::Vtol {
+                waypoints,
+                speed_m_s,
+            } => self.fly_waypoints(t, waypoints, *speed_m_s),
             Phase::Land { climb_rate_m_s } => {
                 self.refs.vz_ff = *climb_rate_m_s;
                 let z_ref = (self.guidance.carrot.z + climb_rate_m_s * tp).min(1.0);
-                self.refs.p_ned = Vector3::new(self.guidance.carrot.x, self.guidance.carrot.y, z_ref);
+                self.refs.p_ned =
+                    Vector3::new(self.guidance.carrot.x, self.guidance.carrot.y, z_ref);
                 if self.plant.on_ground {
                     self.start_phase(self.phase + 1);
                 }
@@ -821,8 +1014,15 @@ impl Simulation {
             Phase::Transition { strategy, .. } => {
                 let limit = p.timeout_s.unwrap_or(TRANSITION_TIMEOUT_S);
                 if tp > limit {
-                    let lost = self.transition.as_ref().map_or(0.0, |r| r.report.altitude_loss_m);
-                    let name = if *strategy == TransitionStrategy::Paper { "paper" } else { "pitch_up" };
+                    let lost = self
+                        .transition
+                        .as_ref()
+                        .map_or(0.0, |r| r.report.altitude_loss_m);
+                    let name = if *strategy == TransitionStrategy::Paper {
+                        "paper"
+                    } else {
+                        "pitch_up"
+                    };
                     self.emit(EventKind::Info {
                         message: format!("transition ({name}) FAILED: no level flight within {limit} s ({lost:.1} m lost)"),
                     });
@@ -830,7 +1030,10 @@ impl Simulation {
                     self.outcome = Some(Outcome::TimedOut);
                 }
             }
-            Phase::FixedWing { waypoints, airspeed_m_s } => self.fly_fixed_wing(t, waypoints, *airspeed_m_s),
+            Phase::FixedWing {
+                waypoints,
+                airspeed_m_s,
+            } => self.fly_fixed_wing(t, waypoints, *airspeed_m_s),
             Phase::BackTransition => {}
         }
     }
@@ -869,17 +1072,29 @@ impl Simulation {
         self.guidance.closest = self.guidance.closest.min(d);
         let phase = self.phase;
         let idx = self.guidance.waypoint;
-        if let Some(r) = self.waypoints.iter_mut().find(|r| r.phase == phase && r.index == idx) {
+        if let Some(r) = self
+            .waypoints
+            .iter_mut()
+            .find(|r| r.phase == phase && r.index == idx)
+        {
             r.miss_distance_m = r.miss_distance_m.min(d);
         }
         if d <= w.acceptance_radius_m && self.guidance.carrot == w.p_ned {
             let since = *self.guidance.inside_since.get_or_insert(t);
             if t - since >= w.hold_s - 1e-9 {
                 let miss = self.guidance.closest;
-                if let Some(r) = self.waypoints.iter_mut().find(|r| r.phase == phase && r.index == idx) {
+                if let Some(r) = self
+                    .waypoints
+                    .iter_mut()
+                    .find(|r| r.phase == phase && r.index == idx)
+                {
                     r.reached_s = Some(t);
                 }
-                self.emit(EventKind::WaypointReached { phase, index: idx, miss_distance_m: miss });
+                self.emit(EventKind::WaypointReached {
+                    phase,
+                    index: idx,
+                    miss_distance_m: miss,
+                });
                 self.guidance.waypoint += 1;
                 self.guidance.inside_since = None;
                 self.guidance.closest = f64::INFINITY;
@@ -893,7 +1108,13 @@ impl Simulation {
     }
 
     /// The active controller: references, command and the metrics' values.
-    fn control(&mut self, t: f64, vertical: VerticalEuler, v_ned: Vector3<f64>, refs_out: &mut References) -> Actuators {
+    fn control(
+        &mut self,
+        t: f64,
+        vertical: VerticalEuler,
+        v_ned: Vector3<f64>,
+        refs_out: &mut References,
+    ) -> Actuators {
         let s = self.plant.state;
         let mut values: Vec<(Var, f64, f64)> = Vec::with_capacity(6);
         let fw_refs = self.fw_refs;
@@ -901,18 +1122,28 @@ impl Simulation {
         let course = v_ned.y.atan2(v_ned.x);
         let e = euler_from_quat(&s.attitude());
         let unwrap_to = |r: f64, y: f64| r - wrap_pi(r - y);
-        let fw_values = |values: &mut Vec<(Var, f64, f64)>, roll: f64, pitch: f64, yaw: f64, airspeed: f64| {
-            values.push((Var::Altitude, fw_refs.altitude_m, -s.p_ned.z));
-            values.push((Var::Airspeed, fw_refs.airspeed_m_s, airspeed));
-            values.push((Var::Course, fw_refs.bearing_rad, unwrap_to(fw_refs.bearing_rad, course)));
-            values.push((Var::Roll, roll, e.roll));
-            values.push((Var::Pitch, pitch, e.pitch));
-            values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
-        };
+        let fw_values =
+            |values: &mut Vec<(Var, f64, f64)>, roll: f64, pitch: f64, yaw: f64, airspeed: f64| {
+                values.push((Var::Altitude, fw_refs.altitude_m, -s.p_ned.z));
+                values.push((Var::Airspeed, fw_refs.airspeed_m_s, airspeed));
+                values.push((
+                    Var::Course,
+                    fw_refs.bearing_rad,
+                    unwrap_to(fw_refs.bearing_rad, course),
+                ));
+                values.push((Var::Roll, roll, e.roll));
+                values.push((Var::Pitch, pitch, e.pitch));
+                values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
+            };
         let mut handed_over = false;
         let cmd = match &mut self.active {
             Active::Vtol => {
-                let m = VtolMeasurement { p_ned: s.p_ned, v_ned, vertical, w_body: s.w_body };
+                let m = VtolMeasurement {
+                    p_ned: s.p_ned,
+                    v_ned,
+                    vertical,
+                    w_body: s.w_body,
+                };
                 let out = self.vtol.update(&self.refs, &m);
                 refs_out.p_ned = self.refs.p_ned;
                 refs_out.vz = Some(out.vz_ref);
@@ -926,11 +1157,16 @@ impl Simulation {
                     (Var::Altitude, -self.refs.p_ned.z, -s.p_ned.z),
                     (Var::ThetaV, out.theta_v_ref, vertical.theta_v),
                     (Var::PsiV, out.psi_v_ref, vertical.psi_v),
-                    (Var::Heading, self.refs.heading, unwrap_to(self.refs.heading, vertical.phi_v)),
+                    (
+                        Var::Heading,
+                        self.refs.heading,
+                        unwrap_to(self.refs.heading, vertical.phi_v),
+                    ),
                 ]);
                 let idle = self.mode == Mode::Ground
                     && self.plant.on_ground
-                    && self.mission.phases.get(self.phase).map(|p| p.kind) != Some(PhaseKind::Takeoff);
+                    && self.mission.phases.get(self.phase).map(|p| p.kind)
+                        != Some(PhaseKind::Takeoff);
                 // Idle on the ground unless a take-off phase spools up.
                 if idle {
                     Actuators::default()
@@ -944,7 +1180,13 @@ impl Simulation {
                 refs_out.roll = Some(log.roll_ref);
                 refs_out.pitch = Some(log.pitch_ref);
                 refs_out.yaw = Some(log.yaw_ref);
-                fw_values(&mut values, log.roll_ref, log.pitch_ref, log.yaw_ref, m.airspeed_m_s);
+                fw_values(
+                    &mut values,
+                    log.roll_ref,
+                    log.pitch_ref,
+                    log.yaw_ref,
+                    m.airspeed_m_s,
+                );
                 handed_over = done;
                 mix(&u)
             }
@@ -954,12 +1196,19 @@ impl Simulation {
                 refs_out.roll = Some(out.roll_ref);
                 refs_out.pitch = Some(out.pitch_ref);
                 refs_out.yaw = Some(out.yaw_ref);
-                fw_values(&mut values, out.roll_ref, out.pitch_ref, out.yaw_ref, m.airspeed_m_s);
+                fw_values(
+                    &mut values,
+                    out.roll_ref,
+                    out.pitch_ref,
+                    out.yaw_ref,
+                    m.airspeed_m_s,
+                );
                 mix(&out.u)
             }
         };
         if !matches!(self.active, Active::Vtol) {
-            refs_out.p_ned = Vector3::new(self.refs.p_ned.x, self.refs.p_ned.y, -fw_refs.altitude_m);
+            refs_out.p_ned =
+                Vector3::new(self.refs.p_ned.x, self.refs.p_ned.y, -fw_refs.altitude_m);
             refs_out.bearing = Some(fw_refs.bearing_rad);
             refs_out.airspeed = Some(fw_refs.airspeed_m_s);
         }
@@ -975,7 +1224,14 @@ impl Simulation {
         cmd
     }
 
-    fn begin_transition(&mut self, index: usize, strategy: TransitionStrategy, toward: Option<Vector3<f64>>, airspeed: f64, reverse_at_pitch_deg: f64) {
+    fn begin_transition(
+        &mut self,
+        index: usize,
+        strategy: TransitionStrategy,
+        toward: Option<Vector3<f64>>,
+        airspeed: f64,
+        reverse_at_pitch_deg: f64,
+    ) {
         let t = self.time();
         let pos = self.plant.state.p_ned;
         let params = TransitionParams {
@@ -989,7 +1245,9 @@ impl Simulation {
         let gains = match &self.fw_gains {
             Ok(g) => g.clone(),
             Err(e) => {
-                self.emit(EventKind::Info { message: format!("no transition: fixed-wing gains unavailable ({e})") });
+                self.emit(EventKind::Info {
+                    message: format!("no transition: fixed-wing gains unavailable ({e})"),
+                });
                 return;
             }
         };
@@ -997,13 +1255,30 @@ impl Simulation {
         let m = FwMeasurement::new(&self.plant.af, &self.plant.state, &self.plant.wind_ned);
         tc.start(&unmix(&self.last_cmd), &m);
         let heading = vertical_from_quat(&self.plant.state.attitude()).phi_v;
-        let bearing = toward.filter(|p| (p - pos).xy().norm() > 1.0).map_or(heading, |p| (p.y - pos.y).atan2(p.x - pos.x));
-        self.fw_refs = FwRefs { altitude_m: -pos.z, airspeed_m_s: airspeed, bearing_rad: bearing };
-        self.refs.p_ned = toward.unwrap_or(pos + Vector3::new(bearing.cos(), bearing.sin(), 0.0) * 150.0);
+        let bearing = toward
+            .filter(|p| (p - pos).xy().norm() > 1.0)
+            .map_or(heading, |p| (p.y - pos.y).atan2(p.x - pos.x));
+        self.fw_refs = FwRefs {
+            altitude_m: -pos.z,
+            airspeed_m_s: airspeed,
+            bearing_rad: bearing,
+        };
+        self.refs.p_ned =
+            toward.unwrap_or(pos + Vector3::new(bearing.cos(), bearing.sin(), 0.0) * 150.0);
         self.refs.p_ned.z = pos.z;
         self.active = Active::Transition(Box::new(tc));
-        let name = if strategy == TransitionStrategy::Paper { "paper" } else { "pitch_up" };
-        self.set_mode(Mode::Transition, &format!("transition ({name} strategy) toward bearing {:.0}°", bearing.to_degrees()));
+        let name = if strategy == TransitionStrategy::Paper {
+            "paper"
+        } else {
+            "pitch_up"
+        };
+        self.set_mode(
+            Mode::Transition,
+            &format!(
+                "transition ({name} strategy) toward bearing {:.0}°",
+                bearing.to_degrees()
+            ),
+        );
         self.transition = Some(TransitionRecorder {
             report: TransitionReport {
                 phase: index,
@@ -1024,14 +1299,19 @@ impl Simulation {
     }
 
     fn finish_transition(&mut self, t: f64, course: f64) {
-        let Active::Transition(tc) = std::mem::replace(&mut self.active, Active::Vtol) else { return };
+        let Active::Transition(tc) = std::mem::replace(&mut self.active, Active::Vtol) else {
+            return;
+        };
         self.active = Active::FixedWing(Box::new(tc.into_fixed_wing()));
         let airspeed = self.plant.loads().aero.airspeed;
         if let Some(rec) = &mut self.transition {
             rec.report.completed_s = Some(t);
             rec.report.duration_s = Some(t - rec.report.start_s);
         }
-        self.set_mode(Mode::FixedWing, &format!("level flight at {airspeed:.1} m/s"));
+        self.set_mode(
+            Mode::FixedWing,
+            &format!("level flight at {airspeed:.1} m/s"),
+        );
         self.turn = None;
         self.leg_start = self.plant.state.p_ned;
         let _ = course;
@@ -1046,7 +1326,9 @@ impl Simulation {
 
     /// Transition figures from each sample while a transition is flown.
     fn record_transition(&mut self, s: &Sample) {
-        let Some(rec) = &mut self.transition else { return };
+        let Some(rec) = &mut self.transition else {
+            return;
+        };
         if rec.report.completed_s.is_some() {
             return;
         }
@@ -1080,7 +1362,10 @@ impl Simulation {
         let pos = s.p_ned;
         let phase = self.phase;
         let idx = self.guidance.waypoint;
-        let report_idx = self.waypoints.iter().position(|r| r.phase == phase && r.index == idx);
+        let report_idx = self
+            .waypoints
+            .iter()
+            .position(|r| r.phase == phase && r.index == idx);
         // Follow the leg line: aim at a point L ahead of the projection on
         // it (L1-like), which converges onto the leg instead of crabbing.
         let lookahead = 50.0;
@@ -1094,7 +1379,11 @@ impl Simulation {
             self.leg_start.xy() + dir * ahead
         };
         let to = target - pos.xy();
-        let leg_bearing = if leg.norm() > 1.0 { leg.y.atan2(leg.x) } else { to.y.atan2(to.x) };
+        let leg_bearing = if leg.norm() > 1.0 {
+            leg.y.atan2(leg.x)
+        } else {
+            to.y.atan2(to.x)
+        };
         self.fw_refs.bearing_rad = to.y.atan2(to.x);
         self.fw_refs.altitude_m = -w.p_ned.z;
         self.fw_refs.airspeed_m_s = w.airspeed_m_s.unwrap_or(airspeed);
@@ -1108,7 +1397,9 @@ impl Simulation {
         }
         let v = s.v_ned();
         if let Some((t0, b, i)) = self.turn {
-            if self.waypoints[i].turn_s.is_none() && wrap_pi(v.y.atan2(v.x) - b).abs() < TURN_DONE_DEG.to_radians() {
+            if self.waypoints[i].turn_s.is_none()
+                && wrap_pi(v.y.atan2(v.x) - b).abs() < TURN_DONE_DEG.to_radians()
+            {
                 self.waypoints[i].turn_s = Some(t - t0);
             }
         }
@@ -1122,7 +1413,11 @@ impl Simulation {
             if let Some(i) = report_idx {
                 self.waypoints[i].reached_s = Some(t);
             }
-            self.emit(EventKind::WaypointReached { phase, index: idx, miss_distance_m: miss });
+            self.emit(EventKind::WaypointReached {
+                phase,
+                index: idx,
+                miss_distance_m: miss,
+            });
             self.guidance.waypoint += 1;
             self.guidance.closest = f64::INFINITY;
             self.leg_start = w.p_ned;
@@ -1137,7 +1432,9 @@ impl Simulation {
         if self.outcome.is_none() {
             self.close_phase(false);
             self.outcome = Some(Outcome::Stopped);
-            self.emit(EventKind::Info { message: "stopped by the user".into() });
+            self.emit(EventKind::Info {
+                message: "stopped by the user".into(),
+            });
         }
     }
 
@@ -1154,7 +1451,13 @@ impl Simulation {
                     start_s: self.phase_start_s,
                     end_s: self.time(),
                     completed: false,
-                    variables: self.trackers.iter().cloned().zip(units).map(|(t, u)| t.finish(u)).collect(),
+                    variables: self
+                        .trackers
+                        .iter()
+                        .cloned()
+                        .zip(units)
+                        .map(|(t, u)| t.finish(u))
+                        .collect(),
                 });
             }
         }
@@ -1177,6 +1480,7 @@ impl Simulation {
             transitions: self.all_transitions(),
             crash: self.crash.clone(),
             events: self.events.clone(),
+            inputs: self.applied_inputs(),
         }
     }
 
@@ -1195,7 +1499,13 @@ impl Report {
     pub fn summary(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
-        let _ = writeln!(s, "mission `{}` ({} gains): {}", self.mission, self.gains, self.outcome.name());
+        let _ = writeln!(
+            s,
+            "mission `{}` ({} gains): {}",
+            self.mission,
+            self.gains,
+            self.outcome.name()
+        );
         let _ = writeln!(
             s,
             "  {:.2} s simulated in {:.3} s wall ({:.0}× real time)",
@@ -1216,9 +1526,15 @@ impl Report {
                 p.end_s,
                 if p.completed { "" } else { "  [not completed]" }
             );
-            let _ = writeln!(s, "    {:<10} {:>12} {:>12} {:>12} {:>10}", "variable", "ISE", "settling s", "max |e|", "overshoot");
+            let _ = writeln!(
+                s,
+                "    {:<10} {:>12} {:>12} {:>12} {:>10}",
+                "variable", "ISE", "settling s", "max |e|", "overshoot"
+            );
             for v in &p.variables {
-                let settle = v.settling_time_s.map_or("—".to_string(), |t| format!("{t:.2}"));
+                let settle = v
+                    .settling_time_s
+                    .map_or("—".to_string(), |t| format!("{t:.2}"));
                 let _ = writeln!(
                     s,
                     "    {:<10} {:>12.4} {:>12} {:>9.4} {:<3} {:>8.1} %",
@@ -1229,11 +1545,18 @@ impl Report {
         if !self.waypoints.is_empty() {
             let _ = writeln!(s, "  waypoints:");
             for w in &self.waypoints {
-                let when = w.reached_s.map_or("not reached".to_string(), |t| format!("reached at {t:.2} s"));
+                let when = w.reached_s.map_or("not reached".to_string(), |t| {
+                    format!("reached at {t:.2} s")
+                });
                 let _ = writeln!(
                     s,
                     "    phase {} #{} ({:.1}, {:.1}, {:.1}) {when}, miss {:.2} m",
-                    w.phase, w.index, w.position_ned[0], w.position_ned[1], w.position_ned[2], w.miss_distance_m
+                    w.phase,
+                    w.index,
+                    w.position_ned[0],
+                    w.position_ned[1],
+                    w.position_ned[2],
+                    w.miss_distance_m
                 );
             }
         }

@@ -127,14 +127,34 @@ pub struct Event {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum EventKind {
-    ModeChange { from: Mode, to: Mode, reason: String },
-    PhaseStart { index: usize, name: String },
-    WaypointReached { phase: usize, index: usize, miss_distance_m: f64 },
-    SetpointChange { description: String },
+    ModeChange {
+        from: Mode,
+        to: Mode,
+        reason: String,
+    },
+    PhaseStart {
+        index: usize,
+        name: String,
+    },
+    WaypointReached {
+        phase: usize,
+        index: usize,
+        miss_distance_m: f64,
+    },
+    SetpointChange {
+        description: String,
+    },
     LiftOff,
-    Touchdown { speed_m_s: f64, tilt_deg: f64 },
-    Crash { reason: String },
-    Info { message: String },
+    Touchdown {
+        speed_m_s: f64,
+        tilt_deg: f64,
+    },
+    Crash {
+        reason: String,
+    },
+    Info {
+        message: String,
+    },
 }
 
 impl fmt::Display for EventKind {
@@ -142,13 +162,26 @@ impl fmt::Display for EventKind {
         match self {
             EventKind::ModeChange { from, to, reason } => write!(f, "mode {from} → {to}: {reason}"),
             EventKind::PhaseStart { index, name } => write!(f, "phase {index} ({name}) starts"),
-            EventKind::WaypointReached { phase, index, miss_distance_m } => {
-                write!(f, "waypoint {index} of phase {phase} reached (miss {miss_distance_m:.2} m)")
+            EventKind::WaypointReached {
+                phase,
+                index,
+                miss_distance_m,
+            } => {
+                write!(
+                    f,
+                    "waypoint {index} of phase {phase} reached (miss {miss_distance_m:.2} m)"
+                )
             }
             EventKind::SetpointChange { description } => write!(f, "setpoint: {description}"),
             EventKind::LiftOff => f.write_str("lift-off"),
-            EventKind::Touchdown { speed_m_s, tilt_deg } => {
-                write!(f, "touchdown at {speed_m_s:.2} m/s, nose {tilt_deg:.1}° from vertical")
+            EventKind::Touchdown {
+                speed_m_s,
+                tilt_deg,
+            } => {
+                write!(
+                    f,
+                    "touchdown at {speed_m_s:.2} m/s, nose {tilt_deg:.1}° from vertical"
+                )
             }
             EventKind::Crash { reason } => write!(f, "CRASH: {reason}"),
             EventKind::Info { message } => f.write_str(message),

@@ -228,9 +228,17 @@ impl VtolController {
     }
 
     fn pids_mut(&mut self) -> impl Iterator<Item = &mut Pid> {
-        [&mut self.theta_v, &mut self.rate_p, &mut self.psi_v, &mut self.vz, &mut self.x, &mut self.y, &mut self.z]
-            .into_iter()
-            .chain(self.heading.as_mut())
+        [
+            &mut self.theta_v,
+            &mut self.rate_p,
+            &mut self.psi_v,
+            &mut self.vz,
+            &mut self.x,
+            &mut self.y,
+            &mut self.z,
+        ]
+        .into_iter()
+        .chain(self.heading.as_mut())
     }
 
     /// Starts the vertical-speed integrator at collective throttle `u4`,
@@ -250,7 +258,8 @@ impl VtolController {
         let (vx, vy) = to_h(&(m.v_ned - r.v_ff_ned));
         let theta_v_ref = self.x.update_with_rate(ex, 0.0, vx);
         let psi_v_ref = self.y.update_with_rate(ey, 0.0, vy);
-        let vz_ref = (self.z.update(r.p_ned.z, m.p_ned.z) + r.vz_ff).clamp(self.z.gains.min, self.z.gains.max);
+        let vz_ref = (self.z.update(r.p_ned.z, m.p_ned.z) + r.vz_ff)
+            .clamp(self.z.gains.min, self.z.gains.max);
         let p_ref = match &mut self.heading {
             // Heading error wrapped so the short way round is taken.
             Some(pid) => pid.update(wrap_pi(r.heading - h), 0.0),
@@ -262,7 +271,13 @@ impl VtolController {
             u3: self.rate_p.update(p_ref, m.w_body.x),
             u4: self.vz.update(vz_ref, m.v_ned.z),
         };
-        VtolOutput { u, theta_v_ref, psi_v_ref, vz_ref, p_ref }
+        VtolOutput {
+            u,
+            theta_v_ref,
+            psi_v_ref,
+            vz_ref,
+            p_ref,
+        }
     }
 }
 
@@ -284,6 +299,8 @@ mod tests {
         // vskye-model.md: ω 8, ζ 0.7, pole at −3 on θ̈ = −61.3 u2 →
         // Kc −1.593, Ti 0.508, Td 0.1455.
         let (kc, ti, td) = pid_for_double_integrator(-61.3, 8.0, 0.7, 3.0);
-        assert!((kc + 1.593).abs() < 1e-3 && (ti - 0.508).abs() < 1e-3 && (td - 0.1455).abs() < 1e-4);
+        assert!(
+            (kc + 1.593).abs() < 1e-3 && (ti - 0.508).abs() < 1e-3 && (td - 0.1455).abs() < 1e-4
+        );
     }
 }

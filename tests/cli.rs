@@ -12,7 +12,9 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines.map(|l| l.split(',').map(String::from).collect()).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
     (header, rows)
 }
 
@@ -28,9 +30,16 @@ fn step_schedule_writes_csv_and_report() {
         .arg(&json)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("completed") && stdout.contains("ISE") && stdout.contains("settling"), "{stdout}");
+    assert!(
+        stdout.contains("completed") && stdout.contains("ISE") && stdout.contains("settling"),
+        "{stdout}"
+    );
 
     let (header, rows) = read_csv(&csv);
     let required = "t,x,y,z,u,v,w,q0,q1,q2,q3,p,q,r,roll,pitch,yaw,airspeed,alpha,delta_r,delta_l,lambda_r,lambda_l,x_ref,y_ref,z_ref,mode";
@@ -48,13 +57,20 @@ fn step_schedule_writes_csv_and_report() {
     let mi = header.iter().position(|h| h == "mode").unwrap();
     assert!(rows.iter().all(|r| r[mi] == "vtol"));
     // The quaternion is a unit quaternion in every row.
-    let q: Vec<usize> = ["q0", "q1", "q2", "q3"].iter().map(|c| header.iter().position(|h| h == c).unwrap()).collect();
+    let q: Vec<usize> = ["q0", "q1", "q2", "q3"]
+        .iter()
+        .map(|c| header.iter().position(|h| h == c).unwrap())
+        .collect();
     for r in &rows {
-        let n: f64 = q.iter().map(|&i| r[i].parse::<f64>().unwrap().powi(2)).sum();
+        let n: f64 = q
+            .iter()
+            .map(|&i| r[i].parse::<f64>().unwrap().powi(2))
+            .sum();
         assert!((n - 1.0).abs() < 1e-12);
     }
 
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["outcome"], "completed");
     assert_eq!(report["sim_time_s"], 97.0);
     assert!(report["wall_time_s"].as_f64().unwrap() > 0.0);
@@ -74,7 +90,12 @@ fn same_mission_same_output() {
     let dir = tempfile::tempdir().unwrap();
     let run = |name: &str| {
         let p = dir.path().join(name);
-        let st = bin().arg(common::repo().join("missions/takeoff.toml")).args(["--quiet", "--duration", "30", "--csv"]).arg(&p).status().unwrap();
+        let st = bin()
+            .arg(common::repo().join("missions/takeoff.toml"))
+            .args(["--quiet", "--duration", "30", "--csv"])
+            .arg(&p)
+            .status()
+            .unwrap();
         assert!(st.success());
         std::fs::read(p).unwrap()
     };
@@ -89,7 +110,9 @@ fn open_loop_run_follows_the_table_with_no_controller() {
     let mut sim = Simulation::new(m.clone()).unwrap();
     let samples = sim.run_collect();
     assert_eq!(samples.len(), 201);
-    assert!(samples.iter().all(|s| s.mode == vskye_viz::telemetry::Mode::OpenLoop));
+    assert!(samples
+        .iter()
+        .all(|s| s.mode == vskye_viz::telemetry::Mode::OpenLoop));
     // Bit-for-bit the plant driven directly by the table.
     let ic = &m.initial;
     let mut plant = Plant::new(m.airframe.clone(), ic.state, ic.on_ground, ic.actuators);
@@ -113,12 +136,26 @@ fn bad_input_gives_a_located_error_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("bad.toml");
     std::fs::write(&p, "name = \"x\"\n[initial]\nkind = \"hover\"\nposition_ned = [0.0, 0.0, -10.0]\n[[phases]]\nkind = \"vtol\"\nwaypoints = [{ position_ned = [0.0, 0.0, -5.0], acceptance_radius_m = -1.0 }]\n").unwrap();
-    let out = bin().arg(&p).args(["--csv"]).arg(dir.path().join("o.csv")).output().unwrap();
+    let out = bin()
+        .arg(&p)
+        .args(["--csv"])
+        .arg(dir.path().join("o.csv"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.toml:7:") && err.contains("acceptance_radius_m") && err.contains("must be > 0"), "{err}");
+    assert!(
+        err.contains("bad.toml:7:")
+            && err.contains("acceptance_radius_m")
+            && err.contains("must be > 0"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"));
-    let out = bin().arg(dir.path().join("missing.toml")).args(["--csv", "x.csv"]).output().unwrap();
+    let out = bin()
+        .arg(dir.path().join("missing.toml"))
+        .args(["--csv", "x.csv"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing.toml"));
 }

@@ -148,8 +148,14 @@ fn a_live_session_over_a_scripted_one_replays_bit_for_bit() {
     let result = runner.join().unwrap();
     let live_samples = samples.lock().unwrap().clone();
 
-    let inputs = recorded_inputs(&result.report.events, &mission.inputs, &live, ts).unwrap();
+    let inputs = recorded_inputs(&result.report, ts);
+    // The airspeed nudge is ignored in hover, but it is recorded too: the
+    // first command of any kind hands the aircraft to the user.
     assert_eq!(inputs.len(), 3 + live.len(), "{inputs:?}");
+    assert!(
+        inputs.iter().all(|(t, _)| (t * 50.0).round() / 50.0 == *t),
+        "{inputs:?}"
+    );
     let stop_t = result.report.sim_time_s;
     let script = script_toml(&text, &mission, &inputs, Some(stop_t)).unwrap();
     let replayed = Mission::from_toml(&script, "script.toml", None)
@@ -174,7 +180,8 @@ fn a_live_session_over_a_scripted_one_replays_bit_for_bit() {
 
 /// A private tmux server, killed when dropped.
 struct Tmux {
-    socket: String,
+    /// The server's socket, inside the test's temporary directory.
+    socket: std::path::PathBuf,
 }
 
 impl Tmux {
@@ -188,7 +195,7 @@ impl Tmux {
             eprintln!("tmux is not installed: skipping the terminal test");
             return None;
         }
-        let socket = format!("vskye-test-{}-{name}", std::process::id());
+        let socket = dir.join(format!("tmux-{name}.sock"));
         let t = Tmux { socket };
         let st = t
             .cmd()
@@ -212,7 +219,7 @@ impl Tmux {
     }
     fn cmd(&self) -> Command {
         let mut c = Command::new("tmux");
-        c.args(["-L", &self.socket, "-f", "/dev/null"]);
+        c.arg("-S").arg(&self.socket).args(["-f", "/dev/null"]);
         c.env("TERM", "xterm-256color");
         c
     }

@@ -15,10 +15,24 @@ fn deriv(af: &Airframe, s: &State, act: &Actuators) -> State {
 
 fn hover(af: &Airframe, heading: f64) -> (State, Actuators) {
     let h = af.hover_throttle();
-    let q = quat_from_vertical(VerticalEuler { phi_v: heading, theta_v: 0.0, psi_v: 0.0 });
+    let q = quat_from_vertical(VerticalEuler {
+        phi_v: heading,
+        theta_v: 0.0,
+        psi_v: 0.0,
+    });
     (
-        State { p_ned: Vector3::new(3.0, -2.0, -200.0), v_body: Vector3::zeros(), q: q.into_inner(), w_body: Vector3::zeros() },
-        Actuators { delta_r: -h, delta_l: -h, lambda_r: 0.0, lambda_l: 0.0 },
+        State {
+            p_ned: Vector3::new(3.0, -2.0, -200.0),
+            v_body: Vector3::zeros(),
+            q: q.into_inner(),
+            w_body: Vector3::zeros(),
+        },
+        Actuators {
+            delta_r: -h,
+            delta_l: -h,
+            lambda_r: 0.0,
+            lambda_l: 0.0,
+        },
     )
 }
 
@@ -29,7 +43,11 @@ fn hover_at_the_exact_throttle_is_an_equilibrium_at_any_heading() {
         let (s, act) = hover(&af, heading);
         let d = deriv(&af, &s, &act);
         assert!(d.v_body.norm() < 1e-9, "linear acceleration {:?}", d.v_body);
-        assert!(d.w_body.norm() < 1e-9, "angular acceleration {:?}", d.w_body);
+        assert!(
+            d.w_body.norm() < 1e-9,
+            "angular acceleration {:?}",
+            d.w_body
+        );
         assert!(d.p_ned.norm() < 1e-12);
     }
     // And it stays put over 10 s of integration (1 ms RK4).
@@ -46,10 +64,20 @@ fn hover_at_the_exact_throttle_is_an_equilibrium_at_any_heading() {
 #[test]
 fn torque_free_tumbling_conserves_energy_and_angular_momentum() {
     // No gravity, no air, no thrust: Euler's equations of a free body.
-    let af = Airframe { gravity_m_s2: 0.0, air_density: 0.0, ixz: 0.004, ..Airframe::default() };
+    let af = Airframe {
+        gravity_m_s2: 0.0,
+        air_density: 0.0,
+        ixz: 0.004,
+        ..Airframe::default()
+    };
     let j: Matrix3<f64> = inertia(&af);
     let ji = j.try_inverse().unwrap();
-    let mut s = State { p_ned: Vector3::zeros(), v_body: Vector3::zeros(), q: q_nose_down().into_inner(), w_body: Vector3::new(1.3, -2.1, 0.6) };
+    let mut s = State {
+        p_ned: Vector3::zeros(),
+        v_body: Vector3::zeros(),
+        q: q_nose_down().into_inner(),
+        w_body: Vector3::new(1.3, -2.1, 0.6),
+    };
     let energy = |s: &State| 0.5 * s.w_body.dot(&(j * s.w_body));
     let momentum_ned = |s: &State| s.attitude() * (j * s.w_body);
     let (e0, h0) = (energy(&s), momentum_ned(&s));
@@ -67,16 +95,31 @@ fn torque_free_tumbling_conserves_energy_and_angular_momentum() {
 
 #[test]
 fn free_fall_matches_g() {
-    let af = Airframe { air_density: 0.0, ..Airframe::default() };
+    let af = Airframe {
+        air_density: 0.0,
+        ..Airframe::default()
+    };
     let j = inertia(&af);
     let ji = j.try_inverse().unwrap();
     let (mut s, _) = hover(&af, 0.4);
     let z0 = s.p_ned.z;
     for _ in 0..2000 {
-        s = rk4_step(&af, &j, &ji, &s, &Actuators::default(), &Vector3::zeros(), 1e-3);
+        s = rk4_step(
+            &af,
+            &j,
+            &ji,
+            &s,
+            &Actuators::default(),
+            &Vector3::zeros(),
+            1e-3,
+        );
     }
     // z = z0 + ½ g t² and v = g t at t = 2 s (RK4 is exact on this quadratic).
-    assert!((s.p_ned.z - z0 - 0.5 * 9.81 * 4.0).abs() < 1e-9, "{}", s.p_ned.z - z0);
+    assert!(
+        (s.p_ned.z - z0 - 0.5 * 9.81 * 4.0).abs() < 1e-9,
+        "{}",
+        s.p_ned.z - z0
+    );
     assert!((s.v_ned() - Vector3::new(0.0, 0.0, 9.81 * 2.0)).norm() < 1e-9);
 }
 
@@ -88,10 +131,23 @@ fn falling_with_air_reaches_the_broadside_terminal_speed() {
     let ji = j.try_inverse().unwrap();
     let (mut s, _) = hover(&af, 0.0);
     for _ in 0..120_000 {
-        s = rk4_step(&af, &j, &ji, &s, &Actuators::default(), &Vector3::zeros(), 1e-3);
+        s = rk4_step(
+            &af,
+            &j,
+            &ji,
+            &s,
+            &Actuators::default(),
+            &Vector3::zeros(),
+            1e-3,
+        );
     }
-    let v_t = (2.0 * af.mass_kg * af.gravity_m_s2 / (af.air_density * af.wing_area_m2 * af.cd0)).sqrt();
-    assert!((s.v_ned().z - v_t).abs() < 1e-3 * v_t, "{} vs {v_t}", s.v_ned().z);
+    let v_t =
+        (2.0 * af.mass_kg * af.gravity_m_s2 / (af.air_density * af.wing_area_m2 * af.cd0)).sqrt();
+    assert!(
+        (s.v_ned().z - v_t).abs() < 1e-3 * v_t,
+        "{} vs {v_t}",
+        s.v_ned().z
+    );
 }
 
 #[test]
@@ -101,9 +157,23 @@ fn counter_rotating_reaction_torques_cancel_in_symmetric_hover() {
     let d = deriv(&af, &s, &act);
     assert!(d.w_body.x.abs() < 1e-12 && d.w_body.z.abs() < 1e-12);
     // With one rotor's reaction torque alone the aircraft would spin about X_B.
-    let one = Airframe { k_thrust_n: 0.0, ..af.clone() };
-    let d1 = deriv(&one, &s, &Actuators { delta_l: 0.0, ..act });
-    assert!((d1.w_body.x - af.k_torque_nm * act.delta_r / af.ixx).abs() < 1e-3, "{}", d1.w_body.x);
+    let one = Airframe {
+        k_thrust_n: 0.0,
+        ..af.clone()
+    };
+    let d1 = deriv(
+        &one,
+        &s,
+        &Actuators {
+            delta_l: 0.0,
+            ..act
+        },
+    );
+    assert!(
+        (d1.w_body.x - af.k_torque_nm * act.delta_r / af.ixx).abs() < 1e-3,
+        "{}",
+        d1.w_body.x
+    );
 }
 
 #[test]
@@ -111,7 +181,10 @@ fn control_effectiveness_in_hover_matches_section_3() {
     // Finite differences of the full model about hover, per unit virtual input.
     let af = Airframe::default();
     let (s, act0) = hover(&af, 0.0);
-    let u0 = Virtual { u4: -af.hover_throttle(), ..Default::default() };
+    let u0 = Virtual {
+        u4: -af.hover_throttle(),
+        ..Default::default()
+    };
     assert_eq!(mix(&u0), act0);
     let h = 1e-6;
     let d0 = deriv(&af, &s, &act0);
@@ -123,7 +196,10 @@ fn control_effectiveness_in_hover_matches_section_3() {
     let (w1, _) = probe(Virtual { u1: h, ..u0 });
     let (w2, _) = probe(Virtual { u2: h, ..u0 });
     let (w3, _) = probe(Virtual { u3: h, ..u0 });
-    let (_, a4) = probe(Virtual { u4: u0.u4 + h, ..u0 });
+    let (_, a4) = probe(Virtual {
+        u4: u0.u4 + h,
+        ..u0
+    });
     // §3 quotes one decimal (±0.05). Its 38.5 is 38.449 rounded twice
     // (y_m k_T δ_h / Ixx = 38.449), hence ±0.06 on that one.
     assert!((w1.z - 137.5).abs() < 0.05, "u1 → ṙ {}", w1.z);
@@ -136,25 +212,46 @@ fn control_effectiveness_in_hover_matches_section_3() {
 fn ground_holds_the_aircraft_until_thrust_exceeds_weight() {
     use vskye_viz::dynamics::{GroundEvent, Plant};
     let af = Airframe::default();
-    let s = State { p_ned: Vector3::zeros(), v_body: Vector3::zeros(), q: q_nose_down().into_inner(), w_body: Vector3::zeros() };
+    let s = State {
+        p_ned: Vector3::zeros(),
+        v_body: Vector3::zeros(),
+        q: q_nose_down().into_inner(),
+        w_body: Vector3::zeros(),
+    };
     let h = af.hover_throttle();
     let mut plant = Plant::new(af.clone(), s, true, Actuators::default());
     // 99 % of the hover thrust: stays on the ground, exactly.
-    let low = Actuators { delta_r: -0.99 * h, delta_l: -0.99 * h, ..Default::default() };
+    let low = Actuators {
+        delta_r: -0.99 * h,
+        delta_l: -0.99 * h,
+        ..Default::default()
+    };
     for _ in 0..1000 {
         assert_eq!(plant.step(&low, 1e-3), None);
     }
     assert_eq!(plant.state.p_ned, Vector3::zeros());
     // 110 %: lifts off and climbs at 0.1 g.
-    let high = Actuators { delta_r: -1.1 * h, delta_l: -1.1 * h, ..Default::default() };
+    let high = Actuators {
+        delta_r: -1.1 * h,
+        delta_l: -1.1 * h,
+        ..Default::default()
+    };
     assert_eq!(plant.step(&high, 1e-3), Some(GroundEvent::LiftOff));
     for _ in 0..999 {
         plant.step(&high, 1e-3);
     }
     let z_expect = -0.5 * 0.1 * 9.81 * 1.0;
-    assert!((plant.state.p_ned.z - z_expect).abs() < 2e-3, "{}", plant.state.p_ned.z);
+    assert!(
+        (plant.state.p_ned.z - z_expect).abs() < 2e-3,
+        "{}",
+        plant.state.p_ned.z
+    );
     // 90 % thrust: it sinks back at 0.1 g, touches down softly and rests.
-    let sink = Actuators { delta_r: -0.9 * h, delta_l: -0.9 * h, ..Default::default() };
+    let sink = Actuators {
+        delta_r: -0.9 * h,
+        delta_l: -0.9 * h,
+        ..Default::default()
+    };
     let mut touchdown = None;
     for _ in 0..6000 {
         if let Some(e) = plant.step(&sink, 1e-3) {
@@ -177,7 +274,12 @@ fn ground_holds_the_aircraft_until_thrust_exceeds_weight() {
 fn a_fast_impact_is_a_crash() {
     use vskye_viz::dynamics::{GroundEvent, Plant};
     let af = Airframe::default();
-    let s = State { p_ned: Vector3::new(0.0, 0.0, -20.0), v_body: Vector3::zeros(), q: q_nose_down().into_inner(), w_body: Vector3::zeros() };
+    let s = State {
+        p_ned: Vector3::new(0.0, 0.0, -20.0),
+        v_body: Vector3::zeros(),
+        q: q_nose_down().into_inner(),
+        w_body: Vector3::zeros(),
+    };
     let mut plant = Plant::new(af, s, false, Actuators::default());
     let mut last = None;
     for _ in 0..5000 {

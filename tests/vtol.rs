@@ -40,9 +40,19 @@ fn max_dev(samples: &[Sample], from_t: f64) -> f64 {
 fn tuned_set_holds_hover_within_1_cm_after_a_2_degree_kick() {
     let two = 2f64.to_radians();
     for kick in [
-        VerticalEuler { theta_v: two, ..Default::default() },
-        VerticalEuler { psi_v: two, ..Default::default() },
-        VerticalEuler { phi_v: two, theta_v: -two, psi_v: two },
+        VerticalEuler {
+            theta_v: two,
+            ..Default::default()
+        },
+        VerticalEuler {
+            psi_v: two,
+            ..Default::default()
+        },
+        VerticalEuler {
+            phi_v: two,
+            theta_v: -two,
+            psi_v: two,
+        },
     ] {
         let s = fly_kicked(GainSet::Tuned, kick);
         assert_eq!(s.len(), 3001);
@@ -57,7 +67,10 @@ fn tuned_set_holds_hover_within_1_cm_after_a_2_degree_kick() {
         let last = s.last().unwrap();
         assert!(last.vertical.theta_v.abs() < 1e-4 && last.vertical.psi_v.abs() < 1e-4);
         let heading_ref = last.refs.heading.unwrap();
-        assert!((last.vertical.phi_v - heading_ref).abs() < 1e-4, "heading holds its reference");
+        assert!(
+            (last.vertical.phi_v - heading_ref).abs() < 1e-4,
+            "heading holds its reference"
+        );
     }
 }
 
@@ -90,28 +103,62 @@ fn tuned_set_tracks_the_step_schedule_and_beats_the_published_ise() {
         let (t0, ..) = w[0];
         let (t1, x, y, z) = w[1];
         let _ = t0;
-        let end = SCHEDULE.iter().map(|s| s.0).find(|&t| t > t1).unwrap_or(97.0);
+        let end = SCHEDULE
+            .iter()
+            .map(|s| s.0)
+            .find(|&t| t > t1)
+            .unwrap_or(97.0);
         let target = nalgebra::Vector3::new(x, y, z);
-        let settled = samples.iter().filter(|s| s.t >= t1 + 5.0 && s.t < end).map(|s| (s.state.p_ned - target).norm()).fold(0.0, f64::max);
-        assert!(settled < 0.05, "step at {t1} s: still {settled} m off 5 s later");
+        let settled = samples
+            .iter()
+            .filter(|s| s.t >= t1 + 5.0 && s.t < end)
+            .map(|s| (s.state.p_ned - target).norm())
+            .fold(0.0, f64::max);
+        assert!(
+            settled < 0.05,
+            "step at {t1} s: still {settled} m off 5 s later"
+        );
     }
     let p = &tuned.phases[0];
-    for v in p.variables.iter().filter(|v| ["x", "y", "altitude"].contains(&v.name.as_str())) {
+    for v in p
+        .variables
+        .iter()
+        .filter(|v| ["x", "y", "altitude"].contains(&v.name.as_str()))
+    {
         assert!(v.overshoot < 5.0, "{} overshoot {} %", v.name, v.overshoot);
-        assert!(v.settling_time_s.is_some_and(|t| t < 5.0), "{} settling {:?}", v.name, v.settling_time_s);
+        assert!(
+            v.settling_time_s.is_some_and(|t| t < 5.0),
+            "{} settling {:?}",
+            v.name,
+            v.settling_time_s
+        );
     }
     // The attitude stays under 15°: the 10° reference limit plus the inner
     // loop's overshoot on a saturated reference step (ζ 0.7 with the PID
     // zero gives ~30 %; measured 13.4°).
-    let worst = samples.iter().map(|s| s.vertical.theta_v.abs().max(s.vertical.psi_v.abs())).fold(0.0, f64::max);
-    assert!(worst < 15f64.to_radians(), "attitude reached {}°", worst.to_degrees());
+    let worst = samples
+        .iter()
+        .map(|s| s.vertical.theta_v.abs().max(s.vertical.psi_v.abs()))
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 15f64.to_radians(),
+        "attitude reached {}°",
+        worst.to_degrees()
+    );
 
     m.gains = GainSet::Published;
     let mut sim = Simulation::new(m).unwrap();
     sim.run_collect();
     let published = sim.report(0.0);
     for name in ["x", "y", "altitude", "theta_v", "psi_v"] {
-        let get = |r: &vskye_viz::sim::Report| r.phases[0].variables.iter().find(|v| v.name == name).unwrap().ise;
+        let get = |r: &vskye_viz::sim::Report| {
+            r.phases[0]
+                .variables
+                .iter()
+                .find(|v| v.name == name)
+                .unwrap()
+                .ise
+        };
         let (t, p) = (get(&tuned), get(&published));
         eprintln!("ISE {name}: tuned {t:.4}, published {p:.4}");
         assert!(t < p, "{name}: tuned ISE {t} not below published {p}");
@@ -123,19 +170,46 @@ fn published_set_limit_cycles_in_theta_v() {
     // A 0.5° nudge in still air: the published θ_v loop is linearly unstable
     // inside the x loop (poles +0.40 ± 6.38j) and grows to a bounded limit
     // cycle held by the ±0.6 tilt saturation; the tuned set damps it out.
-    let nudge = VerticalEuler { theta_v: 0.5f64.to_radians(), ..Default::default() };
-    let amplitude = |s: &[Sample], from: f64| s.iter().filter(|s| s.t >= from).map(|s| s.vertical.theta_v.abs()).fold(0.0, f64::max);
+    let nudge = VerticalEuler {
+        theta_v: 0.5f64.to_radians(),
+        ..Default::default()
+    };
+    let amplitude = |s: &[Sample], from: f64| {
+        s.iter()
+            .filter(|s| s.t >= from)
+            .map(|s| s.vertical.theta_v.abs())
+            .fold(0.0, f64::max)
+    };
     let published = fly_kicked(GainSet::Published, nudge);
     let early = amplitude(&published[..250], 0.0);
     let late = amplitude(&published, 40.0);
-    eprintln!("published θ_v: first 5 s {:.2}°, after 40 s {:.2}°", early.to_degrees(), late.to_degrees());
-    assert!(late > 10f64.to_radians(), "published θ_v amplitude after 40 s only {}°", late.to_degrees());
-    assert!(late > 5.0 * early, "the oscillation grew: {} → {}", early, late);
+    eprintln!(
+        "published θ_v: first 5 s {:.2}°, after 40 s {:.2}°",
+        early.to_degrees(),
+        late.to_degrees()
+    );
+    assert!(
+        late > 10f64.to_radians(),
+        "published θ_v amplitude after 40 s only {}°",
+        late.to_degrees()
+    );
+    assert!(
+        late > 5.0 * early,
+        "the oscillation grew: {} → {}",
+        early,
+        late
+    );
     // Sustained, not diverging: the last 10 s look like the 10 s before.
-    let (a, b) = (amplitude(&published[2000..2500], 0.0), amplitude(&published[2500..], 0.0));
+    let (a, b) = (
+        amplitude(&published[2000..2500], 0.0),
+        amplitude(&published[2500..], 0.0),
+    );
     assert!((a - b).abs() < 0.3 * a, "not a steady cycle: {a} vs {b}");
     // Zero crossings of θ_v in the last 20 s: a period of about 1 s.
-    let crossings = published[2000..].windows(2).filter(|w| w[0].vertical.theta_v.signum() != w[1].vertical.theta_v.signum()).count();
+    let crossings = published[2000..]
+        .windows(2)
+        .filter(|w| w[0].vertical.theta_v.signum() != w[1].vertical.theta_v.signum())
+        .count();
     assert!(crossings > 10, "only {crossings} zero crossings in 20 s");
     let tuned = fly_kicked(GainSet::Tuned, nudge);
     assert!(amplitude(&tuned, 40.0) < 1e-4);
@@ -147,18 +221,36 @@ fn takes_off_from_the_ground_without_going_below_it() {
     let samples = sim.run_collect();
     let report = sim.report(0.0);
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
-    assert!(samples.iter().all(|s| s.state.p_ned.z <= 0.0), "went below the ground");
+    assert!(
+        samples.iter().all(|s| s.state.p_ned.z <= 0.0),
+        "went below the ground"
+    );
     assert_eq!(samples[0].mode, Mode::Ground);
     assert!(samples[0].on_ground);
-    let lift_off = samples.iter().position(|s| !s.on_ground).expect("lifted off");
-    assert!(samples[lift_off].t < 1.0, "lift-off only at {} s", samples[lift_off].t);
+    let lift_off = samples
+        .iter()
+        .position(|s| !s.on_ground)
+        .expect("lifted off");
+    assert!(
+        samples[lift_off].t < 1.0,
+        "lift-off only at {} s",
+        samples[lift_off].t
+    );
     assert!(samples.iter().any(|s| s.mode == Mode::Takeoff));
     // Hovers at 10 m before the climb, then ends at 200 m.
     let at_10 = samples.iter().find(|s| s.mode == Mode::Vtol).unwrap();
-    assert!((at_10.state.p_ned.z + 10.0).abs() < 0.3, "{}", at_10.state.p_ned.z);
+    assert!(
+        (at_10.state.p_ned.z + 10.0).abs() < 0.3,
+        "{}",
+        at_10.state.p_ned.z
+    );
     let last = samples.last().unwrap();
     assert!((last.state.p_ned.z + 200.0).abs() < 0.5);
-    assert!(last.state.p_ned.xy().norm() < 0.05, "drifted {:?}", last.state.p_ned);
+    assert!(
+        last.state.p_ned.xy().norm() < 0.05,
+        "drifted {:?}",
+        last.state.p_ned
+    );
     assert!(report.waypoints.iter().all(|w| w.reached_s.is_some()));
 }
 
@@ -173,9 +265,32 @@ fn tuned_set_is_stable_with_gain_and_phase_margin() {
     let nominal = toml::Table::try_from(VtolGains::tuned(&Airframe::default())).unwrap();
     let base = Airframe::default();
     let variants = [
-        ("inertia ×2", Airframe { ixx: base.ixx * 2.0, iyy: base.iyy * 2.0, izz: base.izz * 2.0, ..base.clone() }),
-        ("inertia ×0.5", Airframe { ixx: base.ixx * 0.5, iyy: base.iyy * 0.5, izz: base.izz * 0.5, ..base.clone() }),
-        ("30 ms lags", Airframe { servo_tau_s: 0.03, motor_tau_s: 0.03, ..base.clone() }),
+        (
+            "inertia ×2",
+            Airframe {
+                ixx: base.ixx * 2.0,
+                iyy: base.iyy * 2.0,
+                izz: base.izz * 2.0,
+                ..base.clone()
+            },
+        ),
+        (
+            "inertia ×0.5",
+            Airframe {
+                ixx: base.ixx * 0.5,
+                iyy: base.iyy * 0.5,
+                izz: base.izz * 0.5,
+                ..base.clone()
+            },
+        ),
+        (
+            "30 ms lags",
+            Airframe {
+                servo_tau_s: 0.03,
+                motor_tau_s: 0.03,
+                ..base.clone()
+            },
+        ),
     ];
     for (name, af) in variants {
         let mut m = mission_file("vtol-steps.toml");
@@ -187,9 +302,21 @@ fn tuned_set_is_stable_with_gain_and_phase_margin() {
         assert_eq!(r.outcome, Outcome::Completed, "{name}");
         // Still settles at the end of the schedule, attitude quiet.
         let last_10 = &samples[samples.len() - 500..];
-        let dev = last_10.iter().map(|s| (s.state.p_ned - nalgebra::Vector3::new(0.0, 0.0, -215.0)).norm()).fold(0.0, f64::max);
-        let att = last_10.iter().map(|s| s.vertical.theta_v.abs().max(s.vertical.psi_v.abs())).fold(0.0, f64::max);
-        eprintln!("{name}: final 10 s deviation {dev:.4} m, attitude {:.3}°", att.to_degrees());
-        assert!(dev < 0.02 && att < 0.2f64.to_radians(), "{name}: dev {dev} m, attitude {att} rad");
+        let dev = last_10
+            .iter()
+            .map(|s| (s.state.p_ned - nalgebra::Vector3::new(0.0, 0.0, -215.0)).norm())
+            .fold(0.0, f64::max);
+        let att = last_10
+            .iter()
+            .map(|s| s.vertical.theta_v.abs().max(s.vertical.psi_v.abs()))
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{name}: final 10 s deviation {dev:.4} m, attitude {:.3}°",
+            att.to_degrees()
+        );
+        assert!(
+            dev < 0.02 && att < 0.2f64.to_radians(),
+            "{name}: dev {dev} m, attitude {att} rad"
+        );
     }
 }

@@ -1,0 +1,228 @@
+//! Fixed-wing flight, the transition and the paper's complete mission.
+
+mod common;
+
+use common::mission_file;
+use vskye_viz::frames::wrap_pi;
+use vskye_viz::mission::{Phase, TransitionStrategy};
+use vskye_viz::sim::{Outcome, Report, Simulation};
+use vskye_viz::telemetry::{Mode, Sample};
+
+fn fly(m: vskye_viz::mission::Mission) -> (Vec<Sample>, Report) {
+    let mut sim = Simulation::new(m).unwrap();
+    let samples = sim.run_collect();
+    (samples, sim.report(0.0))
+}
+
+#[test]
+fn trim_at_15_m_s_matches_section_3() {
+    let t = vskye_viz::trim::level_trim(&vskye_viz::params::Airframe::default(), 15.0).unwrap();
+    // §3 quotes α 2.67°, λ −0.150 rad, δ 0.0749: within half a unit of the
+    // last quoted digit.
+    assert!(
+        (t.alpha_rad.to_degrees() - 2.67).abs() < 0.005,
+        "α {}",
+        t.alpha_rad.to_degrees()
+    );
+    assert!((t.lambda_rad + 0.150).abs() < 0.0005, "λ {}", t.lambda_rad);
+    assert!((t.delta - 0.0749).abs() < 0.00005, "δ {}", t.delta);
+}
+
+/// Checks every fixed-wing target of the issue on a flown mission.
+fn check_fixed_wing_targets(samples: &[Sample], report: &Report) {
+    let fw: Vec<&Sample> = samples
+        .iter()
+        .filter(|s| s.mode == Mode::FixedWing)
+        .collect();
+    assert!(!fw.is_empty());
+    let t0 = fw[0].t;
+    // "Once settled": 10 s after the hand-over from the transition.
+    for s in fw.iter().filter(|s| s.t > t0 + 10.0) {
+        assert!(
+            (-s.state.p_ned.z - 200.0).abs() <= 5.0,
+            "altitude {} at {} s",
+            -s.state.p_ned.z,
+            s.t
+        );
+        let v_ref = s.refs.airspeed.unwrap();
+        assert!(
+            (s.airspeed - v_ref).abs() <= 1.5,
+            "airspeed {} vs {v_ref} at {} s",
+            s.airspeed,
+            s.t
+        );
+    }
+    // α never past stall (10°) in fixed wing.
+    let alpha_max = fw.iter().map(|s| s.alpha.abs()).fold(0.0, f64::max);
+    assert!(
+        alpha_max < 10f64.to_radians(),
+        "α reached {}°",
+        alpha_max.to_degrees()
+    );
+    // Every 90° bearing change completed (course within 5° of the new leg) in under 10 s.
+    let turns: Vec<f64> = report
+        .waypoints
+        .iter()
+        .filter_map(|w| w.turn_s)
+        .filter(|&t| t > 0.5)
+        .collect();
+    assert!(turns.len() >= 3, "turns timed: {turns:?}");
+    for t in &turns {
+        assert!(*t < 10.0, "a bearing change took {t} s");
+    }
+}
+
+#[test]
+fn the_complete_paper_mission_meets_every_target() {
+    let m = mission_file("paper.toml");
+    let (samples, report) = fly(m);
+    assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
+    assert!(report.waypoints.iter().all(|w| w.reached_s.is_some()));
+    // The modes in order, each once.
+    let mut modes: Vec<Mode> = samples.iter().map(|s| s.mode).collect();
+    modes.dedup();
+    assert_eq!(
+        modes,
+        [
+            Mode::Ground,
+            Mode::Takeoff,
+            Mode::Vtol,
+            Mode::Transition,
+            Mode::FixedWing
+        ]
+    );
+    // No ground contact after take-off.
+    let lift = samples.iter().position(|s| !s.on_ground).unwrap();
+    assert!(samples[lift..]
+        .iter()
+        .all(|s| !s.on_ground && s.state.p_ned.z < -5.0 || s.t < 10.0));
+    assert!(report.touchdowns.is_empty());
+    // The transition: ≤ 5 m lost, level within 4 s, ≤ 1 m sideways.
+    let tr = &report.transitions[0];
+    assert!(tr.altitude_loss_m <= 5.0, "{tr:?}");
+    assert!(tr.duration_s.unwrap() <= 4.0, "{tr:?}");
+    assert!(tr.lateral_deviation_m <= 1.0, "{tr:?}");
+    check_fixed_wing_targets(&samples, &report);
+    // VTOL waypoints end at (50, 50, 200) and the transition starts there.
+    let start = samples.iter().find(|s| s.mode == Mode::Transition).unwrap();
+    assert!((start.state.p_ned - nalgebra::Vector3::new(50.0, 50.0, -200.0)).norm() < 1.0);
+    // The CSV references are live in every mode.
+    assert!(samples
+        .iter()
+        .all(|s| s.refs.p_ned.iter().all(|x| x.is_finite())));
+}
+
+#[test]
+fn the_default_transition_meets_its_targets_with_a_0_3_s_reversal_time() {
+    let mut m = mission_file("paper.toml");
+    m.airframe.reversal_time_s = 0.3;
+    let (samples, report) = fly(m);
+    assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
+    let tr = &report.transitions[0];
+    eprintln!("with a 0.3 s reversal: {tr:?}");
+    assert!(
+        tr.altitude_loss_m <= 5.0 && tr.duration_s.unwrap() <= 4.0 && tr.lateral_deviation_m <= 1.0,
+        "{tr:?}"
+    );
+    check_fixed_wing_targets(&samples, &report);
+}
+
+#[test]
+fn the_paper_transition_runs_and_its_failure_is_reported() {
+    // In this model the paper's recipe (fixed-wing loops at once, throttle
+    // at its fixed-wing trim) never reaches level flight at 13 m/s. From a
+    // clean hover it mushes at α ≈ 8°, ~10 m/s, some 25 m below the start,
+    // and the phase times out after 30 s.
+    let src = r#"
+name = "paper-transition"
+[initial]
+kind = "hover"
+position_ned = [0.0, 0.0, -200.0]
+[[phases]]
+kind = "transition"
+strategy = "paper"
+toward_ned = [300.0, 0.0, -200.0]
+"#;
+    let m = vskye_viz::mission::Mission::from_toml(src, "t.toml", None).unwrap();
+    let (samples, report) = fly(m);
+    assert_eq!(report.outcome, Outcome::TimedOut);
+    let tr = &report.transitions[0];
+    eprintln!("paper transition from hover: {tr:?}");
+    assert!(tr.completed_s.is_none());
+    assert!(
+        tr.altitude_loss_m > 15.0 && tr.altitude_loss_m < 40.0,
+        "{tr:?}"
+    );
+    assert!(report
+        .events
+        .iter()
+        .any(|e| e.to_string().contains("FAILED")));
+    assert!(!report.phases[0].completed);
+    let last = samples.last().unwrap();
+    assert!(
+        last.state.p_ned.z < -150.0 && last.airspeed < 13.0,
+        "{} m, {} m/s",
+        last.state.p_ned.z,
+        last.airspeed
+    );
+
+    // After the paper mission's VTOL legs (small residual rates and tilts
+    // at the hand-over) the same recipe tumbles and flies into the ground:
+    // the failure is reported as a crash, not hidden.
+    let mut m = mission_file("paper.toml");
+    for p in &mut m.phases {
+        if let Phase::Transition { strategy, .. } = &mut p.phase {
+            *strategy = TransitionStrategy::Paper;
+        }
+    }
+    let (_, report) = fly(m);
+    assert_ne!(report.outcome, Outcome::Completed);
+    assert!(report.transitions[0].completed_s.is_none());
+    assert!(report.transitions[0].altitude_loss_m > 15.0);
+    assert!(report
+        .waypoints
+        .iter()
+        .filter(|w| w.phase == 3)
+        .all(|w| w.reached_s.is_none()));
+    eprintln!(
+        "paper transition in the mission: {:?}, {:?}",
+        report.outcome, report.crash
+    );
+}
+
+#[test]
+fn a_90_degree_bearing_change_from_level_flight() {
+    let src = r#"
+name = "turn"
+[initial]
+kind = "level"
+position_ned = [0.0, 0.0, -200.0]
+airspeed_m_s = 15.0
+heading_deg = 0.0
+[[phases]]
+kind = "fixed_wing"
+waypoints = [
+  { position_ned = [300.0, 0.0, -200.0] },
+  { position_ned = [300.0, 600.0, -200.0] },
+]
+"#;
+    let m = vskye_viz::mission::Mission::from_toml(src, "turn.toml", None)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (samples, report) = fly(m);
+    assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
+    let turn = report.waypoints[1].turn_s.unwrap();
+    assert!(turn < 10.0, "turn took {turn} s");
+    for s in &samples {
+        assert!(
+            (-s.state.p_ned.z - 200.0).abs() < 5.0
+                && (s.airspeed - 15.0).abs() < 1.5
+                && s.alpha.abs() < 10f64.to_radians()
+        );
+    }
+    // After the turn the course holds east.
+    let last = samples.last().unwrap();
+    assert!(
+        wrap_pi(last.v_ned.y.atan2(last.v_ned.x) - std::f64::consts::FRAC_PI_2).abs()
+            < 5f64.to_radians()
+    );
+}
