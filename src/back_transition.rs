@@ -429,8 +429,8 @@ mod tests {
     use crate::vtol::{VtolController, VtolGains, VtolMeasurement, VtolRefs};
     use nalgebra::UnitQuaternion;
 
-    fn trimmed_plant(af: &Airframe, bearing: f64) -> (Plant, Virtual) {
-        let trim = level_trim(af, 15.0).unwrap();
+    fn trimmed_plant(af: &Airframe, bearing: f64, airspeed: f64) -> (Plant, Virtual) {
+        let trim = level_trim(af, airspeed).unwrap();
         let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), bearing);
         let state = State {
             p_ned: Vector3::new(0.0, 0.0, -200.0),
@@ -444,6 +444,7 @@ mod tests {
         )
     }
 
+    thread_local!(static SPEED: std::cell::Cell<f64> = const { std::cell::Cell::new(15.0) });
     /// What a back-transition run measured.
     #[derive(Debug, Default)]
     struct Outcome {
@@ -486,7 +487,19 @@ mod tests {
         hold_s: f64,
         print: bool,
     ) -> Outcome {
-        let (mut plant, u0) = trimmed_plant(af, bearing);
+        run_wind(af, params, bearing, hold_s, print, Vector3::zeros())
+    }
+
+    fn run_wind(
+        af: &Airframe,
+        params: &BackTransitionParams,
+        bearing: f64,
+        hold_s: f64,
+        print: bool,
+        wind: Vector3<f64>,
+    ) -> Outcome {
+        let (mut plant, u0) = trimmed_plant(af, bearing, SPEED.with(|c| c.get()));
+        plant.wind_ned = wind;
         let gains = FixedWingGains::tuned(af).unwrap();
         let mut bt = BackTransitionController::new(af, params, &gains, 0.02);
         bt.start(&u0, &FwMeasurement::new(af, &plant.state, &plant.wind_ned));
@@ -597,14 +610,20 @@ mod tests {
     }
 
     #[test]
+    fn explore2() {
+        for v in [11.0, 12.0, 20.0, 25.0] {
+            SPEED.with(|c| c.set(v));
+            let af = Airframe::default();
+            let o = run_wind(&af, &BackTransitionParams::default(), 0.0, 20.0, false, Vector3::zeros());
+            println!("speed {v}: {o:?}");
+        }
+    }
+    #[test]
     fn explore() {
-        for (rev, b) in [(0.0, 0.0), (0.0, FRAC_PI_2), (0.3, 0.0)] {
-            let af = Airframe {
-                reversal_time_s: rev,
-                ..Airframe::default()
-            };
-            let o = run(&af, &BackTransitionParams::default(), b, 20.0, rev > 0.0);
-            println!("rev {rev} bearing {b}: {o:#?}");
+        for (rev, b, w) in [(0.0, 0.0, 0.0), (0.3, 0.0, 0.0), (0.0, 0.0, 1.5), (0.0, 0.0, -1.5), (0.0, FRAC_PI_2, 1.5)] {
+            let af = Airframe { reversal_time_s: rev, ..Airframe::default() };
+            let o = run_wind(&af, &BackTransitionParams::default(), b, 20.0, w != 0.0, Vector3::new(-w, 0.0, 0.0));
+            println!("rev {rev} bearing {b} wind {w}: {o:?}");
         }
     }
 }

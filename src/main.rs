@@ -440,11 +440,7 @@ fn real_main(cli: Cli) -> Result<i32> {
                     .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
                 None => vskye_viz::params::Airframe::default(),
             };
-            let g = vskye_viz::vtol::VtolGains::tuned(&af);
-            println!(
-                "# VTOL gains by pole placement on the linearised hover model\n[controller.vtol]"
-            );
-            print!("{}", toml::to_string(&g)?);
+            print!("{}", vskye_viz::sim::tuned_controller_toml(&af).map_err(|e| anyhow::anyhow!(e))?);
             Ok(0)
         }
         Some(Command::Bench { mission, repeat }) => {

@@ -226,3 +226,40 @@ waypoints = [
             < 5f64.to_radians()
     );
 }
+
+#[test]
+fn the_committed_tuned_gains_are_what_the_design_gives() {
+    // `vskye-viz tune > assets/controller-tuned.toml` regenerates the file;
+    // this fails when the design changed and the file was not regenerated.
+    let af = vskye_viz::params::Airframe::default();
+    let fresh: toml::Table = vskye_viz::sim::tuned_controller_toml(&af).unwrap().parse().unwrap();
+    let path = common::repo().join("assets/controller-tuned.toml");
+    let committed: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
+    fn close(a: &toml::Value, b: &toml::Value, at: &str) {
+        match (a, b) {
+            (toml::Value::Table(x), toml::Value::Table(y)) => {
+                assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>(), "keys at {at}");
+                for (k, v) in x {
+                    close(v, &y[k], &format!("{at}.{k}"));
+                }
+            }
+            (toml::Value::Float(x), toml::Value::Float(y)) => {
+                assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{at}: {x} vs {y}")
+            }
+            _ => assert_eq!(a, b, "{at}"),
+        }
+    }
+    close(&toml::Value::Table(fresh), &toml::Value::Table(committed.clone()), "");
+    // Pasted into a mission, the file flies exactly the default flight.
+    let mut pinned = mission_file("paper.toml");
+    let c = committed["controller"].as_table().unwrap();
+    pinned.vtol_overrides = c["vtol"].as_table().cloned();
+    pinned.fixed_wing_overrides = c["fixed_wing"].as_table().cloned();
+    pinned.duration_s = Some(200.0);
+    let mut default = mission_file("paper.toml");
+    default.duration_s = Some(200.0);
+    let (a, _) = fly(pinned);
+    let (b, _) = fly(default);
+    assert_eq!(a.len(), b.len());
+    assert!(a.iter().zip(&b).all(|(x, y)| x.state == y.state));
+}
