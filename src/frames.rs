@@ -168,7 +168,9 @@ mod tests {
 
     #[test]
     fn euler_round_trips_everywhere_including_near_gimbal_lock() {
-        let pitches = [-1.5707963, -1.5, -0.7, 0.0, 0.3, 1.2, 1.5707, 1.57079632];
+        // Regular values and ones 3e-8, 1e-4 and 3e-9 rad from gimbal lock.
+        let h = std::f64::consts::FRAC_PI_2;
+        let pitches = [-h + 3e-8, -1.5, -0.7, 0.0, 0.3, 1.2, h - 1e-4, h - 3e-9];
         for &pitch in &pitches {
             for &roll in &[-3.0, -1.0, 0.0, 0.5, 2.9] {
                 for &yaw in &[-3.1, -0.4, 0.0, 1.0, 3.0] {
@@ -201,7 +203,9 @@ mod tests {
 
     #[test]
     fn vertical_euler_round_trips_including_near_level_flight() {
-        let thetas = [-1.5707963, -1.4, -0.5, 0.0, 0.2, 1.0, 1.5707, 1.57079632];
+        // Regular values and ones 3e-8, 1e-4 and 3e-9 rad from level flight.
+        let h = std::f64::consts::FRAC_PI_2;
+        let thetas = [-h + 3e-8, -1.4, -0.5, 0.0, 0.2, 1.0, h - 1e-4, h - 3e-9];
         for &theta_v in &thetas {
             for &phi_v in &[-3.0, -1.2, 0.0, 0.7, 3.1] {
                 for &psi_v in &[-2.9, -0.3, 0.0, 0.9, 3.0] {
@@ -278,7 +282,7 @@ mod tests {
             yaw: 0.0,
         });
         let e = attitude_error_body(&q, &q_ref);
-        assert!((e - Vector3::new(0.0, 1.5707963267948966 - 1.4, 0.0)).norm() < 1e-12);
+        assert!((e - Vector3::new(0.0, std::f64::consts::FRAC_PI_2 - 1.4, 0.0)).norm() < 1e-12);
         assert!(attitude_error_body(&q, &q).norm() < 1e-15);
     }
 

@@ -440,7 +440,10 @@ fn real_main(cli: Cli) -> Result<i32> {
                     .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
                 None => vskye_viz::params::Airframe::default(),
             };
-            print!("{}", vskye_viz::sim::tuned_controller_toml(&af).map_err(|e| anyhow::anyhow!(e))?);
+            print!(
+                "{}",
+                vskye_viz::sim::tuned_controller_toml(&af).map_err(|e| anyhow::anyhow!(e))?
+            );
             Ok(0)
         }
         Some(Command::Bench { mission, repeat }) => {

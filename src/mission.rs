@@ -846,6 +846,13 @@ pub fn transition_params(
     let known: Vec<String> = table.keys().cloned().collect();
     let known: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
     for (k, v) in over {
+        if k == "strategy" {
+            // One place decides the strategy, so none is silently ignored.
+            return Err((
+                at(k),
+                "set `strategy` on the `transition` phase, not in [controller.transition]".into(),
+            ));
+        }
         if !table.contains_key(k) {
             return Err((
                 at(k),

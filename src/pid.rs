@@ -35,6 +35,11 @@ pub struct PidGains {
     /// gives no derivative kick (not in the paper; off reproduces it).
     #[serde(default)]
     pub d_on_measurement: bool,
+    /// Integral separation: integrate only while |e| is below this (0 =
+    /// always). Lets a slow integral trim out a steady offset (wind)
+    /// without winding up during large steps (not in the paper).
+    #[serde(default)]
+    pub integral_zone: f64,
 }
 
 impl PidGains {
@@ -47,7 +52,13 @@ impl PidGains {
             max,
             offset: 0.0,
             d_on_measurement: false,
+            integral_zone: 0.0,
         }
+    }
+
+    pub const fn with_integral_zone(mut self, zone: f64) -> Self {
+        self.integral_zone = zone;
+        self
     }
 
     pub const fn with_offset(mut self, offset: f64) -> Self {
@@ -158,7 +169,8 @@ impl Pid {
             (true, Some(rate)) => -g.kc * g.td * rate,
             _ => g.kc * g.td / self.ts * (d_signal - prev),
         };
-        let inc = if self.has_integral() {
+        let in_zone = g.integral_zone <= 0.0 || e.abs() < g.integral_zone;
+        let inc = if self.has_integral() && in_zone {
             g.kc * self.ts / g.ti * e
         } else {
             0.0
@@ -219,6 +231,16 @@ mod tests {
                 assert_eq!(pid.update(1.0, 0.0), 1.0);
             }
         }
+    }
+
+    #[test]
+    fn integral_zone_integrates_only_near_the_reference() {
+        let g = PidGains::new(1.0, 1.0, 0.0, -100.0, 100.0).with_integral_zone(0.5);
+        let mut pid = Pid::new(g, 0.02);
+        pid.update(2.0, 0.0);
+        assert_eq!(pid.integral(), 0.0);
+        pid.update(0.4, 0.0);
+        assert!((pid.integral() - 0.008).abs() < 1e-15);
     }
 
     #[test]

@@ -1014,6 +1014,22 @@ impl Simulation {
                     if let Some(h) = s.heading_deg {
                         self.refs.heading = h.to_radians();
                     }
+                    // Fixed-wing setpoints (the mission check allows them
+                    // only after a transition or a level start).
+                    if let Some(a) = s.altitude_m {
+                        self.fw_refs.altitude_m = a;
+                    }
+                    if let Some(v) = s.airspeed_m_s {
+                        self.fw_refs.airspeed_m_s = v;
+                    }
+                    if let Some(b) = s.bearing_deg {
+                        self.fw_refs.bearing_rad = wrap_pi(b.to_radians());
+                    }
+                }
+                if !matches!(self.active, Active::Vtol) {
+                    // Show a point 200 m ahead along the bearing as the target.
+                    let b = self.fw_refs.bearing_rad;
+                    self.refs.p_ned = pos + Vector3::new(b.cos(), b.sin(), 0.0) * 200.0;
                 }
                 if tp >= duration_s - 1e-9 {
                     self.start_phase(self.phase + 1);
@@ -1255,13 +1271,25 @@ impl Simulation {
     ) {
         let t = self.time();
         let pos = self.plant.state.p_ned;
+        let base = match &self.mission.transition_overrides {
+            Some(over) => match crate::mission::transition_params(over) {
+                Ok(p) => p,
+                Err((field, why)) => {
+                    self.emit(EventKind::Info {
+                        message: format!("{field}: {why}; using the defaults"),
+                    });
+                    TransitionParams::default()
+                }
+            },
+            None => TransitionParams::default(),
+        };
         let params = TransitionParams {
             strategy: match strategy {
                 TransitionStrategy::Paper => Strategy::Paper,
                 TransitionStrategy::PitchUp => Strategy::PitchUp,
             },
             reverse_at_pitch_deg,
-            ..TransitionParams::default()
+            ..base
         };
         let gains = match &self.fw_gains {
             Ok(g) => g.clone(),

@@ -105,8 +105,9 @@ impl VtolGains {
     /// - heading rate p and vertical speed (integrators): PI, ω 10 and
     ///   5 rad/s, ζ 0.8 and 0.9;
     /// - x, y (ẍ = ∓g·angle): PD, ω 2.2 rad/s, ζ 0.8, derivative on the
-    ///   measurement so setpoint steps give no kick; no slow integrators
-    ///   (they only add overshoot in still air);
+    ///   measured velocity so setpoint steps give no kick, plus a slow
+    ///   integral (Ti 6 s) active only within 0.25 m of the reference, which
+    ///   trims out the lean a wind needs without overshooting the steps;
     /// - altitude: P, 1.2 /s, into a ±4 m/s vertical-speed reference;
     /// - heading: P, 2 /s, into a ±1 rad/s rate reference.
     ///
@@ -132,8 +133,12 @@ impl VtolGains {
             rate_p,
             psi_v,
             vz,
-            x: PidGains::new(kp, 0.0, td_xy, -deg10, deg10).d_on_measurement(),
-            y: PidGains::new(kp, 0.0, td_xy, -deg10, deg10).d_on_measurement(),
+            x: PidGains::new(kp, XY_TI, td_xy, -deg10, deg10)
+                .d_on_measurement()
+                .with_integral_zone(XY_ZONE),
+            y: PidGains::new(kp, XY_TI, td_xy, -deg10, deg10)
+                .d_on_measurement()
+                .with_integral_zone(XY_ZONE),
             z: PidGains::new(ALT_KP, 0.0, 0.0, -4.0, 4.0),
             heading: Some(PidGains::new(2.0, 0.0, 0.0, -1.0, 1.0)),
         }
@@ -192,6 +197,10 @@ pub struct VtolMeasurement {
 pub const XY_OMEGA: f64 = 2.2;
 pub const XY_ZETA: f64 = 0.8;
 pub const ALT_KP: f64 = 1.2;
+/// Slow x/y integral (s), active within XY_ZONE (m) of the reference: it
+/// trims out the steady lean against a wind without step overshoot.
+pub const XY_TI: f64 = 6.0;
+pub const XY_ZONE: f64 = 0.25;
 
 /// The VTOL controller with its loop memories.
 #[derive(Debug, Clone)]

@@ -232,13 +232,20 @@ fn the_committed_tuned_gains_are_what_the_design_gives() {
     // `vskye-viz tune > assets/controller-tuned.toml` regenerates the file;
     // this fails when the design changed and the file was not regenerated.
     let af = vskye_viz::params::Airframe::default();
-    let fresh: toml::Table = vskye_viz::sim::tuned_controller_toml(&af).unwrap().parse().unwrap();
+    let fresh: toml::Table = vskye_viz::sim::tuned_controller_toml(&af)
+        .unwrap()
+        .parse()
+        .unwrap();
     let path = common::repo().join("assets/controller-tuned.toml");
     let committed: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
     fn close(a: &toml::Value, b: &toml::Value, at: &str) {
         match (a, b) {
             (toml::Value::Table(x), toml::Value::Table(y)) => {
-                assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>(), "keys at {at}");
+                assert_eq!(
+                    x.keys().collect::<Vec<_>>(),
+                    y.keys().collect::<Vec<_>>(),
+                    "keys at {at}"
+                );
                 for (k, v) in x {
                     close(v, &y[k], &format!("{at}.{k}"));
                 }
@@ -249,7 +256,11 @@ fn the_committed_tuned_gains_are_what_the_design_gives() {
             _ => assert_eq!(a, b, "{at}"),
         }
     }
-    close(&toml::Value::Table(fresh), &toml::Value::Table(committed.clone()), "");
+    close(
+        &toml::Value::Table(fresh),
+        &toml::Value::Table(committed.clone()),
+        "",
+    );
     // Pasted into a mission, the file flies exactly the default flight.
     let mut pinned = mission_file("paper.toml");
     let c = committed["controller"].as_table().unwrap();

@@ -57,13 +57,14 @@ fn tuned_set_holds_hover_within_1_cm_after_a_2_degree_kick() {
         let s = fly_kicked(GainSet::Tuned, kick);
         assert_eq!(s.len(), 3001);
         let peak = max_dev(&s, 0.0);
-        let late = max_dev(&s, 5.0);
-        eprintln!("kick {kick:?}: peak {peak:.4} m, after 5 s {late:.5} m");
+        let late = max_dev(&s, 15.0);
+        eprintln!("kick {kick:?}: peak {peak:.4} m, after 15 s {late:.6} m");
         // The kick tilts the thrust 2° for the ~0.3 s the attitude loop needs:
         // the whole excursion stays within 1 cm over the 60 s (measured
-        // 0.6-0.9 cm), and after 5 s it is back within 0.1 mm.
+        // 0.6-0.9 cm), and after 15 s (the slow x/y integral, Ti 6 s, has
+        // done its work) it is back within 0.1 mm.
         assert!(peak < 0.01, "peak deviation {peak} m");
-        assert!(late < 1e-4, "deviation after 5 s: {late} m");
+        assert!(late < 1e-4, "deviation after 15 s: {late} m");
         let last = s.last().unwrap();
         assert!(last.vertical.theta_v.abs() < 1e-4 && last.vertical.psi_v.abs() < 1e-4);
         let heading_ref = last.refs.heading.unwrap();
@@ -319,4 +320,18 @@ fn tuned_set_is_stable_with_gain_and_phase_margin() {
             "{name}: dev {dev} m, attitude {att} rad"
         );
     }
+}
+
+#[test]
+fn tuned_set_holds_the_schedule_in_a_steady_wind() {
+    // 2 m/s from the west-south-west: the x/y integrals trim out the lean.
+    let mut sim = Simulation::new(mission_file("vtol-steps-windy.toml")).unwrap();
+    let samples = sim.run_collect();
+    assert_eq!(sim.report(0.0).outcome, Outcome::Completed);
+    let last_10 = &samples[samples.len() - 500..];
+    let dev = last_10.iter().map(|s| (s.state.p_ned - nalgebra::Vector3::new(0.0, 0.0, -215.0)).norm()).fold(0.0, f64::max);
+    assert!(dev < 0.01, "steady offset {dev} m in wind");
+    // It really leans into the wind: ~3° of steady tilt.
+    let tilt = last_10.last().unwrap().vertical;
+    assert!(tilt.theta_v.hypot(tilt.psi_v) > 1f64.to_radians(), "{tilt:?}");
 }
