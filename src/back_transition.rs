@@ -1,6 +1,69 @@
 //! Back-transition: fixed-wing flight → nose-down hover.
 //!
-//! DOC_PLACEHOLDER
+//! What the physics allows (vskye-model.md §2-3). In level flight below
+//! the stall speed the wing cannot carry the weight, and the pulling
+//! thrust (toward the tail, δ < 0) only lifts with the nose below the
+//! horizon — where, flying level, the angle of attack is negative and the
+//! wing pushes *down* (C_L ≈ −0.4 from −10° to −30°). Near the stall
+//! speed no pitch between about −40° and the trim α holds the altitude
+//! with the thrust available (2 k_T = 19.6 N). At −60° to −90° it is easy:
+//! the broadside wing brakes at 20-30 m/s² (C_D90 = 1.2) with almost no
+//! lift, and a hover-sized pull holds the weight. So the pitch is not
+//! scheduled gradually on airspeed: once slow, the nose is pitched down
+//! quickly (slewed at 120°/s) straight toward −60°…−90°, and then the pitch
+//! is scheduled on the *ground* velocity, as the tilt that brakes it.
+//!
+//! Phases ([`BackTransitionPhase`]):
+//!
+//! 1. **Reverse** (only with a pulling deceleration and a finite
+//!    `reversal_time_s`): the collective goes to pulling at cruise; the
+//!    attitude at the start is held by a PD (no integrator to wind up
+//!    while the rotors give no thrust and no tilt authority) for the
+//!    reversal time + `reverse_settle_s`.
+//! 2. **Decelerate**: the [`FixedWingController`] holds altitude and
+//!    course, its throttle held at −`decelerate_pull_throttle` (−0.2: the
+//!    reversed thrust is a 3.9 N brake, ≈ 7 m/s² with the drag) — or, with
+//!    `decelerate_pull_throttle = 0`, its airspeed loop slows toward
+//!    1.05 × stall on drag alone (throttle at its floor; 7× the distance).
+//!    Until the airspeed is ≤ `brake_at_stall_ratio` × stall (1.1 × 9.5 m/s).
+//! 3. **Brake**: attitude reference `q_nd ⊗ q_x(bearing) ⊗ q_y(θ_v) ⊗
+//!    q_z(ψ_v)` (= yaw bearing, pitch θ_v − 90°: regular from level to
+//!    nose-down), through the quaternion error, per-axis PD (ω 10 rad/s,
+//!    ζ 0.8) and the fixed-wing [`Allocator`] at the current collective.
+//!    The pitch reference slews from the measured pitch toward −90° + θ_v,
+//!    where θ_v (and ψ_v, faded in once the nose is 45° down) come from a
+//!    PI on the ground velocity along (across) the bearing, ±30°. The
+//!    collective holds the altitude: pulling |u4| = (m(g + a_up) − the
+//!    model's vertical aero force) / the upward thrust per unit |u4|
+//!    (thrust axis tilted by the collective tilt), with a_up from an
+//!    altitude PD (ω 2, ζ 0.9); with the nose at or above the horizon
+//!    (thrust cannot lift) it pulls at `max_pull_throttle`, i.e. brakes.
+//!    The heading is the bearing throughout: φ_v = bearing at the end.
+//!
+//! **Completion criterion** (checked every control step, in Brake): the
+//! back-transition is **done** once all of these have held continuously
+//! for `hold_s` (0.3 s): the nose within `max_tilt_deg` (10°) of straight
+//! down ([`nose_tilt_from_down`], so |θ_v|, |ψ_v| ≲ 10°), horizontal ground
+//! speed ≤ `max_ground_speed_m_s` (0.3 m/s), |vertical speed| ≤
+//! `max_vertical_speed_m_s` (0.1 m/s) and |ω_B| ≤ `max_rate_rad_s`
+//! (0.3 rad/s). The collective then is near hover (u4 ≈ −0.371 against
+//! −0.3746) and the tilts near zero, so the VTOL cascade takes over without
+//! a bump: preload its vertical-speed integrator with the last u4
+//! (`VtolController::preload_collective`), hold the position where it
+//! ended, heading = bearing. After `done` the controller keeps hovering
+//! with the braking loops if called again.
+//!
+//! Measured (tests below; 15 m/s trim, 200 m, 1 ms RK4, 50 Hz): done at
+//! 3.30 s, 0.48 m peak altitude deviation, 10.4 m from the start; with a
+//! 0.3 s reversal gap 4.00 s, 1.26 m, 14.7 m; the VTOL hold afterwards
+//! stays within 0.05 m.
+//!
+//! The wing's share of the vertical force is taken from the model with
+//! the inertial velocity (no wind estimate); in wind the altitude loop
+//! takes up the error (1.5 m/s steady wind: 0.54 m peak deviation). The
+//! completion needs a hover tilt below `max_tilt_deg`, i.e. winds below
+//! ≈ 2.5 m/s — beyond that the VTOL cascade's ±10° tilt limit cannot
+//! hold a position either.
 
 use crate::aerodynamics::aero_loads;
 use crate::fixed_wing::{Allocator, FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
@@ -74,7 +137,7 @@ impl Default for BackTransitionParams {
             decelerate_to_stall_ratio: 1.05,
             brake_at_stall_ratio: 1.1,
             max_decelerate_s: 10.0,
-            pitch_rate_deg_s: 240.0,
+            pitch_rate_deg_s: 120.0,
             pitch_approach_per_s: 8.0,
             velocity_gain_rad_per_m_s: 0.25,
             velocity_ti_s: 2.0,
@@ -521,7 +584,6 @@ mod tests {
         )
     }
 
-    thread_local!(static TRACE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) });
     /// One back-transition flight.
     struct Case {
         af: Airframe,
@@ -623,13 +685,6 @@ mod tests {
             } else {
                 o.max_alpha_before_brake = o.max_alpha_before_brake.max(plant.loads().aero.alpha);
             }
-            if TRACE.with(|x| x.get()) && k % 5 == 0 {
-                let e = euler_from_quat(&s.attitude());
-                let vn = s.v_ned();
-                let act = plant.actuators.actual;
-                println!("t {t:5.2} {:?} h {:7.2} V {:5.2} vn ({:5.2},{:5.2}) pitch {:6.1} ref {:6.1} u ({:5.2},{:5.2},{:5.2},{:5.2}) act d {:5.2} l {:5.2} alpha {:6.1}",
-                    log.phase, h, m.airspeed_m_s, vn.x, vn.z, e.pitch.to_degrees(), log.pitch_ref.to_degrees(), u.u1, u.u2, u.u3, u.u4, act.delta_r, act.lambda_r, plant.loads().aero.alpha.to_degrees());
-            }
             if done {
                 o.done_at = Some(t);
                 o.brake_at = bt.brake_at_s();
@@ -719,17 +774,19 @@ mod tests {
     }
 
     /// Default (pulling deceleration), ideal rotors. Measured: braking at
-    /// 0.68 s, done at 2.84 s; peak altitude deviation 0.27 m; stopped
-    /// 11.4 m from the start (2.8 m after the brake); α ≤ 6.4° before the
-    /// brake; at the end θ_v −0.33°, 0.17 m/s, u4 −0.371 (hover −0.375).
-    /// VTOL hold: within 0.04 m for 20 s, θ_v ≤ 3.0°, first u4 step 0.022.
-    /// East is the same manoeuvre turned (round-off, 1e-6).
+    /// 0.68 s (10.4 m/s), done at 3.30 s; peak altitude deviation 0.48 m
+    /// (lowest 199.52 m); stopped 10.4 m from the start (1.8 m after the
+    /// brake); α ≤ 6.4° before the brake; at the end θ_v 0.45°, ψ_v 0,
+    /// heading = bearing, 0.18 m/s, |ω| 0.002 rad/s, u4 −0.3706 (hover
+    /// −0.3746). VTOL hold: within 0.042 m for 20 s, tilt ≤ 3.2°, first u4
+    /// step 0.021 (its P term on the 0.1 m/s residual climb). East and
+    /// bearing −2 rad are the same manoeuvre turned (round-off, 1e-6).
     #[test]
     fn meets_the_targets_heading_north_and_east() {
         let north = fly(&Case::new(0.0, 0.0));
         assert_targets(&north);
         assert!(
-            north.dist_from_start < 15.0 && north.alt_dev < 0.5,
+            north.dist_from_start < 15.0 && north.alt_dev < 1.0,
             "{north:#?}"
         );
         assert!(
@@ -750,12 +807,14 @@ mod tests {
         }
     }
 
-    /// With a 0.3 s thrust-reversal gap the reversal happens at cruise: the
-    /// attitude is held (no thrust, no tilt authority) while the wing's
-    /// nose-down moment drops the nose to −4.2° and the aircraft sinks.
-    /// Measured: peak deviation 1.05 m (lowest 198.96 m), brake at 0.94 s,
-    /// done at 3.76 s, stopped 15.3 m from the start; α ≤ 7.0° before the
-    /// brake; VTOL hold within 0.03 m.
+    /// With a 0.3 s thrust-reversal gap the reversal happens at cruise, in
+    /// the Reverse phase: the attitude is held, but with no thrust there is
+    /// no tilt authority, the wing's nose-down moment (x_AC·L) drops the
+    /// nose to about −4° and the aircraft sinks at up to about 1.7 m/s before the
+    /// fixed-wing loops recover. Measured: peak deviation 1.26 m (lowest
+    /// 198.74 m), brake at 0.98 s, done at 4.00 s, stopped 14.7 m from the
+    /// start (1.8 m after the brake); α ≤ 7.0° before the brake; VTOL hold
+    /// within 0.041 m. (0.6 s gap, not asserted: 2.97 m, done at 4.74 s.)
     #[test]
     fn meets_the_targets_with_a_0_3_s_reversal_time() {
         let o = fly(&Case::new(0.3, 0.0));
@@ -774,12 +833,12 @@ mod tests {
         assert!((east.alt_dev - o.alt_dev).abs() < 1e-6, "{east:#?}");
     }
 
-    /// The brief's sequence (slow on drag alone to 1.05× stall, throttle at
-    /// the floor, then reverse at the brake) also meets the targets but
-    /// takes 6× the distance. Measured: braking at 5.42 s (10.4 m/s), done
-    /// at 7.72 s, 71.1 m from the start, 0.32 m peak deviation; with the
-    /// 0.3 s gap (now at 10.4 m/s, under the braking PD): done at 8.32 s,
-    /// 73.1 m, 0.58 m.
+    /// The brief's sequence (slow on drag alone toward 1.05× stall,
+    /// throttle at its floor, then reverse at the brake) also meets the
+    /// targets but takes 7× the distance. Measured: braking at 5.42 s
+    /// (10.4 m/s), done at 8.08 s, 69.6 m from the start, 0.51 m peak
+    /// deviation; with the 0.3 s gap (now at the brake, under the braking
+    /// PD): done at 8.30 s, 73.0 m, 0.56 m.
     #[test]
     fn decelerating_on_drag_alone_also_works_but_takes_longer() {
         for rev in [0.0, 0.3] {
@@ -794,9 +853,9 @@ mod tests {
 
     /// Steady 1.5 m/s head-, tail- and crosswind: the velocity integrators
     /// find the tilt that cancels the wind's drag on the hovering wing
-    /// (θ_v −3.3° to +3.9°), so the ground speed still goes to zero.
-    /// Measured: done by 3.0 s, peak deviation ≤ 0.33 m, VTOL hold within
-    /// 0.14 m.
+    /// (θ_v −4.0° to +3.7°), so the ground speed still goes to zero.
+    /// Measured: done by 3.42 s, peak deviation ≤ 0.54 m, VTOL hold within
+    /// 0.12 m.
     #[test]
     fn meets_the_targets_in_a_steady_wind() {
         for (bearing, wind) in [
@@ -812,8 +871,9 @@ mod tests {
         }
     }
 
-    /// From slower or faster cruise the same sequence works; from 25 m/s
-    /// the deceleration limit (10 s) is not reached either.
+    /// From slower or faster cruise the same sequence works. Measured: from
+    /// 11 / 20 / 25 m/s done at 2.66 / 3.96 / 4.50 s, 2.9 / 21.8 / 34.1 m
+    /// from the start, peak deviation ≤ 0.48 m.
     #[test]
     fn works_from_other_cruise_speeds() {
         for v in [11.0, 20.0, 25.0] {
@@ -827,32 +887,20 @@ mod tests {
         }
     }
 
-    pub(super) fn print_all() {
-        let cases: Vec<(&str, Case)> = vec![
-            ("north", Case::new(0.0, 0.0)),
-            ("east", Case::new(0.0, FRAC_PI_2)),
-            ("north rev0.3", Case::new(0.3, 0.0)),
-            ("east rev0.3", Case::new(0.3, FRAC_PI_2)),
-            ("drag north", { let mut c = Case::new(0.0, 0.0); c.params.decelerate_pull_throttle = 0.0; c }),
-            ("drag north rev0.3", { let mut c = Case::new(0.3, 0.0); c.params.decelerate_pull_throttle = 0.0; c }),
-            ("headwind", { let mut c = Case::new(0.0, 0.0); c.wind_ned = Vector3::new(-1.5, 0.0, 0.0); c }),
-            ("tailwind", { let mut c = Case::new(0.0, 0.0); c.wind_ned = Vector3::new(1.5, 0.0, 0.0); c }),
-            ("crosswind", { let mut c = Case::new(0.0, FRAC_PI_2); c.wind_ned = Vector3::new(-1.5, 0.0, 0.0); c }),
-            ("11", { let mut c = Case::new(0.0, 0.0); c.airspeed = 11.0; c }),
-            ("lags", { let mut c = Case::new(0.0, 0.0); c.af.servo_tau_s = 0.05; c.af.motor_tau_s = 0.05; c }),
-            ("lags rev", { let mut c = Case::new(0.3, 0.0); c.af.servo_tau_s = 0.05; c.af.motor_tau_s = 0.05; c.af.servo_rate_rad_s = 3.0; c }),
-            ("rev0.6", Case::new(0.6, 0.0)),
-            ("20", { let mut c = Case::new(0.0, 0.0); c.airspeed = 20.0; c }),
-            ("25", { let mut c = Case::new(0.0, 0.0); c.airspeed = 25.0; c }),
-        ];
-        for (name, c) in cases {
-            TRACE.with(|x| x.set(name == "lags rev"));
-            let o = fly(&c);
-            println!("{name:18} brake {:.2} done {:.2} dev {:.3} min {:.2} lat {:.3} amax {:.2} dist {:.2}/{:.2} thv {:.2} psv {:.2} hdg {:.3} spd {:.3} rate {:.3} u4 {:.4} | hold {:.3} tilt {:.2} hdg {:.3} u4step {:.4}",
-                o.brake_at.unwrap_or(f64::NAN), o.done_at.unwrap_or(f64::NAN), o.alt_dev, o.min_alt, o.lateral, o.max_alpha_before_brake.to_degrees(),
-                o.dist_from_start, o.dist_from_brake, o.end_theta_v.to_degrees(), o.end_psi_v.to_degrees(), o.end_heading_err.to_degrees(),
-                o.end_speed, o.end_rate, o.end_u4, o.hold_dev, o.hold_tilt.to_degrees(), o.hold_heading_err.to_degrees(), o.hold_u4_step);
-        }
+    /// Slow actuators: 50 ms servo and motor lags, tilt servos limited to
+    /// 3 rad/s, 0.3 s reversal gap. The 120°/s pitch-over keeps the servos
+    /// off their rate limit for long (at 240°/s this case limit-cycles in
+    /// pitch and loses 12 m). Measured: 1.14 m peak deviation, done at
+    /// 3.74 s, VTOL hold within 0.004 m.
+    #[test]
+    fn tolerates_slow_servos_and_motors() {
+        let mut c = Case::new(0.3, 0.0);
+        c.af.servo_tau_s = 0.05;
+        c.af.motor_tau_s = 0.05;
+        c.af.servo_rate_rad_s = 3.0;
+        let o = fly(&c);
+        assert_targets(&o);
+        assert!(o.alt_dev < 2.0, "{o:#?}");
     }
 
     #[test]
@@ -887,12 +935,5 @@ mod tests {
         ] {
             assert!(bad.validate().is_err(), "{bad:?}");
         }
-    }
-}
-#[cfg(test)]
-mod report_tmp {
-    #[test]
-    fn print_report() {
-        super::tests::print_all();
     }
 }

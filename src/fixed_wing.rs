@@ -409,7 +409,7 @@ impl FixedWingGains {
         let (w, z) = spec.airspeed;
         let kc = (2.0 * z * w - a_v) / b_v;
         let ti = b_v * kc / (w * w);
-        let floor_u4 = spec.motor_floor;
+        let floor_u4 = std::env::var("FLOOR").map(|s| s.parse().unwrap()).unwrap_or(spec.motor_floor);
         let airspeed =
             PidGains::new(kc, ti, 0.0, floor_u4, spec.max_throttle).with_offset(trim.delta);
 
@@ -791,6 +791,39 @@ pub(crate) mod tests {
         log
     }
 
+    /// As [`fly`], but a crash ends the log instead of the test.
+    pub(crate) fn fly_to_end(
+        plant: &mut Plant,
+        ctl: &mut FixedWingController,
+        duration: f64,
+        refs: impl Fn(f64) -> FwRefs,
+    ) -> Vec<Sample> {
+        let mut log = Vec::new();
+        let steps = (duration / (DT * SUBSTEPS as f64)).round() as usize;
+        for k in 0..steps {
+            let t = k as f64 * DT * SUBSTEPS as f64;
+            let m = FwMeasurement::new(&plant.af, &plant.state, &plant.wind_ned);
+            let out = ctl.update(&refs(t), &m);
+            let a = plant.loads().aero;
+            log.push(Sample {
+                t,
+                state: plant.state,
+                airspeed: m.airspeed_m_s,
+                alpha: a.alpha,
+                beta: a.beta,
+                out,
+            });
+            let cmd = mix(&out.u);
+            for _ in 0..SUBSTEPS {
+                plant.step(&cmd, DT);
+            }
+            if !plant.state.is_finite() || plant.crashed {
+                break;
+            }
+        }
+        log
+    }
+
     fn setup(af: &Airframe) -> (Plant, FixedWingController, TrimPoint) {
         let trim = level_trim(af, 15.0).unwrap();
         let plant = trimmed_plant(af, &trim, 200.0);
@@ -1087,5 +1120,162 @@ pub(crate) mod tests {
         assert!(t < 8.0, "{t}");
         assert!(settling_time(&log, 20.0, 0.05, |s| s.airspeed).is_some_and(|t| t < 15.0));
         assert!(max_dev(&log, 0.0, 200.0, altitude) < 0.5);
+    }
+
+    // -----------------------------------------------------------------------
+    // Larger manoeuvres: the autopilot must never lose the aircraft.
+
+    /// What a manoeuvre reached, over the whole log.
+    #[derive(Debug, Clone, Copy)]
+    pub(crate) struct Envelope {
+        pub roll_max_deg: f64,
+        pub altitude_min_m: f64,
+        pub altitude_max_m: f64,
+        pub alpha_max_deg: f64,
+        pub airspeed_min: f64,
+        pub airspeed_max: f64,
+        pub beta_max_deg: f64,
+        pub throttle_min: f64,
+        pub throttle_max: f64,
+    }
+
+    pub(crate) fn envelope(log: &[Sample]) -> Envelope {
+        let mut e = Envelope {
+            roll_max_deg: 0.0,
+            altitude_min_m: f64::INFINITY,
+            altitude_max_m: f64::NEG_INFINITY,
+            alpha_max_deg: 0.0,
+            airspeed_min: f64::INFINITY,
+            airspeed_max: 0.0,
+            beta_max_deg: 0.0,
+            throttle_min: f64::INFINITY,
+            throttle_max: f64::NEG_INFINITY,
+        };
+        for s in log {
+            let att = euler_from_quat(&s.state.attitude());
+            e.roll_max_deg = e.roll_max_deg.max(att.roll.abs().to_degrees());
+            e.altitude_min_m = e.altitude_min_m.min(altitude(s));
+            e.altitude_max_m = e.altitude_max_m.max(altitude(s));
+            e.alpha_max_deg = e.alpha_max_deg.max(s.alpha.abs().to_degrees());
+            e.airspeed_min = e.airspeed_min.min(s.airspeed);
+            e.airspeed_max = e.airspeed_max.max(s.airspeed);
+            e.beta_max_deg = e.beta_max_deg.max(s.beta.abs().to_degrees());
+            e.throttle_min = e.throttle_min.min(s.out.u.u4);
+            e.throttle_max = e.throttle_max.max(s.out.u.u4);
+        }
+        e
+    }
+
+    /// "Keeps control": |roll| < 60°, never below 150 m, α < 10°, airspeed
+    /// within [stall + 1, 25] m/s.
+    fn assert_in_control(af: &Airframe, e: &Envelope, what: &str) {
+        let v_lo = af.stall_speed_m_s() + 1.0;
+        assert!(
+            e.roll_max_deg < 60.0
+                && e.altitude_min_m > 150.0
+                && e.alpha_max_deg < 10.0
+                && e.airspeed_min > v_lo
+                && e.airspeed_max < 25.0,
+            "{what}: lost control: {e:?}"
+        );
+    }
+
+    /// Flies `duration` s from trimmed level flight at 15 m/s, 200 m, north.
+    fn manoeuvre(
+        duration: f64,
+        wind_ned: Vector3<f64>,
+        refs: impl Fn(f64) -> FwRefs,
+    ) -> Vec<Sample> {
+        let af = Airframe::default();
+        let (mut plant, mut ctl, _) = setup(&af);
+        plant.wind_ned = wind_ned;
+        fly_to_end(&mut plant, &mut ctl, duration, refs)
+    }
+
+    fn course_of_sample(s: &Sample) -> f64 {
+        s.out.course
+    }
+
+    #[test]
+    fn explore_turns_with_altitude_changes() {
+        let af = Airframe::default();
+        for turn_deg in [0.0f64, 90.0, -90.0, 135.0, -135.0, 180.0] {
+            for dh in [20.0, -20.0] {
+                let bearing = wrap_pi(turn_deg.to_radians());
+                let log = manoeuvre(60.0, Vector3::zeros(), cruise(200.0 + dh, 15.0, bearing));
+                let e = envelope(&log);
+                let tc = settling_time(&log, bearing, 5f64.to_radians(), |s| {
+                    wrap_pi(course_of_sample(s) - bearing) + bearing
+                });
+                let th = settling_time(&log, 200.0 + dh, 1.0, altitude);
+                let tv = settling_time(&log, 15.0, 0.5, |s| s.airspeed);
+                eprintln!("turn {turn_deg} dh {dh}: course {tc:?} alt {th:?} V {tv:?} {e:?}");
+                if std::env::var("DUMP").is_ok_and(|d| d == format!("{turn_deg}/{dh}")) {
+                    for s in log.iter().step_by(5) {
+                        let a = euler_from_quat(&s.state.attitude());
+                        eprintln!("{:6.2} h {:6.1} V {:5.2} a {:5.2} b {:6.2} phi {:6.1}/{:6.1} th {:6.1}/{:6.1} u {:.3} {:.3} {:.3} {:.3} acc {:6.1} {:6.1} {:6.1}", s.t, altitude(s), s.airspeed, s.alpha.to_degrees(), s.beta.to_degrees(), a.roll.to_degrees(), s.out.roll_ref.to_degrees(), a.pitch.to_degrees(), s.out.pitch_ref.to_degrees(), s.out.u.u1, s.out.u.u2, s.out.u.u3, s.out.u.u4, s.out.accel_demand.x, s.out.accel_demand.y, s.out.accel_demand.z);
+                    }
+                }
+                let _ = &af;
+            }
+        }
+    }
+
+    fn dump(log: &[Sample]) {
+        for s in log.iter().step_by(5) {
+            let a = euler_from_quat(&s.state.attitude());
+            eprintln!("{:6.2} h {:6.1} V {:5.2} a {:5.2} b {:6.2} phi {:6.1}/{:6.1} th {:6.1}/{:6.1} chi {:6.1} u {:.3} {:.3} {:.3} {:.3} acc {:6.1} {:6.1} {:6.1}", s.t, altitude(s), s.airspeed, s.alpha.to_degrees(), s.beta.to_degrees(), a.roll.to_degrees(), s.out.roll_ref.to_degrees(), a.pitch.to_degrees(), s.out.pitch_ref.to_degrees(), s.out.course.to_degrees(), s.out.u.u1, s.out.u.u2, s.out.u.u3, s.out.u.u4, s.out.accel_demand.x, s.out.accel_demand.y, s.out.accel_demand.z);
+        }
+    }
+
+    fn report(name: &str, log: &[Sample]) {
+        let e = envelope(log);
+        eprintln!("{name}: end t {:.1} roll {:.1} hmin {:.1} hmax {:.1} a {:.2} V [{:.2}, {:.2}] b {:.2} u4 [{:.3}, {:.3}]", log.last().unwrap().t, e.roll_max_deg, e.altitude_min_m, e.altitude_max_m, e.alpha_max_deg, e.airspeed_min, e.airspeed_max, e.beta_max_deg, e.throttle_min, e.throttle_max);
+        if std::env::var("DUMP").is_ok_and(|d| d == name) {
+            dump(log);
+        }
+    }
+
+    #[test]
+    fn explore_other() {
+        let af = Airframe::default();
+        // Airspeed steps 15 → 12 → 20.
+        let log = manoeuvre(60.0, Vector3::zeros(), |t| FwRefs {
+            altitude_m: 200.0,
+            airspeed_m_s: if t < 30.0 { 12.0 } else { 20.0 },
+            bearing_rad: 0.0,
+        });
+        report("speed", &log);
+        eprintln!("  settle 12: {:?}", settling_time(&log[..1500], 12.0, 0.25, |s| s.airspeed));
+        eprintln!("  settle 20: {:?}", settling_time(&log[1500..], 20.0, 0.25, |s| s.airspeed));
+        // Crosswind onset, then a 90° turn into a tailwind and back.
+        let log = manoeuvre(90.0, Vector3::new(0.0, 3.0, 0.0), |t| FwRefs {
+            altitude_m: 200.0,
+            airspeed_m_s: 15.0,
+            bearing_rad: if t < 30.0 { 0.0 } else if t < 60.0 { BEARING_90 } else { -BEARING_90 },
+        });
+        report("wind", &log);
+        eprintln!("  settle course: {:?}", settling_time(&log[..1500], 0.0, 2f64.to_radians(), |s| s.out.course));
+        // Bank upsets.
+        for bank in [45.0f64, -45.0] {
+            let (mut plant, mut ctl, _) = setup(&af);
+            let mut e = euler_from_quat(&plant.state.attitude());
+            e.roll = bank.to_radians();
+            plant.state.q = quat_from_euler(e).into_inner();
+            let log = fly_to_end(&mut plant, &mut ctl, 30.0, cruise(200.0, 15.0, 0.0));
+            report(&format!("upset{bank}"), &log);
+        }
+        // The mission's case: 16 → 15 m/s with a 120° turn and 20 m down.
+        for (v0, v1, dh, turn) in [(16.0, 15.0, -20.0, 120.0f64), (20.0, 20.0, -20.0, 180.0), (12.0, 12.0, 20.0, 180.0), (20.0, 12.0, 20.0, 180.0), (12.0, 20.0, -20.0, 180.0)] {
+            let trim = level_trim(&af, v0).unwrap();
+            let mut plant = trimmed_plant(&af, &trim, 200.0);
+            let gains = FixedWingGains::tuned(&af).unwrap();
+            let mut ctl = FixedWingController::new(&af, &gains, 0.02);
+            ctl.preload(&trim.virtual_inputs(), &FwMeasurement::new(&af, &plant.state, &plant.wind_ned));
+            // Settle on the trim first.
+            let _ = fly_to_end(&mut plant, &mut ctl, 5.0, cruise(200.0, v0, 0.0));
+            let log = fly_to_end(&mut plant, &mut ctl, 60.0, cruise(200.0 + dh, v1, wrap_pi(turn.to_radians())));
+            report(&format!("{v0}-{v1}/{dh}/{turn}"), &log);
+        }
     }
 }

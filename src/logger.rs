@@ -1032,6 +1032,7 @@ impl RerunSink {
         let strip = self.traj.points.clone();
         let last = *strip.last().unwrap_or(&[0.0; 3]);
         let drop_line = [last, [last[0], last[1], 0.0]];
+        let label = format!("h {:.1} m", -last[2]);
         self.each(t, |rec| {
             rec.log(
                 path.as_str(),
@@ -1039,7 +1040,9 @@ impl RerunSink {
             )?;
             rec.log(
                 paths::ALTITUDE_LINE,
-                &LineStrips3D::update_fields().with_strips([drop_line]),
+                &LineStrips3D::update_fields()
+                    .with_strips([drop_line])
+                    .with_labels([label.as_str()]),
             )?;
             Ok(())
         })

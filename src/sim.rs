@@ -15,6 +15,7 @@ use crate::mixer::{mix, unmix};
 use crate::params::Airframe;
 use crate::rotors::{thrust_vectors_body, Actuators};
 use crate::telemetry::{Event, EventKind, Mode, References, Sample};
+use crate::back_transition::{BackTransitionController, BackTransitionParams, BackTransitionRefs};
 use crate::transition::{Strategy, TransitionController, TransitionParams};
 use crate::vtol::{VtolController, VtolGains, VtolMeasurement, VtolRefs};
 use nalgebra::Vector3;
@@ -190,6 +191,7 @@ fn merge_tables(
 enum Active {
     Vtol,
     Transition(Box<TransitionController>),
+    BackTransition(Box<BackTransitionController>),
     FixedWing(Box<FixedWingController>),
 }
 
@@ -408,14 +410,6 @@ impl Simulation {
         let dt = ts / substeps as f64;
         let gains = vtol_gains(&mission)?;
         let ic = mission.initial.clone();
-        for p in &mission.phases {
-            if p.kind == PhaseKind::BackTransition {
-                return Err(format!(
-                    "phase `{}`: back-transition is not available in this build",
-                    p.name
-                ));
-            }
-        }
         let fw_gains = fixed_wing_gains(&mission);
         let needs_fw = mission.initial.kind_level
             || mission
@@ -678,6 +672,12 @@ impl Simulation {
         if kind == PhaseKind::FixedWing {
             self.leg_start = pos;
         }
+        if kind == PhaseKind::BackTransition {
+            self.begin_back_transition(index);
+        }
+        if kind == PhaseKind::Land && !self.plant.on_ground {
+            self.set_mode(Mode::Landing, "land phase: descending");
+        }
         if !self.plant.on_ground
             && matches!(self.mode, Mode::Ground | Mode::Takeoff)
             && kind != PhaseKind::Takeoff
@@ -771,6 +771,10 @@ impl Simulation {
                     -10.0,
                 );
             }
+            SetpointCommand::BackTransition if matches!(self.active, Active::FixedWing(_)) => {
+                let phase = self.phase;
+                self.begin_back_transition(phase);
+            }
             SetpointCommand::Land if vtol => {
                 self.guidance.carrot = self.refs.p_ned;
                 self.phase_start_s = self.time();
@@ -787,7 +791,7 @@ impl Simulation {
                         format!("transition needs VTOL flight at ≥ {FW_MIN_ALTITUDE_M} m")
                     }
                     SetpointCommand::BackTransition => {
-                        "back-transition is not available in this build".to_string()
+                        "back-transition needs fixed-wing flight".to_string()
                     }
                     _ => "land from VTOL flight".to_string(),
                 };
@@ -1071,7 +1075,16 @@ impl Simulation {
                 waypoints,
                 airspeed_m_s,
             } => self.fly_fixed_wing(t, waypoints, *airspeed_m_s),
-            Phase::BackTransition => {}
+            Phase::BackTransition => {
+                let limit = p.timeout_s.unwrap_or(TRANSITION_TIMEOUT_S);
+                if tp > limit {
+                    self.emit(EventKind::Info {
+                        message: format!("back-transition FAILED: not in hover within {limit} s"),
+                    });
+                    self.close_phase(false);
+                    self.outcome = Some(Outcome::TimedOut);
+                }
+            }
         }
     }
 
@@ -1173,6 +1186,7 @@ impl Simulation {
                 values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
             };
         let mut handed_over = false;
+        let mut back_done = None;
         let cmd = match &mut self.active {
             Active::Vtol => {
                 let m = VtolMeasurement {
@@ -1242,6 +1256,21 @@ impl Simulation {
                 );
                 mix(&out.u)
             }
+            Active::BackTransition(bt) => {
+                let m = m_fw();
+                let r = BackTransitionRefs { altitude_m: fw_refs.altitude_m, bearing_rad: fw_refs.bearing_rad };
+                let (u, done, log) = bt.update(&r, &m);
+                refs_out.roll = Some(log.roll_ref);
+                refs_out.pitch = Some(log.pitch_ref);
+                refs_out.yaw = Some(log.yaw_ref);
+                refs_out.theta_v = Some(log.theta_v_ref);
+                refs_out.psi_v = Some(log.psi_v_ref);
+                fw_values(&mut values, log.roll_ref, log.pitch_ref, log.yaw_ref, m.airspeed_m_s);
+                if done {
+                    back_done = Some(u.u4);
+                }
+                mix(&u)
+            }
         };
         if !matches!(self.active, Active::Vtol) {
             refs_out.p_ned =
@@ -1257,8 +1286,75 @@ impl Simulation {
         if handed_over {
             self.finish_transition(t, course);
         }
+        if let Some(u4) = back_done {
+            self.finish_back_transition(t, u4);
+        }
         self.last_cmd = cmd;
         cmd
+    }
+
+    fn begin_back_transition(&mut self, index: usize) {
+        let gains = match &self.fw_gains {
+            Ok(g) => g.clone(),
+            Err(e) => {
+                self.emit(EventKind::Info { message: format!("no back-transition: fixed-wing gains unavailable ({e})") });
+                return;
+            }
+        };
+        let t = self.time();
+        let pos = self.plant.state.p_ned;
+        let v = self.plant.state.v_ned();
+        let bearing = if v.xy().norm() > 1.0 { v.y.atan2(v.x) } else { self.fw_refs.bearing_rad };
+        let mut bt = BackTransitionController::new(&self.plant.af, &BackTransitionParams::default(), &gains, self.ts);
+        let m = FwMeasurement::new(&self.plant.af, &self.plant.state, &self.plant.wind_ned);
+        bt.start(&unmix(&self.last_cmd), &m);
+        self.fw_refs.altitude_m = -pos.z;
+        self.fw_refs.bearing_rad = bearing;
+        self.refs.p_ned = pos;
+        self.active = Active::BackTransition(Box::new(bt));
+        self.set_mode(Mode::BackTransition, &format!("back-transition on bearing {:.0}°", bearing.to_degrees()));
+        self.transition = Some(TransitionRecorder {
+            report: TransitionReport {
+                phase: index,
+                strategy: "back_transition",
+                reversal_time_s: self.plant.af.reversal_time_s,
+                start_s: t,
+                completed_s: None,
+                duration_s: None,
+                altitude_loss_m: 0.0,
+                lateral_deviation_m: 0.0,
+                peak_alpha_deg: 0.0,
+                peak_load_factor: 0.0,
+                end_airspeed_m_s: 0.0,
+            },
+            start_p: pos,
+            bearing,
+        });
+    }
+
+    /// Hover reached: the VTOL cascade takes over where the aircraft is,
+    /// its collective integrator preloaded with the last throttle.
+    fn finish_back_transition(&mut self, t: f64, u4: f64) {
+        self.active = Active::Vtol;
+        self.vtol.reset();
+        self.vtol.preload_collective(u4);
+        let pos = self.plant.state.p_ned;
+        self.refs = VtolRefs { p_ned: pos, vz_ff: 0.0, v_ff_ned: Vector3::zeros(), heading: self.fw_refs.bearing_rad };
+        self.guidance.heading = self.fw_refs.bearing_rad;
+        self.guidance.carrot = pos;
+        if let Some(rec) = &mut self.transition {
+            rec.report.completed_s = Some(t);
+            rec.report.duration_s = Some(t - rec.report.start_s);
+        }
+        let d = self.transition.as_ref().map_or(0.0, |r| (pos - r.start_p).xy().norm());
+        self.set_mode(Mode::Vtol, &format!("hovering {d:.1} m from where the back-transition began"));
+        if self.manual {
+            if let Some(rec) = self.transition.take() {
+                self.transitions.push(rec.report);
+            }
+        } else {
+            self.start_phase(self.phase + 1);
+        }
     }
 
     fn begin_transition(
@@ -1592,9 +1688,10 @@ impl Report {
             }
         }
         for t in &self.transitions {
+            let goal = if t.strategy == "back_transition" { "hover" } else { "level flight" };
             let done = match (t.completed_s, t.duration_s) {
-                (Some(at), Some(d)) => format!("level flight at {at:.2} s after {d:.2} s"),
-                _ => "NEVER reached level flight".to_string(),
+                (Some(at), Some(d)) => format!("{goal} at {at:.2} s after {d:.2} s"),
+                _ => format!("NEVER reached {goal}"),
             };
             let _ = writeln!(
                 s,

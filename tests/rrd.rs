@@ -1,0 +1,474 @@
+//! The Rerun logger as a user meets it: recordings saved with `--save` are
+//! read back by the real Rerun reader (Python `rerun-sdk==0.36.3`,
+//! `rerun.experimental.RrdReader`, through tests/helpers/rrd_summary.py) and
+//! compared with the CSV of the same run; every way a run can end leaves a
+//! complete file; viewers that cannot be reached are clear errors.
+//!
+//! The read-back tests skip (with a message) when the Python reader is not
+//! installed, unless `VSKYE_REQUIRE_RERUN=1` (CI), which makes that a failure.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
+}
+
+fn mission(name: &str) -> PathBuf {
+    repo().join("missions").join(name)
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Whether the Python reader is there; prints why a test is skipped.
+fn reader_available(test: &str) -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import rerun.experimental; rerun.experimental.RrdReader"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        let msg = "the Rerun reader is missing (python3 with `pip install rerun-sdk==0.36.3`)";
+        if std::env::var_os("VSKYE_REQUIRE_RERUN").is_some_and(|v| v == "1") {
+            panic!("{test}: {msg}, and VSKYE_REQUIRE_RERUN=1");
+        }
+        eprintln!("SKIPPED {test}: {msg}");
+    }
+    ok
+}
+
+/// The summary of tests/helpers/rrd_summary.py.
+fn summary(rrd: &Path) -> Value {
+    let out = Command::new("python3")
+        .arg(repo().join("tests/helpers/rrd_summary.py"))
+        .arg(rrd)
+        .output()
+        .expect("running python3");
+    assert!(out.status.success(), "rrd_summary.py failed: {}", stderr(&out));
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("bad JSON from rrd_summary.py: {e}"))
+}
+
+/// `rerun rrd verify` too, when the CLI is there (it does not notice a
+/// missing footer on its own, so it is a check in addition to `complete`).
+fn rerun_verify(rrd: &Path) {
+    match Command::new("rerun").args(["rrd", "verify"]).arg(rrd).output() {
+        Ok(out) => assert!(out.status.success(), "rerun rrd verify {}: {}", rrd.display(), stderr(&out)),
+        Err(_) => eprintln!("note: no `rerun` CLI on PATH, `rerun rrd verify` not run"),
+    }
+}
+
+fn assert_complete(s: &Value) {
+    assert_eq!(s["complete"], true, "the recording is not complete: {}", s["error"]);
+    assert_eq!(s["recordings"].as_array().map(Vec::len), Some(1), "{}", s["recordings"]);
+    assert_eq!(s["recordings"][0]["application_id"], "vskye-viz");
+    assert_eq!(s["blueprints"], 1, "the default layout is in the file");
+}
+
+fn rows(s: &Value, entity: &str) -> u64 {
+    s["entities"][entity]["rows"].as_u64().unwrap_or_else(|| panic!("no entity {entity}"))
+}
+
+fn events(s: &Value) -> Vec<String> {
+    s["events"].as_array().unwrap().iter().map(|e| e[2].as_str().unwrap_or("").to_string()).collect()
+}
+
+/// CSV columns t, x, y, z.
+fn csv_txyz(path: &Path) -> Vec<[f64; 4]> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (t, x, y, z) = (col("t"), col("x"), col("y"), col("z"));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            [t, x, y, z].map(|i| f[i].parse::<f64>().unwrap())
+        })
+        .collect()
+}
+
+/// The pose rows of the recording equal the CSV positions, row by row.
+fn assert_pose_matches_csv(s: &Value, csv: &Path) {
+    let pose = s["pose"].as_array().unwrap();
+    let rows = csv_txyz(csv);
+    assert_eq!(pose.len(), rows.len(), "pose rows vs CSV rows");
+    for (k, (p, r)) in pose.iter().zip(&rows).enumerate() {
+        let t_ns = p[0].as_i64().unwrap();
+        assert_eq!(t_ns, (r[0] * 1e9).round() as i64, "row {k}: time");
+        for i in 0..3 {
+            let (a, b) = (p[i + 1].as_f64().unwrap(), r[i + 1]);
+            // Positions are single precision in the recording.
+            assert!((a - b).abs() <= 1e-6 * b.abs().max(1.0) + 1e-6, "row {k} axis {i}: rrd {a} vs csv {b}");
+        }
+    }
+}
+
+fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+#[test]
+fn saved_recording_reads_back_and_matches_the_csv() {
+    if !reader_available("saved_recording_reads_back_and_matches_the_csv") {
+        return;
+    }
+    let dir = tempdir();
+    let (rrd, csv) = (dir.path().join("f.rrd"), dir.path().join("f.csv"));
+    let out = bin()
+        .arg(mission("vtol-steps.toml"))
+        .args(["--duration", "12", "-q", "--save"])
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&rrd);
+    assert_complete(&s);
+    rerun_verify(&rrd);
+
+    // 12 s at the 50 Hz default log rate, both ends included.
+    for e in [
+        "/world/aircraft",
+        "/world/aircraft/rotor_r/frame",
+        "/world/aircraft/rotor_l/frame",
+        "/world/aircraft/rotor_r/frame/thrust",
+        "/plots/vtol/position",
+        "/plots/vtol/altitude",
+        "/plots/vtol/vz",
+        "/plots/vtol/attitude",
+        "/plots/vtol/heading",
+        "/plots/actuators/throttle",
+        "/plots/actuators/tilt",
+        "/plots/aero/alpha_beta",
+        "/plots/airspeed",
+    ] {
+        assert!(rows(&s, e) >= 601, "{e}: {} rows", rows(&s, e));
+    }
+    assert_eq!(rows(&s, "/world/aircraft"), 601);
+    assert_eq!(rows(&s, "/plots/vtol/altitude"), 601);
+    for e in [
+        "/world",
+        "/world/ground",
+        "/world/takeoff",
+        "/world/aircraft/model",
+        "/world/aircraft/body_axes",
+        "/world/aircraft/rotor_r/frame/model",
+        "/world/aircraft/rotor_r/frame/disc",
+        "/world/mission/waypoints",
+        "/world/mission/planned_path",
+        "/mission",
+    ] {
+        assert!(s["entities"][e]["static_rows"].as_u64().unwrap_or(0) >= 1, "static {e} missing");
+    }
+    assert!(s["entities"]["/world/trajectory/vtol/0000"]["rows"].as_u64().unwrap() > 0);
+    assert!(rows(&s, "/world/setpoint") >= 2, "the setpoint steps at t = 10 s");
+    assert!(s["entities"]["/world/aircraft/model"]["components"].to_string().contains("Asset3D:blob"));
+    assert_pose_matches_csv(&s, &csv);
+    // The altitude plot is h = -z.
+    let csv = csv_txyz(&csv);
+    for (a, r) in s["altitude"].as_array().unwrap().iter().zip(&csv) {
+        assert!((a[1].as_f64().unwrap() + r[3]).abs() < 1e-3, "h vs -z");
+    }
+    let ev = events(&s);
+    assert!(ev.iter().any(|e| e.contains("phase 0")), "{ev:?}");
+    assert!(ev.last().unwrap().starts_with("run ended: timed_out"), "{ev:?}");
+    assert_eq!(s["modes"][0][1], "vtol");
+}
+
+#[test]
+fn log_rate_decimates_samples_not_events() {
+    if !reader_available("log_rate_decimates_samples_not_events") {
+        return;
+    }
+    let dir = tempdir();
+    let rrd = dir.path().join("f.rrd");
+    let out = bin()
+        .arg(mission("vtol-steps.toml"))
+        .args(["--duration", "11", "--log-rate", "10", "-q", "--save"])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&rrd);
+    assert_complete(&s);
+    assert_eq!(rows(&s, "/world/aircraft"), 111, "11 s at 10 Hz, both ends");
+    assert_eq!(rows(&s, "/plots/actuators/tilt"), 111);
+    let pose = s["pose"].as_array().unwrap();
+    for (k, p) in pose.iter().enumerate() {
+        assert_eq!(p[0].as_i64().unwrap(), k as i64 * 100_000_000, "every 0.1 s");
+    }
+    let ev = events(&s);
+    assert!(ev.iter().any(|e| e.contains("duration cap")), "{ev:?}");
+
+    // A rate above the control rate is refused.
+    let out = bin().arg(mission("vtol-steps.toml")).args(["--log-rate", "100", "--save"]).arg(&rrd).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--log-rate"), "{}", stderr(&out));
+}
+
+#[test]
+fn default_mission_is_flown_with_only_save() {
+    if !reader_available("default_mission_is_flown_with_only_save") {
+        return;
+    }
+    let dir = tempdir();
+    let rrd = dir.path().join("flight.rrd");
+    // No mission: the built-in one, as fast as possible (a file is the only output).
+    let start = Instant::now();
+    let out = bin().args(["--duration", "3", "--save"]).arg(&rrd).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(start.elapsed() < Duration::from_secs(60), "not paced in real time");
+    let err = stderr(&out);
+    assert!(err.contains("recording:") && err.contains("flight.rrd"), "{err}");
+    let s = summary(&rrd);
+    assert_complete(&s);
+    assert_eq!(rows(&s, "/world/aircraft"), 151);
+}
+
+/// Starts a paced run, waits for `after`, sends `signal`, returns the output.
+fn interrupted(signal: &str, after: Duration, rrd: &Path, csv: &Path) -> Output {
+    let child = bin()
+        .arg(mission("takeoff.toml"))
+        .args(["--speed", "10", "-q", "--save"])
+        .arg(rrd)
+        .arg("--csv")
+        .arg(csv)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(after);
+    let st = Command::new("kill").arg(format!("-{signal}")).arg(child.id().to_string()).status().unwrap();
+    assert!(st.success());
+    child.wait_with_output().unwrap()
+}
+
+fn check_interrupted(signal: &str) {
+    let dir = tempdir();
+    let (rrd, csv) = (dir.path().join("f.rrd"), dir.path().join("f.csv"));
+    let out = interrupted(signal, Duration::from_millis(2500), &rrd, &csv);
+    assert_eq!(out.status.code(), Some(0), "SIG{signal}: {}", stderr(&out));
+    let s = summary(&rrd);
+    assert_complete(&s);
+    rerun_verify(&rrd);
+    let ev = events(&s);
+    assert!(ev.iter().any(|e| e.contains("stopped by the user")), "{ev:?}");
+    assert!(ev.last().unwrap().starts_with("run ended: stopped"), "{ev:?}");
+    let n = rows(&s, "/world/aircraft");
+    assert!(n > 50, "only {n} rows before SIG{signal}");
+    // Nothing meant for the file was lost: every CSV row is in the recording.
+    assert_pose_matches_csv(&s, &csv);
+}
+
+#[test]
+fn sigint_mid_run_leaves_a_complete_file() {
+    if reader_available("sigint_mid_run_leaves_a_complete_file") {
+        check_interrupted("INT");
+    }
+}
+
+#[test]
+fn sigterm_mid_run_leaves_a_complete_file() {
+    if reader_available("sigterm_mid_run_leaves_a_complete_file") {
+        check_interrupted("TERM");
+    }
+}
+
+#[test]
+fn a_panic_mid_flight_leaves_a_complete_file() {
+    if !reader_available("a_panic_mid_flight_leaves_a_complete_file") {
+        return;
+    }
+    let dir = tempdir();
+    let (rrd, csv) = (dir.path().join("f.rrd"), dir.path().join("f.csv"));
+    // The sink thread panics at t = 3 s (a testing hook).
+    let out = bin()
+        .arg(mission("vtol-steps.toml"))
+        .args(["--duration", "8", "-q", "--fault", "panic@3", "--save"])
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("panicked"), "{}", stderr(&out));
+    let s = summary(&rrd);
+    assert_complete(&s);
+    rerun_verify(&rrd);
+    assert_eq!(rows(&s, "/world/aircraft"), 151, "every sample up to the panic at 3 s");
+    assert_pose_matches_csv(&s, &csv);
+}
+
+#[test]
+fn an_error_mid_flight_keeps_the_recording_going() {
+    if !reader_available("an_error_mid_flight_keeps_the_recording_going") {
+        return;
+    }
+    let dir = tempdir();
+    let rrd = dir.path().join("f.rrd");
+    // Another sink fails at t = 2 s; the recording is unaffected.
+    let out = bin()
+        .arg(mission("vtol-steps.toml"))
+        .args(["--duration", "5", "-q", "--fault", "error@2", "--save"])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "a failed sink is reported: {}", stderr(&out));
+    assert!(stderr(&out).contains("injected error"), "{}", stderr(&out));
+    let s = summary(&rrd);
+    assert_complete(&s);
+    assert_eq!(rows(&s, "/world/aircraft"), 251);
+}
+
+#[test]
+fn a_crash_ends_the_recording_cleanly() {
+    if !reader_available("a_crash_ends_the_recording_cleanly") {
+        return;
+    }
+    let dir = tempdir();
+    let m = dir.path().join("drop.toml");
+    std::fs::write(
+        &m,
+        r#"name = "drop"
+description = "Rotors off at 20 m: it falls and crashes."
+duration = 20.0
+[initial]
+position_ned = [0.0, 0.0, -20.0]
+velocity_body = [0.0, 0.0, 0.0]
+quaternion = [0.70710678, 0.0, -0.70710678, 0.0]
+rates_body = [0.0, 0.0, 0.0]
+[[actuators]]
+t = 0.0
+delta_r = 0.0
+delta_l = 0.0
+lambda_r = 0.0
+lambda_l = 0.0
+"#,
+    )
+    .unwrap();
+    let (rrd, json) = (dir.path().join("f.rrd"), dir.path().join("f.json"));
+    let out = bin().arg(&m).args(["-q", "--save"]).arg(&rrd).arg("--report").arg(&json).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["outcome"], "crashed");
+    let s = summary(&rrd);
+    assert_complete(&s);
+    let ev = events(&s);
+    assert!(ev.iter().any(|e| e.starts_with("CRASH")), "{ev:?}");
+    assert!(ev.last().unwrap().starts_with("run ended: crashed"), "{ev:?}");
+    let modes: Vec<&str> = s["modes"].as_array().unwrap().iter().map(|m| m[1].as_str().unwrap()).collect();
+    assert_eq!(modes, ["open_loop", "crashed"]);
+    // The last pose is on the ground.
+    let last = s["pose"].as_array().unwrap().last().unwrap().clone();
+    assert!(last[3].as_f64().unwrap().abs() < 0.05, "last pose {last}");
+    assert!(s["entities"].as_object().unwrap().keys().any(|k| k.starts_with("/world/trajectory/crashed/")));
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+#[test]
+fn an_unreachable_viewer_is_a_clear_error() {
+    let port = free_port(); // closed again: nobody listens there
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let start = Instant::now();
+    let out = bin().arg(mission("vtol-steps.toml")).args(["--duration", "1", "--connect", &url]).output().unwrap();
+    assert!(start.elapsed() < Duration::from_secs(20));
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("cannot reach a Rerun viewer") && err.contains(&url), "{err}");
+    assert!(err.contains("pip install rerun-sdk==0.36.3"), "{err}");
+    // A bad URL is refused too.
+    let out = bin().args(["--duration", "1", "--connect", "http://nowhere"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("not a Rerun gRPC URL"), "{}", stderr(&out));
+}
+
+#[test]
+fn no_viewer_on_path_is_a_clear_error() {
+    let empty = tempdir();
+    // --spawn without `rerun` on PATH.
+    let out = bin().env("PATH", empty.path()).args(["--duration", "1", "--spawn"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("--spawn") && err.contains("pip install rerun-sdk==0.36.3"), "{err}");
+    // No output at all and no viewer to start: the outputs are listed.
+    let out = bin().env("PATH", empty.path()).args(["--duration", "1"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    for flag in ["--save", "--spawn", "--connect", "--serve", "--csv", "--report"] {
+        assert!(err.contains(flag), "{flag} not listed: {err}");
+    }
+}
+
+/// A headless gRPC proxy (`rerun --serve-grpc`) standing in for a viewer.
+struct Proxy(std::process::Child);
+
+impl Proxy {
+    fn start(port: u16) -> Option<Self> {
+        let child = Command::new("rerun")
+            .args(["--serve-grpc", "--port", &port.to_string()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .ok()?;
+        let start = Instant::now();
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            if start.elapsed() > Duration::from_secs(20) {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        Some(Self(child))
+    }
+}
+
+impl Drop for Proxy {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn a_viewer_going_away_mid_flight_leaves_the_file_complete() {
+    if !reader_available("a_viewer_going_away_mid_flight_leaves_the_file_complete") {
+        return;
+    }
+    let port = free_port();
+    let Some(mut proxy) = Proxy::start(port) else {
+        eprintln!("SKIPPED: no `rerun` CLI to stand in for a viewer (pip install rerun-sdk==0.36.3)");
+        return;
+    };
+    let dir = tempdir();
+    let rrd = dir.path().join("f.rrd");
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let child = bin()
+        .arg(mission("vtol-steps.toml"))
+        .args(["--duration", "30", "--speed", "10", "--connect", &url, "--save"])
+        .arg(&rrd)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1200));
+    let _ = proxy.0.kill(); // the viewer goes away
+    let _ = proxy.0.wait();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("went away"), "{}", stderr(&out));
+    let s = summary(&rrd);
+    assert_complete(&s);
+    assert_eq!(rows(&s, "/world/aircraft"), 1501, "the whole 30 s flight is in the file");
+}
