@@ -149,6 +149,100 @@ impl Allocator {
             u4,
         }
     }
+
+    /// Like [`Allocator::allocate`], but when the demand does not fit within
+    /// the actuator limits the axes are served in order of priority —
+    /// pitch, then roll, then yaw — each along the direction of u1..u3 that
+    /// changes its own acceleration alone (a column of B⁻¹), as far as the
+    /// limits allow. An axis that does not fit never disturbs the ones
+    /// served before it (`allocate` clamps u2 out of the full solve, so a
+    /// large roll demand corrupts pitch). Limits: |u1| ≤ min(|u4| − floor,
+    /// 1 − |u4|), |u2| ≤ 2λ_max − 0.05, both tilts |λ| ≤ λ_max.
+    pub fn allocate_prioritised(
+        &self,
+        a_des: &Vector3<f64>,
+        u4: f64,
+        u_prev: &Virtual,
+        motor_floor: f64,
+    ) -> Allocation {
+        let lim2 = 2.0 * self.af.tilt_limit_rad;
+        let u1_max = (u4.abs() - motor_floor).min(1.0 - u4.abs()).max(0.0);
+        let u2_max = lim2 - 0.05;
+        let mut op = Virtual { u4, ..*u_prev };
+        op.u1 = op.u1.clamp(-u1_max, u1_max);
+        op.u2 = op.u2.clamp(-u2_max, u2_max);
+        op.u3 = op.u3.clamp(-(lim2 - op.u2.abs()), lim2 - op.u2.abs());
+        let a0 = self.rotor_accel(&op);
+        let b = self.effectiveness(&op);
+        let unmet = Allocation {
+            u: op,
+            met: Vector3::zeros(),
+            predicted: a0,
+        };
+        let Some(inv) = b.try_inverse() else {
+            return unmet;
+        };
+        if !inv.iter().all(|x| x.is_finite()) {
+            return unmet;
+        }
+        // c·x ≤ h over x = (u1, u2, u3); λ_R = (u3 − u2)/2, λ_L = −(u3 + u2)/2.
+        let limits = [
+            (Vector3::new(1.0, 0.0, 0.0), u1_max),
+            (Vector3::new(-1.0, 0.0, 0.0), u1_max),
+            (Vector3::new(0.0, 1.0, 0.0), u2_max),
+            (Vector3::new(0.0, -1.0, 0.0), u2_max),
+            (Vector3::new(0.0, -1.0, 1.0), lim2),
+            (Vector3::new(0.0, 1.0, -1.0), lim2),
+            (Vector3::new(0.0, 1.0, 1.0), lim2),
+            (Vector3::new(0.0, -1.0, -1.0), lim2),
+        ];
+        let mut x = Vector3::new(op.u1, op.u2, op.u3);
+        let mut met = Vector3::repeat(1.0);
+        for axis in [1, 0, 2] {
+            let d = a_des[axis] - a0[axis];
+            let v = inv.column(axis) * d;
+            let mut step = 1.0f64;
+            for (c, h) in &limits {
+                let cv = c.dot(&v);
+                if cv > 1e-12 {
+                    step = step.min(((h - c.dot(&x)) / cv).max(0.0));
+                }
+            }
+            x += v * step;
+            if d.abs() > 1e-9 {
+                met[axis] = step;
+            }
+        }
+        let u = Virtual {
+            u1: x[0],
+            u2: x[1],
+            u3: x[2],
+            u4,
+        };
+        Allocation {
+            u,
+            met,
+            predicted: a0 + b * (x - Vector3::new(op.u1, op.u2, op.u3)),
+        }
+    }
+}
+
+/// What [`Allocator::allocate_prioritised`] commanded and achieved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Allocation {
+    pub u: Virtual,
+    /// Per body axis (roll, pitch, yaw): the fraction of the asked change
+    /// of rotor angular acceleration that fitted (1: the demand is met).
+    pub met: Vector3<f64>,
+    /// Rotor angular acceleration the linearised map predicts for `u`.
+    pub predicted: Vector3<f64>,
+}
+
+impl Allocation {
+    /// Whether every axis got what it asked for.
+    pub fn is_met(&self) -> bool {
+        self.met.min() > 0.999
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -193,6 +287,49 @@ pub struct FixedWingGains {
     /// Stall guard: the pitch reference is capped at γ + this · cos φ, so
     /// the angle of attack it asks for stays below stall (rad).
     pub alpha_guard_rad: f64,
+    /// Attitude authority before airspeed: when the demand does not fit
+    /// the tilt and differential-throttle limits at the airspeed loop's
+    /// throttle (the tilt moments scale with thrust), the collective is
+    /// raised to the lowest value at which it fits, at most to this.
+    #[serde(default = "defaults::max_boost_throttle")]
+    pub max_boost_throttle: f64,
+    /// Time constant (s) with which a boost returns to the airspeed loop.
+    #[serde(default = "defaults::boost_release_s")]
+    pub boost_release_s: f64,
+    /// The roll and pitch references are kept within this of the measured
+    /// attitude (rad): after an upset they restart from the aircraft and
+    /// slew back, so the demand stays within what the rotors can give.
+    #[serde(default = "defaults::max_tracking_error_rad")]
+    pub max_tracking_error_rad: f64,
+    /// Speed protection (airspeed loop in control): above the airspeed
+    /// reference + `speed_margin_m_s` the descent the altitude loop may ask
+    /// for shrinks, to none `speed_band_m_s` further up (the throttle is at
+    /// its floor: descending would only speed up); below the reference −
+    /// margin the climb shrinks likewise.
+    #[serde(default = "defaults::speed_margin_m_s")]
+    pub speed_margin_m_s: f64,
+    #[serde(default = "defaults::speed_band_m_s")]
+    pub speed_band_m_s: f64,
+}
+
+/// Serde defaults of the fields added after the first gain files: the
+/// design's values for every airframe.
+mod defaults {
+    pub fn max_boost_throttle() -> f64 {
+        0.4
+    }
+    pub fn boost_release_s() -> f64 {
+        1.0
+    }
+    pub fn max_tracking_error_rad() -> f64 {
+        0.25
+    }
+    pub fn speed_margin_m_s() -> f64 {
+        1.0
+    }
+    pub fn speed_band_m_s() -> f64 {
+        2.0
+    }
 }
 
 /// Closed-loop targets of the design, all rerunnable on any airframe.
@@ -445,6 +582,11 @@ impl FixedWingGains {
             pitch_ref_rate_rad_s: 0.5,
             sideslip_min_airspeed_m_s: 0.5 * af.stall_speed_m_s(),
             alpha_guard_rad: 0.8 * af.alpha_stall_deg.to_radians(),
+            max_boost_throttle: defaults::max_boost_throttle(),
+            boost_release_s: defaults::boost_release_s(),
+            max_tracking_error_rad: defaults::max_tracking_error_rad(),
+            speed_margin_m_s: defaults::speed_margin_m_s(),
+            speed_band_m_s: defaults::speed_band_m_s(),
         };
         let report = FwDesignReport {
             pitch_plant,
@@ -469,6 +611,9 @@ impl FixedWingGains {
             ("trim_airspeed_m_s", self.trim_airspeed_m_s),
             ("roll_ref_rate_rad_s", self.roll_ref_rate_rad_s),
             ("pitch_ref_rate_rad_s", self.pitch_ref_rate_rad_s),
+            ("boost_release_s", self.boost_release_s),
+            ("max_tracking_error_rad", self.max_tracking_error_rad),
+            ("speed_band_m_s", self.speed_band_m_s),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -479,6 +624,19 @@ impl FixedWingGains {
             return Err(format!(
                 "fixed_wing.motor_floor must be in [0, 0.5), got {}",
                 self.motor_floor
+            ));
+        }
+        if !(self.max_boost_throttle.is_finite() && (0.0..=1.0).contains(&self.max_boost_throttle))
+        {
+            return Err(format!(
+                "fixed_wing.max_boost_throttle must be in [0, 1], got {}",
+                self.max_boost_throttle
+            ));
+        }
+        if !(self.speed_margin_m_s.is_finite() && self.speed_margin_m_s >= 0.0) {
+            return Err(format!(
+                "fixed_wing.speed_margin_m_s must be ≥ 0, got {}",
+                self.speed_margin_m_s
             ));
         }
         if !(self.alpha_guard_rad.is_finite() && self.alpha_guard_rad > 0.0) {
@@ -563,6 +721,15 @@ pub struct FixedWingController {
     pitch_ref: Option<f64>,
     /// When set, u4 is held at this value (the paper's transition).
     throttle_override: Option<f64>,
+    /// Collective raised for attitude authority (0: none), decaying.
+    boost: f64,
+    /// Whether the last u4 was above the airspeed loop's (boosted).
+    boosted: bool,
+    /// Angular-acceleration demand the last allocation could not give
+    /// (rad/s², signed): the attitude integrators do not wind on it.
+    shortfall: Vector3<f64>,
+    /// Sign of the altitude loop's output clipped by the speed protection.
+    altitude_clipped: f64,
 }
 
 impl FixedWingController {
@@ -581,6 +748,10 @@ impl FixedWingController {
             roll_ref: None,
             pitch_ref: None,
             throttle_override: None,
+            boost: 0.0,
+            boosted: false,
+            shortfall: Vector3::zeros(),
+            altitude_clipped: 0.0,
         };
         c.reset();
         c
@@ -609,6 +780,10 @@ impl FixedWingController {
         };
         self.roll_ref = None;
         self.pitch_ref = None;
+        self.boost = 0.0;
+        self.boosted = false;
+        self.shortfall = Vector3::zeros();
+        self.altitude_clipped = 0.0;
     }
 
     /// Holds the collective throttle at `u4` (None: airspeed loop). Going
@@ -655,22 +830,64 @@ impl FixedWingController {
         let e = euler_from_quat(&q);
         let v_ned = s.v_ned();
         let ts = self.airspeed.ts;
+        let speed_loop = self.throttle_override.is_none();
 
-        let u4 = match self.throttle_override {
+        // Airspeed → collective (its floor keeps some authority). While a
+        // boost holds the throttle above it, the loop does not wind down
+        // on the overspeed the boost causes.
+        let u4_speed = match self.throttle_override {
             Some(u4) => u4,
-            None => self.airspeed.update(r.airspeed_m_s, m.airspeed_m_s),
+            None => {
+                let freeze = self.boosted && m.airspeed_m_s > r.airspeed_m_s;
+                pid_step(&mut self.airspeed, r.airspeed_m_s, m.airspeed_m_s, freeze)
+            }
+        };
+        let release = (-ts / g.boost_release_s).exp();
+        self.boost = if speed_loop && self.boost > u4_speed {
+            u4_speed + (self.boost - u4_speed) * release
+        } else {
+            0.0
         };
 
-        // Altitude → pitch reference about the α feed-forward, slewed.
+        // Altitude → pitch reference about the α feed-forward. Speed
+        // protection: no descent while too fast, no climb while too slow
+        // (only when the airspeed loop flies: a held throttle, as in the
+        // paper's transition, is flown as commanded).
         let ff = self.pitch_feed_forward(m.airspeed_m_s);
-        let mut pitch_cmd = ff + self.altitude.update(r.altitude_m, -s.p_ned.z);
+        let h = -s.p_ned.z;
+        let alt_raw = pid_step(
+            &mut self.altitude,
+            r.altitude_m,
+            h,
+            self.altitude_clipped * (r.altitude_m - h) > 0.0,
+        );
+        let (lo, hi) = if speed_loop {
+            let band = g.speed_band_m_s;
+            let over = m.airspeed_m_s - (r.airspeed_m_s + g.speed_margin_m_s);
+            let under = (r.airspeed_m_s - g.speed_margin_m_s) - m.airspeed_m_s;
+            (
+                g.altitude.min * (1.0 - over / band).clamp(0.0, 1.0),
+                g.altitude.max * (1.0 - under / band).clamp(0.0, 1.0),
+            )
+        } else {
+            (g.altitude.min, g.altitude.max)
+        };
+        let alt_out = alt_raw.clamp(lo.min(hi), hi.max(lo));
+        self.altitude_clipped = (alt_out - alt_raw).signum() * ((alt_out - alt_raw).abs() > 1e-12) as i32 as f64 * -1.0;
+        let mut pitch_cmd = ff + alt_out;
         // Stall guard (only with a defined flow: α ≈ (θ − γ)/cos φ).
         if m.airspeed_m_s > g.sideslip_min_airspeed_m_s {
             let speed = v_ned.norm().max(1e-6);
             let gamma = (-v_ned.z / speed).clamp(-1.0, 1.0).asin();
             pitch_cmd = pitch_cmd.min(gamma + g.alpha_guard_rad * e.roll.cos().max(0.0));
         }
-        let pitch_ref = slew(self.pitch_ref, pitch_cmd, g.pitch_ref_rate_rad_s * ts);
+        // The references restart from the aircraft when it is far from
+        // them (an upset), then slew toward the commands.
+        let lim = g.max_tracking_error_rad;
+        let pitch_prev = self
+            .pitch_ref
+            .map(|p| e.pitch + (p - e.pitch).clamp(-lim, lim));
+        let pitch_ref = slew(pitch_prev, pitch_cmd, g.pitch_ref_rate_rad_s * ts);
         self.pitch_ref = Some(pitch_ref);
 
         // Course → roll reference. At low ground speed the course is
@@ -683,7 +900,10 @@ impl FixedWingController {
         };
         let bearing_error = wrap_pi(r.bearing_rad - course);
         let roll_cmd = self.bearing.update(bearing_error, 0.0);
-        let roll_ref = slew(self.roll_ref, roll_cmd, g.roll_ref_rate_rad_s * ts);
+        let roll_prev = self
+            .roll_ref
+            .map(|p| e.roll + wrap_pi(p - e.roll).clamp(-lim, lim));
+        let roll_ref = slew(roll_prev, roll_cmd, g.roll_ref_rate_rad_s * ts);
         self.roll_ref = Some(roll_ref);
 
         // Yaw reference: into the air-relative velocity (ψ + β) once there
@@ -698,12 +918,51 @@ impl FixedWingController {
             yaw: yaw_ref,
         });
         let err = attitude_error_body(&q, &q_ref);
+        // An integrator does not wind while its axis is short of authority
+        // in the direction it would wind.
+        let short = self.shortfall;
         let accel = Vector3::new(
-            self.roll.update(err.x, 0.0),
-            self.pitch.update(err.y, 0.0),
-            self.yaw.update(err.z, 0.0),
+            pid_step(&mut self.roll, err.x, 0.0, short.x * err.x > 0.0),
+            pid_step(&mut self.pitch, err.y, 0.0, short.y * err.y > 0.0),
+            pid_step(&mut self.yaw, err.z, 0.0, short.z * err.z > 0.0),
         );
-        let u = self.alloc.allocate(&accel, u4, &self.u_prev, g.motor_floor);
+
+        // Allocation; attitude authority has priority over airspeed: if
+        // the demand does not fit at this throttle, find the lowest one
+        // (up to the boost ceiling) at which it does.
+        let mut u4 = if speed_loop {
+            u4_speed.max(self.boost)
+        } else {
+            u4_speed
+        };
+        let floor = g.motor_floor;
+        let mut a = self
+            .alloc
+            .allocate_prioritised(&accel, u4, &self.u_prev, floor);
+        if speed_loop && !a.is_met() && u4 < g.max_boost_throttle {
+            let top = self
+                .alloc
+                .allocate_prioritised(&accel, g.max_boost_throttle, &self.u_prev, floor);
+            if top.is_met() {
+                let (mut lo, mut hi, mut best) = (u4, g.max_boost_throttle, top);
+                for _ in 0..6 {
+                    let mid = 0.5 * (lo + hi);
+                    let am = self.alloc.allocate_prioritised(&accel, mid, &self.u_prev, floor);
+                    if am.is_met() {
+                        (hi, best) = (mid, am);
+                    } else {
+                        lo = mid;
+                    }
+                }
+                (u4, a) = (hi, best);
+            } else {
+                (u4, a) = (g.max_boost_throttle, top);
+            }
+            self.boost = u4;
+        }
+        self.boosted = u4 > u4_speed + 1e-9;
+        self.shortfall = accel - a.predicted;
+        let u = a.u;
         self.u_prev = u;
         FwOutput {
             u,
@@ -716,6 +975,19 @@ impl FixedWingController {
             accel_demand: accel,
         }
     }
+}
+
+/// One PID sample; with `freeze` the integral holds its value (the
+/// derivative memory is kept, unlike a preload).
+fn pid_step(pid: &mut Pid, r: f64, y: f64, freeze: bool) -> f64 {
+    if !freeze {
+        return pid.update(r, y);
+    }
+    let ti = pid.gains.ti;
+    pid.gains.ti = f64::INFINITY;
+    let out = pid.update(r, y);
+    pid.gains.ti = ti;
+    out
 }
 
 /// Moves `prev` toward `target` by at most `max_step` (starts at target).
