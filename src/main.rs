@@ -142,8 +142,11 @@ impl FlyArgs {
     }
 }
 
-const DEFAULT_MISSION: &str = include_str!("../missions/vtol-steps.toml");
-const DEFAULT_MISSION_NAME: &str = "built-in:missions/vtol-steps.toml";
+/// The paper's complete flight, flown when no mission is given.
+const DEFAULT_MISSION: &str = include_str!("../missions/paper.toml");
+const DEFAULT_MISSION_NAME: &str = "built-in:missions/paper.toml";
+/// What `bench` flies by default: the authors' step schedule.
+const BENCH_MISSION: &str = include_str!("../missions/vtol-steps.toml");
 
 fn read_table(path: &Path) -> Result<toml::Table> {
     let text =
@@ -447,7 +450,10 @@ fn real_main(cli: Cli) -> Result<i32> {
             Ok(0)
         }
         Some(Command::Bench { mission, repeat }) => {
-            let m = load_mission(mission.as_deref(), None)?;
+            let m = match mission {
+                Some(p) => load_mission(Some(&p), None)?,
+                None => Mission::from_toml(BENCH_MISSION, "built-in:missions/vtol-steps.toml", None)?,
+            };
             let mut best = f64::INFINITY;
             let mut sim_s = 0.0;
             for _ in 0..repeat.max(1) {
