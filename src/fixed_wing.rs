@@ -31,6 +31,35 @@
 //! nose into the air-relative velocity and β → 0. A stall guard caps the
 //! pitch reference at γ + 0.8 α_stall·cos φ.
 //!
+//! Attitude authority comes before airspeed (vskye-model.md §4: the tilt
+//! moments scale with thrust, and cruise thrust is small). With the old
+//! floor at the motor floor (δ 0.03), an airspeed-reference step down or a
+//! descent cut the collective to 0.03: no differential throttle left (yaw),
+//! 40 % of the cruise tilt authority, tilts flipping from limit to limit in
+//! `allocate`, and a descending turn spiralled into the ground. Now:
+//!
+//! - the airspeed loop's floor is `FwDesignSpec::min_throttle` (0.045),
+//!   above the motor floor, so u1 keeps ±0.015 (≈ ±2 rad/s² of yaw);
+//! - [`Allocator::allocate_prioritised`] serves pitch, then roll, then yaw
+//!   within the limits, and when the demand still does not fit the
+//!   collective is raised to the lowest value at which it does (at most
+//!   `max_boost_throttle`), then released toward the airspeed loop's value
+//!   (`boost_release_s`); the airspeed integral does not wind down on the
+//!   overspeed a boost causes, nor an attitude integral on a demand the
+//!   rotors could not give;
+//! - the roll reference follows a rate- and acceleration-limited reference
+//!   model (a turn entry asks ≈ 3 rad/s², within the cruise authority of
+//!   ≈ 8), and the roll and pitch references are kept within
+//!   `max_tracking_error_rad` of the aircraft, so an upset is flown back
+//!   along the reference slew instead of with a saturated demand;
+//! - speed protection (airspeed loop in control): above the airspeed
+//!   reference + `speed_margin_m_s` the descent the altitude loop may ask
+//!   for shrinks to none over `speed_band_m_s` (with the throttle at its
+//!   floor a descent only speeds the aircraft up), and below the reference
+//!   − margin the climb likewise. With a held throttle (the paper's
+//!   transition, the back-transition's brake) the references are flown as
+//!   commanded.
+//!
 //! Gains: [`FixedWingGains::tuned`] designs them from the airframe at run
 //! time (pole placement on the linearised level-flight models of
 //! `trim`); see [`FixedWingGains::design`] for the method.
@@ -151,13 +180,20 @@ impl Allocator {
     }
 
     /// Like [`Allocator::allocate`], but when the demand does not fit within
-    /// the actuator limits the axes are served in order of priority —
-    /// pitch, then roll, then yaw — each along the direction of u1..u3 that
-    /// changes its own acceleration alone (a column of B⁻¹), as far as the
-    /// limits allow. An axis that does not fit never disturbs the ones
-    /// served before it (`allocate` clamps u2 out of the full solve, so a
-    /// large roll demand corrupts pitch). Limits: |u1| ≤ min(|u4| − floor,
-    /// 1 − |u4|), |u2| ≤ 2λ_max − 0.05, both tilts |λ| ≤ λ_max.
+    /// the actuator limits the axes are served in strict priority — pitch,
+    /// then roll, then yaw — instead of clamping u2 out of the full solve
+    /// (which lets a large roll demand corrupt pitch and flips the tilts
+    /// from limit to limit). One Newton step about `u_prev`, as `allocate`:
+    /// with B the rotor moment map there and t the asked change of rotor
+    /// angular acceleration, the limits |u1| ≤ min(|u4| − floor, 1 − |u4|),
+    /// |u2| ≤ 2λ_max − 0.05 and both tilts |λ| ≤ λ_max are linear in
+    /// (u1, u2, u3), so the step lives in a polytope. Pitch gets the value
+    /// of (B Δu)_q closest to t_q over the polytope; roll the one closest to
+    /// t_p among the steps that keep that pitch; yaw likewise; the three
+    /// values fix Δu = B⁻¹(…). Each range is the extreme of a linear
+    /// function over a 3-D polytope, found at its vertices (intersections
+    /// of three planes). When the demand fits this is `allocate`'s
+    /// unclamped step.
     pub fn allocate_prioritised(
         &self,
         a_des: &Vector3<f64>,
@@ -174,18 +210,35 @@ impl Allocator {
         op.u3 = op.u3.clamp(-(lim2 - op.u2.abs()), lim2 - op.u2.abs());
         let a0 = self.rotor_accel(&op);
         let b = self.effectiveness(&op);
-        let unmet = Allocation {
+        let x0 = Vector3::new(op.u1, op.u2, op.u3);
+        let held = Allocation {
             u: op,
-            met: Vector3::zeros(),
             predicted: a0,
+            shortfall: a_des - a0,
         };
-        let Some(inv) = b.try_inverse() else {
-            return unmet;
+        let t = a_des - a0;
+        let Some(b_inv) = b.try_inverse() else {
+            return held;
         };
-        if !inv.iter().all(|x| x.is_finite()) {
-            return unmet;
+        if !(b_inv.iter().all(|x| x.is_finite()) && t.iter().all(|x| x.is_finite())) {
+            return held;
         }
-        // c·x ≤ h over x = (u1, u2, u3); λ_R = (u3 − u2)/2, λ_L = −(u3 + u2)/2.
+        let finish = |dx: Vector3<f64>| {
+            let x = x0 + dx;
+            let predicted = a0 + b * dx;
+            Allocation {
+                u: Virtual {
+                    u1: x[0],
+                    u2: x[1],
+                    u3: x[2],
+                    u4,
+                },
+                predicted,
+                shortfall: a_des - predicted,
+            }
+        };
+        // c·Δu ≤ room over Δu = (Δu1, Δu2, Δu3); λ_R = (u3 − u2)/2,
+        // λ_L = −(u3 + u2)/2. The room is ≥ 0: Δu = 0 is feasible.
         let limits = [
             (Vector3::new(1.0, 0.0, 0.0), u1_max),
             (Vector3::new(-1.0, 0.0, 0.0), u1_max),
@@ -196,52 +249,113 @@ impl Allocator {
             (Vector3::new(0.0, 1.0, 1.0), lim2),
             (Vector3::new(0.0, -1.0, -1.0), lim2),
         ];
-        let mut x = Vector3::new(op.u1, op.u2, op.u3);
-        let mut met = Vector3::repeat(1.0);
+        let room: Vec<(Vector3<f64>, f64)> = limits
+            .iter()
+            .map(|(c, h)| (*c, (h - c.dot(&x0)).max(0.0)))
+            .collect();
+        let dx = b_inv * t;
+        if room.iter().all(|(c, r)| c.dot(&dx) <= r + 1e-12) {
+            return finish(dx);
+        }
+        // Lexicographic: pin each axis in turn at its best reachable value.
+        let mut pinned: Vec<(Vector3<f64>, f64)> = Vec::with_capacity(3);
+        let mut value = Vector3::zeros();
         for axis in [1, 0, 2] {
-            let d = a_des[axis] - a0[axis];
-            let v = inv.column(axis) * d;
-            let mut step = 1.0f64;
-            for (c, h) in &limits {
-                let cv = c.dot(&v);
-                if cv > 1e-12 {
-                    step = step.min(((h - c.dot(&x)) / cv).max(0.0));
+            let row = b.row(axis).transpose();
+            let Some((lo, hi)) = linear_range(&row, &pinned, &room) else {
+                return held;
+            };
+            value[axis] = t[axis].clamp(lo, hi);
+            pinned.push((row, value[axis]));
+        }
+        finish(b_inv * value)
+    }
+}
+
+/// The range (min, max) of r·x over the polytope {c·x ≤ h} ∩ {e·x = v},
+/// from its vertices; None if no vertex is feasible (to 1e-9).
+fn linear_range(
+    r: &Vector3<f64>,
+    equal: &[(Vector3<f64>, f64)],
+    below: &[(Vector3<f64>, f64)],
+) -> Option<(f64, f64)> {
+    let need = 3 - equal.len();
+    let mut range: Option<(f64, f64)> = None;
+    let mut visit = |planes: &[(Vector3<f64>, f64)]| {
+        let a = Matrix3::from_rows(&[
+            planes[0].0.transpose(),
+            planes[1].0.transpose(),
+            planes[2].0.transpose(),
+        ]);
+        if a.determinant().abs() < 1e-12 {
+            return;
+        }
+        let Some(x) = a
+            .lu()
+            .solve(&Vector3::new(planes[0].1, planes[1].1, planes[2].1))
+        else {
+            return;
+        };
+        let tol = 1e-9;
+        if !below.iter().all(|(c, h)| c.dot(&x) <= h + tol) {
+            return;
+        }
+        let y = r.dot(&x);
+        range = Some(match range {
+            None => (y, y),
+            Some((lo, hi)) => (lo.min(y), hi.max(y)),
+        });
+    };
+    let mut planes: Vec<(Vector3<f64>, f64)> = equal.to_vec();
+    match need {
+        0 => visit(&planes),
+        1 => {
+            for p in below {
+                planes.push(*p);
+                visit(&planes);
+                planes.pop();
+            }
+        }
+        2 => {
+            for (i, p) in below.iter().enumerate() {
+                for q in &below[i + 1..] {
+                    planes.extend([*p, *q]);
+                    visit(&planes);
+                    planes.truncate(equal.len());
                 }
             }
-            x += v * step;
-            if d.abs() > 1e-9 {
-                met[axis] = step;
+        }
+        _ => {
+            for (i, p) in below.iter().enumerate() {
+                for (j, q) in below.iter().enumerate().skip(i + 1) {
+                    for w in &below[j + 1..] {
+                        visit(&[*p, *q, *w]);
+                    }
+                }
             }
         }
-        let u = Virtual {
-            u1: x[0],
-            u2: x[1],
-            u3: x[2],
-            u4,
-        };
-        Allocation {
-            u,
-            met,
-            predicted: a0 + b * (x - Vector3::new(op.u1, op.u2, op.u3)),
-        }
     }
+    range
 }
 
 /// What [`Allocator::allocate_prioritised`] commanded and achieved.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Allocation {
     pub u: Virtual,
-    /// Per body axis (roll, pitch, yaw): the fraction of the asked change
-    /// of rotor angular acceleration that fitted (1: the demand is met).
-    pub met: Vector3<f64>,
     /// Rotor angular acceleration the linearised map predicts for `u`.
     pub predicted: Vector3<f64>,
+    /// Demand minus `predicted` (rad/s², body axes): what did not fit.
+    pub shortfall: Vector3<f64>,
 }
 
+/// Shortfall (rad/s²) below which an axis counts as served: far above the
+/// round-off of the solve (~1e-14), far below any demand that matters.
+const SHORT_TOL: f64 = 1e-6;
+
 impl Allocation {
-    /// Whether every axis got what it asked for.
+    /// Whether every axis got what it asked for (to [`SHORT_TOL`]).
     pub fn is_met(&self) -> bool {
-        self.met.min() > 0.999
+        self.shortfall.amax() <= SHORT_TOL
     }
 }
 
@@ -276,7 +390,7 @@ pub struct FixedWingGains {
     /// Minimum throttle of each motor (pushing): keeps tilt authority and
     /// never asks for a reversal.
     pub motor_floor: f64,
-    /// Slew limits of the roll and pitch references (rad/s), so a bearing
+    /// Rate limits of the roll and pitch references (rad/s), so a bearing
     /// or altitude step does not kick the D terms.
     pub roll_ref_rate_rad_s: f64,
     pub pitch_ref_rate_rad_s: f64,
@@ -310,16 +424,27 @@ pub struct FixedWingGains {
     pub speed_margin_m_s: f64,
     #[serde(default = "defaults::speed_band_m_s")]
     pub speed_band_m_s: f64,
+    /// Reference model of the roll reference: critically damped at this
+    /// bandwidth (rad/s), its rate limited by `roll_ref_rate_rad_s` and its
+    /// acceleration by `roll_ref_accel_rad_s2` (rad/s²), so that the demand
+    /// a turn entry makes is one the rotors can give at cruise thrust (a
+    /// plain rate limit kicks the D term with ≈ 12 rad/s²). The pitch
+    /// reference keeps its rate limit only: the paper's transition pulls
+    /// out of the nose-down dive along it.
+    #[serde(default = "defaults::ref_omega_rad_s")]
+    pub ref_omega_rad_s: f64,
+    #[serde(default = "defaults::roll_ref_accel_rad_s2")]
+    pub roll_ref_accel_rad_s2: f64,
 }
 
 /// Serde defaults of the fields added after the first gain files: the
 /// design's values for every airframe.
 mod defaults {
     pub fn max_boost_throttle() -> f64 {
-        0.4
+        0.3
     }
     pub fn boost_release_s() -> f64 {
-        1.0
+        0.3
     }
     pub fn max_tracking_error_rad() -> f64 {
         0.25
@@ -329,6 +454,12 @@ mod defaults {
     }
     pub fn speed_band_m_s() -> f64 {
         2.0
+    }
+    pub fn ref_omega_rad_s() -> f64 {
+        4.0
+    }
+    pub fn roll_ref_accel_rad_s2() -> f64 {
+        3.0
     }
 }
 
@@ -353,6 +484,9 @@ pub struct FwDesignSpec {
     /// Throttle floor per motor and overall ceiling of u4.
     pub motor_floor: f64,
     pub max_throttle: f64,
+    /// Lowest collective the airspeed loop may command: above the motor
+    /// floor, so differential throttle (yaw) keeps some authority.
+    pub min_throttle: f64,
 }
 
 impl Default for FwDesignSpec {
@@ -369,6 +503,7 @@ impl Default for FwDesignSpec {
             max_pitch_offset_rad: 10f64.to_radians(),
             motor_floor: 0.03,
             max_throttle: 0.9,
+            min_throttle: 0.045,
         }
     }
 }
@@ -546,7 +681,7 @@ impl FixedWingGains {
         let (w, z) = spec.airspeed;
         let kc = (2.0 * z * w - a_v) / b_v;
         let ti = b_v * kc / (w * w);
-        let floor_u4 = std::env::var("FLOOR").map(|s| s.parse().unwrap()).unwrap_or(spec.motor_floor);
+        let floor_u4 = spec.min_throttle;
         let airspeed =
             PidGains::new(kc, ti, 0.0, floor_u4, spec.max_throttle).with_offset(trim.delta);
 
@@ -587,6 +722,8 @@ impl FixedWingGains {
             max_tracking_error_rad: defaults::max_tracking_error_rad(),
             speed_margin_m_s: defaults::speed_margin_m_s(),
             speed_band_m_s: defaults::speed_band_m_s(),
+            ref_omega_rad_s: defaults::ref_omega_rad_s(),
+            roll_ref_accel_rad_s2: defaults::roll_ref_accel_rad_s2(),
         };
         let report = FwDesignReport {
             pitch_plant,
@@ -614,6 +751,8 @@ impl FixedWingGains {
             ("boost_release_s", self.boost_release_s),
             ("max_tracking_error_rad", self.max_tracking_error_rad),
             ("speed_band_m_s", self.speed_band_m_s),
+            ("ref_omega_rad_s", self.ref_omega_rad_s),
+            ("roll_ref_accel_rad_s2", self.roll_ref_accel_rad_s2),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -717,7 +856,9 @@ pub struct FixedWingController {
     altitude: Pid,
     bearing: Pid,
     u_prev: Virtual,
-    roll_ref: Option<f64>,
+    /// Roll reference of the reference model (value, rate) and the slewed
+    /// pitch reference.
+    roll_ref: Option<(f64, f64)>,
     pitch_ref: Option<f64>,
     /// When set, u4 is held at this value (the paper's transition).
     throttle_override: Option<f64>,
@@ -812,7 +953,7 @@ impl FixedWingController {
         self.altitude
             .preload((e.pitch - ff).clamp(self.gains.altitude.min, self.gains.altitude.max));
         self.u_prev = *u;
-        self.roll_ref = Some(e.roll);
+        self.roll_ref = Some((e.roll, 0.0));
         self.pitch_ref = Some(e.pitch);
     }
 
@@ -866,14 +1007,19 @@ impl FixedWingController {
             let over = m.airspeed_m_s - (r.airspeed_m_s + g.speed_margin_m_s);
             let under = (r.airspeed_m_s - g.speed_margin_m_s) - m.airspeed_m_s;
             (
-                g.altitude.min * (1.0 - over / band).clamp(0.0, 1.0),
-                g.altitude.max * (1.0 - under / band).clamp(0.0, 1.0),
+                g.altitude.min * fraction(1.0 - over / band),
+                g.altitude.max * fraction(1.0 - under / band),
             )
         } else {
             (g.altitude.min, g.altitude.max)
         };
         let alt_out = alt_raw.clamp(lo.min(hi), hi.max(lo));
-        self.altitude_clipped = (alt_out - alt_raw).signum() * ((alt_out - alt_raw).abs() > 1e-12) as i32 as f64 * -1.0;
+        let clip = alt_raw - alt_out;
+        self.altitude_clipped = if clip.abs() > 1e-12 {
+            clip.signum()
+        } else {
+            0.0
+        };
         let mut pitch_cmd = ff + alt_out;
         // Stall guard (only with a defined flow: α ≈ (θ − γ)/cos φ).
         if m.airspeed_m_s > g.sideslip_min_airspeed_m_s {
@@ -902,9 +1048,17 @@ impl FixedWingController {
         let roll_cmd = self.bearing.update(bearing_error, 0.0);
         let roll_prev = self
             .roll_ref
-            .map(|p| e.roll + wrap_pi(p - e.roll).clamp(-lim, lim));
-        let roll_ref = slew(roll_prev, roll_cmd, g.roll_ref_rate_rad_s * ts);
-        self.roll_ref = Some(roll_ref);
+            .map(|(p, rate)| (e.roll + wrap_pi(p - e.roll).clamp(-lim, lim), rate));
+        let shaped = shape(
+            roll_prev,
+            roll_cmd,
+            g.ref_omega_rad_s,
+            g.roll_ref_rate_rad_s,
+            g.roll_ref_accel_rad_s2,
+            ts,
+        );
+        self.roll_ref = Some(shaped);
+        let roll_ref = shaped.0;
 
         // Yaw reference: into the air-relative velocity (ψ + β) once there
         // is enough airflow, the bearing before.
@@ -920,7 +1074,9 @@ impl FixedWingController {
         let err = attitude_error_body(&q, &q_ref);
         // An integrator does not wind while its axis is short of authority
         // in the direction it would wind.
-        let short = self.shortfall;
+        let short = self
+            .shortfall
+            .map(|x| if x.abs() > SHORT_TOL { x } else { 0.0 });
         let accel = Vector3::new(
             pid_step(&mut self.roll, err.x, 0.0, short.x * err.x > 0.0),
             pid_step(&mut self.pitch, err.y, 0.0, short.y * err.y > 0.0),
@@ -940,14 +1096,16 @@ impl FixedWingController {
             .alloc
             .allocate_prioritised(&accel, u4, &self.u_prev, floor);
         if speed_loop && !a.is_met() && u4 < g.max_boost_throttle {
-            let top = self
-                .alloc
-                .allocate_prioritised(&accel, g.max_boost_throttle, &self.u_prev, floor);
+            let top =
+                self.alloc
+                    .allocate_prioritised(&accel, g.max_boost_throttle, &self.u_prev, floor);
             if top.is_met() {
                 let (mut lo, mut hi, mut best) = (u4, g.max_boost_throttle, top);
                 for _ in 0..6 {
                     let mid = 0.5 * (lo + hi);
-                    let am = self.alloc.allocate_prioritised(&accel, mid, &self.u_prev, floor);
+                    let am = self
+                        .alloc
+                        .allocate_prioritised(&accel, mid, &self.u_prev, floor);
                     if am.is_met() {
                         (hi, best) = (mid, am);
                     } else {
@@ -961,7 +1119,7 @@ impl FixedWingController {
             self.boost = u4;
         }
         self.boosted = u4 > u4_speed + 1e-9;
-        self.shortfall = accel - a.predicted;
+        self.shortfall = a.shortfall;
         let u = a.u;
         self.u_prev = u;
         FwOutput {
@@ -990,12 +1148,40 @@ fn pid_step(pid: &mut Pid, r: f64, y: f64, freeze: bool) -> f64 {
     out
 }
 
+/// `x` clamped into [0, 1]; 1 (no protection) when it is not a number.
+fn fraction(x: f64) -> f64 {
+    if x.is_nan() {
+        1.0
+    } else {
+        x.clamp(0.0, 1.0)
+    }
+}
+
 /// Moves `prev` toward `target` by at most `max_step` (starts at target).
 fn slew(prev: Option<f64>, target: f64, max_step: f64) -> f64 {
     match prev {
         Some(p) => p + (target - p).clamp(-max_step, max_step),
         None => target,
     }
+}
+
+/// One step of a reference model: `(value, rate)` toward `target`,
+/// critically damped at `omega`, with |rate| ≤ `max_rate` and |accel| ≤
+/// `max_accel` (starts at the target, at rest).
+fn shape(
+    prev: Option<(f64, f64)>,
+    target: f64,
+    omega: f64,
+    max_rate: f64,
+    max_accel: f64,
+    ts: f64,
+) -> (f64, f64) {
+    let Some((x, v)) = prev else {
+        return (target, 0.0);
+    };
+    let a = (omega * omega * (target - x) - 2.0 * omega * v).clamp(-max_accel, max_accel);
+    let v = (v + a * ts).clamp(-max_rate, max_rate);
+    (x + v * ts, v)
 }
 
 #[cfg(test)]
@@ -1059,39 +1245,6 @@ pub(crate) mod tests {
                 plant.state.is_finite() && !plant.crashed,
                 "flight ended at t = {t}"
             );
-        }
-        log
-    }
-
-    /// As [`fly`], but a crash ends the log instead of the test.
-    pub(crate) fn fly_to_end(
-        plant: &mut Plant,
-        ctl: &mut FixedWingController,
-        duration: f64,
-        refs: impl Fn(f64) -> FwRefs,
-    ) -> Vec<Sample> {
-        let mut log = Vec::new();
-        let steps = (duration / (DT * SUBSTEPS as f64)).round() as usize;
-        for k in 0..steps {
-            let t = k as f64 * DT * SUBSTEPS as f64;
-            let m = FwMeasurement::new(&plant.af, &plant.state, &plant.wind_ned);
-            let out = ctl.update(&refs(t), &m);
-            let a = plant.loads().aero;
-            log.push(Sample {
-                t,
-                state: plant.state,
-                airspeed: m.airspeed_m_s,
-                alpha: a.alpha,
-                beta: a.beta,
-                out,
-            });
-            let cmd = mix(&out.u);
-            for _ in 0..SUBSTEPS {
-                plant.step(&cmd, DT);
-            }
-            if !plant.state.is_finite() || plant.crashed {
-                break;
-            }
         }
         log
     }
@@ -1323,6 +1476,24 @@ pub(crate) mod tests {
         assert_eq!(back, g);
         let bad = format!("bogus = 1\n{text}");
         assert!(toml::from_str::<FixedWingGains>(&bad).is_err());
+        // A file written before the authority and protection fields existed
+        // still loads, with the design's values for them.
+        let new_keys = [
+            "max_boost_throttle",
+            "boost_release_s",
+            "max_tracking_error_rad",
+            "speed_margin_m_s",
+            "speed_band_m_s",
+            "ref_omega_rad_s",
+            "roll_ref_accel_rad_s2",
+        ];
+        let old: Vec<&str> = text
+            .lines()
+            .filter(|l| !new_keys.iter().any(|k| l.starts_with(&format!("{k} ="))))
+            .collect();
+        assert_eq!(old.len() + new_keys.len(), text.lines().count());
+        let back: FixedWingGains = toml::from_str(&old.join("\n")).unwrap();
+        assert_eq!(back, g);
     }
 
     /// Measured (1 ms RK4, 50 Hz control): altitude within 0.073 m,
@@ -1347,9 +1518,9 @@ pub(crate) mod tests {
         assert!(worst > 5.0, "open loop stayed within {worst} m");
     }
 
-    /// Measured: course within 5° (for good) after 5.22 s; altitude within
-    /// 0.10 m, airspeed within 0.07 m/s; α ≤ 3.42°, |β| ≤ 0.80°, bank peak
-    /// 36.2° (30° commanded).
+    /// Measured: course within 5° (for good) after 4.76 s; altitude within
+    /// 0.075 m, airspeed within 0.06 m/s; α ≤ 3.16°, |β| ≤ 0.44°, bank peak
+    /// 30.0° (30° commanded; 36.2° before the roll reference model).
     #[test]
     fn a_90_degree_bearing_change_completes_in_under_10_s() {
         let af = Airframe::default();
@@ -1394,24 +1565,85 @@ pub(crate) mod tests {
         assert!(max_dev(&log, 0.0, 200.0, altitude) < 0.5);
     }
 
+    #[test]
+    fn prioritised_allocation_keeps_pitch_when_roll_does_not_fit() {
+        let af = Airframe::default();
+        let alloc = Allocator::new(&af);
+        let trim = level_trim(&af, 15.0).unwrap();
+        let u0 = trim.virtual_inputs();
+        let a_trim = alloc.rotor_accel(&u0).y;
+        // A demand that fits: the same unclamped Newton step as `allocate`
+        // (identical arithmetic up to round-off).
+        let fits = Vector3::new(2.0, a_trim + 1.0, -1.0);
+        let a = alloc.allocate_prioritised(&fits, u0.u4, &u0, 0.03);
+        let b = alloc.allocate(&fits, u0.u4, &u0, 0.03);
+        assert!(a.is_met(), "{a:?}");
+        assert!(
+            (a.u.u1 - b.u1).abs() + (a.u.u2 - b.u2).abs() + (a.u.u3 - b.u3).abs() < 1e-12,
+            "{a:?} {b:?}"
+        );
+        // A 45°-upset-sized roll demand at cruise throttle (the rotors give
+        // ≈ 8 rad/s² of roll there). `allocate` clamps u2 out of the full
+        // solve and loses the pitch trim; the prioritised one keeps pitch
+        // to 1e-9 (Newton steps converge on the smooth map) and gives roll
+        // what is left, the same way (sign) as asked.
+        let upset = Vector3::new(-50.0, a_trim, 0.0);
+        let mut u = u0;
+        let mut last = alloc.allocate_prioritised(&upset, u0.u4, &u, 0.03);
+        for _ in 0..8 {
+            u = last.u;
+            last = alloc.allocate_prioritised(&upset, u0.u4, &u, 0.03);
+        }
+        let got = alloc.rotor_accel(&last.u);
+        assert!((got.y - a_trim).abs() < 1e-9, "pitch {got}");
+        assert!(got.x < -5.0 && !last.is_met(), "roll {got} {last:?}");
+        let act = mix(&last.u);
+        let lim = af.tilt_limit_rad + 1e-12;
+        assert!(
+            act.lambda_r.abs() <= lim && act.lambda_l.abs() <= lim,
+            "{act:?}"
+        );
+        assert!(
+            act.delta_r >= 0.03 - 1e-12 && act.delta_l >= 0.03 - 1e-12,
+            "{act:?}"
+        );
+        let mut old = u0;
+        for _ in 0..8 {
+            old = alloc.allocate(&upset, u0.u4, &old, 0.03);
+        }
+        assert!(
+            (alloc.rotor_accel(&old).y - a_trim).abs() > 1.0,
+            "allocate kept pitch: {}",
+            alloc.rotor_accel(&old)
+        );
+        // The same demand fits at a higher throttle: the tilt moments scale
+        // with thrust, which is what the controller's authority boost uses.
+        let mut u = u0;
+        let mut hi = alloc.allocate_prioritised(&upset, 0.6, &u, 0.03);
+        for _ in 0..8 {
+            u = hi.u;
+            hi = alloc.allocate_prioritised(&upset, 0.6, &u, 0.03);
+        }
+        assert!(hi.is_met(), "{hi:?}");
+    }
+
     // -----------------------------------------------------------------------
     // Larger manoeuvres: the autopilot must never lose the aircraft.
 
-    /// What a manoeuvre reached, over the whole log.
+    /// What a manoeuvre reached over its whole log.
     #[derive(Debug, Clone, Copy)]
-    pub(crate) struct Envelope {
-        pub roll_max_deg: f64,
-        pub altitude_min_m: f64,
-        pub altitude_max_m: f64,
-        pub alpha_max_deg: f64,
-        pub airspeed_min: f64,
-        pub airspeed_max: f64,
-        pub beta_max_deg: f64,
-        pub throttle_min: f64,
-        pub throttle_max: f64,
+    struct Envelope {
+        roll_max_deg: f64,
+        altitude_min_m: f64,
+        altitude_max_m: f64,
+        alpha_max_deg: f64,
+        airspeed_min: f64,
+        airspeed_max: f64,
+        beta_max_deg: f64,
+        throttle_max: f64,
     }
 
-    pub(crate) fn envelope(log: &[Sample]) -> Envelope {
+    fn envelope(log: &[Sample]) -> Envelope {
         let mut e = Envelope {
             roll_max_deg: 0.0,
             altitude_min_m: f64::INFINITY,
@@ -1420,7 +1652,6 @@ pub(crate) mod tests {
             airspeed_min: f64::INFINITY,
             airspeed_max: 0.0,
             beta_max_deg: 0.0,
-            throttle_min: f64::INFINITY,
             throttle_max: f64::NEG_INFINITY,
         };
         for s in log {
@@ -1432,122 +1663,268 @@ pub(crate) mod tests {
             e.airspeed_min = e.airspeed_min.min(s.airspeed);
             e.airspeed_max = e.airspeed_max.max(s.airspeed);
             e.beta_max_deg = e.beta_max_deg.max(s.beta.abs().to_degrees());
-            e.throttle_min = e.throttle_min.min(s.out.u.u4);
             e.throttle_max = e.throttle_max.max(s.out.u.u4);
         }
         e
     }
 
     /// "Keeps control": |roll| < 60°, never below 150 m, α < 10°, airspeed
-    /// within [stall + 1, 25] m/s.
-    fn assert_in_control(af: &Airframe, e: &Envelope, what: &str) {
-        let v_lo = af.stall_speed_m_s() + 1.0;
+    /// within [stall + 1, 25] m/s, all through the log.
+    fn assert_in_control(af: &Airframe, log: &[Sample], what: &str) -> Envelope {
+        let e = envelope(log);
         assert!(
             e.roll_max_deg < 60.0
                 && e.altitude_min_m > 150.0
                 && e.alpha_max_deg < 10.0
-                && e.airspeed_min > v_lo
+                && e.airspeed_min > af.stall_speed_m_s() + 1.0
                 && e.airspeed_max < 25.0,
             "{what}: lost control: {e:?}"
         );
+        e
     }
 
-    /// Flies `duration` s from trimmed level flight at 15 m/s, 200 m, north.
-    fn manoeuvre(
-        duration: f64,
-        wind_ned: Vector3<f64>,
-        refs: impl Fn(f64) -> FwRefs,
-    ) -> Vec<Sample> {
-        let af = Airframe::default();
-        let (mut plant, mut ctl, _) = setup(&af);
-        plant.wind_ned = wind_ned;
-        fly_to_end(&mut plant, &mut ctl, duration, refs)
+    /// Course error to `bearing`, wrapped, as a function of the sample.
+    fn course_error(bearing: f64) -> impl Fn(&Sample) -> f64 {
+        move |s: &Sample| wrap_pi(s.out.course - bearing)
     }
 
-    fn course_of_sample(s: &Sample) -> f64 {
-        s.out.course
-    }
-
+    /// Turns of 90°, 135° and 180° (both ways but the ambiguous 180°) with
+    /// a ±20 m altitude change commanded at the same time, from trimmed
+    /// level flight at 15 m/s, 200 m. Before the fix every descending case
+    /// hit the ground: the airspeed loop cut the throttle to the motor
+    /// floor, u1 (yaw) lost all authority and the tilts saturated.
+    /// Measured (1 ms RK4, 50 Hz; left and right turns alike): bank peak
+    /// 30.1°, α ≤ 5.4°, |β| ≤ 1.0°, 14.1–16.7 m/s, throttle ≤ 0.15; course
+    /// within 5° for good after 4.6/5.1 s (90°, climbing/descending),
+    /// 6.7/7.4 s (135°), 9.1/9.5 s (180°); altitude within ±1 m after
+    /// 7.8–9.1 s, overshoot ≤ 0.32 m; airspeed within ±0.5 m/s after
+    /// 10.3–11.1 s.
     #[test]
-    fn explore_turns_with_altitude_changes() {
+    fn turns_with_altitude_changes_keep_control_and_settle() {
         let af = Airframe::default();
-        for turn_deg in [0.0f64, 90.0, -90.0, 135.0, -135.0, 180.0] {
+        for turn_deg in [90.0f64, -90.0, 135.0, -135.0, 180.0] {
             for dh in [20.0, -20.0] {
+                let what = format!("turn {turn_deg}° with {dh:+} m");
                 let bearing = wrap_pi(turn_deg.to_radians());
-                let log = manoeuvre(60.0, Vector3::zeros(), cruise(200.0 + dh, 15.0, bearing));
-                let e = envelope(&log);
-                let tc = settling_time(&log, bearing, 5f64.to_radians(), |s| {
-                    wrap_pi(course_of_sample(s) - bearing) + bearing
-                });
-                let th = settling_time(&log, 200.0 + dh, 1.0, altitude);
+                let target = 200.0 + dh;
+                let (mut plant, mut ctl, _) = setup(&af);
+                let log = fly(&mut plant, &mut ctl, 60.0, cruise(target, 15.0, bearing));
+                let e = assert_in_control(&af, &log, &what);
+                let tc = settling_time(&log, 0.0, 5f64.to_radians(), course_error(bearing));
+                let th = settling_time(&log, target, 1.0, altitude);
                 let tv = settling_time(&log, 15.0, 0.5, |s| s.airspeed);
-                eprintln!("turn {turn_deg} dh {dh}: course {tc:?} alt {th:?} V {tv:?} {e:?}");
-                if std::env::var("DUMP").is_ok_and(|d| d == format!("{turn_deg}/{dh}")) {
-                    for s in log.iter().step_by(5) {
-                        let a = euler_from_quat(&s.state.attitude());
-                        eprintln!("{:6.2} h {:6.1} V {:5.2} a {:5.2} b {:6.2} phi {:6.1}/{:6.1} th {:6.1}/{:6.1} u {:.3} {:.3} {:.3} {:.3} acc {:6.1} {:6.1} {:6.1}", s.t, altitude(s), s.airspeed, s.alpha.to_degrees(), s.beta.to_degrees(), a.roll.to_degrees(), s.out.roll_ref.to_degrees(), a.pitch.to_degrees(), s.out.pitch_ref.to_degrees(), s.out.u.u1, s.out.u.u2, s.out.u.u3, s.out.u.u4, s.out.accel_demand.x, s.out.accel_demand.y, s.out.accel_demand.z);
-                    }
-                }
-                let _ = &af;
+                eprintln!("{what}: course {tc:?} s, altitude {th:?} s, airspeed {tv:?} s, {e:?}");
+                // The paper's target for 90° (< 10 s); a 180° turn at 30°
+                // of bank takes ≈ 8.3 s plus the roll in and out.
+                let t_turn = if turn_deg.abs() <= 90.0 { 10.0 } else { 12.0 };
+                assert!(tc.is_some_and(|t| t < t_turn), "{what}: course {tc:?}");
+                assert!(th.is_some_and(|t| t < 15.0), "{what}: altitude {th:?}");
+                assert!(tv.is_some_and(|t| t < 15.0), "{what}: airspeed {tv:?}");
+                // No overshoot beyond 1 m of the new altitude.
+                assert!(
+                    e.altitude_max_m < target.max(200.0) + 1.0
+                        && e.altitude_min_m > target.min(200.0) - 1.0,
+                    "{what}: {e:?}"
+                );
+                // Settled at the end: within 1°, 0.1 m, 0.1 m/s.
+                let last = &log[log.len() - 50..];
+                assert!(max_dev(last, 0.0, 0.0, course_error(bearing)) < 1f64.to_radians());
+                assert!(max_dev(last, 0.0, target, altitude) < 0.1, "{what}");
+                assert!(max_dev(last, 0.0, 15.0, |s| s.airspeed) < 0.1, "{what}");
             }
         }
     }
 
-    fn dump(log: &[Sample]) {
-        for s in log.iter().step_by(5) {
-            let a = euler_from_quat(&s.state.attitude());
-            eprintln!("{:6.2} h {:6.1} V {:5.2} a {:5.2} b {:6.2} phi {:6.1}/{:6.1} th {:6.1}/{:6.1} chi {:6.1} u {:.3} {:.3} {:.3} {:.3} acc {:6.1} {:6.1} {:6.1}", s.t, altitude(s), s.airspeed, s.alpha.to_degrees(), s.beta.to_degrees(), a.roll.to_degrees(), s.out.roll_ref.to_degrees(), a.pitch.to_degrees(), s.out.pitch_ref.to_degrees(), s.out.course.to_degrees(), s.out.u.u1, s.out.u.u2, s.out.u.u3, s.out.u.u4, s.out.accel_demand.x, s.out.accel_demand.y, s.out.accel_demand.z);
-        }
-    }
-
-    fn report(name: &str, log: &[Sample]) {
-        let e = envelope(log);
-        eprintln!("{name}: end t {:.1} roll {:.1} hmin {:.1} hmax {:.1} a {:.2} V [{:.2}, {:.2}] b {:.2} u4 [{:.3}, {:.3}]", log.last().unwrap().t, e.roll_max_deg, e.altitude_min_m, e.altitude_max_m, e.alpha_max_deg, e.airspeed_min, e.airspeed_max, e.beta_max_deg, e.throttle_min, e.throttle_max);
-        if std::env::var("DUMP").is_ok_and(|d| d == name) {
-            dump(log);
-        }
-    }
-
+    /// The case of the report: trimmed at 16 m/s, the next waypoint asks
+    /// for 15 m/s, a 120° turn and 20 m down at once. The airspeed step
+    /// alone cut the throttle to the floor (0.082 → 0.03 in one sample);
+    /// it then spiralled into the ground. Measured: bank peak 30.0°,
+    /// 14.9–16.7 m/s, α ≤ 2.9°.
     #[test]
-    fn explore_other() {
+    fn slowing_down_while_turning_and_descending_keeps_control() {
         let af = Airframe::default();
-        // Airspeed steps 15 → 12 → 20.
-        let log = manoeuvre(60.0, Vector3::zeros(), |t| FwRefs {
+        let trim = level_trim(&af, 16.0).unwrap();
+        let mut plant = trimmed_plant(&af, &trim, 220.0);
+        let gains = FixedWingGains::tuned(&af).unwrap();
+        let mut ctl = FixedWingController::new(&af, &gains, 0.02);
+        ctl.preload(
+            &trim.virtual_inputs(),
+            &FwMeasurement::new(&af, &plant.state, &plant.wind_ned),
+        );
+        let bearing = 120f64.to_radians();
+        let log = fly(&mut plant, &mut ctl, 60.0, cruise(200.0, 15.0, bearing));
+        let e = assert_in_control(&af, &log, "16 → 15 m/s, 120°, −20 m");
+        eprintln!("16 → 15 m/s, 120°, −20 m: {e:?}");
+        assert!(e.roll_max_deg < 35.0 && e.airspeed_max < 18.0, "{e:?}");
+        let last = &log[log.len() - 50..];
+        assert!(max_dev(last, 0.0, 0.0, course_error(bearing)) < 1f64.to_radians());
+        assert!(max_dev(last, 0.0, 200.0, altitude) < 0.2);
+        assert!(max_dev(last, 0.0, 15.0, |s| s.airspeed) < 0.2);
+    }
+
+    /// 15 → 12 m/s, then 12 → 20 m/s after 30 s. Measured: within
+    /// ±0.25 m/s of 12 after 5.2 s, of 20 after 5.3 s (overshoot 0.61 m/s);
+    /// altitude within 0.04 m, α ≤ 4.4°.
+    #[test]
+    fn airspeed_steps_from_12_to_20_m_s_keep_control_and_settle() {
+        let af = Airframe::default();
+        let (mut plant, mut ctl, _) = setup(&af);
+        let log = fly(&mut plant, &mut ctl, 60.0, |t| FwRefs {
             altitude_m: 200.0,
             airspeed_m_s: if t < 30.0 { 12.0 } else { 20.0 },
             bearing_rad: 0.0,
         });
-        report("speed", &log);
-        eprintln!("  settle 12: {:?}", settling_time(&log[..1500], 12.0, 0.25, |s| s.airspeed));
-        eprintln!("  settle 20: {:?}", settling_time(&log[1500..], 20.0, 0.25, |s| s.airspeed));
-        // Crosswind onset, then a 90° turn into a tailwind and back.
-        let log = manoeuvre(90.0, Vector3::new(0.0, 3.0, 0.0), |t| FwRefs {
+        let e = assert_in_control(&af, &log, "12 → 20 m/s");
+        let (slow, fast) = log.split_at(log.iter().position(|s| s.t >= 30.0).unwrap());
+        let t12 = settling_time(slow, 12.0, 0.25, |s| s.airspeed);
+        let t20 = settling_time(fast, 20.0, 0.25, |s| s.airspeed).map(|t| t - 30.0);
+        eprintln!("airspeed steps: 12 after {t12:?} s, 20 after {t20:?} s, {e:?}");
+        assert!(t12.is_some_and(|t| t < 8.0), "{t12:?}");
+        assert!(t20.is_some_and(|t| t < 8.0), "{t20:?}");
+        assert!(e.airspeed_max < 21.0 && e.airspeed_min > 11.5, "{e:?}");
+        assert!(max_dev(&log, 0.0, 200.0, altitude) < 1.0, "{e:?}");
+        assert!(max_dev(&log[log.len() - 50..], 0.0, 20.0, |s| s.airspeed) < 0.05);
+    }
+
+    /// A 3 m/s crosswind (from the west) starts at once while flying north
+    /// (β jumps to 11.3°), then a 90° turn into a tailwind and a 180° one
+    /// into a headwind. The yaw loop turns the nose into the wind and the
+    /// course loop crabs. Measured: the course never leaves ±2° on the gust;
+    /// within 2° of the new leg after 6.1 s (90°) and 9.1 s (180°); β 0.00°
+    /// at the end of each leg; bank ≤ 30.0°, altitude within 0.07 m,
+    /// 14.9–15.5 m/s, α ≤ 3.2°.
+    #[test]
+    fn a_3_m_s_crosswind_keeps_control_through_turns() {
+        let af = Airframe::default();
+        let (mut plant, mut ctl, _) = setup(&af);
+        plant.wind_ned = Vector3::new(0.0, 3.0, 0.0);
+        let leg = |t: f64| {
+            if t < 30.0 {
+                0.0
+            } else if t < 60.0 {
+                BEARING_90
+            } else {
+                -BEARING_90
+            }
+        };
+        let log = fly(&mut plant, &mut ctl, 90.0, move |t| FwRefs {
             altitude_m: 200.0,
             airspeed_m_s: 15.0,
-            bearing_rad: if t < 30.0 { 0.0 } else if t < 60.0 { BEARING_90 } else { -BEARING_90 },
+            bearing_rad: leg(t),
         });
-        report("wind", &log);
-        eprintln!("  settle course: {:?}", settling_time(&log[..1500], 0.0, 2f64.to_radians(), |s| s.out.course));
-        // Bank upsets.
-        for bank in [45.0f64, -45.0] {
+        let e = assert_in_control(&af, &log, "crosswind");
+        for (from, to) in [(0.0, 30.0), (30.0, 60.0), (60.0, 90.0)] {
+            let part: Vec<Sample> = log
+                .iter()
+                .filter(|s| s.t >= from && s.t < to)
+                .copied()
+                .collect();
+            let b = leg(from);
+            let tc =
+                settling_time(&part, 0.0, 2f64.to_radians(), course_error(b)).map(|t| t - from);
+            // Crabbing: the nose into the air-relative velocity.
+            let beta = max_dev(&part, to - 10.0, 0.0, |s| s.beta);
+            eprintln!(
+                "crosswind leg {:.0}°: course within 2° after {tc:?} s, |β| {:.2}° at the end",
+                b.to_degrees(),
+                beta.to_degrees()
+            );
+            let limit = if from == 0.0 { 1.0 } else { 15.0 };
+            assert!(tc.is_some_and(|t| t < limit), "leg {b}: {tc:?}");
+            assert!(beta < 0.5f64.to_radians(), "leg {b}: β {beta}");
+        }
+        eprintln!("crosswind: {e:?}");
+        assert!(max_dev(&log, 0.0, 200.0, altitude) < 1.0, "{e:?}");
+        assert!(max_dev(&log, 0.0, 15.0, |s| s.airspeed) < 1.0, "{e:?}");
+    }
+
+    /// The aircraft is rolled 45° (either way) in trimmed flight. The
+    /// references restart from the aircraft and slew back; the throttle is
+    /// boosted briefly for roll authority. Measured: |φ| < 5° after 0.56 s,
+    /// overshoot 7.2°, altitude within 0.06 m, |β| ≤ 1.5°, throttle peak
+    /// 0.14, back on course (±1°) after 2.7 s. Before the fix the tilts
+    /// flipped between their limits and it hit the ground after 11–27 s.
+    #[test]
+    fn a_45_degree_bank_upset_is_recovered() {
+        let af = Airframe::default();
+        for bank in [45f64, -45.0] {
+            let what = format!("{bank}° upset");
             let (mut plant, mut ctl, _) = setup(&af);
-            let mut e = euler_from_quat(&plant.state.attitude());
-            e.roll = bank.to_radians();
-            plant.state.q = quat_from_euler(e).into_inner();
-            let log = fly_to_end(&mut plant, &mut ctl, 30.0, cruise(200.0, 15.0, 0.0));
-            report(&format!("upset{bank}"), &log);
+            let mut att = euler_from_quat(&plant.state.attitude());
+            att.roll = bank.to_radians();
+            plant.state.q = quat_from_euler(att).into_inner();
+            let log = fly(&mut plant, &mut ctl, 30.0, cruise(200.0, 15.0, 0.0));
+            let e = assert_in_control(&af, &log, &what);
+            let roll = |s: &Sample| euler_from_quat(&s.state.attitude()).roll;
+            let t5 = log
+                .iter()
+                .find(|s| roll(s).abs() < 5f64.to_radians())
+                .map(|s| s.t);
+            let overshoot = log
+                .iter()
+                .map(|s| -roll(s).to_degrees() * bank.signum())
+                .fold(0.0, f64::max);
+            let tc = settling_time(&log, 0.0, 1f64.to_radians(), course_error(0.0));
+            eprintln!("{what}: |φ| < 5° at {t5:?} s, overshoot {overshoot:.1}°, course ±1° after {tc:?} s, {e:?}");
+            assert!(t5.is_some_and(|t| t < 1.5), "{what}: {t5:?}");
+            assert!(overshoot < 15.0, "{what}: {overshoot}");
+            assert!(tc.is_some_and(|t| t < 10.0), "{what}: {tc:?}");
+            assert!(max_dev(&log, 0.0, 200.0, altitude) < 2.0, "{what}: {e:?}");
+            assert!(max_dev(&log[log.len() - 50..], 0.0, 0.0, roll) < 0.5f64.to_radians());
         }
-        // The mission's case: 16 → 15 m/s with a 120° turn and 20 m down.
-        for (v0, v1, dh, turn) in [(16.0, 15.0, -20.0, 120.0f64), (20.0, 20.0, -20.0, 180.0), (12.0, 12.0, 20.0, 180.0), (20.0, 12.0, 20.0, 180.0), (12.0, 20.0, -20.0, 180.0)] {
-            let trim = level_trim(&af, v0).unwrap();
-            let mut plant = trimmed_plant(&af, &trim, 200.0);
-            let gains = FixedWingGains::tuned(&af).unwrap();
-            let mut ctl = FixedWingController::new(&af, &gains, 0.02);
-            ctl.preload(&trim.virtual_inputs(), &FwMeasurement::new(&af, &plant.state, &plant.wind_ned));
-            // Settle on the trim first.
-            let _ = fly_to_end(&mut plant, &mut ctl, 5.0, cruise(200.0, v0, 0.0));
-            let log = fly_to_end(&mut plant, &mut ctl, 60.0, cruise(200.0 + dh, v1, wrap_pi(turn.to_radians())));
-            report(&format!("{v0}-{v1}/{dh}/{turn}"), &log);
-        }
+    }
+
+    /// The mission of the report (level start east at 200 m, 15 m/s,
+    /// waypoints (0, 600, −200) → (500, 300, −220) at 16 m/s → (0, 0,
+    /// −200)), flown through `sim`: it used to spiral into the ground at
+    /// 88 s. Measured: completed at 116.1 s, bank ≤ 30.1°, never below
+    /// 199.8 m, ≤ 16.7 m/s, α ≤ 5.1°.
+    #[test]
+    fn the_reported_waypoint_mission_completes() {
+        use crate::sim::{Outcome, Simulation};
+        let src = r#"
+name = "lc"
+duration = 300.0
+[initial]
+kind = "level"
+position_ned = [0.0, 0.0, -200.0]
+heading_deg = 90.0
+airspeed_m_s = 15.0
+[[phases]]
+kind = "fixed_wing"
+airspeed_m_s = 15.0
+waypoints = [
+  { position_ned = [0.0, 600.0, -200.0] },
+  { position_ned = [500.0, 300.0, -220.0], airspeed_m_s = 16.0 },
+  { position_ned = [0.0, 0.0, -200.0], acceptance_radius_m = 40.0 },
+]
+"#;
+        let m = crate::mission::Mission::from_toml(src, "lc.toml", None).unwrap();
+        let mut sim = Simulation::new(m).unwrap();
+        let samples = sim.run_collect();
+        let report = sim.report(0.0);
+        assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
+        let roll = samples
+            .iter()
+            .map(|s| s.euler.roll.abs())
+            .fold(0.0, f64::max);
+        let h_min = samples
+            .iter()
+            .map(|s| -s.state.p_ned.z)
+            .fold(f64::INFINITY, f64::min);
+        let v_max = samples.iter().map(|s| s.airspeed).fold(0.0, f64::max);
+        let alpha = samples.iter().map(|s| s.alpha.abs()).fold(0.0, f64::max);
+        eprintln!(
+            "reported mission: {:?} at {:.1} s, bank {:.1}°, lowest {h_min:.1} m, {v_max:.1} m/s, α {:.2}°",
+            report.outcome,
+            report.sim_time_s,
+            roll.to_degrees(),
+            alpha.to_degrees()
+        );
+        assert!(
+            roll < 35f64.to_radians() && h_min > 195.0 && v_max < 18.0,
+            "{roll} {h_min} {v_max}"
+        );
+        assert!(alpha < 6f64.to_radians());
     }
 }
