@@ -78,7 +78,7 @@ def vertex_normals(pos, idx):
 
 def wing(mesh):
     """Upper and lower surfaces on a (span x chord) grid, cosine chord spacing."""
-    ns, nc = 41, 25
+    ns, nc = 29, 17
     ys = [-SPAN / 2 + SPAN * j / (ns - 1) for j in range(ns)]
     ss = [0.5 * (1 - math.cos(math.pi * i / (nc - 1))) for i in range(nc)]
     for side in (-1.0, 1.0):  # -1: top (z < 0), +1: belly
@@ -230,10 +230,13 @@ def write_glb(mesh, path, name):
         accessors.append({"bufferView": len(views) - 1, "componentType": 5126, "count": len(nrm), "type": "VEC3"})
         nrm_acc = len(accessors) - 1
         off = len(bin_data)
+        small = len(pos) < 65536
         for i in idx:
-            bin_data += struct.pack("<I", i)
+            bin_data += struct.pack("<H" if small else "<I", i)
         views.append({"buffer": 0, "byteOffset": off, "byteLength": len(bin_data) - off, "target": 34963})
-        accessors.append({"bufferView": len(views) - 1, "componentType": 5125, "count": len(idx), "type": "SCALAR"})
+        accessors.append(
+            {"bufferView": len(views) - 1, "componentType": 5123 if small else 5125, "count": len(idx), "type": "SCALAR"}
+        )
         prims.append(
             {
                 "attributes": {"POSITION": pos_acc, "NORMAL": nrm_acc},

@@ -107,7 +107,7 @@ pub mod paths {
     pub const TAKEOFF: &str = "world/takeoff";
     /// Waypoints and setpoint steps of the mission phases.
     pub const WAYPOINTS: &str = "world/mission/waypoints";
-    /// Acceptance spheres of the waypoints.
+    /// Acceptance radii of the waypoints (horizontal rings).
     pub const ACCEPTANCE: &str = "world/mission/acceptance";
     /// The planned path through the waypoints.
     pub const PLANNED_PATH: &str = "world/mission/planned_path";
@@ -367,6 +367,18 @@ fn probe(addr: &str, what: &str) -> Result<()> {
     ))
 }
 
+/// Whether a child process has exited (Linux: it is gone or a zombie).
+fn exited(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // The state follows the command name in parentheses.
+        Ok(stat) => stat
+            .rsplit(')')
+            .next()
+            .is_some_and(|rest| rest.trim_start().starts_with('Z')),
+        Err(_) => Path::new("/proc/self").exists(),
+    }
+}
+
 fn port_open(port: u16) -> bool {
     TcpStream::connect_timeout(&([127, 0, 0, 1], port).into(), Duration::from_millis(500)).is_ok()
 }
@@ -406,22 +418,28 @@ fn open_live(
                     hide_welcome_screen: true,
                     ..Default::default()
                 };
-                rerun::spawn(&opts).map_err(|e| match e {
-                    rerun::SpawnError::ExecutableNotFoundInPath { .. } | rerun::SpawnError::ExecutableNotFound { .. } => {
-                        anyhow!(
-                            "--spawn: cannot start the Rerun viewer: no `rerun` executable on PATH.\n  \
-                             Install it with `{INSTALL_HINT}`, or use --save FILE.rrd / --serve"
-                        )
-                    }
-                    e => anyhow!("--spawn: cannot start the Rerun viewer: {e}.\n  Install it with `{INSTALL_HINT}`"),
+                let info = rerun::spawn(&opts).map_err(|e| match e {
+                    rerun::SpawnError::ExecutableNotFoundInPath { .. }
+                    | rerun::SpawnError::ExecutableNotFound { .. } => anyhow!(
+                        "--spawn: cannot start the Rerun viewer: no `rerun` executable on PATH.\n  \
+                         Install it with `{INSTALL_HINT}`, or use --save FILE.rrd / --serve"
+                    ),
+                    e => anyhow!(
+                        "--spawn: cannot start the Rerun viewer: {e}.\n  Install it with `{INSTALL_HINT}`"
+                    ),
                 })?;
                 let start = Instant::now();
                 while !port_open(port) {
-                    if start.elapsed() > Duration::from_secs(20) {
+                    let exited = info.child_pid.is_some_and(exited);
+                    if exited || start.elapsed() > Duration::from_secs(20) {
                         bail!(
-                            "--spawn: started `rerun`, but it did not open port {port} within 20 s \
-                             (no display? use --serve to view in a browser, or --save FILE.rrd).\n  \
-                             Is it the right version? `{INSTALL_HINT}`"
+                            "--spawn: started `rerun`, but it {} (no display? use --serve to view \
+                             in a browser, or --save FILE.rrd).\n  Is it the right version? `{INSTALL_HINT}`",
+                            if exited {
+                                "exited at once (its message is above)".to_string()
+                            } else {
+                                format!("did not open port {port} within 20 s")
+                            }
                         );
                     }
                     std::thread::sleep(Duration::from_millis(100));
@@ -929,7 +947,6 @@ struct Trajectory {
     mode: Option<Mode>,
     points: Vec<[f32; 3]>,
     last_t: f64,
-    runs: usize,
 }
 
 impl Trajectory {
@@ -956,10 +973,10 @@ pub struct RerunSink {
     logged_rows: u64,
     traj: Trajectory,
     held: Held,
+    /// The last sample, when the log rate skipped it.
+    unlogged: Option<Sample>,
     mode: Option<Mode>,
-    phase_name: Option<String>,
     last_t: f64,
-    finished: bool,
     quiet: bool,
 }
 
@@ -1010,7 +1027,6 @@ impl RerunSink {
                 self.each(e.t, |rec| {
                     Ok(rec.log(paths::PHASE, &StateChange::single(name.as_str()))?)
                 })?;
-                self.phase_name = Some(name);
             }
             _ => {}
         }
@@ -1049,12 +1065,8 @@ impl RerunSink {
     }
 
     fn start_segment(&mut self, t: f64, mode: Mode, first: Vec<[f32; 3]>) -> Result<()> {
-        let new_run = self.traj.mode != Some(mode);
         if self.traj.mode.is_some() {
             self.traj.index += 1;
-        }
-        if new_run {
-            self.traj.runs += 1;
         }
         self.traj.mode = Some(mode);
         self.traj.points = first;
@@ -1191,13 +1203,19 @@ impl Sink for RerunSink {
         }
         if self.due(s) {
             self.log_row(s)?;
+            self.unlogged = None;
+        } else {
+            // Kept so that the last state is in the recording whatever the log rate.
+            self.unlogged = Some(s.clone());
         }
         self.report_live();
         Ok(())
     }
 
     fn finish(&mut self, report: &Report, dropped: u64) -> Result<()> {
-        self.finished = true;
+        if let Some(s) = self.unlogged.take() {
+            self.log_row(&s)?;
+        }
         let t = report.sim_time_s.max(self.last_t);
         let mut text = String::new();
         let _ = writeln!(text, "# Run report\n\n```text\n{}```", report.summary());
@@ -1262,8 +1280,12 @@ impl Sink for RerunSink {
 
 impl Drop for RerunSink {
     fn drop(&mut self) {
-        if !self.finished {
-            // A panic or a sink error: keep what we have and finish the file.
+        if self.file.is_some() || self.live.is_some() {
+            // A panic, a sink error, or a failed finish: keep what we have
+            // and finish the file.
+            if let Some(s) = self.unlogged.take() {
+                let _ = self.log_row(&s);
+            }
             let _ = self.close();
         }
     }
@@ -1300,18 +1322,11 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
     };
     let mut banner = Vec::new();
 
-    let file = match &cfg.save {
-        Some(path) => {
-            check_writable(path)?;
-            let rec = builder()
-                .save(path)
-                .map_err(|e| anyhow!("--save: cannot create {}: {e}", path.display()))?;
-            banner.push(format!("saving the recording to {}", path.display()));
-            Some(Dest::new(rec, FILE_CHUNK_ROWS, FILE_FLUSH_WALL))
-        }
-        None => None,
-    };
-
+    // Check the file can be written before starting a viewer; create it
+    // once the viewers are up (a viewer error leaves no stray file).
+    if let Some(path) = &cfg.save {
+        check_writable(path)?;
+    }
     let stats = Arc::new(LiveStats::default());
     let mut serving_url = None;
     let live = if cfg.live.is_empty() {
@@ -1333,6 +1348,17 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         let (_, store_info, props, batcher, hooks, _) = builder().into_args();
         let rec = RecordingStream::new(store_info, props, batcher, hooks, sink)?;
         Some(Dest::new(rec, usize::MAX, LIVE_FLUSH_WALL))
+    };
+
+    let file = match &cfg.save {
+        Some(path) => {
+            let rec = builder()
+                .save(path)
+                .map_err(|e| anyhow!("--save: cannot create {}: {e}", path.display()))?;
+            banner.push(format!("saving the recording to {}", path.display()));
+            Some(Dest::new(rec, FILE_CHUNK_ROWS, FILE_FLUSH_WALL))
+        }
+        None => None,
     };
 
     for (d, window) in file
@@ -1376,13 +1402,11 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
             mode: None,
             points: Vec::new(),
             last_t: 0.0,
-            runs: 0,
         },
         held: Held::default(),
+        unlogged: None,
         mode: None,
-        phase_name: None,
         last_t: 0.0,
-        finished: false,
         quiet: cfg.quiet,
     };
     Ok(Opened {
@@ -1450,7 +1474,12 @@ fn plan(m: &Mission) -> Plan {
             Phase::Vtol { waypoints, .. } | Phase::FixedWing { waypoints, .. } => {
                 for (i, w) in waypoints.iter().enumerate() {
                     cur = w.p_ned;
-                    add(&mut plan, cur, format!("{pi}.{i}"), w.acceptance_radius_m);
+                    add(
+                        &mut plan,
+                        cur,
+                        format!("wp {pi}.{i}"),
+                        w.acceptance_radius_m,
+                    );
                 }
             }
             Phase::Transition {
@@ -1517,7 +1546,6 @@ fn mission_markdown(m: &Mission) -> String {
 }
 
 fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
-    use rerun::components::{Position3D, Vector3D};
     rec.log_static(paths::WORLD, &ViewCoordinates::FRD())?;
 
     // The ground: a large plane just below z = 0 (the grid of the 3D view is at z = 0).
@@ -1535,7 +1563,7 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
         format!("{}/pad", paths::TAKEOFF),
         &LineStrips3D::new([circle(pad, 1.0, 48), circle(pad, 0.6, 48)])
             .with_colors([rgb(255, 255, 255)])
-            .with_radii([0.03_f32]),
+            .with_radii([0.012_f32]),
     )?;
     rec.log_static(
         paths::TAKEOFF,
@@ -1563,30 +1591,37 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
                 .with_colors([rgb(245, 245, 245)])
                 .with_labels(plan.points.iter().map(|p| p.1.clone())),
         )?;
-        let spheres: Vec<_> = plan.points.iter().filter(|p| p.2 > 0.0).collect();
-        if !spheres.is_empty() {
+        // Acceptance radii as horizontal rings at the waypoints' altitude
+        // (spheres of 30 m in fixed wing would hide the aircraft).
+        let rings: Vec<_> = plan
+            .points
+            .iter()
+            .filter(|p| p.2 > 0.0)
+            .map(|p| circle(p.0, p.2, 64))
+            .collect();
+        if !rings.is_empty() {
             rec.log_static(
                 paths::ACCEPTANCE,
-                &rerun::Ellipsoids3D::from_centers_and_radii(
-                    spheres.iter().map(|p| p.0),
-                    spheres.iter().map(|p| p.2),
-                )
-                .with_colors([Color::from_unmultiplied_rgba(245, 245, 245, 90)])
-                .with_line_radii([0.01_f32]),
+                &LineStrips3D::new(rings)
+                    .with_colors([Color::from_unmultiplied_rgba(245, 245, 245, 120)])
+                    .with_radii([0.012_f32]),
             )?;
         }
+        // World-size radii: in screen points, Rerun sizes long lines by their
+        // distance to the camera as a whole, and a path of kilometres near the
+        // aircraft would be drawn metres wide.
         rec.log_static(
             paths::PLANNED_PATH,
             &LineStrips3D::new([plan.path.clone()])
                 .with_colors([Color::from_unmultiplied_rgba(255, 255, 255, 110)])
-                .with_radii([-1.0_f32]),
+                .with_radii([0.012_f32]),
         )?;
     }
     rec.log_static(
         paths::ALTITUDE_LINE,
         &LineStrips3D::update_fields()
             .with_colors([Color::from_unmultiplied_rgba(255, 255, 255, 70)])
-            .with_radii([-1.0_f32]),
+            .with_radii([0.01_f32]),
     )?;
     rec.log_static(
         paths::SETPOINT,
@@ -1598,7 +1633,7 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
     )?;
 
     // The aircraft: its model, body axes, rotor frames.
-    let c = 1.3_f32;
+    let c = 1.9_f32;
     rec.log_static(
         paths::CAMERA_TARGET,
         &Points3D::new([[-c, -c, -c], [c, c, c]])
@@ -1670,10 +1705,6 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
                 .with_show_labels(false),
         )?;
     }
-    let _ = (
-        Position3D::from([0.0, 0.0, 0.0]),
-        Vector3D::from([0.0, 0.0, 0.0]),
-    );
 
     // Mode lane: every mode, with the trajectory colours (generic over Mode::ALL).
     rec.log_static(
@@ -1682,6 +1713,30 @@ fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
             .with_values(Mode::ALL.iter().map(|m| m.name()))
             .with_labels(Mode::ALL.iter().map(|m| m.name()))
             .with_colors(Mode::ALL.iter().map(|m| mode_color(*m))),
+    )?;
+    // Phase lane: the mission's phases, in a palette.
+    const PHASE_COLORS: [(u8, u8, u8); 6] = [
+        (150, 110, 210),
+        (90, 160, 170),
+        (200, 140, 90),
+        (110, 170, 110),
+        (190, 100, 140),
+        (130, 140, 200),
+    ];
+    rec.log_static(
+        paths::PHASE,
+        &StateConfiguration::new()
+            .with_values(m.phases.iter().map(|p| p.name.clone()))
+            .with_labels(
+                m.phases
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| format!("{i}: {}", p.name)),
+            )
+            .with_colors((0..m.phases.len()).map(|i| {
+                let c = PHASE_COLORS[i % PHASE_COLORS.len()];
+                rgb(c.0, c.1, c.2)
+            })),
     )?;
 
     // Plot styles.
@@ -1844,7 +1899,7 @@ impl Bp {
         self.prop(
             &v,
             "TimeAxis",
-            &bpa::TimeAxis::new().with_view_range(bpc::TimeRange(self.time_range.clone())),
+            &bpa::TimeAxis::new().with_view_range(bpc::TimeRange(self.time_range)),
         )?;
         Ok(v)
     }
@@ -1896,7 +1951,7 @@ fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>> {
         "EyeControls3D",
         &bpa::EyeControls3D::new()
             .with_kind(bpc::Eye3DKind::Orbital)
-            .with_position([target[0] - 2.6, target[1] - 2.2, target[2] - 1.4])
+            .with_position([target[0] - 3.5, target[1] - 3.0, target[2] - 1.8])
             .with_look_target(target)
             .with_eye_up([0.0_f32, 0.0, -1.0])
             .with_tracking_entity(rerun::components::EntityPath(paths::CAMERA_TARGET.into())),
@@ -1922,6 +1977,8 @@ fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>> {
         "/modes",
         &["$origin/**"],
     )?;
+    // (The state timeline fits its time axis to the data when first shown;
+    // live, double-click it to fit again.)
     let mission_doc = bp.view("TextDocument", "mission", "/mission", &["$origin"])?;
     let report_doc = bp.view("TextDocument", "report", "/report", &["$origin"])?;
     let logs = bp.container(
@@ -2002,7 +2059,6 @@ fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>> {
             .with_timeline(TIMELINE)
             .with_play_state(bpc::PlayState::Following),
     )?;
-    let _ = (&left.id, &right.id);
     bp.rec
         .flush_blocking()
         .map_err(|e| anyhow!("building the layout: {e}"))?;
@@ -2017,4 +2073,124 @@ fn send_blueprint(rec: &RecordingStream, msgs: &[LogMsg]) {
         make_default: true,
     };
     rec.send_blueprint(msgs.to_vec(), cmd);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A viewer that takes `delay` per message while `slow` is set.
+    struct SlowSink {
+        slow: Arc<AtomicBool>,
+        received: Arc<AtomicU64>,
+    }
+
+    impl LogSink for SlowSink {
+        fn send(&self, _msg: LogMsg) {
+            if self.slow.load(Ordering::SeqCst) {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            self.received.fetch_add(1, Ordering::SeqCst);
+        }
+        fn flush_blocking(&self, _timeout: Duration) -> Result<(), SinkFlushError> {
+            Ok(())
+        }
+    }
+
+    fn some_msg() -> LogMsg {
+        let (rec, storage) = RecordingStreamBuilder::new("test").memory().unwrap();
+        rec.set_duration_secs(TIMELINE, 1.0);
+        rec.log("x", &Points3D::new([[0.0_f32, 0.0, 0.0]])).unwrap();
+        rec.flush_blocking().unwrap();
+        storage
+            .take()
+            .into_iter()
+            .find(|m| matches!(m, LogMsg::ArrowMsg(..)))
+            .unwrap()
+    }
+
+    #[test]
+    fn a_slow_viewer_never_blocks_and_drops_are_counted() {
+        let slow = Arc::new(AtomicBool::new(true));
+        let received = Arc::new(AtomicU64::new(0));
+        let stats = Arc::new(LiveStats::default());
+        let sink = SlowSink {
+            slow: slow.clone(),
+            received: received.clone(),
+        };
+        let fw = Forwarder::new(Inner::Other(Box::new(sink)), stats.clone());
+        let msg = some_msg();
+        let n = LIVE_QUEUE as u64 + 2000;
+        let start = Instant::now();
+        for _ in 0..n {
+            fw.send(msg.clone());
+        }
+        // 2 ms per message would be > 20 s if `send` waited for the viewer.
+        assert!(
+            start.elapsed() < Duration::from_secs(2),
+            "send blocked: {:?}",
+            start.elapsed()
+        );
+        let dropped = stats.dropped_msgs.load(Ordering::SeqCst);
+        assert!(dropped > 0, "a full queue drops");
+        assert_eq!(
+            stats.dropped_rows.load(Ordering::SeqCst),
+            dropped,
+            "one row per message"
+        );
+        slow.store(false, Ordering::SeqCst);
+        fw.flush_blocking(Duration::from_secs(10)).unwrap();
+        assert_eq!(
+            received.load(Ordering::SeqCst) + dropped,
+            n,
+            "everything is either sent or counted"
+        );
+    }
+
+    #[test]
+    fn every_mode_has_its_own_colour() {
+        let colors: Vec<u32> = Mode::ALL.iter().map(|m| mode_color(*m).0 .0).collect();
+        for (i, a) in colors.iter().enumerate() {
+            for b in &colors[i + 1..] {
+                assert_ne!(a, b);
+            }
+        }
+    }
+
+    #[test]
+    fn thrust_sense_and_rotor_frame() {
+        // The rotor frame is the body frame rotated about y_B by λ: its x axis
+        // is the rotor axis (cos λ, 0, -sin λ).
+        let q = quat_about_y(0.3);
+        let [x, y, z, w] = q.0;
+        let uq = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            w as f64, x as f64, y as f64, z as f64,
+        ));
+        let axis = uq * nalgebra::Vector3::x();
+        assert!((axis - crate::rotors::rotor_axis_body(0.3)).norm() < 1e-6);
+    }
+
+    #[test]
+    fn the_layout_builds_and_names_its_nodes_like_uuids() {
+        let m = crate::mission::Mission::from_toml(
+            include_str!("../missions/vtol-steps.toml"),
+            "vtol-steps.toml",
+            None,
+        )
+        .unwrap();
+        for window in [None, Some(60.0)] {
+            let msgs = blueprint(&m, window).unwrap();
+            assert!(matches!(msgs.first(), Some(LogMsg::SetStoreInfo(_))));
+            assert!(msgs.len() > 10);
+        }
+        let s = uuid_str(&[0xab; 16]);
+        assert_eq!(s.len(), 36);
+        assert_eq!(s.matches('-').count(), 4);
+        let p = plan(&m);
+        assert_eq!(
+            p.path.len(),
+            p.points.len() + 1,
+            "the path starts at the initial position"
+        );
+    }
 }

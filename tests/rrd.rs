@@ -6,6 +6,8 @@
 //!
 //! The read-back tests skip (with a message) when the Python reader is not
 //! installed, unless `VSKYE_REQUIRE_RERUN=1` (CI), which makes that a failure.
+//! They need the `viz` feature (on by default).
+#![cfg(feature = "viz")]
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -31,7 +33,10 @@ fn stderr(out: &Output) -> String {
 /// Whether the Python reader is there; prints why a test is skipped.
 fn reader_available(test: &str) -> bool {
     let ok = Command::new("python3")
-        .args(["-c", "import rerun.experimental; rerun.experimental.RrdReader"])
+        .args([
+            "-c",
+            "import rerun.experimental; rerun.experimental.RrdReader",
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .status()
@@ -53,32 +58,62 @@ fn summary(rrd: &Path) -> Value {
         .arg(rrd)
         .output()
         .expect("running python3");
-    assert!(out.status.success(), "rrd_summary.py failed: {}", stderr(&out));
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("bad JSON from rrd_summary.py: {e}"))
+    assert!(
+        out.status.success(),
+        "rrd_summary.py failed: {}",
+        stderr(&out)
+    );
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("bad JSON from rrd_summary.py: {e}"))
 }
 
 /// `rerun rrd verify` too, when the CLI is there (it does not notice a
 /// missing footer on its own, so it is a check in addition to `complete`).
 fn rerun_verify(rrd: &Path) {
-    match Command::new("rerun").args(["rrd", "verify"]).arg(rrd).output() {
-        Ok(out) => assert!(out.status.success(), "rerun rrd verify {}: {}", rrd.display(), stderr(&out)),
+    match Command::new("rerun")
+        .args(["rrd", "verify"])
+        .arg(rrd)
+        .output()
+    {
+        Ok(out) => assert!(
+            out.status.success(),
+            "rerun rrd verify {}: {}",
+            rrd.display(),
+            stderr(&out)
+        ),
         Err(_) => eprintln!("note: no `rerun` CLI on PATH, `rerun rrd verify` not run"),
     }
 }
 
 fn assert_complete(s: &Value) {
-    assert_eq!(s["complete"], true, "the recording is not complete: {}", s["error"]);
-    assert_eq!(s["recordings"].as_array().map(Vec::len), Some(1), "{}", s["recordings"]);
+    assert_eq!(
+        s["complete"], true,
+        "the recording is not complete: {}",
+        s["error"]
+    );
+    assert_eq!(
+        s["recordings"].as_array().map(Vec::len),
+        Some(1),
+        "{}",
+        s["recordings"]
+    );
     assert_eq!(s["recordings"][0]["application_id"], "vskye-viz");
     assert_eq!(s["blueprints"], 1, "the default layout is in the file");
 }
 
 fn rows(s: &Value, entity: &str) -> u64 {
-    s["entities"][entity]["rows"].as_u64().unwrap_or_else(|| panic!("no entity {entity}"))
+    s["entities"][entity]["rows"]
+        .as_u64()
+        .unwrap_or_else(|| panic!("no entity {entity}"))
 }
 
 fn events(s: &Value) -> Vec<String> {
-    s["events"].as_array().unwrap().iter().map(|e| e[2].as_str().unwrap_or("").to_string()).collect()
+    s["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e[2].as_str().unwrap_or("").to_string())
+        .collect()
 }
 
 /// CSV columns t, x, y, z.
@@ -107,7 +142,10 @@ fn assert_pose_matches_csv(s: &Value, csv: &Path) {
         for i in 0..3 {
             let (a, b) = (p[i + 1].as_f64().unwrap(), r[i + 1]);
             // Positions are single precision in the recording.
-            assert!((a - b).abs() <= 1e-6 * b.abs().max(1.0) + 1e-6, "row {k} axis {i}: rrd {a} vs csv {b}");
+            assert!(
+                (a - b).abs() <= 1e-6 * b.abs().max(1.0) + 1e-6,
+                "row {k} axis {i}: rrd {a} vs csv {b}"
+            );
         }
     }
 }
@@ -168,11 +206,24 @@ fn saved_recording_reads_back_and_matches_the_csv() {
         "/world/mission/planned_path",
         "/mission",
     ] {
-        assert!(s["entities"][e]["static_rows"].as_u64().unwrap_or(0) >= 1, "static {e} missing");
+        assert!(
+            s["entities"][e]["static_rows"].as_u64().unwrap_or(0) >= 1,
+            "static {e} missing"
+        );
     }
-    assert!(s["entities"]["/world/trajectory/vtol/0000"]["rows"].as_u64().unwrap() > 0);
-    assert!(rows(&s, "/world/setpoint") >= 2, "the setpoint steps at t = 10 s");
-    assert!(s["entities"]["/world/aircraft/model"]["components"].to_string().contains("Asset3D:blob"));
+    assert!(
+        s["entities"]["/world/trajectory/vtol/0000"]["rows"]
+            .as_u64()
+            .unwrap()
+            > 0
+    );
+    assert!(
+        rows(&s, "/world/setpoint") >= 2,
+        "the setpoint steps at t = 10 s"
+    );
+    assert!(s["entities"]["/world/aircraft/model"]["components"]
+        .to_string()
+        .contains("Asset3D:blob"));
     assert_pose_matches_csv(&s, &csv);
     // The altitude plot is h = -z.
     let csv = csv_txyz(&csv);
@@ -181,7 +232,10 @@ fn saved_recording_reads_back_and_matches_the_csv() {
     }
     let ev = events(&s);
     assert!(ev.iter().any(|e| e.contains("phase 0")), "{ev:?}");
-    assert!(ev.last().unwrap().starts_with("run ended: timed_out"), "{ev:?}");
+    assert!(
+        ev.last().unwrap().starts_with("run ended: timed_out"),
+        "{ev:?}"
+    );
     assert_eq!(s["modes"][0][1], "vtol");
 }
 
@@ -205,13 +259,22 @@ fn log_rate_decimates_samples_not_events() {
     assert_eq!(rows(&s, "/plots/actuators/tilt"), 111);
     let pose = s["pose"].as_array().unwrap();
     for (k, p) in pose.iter().enumerate() {
-        assert_eq!(p[0].as_i64().unwrap(), k as i64 * 100_000_000, "every 0.1 s");
+        assert_eq!(
+            p[0].as_i64().unwrap(),
+            k as i64 * 100_000_000,
+            "every 0.1 s"
+        );
     }
     let ev = events(&s);
     assert!(ev.iter().any(|e| e.contains("duration cap")), "{ev:?}");
 
     // A rate above the control rate is refused.
-    let out = bin().arg(mission("vtol-steps.toml")).args(["--log-rate", "100", "--save"]).arg(&rrd).output().unwrap();
+    let out = bin()
+        .arg(mission("vtol-steps.toml"))
+        .args(["--log-rate", "100", "--save"])
+        .arg(&rrd)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--log-rate"), "{}", stderr(&out));
 }
@@ -225,11 +288,21 @@ fn default_mission_is_flown_with_only_save() {
     let rrd = dir.path().join("flight.rrd");
     // No mission: the built-in one, as fast as possible (a file is the only output).
     let start = Instant::now();
-    let out = bin().args(["--duration", "3", "--save"]).arg(&rrd).output().unwrap();
+    let out = bin()
+        .args(["--duration", "3", "--save"])
+        .arg(&rrd)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(start.elapsed() < Duration::from_secs(60), "not paced in real time");
+    assert!(
+        start.elapsed() < Duration::from_secs(60),
+        "not paced in real time"
+    );
     let err = stderr(&out);
-    assert!(err.contains("recording:") && err.contains("flight.rrd"), "{err}");
+    assert!(
+        err.contains("recording:") && err.contains("flight.rrd"),
+        "{err}"
+    );
     let s = summary(&rrd);
     assert_complete(&s);
     assert_eq!(rows(&s, "/world/aircraft"), 151);
@@ -248,7 +321,12 @@ fn interrupted(signal: &str, after: Duration, rrd: &Path, csv: &Path) -> Output 
         .spawn()
         .unwrap();
     std::thread::sleep(after);
-    let st = Command::new("kill").arg(format!("-{signal}")).arg(child.id().to_string()).status().unwrap();
+    // This one process, by its id.
+    let st = Command::new("kill")
+        .args(["-s", signal, "--"])
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
     assert!(st.success());
     child.wait_with_output().unwrap()
 }
@@ -262,8 +340,14 @@ fn check_interrupted(signal: &str) {
     assert_complete(&s);
     rerun_verify(&rrd);
     let ev = events(&s);
-    assert!(ev.iter().any(|e| e.contains("stopped by the user")), "{ev:?}");
-    assert!(ev.last().unwrap().starts_with("run ended: stopped"), "{ev:?}");
+    assert!(
+        ev.iter().any(|e| e.contains("stopped by the user")),
+        "{ev:?}"
+    );
+    assert!(
+        ev.last().unwrap().starts_with("run ended: stopped"),
+        "{ev:?}"
+    );
     let n = rows(&s, "/world/aircraft");
     assert!(n > 50, "only {n} rows before SIG{signal}");
     // Nothing meant for the file was lost: every CSV row is in the recording.
@@ -305,7 +389,11 @@ fn a_panic_mid_flight_leaves_a_complete_file() {
     let s = summary(&rrd);
     assert_complete(&s);
     rerun_verify(&rrd);
-    assert_eq!(rows(&s, "/world/aircraft"), 151, "every sample up to the panic at 3 s");
+    assert_eq!(
+        rows(&s, "/world/aircraft"),
+        151,
+        "every sample up to the panic at 3 s"
+    );
     assert_pose_matches_csv(&s, &csv);
 }
 
@@ -323,7 +411,12 @@ fn an_error_mid_flight_keeps_the_recording_going() {
         .arg(&rrd)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1), "a failed sink is reported: {}", stderr(&out));
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "a failed sink is reported: {}",
+        stderr(&out)
+    );
     assert!(stderr(&out).contains("injected error"), "{}", stderr(&out));
     let s = summary(&rrd);
     assert_complete(&s);
@@ -357,7 +450,14 @@ lambda_l = 0.0
     )
     .unwrap();
     let (rrd, json) = (dir.path().join("f.rrd"), dir.path().join("f.json"));
-    let out = bin().arg(&m).args(["-q", "--save"]).arg(&rrd).arg("--report").arg(&json).output().unwrap();
+    let out = bin()
+        .arg(&m)
+        .args(["-q", "--save"])
+        .arg(&rrd)
+        .arg("--report")
+        .arg(&json)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let report: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["outcome"], "crashed");
@@ -365,64 +465,137 @@ lambda_l = 0.0
     assert_complete(&s);
     let ev = events(&s);
     assert!(ev.iter().any(|e| e.starts_with("CRASH")), "{ev:?}");
-    assert!(ev.last().unwrap().starts_with("run ended: crashed"), "{ev:?}");
-    let modes: Vec<&str> = s["modes"].as_array().unwrap().iter().map(|m| m[1].as_str().unwrap()).collect();
+    assert!(
+        ev.last().unwrap().starts_with("run ended: crashed"),
+        "{ev:?}"
+    );
+    let modes: Vec<&str> = s["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m[1].as_str().unwrap())
+        .collect();
     assert_eq!(modes, ["open_loop", "crashed"]);
     // The last pose is on the ground.
     let last = s["pose"].as_array().unwrap().last().unwrap().clone();
     assert!(last[3].as_f64().unwrap().abs() < 0.05, "last pose {last}");
-    assert!(s["entities"].as_object().unwrap().keys().any(|k| k.starts_with("/world/trajectory/crashed/")));
+    assert!(s["entities"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .any(|k| k.starts_with("/world/trajectory/crashed/")));
 }
 
 fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
 }
 
 #[test]
 fn an_unreachable_viewer_is_a_clear_error() {
     let port = free_port(); // closed again: nobody listens there
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let dir = tempdir();
+    let rrd = dir.path().join("f.rrd");
     let start = Instant::now();
-    let out = bin().arg(mission("vtol-steps.toml")).args(["--duration", "1", "--connect", &url]).output().unwrap();
+    let out = bin()
+        .arg(mission("vtol-steps.toml"))
+        .args(["--duration", "1", "--connect", &url, "--save"])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(
+        !rrd.exists(),
+        "no recording is started when the viewer cannot be reached"
+    );
     assert!(start.elapsed() < Duration::from_secs(20));
     assert_eq!(out.status.code(), Some(2));
     let err = stderr(&out);
-    assert!(err.contains("cannot reach a Rerun viewer") && err.contains(&url), "{err}");
+    assert!(
+        err.contains("cannot reach a Rerun viewer") && err.contains(&url),
+        "{err}"
+    );
     assert!(err.contains("pip install rerun-sdk==0.36.3"), "{err}");
     // A bad URL is refused too.
-    let out = bin().args(["--duration", "1", "--connect", "http://nowhere"]).output().unwrap();
+    let out = bin()
+        .args(["--duration", "1", "--connect", "http://nowhere"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-    assert!(stderr(&out).contains("not a Rerun gRPC URL"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("not a Rerun gRPC URL"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]
 fn no_viewer_on_path_is_a_clear_error() {
     let empty = tempdir();
     // --spawn without `rerun` on PATH.
-    let out = bin().env("PATH", empty.path()).args(["--duration", "1", "--spawn"]).output().unwrap();
+    let out = bin()
+        .env("PATH", empty.path())
+        .args(["--duration", "1", "--spawn"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = stderr(&out);
-    assert!(err.contains("--spawn") && err.contains("pip install rerun-sdk==0.36.3"), "{err}");
+    assert!(
+        err.contains("--spawn") && err.contains("pip install rerun-sdk==0.36.3"),
+        "{err}"
+    );
     // No output at all and no viewer to start: the outputs are listed.
-    let out = bin().env("PATH", empty.path()).args(["--duration", "1"]).output().unwrap();
+    let out = bin()
+        .env("PATH", empty.path())
+        .args(["--duration", "1"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = stderr(&out);
-    for flag in ["--save", "--spawn", "--connect", "--serve", "--csv", "--report"] {
+    for flag in [
+        "--save",
+        "--spawn",
+        "--connect",
+        "--serve",
+        "--csv",
+        "--report",
+    ] {
         assert!(err.contains(flag), "{flag} not listed: {err}");
     }
+}
+
+/// The `rerun` executable itself: the `rerun` on PATH of a pip install is a
+/// Python launcher that runs it as a child, so stopping the launcher would
+/// leave the server running.
+fn rerun_binary() -> Option<PathBuf> {
+    let out = Command::new("python3")
+        .args(["-c", "import os, rerun_cli; print(os.path.join(os.path.dirname(rerun_cli.__file__), 'rerun'))"])
+        .output()
+        .ok()?;
+    let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    p.is_file().then_some(p)
 }
 
 /// A headless gRPC proxy (`rerun --serve-grpc`) standing in for a viewer.
 struct Proxy(std::process::Child);
 
 impl Proxy {
-    fn start(port: u16) -> Option<Self> {
-        let child = Command::new("rerun")
-            .args(["--serve-grpc", "--port", &port.to_string()])
+    /// `save`: the proxy also writes what it receives to this file.
+    fn start(port: u16, save: Option<&Path>) -> Option<Self> {
+        let mut cmd = Command::new(rerun_binary()?);
+        cmd.args(["--serve-grpc", "--port", &port.to_string()]);
+        if let Some(p) = save {
+            cmd.arg("--save").arg(p);
+        }
+        let child = cmd
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
             .ok()?;
+        let proxy = Self(child);
         let start = Instant::now();
         while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
             if start.elapsed() > Duration::from_secs(20) {
@@ -430,14 +603,35 @@ impl Proxy {
             }
             std::thread::sleep(Duration::from_millis(100));
         }
-        Some(Self(child))
+        Some(proxy)
+    }
+
+    /// Stops this server (only it, by its process id).
+    fn stop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+
+    /// Asks it to finish (Ctrl-C), so that what it saved is flushed.
+    fn interrupt(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-s", "INT", "--"])
+            .arg(self.0.id().to_string())
+            .status();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(10) {
+            if self.0.try_wait().ok().flatten().is_some() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        self.stop();
     }
 }
 
 impl Drop for Proxy {
     fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
+        self.stop();
     }
 }
 
@@ -447,8 +641,10 @@ fn a_viewer_going_away_mid_flight_leaves_the_file_complete() {
         return;
     }
     let port = free_port();
-    let Some(mut proxy) = Proxy::start(port) else {
-        eprintln!("SKIPPED: no `rerun` CLI to stand in for a viewer (pip install rerun-sdk==0.36.3)");
+    let Some(mut proxy) = Proxy::start(port, None) else {
+        eprintln!(
+            "SKIPPED: no `rerun` CLI to stand in for a viewer (pip install rerun-sdk==0.36.3)"
+        );
         return;
     };
     let dir = tempdir();
@@ -456,19 +652,72 @@ fn a_viewer_going_away_mid_flight_leaves_the_file_complete() {
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
     let child = bin()
         .arg(mission("vtol-steps.toml"))
-        .args(["--duration", "30", "--speed", "10", "--connect", &url, "--save"])
+        .args([
+            "--duration",
+            "30",
+            "--speed",
+            "10",
+            "--connect",
+            &url,
+            "--save",
+        ])
         .arg(&rrd)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(1200));
-    let _ = proxy.0.kill(); // the viewer goes away
-    let _ = proxy.0.wait();
+    proxy.stop(); // the viewer goes away
     let out = child.wait_with_output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(stderr(&out).contains("went away"), "{}", stderr(&out));
     let s = summary(&rrd);
     assert_complete(&s);
-    assert_eq!(rows(&s, "/world/aircraft"), 1501, "the whole 30 s flight is in the file");
+    assert_eq!(
+        rows(&s, "/world/aircraft"),
+        1501,
+        "the whole 30 s flight is in the file"
+    );
+}
+
+#[test]
+fn a_live_viewer_gets_every_sample_at_8x() {
+    if !reader_available("a_live_viewer_gets_every_sample_at_8x") {
+        return;
+    }
+    let port = free_port();
+    let dir = tempdir();
+    let received = dir.path().join("received.rrd");
+    let Some(mut proxy) = Proxy::start(port, Some(&received)) else {
+        eprintln!(
+            "SKIPPED: no `rerun` CLI to stand in for a viewer (pip install rerun-sdk==0.36.3)"
+        );
+        return;
+    };
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    // Only a viewer: the lossy path, where any drop is counted and reported.
+    let out = bin()
+        .arg(mission("vtol-steps.toml"))
+        .args(["--duration", "12", "--speed", "8", "--connect", &url])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains("live viewer: 0 samples dropped before logging, 0 chunks (0 rows) dropped"),
+        "{err}"
+    );
+    std::thread::sleep(Duration::from_millis(500));
+    proxy.interrupt();
+    let s = summary(&received);
+    assert_eq!(
+        rows(&s, "/world/aircraft"),
+        601,
+        "every sample reached the viewer"
+    );
+    assert_eq!(rows(&s, "/plots/actuators/tilt"), 601);
+    assert!(
+        s["blueprints"].as_u64().unwrap() >= 1,
+        "the layout is sent to the viewer"
+    );
 }

@@ -37,8 +37,15 @@ def main():
     url = f"rerun+http://127.0.0.1:{a.port}/proxy"
     w, h = a.size.split("x")
     # The headless viewer takes its window size from the command line of `rerun`.
+    # The viewer binary itself (the `rerun` on PATH is a launcher that runs it
+    # as a child), so that stopping it at the end stops the viewer.
+    import rerun_cli
+
+    exe = os.path.join(os.path.dirname(rerun_cli.__file__), "rerun")
+    if not os.path.exists(exe):
+        exe = "rerun"
     viewer = subprocess.Popen(
-        ["rerun", "--headless", "--window-size", a.size, "--port", str(a.port), "--hide-welcome-screen"],
+        [exe, "--headless", "--window-size", a.size, "--port", str(a.port), "--hide-welcome-screen"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
