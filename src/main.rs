@@ -452,7 +452,9 @@ fn real_main(cli: Cli) -> Result<i32> {
         Some(Command::Bench { mission, repeat }) => {
             let m = match mission {
                 Some(p) => load_mission(Some(&p), None)?,
-                None => Mission::from_toml(BENCH_MISSION, "built-in:missions/vtol-steps.toml", None)?,
+                None => {
+                    Mission::from_toml(BENCH_MISSION, "built-in:missions/vtol-steps.toml", None)?
+                }
             };
             let mut best = f64::INFINITY;
             let mut sim_s = 0.0;

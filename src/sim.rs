@@ -6,6 +6,7 @@
 //! the sample taken at the start of the period with the events of the
 //! period. It does no I/O: threads and sinks live in the binary.
 
+use crate::back_transition::{BackTransitionController, BackTransitionParams, BackTransitionRefs};
 use crate::dynamics::{GroundEvent, Plant};
 use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, VerticalEuler};
@@ -15,7 +16,6 @@ use crate::mixer::{mix, unmix};
 use crate::params::Airframe;
 use crate::rotors::{thrust_vectors_body, Actuators};
 use crate::telemetry::{Event, EventKind, Mode, References, Sample};
-use crate::back_transition::{BackTransitionController, BackTransitionParams, BackTransitionRefs};
 use crate::transition::{Strategy, TransitionController, TransitionParams};
 use crate::vtol::{VtolController, VtolGains, VtolMeasurement, VtolRefs};
 use nalgebra::Vector3;
@@ -1258,14 +1258,23 @@ impl Simulation {
             }
             Active::BackTransition(bt) => {
                 let m = m_fw();
-                let r = BackTransitionRefs { altitude_m: fw_refs.altitude_m, bearing_rad: fw_refs.bearing_rad };
+                let r = BackTransitionRefs {
+                    altitude_m: fw_refs.altitude_m,
+                    bearing_rad: fw_refs.bearing_rad,
+                };
                 let (u, done, log) = bt.update(&r, &m);
                 refs_out.roll = Some(log.roll_ref);
                 refs_out.pitch = Some(log.pitch_ref);
                 refs_out.yaw = Some(log.yaw_ref);
                 refs_out.theta_v = Some(log.theta_v_ref);
                 refs_out.psi_v = Some(log.psi_v_ref);
-                fw_values(&mut values, log.roll_ref, log.pitch_ref, log.yaw_ref, m.airspeed_m_s);
+                fw_values(
+                    &mut values,
+                    log.roll_ref,
+                    log.pitch_ref,
+                    log.yaw_ref,
+                    m.airspeed_m_s,
+                );
                 if done {
                     back_done = Some(u.u4);
                 }
@@ -1297,22 +1306,36 @@ impl Simulation {
         let gains = match &self.fw_gains {
             Ok(g) => g.clone(),
             Err(e) => {
-                self.emit(EventKind::Info { message: format!("no back-transition: fixed-wing gains unavailable ({e})") });
+                self.emit(EventKind::Info {
+                    message: format!("no back-transition: fixed-wing gains unavailable ({e})"),
+                });
                 return;
             }
         };
         let t = self.time();
         let pos = self.plant.state.p_ned;
         let v = self.plant.state.v_ned();
-        let bearing = if v.xy().norm() > 1.0 { v.y.atan2(v.x) } else { self.fw_refs.bearing_rad };
-        let mut bt = BackTransitionController::new(&self.plant.af, &BackTransitionParams::default(), &gains, self.ts);
+        let bearing = if v.xy().norm() > 1.0 {
+            v.y.atan2(v.x)
+        } else {
+            self.fw_refs.bearing_rad
+        };
+        let mut bt = BackTransitionController::new(
+            &self.plant.af,
+            &BackTransitionParams::default(),
+            &gains,
+            self.ts,
+        );
         let m = FwMeasurement::new(&self.plant.af, &self.plant.state, &self.plant.wind_ned);
         bt.start(&unmix(&self.last_cmd), &m);
         self.fw_refs.altitude_m = -pos.z;
         self.fw_refs.bearing_rad = bearing;
         self.refs.p_ned = pos;
         self.active = Active::BackTransition(Box::new(bt));
-        self.set_mode(Mode::BackTransition, &format!("back-transition on bearing {:.0}°", bearing.to_degrees()));
+        self.set_mode(
+            Mode::BackTransition,
+            &format!("back-transition on bearing {:.0}°", bearing.to_degrees()),
+        );
         self.transition = Some(TransitionRecorder {
             report: TransitionReport {
                 phase: index,
@@ -1339,15 +1362,26 @@ impl Simulation {
         self.vtol.reset();
         self.vtol.preload_collective(u4);
         let pos = self.plant.state.p_ned;
-        self.refs = VtolRefs { p_ned: pos, vz_ff: 0.0, v_ff_ned: Vector3::zeros(), heading: self.fw_refs.bearing_rad };
+        self.refs = VtolRefs {
+            p_ned: pos,
+            vz_ff: 0.0,
+            v_ff_ned: Vector3::zeros(),
+            heading: self.fw_refs.bearing_rad,
+        };
         self.guidance.heading = self.fw_refs.bearing_rad;
         self.guidance.carrot = pos;
         if let Some(rec) = &mut self.transition {
             rec.report.completed_s = Some(t);
             rec.report.duration_s = Some(t - rec.report.start_s);
         }
-        let d = self.transition.as_ref().map_or(0.0, |r| (pos - r.start_p).xy().norm());
-        self.set_mode(Mode::Vtol, &format!("hovering {d:.1} m from where the back-transition began"));
+        let d = self
+            .transition
+            .as_ref()
+            .map_or(0.0, |r| (pos - r.start_p).xy().norm());
+        self.set_mode(
+            Mode::Vtol,
+            &format!("hovering {d:.1} m from where the back-transition began"),
+        );
         if self.manual {
             if let Some(rec) = self.transition.take() {
                 self.transitions.push(rec.report);
@@ -1688,7 +1722,11 @@ impl Report {
             }
         }
         for t in &self.transitions {
-            let goal = if t.strategy == "back_transition" { "hover" } else { "level flight" };
+            let goal = if t.strategy == "back_transition" {
+                "hover"
+            } else {
+                "level flight"
+            };
             let done = match (t.completed_s, t.duration_s) {
                 (Some(at), Some(d)) => format!("{goal} at {at:.2} s after {d:.2} s"),
                 _ => format!("NEVER reached {goal}"),

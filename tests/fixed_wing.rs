@@ -297,22 +297,45 @@ waypoints = [ { position_ned = [380.0, 0.0, -10.0], hold_s = 2.0 } ]
 [[phases]]
 kind = "land"
 "#;
-    let m = vskye_viz::mission::Mission::from_toml(src, "b.toml", None).unwrap_or_else(|e| panic!("{e}"));
+    let m = vskye_viz::mission::Mission::from_toml(src, "b.toml", None)
+        .unwrap_or_else(|e| panic!("{e}"));
     let (samples, report) = fly(m);
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
     let mut modes: Vec<Mode> = samples.iter().map(|s| s.mode).collect();
     modes.dedup();
     assert_eq!(
         modes,
-        [Mode::Transition, Mode::FixedWing, Mode::BackTransition, Mode::Vtol, Mode::Landing, Mode::Ground]
+        [
+            Mode::Transition,
+            Mode::FixedWing,
+            Mode::BackTransition,
+            Mode::Vtol,
+            Mode::Landing,
+            Mode::Ground
+        ]
     );
-    let back = report.transitions.iter().find(|t| t.strategy == "back_transition").unwrap();
+    let back = report
+        .transitions
+        .iter()
+        .find(|t| t.strategy == "back_transition")
+        .unwrap();
     eprintln!("back-transition: {back:?}");
-    assert!(back.duration_s.unwrap() < 5.0 && back.altitude_loss_m < 2.0 && back.lateral_deviation_m < 1.0, "{back:?}");
+    assert!(
+        back.duration_s.unwrap() < 5.0
+            && back.altitude_loss_m < 2.0
+            && back.lateral_deviation_m < 1.0,
+        "{back:?}"
+    );
     // Soft touchdown, nose down, and nothing below the ground.
     assert_eq!(report.touchdowns.len(), 1);
-    assert!(report.touchdowns[0] < 1.0, "touchdown at {} m/s", report.touchdowns[0]);
+    assert!(
+        report.touchdowns[0] < 1.0,
+        "touchdown at {} m/s",
+        report.touchdowns[0]
+    );
     assert!(samples.iter().all(|s| s.state.p_ned.z <= 0.0));
     let last = samples.last().unwrap();
-    assert!(last.on_ground && (last.state.p_ned.xy() - nalgebra::Vector2::new(380.0, 0.0)).norm() < 0.5);
+    assert!(
+        last.on_ground && (last.state.p_ned.xy() - nalgebra::Vector2::new(380.0, 0.0)).norm() < 0.5
+    );
 }

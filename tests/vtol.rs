@@ -329,9 +329,15 @@ fn tuned_set_holds_the_schedule_in_a_steady_wind() {
     let samples = sim.run_collect();
     assert_eq!(sim.report(0.0).outcome, Outcome::Completed);
     let last_10 = &samples[samples.len() - 500..];
-    let dev = last_10.iter().map(|s| (s.state.p_ned - nalgebra::Vector3::new(0.0, 0.0, -215.0)).norm()).fold(0.0, f64::max);
+    let dev = last_10
+        .iter()
+        .map(|s| (s.state.p_ned - nalgebra::Vector3::new(0.0, 0.0, -215.0)).norm())
+        .fold(0.0, f64::max);
     assert!(dev < 0.01, "steady offset {dev} m in wind");
     // It really leans into the wind: ~3° of steady tilt.
     let tilt = last_10.last().unwrap().vertical;
-    assert!(tilt.theta_v.hypot(tilt.psi_v) > 1f64.to_radians(), "{tilt:?}");
+    assert!(
+        tilt.theta_v.hypot(tilt.psi_v) > 1f64.to_radians(),
+        "{tilt:?}"
+    );
 }
