@@ -339,3 +339,46 @@ kind = "land"
         last.on_ground && (last.state.p_ned.xy() - nalgebra::Vector2::new(380.0, 0.0)).norm() < 0.5
     );
 }
+
+#[test]
+fn fixed_wing_setpoints_step_altitude_bearing_and_airspeed() {
+    let src = r#"
+name = "fw-steps"
+[initial]
+kind = "level"
+position_ned = [0.0, 0.0, -200.0]
+airspeed_m_s = 15.0
+[[phases]]
+kind = "setpoints"
+duration_s = 60.0
+steps = [
+  { t_s = 0.0, altitude_m = 200.0, bearing_deg = 0.0, airspeed_m_s = 15.0 },
+  { t_s = 5.0, altitude_m = 220.0 },
+  { t_s = 25.0, bearing_deg = 90.0, airspeed_m_s = 17.0 },
+]
+"#;
+    let m = vskye_viz::mission::Mission::from_toml(src, "s.toml", None)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (samples, report) = fly(m);
+    assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
+    let last = samples.last().unwrap();
+    assert!(
+        (-last.state.p_ned.z - 220.0).abs() < 1.0,
+        "altitude {}",
+        -last.state.p_ned.z
+    );
+    assert!(
+        (last.airspeed - 17.0).abs() < 0.5,
+        "airspeed {}",
+        last.airspeed
+    );
+    let course = last.v_ned.y.atan2(last.v_ned.x);
+    assert!(
+        wrap_pi(course - std::f64::consts::FRAC_PI_2).abs() < 3f64.to_radians(),
+        "course {}",
+        course.to_degrees()
+    );
+    assert!(samples
+        .iter()
+        .all(|s| s.alpha.abs() < 10f64.to_radians() && s.mode == Mode::FixedWing));
+}
