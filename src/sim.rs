@@ -247,6 +247,36 @@ struct TransitionRecorder {
     bearing: f64,
 }
 
+impl TransitionRecorder {
+    fn new(
+        phase: usize,
+        strategy: &'static str,
+        reversal_time_s: f64,
+        start_s: f64,
+        start_p: Vector3<f64>,
+        bearing: f64,
+    ) -> Self {
+        let report = TransitionReport {
+            phase,
+            strategy,
+            reversal_time_s,
+            start_s,
+            completed_s: None,
+            duration_s: None,
+            altitude_loss_m: 0.0,
+            lateral_deviation_m: 0.0,
+            peak_alpha_deg: 0.0,
+            peak_load_factor: 0.0,
+            end_airspeed_m_s: 0.0,
+        };
+        Self {
+            report,
+            start_p,
+            bearing,
+        }
+    }
+}
+
 /// Resolves the VTOL gains of a mission: the named set, then overrides.
 pub fn vtol_gains(m: &Mission) -> Result<VtolGains, String> {
     let base = match m.gains {
@@ -1336,23 +1366,14 @@ impl Simulation {
             Mode::BackTransition,
             &format!("back-transition on bearing {:.0}°", bearing.to_degrees()),
         );
-        self.transition = Some(TransitionRecorder {
-            report: TransitionReport {
-                phase: index,
-                strategy: "back_transition",
-                reversal_time_s: self.plant.af.reversal_time_s,
-                start_s: t,
-                completed_s: None,
-                duration_s: None,
-                altitude_loss_m: 0.0,
-                lateral_deviation_m: 0.0,
-                peak_alpha_deg: 0.0,
-                peak_load_factor: 0.0,
-                end_airspeed_m_s: 0.0,
-            },
-            start_p: pos,
+        self.transition = Some(TransitionRecorder::new(
+            index,
+            "back_transition",
+            self.plant.af.reversal_time_s,
+            t,
+            pos,
             bearing,
-        });
+        ));
     }
 
     /// Hover reached: the VTOL cascade takes over where the aircraft is,
@@ -1458,23 +1479,14 @@ impl Simulation {
                 bearing.to_degrees()
             ),
         );
-        self.transition = Some(TransitionRecorder {
-            report: TransitionReport {
-                phase: index,
-                strategy: name,
-                reversal_time_s: self.plant.af.reversal_time_s,
-                start_s: t,
-                completed_s: None,
-                duration_s: None,
-                altitude_loss_m: 0.0,
-                lateral_deviation_m: 0.0,
-                peak_alpha_deg: 0.0,
-                peak_load_factor: 0.0,
-                end_airspeed_m_s: 0.0,
-            },
-            start_p: pos,
+        self.transition = Some(TransitionRecorder::new(
+            index,
+            name,
+            self.plant.af.reversal_time_s,
+            t,
+            pos,
             bearing,
-        });
+        ));
     }
 
     fn finish_transition(&mut self, t: f64, course: f64) {
