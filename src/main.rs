@@ -165,18 +165,7 @@ fn read_table(path: &Path) -> Result<toml::Table> {
 fn load_mission(path: Option<&Path>, airframe: Option<&Path>) -> Result<Mission> {
     let base = airframe.map(read_table).transpose()?;
     let m = match path {
-        Some(p) => {
-            let bytes =
-                std::fs::read(p).with_context(|| format!("reading mission {}", p.display()))?;
-            let text = String::from_utf8(bytes).map_err(|e| {
-                let (l, c) = vskye_viz::mission::line_col(
-                    &String::from_utf8_lossy(e.as_bytes()),
-                    e.utf8_error().valid_up_to(),
-                );
-                anyhow::anyhow!("{}:{l}:{c}: the file is not valid UTF-8", p.display())
-            })?;
-            Mission::from_toml(&text, &p.display().to_string(), base.as_ref())?
-        }
+        Some(p) => Mission::load_with(p, base.as_ref())?,
         None => Mission::from_toml(DEFAULT_MISSION, DEFAULT_MISSION_NAME, base.as_ref())?,
     };
     Ok(m)

@@ -643,6 +643,14 @@ fn above_ground(ctx: &Ctx, field: &str, p: &Vector3<f64>) -> Result<(), MissionE
 impl Mission {
     /// Reads and checks a mission file.
     pub fn load(path: &Path) -> Result<Mission, MissionError> {
+        Self::load_with(path, None)
+    }
+
+    /// Reads and checks a mission file over an `--airframe` base table.
+    pub fn load_with(
+        path: &Path,
+        airframe_base: Option<&toml::Table>,
+    ) -> Result<Mission, MissionError> {
         let file = path.display().to_string();
         let bytes = std::fs::read(path).map_err(|e| MissionError {
             file: file.clone(),
@@ -664,7 +672,7 @@ impl Mission {
                 message: "is not valid UTF-8".into(),
             }
         })?;
-        Self::from_toml(&src, &file, None)
+        Self::from_toml(&src, &file, airframe_base)
     }
 
     /// Parses and checks mission text. `airframe_base` (from `--airframe`)

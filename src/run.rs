@@ -106,7 +106,6 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
         let mut pacing = opts.pacing;
         let mut paused = false;
         let mut paced_from = (Instant::now(), sim.time());
-        let ts = sim.control_period();
         loop {
             if let Some(rx) = &opts.controls {
                 while let Ok(c) = rx.try_recv() {
@@ -171,7 +170,6 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
                     paced_from = (now, sim.time());
                 }
             }
-            let _ = ts;
         }
     }));
     if let Err(panic) = stepped {
@@ -211,11 +209,6 @@ impl Sink for EventPrinter {
     fn finish(&mut self, _: &Report, _: u64) -> anyhow::Result<()> {
         Ok(())
     }
-}
-
-/// Collects every event (for tests and the script recorder).
-pub fn events_of(out: &StepOutput) -> &[Event] {
-    &out.events
 }
 
 /// A deliberate failure (`--fault`, a testing hook): what happens to the

@@ -286,29 +286,10 @@ pub fn vtol_gains(m: &Mission) -> Result<VtolGains, String> {
     let gains = match &m.vtol_overrides {
         None => base,
         Some(over) => {
-            let mut table = toml::Table::try_from(&base).map_err(|e| e.to_string())?;
-            for (loop_name, v) in over {
-                let Some(toml::Value::Table(dst)) = table.get_mut(loop_name) else {
-                    let known: Vec<&str> =
-                        ["theta_v", "rate_p", "psi_v", "vz", "x", "y", "z", "heading"].to_vec();
-                    return Err(format!(
-                        "controller.vtol: unknown loop `{loop_name}`{}",
-                        crate::mission::suggest(loop_name, &known)
-                    ));
-                };
-                let toml::Value::Table(src) = v else {
-                    return Err(format!(
-                        "controller.vtol.{loop_name} must be a table of gains"
-                    ));
-                };
-                for (k, val) in src {
-                    let val = match val {
-                        toml::Value::Integer(i) => toml::Value::Float(*i as f64),
-                        o => o.clone(),
-                    };
-                    dst.insert(k.clone(), val);
-                }
-            }
+            // Loop tables are located and checked field by field at mission
+            // check time (mission.rs); here they are only overlaid.
+            let table = toml::Table::try_from(&base).map_err(|e| e.to_string())?;
+            let table = merge_tables(table, over, "controller.vtol")?;
             toml::Value::Table(table)
                 .try_into::<VtolGains>()
                 .map_err(|e| format!("controller.vtol: {}", e.message().trim()))?
@@ -628,46 +609,37 @@ impl Simulation {
             self.guidance.carrot = pos;
         }
         let ts = self.ts;
+        // Wing-borne phases: altitude, airspeed and bearing step trackers,
+        // then the attitude (roll and yaw are singular at the nose-down
+        // start of a transition, so only pitch is tracked there).
+        let wing = || {
+            vec![
+                (
+                    Var::Altitude,
+                    Tracker::with_floor("altitude", Quantity::Position, ts, 1.0),
+                ),
+                (
+                    Var::Airspeed,
+                    Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5),
+                ),
+                (
+                    Var::Course,
+                    Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians()),
+                ),
+                (
+                    Var::Pitch,
+                    Tracker::regulation("pitch", Quantity::Angle, ts),
+                ),
+            ]
+        };
         let vars: Vec<(Var, Tracker)> = match kind {
-            // Roll and yaw are singular at the nose-down start: not tracked.
-            PhaseKind::Transition | PhaseKind::BackTransition => vec![
-                (
-                    Var::Altitude,
-                    Tracker::with_floor("altitude", Quantity::Position, ts, 1.0),
-                ),
-                (
-                    Var::Airspeed,
-                    Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5),
-                ),
-                (
-                    Var::Course,
-                    Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians()),
-                ),
-                (
-                    Var::Pitch,
-                    Tracker::regulation("pitch", Quantity::Angle, ts),
-                ),
-            ],
-            PhaseKind::FixedWing => vec![
-                (
-                    Var::Altitude,
-                    Tracker::with_floor("altitude", Quantity::Position, ts, 1.0),
-                ),
-                (
-                    Var::Airspeed,
-                    Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5),
-                ),
-                (
-                    Var::Course,
-                    Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians()),
-                ),
-                (Var::Roll, Tracker::regulation("roll", Quantity::Angle, ts)),
-                (
-                    Var::Pitch,
-                    Tracker::regulation("pitch", Quantity::Angle, ts),
-                ),
-                (Var::Yaw, Tracker::regulation("yaw", Quantity::Angle, ts)),
-            ],
+            PhaseKind::Transition | PhaseKind::BackTransition => wing(),
+            PhaseKind::FixedWing => {
+                let mut v = wing();
+                v.push((Var::Roll, Tracker::regulation("roll", Quantity::Angle, ts)));
+                v.push((Var::Yaw, Tracker::regulation("yaw", Quantity::Angle, ts)));
+                v
+            }
             _ => vec![
                 (Var::X, Tracker::new("x", Quantity::Position, ts)),
                 (Var::Y, Tracker::new("y", Quantity::Position, ts)),
@@ -1323,7 +1295,7 @@ impl Simulation {
             }
         }
         if handed_over {
-            self.finish_transition(t, course);
+            self.finish_transition(t);
         }
         if let Some(u4) = back_done {
             self.finish_back_transition(t, u4);
@@ -1489,7 +1461,7 @@ impl Simulation {
         ));
     }
 
-    fn finish_transition(&mut self, t: f64, course: f64) {
+    fn finish_transition(&mut self, t: f64) {
         let Active::Transition(tc) = std::mem::replace(&mut self.active, Active::Vtol) else {
             return;
         };
@@ -1505,7 +1477,6 @@ impl Simulation {
         );
         self.turn = None;
         self.leg_start = self.plant.state.p_ned;
-        let _ = course;
         if self.manual {
             if let Some(rec) = self.transition.take() {
                 self.transitions.push(rec.report);
