@@ -5,6 +5,7 @@
 //! uses the true V and α so hover, descent and the transition dive are
 //! modelled too (vskye-model.md §2).
 
+use crate::fastmath::{atan2_quadrant, fast_atan2, sin_quadrant};
 use crate::frames::wrap_pi;
 use crate::params::Airframe;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -15,29 +16,157 @@ pub const MIN_AIRSPEED_M_S: f64 = 0.1;
 
 /// Lift coefficient over α ∈ (-π, π] (rad).
 pub fn lift_coefficient(af: &Airframe, alpha: f64) -> f64 {
-    cl_wrapped(af.alpha_stall_deg.to_radians(), af.cl_max(), wrap_pi(alpha))
-}
-
-/// C_L for α already in (-π, π], stall angle `a_s` (rad), peak `cl_max`.
-fn cl_wrapped(a_s: f64, cl_max: f64, a: f64) -> f64 {
-    if a.abs() <= a_s {
-        cl_max * (FRAC_PI_2 / a_s * a).sin()
-    } else if a.abs() <= FRAC_PI_2 {
-        let t = (a.abs() - a_s) / (FRAC_PI_2 - a_s);
-        a.signum() * cl_max * (1.0 - 3.0 * t * t + 2.0 * t * t * t)
-    } else {
-        // Flow from behind: flat-plate symmetry about 90°.
-        let mirrored = if a > 0.0 { PI - a } else { -PI - a };
-        -cl_wrapped(a_s, cl_max, mirrored)
-    }
+    AeroCoeffs::new(af).cl(wrap_pi(alpha))
 }
 
 /// Drag coefficient: the paper's polar plus a flat-plate broadside term.
 pub fn drag_coefficient(af: &Airframe, alpha: f64) -> f64 {
-    // atan2 already returns α in (-π, π].
-    let cl = cl_wrapped(af.alpha_stall_deg.to_radians(), af.cl_max(), alpha);
+    let c = AeroCoeffs::new(af);
     let s = alpha.sin();
-    af.cd0 + af.k_induced * cl * cl + af.cd90 * s * s
+    c.cd(c.cl(wrap_pi(alpha)), s * s)
+}
+
+/// The airframe's aerodynamic constants folded once (stall angle in
+/// radians, the sine's frequency, ½ρS), so the integrator's four
+/// evaluations per step do no unit conversions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AeroCoeffs {
+    /// Stall angle α_s (rad).
+    alpha_stall: f64,
+    /// π/2 / α_s: C_L = C_Lmax sin(k α) reaches its peak at α_s.
+    k: f64,
+    /// The post-stall blend C_Lmax (1 − 3t² + 2t³), t = (|α| − α_s) /
+    /// (π/2 − α_s), as w² (c2 + c3 w) in w = π/2 − |α| (exactly zero at
+    /// 90°, two operations deep).
+    c2: f64,
+    c3: f64,
+    cl_max: f64,
+    cd0: f64,
+    k_induced: f64,
+    cd90: f64,
+    /// ½ ρ S (kg/m).
+    half_rho_s: f64,
+    x_ac_m: f64,
+}
+
+/// Air data and loads of one evaluation (hot path; see `AeroState`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AeroPoint {
+    pub airspeed: f64,
+    pub alpha: f64,
+    pub lift_n: f64,
+    pub drag_n: f64,
+    /// Force in body axes (N).
+    pub force_body: [f64; 3],
+    /// Moment about the CG in body axes (N·m).
+    pub moment_body: [f64; 3],
+}
+
+impl AeroCoeffs {
+    pub fn new(af: &Airframe) -> Self {
+        let alpha_stall = af.alpha_stall_deg.to_radians();
+        let cl_max = af.cl_max();
+        let inv_span = 1.0 / (FRAC_PI_2 - alpha_stall);
+        Self {
+            alpha_stall,
+            k: FRAC_PI_2 / alpha_stall,
+            c2: 3.0 * cl_max * inv_span * inv_span,
+            c3: -2.0 * cl_max * inv_span * inv_span * inv_span,
+            cl_max,
+            cd0: af.cd0,
+            k_induced: af.k_induced,
+            cd90: af.cd90,
+            half_rho_s: 0.5 * af.air_density * af.wing_area_m2,
+            x_ac_m: af.x_ac_m,
+        }
+    }
+
+    /// C_L for α in (-π, π]: odd in α; a sine up to the stall, a smooth
+    /// cubic down to zero at 90°, and for flow from behind the flat-plate
+    /// mirror image about 90° (C_L(α) = −C_L(π − α)).
+    #[inline(always)]
+    pub fn cl(&self, alpha: f64) -> f64 {
+        let a = alpha.abs();
+        let behind = a > FRAC_PI_2;
+        let m = if behind { PI - a } else { a };
+        self.signed_cl(m, behind != (alpha < 0.0))
+    }
+
+    /// C_L from the angle `m` ∈ [0, π/2] between the air velocity and the
+    /// chord line (either direction), negated when `negative`.
+    #[inline(always)]
+    fn signed_cl(&self, m: f64, negative: bool) -> f64 {
+        let magnitude = if m <= self.alpha_stall {
+            self.cl_max * sin_quadrant(self.k * m)
+        } else {
+            let w = FRAC_PI_2 - m;
+            (w * w) * (self.c2 + self.c3 * w)
+        };
+        if negative {
+            -magnitude
+        } else {
+            magnitude
+        }
+    }
+
+    /// C_D from C_L and sin²α.
+    #[inline(always)]
+    pub fn cd(&self, cl: f64, sin2_alpha: f64) -> f64 {
+        self.cd0 + self.k_induced * cl * cl + self.cd90 * sin2_alpha
+    }
+
+    /// Loads from the air-relative velocity in body axes (m/s). One
+    /// quadrant atan, one sine (pre-stall only) and two square roots;
+    /// sin α and cos α come from the velocity components. Below
+    /// `MIN_AIRSPEED_M_S` the air exerts nothing.
+    #[inline(always)]
+    pub fn loads(&self, v_air_body: [f64; 3]) -> AeroPoint {
+        let [ux, uy, uz] = v_air_body;
+        let vxz2 = ux * ux + uz * uz;
+        let v2 = vxz2 + uy * uy;
+        let airspeed = v2.sqrt();
+        if airspeed < MIN_AIRSPEED_M_S {
+            return AeroPoint {
+                airspeed,
+                alpha: fast_atan2(uz, ux),
+                ..Default::default()
+            };
+        }
+        let (sin_a, cos_a) = if vxz2 > 0.0 {
+            let inv = 1.0 / vxz2.sqrt();
+            (uz * inv, ux * inv)
+        } else {
+            (0.0, 1.0)
+        };
+        // C_L needs only the folded angle and the two signs, which saves
+        // atan2's unfolding on the critical path.
+        let cl = self.signed_cl(atan2_quadrant(uz, ux), (ux < 0.0) != (uz < 0.0));
+        let cd = self.cd(cl, sin_a * sin_a);
+        let qbar_s = self.half_rho_s * v2;
+        let lift_n = qbar_s * cl;
+        let drag_n = qbar_s * cd;
+        // Drag along −v_air (D / V = ½ρS C_D V), lift ⟂ in the x-z plane.
+        let d_per_v = (self.half_rho_s * airspeed) * cd;
+        let force_body = [
+            cl * (qbar_s * sin_a) - d_per_v * ux,
+            -d_per_v * uy,
+            -(cl * (qbar_s * cos_a)) - d_per_v * uz,
+        ];
+        // r_AC × F with r_AC = (−x_AC, 0, 0).
+        let moment_body = [
+            0.0,
+            self.x_ac_m * force_body[2],
+            -self.x_ac_m * force_body[1],
+        ];
+        AeroPoint {
+            airspeed,
+            alpha: fast_atan2(uz, ux),
+            lift_n,
+            drag_n,
+            force_body,
+            moment_body,
+        }
+    }
 }
 
 /// Air data and aerodynamic loads at one instant.
@@ -77,39 +206,20 @@ pub fn aero_loads(
     out
 }
 
-/// Loads from the air-relative velocity in body axes. The hot path of the
-/// integrator: one atan2 and one sine; sin α and cos α come from the
-/// velocity components (sideslip β is left at 0 here).
+/// Loads from the air-relative velocity in body axes (sideslip β is left
+/// at 0 here).
 pub fn aero_from_air_velocity(af: &Airframe, v_air_body: &Vector3<f64>) -> AeroState {
-    let airspeed = v_air_body.norm();
-    let alpha = fast_atan2(v_air_body.z, v_air_body.x);
-    let mut out = AeroState {
+    let p = AeroCoeffs::new(af).loads([v_air_body.x, v_air_body.y, v_air_body.z]);
+    AeroState {
         v_air_body: *v_air_body,
-        airspeed,
-        alpha,
-        ..Default::default()
-    };
-    if airspeed < MIN_AIRSPEED_M_S {
-        return out;
+        airspeed: p.airspeed,
+        alpha: p.alpha,
+        beta: 0.0,
+        lift_n: p.lift_n,
+        drag_n: p.drag_n,
+        force_body: p.force_body.into(),
+        moment_body: p.moment_body.into(),
     }
-    let v_xz = (v_air_body.x * v_air_body.x + v_air_body.z * v_air_body.z).sqrt();
-    let (sin_a, cos_a) = if v_xz > 0.0 {
-        (v_air_body.z / v_xz, v_air_body.x / v_xz)
-    } else {
-        (0.0, 1.0)
-    };
-    let qbar_s = 0.5 * af.air_density * airspeed * airspeed * af.wing_area_m2;
-    // atan2 already returns α in (-π, π].
-    let cl = cl_wrapped(af.alpha_stall_deg.to_radians(), af.cl_max(), alpha);
-    let cd = af.cd0 + af.k_induced * cl * cl + af.cd90 * sin_a * sin_a;
-    out.lift_n = qbar_s * cl;
-    out.drag_n = qbar_s * cd;
-    let lift_dir = Vector3::new(sin_a, 0.0, -cos_a);
-    out.force_body = -out.drag_n * v_air_body / airspeed + out.lift_n * lift_dir;
-    // r_AC × F with r_AC = (−x_AC, 0, 0).
-    let f = out.force_body;
-    out.moment_body = Vector3::new(0.0, af.x_ac_m * f.z, -af.x_ac_m * f.y);
-    out
 }
 
 #[cfg(test)]
@@ -182,87 +292,5 @@ mod tests {
             a.moment_body.y,
             my_small
         );
-    }
-}
-
-/// atan2 with the Cephes range reduction and rational approximation
-/// (relative error ~1e-16, like libm's), without libm's special-case and
-/// multi-precision paths: it runs four times per RK4 step.
-#[inline]
-pub fn fast_atan2(y: f64, x: f64) -> f64 {
-    use std::f64::consts::{FRAC_PI_4, PI};
-    if x == 0.0 && y == 0.0 {
-        return if x.is_sign_negative() {
-            PI.copysign(y)
-        } else {
-            0.0f64.copysign(y)
-        };
-    }
-    if !(x.is_finite() && y.is_finite()) {
-        return y.atan2(x);
-    }
-    let (ax, ay) = (x.abs(), y.abs());
-    // atan of ratio in [0, 1], then fold into the octant.
-    let (num, den, swap) = if ay > ax {
-        (ax, ay, true)
-    } else {
-        (ay, ax, false)
-    };
-    let z = num / den;
-    // Cephes atan on [0, 1]: reduce about tan(π/8), rational P/Q of degree 4/5.
-    let (base, arg) = if z > 0.66 {
-        (FRAC_PI_4, (z - 1.0) / (z + 1.0))
-    } else {
-        (0.0, z)
-    };
-    let zz = arg * arg;
-    let p = (((-8.750_608_600_031_904e-1 * zz - 1.615_753_718_733_365_2e1) * zz
-        - 7.500_855_792_314_705e1)
-        * zz
-        - 1.228_866_684_490_136_1e2)
-        * zz
-        - 6.485_021_904_942_025e1;
-    let q = ((((zz + 2.485_846_490_142_306_4e1) * zz + 1.650_270_098_316_988_6e2) * zz
-        + 4.328_810_604_912_903e2)
-        * zz
-        + 4.853_903_996_359_137e2)
-        * zz
-        + 1.945_506_571_482_614e2;
-    let mut r = base + arg + arg * zz * p / q;
-    if swap {
-        r = std::f64::consts::FRAC_PI_2 - r;
-    }
-    if x < 0.0 {
-        r = PI - r;
-    }
-    r.copysign(y)
-}
-
-#[cfg(test)]
-mod fast_math_tests {
-    use super::*;
-
-    #[test]
-    fn fast_atan2_agrees_with_libm() {
-        let mut worst: f64 = 0.0;
-        for i in 0..2000 {
-            let a = -3.2 + 6.4 * i as f64 / 1999.0;
-            for r in [1e-6, 0.3, 1.0, 17.0] {
-                let (y, x) = (r * a.sin(), r * a.cos());
-                worst = worst.max((fast_atan2(y, x) - y.atan2(x)).abs());
-            }
-        }
-        for (y, x) in [
-            (0.0, 1.0),
-            (0.0, -1.0),
-            (1.0, 0.0),
-            (-1.0, 0.0),
-            (1e-300, 1.0),
-            (1.0, 1e-300),
-            (-0.0, -1.0),
-        ] {
-            worst = worst.max((fast_atan2(y, x) - f64::atan2(y, x)).abs());
-        }
-        assert!(worst < 1e-15, "{worst:e}");
     }
 }

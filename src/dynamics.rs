@@ -5,7 +5,7 @@
 //! integrator, the actuator dynamics and the ground, which are the only
 //! stateful parts.
 
-use crate::aerodynamics::{aero_from_air_velocity, aero_loads, AeroState};
+use crate::aerodynamics::{aero_loads, AeroCoeffs, AeroState};
 use crate::frames::nose_tilt_from_down;
 use crate::params::Airframe;
 use crate::rotors::{rotor_loads, ActuatorDynamics, Actuators};
@@ -32,15 +32,6 @@ impl State {
     /// Velocity in NED (m/s).
     pub fn v_ned(&self) -> Vector3<f64> {
         self.attitude() * self.v_body
-    }
-
-    fn axpy(&self, k: f64, d: &State) -> State {
-        State {
-            p_ned: self.p_ned + d.p_ned * k,
-            v_body: self.v_body + d.v_body * k,
-            q: self.q + d.q * k,
-            w_body: self.w_body + d.w_body * k,
-        }
     }
 
     pub fn is_finite(&self) -> bool {
@@ -78,130 +69,187 @@ pub fn loads(af: &Airframe, s: &State, act: &Actuators, wind_ned: &Vector3<f64>)
     }
 }
 
-/// Constant parts of one integration step: the inertia and the rotor
-/// loads, which depend only on the held actuator positions.
-struct StepInputs<'a> {
-    af: &'a Airframe,
-    j: &'a Matrix3<f64>,
-    j_inv: &'a Matrix3<f64>,
-    f_rotor_body: Vector3<f64>,
-    m_rotor_body: Vector3<f64>,
-    wind_ned: &'a Vector3<f64>,
+/// The model folded for integration: airframe constants computed once
+/// (1/m, m g, J and J⁻¹ entries, aerodynamic coefficients), the held rotor
+/// loads and the wind, over a flat state `[p_ned; v_body; q; ω_body]`.
+/// One RK4 step is then straight-line arithmetic (see BENCHMARKS.md); the
+/// physics tests run through this same code.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightModel {
+    inv_mass: f64,
+    weight_n: f64,
+    /// I_xx, I_yy, I_zz, I_xz (the product enters J as −I_xz).
+    j: [f64; 4],
+    /// J⁻¹ entries (1,1), (2,2), (3,3), (1,3) = (3,1).
+    j_inv: [f64; 4],
+    aero: AeroCoeffs,
+    f_rotor_body: [f64; 3],
+    m_rotor_body: [f64; 3],
+    /// Wind (m/s, NED); `None` in still air, which skips a rotation.
+    wind_ned: Option<[f64; 3]>,
 }
 
-/// Body → NED rotation matrix of a quaternion that need not be exactly
-/// unit (RK4 stages drift by O(dt²)): scaled by 1/|q|², which equals
-/// normalising first, without a square root.
-fn rotation_matrix(q: &Quaternion<f64>) -> Matrix3<f64> {
-    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    let s = 2.0 / (w * w + x * x + y * y + z * z);
-    let (xx, yy, zz) = (x * x * s, y * y * s, z * z * s);
-    let (xy, xz, yz) = (x * y * s, x * z * s, y * z * s);
-    let (wx, wy, wz) = (w * x * s, w * y * s, w * z * s);
-    Matrix3::new(
-        1.0 - yy - zz,
-        xy - wz,
-        xz + wy,
-        xy + wz,
-        1.0 - xx - zz,
-        yz - wx,
-        xz - wy,
-        yz + wx,
-        1.0 - xx - yy,
-    )
+/// Flat state layout of `FlightModel`: p_ned 0..3, v_body 3..6, q 6..10
+/// (scalar first), ω_body 10..13.
+pub type FlatState = [f64; 13];
+
+impl State {
+    fn to_flat(self) -> FlatState {
+        let (p, v, q, w) = (self.p_ned, self.v_body, self.q, self.w_body);
+        [
+            p.x, p.y, p.z, v.x, v.y, v.z, q.w, q.i, q.j, q.k, w.x, w.y, w.z,
+        ]
+    }
+
+    fn from_flat(x: &FlatState) -> Self {
+        State {
+            p_ned: Vector3::new(x[0], x[1], x[2]),
+            v_body: Vector3::new(x[3], x[4], x[5]),
+            q: Quaternion::new(x[6], x[7], x[8], x[9]),
+            w_body: Vector3::new(x[10], x[11], x[12]),
+        }
+    }
 }
 
-fn derivative_fast(c: &StepInputs, s: &State) -> State {
-    let r = rotation_matrix(&s.q);
-    let af = c.af;
-    // Rᵀ (0, 0, m g): the third row of R, scaled.
-    let gravity_body =
-        Vector3::new(r[(2, 0)], r[(2, 1)], r[(2, 2)]) * (af.mass_kg * af.gravity_m_s2);
-    let v_air_body = if *c.wind_ned == Vector3::zeros() {
-        s.v_body
-    } else {
-        s.v_body - r.transpose() * c.wind_ned
-    };
-    let aero = aero_from_air_velocity(af, &v_air_body);
-    let force = gravity_body + c.f_rotor_body + aero.force_body;
-    let moment = c.m_rotor_body + aero.moment_body;
-    let w = s.w_body;
-    State {
-        p_ned: r * s.v_body,
-        v_body: force / af.mass_kg - w.cross(&s.v_body),
-        q: s.q * Quaternion::new(0.0, w.x, w.y, w.z) * 0.5,
-        w_body: c.j_inv * (moment - w.cross(&(c.j * w))),
+impl FlightModel {
+    /// The model of `af` with actuators `act` held and wind `wind_ned`.
+    pub fn new(af: &Airframe, act: &Actuators, wind_ned: &Vector3<f64>) -> Self {
+        let det_xz = af.ixx * af.izz - af.ixz * af.ixz;
+        let mut m = Self {
+            inv_mass: 1.0 / af.mass_kg,
+            weight_n: af.mass_kg * af.gravity_m_s2,
+            j: [af.ixx, af.iyy, af.izz, af.ixz],
+            j_inv: [
+                af.izz / det_xz,
+                1.0 / af.iyy,
+                af.ixx / det_xz,
+                af.ixz / det_xz,
+            ],
+            aero: AeroCoeffs::new(af),
+            f_rotor_body: [0.0; 3],
+            m_rotor_body: [0.0; 3],
+            wind_ned: None,
+        };
+        m.set_actuators(af, act);
+        m.set_wind(wind_ned);
+        m
+    }
+
+    /// Holds new actuator positions: the rotor loads depend on nothing else.
+    pub fn set_actuators(&mut self, af: &Airframe, act: &Actuators) {
+        let (f, m) = rotor_loads(af, act);
+        self.f_rotor_body = f.into();
+        self.m_rotor_body = m.into();
+    }
+
+    pub fn set_wind(&mut self, wind_ned: &Vector3<f64>) {
+        self.wind_ned = (*wind_ned != Vector3::zeros()).then(|| (*wind_ned).into());
+    }
+
+    /// Time derivative of the flat state: Newton-Euler in body axes,
+    /// `q̇ = ½ q ⊗ (0, ω)`, `ṗ = R(q) v_B`.
+    #[inline(always)]
+    pub fn derivative(&self, x: &FlatState) -> FlatState {
+        let [_, _, _, u, v, w, qw, qx, qy, qz, p, q, r] = *x;
+        // Body → NED rotation of a quaternion that need not be exactly unit
+        // (RK4 stages drift by O(dt²)): scaled by 1/|q|², which equals
+        // normalising first, without a square root.
+        let s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz);
+        let (xx, yy, zz) = (qx * qx * s, qy * qy * s, qz * qz * s);
+        let (xy, xz, yz) = (qx * qy * s, qx * qz * s, qy * qz * s);
+        let (wx, wy, wz) = (qw * qx * s, qw * qy * s, qw * qz * s);
+        let rot = [
+            [1.0 - yy - zz, xy - wz, xz + wy],
+            [xy + wz, 1.0 - xx - zz, yz - wx],
+            [xz - wy, yz + wx, 1.0 - xx - yy],
+        ];
+        let v_air_body = match self.wind_ned {
+            None => [u, v, w],
+            Some([wn, we, wd]) => [
+                u - (rot[0][0] * wn + rot[1][0] * we + rot[2][0] * wd),
+                v - (rot[0][1] * wn + rot[1][1] * we + rot[2][1] * wd),
+                w - (rot[0][2] * wn + rot[1][2] * we + rot[2][2] * wd),
+            ],
+        };
+        let aero = self.aero.loads(v_air_body);
+        // Gravity in body axes is Rᵀ (0, 0, m g): the third row of R.
+        let mut f = [0.0; 3];
+        let mut mom = [0.0; 3];
+        for i in 0..3 {
+            f[i] = rot[2][i] * self.weight_n + self.f_rotor_body[i] + aero.force_body[i];
+            mom[i] = self.m_rotor_body[i] + aero.moment_body[i];
+        }
+        let [ixx, iyy, izz, ixz] = self.j;
+        let h = [ixx * p - ixz * r, iyy * q, izz * r - ixz * p];
+        // M − ω × (J ω), then J⁻¹.
+        let e = [
+            mom[0] - (q * h[2] - r * h[1]),
+            mom[1] - (r * h[0] - p * h[2]),
+            mom[2] - (p * h[1] - q * h[0]),
+        ];
+        let [a11, a22, a33, a13] = self.j_inv;
+        [
+            rot[0][0] * u + rot[0][1] * v + rot[0][2] * w,
+            rot[1][0] * u + rot[1][1] * v + rot[1][2] * w,
+            rot[2][0] * u + rot[2][1] * v + rot[2][2] * w,
+            f[0] * self.inv_mass - (q * w - r * v),
+            f[1] * self.inv_mass - (r * u - p * w),
+            f[2] * self.inv_mass - (p * v - q * u),
+            0.5 * (-qx * p - qy * q - qz * r),
+            0.5 * (qw * p + qy * r - qz * q),
+            0.5 * (qw * q + qz * p - qx * r),
+            0.5 * (qw * r + qx * q - qy * p),
+            a11 * e[0] + a13 * e[2],
+            a22 * e[1],
+            a13 * e[0] + a33 * e[2],
+        ]
+    }
+
+    /// One classical RK4 step of `dt` with the inputs held, then the
+    /// quaternion renormalised.
+    #[inline]
+    pub fn rk4(&self, x: &FlatState, dt: f64) -> FlatState {
+        let stage = |k: &FlatState, h: f64| -> FlatState {
+            let mut y = *x;
+            for i in 0..13 {
+                y[i] += h * k[i];
+            }
+            y
+        };
+        let k1 = self.derivative(x);
+        let k2 = self.derivative(&stage(&k1, 0.5 * dt));
+        let k3 = self.derivative(&stage(&k2, 0.5 * dt));
+        let k4 = self.derivative(&stage(&k3, dt));
+        let mut next = *x;
+        let h6 = dt / 6.0;
+        for i in 0..13 {
+            next[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+        let n = 1.0
+            / (next[6] * next[6] + next[7] * next[7] + next[8] * next[8] + next[9] * next[9])
+                .sqrt();
+        for qi in &mut next[6..10] {
+            *qi *= n;
+        }
+        next
     }
 }
 
 /// Time derivative of the state: Newton-Euler in body axes,
 /// `q̇ = ½ q ⊗ (0, ω)`, `ṗ = R(q) v_B`.
-pub fn derivative(
-    af: &Airframe,
-    j: &Matrix3<f64>,
-    j_inv: &Matrix3<f64>,
-    s: &State,
-    act: &Actuators,
-    wind_ned: &Vector3<f64>,
-) -> State {
-    let (f_rotor_body, m_rotor_body) = rotor_loads(af, act);
-    derivative_fast(
-        &StepInputs {
-            af,
-            j,
-            j_inv,
-            f_rotor_body,
-            m_rotor_body,
-            wind_ned,
-        },
-        s,
-    )
+pub fn derivative(af: &Airframe, s: &State, act: &Actuators, wind_ned: &Vector3<f64>) -> State {
+    State::from_flat(&FlightModel::new(af, act, wind_ned).derivative(&s.to_flat()))
 }
 
 /// One classical RK4 step with the inputs held, then renormalisation.
 pub fn rk4_step(
     af: &Airframe,
-    j: &Matrix3<f64>,
-    j_inv: &Matrix3<f64>,
     s: &State,
     act: &Actuators,
     wind_ned: &Vector3<f64>,
     dt: f64,
 ) -> State {
-    rk4_with_rotor_loads(af, j, j_inv, s, rotor_loads(af, act), wind_ned, dt)
-}
-
-/// RK4 with the rotor loads (body force, moment) given: they depend only on
-/// the actuators, which the plant holds for many steps.
-fn rk4_with_rotor_loads(
-    af: &Airframe,
-    j: &Matrix3<f64>,
-    j_inv: &Matrix3<f64>,
-    s: &State,
-    (f_rotor_body, m_rotor_body): (Vector3<f64>, Vector3<f64>),
-    wind_ned: &Vector3<f64>,
-    dt: f64,
-) -> State {
-    let c = StepInputs {
-        af,
-        j,
-        j_inv,
-        f_rotor_body,
-        m_rotor_body,
-        wind_ned,
-    };
-    let k1 = derivative_fast(&c, s);
-    let k2 = derivative_fast(&c, &s.axpy(dt / 2.0, &k1));
-    let k3 = derivative_fast(&c, &s.axpy(dt / 2.0, &k2));
-    let k4 = derivative_fast(&c, &s.axpy(dt, &k3));
-    let mut next = State {
-        p_ned: s.p_ned + (k1.p_ned + k2.p_ned * 2.0 + k3.p_ned * 2.0 + k4.p_ned) * (dt / 6.0),
-        v_body: s.v_body + (k1.v_body + k2.v_body * 2.0 + k3.v_body * 2.0 + k4.v_body) * (dt / 6.0),
-        q: s.q + (k1.q + k2.q * 2.0 + k3.q * 2.0 + k4.q) * (dt / 6.0),
-        w_body: s.w_body + (k1.w_body + k2.w_body * 2.0 + k3.w_body * 2.0 + k4.w_body) * (dt / 6.0),
-    };
-    next.q = next.q.normalize();
-    next
+    State::from_flat(&FlightModel::new(af, act, wind_ned).rk4(&s.to_flat(), dt))
 }
 
 /// What the ground did during a step.
@@ -230,19 +278,18 @@ pub struct Plant {
     pub on_ground: bool,
     pub crashed: bool,
     pub wind_ned: Vector3<f64>,
-    j: Matrix3<f64>,
-    j_inv: Matrix3<f64>,
-    /// Rotor loads of the last actuator positions.
-    rotor_cache: (Actuators, (Vector3<f64>, Vector3<f64>)),
+    /// The integrator's model, with the actuators and wind it was last
+    /// given (refreshed when either changes).
+    model: (FlightModel, Actuators, Vector3<f64>),
 }
 
 impl Plant {
     pub fn new(af: Airframe, state: State, on_ground: bool, act: Actuators) -> Self {
-        let j = inertia(&af);
-        let j_inv = j
-            .try_inverse()
-            .expect("validated airframe has an invertible inertia");
-        let rotor_cache = (act, rotor_loads(&af, &act));
+        let model = (
+            FlightModel::new(&af, &act, &Vector3::zeros()),
+            act,
+            Vector3::zeros(),
+        );
         Self {
             af,
             state,
@@ -250,25 +297,21 @@ impl Plant {
             on_ground,
             crashed: false,
             wind_ned: Vector3::zeros(),
-            rotor_cache,
-            j,
-            j_inv,
+            model,
         }
     }
 
     fn rk4(&mut self, act: &Actuators, dt: f64) -> State {
-        if self.rotor_cache.0 != *act {
-            self.rotor_cache = (*act, rotor_loads(&self.af, act));
+        let (model, held, wind) = &mut self.model;
+        if held != act {
+            model.set_actuators(&self.af, act);
+            *held = *act;
         }
-        rk4_with_rotor_loads(
-            &self.af,
-            &self.j,
-            &self.j_inv,
-            &self.state,
-            self.rotor_cache.1,
-            &self.wind_ned,
-            dt,
-        )
+        if *wind != self.wind_ned {
+            model.set_wind(&self.wind_ned);
+            *wind = self.wind_ned;
+        }
+        State::from_flat(&model.rk4(&self.state.to_flat(), dt))
     }
 
     /// Current loads with the actual actuator positions.
@@ -358,15 +401,7 @@ mod tests {
             lambda_r: 0.0,
             lambda_l: 0.0,
         };
-        let j = inertia(&af);
-        let d = derivative(
-            &af,
-            &j,
-            &j.try_inverse().unwrap(),
-            &hover_state(),
-            &act,
-            &Vector3::zeros(),
-        );
+        let d = derivative(&af, &hover_state(), &act, &Vector3::zeros());
         assert!(d.v_body.norm() < 1e-9, "{:?}", d.v_body);
         assert!(d.w_body.norm() < 1e-9, "{:?}", d.w_body);
     }

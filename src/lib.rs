@@ -11,6 +11,7 @@ pub mod aerodynamics;
 pub mod back_transition;
 pub mod csvlog;
 pub mod dynamics;
+pub mod fastmath;
 pub mod fixed_wing;
 pub mod frames;
 pub mod keyboard;

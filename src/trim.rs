@@ -15,7 +15,7 @@
 //!   pole/zero cancellations removed so it prints readably.
 
 use crate::aerodynamics::aero_loads;
-use crate::dynamics::{derivative, inertia, State};
+use crate::dynamics::{derivative, State};
 use crate::frames::{euler_from_quat, quat_from_euler, vertical_from_quat, wrap_pi, Euler};
 use crate::mixer::{mix, unmix, Virtual};
 use crate::params::Airframe;
@@ -110,32 +110,20 @@ fn trim_condition(airspeed: f64, x: &Vector3<f64>) -> (State, Actuators) {
 
 /// Residual used by the trim: the longitudinal accelerations (u̇, ẇ, q̇)
 /// from the full `derivative`. The lateral ones vanish by symmetry.
-fn trim_residual(
-    af: &Airframe,
-    j: &Matrix3<f64>,
-    j_inv: &Matrix3<f64>,
-    airspeed: f64,
-    x: &Vector3<f64>,
-) -> Vector3<f64> {
+fn trim_residual(af: &Airframe, airspeed: f64, x: &Vector3<f64>) -> Vector3<f64> {
     let (s, act) = trim_condition(airspeed, x);
-    let d = derivative(af, j, j_inv, &s, &act, &Vector3::zeros());
+    let d = derivative(af, &s, &act, &Vector3::zeros());
     Vector3::new(d.v_body.x, d.v_body.z, d.w_body.y)
 }
 
 fn full_residual(af: &Airframe, s: &State, act: &Actuators) -> f64 {
-    let j = inertia(af);
-    let j_inv = j
-        .try_inverse()
-        .expect("validated airframe has an invertible inertia");
-    let d = derivative(af, &j, &j_inv, s, act, &Vector3::zeros());
+    let d = derivative(af, s, act, &Vector3::zeros());
     d.v_body.amax().max(d.w_body.amax())
 }
 
 /// Newton iteration with a central-difference Jacobian and step halving.
 fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimPoint, String> {
-    let j = inertia(af);
-    let j_inv = j.try_inverse().ok_or("inertia not invertible")?;
-    let f = |x: &Vector3<f64>| trim_residual(af, &j, &j_inv, airspeed, x);
+    let f = |x: &Vector3<f64>| trim_residual(af, airspeed, x);
     let mut x = guess;
     let mut r = f(&x);
     let mut iterations = 0;
@@ -358,10 +346,6 @@ const FD_STEP: f64 = 1e-5;
 
 /// Linearises the full model about `trim` by central differences.
 pub fn linearise(af: &Airframe, trim: &TrimPoint) -> Linearisation {
-    let j = inertia(af);
-    let j_inv = j
-        .try_inverse()
-        .expect("validated airframe has an invertible inertia");
     let u0 = trim.virtual_inputs();
     let f = |dx: &SVector<f64, NX>, du: &SVector<f64, NU>| -> SVector<f64, NX> {
         let s = perturb(&trim.state, dx);
@@ -371,7 +355,7 @@ pub fn linearise(af: &Airframe, trim: &TrimPoint) -> Linearisation {
             u3: u0.u3 + du[2],
             u4: u0.u4 + du[3],
         };
-        let d = derivative(af, &j, &j_inv, &s, &mix(&u), &Vector3::zeros());
+        let d = derivative(af, &s, &mix(&u), &Vector3::zeros());
         let e = Vector3::new(dx[6], dx[7], dx[8]);
         let e_dot = jr_inv(&e) * s.w_body;
         let mut out = SVector::<f64, NX>::zeros();
@@ -1018,7 +1002,7 @@ mod tests {
         // J⁻¹ and the 3-2-1 kinematics at θ: ψ̈ = ṙ/cos θ, φ̈ = ṗ + tan θ ṙ;
         // and V̇/u4 = 2 k_T cos(α + λ)/m.
         let (l, d, th) = (t.lambda_rad, t.delta, t.pitch_rad);
-        let j_inv = inertia(&af).try_inverse().unwrap();
+        let j_inv = crate::dynamics::inertia(&af).try_inverse().unwrap();
         let (kt, kq, xm, ym) = (af.k_thrust_n, af.k_torque_nm, af.rotor_x_m, af.rotor_y_m);
         let m_u1 = Vector3::new(
             2.0 * (ym * kt * l.sin() - kq * l.cos()),

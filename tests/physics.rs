@@ -9,8 +9,7 @@ use vskye_viz::params::Airframe;
 use vskye_viz::rotors::Actuators;
 
 fn deriv(af: &Airframe, s: &State, act: &Actuators) -> State {
-    let j = inertia(af);
-    derivative(af, &j, &j.try_inverse().unwrap(), s, act, &Vector3::zeros())
+    derivative(af, s, act, &Vector3::zeros())
 }
 
 fn hover(af: &Airframe, heading: f64) -> (State, Actuators) {
@@ -52,11 +51,9 @@ fn hover_at_the_exact_throttle_is_an_equilibrium_at_any_heading() {
     }
     // And it stays put over 10 s of integration (1 ms RK4).
     let (mut s, act) = hover(&af, 0.3);
-    let j = inertia(&af);
-    let ji = j.try_inverse().unwrap();
     let p0 = s.p_ned;
     for _ in 0..10_000 {
-        s = rk4_step(&af, &j, &ji, &s, &act, &Vector3::zeros(), 1e-3);
+        s = rk4_step(&af, &s, &act, &Vector3::zeros(), 1e-3);
     }
     assert!((s.p_ned - p0).norm() < 1e-6, "drifted {:?}", s.p_ned - p0);
 }
@@ -71,7 +68,6 @@ fn torque_free_tumbling_conserves_energy_and_angular_momentum() {
         ..Airframe::default()
     };
     let j: Matrix3<f64> = inertia(&af);
-    let ji = j.try_inverse().unwrap();
     let mut s = State {
         p_ned: Vector3::zeros(),
         v_body: Vector3::zeros(),
@@ -83,7 +79,7 @@ fn torque_free_tumbling_conserves_energy_and_angular_momentum() {
     let (e0, h0) = (energy(&s), momentum_ned(&s));
     let act = Actuators::default();
     for _ in 0..10_000 {
-        s = rk4_step(&af, &j, &ji, &s, &act, &Vector3::zeros(), 1e-3);
+        s = rk4_step(&af, &s, &act, &Vector3::zeros(), 1e-3);
     }
     let de = (energy(&s) - e0).abs() / e0;
     let dh = (momentum_ned(&s) - h0).norm() / h0.norm();
@@ -99,20 +95,10 @@ fn free_fall_matches_g() {
         air_density: 0.0,
         ..Airframe::default()
     };
-    let j = inertia(&af);
-    let ji = j.try_inverse().unwrap();
     let (mut s, _) = hover(&af, 0.4);
     let z0 = s.p_ned.z;
     for _ in 0..2000 {
-        s = rk4_step(
-            &af,
-            &j,
-            &ji,
-            &s,
-            &Actuators::default(),
-            &Vector3::zeros(),
-            1e-3,
-        );
+        s = rk4_step(&af, &s, &Actuators::default(), &Vector3::zeros(), 1e-3);
     }
     // z = z0 + ½ g t² and v = g t at t = 2 s (RK4 is exact on this quadratic).
     assert!(
@@ -127,19 +113,9 @@ fn free_fall_matches_g() {
 fn falling_with_air_reaches_the_broadside_terminal_speed() {
     // Nose down, falling along X_B: α = 0, so D = ½ρV²S·C_D0 balances mg.
     let af = Airframe::default();
-    let j = inertia(&af);
-    let ji = j.try_inverse().unwrap();
     let (mut s, _) = hover(&af, 0.0);
     for _ in 0..120_000 {
-        s = rk4_step(
-            &af,
-            &j,
-            &ji,
-            &s,
-            &Actuators::default(),
-            &Vector3::zeros(),
-            1e-3,
-        );
+        s = rk4_step(&af, &s, &Actuators::default(), &Vector3::zeros(), 1e-3);
     }
     let v_t =
         (2.0 * af.mass_kg * af.gravity_m_s2 / (af.air_density * af.wing_area_m2 * af.cd0)).sqrt();
