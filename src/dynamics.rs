@@ -302,6 +302,12 @@ impl Plant {
     }
 
     fn rk4(&mut self, act: &Actuators, dt: f64) -> State {
+        self.refresh_model(act);
+        State::from_flat(&self.model.0.rk4(&self.state.to_flat(), dt))
+    }
+
+    /// Brings the integrator's model up to the actuators and the wind.
+    fn refresh_model(&mut self, act: &Actuators) {
         let (model, held, wind) = &mut self.model;
         if held != act {
             model.set_actuators(&self.af, act);
@@ -311,7 +317,6 @@ impl Plant {
             model.set_wind(&self.wind_ned);
             *wind = self.wind_ned;
         }
-        State::from_flat(&model.rk4(&self.state.to_flat(), dt))
     }
 
     /// Current loads with the actual actuator positions.
@@ -322,6 +327,40 @@ impl Plant {
             &self.actuators.actual,
             &self.wind_ned,
         )
+    }
+
+    /// Advances by up to `n` steps of `dt` with actuator command `cmd`,
+    /// stopping after a step that has a ground event. Returns the steps
+    /// taken and the event. Same result as `n` calls of `step`; airborne
+    /// with ideal actuators (the common case) the state stays in the
+    /// integrator's flat form between steps.
+    pub fn step_many(&mut self, cmd: &Actuators, dt: f64, n: u32) -> (u32, Option<GroundEvent>) {
+        let mut done = 0;
+        if self.af.ideal_actuators() && !self.on_ground && !self.crashed {
+            let act = cmd.clamped(&self.af);
+            self.actuators.actual = act;
+            self.refresh_model(&act);
+            let model = &self.model.0;
+            let mut x = self.state.to_flat();
+            while done < n {
+                let next = model.rk4(&x, dt);
+                if next[2] > 0.0 {
+                    // Ground contact: `step` below redoes this step in full.
+                    break;
+                }
+                x = next;
+                done += 1;
+            }
+            self.state = State::from_flat(&x);
+        }
+        while done < n {
+            let ev = self.step(cmd, dt);
+            done += 1;
+            if ev.is_some() {
+                return (done, ev);
+            }
+        }
+        (done, None)
     }
 
     /// Advances by `dt` with actuator command `cmd`. The ground is the plane
@@ -346,7 +385,8 @@ impl Plant {
         }
         let next = self.rk4(&act, dt);
         self.state = next;
-        if self.state.p_ned.z <= 0.0 {
+        // NaN is not contact: the caller's finiteness check reports it.
+        if !(self.state.p_ned.z > 0.0) {
             return None;
         }
         // Contact: end the step on the ground.

@@ -109,6 +109,15 @@ impl Airframe {
         self.mass_kg * self.gravity_m_s2 / (2.0 * self.k_thrust_n)
     }
 
+    /// No servo or motor lag, rate limit or reversal time: the actual
+    /// actuator positions are the commands.
+    pub fn ideal_actuators(&self) -> bool {
+        self.servo_tau_s <= 0.0
+            && self.servo_rate_rad_s <= 0.0
+            && self.motor_tau_s <= 0.0
+            && self.reversal_time_s <= 0.0
+    }
+
     /// Maximum lift coefficient, reached at the stall angle.
     pub fn cl_max(&self) -> f64 {
         // C_L = C_Lmax sin(k α) with k α_s = 90°, slope k C_Lmax at zero.

@@ -97,6 +97,10 @@ impl ActuatorDynamics {
 
     /// Advances the actuators by `dt` toward `cmd` (already clamped).
     pub fn step(&mut self, af: &Airframe, cmd: &Actuators, dt: f64) {
+        if af.ideal_actuators() {
+            self.actual = *cmd;
+            return;
+        }
         let lam = |cur: f64, target: f64| {
             let mut next = lag(cur, target, af.servo_tau_s, dt);
             if af.servo_rate_rad_s > 0.0 {

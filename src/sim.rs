@@ -902,8 +902,10 @@ impl Simulation {
     }
 
     fn integrate(&mut self, cmd: &Actuators) {
-        for _ in 0..self.substeps {
-            let ev = self.plant.step(cmd, self.dt);
+        let mut left = self.substeps;
+        while left > 0 {
+            let (done, ev) = self.plant.step_many(cmd, self.dt, left);
+            left -= done;
             match ev {
                 Some(GroundEvent::LiftOff) => {
                     self.emit(EventKind::LiftOff);
