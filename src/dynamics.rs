@@ -386,7 +386,7 @@ impl Plant {
         let next = self.rk4(&act, dt);
         self.state = next;
         // NaN is not contact: the caller's finiteness check reports it.
-        if !(self.state.p_ned.z > 0.0) {
+        if self.state.p_ned.z <= 0.0 || self.state.p_ned.z.is_nan() {
             return None;
         }
         // Contact: end the step on the ground.
