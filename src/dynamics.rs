@@ -155,9 +155,10 @@ impl FlightModel {
         // (RK4 stages drift by O(dt²)): scaled by 1/|q|², which equals
         // normalising first, without a square root.
         let s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz);
-        let (xx, yy, zz) = (qx * qx * s, qy * qy * s, qz * qz * s);
-        let (xy, xz, yz) = (qx * qy * s, qx * qz * s, qy * qz * s);
-        let (wx, wy, wz) = (qw * qx * s, qw * qy * s, qw * qz * s);
+        let (sx, sy, sz) = (qx * s, qy * s, qz * s);
+        let (xx, yy, zz) = (qx * sx, qy * sy, qz * sz);
+        let (xy, xz, yz) = (qx * sy, qx * sz, qy * sz);
+        let (wx, wy, wz) = (qw * sx, qw * sy, qw * sz);
         let rot = [
             [1.0 - yy - zz, xy - wz, xz + wy],
             [xy + wz, 1.0 - xx - zz, yz - wx],
@@ -188,6 +189,7 @@ impl FlightModel {
             mom[2] - (p * h[1] - q * h[0]),
         ];
         let [a11, a22, a33, a13] = self.j_inv;
+        let (hp, hq, hr) = (0.5 * p, 0.5 * q, 0.5 * r);
         [
             rot[0][0] * u + rot[0][1] * v + rot[0][2] * w,
             rot[1][0] * u + rot[1][1] * v + rot[1][2] * w,
@@ -195,10 +197,10 @@ impl FlightModel {
             f[0] * self.inv_mass - (q * w - r * v),
             f[1] * self.inv_mass - (r * u - p * w),
             f[2] * self.inv_mass - (p * v - q * u),
-            0.5 * (-qx * p - qy * q - qz * r),
-            0.5 * (qw * p + qy * r - qz * q),
-            0.5 * (qw * q + qz * p - qx * r),
-            0.5 * (qw * r + qx * q - qy * p),
+            -qx * hp - qy * hq - qz * hr,
+            qw * hp + qy * hr - qz * hq,
+            qw * hq + qz * hp - qx * hr,
+            qw * hr + qx * hq - qy * hp,
             a11 * e[0] + a13 * e[2],
             a22 * e[1],
             a13 * e[0] + a33 * e[2],

@@ -9,9 +9,11 @@
 use crate::back_transition::{BackTransitionController, BackTransitionParams, BackTransitionRefs};
 use crate::dynamics::{GroundEvent, Plant};
 use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
-use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, VerticalEuler};
+use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, Euler, VerticalEuler};
 use crate::metrics::{Quantity, Tracker, VariableMetrics};
-use crate::mission::{GainSet, Mission, Phase, PhaseKind, TransitionStrategy, Waypoint};
+use crate::mission::{
+    GainSet, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy, Waypoint,
+};
 use crate::mixer::{mix, unmix};
 use crate::params::Airframe;
 use crate::rotors::{thrust_vectors_body, Actuators};
@@ -362,6 +364,9 @@ struct Guidance {
 /// The simulation of one mission.
 pub struct Simulation {
     pub mission: Mission,
+    /// The mission's phases, shared so that guidance can hold one while it
+    /// updates the simulation (no per-step copy).
+    phases: std::sync::Arc<[PlannedPhase]>,
     pub plant: Plant,
     vtol: VtolController,
     substeps: u32,
@@ -454,6 +459,7 @@ impl Simulation {
         let heading = vertical_from_quat(&plant.state.attitude()).phi_v;
         let cap_s = mission.duration_s.unwrap_or(DEFAULT_CAP_S);
         let mut sim = Self {
+            phases: mission.phases.clone().into(),
             plant,
             vtol,
             substeps,
@@ -825,6 +831,7 @@ impl Simulation {
         let s = self.plant.state;
         let q = s.attitude();
         let vertical = vertical_from_quat(&q);
+        let euler = euler_from_quat(&q);
         let v_ned = q * s.v_body;
         let mut refs_out = References::default();
         let cmd = if self.outcome.is_some() || self.plant.crashed {
@@ -844,7 +851,7 @@ impl Simulation {
             })
         } else {
             self.guide(t, &v_ned);
-            self.control(t, vertical, v_ned, &mut refs_out)
+            self.control(t, vertical, euler, v_ned, &mut refs_out)
         };
         let cmd = cmd.clamped(&self.plant.af);
         let loads = self.plant.loads();
@@ -856,7 +863,7 @@ impl Simulation {
             t,
             state: s,
             v_ned,
-            euler: euler_from_quat(&q),
+            euler,
             vertical,
             airspeed: loads.aero.airspeed,
             alpha: loads.aero.alpha,
@@ -978,7 +985,8 @@ impl Simulation {
             self.refs.v_ff_ned = Vector3::zeros();
             return;
         }
-        let Some(p) = self.mission.phases.get(self.phase).cloned() else {
+        let phases = std::sync::Arc::clone(&self.phases);
+        let Some(p) = phases.get(self.phase) else {
             return;
         };
         let tp = t - self.phase_start_s;
@@ -1166,6 +1174,7 @@ impl Simulation {
         &mut self,
         t: f64,
         vertical: VerticalEuler,
+        e: Euler,
         v_ned: Vector3<f64>,
         refs_out: &mut References,
     ) -> Actuators {
@@ -1174,7 +1183,6 @@ impl Simulation {
         let fw_refs = self.fw_refs;
         let m_fw = || FwMeasurement::new(&self.plant.af, &s, &self.plant.wind_ned);
         let course = v_ned.y.atan2(v_ned.x);
-        let e = euler_from_quat(&s.attitude());
         let unwrap_to = |r: f64, y: f64| r - wrap_pi(r - y);
         let fw_values =
             |values: &mut Vec<(Var, f64, f64)>, roll: f64, pitch: f64, yaw: f64, airspeed: f64| {
