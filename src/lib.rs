@@ -9,6 +9,7 @@
 
 pub mod aerodynamics;
 pub mod back_transition;
+pub mod bench;
 pub mod csvlog;
 pub mod dynamics;
 pub mod fastmath;

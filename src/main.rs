@@ -464,6 +464,15 @@ fn real_main(cli: Cli) -> Result<i32> {
                 sim_s / best,
                 best / steps * 1e9
             );
+            println!("RK4 step alone (no controller), best of {repeat}:");
+            for f in vskye_viz::bench::kernel_figures(
+                &m.airframe,
+                m.timing.physics_dt_s,
+                200_000,
+                repeat,
+            ) {
+                println!("  {:<26} {:6.1} ns", f.condition, f.ns_per_step);
+            }
             Ok(0)
         }
     }

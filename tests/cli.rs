@@ -159,3 +159,27 @@ fn bad_input_gives_a_located_error_not_a_panic() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing.toml"));
 }
+
+/// The benchmark prints its figures (their values are machine-dependent and
+/// recorded in BENCHMARKS.md, not asserted here).
+#[test]
+fn bench_prints_speed_and_kernel_figures() {
+    let out = bin().args(["bench", "--repeat", "1"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("simulated 97.00 s"), "{stdout}");
+    let speed: f64 = stdout
+        .split("speed: ")
+        .nth(1)
+        .and_then(|s| s.split('×').next())
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no speed figure in {stdout}"));
+    assert!(speed > 0.0);
+    for condition in ["drifting sideways", "climbing", "cruise", "at rest"] {
+        assert!(stdout.contains(condition), "{condition} missing: {stdout}");
+    }
+}
