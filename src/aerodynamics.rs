@@ -52,14 +52,23 @@ pub struct AeroCoeffs {
 /// Air data and loads of one evaluation (hot path; see `AeroState`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct AeroPoint {
+    /// The air-relative velocity it was evaluated at (m/s, body axes).
+    pub v_air_body: [f64; 3],
     pub airspeed: f64,
-    pub alpha: f64,
     pub lift_n: f64,
     pub drag_n: f64,
     /// Force in body axes (N).
     pub force_body: [f64; 3],
     /// Moment about the CG in body axes (N·m).
     pub moment_body: [f64; 3],
+}
+
+impl AeroPoint {
+    /// Angle of attack atan2(w_a, u_a) (rad), for the air data; the loads
+    /// themselves need only its folded form.
+    pub fn alpha(&self) -> f64 {
+        fast_atan2(self.v_air_body[2], self.v_air_body[0])
+    }
 }
 
 impl AeroCoeffs {
@@ -124,14 +133,16 @@ impl AeroCoeffs {
         let [ux, uy, uz] = v_air_body;
         let vxz2 = ux * ux + uz * uz;
         let v2 = vxz2 + uy * uy;
-        let airspeed = v2.sqrt();
-        if airspeed < MIN_AIRSPEED_M_S {
+        // Compared squared so that the calm case (common in hover) skips the
+        // square root.
+        if v2 < MIN_AIRSPEED_M_S * MIN_AIRSPEED_M_S {
             return AeroPoint {
-                airspeed,
-                alpha: fast_atan2(uz, ux),
+                v_air_body,
+                airspeed: v2.sqrt(),
                 ..Default::default()
             };
         }
+        let airspeed = v2.sqrt();
         let (sin_a, cos_a) = if vxz2 > 0.0 {
             let inv = 1.0 / vxz2.sqrt();
             (uz * inv, ux * inv)
@@ -159,8 +170,8 @@ impl AeroCoeffs {
             -self.x_ac_m * force_body[1],
         ];
         AeroPoint {
+            v_air_body,
             airspeed,
-            alpha: fast_atan2(uz, ux),
             lift_n,
             drag_n,
             force_body,
@@ -213,7 +224,7 @@ pub fn aero_from_air_velocity(af: &Airframe, v_air_body: &Vector3<f64>) -> AeroS
     AeroState {
         v_air_body: *v_air_body,
         airspeed: p.airspeed,
-        alpha: p.alpha,
+        alpha: p.alpha(),
         beta: 0.0,
         lift_n: p.lift_n,
         drag_n: p.drag_n,
