@@ -57,10 +57,19 @@ pub struct Loads {
 
 /// Total force and moment on the body (body axes).
 pub fn loads(af: &Airframe, s: &State, act: &Actuators, wind_ned: &Vector3<f64>) -> Loads {
+    loads_with_rotor(af, s, rotor_loads(af, act), wind_ned)
+}
+
+/// `loads` with the rotor force and moment already known.
+fn loads_with_rotor(
+    af: &Airframe,
+    s: &State,
+    (f_rotor, m_rotor): (Vector3<f64>, Vector3<f64>),
+    wind_ned: &Vector3<f64>,
+) -> Loads {
     let q = s.attitude();
     let gravity_body =
         q.inverse_transform_vector(&Vector3::new(0.0, 0.0, af.mass_kg * af.gravity_m_s2));
-    let (f_rotor, m_rotor) = rotor_loads(af, act);
     let aero = aero_loads(af, &s.v_body, &q, wind_ned);
     Loads {
         force_body: gravity_body + f_rotor + aero.force_body,
@@ -227,9 +236,16 @@ impl FlightModel {
         for i in 0..13 {
             next[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
-        let n = 1.0
-            / (next[6] * next[6] + next[7] * next[7] + next[8] * next[8] + next[9] * next[9])
-                .sqrt();
+        // Renormalise. Within 1e-8 of 1 (RK4 drifts by far less in a step)
+        // one Newton step for 1/√n², (3 − n²)/2, is exact to rounding (its
+        // error is 3ε²/8) and keeps a square root and a division off the
+        // attitude's dependency chain.
+        let n2 = next[6] * next[6] + next[7] * next[7] + next[8] * next[8] + next[9] * next[9];
+        let n = if (n2 - 1.0).abs() < 1e-8 {
+            1.5 - 0.5 * n2
+        } else {
+            1.0 / n2.sqrt()
+        };
         for qi in &mut next[6..10] {
             *qi *= n;
         }
@@ -323,6 +339,11 @@ impl Plant {
 
     /// Current loads with the actual actuator positions.
     pub fn loads(&self) -> Loads {
+        let (model, held, _) = &self.model;
+        if *held == self.actuators.actual {
+            let rotor = (model.f_rotor_body.into(), model.m_rotor_body.into());
+            return loads_with_rotor(&self.af, &self.state, rotor, &self.wind_ned);
+        }
         loads(
             &self.af,
             &self.state,

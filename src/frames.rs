@@ -9,6 +9,7 @@
 //! paper's *vertical* Euler angles, a 1-2-3 sequence from the nose-down
 //! attitude (singular in level flight).
 
+use crate::fastmath::fast_atan2;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use std::f64::consts::FRAC_PI_4;
 
@@ -60,12 +61,12 @@ pub fn euler_from_quat(q: &UnitQuaternion<f64>) -> Euler {
 }
 
 fn euler_from_matrix(r: &Matrix3<f64>) -> Euler {
-    let cos_pitch = r[(2, 1)].hypot(r[(2, 2)]);
-    let pitch = (-r[(2, 0)]).atan2(cos_pitch);
+    let cos_pitch = norm2(r[(2, 1)], r[(2, 2)]);
+    let pitch = fast_atan2(-r[(2, 0)], cos_pitch);
     let roll = if cos_pitch < 1e-12 {
         0.0
     } else {
-        r[(2, 1)].atan2(r[(2, 2)])
+        fast_atan2(r[(2, 1)], r[(2, 2)])
     };
     // Yaw from what remains once roll and pitch are taken out, so the three
     // angles always rebuild the rotation, even next to gimbal lock.
@@ -73,7 +74,7 @@ fn euler_from_matrix(r: &Matrix3<f64>) -> Euler {
     Euler {
         roll,
         pitch,
-        yaw: rest[(1, 0)].atan2(rest[(0, 0)]),
+        yaw: fast_atan2(rest[(1, 0)], rest[(0, 0)]),
     }
 }
 
@@ -96,12 +97,12 @@ pub fn quat_from_vertical(v: VerticalEuler) -> UnitQuaternion<f64> {
 /// At θ_v = ±90° (level flight) φ_v is set to 0.
 pub fn vertical_from_quat(q: &UnitQuaternion<f64>) -> VerticalEuler {
     let r = q.to_rotation_matrix().into_inner();
-    let c = r[(0, 2)].hypot(r[(1, 2)]);
-    let theta_v = r[(2, 2)].atan2(r[(2, 0)].hypot(r[(2, 1)]));
+    let c = norm2(r[(0, 2)], r[(1, 2)]);
+    let theta_v = fast_atan2(r[(2, 2)], norm2(r[(2, 0)], r[(2, 1)]));
     let phi_v = if c < 1e-12 {
         0.0
     } else {
-        (-r[(1, 2)]).atan2(-r[(0, 2)])
+        fast_atan2(-r[(1, 2)], -r[(0, 2)])
     };
     // ψ_v from Rz(ψ_v) = (Rnd Rx Ry)ᵀ R, so the angles rebuild R exactly.
     let rnd = q_nose_down().to_rotation_matrix().into_inner();
@@ -109,8 +110,14 @@ pub fn vertical_from_quat(q: &UnitQuaternion<f64>) -> VerticalEuler {
     VerticalEuler {
         phi_v,
         theta_v,
-        psi_v: rest[(1, 0)].atan2(rest[(0, 0)]),
+        psi_v: fast_atan2(rest[(1, 0)], rest[(0, 0)]),
     }
+}
+
+/// √(a² + b²) for rotation-matrix entries (|a|, |b| ≤ 1: no overflow, so
+/// libm's slower `hypot` is not needed).
+fn norm2(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
 }
 
 /// Wraps an angle into (-π, π].

@@ -66,10 +66,14 @@ pub fn thrust_vectors_body(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vec
 /// moments and the counter-rotating reaction torques
 /// (`τ_R = +k_τ δ_R a_R`, `τ_L = -k_τ δ_L a_L`).
 pub fn rotor_loads(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vector3<f64>) {
-    let (t_r, t_l) = thrust_vectors_body(af, act);
+    let (a_r, a_l) = (rotor_axis_body(act.lambda_r), rotor_axis_body(act.lambda_l));
+    let (t_r, t_l) = (
+        af.k_thrust_n * act.delta_r * a_r,
+        af.k_thrust_n * act.delta_l * a_l,
+    );
     let (r_r, r_l) = rotor_positions_body(af);
-    let tau_r = af.k_torque_nm * act.delta_r * rotor_axis_body(act.lambda_r);
-    let tau_l = -af.k_torque_nm * act.delta_l * rotor_axis_body(act.lambda_l);
+    let tau_r = af.k_torque_nm * act.delta_r * a_r;
+    let tau_l = -af.k_torque_nm * act.delta_l * a_l;
     (t_r + t_l, r_r.cross(&t_r) + r_l.cross(&t_l) + tau_r + tau_l)
 }
 

@@ -78,9 +78,13 @@ fn torque_free_tumbling_conserves_energy_and_angular_momentum() {
     let momentum_ned = |s: &State| s.attitude() * (j * s.w_body);
     let (e0, h0) = (energy(&s), momentum_ned(&s));
     let act = Actuators::default();
+    let mut worst_norm: f64 = 0.0;
     for _ in 0..10_000 {
         s = rk4_step(&af, &s, &act, &Vector3::zeros(), 1e-3);
+        worst_norm = worst_norm.max((s.q.norm() - 1.0).abs());
     }
+    // Renormalised every step (to rounding: a few ulps of 1).
+    assert!(worst_norm < 1e-15, "|q| drifted by {worst_norm:e}");
     let de = (energy(&s) - e0).abs() / e0;
     let dh = (momentum_ned(&s) - h0).norm() / h0.norm();
     assert!(de < 1e-9, "relative energy change {de:e}");
