@@ -218,7 +218,7 @@ impl FlightModel {
 
     /// One classical RK4 step of `dt` with the inputs held, then the
     /// quaternion renormalised.
-    #[inline]
+    #[inline(always)]
     pub fn rk4(&self, x: &FlatState, dt: f64) -> FlatState {
         let stage = |k: &FlatState, h: f64| -> FlatState {
             let mut y = *x;
@@ -250,6 +250,46 @@ impl FlightModel {
             *qi *= n;
         }
         next
+    }
+}
+
+impl FlightModel {
+    /// Up to `n` RK4 steps from `x`, stopping before a step that would end
+    /// below the ground (z > 0): the state reached and the steps taken.
+    ///
+    /// On x86-64 CPUs with AVX the same code is compiled with the VEX
+    /// encoding (three-operand, fewer register copies). No FMA is enabled
+    /// and Rust never contracts `a * b + c`, so both paths perform the same
+    /// IEEE operations in the same order: the results are bitwise equal
+    /// (tested), and runs stay deterministic across CPUs.
+    pub fn steps_above_ground(&self, x: &FlatState, dt: f64, n: u32) -> (FlatState, u32) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has just been checked to support AVX.
+            return unsafe { self.steps_above_ground_avx(x, dt, n) };
+        }
+        self.steps_above_ground_portable(x, dt, n)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn steps_above_ground_avx(&self, x: &FlatState, dt: f64, n: u32) -> (FlatState, u32) {
+        self.steps_above_ground_portable(x, dt, n)
+    }
+
+    #[inline(always)]
+    fn steps_above_ground_portable(&self, x: &FlatState, dt: f64, n: u32) -> (FlatState, u32) {
+        let mut x = *x;
+        let mut done = 0;
+        while done < n {
+            let next = self.rk4(&x, dt);
+            if next[2] > 0.0 {
+                break;
+            }
+            x = next;
+            done += 1;
+        }
+        (x, done)
     }
 }
 
@@ -363,17 +403,12 @@ impl Plant {
             let act = cmd.clamped(&self.af);
             self.actuators.actual = act;
             self.refresh_model(&act);
-            let model = &self.model.0;
-            let mut x = self.state.to_flat();
-            while done < n {
-                let next = model.rk4(&x, dt);
-                if next[2] > 0.0 {
-                    // Ground contact: `step` below redoes this step in full.
-                    break;
-                }
-                x = next;
-                done += 1;
-            }
+            // Up to ground contact; `step` below redoes that step in full.
+            let (x, steps) = self
+                .model
+                .0
+                .steps_above_ground(&self.state.to_flat(), dt, n);
+            done = steps;
             self.state = State::from_flat(&x);
         }
         while done < n {
@@ -450,6 +485,42 @@ mod tests {
             v_body: Vector3::zeros(),
             q: q_nose_down().into_inner(),
             w_body: Vector3::zeros(),
+        }
+    }
+
+    /// The AVX build of the integrator must not change a single bit.
+    #[test]
+    fn every_integrator_build_gives_the_same_bits() {
+        let af = Airframe::default();
+        let h = af.hover_throttle();
+        let act = Actuators {
+            delta_r: -1.1 * h,
+            delta_l: -0.9 * h,
+            lambda_r: 0.2,
+            lambda_l: -0.1,
+        };
+        let q = hover_state().q;
+        let starts: [[f64; 6]; 4] = [
+            [0.1, 0.2, 2.0, 0.3, -0.2, 0.1],
+            [-1.5, 0.1, 0.2, 0.0, 0.0, 0.0],
+            [15.0, 0.1, 0.8, 1.5, -2.0, 0.7],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ];
+        for wind in [Vector3::zeros(), Vector3::new(3.0, -2.0, 0.5)] {
+            let model = FlightModel::new(&af, &act, &wind);
+            for v in starts {
+                let x: FlatState = [
+                    0.0, 0.0, -500.0, v[0], v[1], v[2], q.w, q.i, q.j, q.k, v[3], v[4], v[5],
+                ];
+                let (a, na) = model.steps_above_ground(&x, 1e-3, 3000);
+                let (b, nb) = model.steps_above_ground_portable(&x, 1e-3, 3000);
+                assert_eq!(na, nb);
+                assert!(a.iter().all(|c| c.is_finite()));
+                assert!(
+                    a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                    "{a:?} vs {b:?}"
+                );
+            }
         }
     }
 
