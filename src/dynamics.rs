@@ -8,7 +8,7 @@
 use crate::aerodynamics::{aero_loads, AeroCoeffs, AeroState};
 use crate::frames::nose_tilt_from_down;
 use crate::params::Airframe;
-use crate::rotors::{rotor_loads, ActuatorDynamics, Actuators};
+use crate::rotors::{rotor_loads, ActuatorDynamics, Actuators, RotorLoads};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// Rigid-body state.
@@ -94,6 +94,8 @@ pub struct FlightModel {
     aero: AeroCoeffs,
     f_rotor_body: [f64; 3],
     m_rotor_body: [f64; 3],
+    /// The held rotors' loads, kept for logging.
+    rotor: RotorLoads,
     /// Wind (m/s, NED); `None` in still air, which skips a rotation.
     wind_ned: Option<[f64; 3]>,
 }
@@ -137,6 +139,7 @@ impl FlightModel {
             aero: AeroCoeffs::new(af),
             f_rotor_body: [0.0; 3],
             m_rotor_body: [0.0; 3],
+            rotor: RotorLoads::new(af, act),
             wind_ned: None,
         };
         m.set_actuators(af, act);
@@ -146,9 +149,9 @@ impl FlightModel {
 
     /// Holds new actuator positions: the rotor loads depend on nothing else.
     pub fn set_actuators(&mut self, af: &Airframe, act: &Actuators) {
-        let (f, m) = rotor_loads(af, act);
-        self.f_rotor_body = f.into();
-        self.m_rotor_body = m.into();
+        self.rotor = RotorLoads::new(af, act);
+        self.f_rotor_body = self.rotor.force_body.into();
+        self.m_rotor_body = self.rotor.moment_body.into();
     }
 
     pub fn set_wind(&mut self, wind_ned: &Vector3<f64>) {
@@ -379,17 +382,24 @@ impl Plant {
 
     /// Current loads with the actual actuator positions.
     pub fn loads(&self) -> Loads {
-        let (model, held, _) = &self.model;
-        if *held == self.actuators.actual {
-            let rotor = (model.f_rotor_body.into(), model.m_rotor_body.into());
-            return loads_with_rotor(&self.af, &self.state, rotor, &self.wind_ned);
-        }
-        loads(
+        let r = self.rotor_loads();
+        loads_with_rotor(
             &self.af,
             &self.state,
-            &self.actuators.actual,
+            (r.force_body, r.moment_body),
             &self.wind_ned,
         )
+    }
+
+    /// The rotors' loads at the actual actuator positions (from the
+    /// integrator's model when it holds those).
+    pub fn rotor_loads(&self) -> RotorLoads {
+        let (model, held, _) = &self.model;
+        if *held == self.actuators.actual {
+            model.rotor
+        } else {
+            RotorLoads::new(&self.af, &self.actuators.actual)
+        }
     }
 
     /// Advances by up to `n` steps of `dt` with actuator command `cmd`,

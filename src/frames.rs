@@ -63,14 +63,19 @@ pub fn euler_from_quat(q: &UnitQuaternion<f64>) -> Euler {
 fn euler_from_matrix(r: &Matrix3<f64>) -> Euler {
     let cos_pitch = norm2(r[(2, 1)], r[(2, 2)]);
     let pitch = fast_atan2(-r[(2, 0)], cos_pitch);
-    let roll = if cos_pitch < 1e-12 {
-        0.0
+    let (roll, sc_roll) = if cos_pitch < 1e-12 {
+        (0.0, (0.0, 1.0))
     } else {
-        fast_atan2(r[(2, 1)], r[(2, 2)])
+        (
+            fast_atan2(r[(2, 1)], r[(2, 2)]),
+            (r[(2, 1)] / cos_pitch, r[(2, 2)] / cos_pitch),
+        )
     };
     // Yaw from what remains once roll and pitch are taken out, so the three
-    // angles always rebuild the rotation, even next to gimbal lock.
-    let rest = r * (rot_y(pitch) * rot_x(roll)).transpose();
+    // angles always rebuild the rotation, even next to gimbal lock. The
+    // sines and cosines of atan2(y, x) are y/ρ and x/ρ: no trigonometry.
+    let n = norm2(r[(2, 0)], cos_pitch);
+    let rest = r * (rot_y(-r[(2, 0)] / n, cos_pitch / n) * rot_x(sc_roll.0, sc_roll.1)).transpose();
     Euler {
         roll,
         pitch,
@@ -78,12 +83,12 @@ fn euler_from_matrix(r: &Matrix3<f64>) -> Euler {
     }
 }
 
-fn rot_x(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+/// Rotation about x by the angle of sine `s` and cosine `c`.
+fn rot_x(s: f64, c: f64) -> Matrix3<f64> {
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
-fn rot_y(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+/// Rotation about y by the angle of sine `s` and cosine `c`.
+fn rot_y(s: f64, c: f64) -> Matrix3<f64> {
     Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
 
@@ -98,15 +103,22 @@ pub fn quat_from_vertical(v: VerticalEuler) -> UnitQuaternion<f64> {
 pub fn vertical_from_quat(q: &UnitQuaternion<f64>) -> VerticalEuler {
     let r = q.to_rotation_matrix().into_inner();
     let c = norm2(r[(0, 2)], r[(1, 2)]);
-    let theta_v = fast_atan2(r[(2, 2)], norm2(r[(2, 0)], r[(2, 1)]));
-    let phi_v = if c < 1e-12 {
-        0.0
+    let c_theta = norm2(r[(2, 0)], r[(2, 1)]);
+    let theta_v = fast_atan2(r[(2, 2)], c_theta);
+    let (phi_v, sc_phi) = if c < 1e-12 {
+        (0.0, (0.0, 1.0))
     } else {
-        fast_atan2(-r[(1, 2)], -r[(0, 2)])
+        (
+            fast_atan2(-r[(1, 2)], -r[(0, 2)]),
+            (-r[(1, 2)] / c, -r[(0, 2)] / c),
+        )
     };
-    // ψ_v from Rz(ψ_v) = (Rnd Rx Ry)ᵀ R, so the angles rebuild R exactly.
+    // ψ_v from Rz(ψ_v) = (Rnd Rx Ry)ᵀ R, so the angles rebuild R exactly
+    // (sines and cosines from the entries, as in `euler_from_matrix`).
     let rnd = q_nose_down().to_rotation_matrix().into_inner();
-    let rest = (rnd * rot_x(phi_v) * rot_y(theta_v)).transpose() * r;
+    let n = norm2(r[(2, 2)], c_theta);
+    let rest =
+        (rnd * rot_x(sc_phi.0, sc_phi.1) * rot_y(r[(2, 2)] / n, c_theta / n)).transpose() * r;
     VerticalEuler {
         phi_v,
         theta_v,

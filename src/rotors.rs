@@ -54,27 +54,42 @@ pub fn rotor_positions_body(af: &Airframe) -> (Vector3<f64>, Vector3<f64>) {
     )
 }
 
-/// Per-rotor thrust vectors in body axes (N): (right, left).
-pub fn thrust_vectors_body(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vector3<f64>) {
-    (
-        af.k_thrust_n * act.delta_r * rotor_axis_body(act.lambda_r),
-        af.k_thrust_n * act.delta_l * rotor_axis_body(act.lambda_l),
-    )
-}
-
 /// Total rotor force and moment about the CG in body axes: thrust, thrust
 /// moments and the counter-rotating reaction torques
 /// (`τ_R = +k_τ δ_R a_R`, `τ_L = -k_τ δ_L a_L`).
 pub fn rotor_loads(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vector3<f64>) {
-    let (a_r, a_l) = (rotor_axis_body(act.lambda_r), rotor_axis_body(act.lambda_l));
-    let (t_r, t_l) = (
-        af.k_thrust_n * act.delta_r * a_r,
-        af.k_thrust_n * act.delta_l * a_l,
-    );
-    let (r_r, r_l) = rotor_positions_body(af);
-    let tau_r = af.k_torque_nm * act.delta_r * a_r;
-    let tau_l = -af.k_torque_nm * act.delta_l * a_l;
-    (t_r + t_l, r_r.cross(&t_r) + r_l.cross(&t_l) + tau_r + tau_l)
+    let r = RotorLoads::new(af, act);
+    (r.force_body, r.moment_body)
+}
+
+/// Everything the rotors do at one actuator position (body axes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorLoads {
+    /// Thrust vectors (N): right, left.
+    pub thrust_r_body: Vector3<f64>,
+    pub thrust_l_body: Vector3<f64>,
+    /// Total force (N) and moment about the CG (N·m), as `rotor_loads`.
+    pub force_body: Vector3<f64>,
+    pub moment_body: Vector3<f64>,
+}
+
+impl RotorLoads {
+    pub fn new(af: &Airframe, act: &Actuators) -> Self {
+        let (a_r, a_l) = (rotor_axis_body(act.lambda_r), rotor_axis_body(act.lambda_l));
+        let (t_r, t_l) = (
+            af.k_thrust_n * act.delta_r * a_r,
+            af.k_thrust_n * act.delta_l * a_l,
+        );
+        let (r_r, r_l) = rotor_positions_body(af);
+        let tau_r = af.k_torque_nm * act.delta_r * a_r;
+        let tau_l = -af.k_torque_nm * act.delta_l * a_l;
+        Self {
+            thrust_r_body: t_r,
+            thrust_l_body: t_l,
+            force_body: t_r + t_l,
+            moment_body: r_r.cross(&t_r) + r_l.cross(&t_l) + tau_r + tau_l,
+        }
+    }
 }
 
 /// Servo and motor dynamics between the commanded and the actual actuator

@@ -16,7 +16,7 @@ use crate::mission::{
 };
 use crate::mixer::{mix, unmix};
 use crate::params::Airframe;
-use crate::rotors::{thrust_vectors_body, Actuators};
+use crate::rotors::Actuators;
 use crate::telemetry::{Event, EventKind, Mode, References, Sample};
 use crate::transition::{Strategy, TransitionController, TransitionParams};
 use crate::vtol::{VtolController, VtolGains, VtolMeasurement, VtolRefs};
@@ -856,7 +856,8 @@ impl Simulation {
         let cmd = cmd.clamped(&self.plant.af);
         let loads = self.plant.loads();
         let actual = self.plant.actuators.actual;
-        let (thrust_r_body, thrust_l_body) = thrust_vectors_body(&self.plant.af, &actual);
+        let rotor = self.plant.rotor_loads();
+        let (thrust_r_body, thrust_l_body) = (rotor.thrust_r_body, rotor.thrust_l_body);
         let weight = self.plant.af.mass_kg * self.plant.af.gravity_m_s2;
         let sample = Sample {
             step: self.step,
