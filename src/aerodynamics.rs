@@ -5,7 +5,7 @@
 //! uses the true V and α so hover, descent and the transition dive are
 //! modelled too (vskye-model.md §2).
 
-use crate::fastmath::{atan2_quadrant, fast_atan2, sin_quadrant};
+use crate::fastmath::{atan2_quadrant_pair, fast_atan2, sin_quadrant};
 use crate::frames::wrap_pi;
 use crate::params::Airframe;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -98,17 +98,17 @@ impl AeroCoeffs {
         let a = alpha.abs();
         let behind = a > FRAC_PI_2;
         let m = if behind { PI - a } else { a };
-        self.signed_cl(m, behind != (alpha < 0.0))
+        self.signed_cl((m, FRAC_PI_2 - m), behind != (alpha < 0.0))
     }
 
     /// C_L from the angle `m` ∈ [0, π/2] between the air velocity and the
-    /// chord line (either direction), negated when `negative`.
+    /// chord line (either direction) and its complement `w` = π/2 − m,
+    /// negated when `negative`.
     #[inline(always)]
-    fn signed_cl(&self, m: f64, negative: bool) -> f64 {
+    fn signed_cl(&self, (m, w): (f64, f64), negative: bool) -> f64 {
         let magnitude = if m <= self.alpha_stall {
             self.cl_max * sin_quadrant(self.k * m)
         } else {
-            let w = FRAC_PI_2 - m;
             (w * w) * (self.c2 + self.c3 * w)
         };
         if negative {
@@ -151,7 +151,7 @@ impl AeroCoeffs {
         };
         // C_L needs only the folded angle and the two signs, which saves
         // atan2's unfolding on the critical path.
-        let cl = self.signed_cl(atan2_quadrant(uz, ux), (ux < 0.0) != (uz < 0.0));
+        let cl = self.signed_cl(atan2_quadrant_pair(uz, ux), (ux < 0.0) != (uz < 0.0));
         let cd = self.cd(cl, sin_a * sin_a);
         let qbar_s = self.half_rho_s * v2;
         let lift_n = qbar_s * cl;

@@ -38,18 +38,25 @@ pub fn atan_octant(num: f64, den: f64) -> f64 {
 /// `(0, 0)` gives 0. Non-finite input gives NaN.
 #[inline(always)]
 pub fn atan2_quadrant(y: f64, x: f64) -> f64 {
+    atan2_quadrant_pair(y, x).0
+}
+
+/// `atan2_quadrant` and its complement π/2 − it, each computed directly
+/// from the octant's atan (no subtraction chained after the other).
+#[inline(always)]
+pub fn atan2_quadrant_pair(y: f64, x: f64) -> (f64, f64) {
     let (ax, ay) = (x.abs(), y.abs());
     if ay > ax {
-        FRAC_PI_2 - atan_octant(ax, ay)
+        let r = atan_octant(ax, ay);
+        (FRAC_PI_2 - r, r)
     } else if ax > 0.0 {
-        atan_octant(ay, ax)
+        let r = atan_octant(ay, ax);
+        (r, FRAC_PI_2 - r)
+    } else if ax == 0.0 {
+        (0.0, FRAC_PI_2)
     } else {
-        // Both zero (or NaN, which the comparison also lands here).
-        if ax == 0.0 {
-            0.0
-        } else {
-            f64::NAN
-        }
+        // NaN (the comparisons above are false for it).
+        (f64::NAN, f64::NAN)
     }
 }
 
@@ -165,6 +172,10 @@ mod tests {
             assert!((atan2_quadrant(y, x) - want).abs() <= 2.3e-16, "{a}");
         }
         assert_eq!(atan2_quadrant(0.0, 0.0), 0.0);
+        for (y, x) in [(0.3, 2.0), (2.0, 0.3), (-1.0, -1.0), (0.0, 0.0)] {
+            let (m, w) = atan2_quadrant_pair(y, x);
+            assert!((m + w - FRAC_PI_2).abs() <= 2.3e-16);
+        }
         assert!(atan2_quadrant(f64::NAN, 1.0).is_nan());
     }
 
