@@ -90,6 +90,13 @@ impl AeroCoeffs {
         }
     }
 
+    /// The same coefficients giving `k` times the loads (the integrator
+    /// uses 1/m, for specific force).
+    pub fn scaled(mut self, k: f64) -> Self {
+        self.half_rho_s *= k;
+        self
+    }
+
     /// C_L for α in (-π, π]: odd in α; a sine up to the stall, a smooth
     /// cubic down to zero at 90°, and for flow from behind the flat-plate
     /// mirror image about 90° (C_L(α) = −C_L(π − α)).

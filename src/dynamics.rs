@@ -85,19 +85,46 @@ fn loads_with_rotor(
 /// physics tests run through this same code.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightModel {
-    inv_mass: f64,
-    weight_n: f64,
-    /// I_xx, I_yy, I_zz, I_xz (the product enters J as −I_xz).
-    j: [f64; 4],
-    /// J⁻¹ entries (1,1), (2,2), (3,3), (1,3) = (3,1).
-    j_inv: [f64; 4],
+    gravity_m_s2: f64,
+    /// Rotor force / m (m/s², body axes).
+    a_rotor_body: [f64; 3],
+    /// J⁻¹ × rotor moment (rad/s², body axes).
+    w_dot_rotor_body: [f64; 3],
+    /// The gyroscopic part of J⁻¹ (−ω × J ω) in Stevens & Lewis' form
+    /// (J with the product of inertia I_xz): c1, c2, c5, c6, c8.
+    gyro: [f64; 5],
+    /// J⁻¹ × aerodynamic moment per unit specific force: the moment is
+    /// r_AC × F with r_AC = (−x_AC, 0, 0) (aerodynamics.rs), so m x_AC
+    /// (0, a_z, −a_y) gives (ṗ, q̇, ṙ) += (k_p a_y, k_q a_z, k_r a_y).
+    aero_rates: [f64; 3],
+    /// The aerodynamics scaled to give specific force (N/kg).
     aero: AeroCoeffs,
-    f_rotor_body: [f64; 3],
-    m_rotor_body: [f64; 3],
     /// The held rotors' loads, kept for logging.
     rotor: RotorLoads,
     /// Wind (m/s, NED); `None` in still air, which skips a rotation.
     wind_ned: Option<[f64; 3]>,
+    inertia: InertiaInverse,
+    mass_kg: f64,
+}
+
+/// J⁻¹'s entries for J = [[I_xx, 0, −I_xz], [0, I_yy, 0], [−I_xz, 0, I_zz]]
+/// (Stevens & Lewis' c3, c4, c7, c9: Γ = I_xx I_zz − I_xz²).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct InertiaInverse {
+    c3: f64,
+    c4: f64,
+    c7: f64,
+    c9: f64,
+}
+
+impl InertiaInverse {
+    fn times(&self, m: &Vector3<f64>) -> [f64; 3] {
+        [
+            self.c3 * m.x + self.c4 * m.z,
+            self.c7 * m.y,
+            self.c4 * m.x + self.c9 * m.z,
+        ]
+    }
 }
 
 /// Flat state layout of `FlightModel`: p_ned 0..3, v_body 3..6, q 6..10
@@ -125,22 +152,32 @@ impl State {
 impl FlightModel {
     /// The model of `af` with actuators `act` held and wind `wind_ned`.
     pub fn new(af: &Airframe, act: &Actuators, wind_ned: &Vector3<f64>) -> Self {
-        let det_xz = af.ixx * af.izz - af.ixz * af.ixz;
+        let (ixx, iyy, izz, ixz) = (af.ixx, af.iyy, af.izz, af.ixz);
+        let gamma = ixx * izz - ixz * ixz;
+        let inertia = InertiaInverse {
+            c3: izz / gamma,
+            c4: ixz / gamma,
+            c7: 1.0 / iyy,
+            c9: ixx / gamma,
+        };
+        let lever = af.mass_kg * af.x_ac_m;
         let mut m = Self {
-            inv_mass: 1.0 / af.mass_kg,
-            weight_n: af.mass_kg * af.gravity_m_s2,
-            j: [af.ixx, af.iyy, af.izz, af.ixz],
-            j_inv: [
-                af.izz / det_xz,
-                1.0 / af.iyy,
-                af.ixx / det_xz,
-                af.ixz / det_xz,
+            gravity_m_s2: af.gravity_m_s2,
+            a_rotor_body: [0.0; 3],
+            w_dot_rotor_body: [0.0; 3],
+            gyro: [
+                ((iyy - izz) * izz - ixz * ixz) / gamma,
+                (ixx - iyy + izz) * ixz / gamma,
+                (izz - ixx) / iyy,
+                ixz / iyy,
+                (ixx * (ixx - iyy) + ixz * ixz) / gamma,
             ],
-            aero: AeroCoeffs::new(af),
-            f_rotor_body: [0.0; 3],
-            m_rotor_body: [0.0; 3],
+            aero_rates: [-inertia.c4 * lever, inertia.c7 * lever, -inertia.c9 * lever],
+            aero: AeroCoeffs::new(af).scaled(1.0 / af.mass_kg),
             rotor: RotorLoads::new(af, act),
             wind_ned: None,
+            inertia,
+            mass_kg: af.mass_kg,
         };
         m.set_actuators(af, act);
         m.set_wind(wind_ned);
@@ -150,8 +187,8 @@ impl FlightModel {
     /// Holds new actuator positions: the rotor loads depend on nothing else.
     pub fn set_actuators(&mut self, af: &Airframe, act: &Actuators) {
         self.rotor = RotorLoads::new(af, act);
-        self.f_rotor_body = self.rotor.force_body.into();
-        self.m_rotor_body = self.rotor.moment_body.into();
+        self.a_rotor_body = (self.rotor.force_body / self.mass_kg).into();
+        self.w_dot_rotor_body = self.inertia.times(&self.rotor.moment_body);
     }
 
     pub fn set_wind(&mut self, wind_ned: &Vector3<f64>) {
@@ -184,38 +221,33 @@ impl FlightModel {
                 w - (rot[0][2] * wn + rot[1][2] * we + rot[2][2] * wd),
             ],
         };
+        // Specific forces (N/kg): gravity Rᵀ (0, 0, g) is the third row of R.
         let aero = self.aero.loads(v_air_body);
-        // Gravity in body axes is Rᵀ (0, 0, m g): the third row of R.
-        let mut f = [0.0; 3];
-        let mut mom = [0.0; 3];
+        let mut a = [0.0; 3];
         for i in 0..3 {
-            f[i] = rot[2][i] * self.weight_n + self.f_rotor_body[i] + aero.force_body[i];
-            mom[i] = self.m_rotor_body[i] + aero.moment_body[i];
+            a[i] = rot[2][i] * self.gravity_m_s2 + self.a_rotor_body[i] + aero.force_body[i];
         }
-        let [ixx, iyy, izz, ixz] = self.j;
-        let h = [ixx * p - ixz * r, iyy * q, izz * r - ixz * p];
-        // M − ω × (J ω), then J⁻¹.
-        let e = [
-            mom[0] - (q * h[2] - r * h[1]),
-            mom[1] - (r * h[0] - p * h[2]),
-            mom[2] - (p * h[1] - q * h[0]),
-        ];
-        let [a11, a22, a33, a13] = self.j_inv;
+        let [c1, c2, c5, c6, c8] = self.gyro;
+        let [kp, kq, kr] = self.aero_rates;
+        let w0 = self.w_dot_rotor_body;
+        let (ay, az) = (aero.force_body[1], aero.force_body[2]);
         let (hp, hq, hr) = (0.5 * p, 0.5 * q, 0.5 * r);
         [
             rot[0][0] * u + rot[0][1] * v + rot[0][2] * w,
             rot[1][0] * u + rot[1][1] * v + rot[1][2] * w,
             rot[2][0] * u + rot[2][1] * v + rot[2][2] * w,
-            f[0] * self.inv_mass - (q * w - r * v),
-            f[1] * self.inv_mass - (r * u - p * w),
-            f[2] * self.inv_mass - (p * v - q * u),
+            a[0] - (q * w - r * v),
+            a[1] - (r * u - p * w),
+            a[2] - (p * v - q * u),
             -qx * hp - qy * hq - qz * hr,
             qw * hp + qy * hr - qz * hq,
             qw * hq + qz * hp - qx * hr,
             qw * hr + qx * hq - qy * hp,
-            a11 * e[0] + a13 * e[2],
-            a22 * e[1],
-            a13 * e[0] + a33 * e[2],
+            // J⁻¹ (M − ω × J ω): rotor part held, aerodynamic and
+            // gyroscopic parts.
+            w0[0] + kp * ay + (c1 * r + c2 * p) * q,
+            w0[1] + kq * az + (c5 * p * r - c6 * (p * p - r * r)),
+            w0[2] + kr * ay + (c8 * p - c2 * r) * q,
         ]
     }
 

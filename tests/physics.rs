@@ -2,7 +2,7 @@
 //! responses of the 6-DoF model.
 
 use nalgebra::{Matrix3, Vector3};
-use vskye_viz::dynamics::{derivative, inertia, rk4_step, State};
+use vskye_viz::dynamics::{derivative, inertia, loads, rk4_step, State};
 use vskye_viz::frames::{q_nose_down, quat_from_vertical, VerticalEuler};
 use vskye_viz::mixer::{mix, Virtual};
 use vskye_viz::params::Airframe;
@@ -272,4 +272,66 @@ fn a_fast_impact_is_a_crash() {
         other => panic!("expected a crash, got {other:?}"),
     }
     assert!(plant.crashed && plant.state.p_ned.z == 0.0);
+}
+
+/// The integrator's folded form (specific forces, Stevens & Lewis' inertia
+/// coefficients, the aerodynamic moment through its lever arm) against
+/// Newton-Euler written out from the loads, J and J⁻¹, over a spread of
+/// states, actuator positions and winds.
+#[test]
+fn the_folded_derivative_is_newton_euler_from_the_loads() {
+    let af = Airframe {
+        ixz: 0.004,
+        ..Airframe::default()
+    };
+    let j: Matrix3<f64> = inertia(&af);
+    let j_inv = j.try_inverse().unwrap();
+    let h = af.hover_throttle();
+    let mut worst: f64 = 0.0;
+    for i in 0..200 {
+        let t = i as f64;
+        let s = State {
+            p_ned: Vector3::new(1.0, 2.0, -50.0),
+            v_body: Vector3::new(
+                12.0 * (0.37 * t).sin(),
+                2.0 * (1.1 * t).cos(),
+                9.0 * (0.71 * t).sin(),
+            ),
+            q: quat_from_vertical(VerticalEuler {
+                phi_v: 0.3 * t,
+                theta_v: 1.4 * (0.13 * t).sin(),
+                psi_v: 0.5 * (0.29 * t).cos(),
+            })
+            .into_inner(),
+            w_body: Vector3::new(
+                (0.9 * t).sin(),
+                1.5 * (0.4 * t).cos(),
+                -0.7 * (1.3 * t).sin(),
+            ),
+        };
+        let act = Actuators {
+            delta_r: -h * (1.0 + 0.3 * (0.5 * t).sin()),
+            delta_l: -h * (1.0 - 0.2 * (0.8 * t).cos()),
+            lambda_r: 0.6 * (0.33 * t).sin(),
+            lambda_l: -0.5 * (0.21 * t).cos(),
+        };
+        let wind = if i % 2 == 0 {
+            Vector3::zeros()
+        } else {
+            Vector3::new(4.0, -3.0, 1.0)
+        };
+        let l = loads(&af, &s, &act, &wind);
+        let w = s.w_body;
+        let v_dot = l.force_body / af.mass_kg - w.cross(&s.v_body);
+        let w_dot = j_inv * (l.moment_body - w.cross(&(j * w)));
+        let d = derivative(&af, &s, &act, &wind);
+        let scale = 1.0 + v_dot.norm() + w_dot.norm();
+        worst = worst
+            .max((d.v_body - v_dot).norm() / scale)
+            .max((d.w_body - w_dot).norm() / scale)
+            .max((d.p_ned - s.attitude() * s.v_body).norm() / (1.0 + s.v_body.norm()));
+        let q_dot = s.q * nalgebra::Quaternion::new(0.0, w.x, w.y, w.z) * 0.5;
+        worst = worst.max((d.q - q_dot).norm());
+    }
+    assert!(worst < 1e-12, "worst relative difference {worst:e}");
 }
