@@ -199,11 +199,24 @@ impl FlightModel {
     /// `q̇ = ½ q ⊗ (0, ω)`, `ṗ = R(q) v_B`.
     #[inline(always)]
     pub fn derivative(&self, x: &FlatState) -> FlatState {
+        self.derivative_of::<false>(x)
+    }
+
+    /// `derivative`; with `UNIT` the quaternion is known to be unit to
+    /// rounding (an RK4 step's first stage, just renormalised), where
+    /// 2 (2 − |q|²) equals 2/|q|² to rounding without a division.
+    #[inline(always)]
+    fn derivative_of<const UNIT: bool>(&self, x: &FlatState) -> FlatState {
         let [_, _, _, u, v, w, qw, qx, qy, qz, p, q, r] = *x;
         // Body → NED rotation of a quaternion that need not be exactly unit
         // (RK4 stages drift by O(dt²)): scaled by 1/|q|², which equals
         // normalising first, without a square root.
-        let s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz);
+        let n2 = qw * qw + qx * qx + qy * qy + qz * qz;
+        let s = if UNIT && (n2 - 1.0).abs() < 1e-12 {
+            2.0 * (2.0 - n2)
+        } else {
+            2.0 / n2
+        };
         let (sx, sy, sz) = (qx * s, qy * s, qz * s);
         let (xx, yy, zz) = (qx * sx, qy * sy, qz * sz);
         let (xy, xz, yz) = (qx * sy, qx * sz, qy * sz);
@@ -262,7 +275,7 @@ impl FlightModel {
             }
             y
         };
-        let k1 = self.derivative(x);
+        let k1 = self.derivative_of::<true>(x);
         let k2 = self.derivative(&stage(&k1, 0.5 * dt));
         let k3 = self.derivative(&stage(&k2, 0.5 * dt));
         let k4 = self.derivative(&stage(&k3, dt));
