@@ -131,6 +131,12 @@ impl AeroCoeffs {
         self.cd0 + self.k_induced * cl * cl + self.cd90 * sin2_alpha
     }
 
+    /// Below `MIN_AIRSPEED_M_S`, where `loads` are zero.
+    #[inline(always)]
+    pub fn is_calm(&self, [ux, uy, uz]: [f64; 3]) -> bool {
+        ux * ux + uz * uz + uy * uy < MIN_AIRSPEED_M_S * MIN_AIRSPEED_M_S
+    }
+
     /// Loads from the air-relative velocity in body axes (m/s). One
     /// quadrant atan, one sine (pre-stall only) and two square roots;
     /// sin α and cos α come from the velocity components. Below
@@ -140,15 +146,24 @@ impl AeroCoeffs {
         let [ux, uy, uz] = v_air_body;
         let vxz2 = ux * ux + uz * uz;
         let v2 = vxz2 + uy * uy;
-        // Compared squared so that the calm case (common in hover) skips the
-        // square root.
-        if v2 < MIN_AIRSPEED_M_S * MIN_AIRSPEED_M_S {
+        // Compared squared (`is_calm`) so that the calm case, common in a
+        // hover, skips the square root.
+        if self.is_calm(v_air_body) {
             return AeroPoint {
                 v_air_body,
                 airspeed: v2.sqrt(),
                 ..Default::default()
             };
         }
+        self.loads_moving(v_air_body)
+    }
+
+    /// `loads` for air that is not calm (`is_calm` false).
+    #[inline(always)]
+    pub fn loads_moving(&self, v_air_body: [f64; 3]) -> AeroPoint {
+        let [ux, uy, uz] = v_air_body;
+        let vxz2 = ux * ux + uz * uz;
+        let v2 = vxz2 + uy * uy;
         let airspeed = v2.sqrt();
         let (sin_a, cos_a) = if vxz2 > 0.0 {
             let inv = 1.0 / vxz2.sqrt();

@@ -207,7 +207,7 @@ impl FlightModel {
     /// 2 (2 − |q|²) equals 2/|q|² to rounding without a division.
     #[inline(always)]
     fn derivative_of<const UNIT: bool>(&self, x: &FlatState) -> FlatState {
-        let [_, _, _, u, v, w, qw, qx, qy, qz, p, q, r] = *x;
+        let [_, _, _, u, v, w, qw, qx, qy, qz, _, _, _] = *x;
         // Body → NED rotation of a quaternion that need not be exactly unit
         // (RK4 stages drift by O(dt²)): scaled by 1/|q|², which equals
         // normalising first, without a square root.
@@ -235,15 +235,35 @@ impl FlightModel {
             ],
         };
         // Specific forces (N/kg): gravity Rᵀ (0, 0, g) is the third row of R.
-        let aero = self.aero.loads(v_air_body);
+        // In calm air (much of a hover) the air's terms are left out
+        // altogether rather than added as zeros.
+        if self.aero.is_calm(v_air_body) {
+            self.rates::<false>(x, &rot, [0.0; 3])
+        } else {
+            self.rates::<true>(x, &rot, self.aero.loads_moving(v_air_body).force_body)
+        }
+    }
+
+    /// The derivative given the rotation and, with `AIR`, the aerodynamic
+    /// specific force `f` (body axes).
+    #[inline(always)]
+    fn rates<const AIR: bool>(&self, x: &FlatState, rot: &[[f64; 3]; 3], f: [f64; 3]) -> FlatState {
+        let [_, _, _, u, v, w, qw, qx, qy, qz, p, q, r] = *x;
+        // Specific forces (N/kg): gravity Rᵀ (0, 0, g) is the third row of R.
         let mut a = [0.0; 3];
         for i in 0..3 {
-            a[i] = rot[2][i] * self.gravity_m_s2 + self.a_rotor_body[i] + aero.force_body[i];
+            a[i] = rot[2][i] * self.gravity_m_s2 + self.a_rotor_body[i];
+            if AIR {
+                a[i] += f[i];
+            }
         }
         let [c1, c2, c5, c6, c8] = self.gyro;
-        let [kp, kq, kr] = self.aero_rates;
-        let w0 = self.w_dot_rotor_body;
-        let (ay, az) = (aero.force_body[1], aero.force_body[2]);
+        let mut w0 = self.w_dot_rotor_body;
+        if AIR {
+            // The aerodynamic moment, through its lever arm.
+            let [kp, kq, kr] = self.aero_rates;
+            w0 = [w0[0] + kp * f[1], w0[1] + kq * f[2], w0[2] + kr * f[1]];
+        }
         let (hp, hq, hr) = (0.5 * p, 0.5 * q, 0.5 * r);
         [
             rot[0][0] * u + rot[0][1] * v + rot[0][2] * w,
@@ -256,11 +276,10 @@ impl FlightModel {
             qw * hp + qy * hr - qz * hq,
             qw * hq + qz * hp - qx * hr,
             qw * hr + qx * hq - qy * hp,
-            // J⁻¹ (M − ω × J ω): rotor part held, aerodynamic and
-            // gyroscopic parts.
-            w0[0] + kp * ay + (c1 * r + c2 * p) * q,
-            w0[1] + kq * az + (c5 * p * r - c6 * (p * p - r * r)),
-            w0[2] + kr * ay + (c8 * p - c2 * r) * q,
+            // J⁻¹ (M − ω × J ω): held rotor (and air) part, gyroscopic part.
+            w0[0] + (c1 * r + c2 * p) * q,
+            w0[1] + (c5 * p * r - c6 * (p * p - r * r)),
+            w0[2] + (c8 * p - c2 * r) * q,
         ]
     }
 
