@@ -10,6 +10,23 @@ use vskye_viz::mission::{GainSet, Mission};
 use vskye_viz::run::{run, EventPrinter, Pacing, RunOptions, Sink};
 use vskye_viz::sim::{Report, Simulation, StepOutput};
 
+/// `println!` that does not panic when stdout is gone (`vskye-viz bench |
+/// head`): what is printed is a courtesy, the files written are the data.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` that does not panic when stdout is gone.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 /// Flies the V-Skye tilt-rotor tail-sitter in simulation and streams the
 /// flight to the Rerun viewer, live or to an .rrd file.
 #[derive(Parser, Debug)]
@@ -352,7 +369,7 @@ fn fly(args: FlyArgs) -> Result<i32> {
         std::fs::write(p, json).with_context(|| format!("writing {}", p.display()))?;
     }
     if !args.quiet {
-        print!("{}", result.report.summary());
+        out!("{}", result.report.summary());
     }
     for e in &result.sink_errors {
         eprintln!("error: {e}");
@@ -405,10 +422,10 @@ fn real_main(cli: Cli) -> Result<i32> {
             // Validates and plans without flying; the first error (file,
             // line, column, field, reason) exits with status 2.
             let m = load_mission(Some(&mission), None)?;
-            println!("{}: ok", mission.display());
-            print!("{}", vskye_viz::plan::describe(&m));
+            outln!("{}: ok", mission.display());
+            out!("{}", vskye_viz::plan::describe(&m));
             if let Err(e) = Simulation::new(m) {
-                println!("  note: valid, but this build cannot fly it yet: {e}");
+                outln!("  note: valid, but this build cannot fly it yet: {e}");
             }
             Ok(0)
         }
@@ -423,7 +440,7 @@ fn real_main(cli: Cli) -> Result<i32> {
             }
             let text = vskye_viz::trim::trim_report(&af, airspeed)
                 .map_err(|e| anyhow::anyhow!("trim at {airspeed} m/s: {e}"))?;
-            print!("{text}");
+            out!("{text}");
             Ok(0)
         }
         Some(Command::Tune { airframe }) => {
@@ -432,7 +449,7 @@ fn real_main(cli: Cli) -> Result<i32> {
                     .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
                 None => vskye_viz::params::Airframe::default(),
             };
-            print!(
+            out!(
                 "{}",
                 vskye_viz::sim::tuned_controller_toml(&af).map_err(|e| anyhow::anyhow!(e))?
             );
@@ -457,21 +474,21 @@ fn real_main(cli: Cli) -> Result<i32> {
                 sim_s = sim.report(0.0).sim_time_s;
             }
             let steps = sim_s / m.timing.physics_dt_s;
-            println!("mission: {}", m.source);
-            println!("simulated {sim_s:.2} s at {} ms physics ({} RK4 steps), best of {repeat}: {best:.4} s wall", m.timing.physics_dt_s * 1e3, steps as u64);
-            println!(
+            outln!("mission: {}", m.source);
+            outln!("simulated {sim_s:.2} s at {} ms physics ({} RK4 steps), best of {repeat}: {best:.4} s wall", m.timing.physics_dt_s * 1e3, steps as u64);
+            outln!(
                 "speed: {:.0}× real time, {:.0} ns per physics step (incl. control)",
                 sim_s / best,
                 best / steps * 1e9
             );
-            println!("RK4 step alone (no controller), best of {repeat}:");
+            outln!("RK4 step alone (no controller), best of {repeat}:");
             for f in vskye_viz::bench::kernel_figures(
                 &m.airframe,
                 m.timing.physics_dt_s,
                 200_000,
                 repeat,
             ) {
-                println!("  {:<26} {:6.1} ns", f.condition, f.ns_per_step);
+                outln!("  {:<26} {:6.1} ns", f.condition, f.ns_per_step);
             }
             Ok(0)
         }

@@ -183,3 +183,20 @@ fn bench_prints_speed_and_kernel_figures() {
         assert!(stdout.contains(condition), "{condition} missing: {stdout}");
     }
 }
+
+/// A reader that goes away (`vskye-viz bench | head -1`) ends the output,
+/// not the program with a panic.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    let mut child = bin()
+        .args(["bench", "--repeat", "1"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{:?} {stderr}", out.status);
+}
