@@ -1,5 +1,6 @@
 //! The simulation: plant and controllers stepped together, the flight-mode
-//! state machine, phase guidance and the performance bookkeeping.
+//! state machine and the performance bookkeeping; phase guidance is in
+//! `guidance`, the run report in `report`.
 //!
 //! `Simulation::step` advances one control period (the PIDs run at Ts, the
 //! plant integrates `Ts / dt` RK4 steps with the command held) and returns
@@ -22,6 +23,12 @@ use crate::transition::{Strategy, TransitionController, TransitionParams};
 use crate::vtol::{VtolController, VtolGains, VtolMeasurement, VtolRefs};
 use nalgebra::Vector3;
 use serde::Serialize;
+
+mod guidance;
+mod report;
+
+use guidance::Guidance;
+pub use report::{PhaseReport, Report, WaypointReport};
 
 /// Flight-time cap (s) when a mission gives no `duration`.
 pub const DEFAULT_CAP_S: f64 = 3600.0;
@@ -299,66 +306,6 @@ pub fn vtol_gains(m: &Mission) -> Result<VtolGains, String> {
     };
     gains.validate()?;
     Ok(gains)
-}
-
-/// Figures of one flown phase.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PhaseReport {
-    pub name: String,
-    pub kind: PhaseKind,
-    pub start_s: f64,
-    pub end_s: f64,
-    pub completed: bool,
-    pub variables: Vec<VariableMetrics>,
-}
-
-/// One waypoint's result.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct WaypointReport {
-    pub phase: usize,
-    pub index: usize,
-    pub position_ned: [f64; 3],
-    /// When it was reached (s), `None` if never.
-    pub reached_s: Option<f64>,
-    /// Closest approach (m).
-    pub miss_distance_m: f64,
-    /// Fixed wing: time from the previous waypoint (or the transition's end)
-    /// until the course is within 5° of this leg's bearing (s).
-    pub turn_s: Option<f64>,
-}
-
-/// The run's report (`--report`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Report {
-    pub mission: String,
-    pub source: String,
-    pub gains: &'static str,
-    pub seed: u64,
-    pub outcome: Outcome,
-    pub sim_time_s: f64,
-    pub wall_time_s: f64,
-    pub control_steps: u64,
-    pub phases: Vec<PhaseReport>,
-    pub waypoints: Vec<WaypointReport>,
-    pub touchdowns: Vec<f64>,
-    pub transitions: Vec<TransitionReport>,
-    pub crash: Option<String>,
-    pub events: Vec<Event>,
-    /// Every setpoint change applied (live or scripted, ignored ones too),
-    /// with the time it took effect (s): what `--record-script` replays.
-    pub inputs: Vec<(f64, SetpointCommand)>,
-}
-
-/// Guidance memory of the phase being flown.
-#[derive(Debug, Clone, Default)]
-struct Guidance {
-    /// Moving reference (m, NED).
-    carrot: Vector3<f64>,
-    waypoint: usize,
-    inside_since: Option<f64>,
-    closest: f64,
-    heading: f64,
-    carrot_speed: f64,
 }
 
 /// The simulation of one mission.
@@ -965,211 +912,6 @@ impl Simulation {
         self.outcome = Some(Outcome::Crashed);
     }
 
-    /// Phase guidance: updates `self.refs` and moves through the phases.
-    fn guide(&mut self, t: f64, v_ned: &Vector3<f64>) {
-        if self.landing {
-            let tp = t - self.phase_start_s;
-            let rate = 0.8;
-            self.refs.vz_ff = rate;
-            self.refs.p_ned.z = (self.guidance.carrot.z + rate * tp).min(1.0);
-            if self.plant.on_ground {
-                self.landing = false;
-                self.outcome = Some(Outcome::Completed);
-                self.emit(EventKind::Info {
-                    message: "landed".into(),
-                });
-            }
-            return;
-        }
-        if self.manual {
-            self.refs.vz_ff = 0.0;
-            self.refs.v_ff_ned = Vector3::zeros();
-            return;
-        }
-        let phases = std::sync::Arc::clone(&self.phases);
-        let Some(p) = phases.get(self.phase) else {
-            return;
-        };
-        let tp = t - self.phase_start_s;
-        if let Some(limit) = p.timeout_s {
-            if tp > limit {
-                self.emit(EventKind::Info {
-                    message: format!("phase `{}` timed out after {limit} s", p.name),
-                });
-                self.close_phase(false);
-                self.outcome = Some(Outcome::TimedOut);
-                return;
-            }
-        }
-        let pos = self.plant.state.p_ned;
-        self.refs.vz_ff = 0.0;
-        self.refs.v_ff_ned = Vector3::zeros();
-        match &p.phase {
-            Phase::Takeoff {
-                altitude_m,
-                climb_rate_m_s,
-            } => {
-                let target = -altitude_m;
-                let start = self.guidance.carrot.z;
-                let z_ref = (start - climb_rate_m_s * tp).max(target);
-                self.refs.p_ned =
-                    Vector3::new(self.guidance.carrot.x, self.guidance.carrot.y, z_ref);
-                if z_ref > target {
-                    self.refs.vz_ff = -climb_rate_m_s;
-                }
-                self.refs.heading = self.guidance.heading;
-                if z_ref <= target && (pos.z - target).abs() < 0.3 && v_ned.z.abs() < 0.3 {
-                    self.set_mode(Mode::Vtol, "take-off altitude reached");
-                    self.start_phase(self.phase + 1);
-                }
-            }
-            Phase::Setpoints { duration_s, steps } => {
-                for s in steps.iter().filter(|s| s.t_s <= tp + 1e-9) {
-                    if let Some(pn) = s.position_ned {
-                        self.refs.p_ned = Vector3::from(pn);
-                    }
-                    if let Some(h) = s.heading_deg {
-                        self.refs.heading = h.to_radians();
-                    }
-                    // Fixed-wing setpoints (the mission check allows them
-                    // only after a transition or a level start).
-                    if let Some(a) = s.altitude_m {
-                        self.fw_refs.altitude_m = a;
-                    }
-                    if let Some(v) = s.airspeed_m_s {
-                        self.fw_refs.airspeed_m_s = v;
-                    }
-                    if let Some(b) = s.bearing_deg {
-                        self.fw_refs.bearing_rad = wrap_pi(b.to_radians());
-                    }
-                }
-                if !matches!(self.active, Active::Vtol) {
-                    // Show a point 200 m ahead along the bearing as the target.
-                    let b = self.fw_refs.bearing_rad;
-                    self.refs.p_ned = pos + Vector3::new(b.cos(), b.sin(), 0.0) * 200.0;
-                }
-                if tp >= duration_s - 1e-9 {
-                    self.start_phase(self.phase + 1);
-                }
-            }
-            Phase::Vtol {
-                waypoints,
-                speed_m_s,
-            } => self.fly_waypoints(t, waypoints, *speed_m_s),
-            Phase::Land { climb_rate_m_s } => {
-                self.refs.vz_ff = *climb_rate_m_s;
-                let z_ref = (self.guidance.carrot.z + climb_rate_m_s * tp).min(1.0);
-                self.refs.p_ned =
-                    Vector3::new(self.guidance.carrot.x, self.guidance.carrot.y, z_ref);
-                if self.plant.on_ground {
-                    self.start_phase(self.phase + 1);
-                }
-            }
-            Phase::Transition { strategy, .. } => {
-                let limit = p.timeout_s.unwrap_or(TRANSITION_TIMEOUT_S);
-                if tp > limit {
-                    let lost = self
-                        .transition
-                        .as_ref()
-                        .map_or(0.0, |r| r.report.altitude_loss_m);
-                    let name = if *strategy == TransitionStrategy::Paper {
-                        "paper"
-                    } else {
-                        "pitch_up"
-                    };
-                    self.emit(EventKind::Info {
-                        message: format!("transition ({name}) FAILED: no level flight within {limit} s ({lost:.1} m lost)"),
-                    });
-                    self.close_phase(false);
-                    self.outcome = Some(Outcome::TimedOut);
-                }
-            }
-            Phase::FixedWing {
-                waypoints,
-                airspeed_m_s,
-            } => self.fly_fixed_wing(t, waypoints, *airspeed_m_s),
-            Phase::BackTransition => {
-                let limit = p.timeout_s.unwrap_or(TRANSITION_TIMEOUT_S);
-                if tp > limit {
-                    self.emit(EventKind::Info {
-                        message: format!("back-transition FAILED: not in hover within {limit} s"),
-                    });
-                    self.close_phase(false);
-                    self.outcome = Some(Outcome::TimedOut);
-                }
-            }
-        }
-    }
-
-    fn fly_waypoints(&mut self, t: f64, waypoints: &[Waypoint], speed: f64) {
-        let Some(w) = waypoints.get(self.guidance.waypoint).copied() else {
-            self.start_phase(self.phase + 1);
-            return;
-        };
-        let pos = self.plant.state.p_ned;
-        // The reference moves toward the waypoint at the leg speed.
-        // Trapezoidal speed profile: accelerate at VTOL_ACCEL, brake to
-        // arrive at rest, so the references stay smooth.
-        let to_go = w.p_ned - self.guidance.carrot;
-        let dist = to_go.norm();
-        let v = (self.guidance.carrot_speed + VTOL_ACCEL_M_S2 * self.ts)
-            .min(speed)
-            .min((2.0 * VTOL_ACCEL_M_S2 * dist).sqrt());
-        let stepv = v * self.ts;
-        if dist <= stepv.max(1e-9) {
-            self.guidance.carrot = w.p_ned;
-            self.guidance.carrot_speed = 0.0;
-        } else {
-            let dir = to_go / dist;
-            self.guidance.carrot += dir * stepv;
-            self.guidance.carrot_speed = v;
-            self.refs.v_ff_ned = dir * v;
-            self.refs.vz_ff = dir.z * v;
-        }
-        self.refs.p_ned = self.guidance.carrot;
-        if let Some(h) = w.heading {
-            self.refs.heading = h;
-            self.guidance.heading = h;
-        }
-        let d = (pos - w.p_ned).norm();
-        self.guidance.closest = self.guidance.closest.min(d);
-        let phase = self.phase;
-        let idx = self.guidance.waypoint;
-        if let Some(r) = self
-            .waypoints
-            .iter_mut()
-            .find(|r| r.phase == phase && r.index == idx)
-        {
-            r.miss_distance_m = r.miss_distance_m.min(d);
-        }
-        if d <= w.acceptance_radius_m && self.guidance.carrot == w.p_ned {
-            let since = *self.guidance.inside_since.get_or_insert(t);
-            if t - since >= w.hold_s - 1e-9 {
-                let miss = self.guidance.closest;
-                if let Some(r) = self
-                    .waypoints
-                    .iter_mut()
-                    .find(|r| r.phase == phase && r.index == idx)
-                {
-                    r.reached_s = Some(t);
-                }
-                self.emit(EventKind::WaypointReached {
-                    phase,
-                    index: idx,
-                    miss_distance_m: miss,
-                });
-                self.guidance.waypoint += 1;
-                self.guidance.inside_since = None;
-                self.guidance.closest = f64::INFINITY;
-                if self.guidance.waypoint >= waypoints.len() {
-                    self.start_phase(self.phase + 1);
-                }
-            }
-        } else {
-            self.guidance.inside_since = None;
-        }
-    }
-
     /// The active controller: references, command and the metrics' values.
     fn control(
         &mut self,
@@ -1526,80 +1268,6 @@ impl Simulation {
         v
     }
 
-    fn fly_fixed_wing(&mut self, t: f64, waypoints: &[Waypoint], airspeed: f64) {
-        let Some(w) = waypoints.get(self.guidance.waypoint).copied() else {
-            self.start_phase(self.phase + 1);
-            return;
-        };
-        let s = self.plant.state;
-        let pos = s.p_ned;
-        let phase = self.phase;
-        let idx = self.guidance.waypoint;
-        let report_idx = self
-            .waypoints
-            .iter()
-            .position(|r| r.phase == phase && r.index == idx);
-        // Follow the leg line: aim at a point L ahead of the projection on
-        // it (L1-like), which converges onto the leg instead of crabbing.
-        let lookahead = 50.0;
-        let leg = (w.p_ned - self.leg_start).xy();
-        let target = if leg.norm() < 1.0 || (w.p_ned - pos).xy().norm() < lookahead {
-            w.p_ned.xy()
-        } else {
-            let dir = leg.normalize();
-            let along = (pos - self.leg_start).xy().dot(&dir);
-            let ahead = (along + lookahead).min(leg.norm());
-            self.leg_start.xy() + dir * ahead
-        };
-        let to = target - pos.xy();
-        let leg_bearing = if leg.norm() > 1.0 {
-            leg.y.atan2(leg.x)
-        } else {
-            to.y.atan2(to.x)
-        };
-        self.fw_refs.bearing_rad = to.y.atan2(to.x);
-        self.fw_refs.altitude_m = -w.p_ned.z;
-        self.fw_refs.airspeed_m_s = w.airspeed_m_s.unwrap_or(airspeed);
-        self.refs.p_ned = w.p_ned;
-        if self.turn.is_none_or(|(_, _, i)| Some(i) != report_idx) {
-            if let Some(i) = report_idx {
-                if self.waypoints[i].turn_s.is_none() {
-                    self.turn = Some((t, leg_bearing, i));
-                }
-            }
-        }
-        let v = s.v_ned();
-        if let Some((t0, b, i)) = self.turn {
-            if self.waypoints[i].turn_s.is_none()
-                && wrap_pi(v.y.atan2(v.x) - b).abs() < TURN_DONE_DEG.to_radians()
-            {
-                self.waypoints[i].turn_s = Some(t - t0);
-            }
-        }
-        let d = (pos - w.p_ned).norm();
-        self.guidance.closest = self.guidance.closest.min(d);
-        if let Some(i) = report_idx {
-            self.waypoints[i].miss_distance_m = self.waypoints[i].miss_distance_m.min(d);
-        }
-        if d <= w.acceptance_radius_m {
-            let miss = self.guidance.closest;
-            if let Some(i) = report_idx {
-                self.waypoints[i].reached_s = Some(t);
-            }
-            self.emit(EventKind::WaypointReached {
-                phase,
-                index: idx,
-                miss_distance_m: miss,
-            });
-            self.guidance.waypoint += 1;
-            self.guidance.closest = f64::INFINITY;
-            self.leg_start = w.p_ned;
-            if self.guidance.waypoint >= waypoints.len() {
-                self.start_phase(self.phase + 1);
-            }
-        }
-    }
-
     /// Ends the run early (user stop), closing the phase being flown.
     pub fn stop(&mut self) {
         if self.outcome.is_none() {
@@ -1611,52 +1279,6 @@ impl Simulation {
         }
     }
 
-    /// The report so far.
-    pub fn report(&self, wall_time_s: f64) -> Report {
-        let mut phases = self.phase_reports.clone();
-        // A phase still being flown is reported as not completed.
-        if !self.trackers.is_empty() {
-            if let Some(p) = self.mission.phases.get(self.phase) {
-                let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
-                phases.push(PhaseReport {
-                    name: p.name.clone(),
-                    kind: p.kind,
-                    start_s: self.phase_start_s,
-                    end_s: self.time(),
-                    completed: false,
-                    variables: self
-                        .trackers
-                        .iter()
-                        .cloned()
-                        .zip(units)
-                        .map(|(t, u)| t.finish(u))
-                        .collect(),
-                });
-            }
-        }
-        let mut outcome = self.outcome.unwrap_or(Outcome::Stopped);
-        if outcome == Outcome::Completed && self.waypoints.iter().any(|w| w.reached_s.is_none()) {
-            outcome = Outcome::TimedOut;
-        }
-        Report {
-            mission: self.mission.name.clone(),
-            source: self.mission.source.clone(),
-            gains: self.mission.gains.name(),
-            seed: self.mission.seed,
-            outcome,
-            sim_time_s: self.last_sample_t,
-            wall_time_s,
-            control_steps: self.step,
-            phases,
-            waypoints: self.waypoints.clone(),
-            touchdowns: self.touchdowns.clone(),
-            transitions: self.all_transitions(),
-            crash: self.crash.clone(),
-            events: self.events.clone(),
-            inputs: self.applied_inputs(),
-        }
-    }
-
     /// Runs to the end with no sink; returns every sample (for tests).
     pub fn run_collect(&mut self) -> Vec<Sample> {
         let mut out = Vec::new();
@@ -1664,94 +1286,5 @@ impl Simulation {
             out.push(self.step().sample);
         }
         out
-    }
-}
-
-impl Report {
-    /// A short human-readable summary, like the paper's Tables 3-4.
-    pub fn summary(&self) -> String {
-        use std::fmt::Write;
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "mission `{}` ({} gains): {}",
-            self.mission,
-            self.gains,
-            self.outcome.name()
-        );
-        let _ = writeln!(
-            s,
-            "  {:.2} s simulated in {:.3} s wall ({:.0}× real time)",
-            self.sim_time_s,
-            self.wall_time_s,
-            self.sim_time_s / self.wall_time_s.max(1e-9)
-        );
-        if let Some(c) = &self.crash {
-            let _ = writeln!(s, "  crash: {c}");
-        }
-        for p in &self.phases {
-            let _ = writeln!(
-                s,
-                "  phase `{}` ({}) {:.2}–{:.2} s{}",
-                p.name,
-                p.kind.name(),
-                p.start_s,
-                p.end_s,
-                if p.completed { "" } else { "  [not completed]" }
-            );
-            let _ = writeln!(
-                s,
-                "    {:<10} {:>12} {:>12} {:>12} {:>10}",
-                "variable", "ISE", "settling s", "max |e|", "overshoot"
-            );
-            for v in &p.variables {
-                let settle = v
-                    .settling_time_s
-                    .map_or("—".to_string(), |t| format!("{t:.2}"));
-                let _ = writeln!(
-                    s,
-                    "    {:<10} {:>12.4} {:>12} {:>9.4} {:<3} {:>8.1} %",
-                    v.name, v.ise, settle, v.max_abs_error, v.unit, v.overshoot
-                );
-            }
-        }
-        for t in &self.transitions {
-            let goal = if t.strategy == "back_transition" {
-                "hover"
-            } else {
-                "level flight"
-            };
-            let done = match (t.completed_s, t.duration_s) {
-                (Some(at), Some(d)) => format!("{goal} at {at:.2} s after {d:.2} s"),
-                _ => format!("NEVER reached {goal}"),
-            };
-            let _ = writeln!(
-                s,
-                "  transition ({}, reversal {} s): {done}; altitude lost {:.2} m, lateral {:.2} m, peak α {:.1}°, peak load factor {:.2}",
-                t.strategy, t.reversal_time_s, t.altitude_loss_m, t.lateral_deviation_m, t.peak_alpha_deg, t.peak_load_factor
-            );
-        }
-        if !self.waypoints.is_empty() {
-            let _ = writeln!(s, "  waypoints:");
-            for w in &self.waypoints {
-                let when = w.reached_s.map_or("not reached".to_string(), |t| {
-                    format!("reached at {t:.2} s")
-                });
-                let _ = writeln!(
-                    s,
-                    "    phase {} #{} ({:.1}, {:.1}, {:.1}) {when}, miss {:.2} m",
-                    w.phase,
-                    w.index,
-                    w.position_ned[0],
-                    w.position_ned[1],
-                    w.position_ned[2],
-                    w.miss_distance_m
-                );
-                if let Some(turn) = w.turn_s {
-                    let _ = writeln!(s, "      turned onto the leg in {turn:.2} s");
-                }
-            }
-        }
-        s
     }
 }

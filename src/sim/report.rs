@@ -1,0 +1,188 @@
+//! The run's report (`--report` JSON) and its human-readable summary.
+
+use super::*;
+
+/// Figures of one flown phase.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhaseReport {
+    pub name: String,
+    pub kind: PhaseKind,
+    pub start_s: f64,
+    pub end_s: f64,
+    pub completed: bool,
+    pub variables: Vec<VariableMetrics>,
+}
+
+/// One waypoint's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WaypointReport {
+    pub phase: usize,
+    pub index: usize,
+    pub position_ned: [f64; 3],
+    /// When it was reached (s), `None` if never.
+    pub reached_s: Option<f64>,
+    /// Closest approach (m).
+    pub miss_distance_m: f64,
+    /// Fixed wing: time from the previous waypoint (or the transition's end)
+    /// until the course is within 5° of this leg's bearing (s).
+    pub turn_s: Option<f64>,
+}
+
+/// The run's report (`--report`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub mission: String,
+    pub source: String,
+    pub gains: &'static str,
+    pub seed: u64,
+    pub outcome: Outcome,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub control_steps: u64,
+    pub phases: Vec<PhaseReport>,
+    pub waypoints: Vec<WaypointReport>,
+    pub touchdowns: Vec<f64>,
+    pub transitions: Vec<TransitionReport>,
+    pub crash: Option<String>,
+    pub events: Vec<Event>,
+    /// Every setpoint change applied (live or scripted, ignored ones too),
+    /// with the time it took effect (s): what `--record-script` replays.
+    pub inputs: Vec<(f64, SetpointCommand)>,
+}
+
+impl Simulation {
+    /// The report so far.
+    pub fn report(&self, wall_time_s: f64) -> Report {
+        let mut phases = self.phase_reports.clone();
+        // A phase still being flown is reported as not completed.
+        if !self.trackers.is_empty() {
+            if let Some(p) = self.mission.phases.get(self.phase) {
+                let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
+                phases.push(PhaseReport {
+                    name: p.name.clone(),
+                    kind: p.kind,
+                    start_s: self.phase_start_s,
+                    end_s: self.time(),
+                    completed: false,
+                    variables: self
+                        .trackers
+                        .iter()
+                        .cloned()
+                        .zip(units)
+                        .map(|(t, u)| t.finish(u))
+                        .collect(),
+                });
+            }
+        }
+        let mut outcome = self.outcome.unwrap_or(Outcome::Stopped);
+        if outcome == Outcome::Completed && self.waypoints.iter().any(|w| w.reached_s.is_none()) {
+            outcome = Outcome::TimedOut;
+        }
+        Report {
+            mission: self.mission.name.clone(),
+            source: self.mission.source.clone(),
+            gains: self.mission.gains.name(),
+            seed: self.mission.seed,
+            outcome,
+            sim_time_s: self.last_sample_t,
+            wall_time_s,
+            control_steps: self.step,
+            phases,
+            waypoints: self.waypoints.clone(),
+            touchdowns: self.touchdowns.clone(),
+            transitions: self.all_transitions(),
+            crash: self.crash.clone(),
+            events: self.events.clone(),
+            inputs: self.applied_inputs(),
+        }
+    }
+}
+
+impl Report {
+    /// A short human-readable summary, like the paper's Tables 3-4.
+    pub fn summary(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "mission `{}` ({} gains): {}",
+            self.mission,
+            self.gains,
+            self.outcome.name()
+        );
+        let _ = writeln!(
+            s,
+            "  {:.2} s simulated in {:.3} s wall ({:.0}× real time)",
+            self.sim_time_s,
+            self.wall_time_s,
+            self.sim_time_s / self.wall_time_s.max(1e-9)
+        );
+        if let Some(c) = &self.crash {
+            let _ = writeln!(s, "  crash: {c}");
+        }
+        for p in &self.phases {
+            let _ = writeln!(
+                s,
+                "  phase `{}` ({}) {:.2}–{:.2} s{}",
+                p.name,
+                p.kind.name(),
+                p.start_s,
+                p.end_s,
+                if p.completed { "" } else { "  [not completed]" }
+            );
+            let _ = writeln!(
+                s,
+                "    {:<10} {:>12} {:>12} {:>12} {:>10}",
+                "variable", "ISE", "settling s", "max |e|", "overshoot"
+            );
+            for v in &p.variables {
+                let settle = v
+                    .settling_time_s
+                    .map_or("—".to_string(), |t| format!("{t:.2}"));
+                let _ = writeln!(
+                    s,
+                    "    {:<10} {:>12.4} {:>12} {:>9.4} {:<3} {:>8.1} %",
+                    v.name, v.ise, settle, v.max_abs_error, v.unit, v.overshoot
+                );
+            }
+        }
+        for t in &self.transitions {
+            let goal = if t.strategy == "back_transition" {
+                "hover"
+            } else {
+                "level flight"
+            };
+            let done = match (t.completed_s, t.duration_s) {
+                (Some(at), Some(d)) => format!("{goal} at {at:.2} s after {d:.2} s"),
+                _ => format!("NEVER reached {goal}"),
+            };
+            let _ = writeln!(
+                s,
+                "  transition ({}, reversal {} s): {done}; altitude lost {:.2} m, lateral {:.2} m, peak α {:.1}°, peak load factor {:.2}",
+                t.strategy, t.reversal_time_s, t.altitude_loss_m, t.lateral_deviation_m, t.peak_alpha_deg, t.peak_load_factor
+            );
+        }
+        if !self.waypoints.is_empty() {
+            let _ = writeln!(s, "  waypoints:");
+            for w in &self.waypoints {
+                let when = w.reached_s.map_or("not reached".to_string(), |t| {
+                    format!("reached at {t:.2} s")
+                });
+                let _ = writeln!(
+                    s,
+                    "    phase {} #{} ({:.1}, {:.1}, {:.1}) {when}, miss {:.2} m",
+                    w.phase,
+                    w.index,
+                    w.position_ned[0],
+                    w.position_ned[1],
+                    w.position_ned[2],
+                    w.miss_distance_m
+                );
+                if let Some(turn) = w.turn_s {
+                    let _ = writeln!(s, "      turned onto the leg in {turn:.2} s");
+                }
+            }
+        }
+        s
+    }
+}
