@@ -146,18 +146,29 @@ pub fn tuned_controller_toml(af: &Airframe) -> Result<String, String> {
 /// Resolves the fixed-wing gains of a mission: the tuned design, then overrides.
 pub fn fixed_wing_gains(m: &Mission) -> Result<FixedWingGains, String> {
     let base = FixedWingGains::tuned(&m.airframe)?;
-    let gains = match &m.fixed_wing_overrides {
-        None => base,
-        Some(over) => {
-            let table = toml::Table::try_from(&base).map_err(|e| e.to_string())?;
-            let merged = merge_tables(table, over, "controller.fixed_wing")?;
-            toml::Value::Table(merged)
-                .try_into::<FixedWingGains>()
-                .map_err(|e| format!("controller.fixed_wing: {}", e.message().trim()))?
-        }
-    };
+    let gains = with_overrides(
+        base,
+        m.fixed_wing_overrides.as_ref(),
+        "controller.fixed_wing",
+    )?;
     gains.validate()?;
     Ok(gains)
+}
+
+/// `base` with a mission's `[controller.*]` table overlaid (`merge_tables`).
+/// Loop tables are located and checked field by field at mission check
+/// time (mission.rs); here they are only overlaid.
+fn with_overrides<G>(base: G, over: Option<&toml::Table>, path: &str) -> Result<G, String>
+where
+    G: Serialize + serde::de::DeserializeOwned,
+{
+    let Some(over) = over else {
+        return Ok(base);
+    };
+    let table = toml::Table::try_from(&base).map_err(|e| e.to_string())?;
+    toml::Value::Table(merge_tables(table, over, path)?)
+        .try_into::<G>()
+        .map_err(|e| format!("{path}: {}", e.message().trim()))
 }
 
 /// Overlays `over` on `base` one level deep (tables of loop gains), turning
@@ -292,18 +303,7 @@ pub fn vtol_gains(m: &Mission) -> Result<VtolGains, String> {
         GainSet::Tuned => VtolGains::tuned(&m.airframe),
         GainSet::Published => VtolGains::published(&m.airframe),
     };
-    let gains = match &m.vtol_overrides {
-        None => base,
-        Some(over) => {
-            // Loop tables are located and checked field by field at mission
-            // check time (mission.rs); here they are only overlaid.
-            let table = toml::Table::try_from(&base).map_err(|e| e.to_string())?;
-            let table = merge_tables(table, over, "controller.vtol")?;
-            toml::Value::Table(table)
-                .try_into::<VtolGains>()
-                .map_err(|e| format!("controller.vtol: {}", e.message().trim()))?
-        }
-    };
+    let gains = with_overrides(base, m.vtol_overrides.as_ref(), "controller.vtol")?;
     gains.validate()?;
     Ok(gains)
 }
