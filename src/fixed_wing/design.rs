@@ -1,0 +1,437 @@
+//! The fixed-wing gains and their design by pole placement on the
+//! linearised level-flight models (see `FixedWingGains::design`).
+
+use super::*;
+
+/// Gains of the fixed-wing cascade. Angles in rad, accelerations in rad/s².
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FixedWingGains {
+    /// Body-x attitude error → roll acceleration demand.
+    pub roll: PidGains,
+    /// Body-y attitude error → pitch acceleration demand (its integral
+    /// holds the trim moment that balances the wing's, −x_AC·L).
+    pub pitch: PidGains,
+    /// Body-z attitude error (≈ sideslip) → yaw acceleration demand.
+    pub yaw: PidGains,
+    /// Airspeed → collective throttle u4 (offset = trim throttle, min =
+    /// the throttle floor).
+    pub airspeed: PidGains,
+    /// Altitude → pitch reference about the α feed-forward.
+    pub altitude: PidGains,
+    /// Course error (wrapped) → roll reference.
+    pub bearing: PidGains,
+    /// Trim used for the feed-forwards and the design (m/s, rad).
+    pub trim_airspeed_m_s: f64,
+    pub trim_alpha_rad: f64,
+    /// Rotor pitch acceleration (rad/s²) that balances the wing's pitching
+    /// moment in level flight (≈ x_AC·m g / I_yy, the same at any speed
+    /// since L ≈ W): where the pitch integral starts.
+    pub trim_pitch_accel_rad_s2: f64,
+    /// Minimum throttle of each motor (pushing): keeps tilt authority and
+    /// never asks for a reversal.
+    pub motor_floor: f64,
+    /// Rate limits of the roll and pitch references (rad/s), so a bearing
+    /// or altitude step does not kick the D terms.
+    pub roll_ref_rate_rad_s: f64,
+    pub pitch_ref_rate_rad_s: f64,
+    /// Below this airspeed (m/s) the yaw reference holds the bearing
+    /// instead of following the (meaningless) sideslip; full sideslip
+    /// tracking is reached at twice it.
+    pub sideslip_min_airspeed_m_s: f64,
+    /// Stall guard: the pitch reference is capped at γ + this · cos φ, so
+    /// the angle of attack it asks for stays below stall (rad).
+    pub alpha_guard_rad: f64,
+    /// Attitude authority before airspeed: when the demand does not fit
+    /// the tilt and differential-throttle limits at the airspeed loop's
+    /// throttle (the tilt moments scale with thrust), the collective is
+    /// raised to the lowest value at which it fits, at most to this.
+    #[serde(default = "defaults::max_boost_throttle")]
+    pub max_boost_throttle: f64,
+    /// Time constant (s) with which a boost returns to the airspeed loop.
+    #[serde(default = "defaults::boost_release_s")]
+    pub boost_release_s: f64,
+    /// The roll and pitch references are kept within this of the measured
+    /// attitude (rad): after an upset they restart from the aircraft and
+    /// slew back, so the demand stays within what the rotors can give.
+    #[serde(default = "defaults::max_tracking_error_rad")]
+    pub max_tracking_error_rad: f64,
+    /// Speed protection (airspeed loop in control): above the airspeed
+    /// reference + `speed_margin_m_s` the descent the altitude loop may ask
+    /// for shrinks, to none `speed_band_m_s` further up (the throttle is at
+    /// its floor: descending would only speed up); below the reference −
+    /// margin the climb shrinks likewise.
+    #[serde(default = "defaults::speed_margin_m_s")]
+    pub speed_margin_m_s: f64,
+    #[serde(default = "defaults::speed_band_m_s")]
+    pub speed_band_m_s: f64,
+    /// Reference model of the roll reference: critically damped at this
+    /// bandwidth (rad/s), its rate limited by `roll_ref_rate_rad_s` and its
+    /// acceleration by `roll_ref_accel_rad_s2` (rad/s²), so that the demand
+    /// a turn entry makes is one the rotors can give at cruise thrust (a
+    /// plain rate limit kicks the D term with ≈ 12 rad/s²). The pitch
+    /// reference keeps its rate limit only: the paper's transition pulls
+    /// out of the nose-down dive along it.
+    #[serde(default = "defaults::ref_omega_rad_s")]
+    pub ref_omega_rad_s: f64,
+    #[serde(default = "defaults::roll_ref_accel_rad_s2")]
+    pub roll_ref_accel_rad_s2: f64,
+}
+
+/// Serde defaults of the fields added after the first gain files: the
+/// design's values for every airframe.
+mod defaults {
+    pub fn max_boost_throttle() -> f64 {
+        0.3
+    }
+    pub fn boost_release_s() -> f64 {
+        0.3
+    }
+    pub fn max_tracking_error_rad() -> f64 {
+        0.25
+    }
+    pub fn speed_margin_m_s() -> f64 {
+        1.0
+    }
+    pub fn speed_band_m_s() -> f64 {
+        2.0
+    }
+    pub fn ref_omega_rad_s() -> f64 {
+        4.0
+    }
+    pub fn roll_ref_accel_rad_s2() -> f64 {
+        3.0
+    }
+}
+
+/// Closed-loop targets of the design, all rerunnable on any airframe.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FwDesignSpec {
+    /// Trim airspeed the loops are designed at (m/s).
+    pub airspeed_m_s: f64,
+    /// Attitude loops: dominant pair (ω rad/s, ζ) and the third real pole (rad/s).
+    pub roll: (f64, f64, f64),
+    pub pitch: (f64, f64, f64),
+    pub yaw: (f64, f64, f64),
+    /// Airspeed PI: (ω, ζ) on the first-order speed model.
+    pub airspeed: (f64, f64),
+    /// Altitude PI: (ω, ζ) on ḣ = V·θ.
+    pub altitude: (f64, f64),
+    /// Course P: closed-loop pole (rad/s) on χ̇ = (g/V)·φ.
+    pub bearing_pole: f64,
+    /// Bank limit (rad), pitch-reference band about the feed-forward (rad).
+    pub max_bank_rad: f64,
+    pub max_pitch_offset_rad: f64,
+    /// Throttle floor per motor and overall ceiling of u4.
+    pub motor_floor: f64,
+    pub max_throttle: f64,
+    /// Lowest collective the airspeed loop may command: above the motor
+    /// floor, so differential throttle (yaw) keeps some authority.
+    pub min_throttle: f64,
+}
+
+impl Default for FwDesignSpec {
+    fn default() -> Self {
+        Self {
+            airspeed_m_s: 15.0,
+            roll: (6.0, 0.8, 3.0),
+            pitch: (10.0, 0.6, 3.0),
+            yaw: (6.0, 0.8, 3.0),
+            airspeed: (0.8, 1.0),
+            altitude: (0.5, 1.0),
+            bearing_pole: 0.8,
+            max_bank_rad: 30f64.to_radians(),
+            max_pitch_offset_rad: 10f64.to_radians(),
+            motor_floor: 0.03,
+            max_throttle: 0.9,
+            min_throttle: 0.045,
+        }
+    }
+}
+
+/// The models the design used and where it put the closed-loop poles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FwDesignReport {
+    /// θ/a_q, φ/a_p, −β/a_r: attitude plants seen through the allocation.
+    pub pitch_plant: TransferFunction,
+    pub roll_plant: TransferFunction,
+    pub yaw_plant: TransferFunction,
+    /// Speed model V̇ = b·u4 − a·(V − V₀): (b, a).
+    pub speed_model: (f64, f64),
+    /// All closed-loop poles of each attitude loop (continuous time).
+    pub pitch_poles: Vec<Complex<f64>>,
+    pub roll_poles: Vec<Complex<f64>>,
+    pub yaw_poles: Vec<Complex<f64>>,
+}
+
+/// PID (Kc, Ti, Td) for plant `tf` in `u = C(s)(r − y)` that puts a
+/// closed-loop pair at ω, ζ and a real pole at −a: three linear equations
+/// in (Kc, Kc/Ti, Kc·Td) from `s·den(s) + (kd s² + kp s + ki)·num(s) = 0`.
+/// Returns the ISA gains and every closed-loop pole.
+pub fn place_pid(
+    tf: &TransferFunction,
+    omega: f64,
+    zeta: f64,
+    a: f64,
+) -> Result<PlacedPid, String> {
+    let s1 = Complex::new(-zeta * omega, omega * (1.0 - zeta * zeta).max(0.0).sqrt());
+    let s2 = Complex::new(-a, 0.0);
+    let row = |s: Complex<f64>| {
+        let n = poly_eval(&tf.num, s);
+        let rhs = -s * poly_eval(&tf.den, s);
+        ([n * s * s, n * s, n], rhs)
+    };
+    let (r1, q1) = row(s1);
+    let (r2, q2) = row(s2);
+    let m = Matrix3::new(
+        r1[1].re, r1[2].re, r1[0].re, r1[1].im, r1[2].im, r1[0].im, r2[1].re, r2[2].re, r2[0].re,
+    );
+    let rhs = Vector3::new(q1.re, q1.im, q2.re);
+    let x = m
+        .lu()
+        .solve(&rhs)
+        .ok_or_else(|| format!("{}: pole placement is singular", tf.name))?;
+    let (kp, ki, kd) = (x[0], x[1], x[2]);
+    if kp <= 0.0 || ki < 0.0 || kd < 0.0 {
+        return Err(format!(
+            "{}: placement needs non-ISA gains kp {kp}, ki {ki}, kd {kd}",
+            tf.name
+        ));
+    }
+    let poles = closed_loop_poles(tf, kp, ki, kd);
+    Ok(PlacedPid {
+        kc: kp,
+        ti: kp / ki,
+        td: kd / kp,
+        poles,
+    })
+}
+
+/// Result of [`place_pid`]: ISA gains (Ti = ∞ when no integral is needed)
+/// and all closed-loop poles of the continuous-time loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedPid {
+    pub kc: f64,
+    pub ti: f64,
+    pub td: f64,
+    pub poles: Vec<Complex<f64>>,
+}
+
+/// Roots of `s·den + (kd s² + kp s + ki)·num`.
+pub fn closed_loop_poles(tf: &TransferFunction, kp: f64, ki: f64, kd: f64) -> Vec<Complex<f64>> {
+    let mut sd = tf.den.clone();
+    sd.push(0.0);
+    let c = [kd, kp, ki];
+    let cn = poly_mul(&c, &tf.num);
+    let n = sd.len().max(cn.len());
+    let mut p = vec![0.0; n];
+    for (i, v) in sd.iter().enumerate() {
+        p[n - sd.len() + i] += v;
+    }
+    for (i, v) in cn.iter().enumerate() {
+        p[n - cn.len() + i] += v;
+    }
+    while p.len() > 1 && p[0] == 0.0 {
+        p.remove(0);
+    }
+    poly_roots(&p)
+}
+
+fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            out[i + j] += x * y;
+        }
+    }
+    out
+}
+
+/// The input column of the linear model for a unit angular-acceleration
+/// demand about body axis `k`, through the allocation at the trim.
+fn allocated_column(
+    lin: &Linearisation,
+    alloc: &Allocator,
+    k: usize,
+) -> Result<SVector<f64, NX>, String> {
+    let u0 = lin.trim.virtual_inputs();
+    let b_inv = alloc
+        .effectiveness(&u0)
+        .try_inverse()
+        .ok_or("rotor moment map is singular at the trim")?;
+    let du = b_inv.column(k).into_owned();
+    let b3 = lin.b.fixed_columns::<3>(0);
+    Ok(b3 * du)
+}
+
+impl FixedWingGains {
+    /// This project's default: [`FixedWingGains::design`] with
+    /// [`FwDesignSpec::default`] (15 m/s trim).
+    pub fn tuned(af: &Airframe) -> Result<Self, String> {
+        Self::design(af, &FwDesignSpec::default()).map(|(g, _)| g)
+    }
+
+    /// Designs every loop from the model of `af` (rerunnable):
+    ///
+    /// 1. trim and linearise the full model at the spec airspeed
+    ///    (`trim::level_trim`, `trim::linearise`);
+    /// 2. attitude plants seen through the allocation (a unit acceleration
+    ///    demand about one body axis): θ/a_q, φ/a_p and −β/a_r (the yaw loop
+    ///    regulates the sideslip); on each, a PID by exact placement of a
+    ///    pair (ω, ζ) and a real pole ([`place_pid`]);
+    /// 3. airspeed: PI on the first-order speed model V̇ = b·u4 − a·ΔV
+    ///    taken from the linearisation along the trim velocity, closed-loop
+    ///    s² + 2ζω s + ω²;
+    /// 4. altitude: PI on ḣ = V·θ (the pitch loop fast against it), same
+    ///    polynomial;
+    /// 5. course: P on χ̇ = (g/V)·φ, pole at −bearing_pole.
+    pub fn design(af: &Airframe, spec: &FwDesignSpec) -> Result<(Self, FwDesignReport), String> {
+        let trim = level_trim(af, spec.airspeed_m_s)?;
+        let lin = linearise(af, &trim);
+        let alloc = Allocator::new(af);
+        let plant = |out: Output, k: usize, label: &str| -> Result<TransferFunction, String> {
+            let col = allocated_column(&lin, &alloc, k)?;
+            Ok(lin.siso_with_input(af, out, &col, label))
+        };
+        let pitch_plant = plant(Output::Pitch, 1, "a_q")?;
+        let roll_plant = plant(Output::Roll, 0, "a_p")?;
+        let mut yaw_plant = plant(Output::Sideslip, 2, "a_r")?;
+        // y = −β so that the loop error 0 − y = β asks for +r.
+        yaw_plant.num.iter_mut().for_each(|c| *c = -*c);
+        yaw_plant.name = "-beta/a_r".into();
+        yaw_plant.label = "-beta".into();
+
+        // Demand limit far above what the rotors can give at cruise (≈ 16
+        // rad/s² in pitch): the allocation's actuator limits bind first, the
+        // PID limit only bounds the integrals.
+        let acc_lim = 200.0;
+        let att = |tf: &TransferFunction, (w, z, a): (f64, f64, f64)| {
+            place_pid(tf, w, z, a)
+                .map(|p| (PidGains::new(p.kc, p.ti, p.td, -acc_lim, acc_lim), p.poles))
+        };
+        let (pitch, pitch_poles) = att(&pitch_plant, spec.pitch)?;
+        let (roll, roll_poles) = att(&roll_plant, spec.roll)?;
+        let (yaw, yaw_poles) = att(&yaw_plant, spec.yaw)?;
+
+        // Speed model along the trim velocity direction v̂ (attitude held).
+        let v0 = trim.state.v_body;
+        let vhat = v0 / v0.norm();
+        let a_vv = lin.a.fixed_view::<3, 3>(3, 3);
+        let b_v = vhat.dot(&lin.b.fixed_view::<3, 1>(3, 3).into_owned());
+        let a_v = -vhat.dot(&(a_vv * vhat));
+        let (w, z) = spec.airspeed;
+        let kc = (2.0 * z * w - a_v) / b_v;
+        let ti = b_v * kc / (w * w);
+        let floor_u4 = spec.min_throttle;
+        let airspeed =
+            PidGains::new(kc, ti, 0.0, floor_u4, spec.max_throttle).with_offset(trim.delta);
+
+        let v = spec.airspeed_m_s;
+        let (w, z) = spec.altitude;
+        let altitude = PidGains::new(
+            2.0 * z * w / v,
+            2.0 * z / w,
+            0.0,
+            -spec.max_pitch_offset_rad,
+            spec.max_pitch_offset_rad,
+        );
+        let bearing = PidGains::new(
+            spec.bearing_pole * v / af.gravity_m_s2,
+            0.0,
+            0.0,
+            -spec.max_bank_rad,
+            spec.max_bank_rad,
+        );
+
+        let gains = Self {
+            roll,
+            pitch,
+            yaw,
+            airspeed,
+            altitude,
+            bearing,
+            trim_airspeed_m_s: v,
+            trim_alpha_rad: trim.alpha_rad,
+            trim_pitch_accel_rad_s2: alloc.rotor_accel(&trim.virtual_inputs()).y,
+            motor_floor: spec.motor_floor,
+            roll_ref_rate_rad_s: 1.0,
+            pitch_ref_rate_rad_s: 0.5,
+            sideslip_min_airspeed_m_s: 0.5 * af.stall_speed_m_s(),
+            alpha_guard_rad: 0.8 * af.alpha_stall_deg.to_radians(),
+            max_boost_throttle: defaults::max_boost_throttle(),
+            boost_release_s: defaults::boost_release_s(),
+            max_tracking_error_rad: defaults::max_tracking_error_rad(),
+            speed_margin_m_s: defaults::speed_margin_m_s(),
+            speed_band_m_s: defaults::speed_band_m_s(),
+            ref_omega_rad_s: defaults::ref_omega_rad_s(),
+            roll_ref_accel_rad_s2: defaults::roll_ref_accel_rad_s2(),
+        };
+        let report = FwDesignReport {
+            pitch_plant,
+            roll_plant,
+            yaw_plant,
+            speed_model: (b_v, a_v),
+            pitch_poles,
+            roll_poles,
+            yaw_poles,
+        };
+        Ok((gains, report))
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        self.roll.validate("fixed_wing.roll")?;
+        self.pitch.validate("fixed_wing.pitch")?;
+        self.yaw.validate("fixed_wing.yaw")?;
+        self.airspeed.validate("fixed_wing.airspeed")?;
+        self.altitude.validate("fixed_wing.altitude")?;
+        self.bearing.validate("fixed_wing.bearing")?;
+        let positive = [
+            ("trim_airspeed_m_s", self.trim_airspeed_m_s),
+            ("roll_ref_rate_rad_s", self.roll_ref_rate_rad_s),
+            ("pitch_ref_rate_rad_s", self.pitch_ref_rate_rad_s),
+            ("boost_release_s", self.boost_release_s),
+            ("max_tracking_error_rad", self.max_tracking_error_rad),
+            ("speed_band_m_s", self.speed_band_m_s),
+            ("ref_omega_rad_s", self.ref_omega_rad_s),
+            ("roll_ref_accel_rad_s2", self.roll_ref_accel_rad_s2),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("fixed_wing.{name} must be > 0, got {v}"));
+            }
+        }
+        if !(self.motor_floor.is_finite() && (0.0..0.5).contains(&self.motor_floor)) {
+            return Err(format!(
+                "fixed_wing.motor_floor must be in [0, 0.5), got {}",
+                self.motor_floor
+            ));
+        }
+        if !(self.max_boost_throttle.is_finite() && (0.0..=1.0).contains(&self.max_boost_throttle))
+        {
+            return Err(format!(
+                "fixed_wing.max_boost_throttle must be in [0, 1], got {}",
+                self.max_boost_throttle
+            ));
+        }
+        if !(self.speed_margin_m_s.is_finite() && self.speed_margin_m_s >= 0.0) {
+            return Err(format!(
+                "fixed_wing.speed_margin_m_s must be ≥ 0, got {}",
+                self.speed_margin_m_s
+            ));
+        }
+        if !(self.alpha_guard_rad.is_finite() && self.alpha_guard_rad > 0.0) {
+            return Err(format!(
+                "fixed_wing.alpha_guard_rad must be > 0, got {}",
+                self.alpha_guard_rad
+            ));
+        }
+        if !(self.trim_alpha_rad.is_finite()
+            && self.trim_pitch_accel_rad_s2.is_finite()
+            && self.sideslip_min_airspeed_m_s.is_finite()
+            && self.sideslip_min_airspeed_m_s >= 0.0)
+        {
+            return Err("fixed_wing.trim_alpha_rad and sideslip_min_airspeed_m_s must be finite (the latter ≥ 0)".into());
+        }
+        Ok(())
+    }
+}
