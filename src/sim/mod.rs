@@ -157,7 +157,7 @@ pub fn fixed_wing_gains(m: &Mission) -> Result<FixedWingGains, String> {
 
 /// `base` with a mission's `[controller.*]` table overlaid (`merge_tables`).
 /// Loop tables are located and checked field by field at mission check
-/// time (mission.rs); here they are only overlaid.
+/// time (mission/overrides.rs); here they are only overlaid.
 fn with_overrides<G>(base: G, over: Option<&toml::Table>, path: &str) -> Result<G, String>
 where
     G: Serialize + serde::de::DeserializeOwned,

@@ -1,0 +1,616 @@
+//! Mission files: the TOML schema, its validation, and the resolved plan
+//! the simulation flies.
+//!
+//! A mission is either a sequence of closed-loop `[[phases]]` or an
+//! open-loop `[[actuators]]` table (model validation, no controller). The
+//! field-by-field reference is `missions/README.md`. Every error names the
+//! file, line and column, the field and the reason (`located`); the
+//! overrides of gains and airframe are checked in `overrides`, the initial
+//! condition, phases and inputs resolved in `check`.
+
+use crate::dynamics::State;
+use crate::frames::{q_nose_down, quat_from_euler, quat_from_vertical, Euler, VerticalEuler};
+use crate::params::{Airframe, Timing};
+use crate::rotors::Actuators;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use std::fmt;
+use std::path::Path;
+
+mod check;
+mod located;
+mod overrides;
+
+use check::*;
+use located::*;
+pub use located::{field_at, line_col, locate};
+use overrides::*;
+pub use overrides::{merge_airframe, suggest, transition_params};
+
+/// A mission error with its location.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionError {
+    pub file: String,
+    /// 1-based line and column, when the error can be located.
+    pub line: Option<usize>,
+    pub col: Option<usize>,
+    /// Dotted path of the offending field, e.g. `phases[1].waypoints[0].hold_s`.
+    pub field: Option<String>,
+    pub message: String,
+}
+
+impl fmt::Display for MissionError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let (Some(l), Some(c)) = (self.line, self.col) {
+            write!(f, ":{l}:{c}")?;
+        }
+        write!(f, ": ")?;
+        if let Some(field) = &self.field {
+            write!(f, "`{field}`: ")?;
+        }
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for MissionError {}
+
+/// Which VTOL gain set to fly with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GainSet {
+    /// This project's pole-placement design (default).
+    #[default]
+    Tuned,
+    /// The authors' gains (limit-cycles in θ_v).
+    Published,
+}
+
+impl GainSet {
+    pub fn name(self) -> &'static str {
+        match self {
+            GainSet::Tuned => "tuned",
+            GainSet::Published => "published",
+        }
+    }
+}
+
+/// `[controller]`: gain set and overrides.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    #[serde(default)]
+    pub gains: GainSet,
+    /// Overrides of individual VTOL loops, e.g. `[controller.vtol.theta_v]`.
+    #[serde(default)]
+    pub vtol: Option<toml::Table>,
+    /// Overrides of individual fixed-wing loops.
+    #[serde(default)]
+    pub fixed_wing: Option<toml::Table>,
+    /// Overrides of the transition parameters (`transition::TransitionParams`);
+    /// a transition phase's own keys win over them.
+    #[serde(default)]
+    pub transition: Option<toml::Table>,
+}
+
+/// `[wind]`: a constant wind.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindSpec {
+    /// Wind velocity (m/s, NED): the direction the air moves *to*.
+    #[serde(default)]
+    pub velocity_ned: [f64; 3],
+}
+
+/// Initial condition kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialKind {
+    /// At rest on the ground, nose down, at `position_ned` (z = 0).
+    Ground,
+    /// Hovering nose down at `position_ned` with the hover throttle.
+    Hover,
+    /// Trimmed level flight at `airspeed_m_s` and `heading_deg`.
+    Level,
+    /// A full state: position, body velocity, attitude, body rates.
+    State,
+}
+
+/// `[initial]`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// Defaults to `state` when any state field is given, else `ground`.
+    pub kind: Option<InitialKind>,
+    /// m, NED.
+    pub position_ned: Option<[f64; 3]>,
+    /// m/s, body axes.
+    pub velocity_body: Option<[f64; 3]>,
+    /// Scalar first, body → NED.
+    pub quaternion: Option<[f64; 4]>,
+    /// 3-2-1 Euler angles [roll, pitch, yaw] in degrees.
+    pub euler_deg: Option<[f64; 3]>,
+    /// rad/s, body axes.
+    pub rates_body: Option<[f64; 3]>,
+    /// Heading (deg from north) for `hover` and `level`.
+    pub heading_deg: Option<f64>,
+    /// Airspeed (m/s) for `level`.
+    pub airspeed_m_s: Option<f64>,
+}
+
+/// One open-loop actuator entry: held from `t` until the next entry.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorEntry {
+    /// s.
+    pub t: f64,
+    pub delta_r: f64,
+    pub delta_l: f64,
+    /// rad.
+    pub lambda_r: f64,
+    /// rad.
+    pub lambda_l: f64,
+}
+
+/// Phase kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhaseKind {
+    Takeoff,
+    Setpoints,
+    Vtol,
+    Transition,
+    FixedWing,
+    BackTransition,
+    Land,
+}
+
+impl PhaseKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PhaseKind::Takeoff => "takeoff",
+            PhaseKind::Setpoints => "setpoints",
+            PhaseKind::Vtol => "vtol",
+            PhaseKind::Transition => "transition",
+            PhaseKind::FixedWing => "fixed_wing",
+            PhaseKind::BackTransition => "back_transition",
+            PhaseKind::Land => "land",
+        }
+    }
+}
+
+/// Transition strategies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TransitionStrategy {
+    /// Switch straight to the fixed-wing loops at fixed-wing throttle.
+    Paper,
+    /// Rotate the nose up with the thrust still reversed, reverse near
+    /// level (this project's default).
+    #[default]
+    PitchUp,
+}
+
+/// A timed setpoint: fields left out keep their previous value.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SetpointStep {
+    /// s from the phase start.
+    pub t_s: f64,
+    /// m, NED (VTOL).
+    pub position_ned: Option<[f64; 3]>,
+    /// Hover heading (deg from north).
+    pub heading_deg: Option<f64>,
+    /// m above the ground (fixed wing).
+    pub altitude_m: Option<f64>,
+    /// m/s (fixed wing).
+    pub airspeed_m_s: Option<f64>,
+    /// deg from north (fixed wing).
+    pub bearing_deg: Option<f64>,
+}
+
+/// A waypoint.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointSpec {
+    /// m, NED.
+    pub position_ned: [f64; 3],
+    /// Reached when closer than this (m).
+    pub acceptance_radius_m: Option<f64>,
+    /// Time to stay within the radius before moving on (s), VTOL.
+    pub hold_s: Option<f64>,
+    /// Hover heading while flying to it (deg from north), VTOL.
+    pub heading_deg: Option<f64>,
+    /// Airspeed on the leg to it (m/s), fixed wing.
+    pub airspeed_m_s: Option<f64>,
+}
+
+/// `[[phases]]` as written; `Phase` is the checked form.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseSpec {
+    pub kind: PhaseKind,
+    pub name: Option<String>,
+    /// takeoff: target altitude (m above ground).
+    pub altitude_m: Option<f64>,
+    /// takeoff/land: vertical speed (m/s).
+    pub climb_rate_m_s: Option<f64>,
+    /// setpoints: phase length (s).
+    pub duration_s: Option<f64>,
+    /// Give up on this phase after this long (s).
+    pub timeout_s: Option<f64>,
+    /// vtol: speed of the moving reference along a leg (m/s).
+    pub speed_m_s: Option<f64>,
+    #[serde(default)]
+    pub steps: Vec<SetpointStep>,
+    #[serde(default)]
+    pub waypoints: Vec<WaypointSpec>,
+    /// transition: strategy.
+    pub strategy: Option<TransitionStrategy>,
+    /// transition: fly toward this point (m, NED).
+    pub toward_ned: Option<[f64; 3]>,
+    /// transition/fixed_wing: airspeed (m/s).
+    pub airspeed_m_s: Option<f64>,
+    /// transition (pitch_up): pitch at which thrust is reversed (deg).
+    pub reverse_at_pitch_deg: Option<f64>,
+}
+
+/// The mission file as written.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionSpec {
+    #[serde(default)]
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Flight time cap (s); required for open-loop runs.
+    pub duration: Option<f64>,
+    /// Seeds every random process (none are on by default): same mission,
+    /// same seed, same flight.
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub initial: InitialSpec,
+    /// Airframe overrides: any field of `params::Airframe`.
+    pub airframe: Option<toml::Table>,
+    #[serde(default)]
+    pub controller: ControllerSpec,
+    #[serde(default)]
+    pub timing: Timing,
+    #[serde(default)]
+    pub wind: WindSpec,
+    #[serde(default)]
+    pub actuators: Vec<ActuatorEntry>,
+    #[serde(default)]
+    pub phases: Vec<PhaseSpec>,
+    /// Timed live setpoint changes (written by `--record-script`).
+    #[serde(default)]
+    pub inputs: Vec<InputSpec>,
+}
+
+/// Input commands, as `command = "..."` in `[[inputs]]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputKind {
+    Move,
+    Turn,
+    Altitude,
+    Airspeed,
+    Transition,
+    BackTransition,
+    Land,
+}
+
+/// One `[[inputs]]` entry: a live setpoint change at time `t` (s).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputSpec {
+    pub t: f64,
+    pub command: InputKind,
+    pub north_m: Option<f64>,
+    pub east_m: Option<f64>,
+    pub up_m: Option<f64>,
+    pub delta_deg: Option<f64>,
+    pub delta_m: Option<f64>,
+    pub delta_m_s: Option<f64>,
+}
+
+/// A checked input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimedInput {
+    pub t: f64,
+    pub command: crate::sim::SetpointCommand,
+}
+
+/// A VTOL waypoint, checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waypoint {
+    pub p_ned: Vector3<f64>,
+    pub acceptance_radius_m: f64,
+    pub hold_s: f64,
+    /// rad.
+    pub heading: Option<f64>,
+    pub airspeed_m_s: Option<f64>,
+}
+
+/// A checked phase.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Phase {
+    Takeoff {
+        altitude_m: f64,
+        climb_rate_m_s: f64,
+    },
+    Setpoints {
+        duration_s: f64,
+        steps: Vec<SetpointStep>,
+    },
+    Vtol {
+        waypoints: Vec<Waypoint>,
+        speed_m_s: f64,
+    },
+    Transition {
+        strategy: TransitionStrategy,
+        toward_ned: Option<Vector3<f64>>,
+        airspeed_m_s: f64,
+        reverse_at_pitch_deg: f64,
+    },
+    FixedWing {
+        waypoints: Vec<Waypoint>,
+        airspeed_m_s: f64,
+    },
+    BackTransition,
+    Land {
+        climb_rate_m_s: f64,
+    },
+}
+
+/// A checked phase with its display name and time limit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedPhase {
+    pub name: String,
+    pub kind: PhaseKind,
+    pub phase: Phase,
+    pub timeout_s: Option<f64>,
+}
+
+/// The resolved initial condition.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitialCondition {
+    pub state: State,
+    pub on_ground: bool,
+    /// Actuator positions at t = 0 (hover or trim throttle).
+    pub actuators: Actuators,
+    /// Starts in trimmed level flight: the fixed-wing loops fly from t = 0.
+    pub kind_level: bool,
+}
+
+/// A mission ready to fly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mission {
+    pub name: String,
+    pub description: String,
+    pub source: String,
+    pub duration_s: Option<f64>,
+    pub seed: u64,
+    pub airframe: Airframe,
+    pub gains: GainSet,
+    pub vtol_overrides: Option<toml::Table>,
+    pub fixed_wing_overrides: Option<toml::Table>,
+    /// `[controller.transition]`, checked against `TransitionParams`.
+    pub transition_overrides: Option<toml::Table>,
+    pub timing: Timing,
+    pub wind_ned: Vector3<f64>,
+    pub initial: InitialCondition,
+    pub open_loop: Vec<ActuatorEntry>,
+    pub phases: Vec<PlannedPhase>,
+    pub inputs: Vec<TimedInput>,
+}
+
+/// Default VTOL acceptance radius (m).
+pub const VTOL_ACCEPTANCE_M: f64 = 1.0;
+/// Default fixed-wing acceptance radius (m).
+pub const FW_ACCEPTANCE_M: f64 = 30.0;
+/// Default cruise airspeed (m/s), paper §5.1.2.
+pub const CRUISE_M_S: f64 = 15.0;
+
+impl Mission {
+    /// Reads and checks a mission file.
+    pub fn load(path: &Path) -> Result<Mission, MissionError> {
+        Self::load_with(path, None)
+    }
+
+    /// Reads and checks a mission file over an `--airframe` base table.
+    pub fn load_with(
+        path: &Path,
+        airframe_base: Option<&toml::Table>,
+    ) -> Result<Mission, MissionError> {
+        let file = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| MissionError {
+            file: file.clone(),
+            line: None,
+            col: None,
+            field: None,
+            message: format!("cannot read: {e}"),
+        })?;
+        let src = String::from_utf8(bytes).map_err(|e| {
+            let (line, col) = line_col(
+                &String::from_utf8_lossy(e.as_bytes()),
+                e.utf8_error().valid_up_to(),
+            );
+            MissionError {
+                file: file.clone(),
+                line: Some(line),
+                col: Some(col),
+                field: None,
+                message: "is not valid UTF-8".into(),
+            }
+        })?;
+        Self::from_toml(&src, &file, airframe_base)
+    }
+
+    /// Parses and checks mission text. `airframe_base` (from `--airframe`)
+    /// sits between the built-in defaults and the mission's `[airframe]`.
+    pub fn from_toml(
+        src: &str,
+        file: &str,
+        airframe_base: Option<&toml::Table>,
+    ) -> Result<Mission, MissionError> {
+        let spec: MissionSpec = toml::from_str(src).map_err(|e| {
+            let (line, col) = e.span().map_or((None, None), |s| {
+                let (l, c) = line_col(src, s.start);
+                (Some(l), Some(c))
+            });
+            let field = e.span().and_then(|s| field_at(src, s.start));
+            MissionError {
+                file: file.to_string(),
+                line,
+                col,
+                field,
+                message: explain_serde(e.message()),
+            }
+        })?;
+        let ctx = Ctx { file, src };
+        Self::check(spec, &ctx, airframe_base)
+    }
+
+    fn check(
+        spec: MissionSpec,
+        ctx: &Ctx,
+        airframe_base: Option<&toml::Table>,
+    ) -> Result<Mission, MissionError> {
+        if let Some(over) = &spec.airframe {
+            check_airframe_keys(ctx, over)?;
+        }
+        let airframe = merge_airframe(airframe_base, spec.airframe.as_ref())
+            .map_err(|m| ctx.err_at_path("airframe", m))?;
+        airframe
+            .validate()
+            .map_err(|m| ctx.err_at_path("airframe", m))?;
+        spec.timing
+            .substeps()
+            .map_err(|m| ctx.err_at_path("timing", m))?;
+        let duration_s = match spec.duration {
+            Some(d) => Some(positive(ctx, "duration", d)?),
+            None => None,
+        };
+        let wind_ned = finite3(ctx, "wind.velocity_ned", spec.wind.velocity_ned)?;
+        let initial = resolve_initial(ctx, &spec.initial, &airframe)?;
+
+        if !spec.actuators.is_empty() && !spec.phases.is_empty() {
+            return Err(ctx.err(
+                "actuators",
+                "an open-loop mission cannot also have [[phases]]",
+            ));
+        }
+        let mut prev_t = f64::NEG_INFINITY;
+        for (i, a) in spec.actuators.iter().enumerate() {
+            let f = |n: &str| format!("actuators[{i}].{n}");
+            finite(ctx, &f("t"), a.t)?;
+            if a.t < 0.0 || a.t <= prev_t {
+                return Err(ctx.err(
+                    f("t"),
+                    format!(
+                        "times must start at ≥ 0 and increase, got {} after {}",
+                        a.t, prev_t
+                    ),
+                ));
+            }
+            prev_t = a.t;
+            for (n, v) in [("delta_r", a.delta_r), ("delta_l", a.delta_l)] {
+                finite(ctx, &f(n), v)?;
+                if v.abs() > 1.0 {
+                    return Err(ctx.err(f(n), format!("throttle must be within [-1, 1], got {v}")));
+                }
+            }
+            for (n, v) in [("lambda_r", a.lambda_r), ("lambda_l", a.lambda_l)] {
+                finite(ctx, &f(n), v)?;
+                if v.abs() > airframe.tilt_limit_rad {
+                    return Err(ctx.err(
+                        f(n),
+                        format!(
+                            "tilt must be within ±{} rad (servo range), got {v}",
+                            airframe.tilt_limit_rad
+                        ),
+                    ));
+                }
+            }
+        }
+        if !spec.actuators.is_empty() && duration_s.is_none() {
+            return Err(ctx.err(
+                "duration",
+                "an open-loop mission needs a top-level `duration` (s)",
+            ));
+        }
+        if spec.actuators.is_empty() && spec.phases.is_empty() {
+            return Err(ctx.err(
+                "phases",
+                "the mission has no [[phases]] (and no open-loop [[actuators]])",
+            ));
+        }
+        let mut phases = Vec::new();
+        // A level-flight start is already wing-borne.
+        let mut fixed_wing_ok = initial.kind_level;
+        for (i, p) in spec.phases.iter().enumerate() {
+            let planned = check_phase(ctx, i, p, &airframe, fixed_wing_ok)?;
+            match planned.kind {
+                PhaseKind::Transition => fixed_wing_ok = true,
+                PhaseKind::BackTransition => fixed_wing_ok = false,
+                _ => {}
+            }
+            phases.push(planned);
+        }
+        if !spec.actuators.is_empty() && !spec.inputs.is_empty() {
+            return Err(ctx.err(
+                "inputs",
+                "an open-loop mission takes no [[inputs]] (no controller runs)",
+            ));
+        }
+        let inputs = check_inputs(ctx, &spec.inputs, spec.timing.control_period_s, duration_s)?;
+        if let Some(over) = &spec.controller.vtol {
+            check_gain_overrides(
+                ctx,
+                "controller.vtol",
+                over,
+                Some(&vtol_loop_names(&airframe)),
+            )?;
+        }
+        if let Some(over) = &spec.controller.fixed_wing {
+            check_gain_overrides(
+                ctx,
+                "controller.fixed_wing",
+                over,
+                fixed_wing_names(&airframe).as_ref(),
+            )?;
+        }
+        if let Some(over) = &spec.controller.transition {
+            transition_params(over).map_err(|(field, m)| ctx.err(field, m))?;
+        }
+        let mission = Mission {
+            inputs,
+            name: spec.name,
+            description: spec.description,
+            source: ctx.file.to_string(),
+            duration_s,
+            seed: spec.seed,
+            airframe,
+            gains: spec.controller.gains,
+            vtol_overrides: spec.controller.vtol,
+            fixed_wing_overrides: spec.controller.fixed_wing,
+            transition_overrides: spec.controller.transition,
+            timing: spec.timing,
+            wind_ned,
+            initial,
+            open_loop: spec.actuators,
+            phases,
+        };
+        if mission.vtol_overrides.is_some() {
+            crate::sim::vtol_gains(&mission).map_err(|m| {
+                ctx.err_at_path(
+                    "controller.vtol",
+                    m.replacen("vtol.", "controller.vtol.", 1),
+                )
+            })?;
+        }
+        Ok(mission)
+    }
+}

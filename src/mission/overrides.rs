@@ -1,0 +1,221 @@
+//! Gain, transition and airframe overrides: their names checked against
+//! the loops that exist, with suggestions, and merged onto the defaults.
+
+use super::*;
+
+/// The transition parameters with `[controller.transition]` applied; an
+/// error names the field (dotted path) and the reason.
+pub fn transition_params(
+    over: &toml::Table,
+) -> Result<crate::transition::TransitionParams, (String, String)> {
+    use crate::transition::TransitionParams;
+    let at = |k: &str| format!("controller.transition.{k}");
+    let mut table = toml::Table::try_from(TransitionParams::default())
+        .map_err(|e| ("controller.transition".to_string(), e.to_string()))?;
+    let known: Vec<String> = table.keys().cloned().collect();
+    let known: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
+    for (k, v) in over {
+        if k == "strategy" {
+            // One place decides the strategy, so none is silently ignored.
+            return Err((
+                at(k),
+                "set `strategy` on the `transition` phase, not in [controller.transition]".into(),
+            ));
+        }
+        if !table.contains_key(k) {
+            return Err((
+                at(k),
+                format!("unknown transition parameter `{k}`{}", suggest(k, &known)),
+            ));
+        }
+        if let toml::Value::Float(x) = v {
+            if !x.is_finite() {
+                return Err((at(k), format!("must be a finite number, got {x}")));
+            }
+        }
+        let v = match v {
+            toml::Value::Integer(i) if k != "strategy" => toml::Value::Float(*i as f64),
+            o => o.clone(),
+        };
+        // One key at a time, so a type error names its key.
+        let mut one = table.clone();
+        one.insert(k.clone(), v.clone());
+        toml::Value::Table(one)
+            .try_into::<TransitionParams>()
+            .map_err(|e| (at(k), explain_serde(e.message())))?;
+        table.insert(k.clone(), v);
+    }
+    let params: TransitionParams = toml::Value::Table(table).try_into().map_err(|e| {
+        (
+            "controller.transition".to_string(),
+            explain_serde(e.message()),
+        )
+    })?;
+    params.validate().map_err(|m| {
+        let m = m.replacen("transition.", "controller.transition.", 1);
+        match m.split_once(' ') {
+            Some((field, rest)) if field.starts_with("controller.transition.") => {
+                (field.to_string(), rest.to_string())
+            }
+            _ => ("controller.transition".to_string(), m),
+        }
+    })?;
+    Ok(params)
+}
+
+/// Names a gain table accepts: loop → its keys (empty for a scalar).
+pub(super) type GainNames = Vec<(String, Vec<String>)>;
+
+pub(super) fn names_of(table: &toml::Table) -> GainNames {
+    table
+        .iter()
+        .map(|(k, v)| match v {
+            toml::Value::Table(t) => (k.clone(), t.keys().cloned().collect()),
+            _ => (k.clone(), Vec::new()),
+        })
+        .collect()
+}
+
+pub(super) fn pid_keys() -> Vec<String> {
+    let t = toml::Table::try_from(crate::pid::PidGains::new(1.0, 0.0, 0.0, -1.0, 1.0))
+        .unwrap_or_default();
+    t.keys().cloned().collect()
+}
+
+pub(super) fn vtol_loop_names(af: &Airframe) -> GainNames {
+    let mut names = toml::Table::try_from(crate::vtol::VtolGains::tuned(af))
+        .map(|t| names_of(&t))
+        .unwrap_or_default();
+    if !names.iter().any(|(k, _)| k == "heading") {
+        names.push(("heading".into(), pid_keys()));
+    }
+    names
+}
+
+/// The fixed-wing gain names, or `None` (names not checked) when the
+/// design cannot run on this airframe.
+pub(super) fn fixed_wing_names(af: &Airframe) -> Option<GainNames> {
+    crate::fixed_wing::FixedWingGains::tuned(af)
+        .ok()
+        .and_then(|g| toml::Table::try_from(g).ok())
+        .map(|t| names_of(&t))
+}
+
+/// `[controller.vtol]` / `[controller.fixed_wing]`: every loop and gain a
+/// known name (nearest one suggested), every value a finite number.
+pub(super) fn check_gain_overrides(
+    ctx: &Ctx,
+    at: &str,
+    over: &toml::Table,
+    names: Option<&GainNames>,
+) -> Result<(), MissionError> {
+    for (loop_name, v) in over {
+        let field = format!("{at}.{loop_name}");
+        let known = names.and_then(|n| n.iter().find(|(k, _)| k == loop_name));
+        if let (Some(n), None) = (names, known) {
+            let all: Vec<&str> = n.iter().map(|(k, _)| k.as_str()).collect();
+            return Err(ctx.err(
+                field,
+                format!(
+                    "unknown loop or parameter `{loop_name}`{}",
+                    suggest(loop_name, &all)
+                ),
+            ));
+        }
+        match v {
+            toml::Value::Table(gains) => {
+                if known.is_some_and(|(_, keys)| keys.is_empty()) {
+                    return Err(ctx.err(field, "is a number, not a table of gains"));
+                }
+                for (k, g) in gains {
+                    let gfield = format!("{field}.{k}");
+                    if let Some((_, keys)) = known {
+                        if !keys.iter().any(|x| x == k) {
+                            let all: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
+                            let valid: Vec<String> = all.iter().map(|k| format!("`{k}`")).collect();
+                            return Err(ctx.err(
+                                gfield,
+                                format!(
+                                    "unknown gain `{k}`{} (valid gains: {})",
+                                    suggest(k, &all),
+                                    valid.join(", ")
+                                ),
+                            ));
+                        }
+                    }
+                    gain_value(ctx, &gfield, k, g)?;
+                }
+            }
+            other => {
+                if known.is_some_and(|(_, keys)| !keys.is_empty()) {
+                    return Err(ctx.err(
+                        &field,
+                        format!(
+                            "must be a table of gains (e.g. [{field}] kc = …), got a {}",
+                            other.type_str()
+                        ),
+                    ));
+                }
+                gain_value(ctx, &field, loop_name, other)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+pub(super) fn gain_value(
+    ctx: &Ctx,
+    field: &str,
+    key: &str,
+    v: &toml::Value,
+) -> Result<(), MissionError> {
+    match v {
+        toml::Value::Boolean(_) => Ok(()),
+        toml::Value::Integer(_) => Ok(()),
+        // An infinite integral time means no integral.
+        toml::Value::Float(x) if key == "ti" && x.is_infinite() && *x > 0.0 => Ok(()),
+        toml::Value::Float(x) => finite(ctx, field, *x).map(|_| ()),
+        other => Err(ctx.err(
+            field,
+            format!("must be a number, got a {}", other.type_str()),
+        )),
+    }
+}
+
+/// Built-in defaults ← `base` ← `overrides`, then checked by serde (unknown
+/// keys rejected).
+pub fn merge_airframe(
+    base: Option<&toml::Table>,
+    overrides: Option<&toml::Table>,
+) -> Result<Airframe, String> {
+    let mut table = toml::Table::try_from(Airframe::default()).map_err(|e| e.to_string())?;
+    for layer in [base, overrides].into_iter().flatten() {
+        for (k, v) in layer {
+            if !table.contains_key(k) {
+                let known: Vec<&str> = table.keys().map(|s| s.as_str()).collect();
+                return Err(format!(
+                    "unknown airframe parameter `{k}`{}",
+                    suggest(k, &known)
+                ));
+            }
+            let v = match v {
+                toml::Value::Integer(i) => toml::Value::Float(*i as f64),
+                other => other.clone(),
+            };
+            table.insert(k.clone(), v);
+        }
+    }
+    toml::Value::Table(table)
+        .try_into::<Airframe>()
+        .map_err(|e| e.message().trim().to_string())
+}
+
+/// ", did you mean `x`?" for the nearest known name, if close enough.
+pub fn suggest(word: &str, known: &[&str]) -> String {
+    known
+        .iter()
+        .map(|k| (strsim::jaro_winkler(word, k), k))
+        .filter(|(s, _)| *s > 0.8)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or(String::new(), |(_, k)| format!(", did you mean `{k}`?"))
+}
