@@ -66,7 +66,9 @@
 //! hold a position either.
 
 use crate::aerodynamics::aero_loads;
-use crate::fixed_wing::{Allocator, FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
+use crate::fixed_wing::{
+    Allocator, AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwRefs,
+};
 use crate::frames::{
     attitude_error_body, euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler,
 };
@@ -260,18 +262,13 @@ pub struct BackTransitionRefs {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BackTransitionLog {
     pub phase: BackTransitionPhase,
-    /// Attitude references (3-2-1, rad). Near nose-down, roll and yaw trade
-    /// off (gimbal lock); the vertical references below are regular there.
-    pub roll_ref: f64,
-    pub pitch_ref: f64,
-    pub yaw_ref: f64,
+    /// Near nose-down the 3-2-1 references trade roll against yaw (gimbal
+    /// lock); the vertical references below are regular there.
+    pub attitude: AttitudeLoops,
     /// Braking: thrust-tilt references (vertical Euler θ_v, ψ_v, rad; the
     /// heading reference φ_v is the bearing).
     pub theta_v_ref: f64,
     pub psi_v_ref: f64,
-    /// Body-axis attitude error (rad) and angular-acceleration demand (rad/s²).
-    pub attitude_error: Vector3<f64>,
-    pub accel_demand: Vector3<f64>,
     /// Measured airspeed (m/s) and whether the completion criterion holds now.
     pub airspeed_m_s: f64,
     pub settled: bool,
@@ -402,11 +399,13 @@ impl BackTransitionController {
             self.att[2].update(err.z, 0.0),
         );
         let e = euler_from_quat(q_ref);
-        log.roll_ref = e.roll;
-        log.pitch_ref = e.pitch;
-        log.yaw_ref = e.yaw;
-        log.attitude_error = err;
-        log.accel_demand = accel;
+        log.attitude = AttitudeLoops {
+            roll_ref: e.roll,
+            pitch_ref: e.pitch,
+            yaw_ref: e.yaw,
+            attitude_error: err,
+            accel_demand: accel,
+        };
         self.alloc.allocate(&accel, u4, &self.u_prev, 0.03)
     }
 
@@ -446,13 +445,12 @@ impl BackTransitionController {
 
         let mut log = BackTransitionLog {
             phase: self.phase,
-            roll_ref: 0.0,
-            pitch_ref: 0.0,
-            yaw_ref: r.bearing_rad,
+            attitude: AttitudeLoops {
+                yaw_ref: r.bearing_rad,
+                ..Default::default()
+            },
             theta_v_ref: 0.0,
             psi_v_ref: 0.0,
-            attitude_error: Vector3::zeros(),
-            accel_demand: Vector3::zeros(),
             airspeed_m_s: m.airspeed_m_s,
             settled: false,
             t: self.t,
@@ -472,11 +470,7 @@ impl BackTransitionController {
                     },
                     m,
                 );
-                log.roll_ref = out.roll_ref;
-                log.pitch_ref = out.pitch_ref;
-                log.yaw_ref = out.yaw_ref;
-                log.attitude_error = out.attitude_error;
-                log.accel_demand = out.accel_demand;
+                log.attitude = out.attitude;
                 out.u
             }
             BackTransitionPhase::Brake | BackTransitionPhase::Done => {

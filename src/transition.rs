@@ -34,7 +34,7 @@
 //! of that window.
 
 use crate::fixed_wing::{
-    Allocator, FixedWingController, FixedWingGains, FwMeasurement, FwOutput, FwRefs,
+    Allocator, AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwOutput, FwRefs,
 };
 use crate::frames::{attitude_error_body, euler_from_quat, quat_from_euler, Euler};
 use crate::mixer::Virtual;
@@ -181,13 +181,7 @@ pub type TransitionRefs = FwRefs;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TransitionLog {
     pub phase: TransitionPhase,
-    /// Attitude references (3-2-1, rad).
-    pub roll_ref: f64,
-    pub pitch_ref: f64,
-    pub yaw_ref: f64,
-    /// Body-axis attitude error (rad) and angular-acceleration demand.
-    pub attitude_error: Vector3<f64>,
-    pub accel_demand: Vector3<f64>,
+    pub attitude: AttitudeLoops,
     /// Flight-path angle (rad) and whether the completion criterion holds now.
     pub gamma: f64,
     pub level: bool,
@@ -322,11 +316,10 @@ impl TransitionController {
 
         let mut log = TransitionLog {
             phase: self.phase,
-            roll_ref: 0.0,
-            pitch_ref: 0.0,
-            yaw_ref: r.bearing_rad,
-            attitude_error: Vector3::zeros(),
-            accel_demand: Vector3::zeros(),
+            attitude: AttitudeLoops {
+                yaw_ref: r.bearing_rad,
+                ..Default::default()
+            },
             gamma,
             level: false,
             t: self.t,
@@ -382,9 +375,9 @@ impl TransitionController {
                     self.att[2].update(err.z, 0.0),
                 );
                 let u = self.alloc.allocate(&accel, u4, &self.u_prev, 0.03);
-                log.pitch_ref = pitch_ref;
-                log.attitude_error = err;
-                log.accel_demand = accel;
+                log.attitude.pitch_ref = pitch_ref;
+                log.attitude.attitude_error = err;
+                log.attitude.accel_demand = accel;
                 if self.phase == TransitionPhase::Accelerate
                     && m.airspeed_m_s >= p.handover_airspeed_m_s
                 {
@@ -405,11 +398,7 @@ impl TransitionController {
             }
             TransitionPhase::FixedWing | TransitionPhase::Done => {
                 let out: FwOutput = self.fw.update(r, m);
-                log.roll_ref = out.roll_ref;
-                log.pitch_ref = out.pitch_ref;
-                log.yaw_ref = out.yaw_ref;
-                log.attitude_error = out.attitude_error;
-                log.accel_demand = out.accel_demand;
+                log.attitude = out.attitude;
                 out.u
             }
         };

@@ -123,13 +123,20 @@ impl FwMeasurement {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FwOutput {
     pub u: Virtual,
+    pub attitude: AttitudeLoops,
+    /// Measured course (rad) and its error to the bearing (rad).
+    pub course: f64,
+    pub bearing_error: f64,
+}
+
+/// What the attitude loops were asked and asked for at one control step
+/// (fixed wing, transition and back-transition alike).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AttitudeLoops {
     /// 3-2-1 attitude references (rad).
     pub roll_ref: f64,
     pub pitch_ref: f64,
     pub yaw_ref: f64,
-    /// Measured course (rad) and its error to the bearing (rad).
-    pub course: f64,
-    pub bearing_error: f64,
     /// Body-axis attitude error (rad) and angular-acceleration demand (rad/s²).
     pub attitude_error: Vector3<f64>,
     pub accel_demand: Vector3<f64>,
@@ -415,13 +422,15 @@ impl FixedWingController {
         self.u_prev = u;
         FwOutput {
             u,
-            roll_ref,
-            pitch_ref,
-            yaw_ref: wrap_pi(yaw_ref),
+            attitude: AttitudeLoops {
+                roll_ref,
+                pitch_ref,
+                yaw_ref: wrap_pi(yaw_ref),
+                attitude_error: err,
+                accel_demand: accel,
+            },
             course,
             bearing_error,
-            attitude_error: err,
-            accel_demand: accel,
         }
     }
 }

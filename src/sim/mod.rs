@@ -9,7 +9,9 @@
 
 use crate::back_transition::{BackTransitionController, BackTransitionParams, BackTransitionRefs};
 use crate::dynamics::{GroundEvent, Plant};
-use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
+use crate::fixed_wing::{
+    AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwRefs,
+};
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, Euler, VerticalEuler};
 use crate::metrics::{Quantity, Tracker, VariableMetrics};
 use crate::mission::{
@@ -927,19 +929,27 @@ impl Simulation {
         let m_fw = || FwMeasurement::new(&self.plant.af, &s, &self.plant.wind_ned);
         let course = v_ned.y.atan2(v_ned.x);
         let unwrap_to = |r: f64, y: f64| r - wrap_pi(r - y);
-        let fw_values =
-            |values: &mut Vec<(Var, f64, f64)>, roll: f64, pitch: f64, yaw: f64, airspeed: f64| {
-                values.push((Var::Altitude, fw_refs.altitude_m, -s.p_ned.z));
-                values.push((Var::Airspeed, fw_refs.airspeed_m_s, airspeed));
-                values.push((
-                    Var::Course,
-                    fw_refs.bearing_rad,
-                    unwrap_to(fw_refs.bearing_rad, course),
-                ));
-                values.push((Var::Roll, roll, e.roll));
-                values.push((Var::Pitch, pitch, e.pitch));
-                values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
-            };
+        // Wing-borne loops: the tracked values, and the attitude references
+        // shown with the sample.
+        let fw_values = |values: &mut Vec<(Var, f64, f64)>,
+                         refs_out: &mut References,
+                         att: &AttitudeLoops,
+                         airspeed: f64| {
+            let (roll, pitch, yaw) = (att.roll_ref, att.pitch_ref, att.yaw_ref);
+            refs_out.roll = Some(roll);
+            refs_out.pitch = Some(pitch);
+            refs_out.yaw = Some(yaw);
+            values.push((Var::Altitude, fw_refs.altitude_m, -s.p_ned.z));
+            values.push((Var::Airspeed, fw_refs.airspeed_m_s, airspeed));
+            values.push((
+                Var::Course,
+                fw_refs.bearing_rad,
+                unwrap_to(fw_refs.bearing_rad, course),
+            ));
+            values.push((Var::Roll, roll, e.roll));
+            values.push((Var::Pitch, pitch, e.pitch));
+            values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
+        };
         let mut handed_over = false;
         let mut back_done = None;
         let cmd = match &mut self.active {
@@ -983,32 +993,14 @@ impl Simulation {
             Active::Transition(tc) => {
                 let m = m_fw();
                 let (u, done, log) = tc.update(&fw_refs, &m);
-                refs_out.roll = Some(log.roll_ref);
-                refs_out.pitch = Some(log.pitch_ref);
-                refs_out.yaw = Some(log.yaw_ref);
-                fw_values(
-                    &mut values,
-                    log.roll_ref,
-                    log.pitch_ref,
-                    log.yaw_ref,
-                    m.airspeed_m_s,
-                );
+                fw_values(&mut values, refs_out, &log.attitude, m.airspeed_m_s);
                 handed_over = done;
                 mix(&u)
             }
             Active::FixedWing(fw) => {
                 let m = m_fw();
                 let out = fw.update(&fw_refs, &m);
-                refs_out.roll = Some(out.roll_ref);
-                refs_out.pitch = Some(out.pitch_ref);
-                refs_out.yaw = Some(out.yaw_ref);
-                fw_values(
-                    &mut values,
-                    out.roll_ref,
-                    out.pitch_ref,
-                    out.yaw_ref,
-                    m.airspeed_m_s,
-                );
+                fw_values(&mut values, refs_out, &out.attitude, m.airspeed_m_s);
                 mix(&out.u)
             }
             Active::BackTransition(bt) => {
@@ -1018,18 +1010,9 @@ impl Simulation {
                     bearing_rad: fw_refs.bearing_rad,
                 };
                 let (u, done, log) = bt.update(&r, &m);
-                refs_out.roll = Some(log.roll_ref);
-                refs_out.pitch = Some(log.pitch_ref);
-                refs_out.yaw = Some(log.yaw_ref);
                 refs_out.theta_v = Some(log.theta_v_ref);
                 refs_out.psi_v = Some(log.psi_v_ref);
-                fw_values(
-                    &mut values,
-                    log.roll_ref,
-                    log.pitch_ref,
-                    log.yaw_ref,
-                    m.airspeed_m_s,
-                );
+                fw_values(&mut values, refs_out, &log.attitude, m.airspeed_m_s);
                 if done {
                     back_done = Some(u.u4);
                 }
