@@ -64,7 +64,7 @@
 //! time (pole placement on the linearised level-flight models of
 //! `trim`); see [`FixedWingGains::design`] for the method.
 
-use crate::aerodynamics::aero_loads;
+use crate::aerodynamics::{aero_loads, AeroState};
 use crate::dynamics::{inertia, State};
 use crate::frames::{attitude_error_body, euler_from_quat, quat_from_euler, wrap_pi, Euler};
 use crate::mixer::{mix, Virtual};
@@ -110,11 +110,18 @@ pub struct FwMeasurement {
 impl FwMeasurement {
     /// Air data from `aerodynamics::aero_loads` with the given wind.
     pub fn new(af: &Airframe, state: &State, wind_ned: &Vector3<f64>) -> Self {
-        let a = aero_loads(af, &state.v_body, &state.attitude(), wind_ned);
+        Self::from_air_data(
+            state,
+            &aero_loads(af, &state.v_body, &state.attitude(), wind_ned),
+        )
+    }
+
+    /// With the air data already computed for `state`.
+    pub fn from_air_data(state: &State, air: &AeroState) -> Self {
         Self {
             state: *state,
-            airspeed_m_s: a.airspeed,
-            sideslip_rad: a.beta,
+            airspeed_m_s: air.airspeed,
+            sideslip_rad: air.beta,
         }
     }
 }

@@ -7,6 +7,7 @@
 //! the sample taken at the start of the period with the events of the
 //! period. It does no I/O: threads and sinks live in the binary.
 
+use crate::aerodynamics::AeroState;
 use crate::back_transition::{BackTransitionController, BackTransitionParams, BackTransitionRefs};
 use crate::dynamics::{GroundEvent, Plant};
 use crate::fixed_wing::{
@@ -783,6 +784,9 @@ impl Simulation {
         let euler = euler_from_quat(&q);
         let v_ned = q * s.v_body;
         let mut refs_out = References::default();
+        // The loads now (state and actuators as the step begins): logged
+        // with the sample, and the air data the fixed-wing loops measure.
+        let loads = self.plant.loads();
         let cmd = if self.outcome.is_some() || self.plant.crashed {
             Actuators::default()
         } else if self.mode == Mode::OpenLoop {
@@ -800,10 +804,9 @@ impl Simulation {
             })
         } else {
             self.guide(t, &v_ned);
-            self.control(t, vertical, euler, v_ned, &mut refs_out)
+            self.control(t, vertical, euler, v_ned, &loads.aero, &mut refs_out)
         };
         let cmd = cmd.clamped(&self.plant.af);
-        let loads = self.plant.loads();
         let actual = self.plant.actuators.actual;
         let rotor = self.plant.rotor_loads();
         let (thrust_r_body, thrust_l_body) = (rotor.thrust_r_body, rotor.thrust_l_body);
@@ -921,12 +924,13 @@ impl Simulation {
         vertical: VerticalEuler,
         e: Euler,
         v_ned: Vector3<f64>,
+        air: &AeroState,
         refs_out: &mut References,
     ) -> Actuators {
         let s = self.plant.state;
         let mut values: Vec<(Var, f64, f64)> = Vec::with_capacity(6);
         let fw_refs = self.fw_refs;
-        let m_fw = || FwMeasurement::new(&self.plant.af, &s, &self.plant.wind_ned);
+        let m_fw = || FwMeasurement::from_air_data(&s, air);
         let course = v_ned.y.atan2(v_ned.x);
         let unwrap_to = |r: f64, y: f64| r - wrap_pi(r - y);
         // Wing-borne loops: the tracked values, and the attitude references
