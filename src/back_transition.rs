@@ -73,7 +73,7 @@ use crate::frames::{
     attitude_error_body, euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler,
 };
 use crate::mixer::Virtual;
-use crate::params::Airframe;
+use crate::params::{require_non_negative, require_positive, Airframe};
 use crate::pid::{Pid, PidGains};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -178,21 +178,13 @@ impl BackTransitionParams {
             ("max_vertical_speed_m_s", self.max_vertical_speed_m_s),
             ("max_rate_rad_s", self.max_rate_rad_s),
         ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("back_transition.{name} must be > 0, got {v}"));
-            }
-        }
+        require_positive("back_transition", &positive)?;
         let non_negative = [
             ("reverse_settle_s", self.reverse_settle_s),
             ("velocity_ti_s", self.velocity_ti_s),
             ("hold_s", self.hold_s),
         ];
-        for (name, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("back_transition.{name} must be ≥ 0, got {v}"));
-            }
-        }
+        require_non_negative("back_transition", &non_negative)?;
         if !(self.decelerate_pull_throttle.is_finite()
             && (0.0..=1.0).contains(&self.decelerate_pull_throttle))
         {

@@ -163,20 +163,8 @@ impl Airframe {
             ("motor_tau_s", self.motor_tau_s),
             ("reversal_time_s", self.reversal_time_s),
         ];
-        for (name, v) in positive {
-            if !v.is_finite() || v <= 0.0 {
-                return Err(format!(
-                    "airframe.{name} must be a finite number > 0, got {v}"
-                ));
-            }
-        }
-        for (name, v) in non_negative {
-            if !v.is_finite() || v < 0.0 {
-                return Err(format!(
-                    "airframe.{name} must be a finite number ≥ 0, got {v}"
-                ));
-            }
-        }
+        require_positive("airframe", &positive)?;
+        require_non_negative("airframe", &non_negative)?;
         if !self.x_ac_m.is_finite() {
             return Err(format!(
                 "airframe.x_ac_m must be finite, got {}",
@@ -243,5 +231,27 @@ impl Timing {
             ));
         }
         Ok(r as u32)
+    }
+}
+
+/// Checks that every named value is a finite number > 0; the error names
+/// the first that is not as `table.name`.
+pub fn require_positive(table: &str, values: &[(&str, f64)]) -> Result<(), String> {
+    match values.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        Some((name, v)) => Err(format!(
+            "{table}.{name} must be a finite number > 0, got {v}"
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Checks that every named value is a finite number ≥ 0 (see
+/// `require_positive`).
+pub fn require_non_negative(table: &str, values: &[(&str, f64)]) -> Result<(), String> {
+    match values.iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
+        Some((name, v)) => Err(format!(
+            "{table}.{name} must be a finite number ≥ 0, got {v}"
+        )),
+        None => Ok(()),
     }
 }

@@ -38,7 +38,7 @@ use crate::fixed_wing::{
 };
 use crate::frames::{attitude_error_body, euler_from_quat, quat_from_euler, Euler};
 use crate::mixer::Virtual;
-use crate::params::Airframe;
+use crate::params::{require_non_negative, require_positive, Airframe};
 use crate::pid::{Pid, PidGains};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -128,17 +128,8 @@ impl TransitionParams {
             ("max_pitch_deg", self.max_pitch_deg),
             ("max_gamma_deg", self.max_gamma_deg),
         ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("transition.{name} must be > 0, got {v}"));
-            }
-        }
-        if !(self.hold_s.is_finite() && self.hold_s >= 0.0) {
-            return Err(format!(
-                "transition.hold_s must be ≥ 0, got {}",
-                self.hold_s
-            ));
-        }
+        require_positive("transition", &positive)?;
+        require_non_negative("transition", &[("hold_s", self.hold_s)])?;
         if !(-80.0..=10.0).contains(&self.reverse_at_pitch_deg) {
             return Err(format!(
                 "transition.reverse_at_pitch_deg must be in [-80, 10], got {}",

@@ -395,11 +395,7 @@ impl FixedWingGains {
             ("ref_omega_rad_s", self.ref_omega_rad_s),
             ("roll_ref_accel_rad_s2", self.roll_ref_accel_rad_s2),
         ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("fixed_wing.{name} must be > 0, got {v}"));
-            }
-        }
+        require_positive("fixed_wing", &positive)?;
         if !(self.motor_floor.is_finite() && (0.0..0.5).contains(&self.motor_floor)) {
             return Err(format!(
                 "fixed_wing.motor_floor must be in [0, 0.5), got {}",

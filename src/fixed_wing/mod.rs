@@ -68,7 +68,7 @@ use crate::aerodynamics::{aero_loads, AeroState};
 use crate::dynamics::{inertia, State};
 use crate::frames::{attitude_error_body, euler_from_quat, quat_from_euler, wrap_pi, Euler};
 use crate::mixer::{mix, Virtual};
-use crate::params::Airframe;
+use crate::params::{require_positive, Airframe};
 use crate::pid::{Pid, PidGains};
 use crate::rotors::rotor_loads;
 use crate::trim::{
