@@ -192,6 +192,11 @@ impl Tmux {
             .map(|o| !o.status.success())
             .unwrap_or(true)
         {
+            // CI sets VSKYE_REQUIRE_TMUX so that a missing tmux fails there.
+            assert!(
+                std::env::var_os("VSKYE_REQUIRE_TMUX").is_none(),
+                "tmux is required (VSKYE_REQUIRE_TMUX is set) but not installed"
+            );
             eprintln!("tmux is not installed: skipping the terminal test");
             return None;
         }
@@ -305,6 +310,27 @@ fn session_command(extra: &str) -> String {
     )
 }
 
+/// A keyboard session of `hover.toml` in a tmux pane, once its status line
+/// shows; `None` (the test skips) when tmux is missing.
+fn started_session(d: &Path, name: &str, extra: &str) -> Option<Tmux> {
+    let tmux = Tmux::start(d, name, &session_command(extra))?;
+    tmux.wait_for("the status line", |s| {
+        s.contains("vtol") && s.contains("pos N")
+    });
+    Some(tmux)
+}
+
+/// The session's program exited with status 0 and left the terminal cooked.
+fn assert_ended_cleanly(d: &Path, tmux: &Tmux) {
+    assert_eq!(
+        wait_file(&d.join("exit.txt")).trim(),
+        "0",
+        "screen:\n{}",
+        tmux.screen()
+    );
+    assert_cooked(&wait_file(&d.join("stty.txt")));
+}
+
 #[test]
 fn fly_from_the_keyboard_in_a_terminal_then_replay_the_script() {
     let dir = tempfile::tempdir().unwrap();
@@ -331,22 +357,15 @@ fn fly_from_the_keyboard_in_a_terminal_then_replay_the_script() {
     tmux.send(&["p"]);
     tmux.wait_for("pause", |s| s.contains("PAUSED"));
     tmux.send(&["p", "]"]);
-    let screen = tmux.wait_for("resume at ×8", |s| {
+    tmux.wait_for("resume at ×8", |s| {
         s.lines().any(|l| l.contains("▶") && l.contains("×8"))
     });
     // The aircraft follows: 1 m north, 1 m east, 1 m up.
-    let _ = screen;
     tmux.wait_for("the aircraft to follow", |s| {
         s.contains("pos N 1.0 E 1.0 alt 201.0 m")
     });
     tmux.send(&["q"]);
-    assert_eq!(
-        wait_file(&d.join("exit.txt")).trim(),
-        "0",
-        "screen:\n{}",
-        tmux.screen()
-    );
-    assert_cooked(&wait_file(&d.join("stty.txt")));
+    assert_ended_cleanly(d, &tmux);
     let screen = tmux.screen();
     assert!(
         screen.contains("stopped by the user") && screen.contains("recorded 4 setpoint change(s)"),
@@ -430,23 +449,13 @@ fn fly_from_the_keyboard_in_a_terminal_then_replay_the_script() {
 fn ctrl_c_in_raw_mode_quits_cleanly_and_restores_the_terminal() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let cmd = session_command("--csv c.csv --record-script c.toml");
-    let Some(tmux) = Tmux::start(d, "ctrlc", &cmd) else {
+    let Some(tmux) = started_session(d, "ctrlc", "--csv c.csv --record-script c.toml") else {
         return;
     };
-    tmux.wait_for("the status line", |s| {
-        s.contains("vtol") && s.contains("pos N")
-    });
     tmux.send(&["Left"]);
     tmux.wait_for("the nudge", |s| s.contains("set N 0.0 E -1.0"));
     tmux.send(&["C-c"]);
-    assert_eq!(
-        wait_file(&d.join("exit.txt")).trim(),
-        "0",
-        "screen:\n{}",
-        tmux.screen()
-    );
-    assert_cooked(&wait_file(&d.join("stty.txt")));
+    assert_ended_cleanly(d, &tmux);
     // The CSV was finished: every row complete.
     let (header, rows) = read_csv(&d.join("c.csv"));
     assert!(rows.len() > 10 && rows.iter().all(|r| r.len() == header.len()));
@@ -479,13 +488,9 @@ fn keys_without_a_terminal_is_an_error_not_a_hang() {
 fn sigterm_ends_the_session_and_restores_the_terminal() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let cmd = session_command("--csv t.csv");
-    let Some(tmux) = Tmux::start(d, "term", &cmd) else {
+    let Some(tmux) = started_session(d, "term", "--csv t.csv") else {
         return;
     };
-    tmux.wait_for("the status line", |s| {
-        s.contains("vtol") && s.contains("pos N")
-    });
     // The shell in the pane, then its child: the simulator.
     let out = tmux
         .cmd()
@@ -505,12 +510,6 @@ fn sigterm_ends_the_session_and_restores_the_terminal() {
         .status()
         .unwrap()
         .success());
-    assert_eq!(
-        wait_file(&d.join("exit.txt")).trim(),
-        "0",
-        "screen:\n{}",
-        tmux.screen()
-    );
-    assert_cooked(&wait_file(&d.join("stty.txt")));
+    assert_ended_cleanly(d, &tmux);
     assert!(tmux.screen().contains("stopped by the user"));
 }
