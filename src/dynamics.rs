@@ -78,11 +78,13 @@ fn loads_with_rotor(
     }
 }
 
-/// The model folded for integration: airframe constants computed once
-/// (1/m, m g, J and J⁻¹ entries, aerodynamic coefficients), the held rotor
-/// loads and the wind, over a flat state `[p_ned; v_body; q; ω_body]`.
-/// One RK4 step is then straight-line arithmetic (see BENCHMARKS.md); the
-/// physics tests run through this same code.
+/// The model folded for integration, over a flat state
+/// `[p_ned; v_body; q; ω_body]`: the airframe's constants computed once
+/// (specific forces, Stevens & Lewis' inertia coefficients, the
+/// aerodynamics per unit mass), the held rotor loads and the wind. One RK4
+/// step is then straight-line arithmetic (BENCHMARKS.md); `derivative` and
+/// the physics tests run through this same code, and a test checks it
+/// against Newton-Euler written out from `loads`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightModel {
     gravity_m_s2: f64,
