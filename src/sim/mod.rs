@@ -218,6 +218,27 @@ enum Active {
     FixedWing(Box<FixedWingController>),
 }
 
+/// The (reference, measurement) pairs of one control step, at most one per
+/// `Var`: kept on the stack, as the control loop runs 50 times a second.
+#[derive(Debug, Default)]
+struct Values([Option<(f64, f64)>; Var::COUNT]);
+
+impl Values {
+    fn push(&mut self, (v, r, y): (Var, f64, f64)) {
+        self.0[v as usize] = Some((r, y));
+    }
+
+    fn extend(&mut self, pairs: impl IntoIterator<Item = (Var, f64, f64)>) {
+        for p in pairs {
+            self.push(p);
+        }
+    }
+
+    fn get(&self, v: Var) -> Option<(f64, f64)> {
+        self.0[v as usize]
+    }
+}
+
 /// A controlled variable the metrics follow.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Var {
@@ -234,7 +255,12 @@ enum Var {
     Yaw,
 }
 
+// `Values` is indexed by `Var`: the last variant closes the count.
+const _: () = assert!(Var::Yaw as usize + 1 == Var::COUNT);
+
 impl Var {
+    const COUNT: usize = 11;
+
     fn unit(self) -> &'static str {
         match self {
             Var::X | Var::Y | Var::Altitude => "m",
@@ -928,32 +954,30 @@ impl Simulation {
         refs_out: &mut References,
     ) -> Actuators {
         let s = self.plant.state;
-        let mut values: Vec<(Var, f64, f64)> = Vec::with_capacity(6);
+        let mut values = Values::default();
         let fw_refs = self.fw_refs;
         let m_fw = || FwMeasurement::from_air_data(&s, air);
         let course = v_ned.y.atan2(v_ned.x);
         let unwrap_to = |r: f64, y: f64| r - wrap_pi(r - y);
         // Wing-borne loops: the tracked values, and the attitude references
         // shown with the sample.
-        let fw_values = |values: &mut Vec<(Var, f64, f64)>,
-                         refs_out: &mut References,
-                         att: &AttitudeLoops,
-                         airspeed: f64| {
-            let (roll, pitch, yaw) = (att.roll_ref, att.pitch_ref, att.yaw_ref);
-            refs_out.roll = Some(roll);
-            refs_out.pitch = Some(pitch);
-            refs_out.yaw = Some(yaw);
-            values.push((Var::Altitude, fw_refs.altitude_m, -s.p_ned.z));
-            values.push((Var::Airspeed, fw_refs.airspeed_m_s, airspeed));
-            values.push((
-                Var::Course,
-                fw_refs.bearing_rad,
-                unwrap_to(fw_refs.bearing_rad, course),
-            ));
-            values.push((Var::Roll, roll, e.roll));
-            values.push((Var::Pitch, pitch, e.pitch));
-            values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
-        };
+        let fw_values =
+            |values: &mut Values, refs_out: &mut References, att: &AttitudeLoops, airspeed: f64| {
+                let (roll, pitch, yaw) = (att.roll_ref, att.pitch_ref, att.yaw_ref);
+                refs_out.roll = Some(roll);
+                refs_out.pitch = Some(pitch);
+                refs_out.yaw = Some(yaw);
+                values.push((Var::Altitude, fw_refs.altitude_m, -s.p_ned.z));
+                values.push((Var::Airspeed, fw_refs.airspeed_m_s, airspeed));
+                values.push((
+                    Var::Course,
+                    fw_refs.bearing_rad,
+                    unwrap_to(fw_refs.bearing_rad, course),
+                ));
+                values.push((Var::Roll, roll, e.roll));
+                values.push((Var::Pitch, pitch, e.pitch));
+                values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
+            };
         let mut handed_over = false;
         let mut back_done = None;
         let cmd = match &mut self.active {
@@ -1030,8 +1054,8 @@ impl Simulation {
             refs_out.airspeed = Some(fw_refs.airspeed_m_s);
         }
         for (tr, var) in self.trackers.iter_mut().zip(&self.var_trackers) {
-            if let Some((_, r, y)) = values.iter().find(|(v, _, _)| v == var) {
-                tr.add(t, *r, *y);
+            if let Some((r, y)) = values.get(*var) {
+                tr.add(t, r, y);
             }
         }
         if handed_over {
