@@ -236,7 +236,6 @@ impl FlightModel {
                 w - (rot[0][2] * wn + rot[1][2] * we + rot[2][2] * wd),
             ],
         };
-        // Specific forces (N/kg): gravity Rᵀ (0, 0, g) is the third row of R.
         // In calm air (much of a hover) the air's terms are left out
         // altogether rather than added as zeros.
         if self.aero.is_calm(v_air_body) {
