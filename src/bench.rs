@@ -20,7 +20,8 @@ pub struct KernelFigure {
 const RESTART_EVERY: u32 = 500;
 
 /// Times `steps` RK4 steps of `dt` (best of `repeat`) in still air at:
-/// hover drifting sideways (post-stall α), hover climbing (α ≈ 0),
+/// hover drifting sideways (post-stall α, the cubic branch), hover climbing
+/// (air from behind the nose-down wing, α ≈ 180°: the mirrored sine branch),
 /// wing-borne cruise (pre-stall α, the sine branch) and at rest (no air
 /// load: the rigid-body arithmetic alone).
 pub fn kernel_figures(af: &Airframe, dt: f64, steps: u32, repeat: u32) -> Vec<KernelFigure> {

@@ -10,7 +10,8 @@
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
 /// atan(num / den) for 0 ≤ num ≤ den, den > 0, in [0, π/4]: Cephes'
-/// reduction about tan(π/8) and rational approximation of degree 4/5.
+/// reduction (ratios above 0.66 shifted by π/4) and rational approximation
+/// of degree 4/5.
 #[inline(always)]
 pub fn atan_octant(num: f64, den: f64) -> f64 {
     // Both reduced arguments are divided for in parallel; the comparison
