@@ -59,8 +59,9 @@ enum Command {
     Bench {
         /// Mission to fly (default: the step schedule).
         mission: Option<PathBuf>,
-        /// Repetitions.
-        #[arg(long, default_value_t = 5)]
+        /// Repetitions; the best is reported (the machine's other load only
+        /// ever slows a run down).
+        #[arg(long, default_value_t = 10)]
         repeat: u32,
     },
 }
