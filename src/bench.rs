@@ -25,13 +25,7 @@ const RESTART_EVERY: u32 = 500;
 /// wing-borne cruise (pre-stall α, the sine branch) and at rest (no air
 /// load: the rigid-body arithmetic alone).
 pub fn kernel_figures(af: &Airframe, dt: f64, steps: u32, repeat: u32) -> Vec<KernelFigure> {
-    let h = af.hover_throttle();
-    let hover = Actuators {
-        delta_r: -h,
-        delta_l: -h,
-        lambda_r: 0.0,
-        lambda_l: 0.0,
-    };
+    let hover = Actuators::hover(af);
     let level = quat_from_euler(Euler {
         roll: 0.0,
         pitch: 0.05,

@@ -22,6 +22,18 @@ pub struct Actuators {
 }
 
 impl Actuators {
+    /// Nose-down hover: both rotors untilted at the throttle that balances
+    /// the weight (negative δ: the rotors pull along −X_B, up).
+    pub fn hover(af: &Airframe) -> Self {
+        let h = af.hover_throttle();
+        Self {
+            delta_r: -h,
+            delta_l: -h,
+            lambda_r: 0.0,
+            lambda_l: 0.0,
+        }
+    }
+
     /// Clamps to the physical ranges: |δ| ≤ 1, |λ| ≤ the servo limit.
     pub fn clamped(&self, af: &Airframe) -> Self {
         let l = af.tilt_limit_rad;

@@ -492,13 +492,7 @@ mod tests {
         heading: f64,
         kick: bool,
     ) -> Outcome {
-        let h = af.hover_throttle();
-        let hover = Actuators {
-            delta_r: -h,
-            delta_l: -h,
-            lambda_r: 0.0,
-            lambda_l: 0.0,
-        };
+        let hover = Actuators::hover(af);
         let q0 = quat_from_vertical(VerticalEuler {
             phi_v: heading,
             ..Default::default()

@@ -26,13 +26,7 @@ pub(super) fn resolve_initial(
         Some(h) => finite(ctx, "initial.heading_deg", h)?.to_radians(),
         None => 0.0,
     };
-    let h = af.hover_throttle();
-    let hover_act = Actuators {
-        delta_r: -h,
-        delta_l: -h,
-        lambda_r: 0.0,
-        lambda_l: 0.0,
-    };
+    let hover_act = Actuators::hover(af);
     let forbid = |name: &str, present: bool| -> Result<(), MissionError> {
         if present {
             Err(ctx.err(
