@@ -131,7 +131,8 @@ impl AeroCoeffs {
         self.cd0 + self.k_induced * cl * cl + self.cd90 * sin2_alpha
     }
 
-    /// Below `MIN_AIRSPEED_M_S`, where `loads` are zero.
+    /// Below `MIN_AIRSPEED_M_S`, where `loads` are zero (compared squared:
+    /// the calm case, common in a hover, needs no square root).
     #[inline(always)]
     pub fn is_calm(&self, [ux, uy, uz]: [f64; 3]) -> bool {
         ux * ux + uz * uz + uy * uy < MIN_AIRSPEED_M_S * MIN_AIRSPEED_M_S
@@ -143,15 +144,11 @@ impl AeroCoeffs {
     /// `MIN_AIRSPEED_M_S` the air exerts nothing.
     #[inline(always)]
     pub fn loads(&self, v_air_body: [f64; 3]) -> AeroPoint {
-        let [ux, uy, uz] = v_air_body;
-        let vxz2 = ux * ux + uz * uz;
-        let v2 = vxz2 + uy * uy;
-        // Compared squared (`is_calm`) so that the calm case, common in a
-        // hover, skips the square root.
         if self.is_calm(v_air_body) {
+            let [ux, uy, uz] = v_air_body;
             return AeroPoint {
                 v_air_body,
-                airspeed: v2.sqrt(),
+                airspeed: (ux * ux + uz * uz + uy * uy).sqrt(),
                 ..Default::default()
             };
         }

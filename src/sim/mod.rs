@@ -340,8 +340,9 @@ pub fn vtol_gains(m: &Mission) -> Result<VtolGains, String> {
 /// The simulation of one mission.
 pub struct Simulation {
     pub mission: Mission,
-    /// The mission's phases, shared so that guidance can hold one while it
-    /// updates the simulation (no per-step copy).
+    /// The mission's phases, which the simulation reads only from here:
+    /// shared, so that guidance can hold one while it updates the
+    /// simulation (no per-step copy).
     phases: std::sync::Arc<[PlannedPhase]>,
     pub plant: Plant,
     vtol: VtolController,
@@ -495,7 +496,7 @@ impl Simulation {
             fw.preload(&unmix(&ic.actuators), &m);
             sim.active = Active::FixedWing(Box::new(fw));
         }
-        for (pi, p) in sim.mission.phases.iter().enumerate() {
+        for (pi, p) in sim.phases.iter().enumerate() {
             if let Phase::Vtol { waypoints, .. } | Phase::FixedWing { waypoints, .. } = &p.phase {
                 for (i, w) in waypoints.iter().enumerate() {
                     sim.waypoints.push(WaypointReport {
@@ -569,7 +570,7 @@ impl Simulation {
         self.close_phase(true);
         self.phase = index;
         self.phase_start_s = self.time();
-        let Some(p) = self.mission.phases.get(index) else {
+        let Some(p) = self.phases.get(index) else {
             self.outcome = Some(Outcome::Completed);
             self.emit(EventKind::Info {
                 message: "mission completed".into(),
@@ -674,7 +675,7 @@ impl Simulation {
         if self.trackers.is_empty() {
             return;
         }
-        let Some(p) = self.mission.phases.get(self.phase) else {
+        let Some(p) = self.phases.get(self.phase) else {
             return;
         };
         let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
@@ -1009,8 +1010,7 @@ impl Simulation {
                 ]);
                 let idle = self.mode == Mode::Ground
                     && self.plant.on_ground
-                    && self.mission.phases.get(self.phase).map(|p| p.kind)
-                        != Some(PhaseKind::Takeoff);
+                    && self.phases.get(self.phase).map(|p| p.kind) != Some(PhaseKind::Takeoff);
                 // Idle on the ground unless a take-off phase spools up.
                 if idle {
                     Actuators::default()

@@ -56,7 +56,7 @@ impl Simulation {
         let mut phases = self.phase_reports.clone();
         // A phase still being flown is reported as not completed.
         if !self.trackers.is_empty() {
-            if let Some(p) = self.mission.phases.get(self.phase) {
+            if let Some(p) = self.phases.get(self.phase) {
                 let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
                 phases.push(PhaseReport {
                     name: p.name.clone(),
