@@ -475,8 +475,9 @@ impl Plant {
     pub fn step_many(&mut self, cmd: &Actuators, dt: f64, n: u32) -> (u32, Option<GroundEvent>) {
         let mut done = 0;
         if self.af.ideal_actuators() && !self.on_ground && !self.crashed {
-            let act = cmd.clamped(&self.af);
-            self.actuators.actual = act;
+            // Ideal actuators reach the command at once.
+            self.actuators.step(&self.af, &cmd.clamped(&self.af), dt);
+            let act = self.actuators.actual;
             self.refresh_model(&act);
             // Up to ground contact; `step` below redoes that step in full.
             let (x, steps) = self
