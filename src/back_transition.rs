@@ -67,14 +67,13 @@
 
 use crate::aerodynamics::aero_loads;
 use crate::fixed_wing::{
-    Allocator, AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwRefs,
+    AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwRefs,
 };
-use crate::frames::{
-    attitude_error_body, euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler,
-};
+use crate::frames::{euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler};
 use crate::mixer::Virtual;
 use crate::params::{require_non_negative, require_positive, Airframe};
 use crate::pid::{Pid, PidGains};
+use crate::rotor_hold::RotorHold;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
@@ -273,12 +272,10 @@ pub struct BackTransitionLog {
 pub struct BackTransitionController {
     params: BackTransitionParams,
     af: Airframe,
-    alloc: Allocator,
     fw: FixedWingController,
     ts: f64,
     stall_m_s: f64,
-    att: [Pid; 3],
-    alt: Pid,
+    hold: RotorHold,
     /// Ground velocity along and across the bearing → θ_v, ψ_v references.
     vel: [Pid; 2],
     phase: BackTransitionPhase,
@@ -300,16 +297,6 @@ impl BackTransitionController {
         fw_gains: &FixedWingGains,
         ts: f64,
     ) -> Self {
-        let (w, z) = (params.attitude_omega_rad_s, params.attitude_zeta);
-        // PD on the allocated double integrator: s² + 2ζω s + ω². The limit
-        // is above the rotors' authority: the allocation's limits bind first.
-        let lim = 400.0;
-        let att = PidGains::new(w * w, 0.0, 2.0 * z / w, -lim, lim);
-        let (w, z) = (params.altitude_omega_rad_s, params.altitude_zeta);
-        // Altitude PD → upward acceleration demand (m/s²), derivative on the
-        // measurement so that the hold does not kick.
-        let g = af.gravity_m_s2;
-        let alt = PidGains::new(w * w, 0.0, 2.0 * z / w, -g, g).d_on_measurement();
         let tilt = params.max_brake_tilt_deg.to_radians();
         let vel = PidGains::new(
             params.velocity_gain_rad_per_m_s,
@@ -321,12 +308,15 @@ impl BackTransitionController {
         Self {
             params: params.clone(),
             af: af.clone(),
-            alloc: Allocator::new(af),
             fw: FixedWingController::new(af, fw_gains, ts),
             ts,
             stall_m_s: af.stall_speed_m_s(),
-            att: [Pid::new(att, ts), Pid::new(att, ts), Pid::new(att, ts)],
-            alt: Pid::new(alt, ts),
+            hold: RotorHold::new(
+                af,
+                (params.attitude_omega_rad_s, params.attitude_zeta),
+                (params.altitude_omega_rad_s, params.altitude_zeta),
+                ts,
+            ),
             vel: [Pid::new(vel, ts), Pid::new(vel, ts)],
             phase: BackTransitionPhase::Decelerate,
             t: 0.0,
@@ -357,8 +347,7 @@ impl BackTransitionController {
         self.brake_at = None;
         self.pitch_ref = None;
         self.settled_since = None;
-        self.att.iter_mut().for_each(Pid::reset);
-        self.alt.reset();
+        self.hold.reset();
         self.vel.iter_mut().for_each(Pid::reset);
         self.q_hold = m.state.attitude();
         let pull = self.params.decelerate_pull_throttle;
@@ -384,21 +373,11 @@ impl BackTransitionController {
         u4: f64,
         log: &mut BackTransitionLog,
     ) -> Virtual {
-        let err = attitude_error_body(q, q_ref);
-        let accel = Vector3::new(
-            self.att[0].update(err.x, 0.0),
-            self.att[1].update(err.y, 0.0),
-            self.att[2].update(err.z, 0.0),
-        );
-        let e = euler_from_quat(q_ref);
-        log.attitude = AttitudeLoops {
-            roll_ref: e.roll,
-            pitch_ref: e.pitch,
-            yaw_ref: e.yaw,
-            attitude_error: err,
-            accel_demand: accel,
-        };
-        self.alloc.allocate(&accel, u4, &self.u_prev, 0.03)
+        let (u, loops) = self
+            .hold
+            .attitude(q, q_ref, euler_from_quat(q_ref), u4, &self.u_prev);
+        log.attitude = loops;
+        u
     }
 
     /// One control step. Returns the virtual inputs, whether the
@@ -430,9 +409,8 @@ impl BackTransitionController {
             self.phase = BackTransitionPhase::Brake;
             self.brake_at = Some(self.t);
             self.pitch_ref = Some(euler_from_quat(&q).pitch);
-            self.alt.reset();
+            self.hold.reset();
             self.vel.iter_mut().for_each(Pid::reset);
-            self.att.iter_mut().for_each(Pid::reset);
         }
 
         let mut log = BackTransitionLog {
@@ -499,13 +477,10 @@ impl BackTransitionController {
                 // supplies what the wing does not of m(g + a_up). The wing's
                 // share is the model's, from the inertial velocity (no wind
                 // estimate: in wind the altitude loop takes up the error).
-                let a_up = self.alt.update(r.altitude_m, h);
+                let a_up = self.hold.climb_demand(r.altitude_m, h);
                 let aero = aero_loads(&self.af, &s.v_body, &q, &Vector3::zeros());
                 let aero_up = -(q * aero.force_body).z;
-                let lambda = -self.u_prev.u2 / 2.0;
-                let axis = q * Vector3::new(lambda.cos(), 0.0, -lambda.sin());
-                // Upward force per unit of pulling |u4| (both rotors).
-                let up_per_pull = 2.0 * self.af.k_thrust_n * axis.z;
+                let up_per_pull = self.hold.up_force_per_pull(&q, &self.u_prev);
                 let need = self.af.mass_kg * (self.af.gravity_m_s2 + a_up) - aero_up;
                 let pull = if up_per_pull > 1e-3 {
                     (need / up_per_pull).clamp(p.min_pull_throttle, p.max_pull_throttle)

@@ -24,6 +24,7 @@ pub mod mixer;
 pub mod params;
 pub mod pid;
 pub mod plan;
+pub mod rotor_hold;
 pub mod rotors;
 pub mod run;
 pub mod sim;

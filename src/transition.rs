@@ -34,13 +34,12 @@
 //! of that window.
 
 use crate::fixed_wing::{
-    Allocator, AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwOutput, FwRefs,
+    AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwOutput, FwRefs,
 };
-use crate::frames::{attitude_error_body, euler_from_quat, quat_from_euler, Euler};
+use crate::frames::{euler_from_quat, quat_from_euler, Euler};
 use crate::mixer::Virtual;
 use crate::params::{require_non_negative, require_positive, Airframe};
-use crate::pid::{Pid, PidGains};
-use nalgebra::Vector3;
+use crate::rotor_hold::RotorHold;
 use serde::{Deserialize, Serialize};
 
 /// How the transition is flown.
@@ -184,14 +183,11 @@ pub struct TransitionLog {
 #[derive(Debug, Clone)]
 pub struct TransitionController {
     params: TransitionParams,
-    alloc: Allocator,
     fw: FixedWingController,
     ts: f64,
     mass_kg: f64,
     gravity: f64,
-    k_thrust: f64,
-    att: [Pid; 3],
-    alt: Pid,
+    hold: RotorHold,
     phase: TransitionPhase,
     t: f64,
     pitch_ref: Option<f64>,
@@ -208,31 +204,22 @@ impl TransitionController {
         fw_gains: &FixedWingGains,
         ts: f64,
     ) -> Self {
-        let (w, z) = (params.attitude_omega_rad_s, params.attitude_zeta);
-        // PD on the allocated double integrator: s² + 2ζω s + ω². The limit
-        // is above the hover authority (≈ 80 rad/s² in pitch): the
-        // allocation's actuator limits bind first.
-        let lim = 400.0;
-        let att = PidGains::new(w * w, 0.0, 2.0 * z / w, -lim, lim);
-        let (w, z) = (params.altitude_omega_rad_s, params.altitude_zeta);
-        // Altitude PD → upward acceleration demand (m/s²), derivative on the
-        // measurement so the hold does not kick.
-        let g = af.gravity_m_s2;
-        let alt = PidGains::new(w * w, 0.0, 2.0 * z / w, -g, g).d_on_measurement();
         let mut fw = FixedWingController::new(af, fw_gains, ts);
         if params.strategy == Strategy::Paper {
             fw.set_throttle_override(Some(fw_gains.airspeed.offset));
         }
         Self {
             params: params.clone(),
-            alloc: Allocator::new(af),
             fw,
             ts,
             mass_kg: af.mass_kg,
-            gravity: g,
-            k_thrust: af.k_thrust_n,
-            att: [Pid::new(att, ts), Pid::new(att, ts), Pid::new(att, ts)],
-            alt: Pid::new(alt, ts),
+            gravity: af.gravity_m_s2,
+            hold: RotorHold::new(
+                af,
+                (params.attitude_omega_rad_s, params.attitude_zeta),
+                (params.altitude_omega_rad_s, params.altitude_zeta),
+                ts,
+            ),
             phase: match params.strategy {
                 Strategy::Paper => TransitionPhase::FixedWing,
                 Strategy::PitchUp => TransitionPhase::Rotate,
@@ -267,10 +254,7 @@ impl TransitionController {
         self.t = 0.0;
         self.level_since = None;
         self.pitch_ref = None;
-        for p in self.att.iter_mut() {
-            p.reset();
-        }
-        self.alt.reset();
+        self.hold.reset();
         match self.params.strategy {
             Strategy::Paper => {
                 self.phase = TransitionPhase::FixedWing;
@@ -327,14 +311,11 @@ impl TransitionController {
                 let u4 = if self.phase == TransitionPhase::Rotate {
                     // Collective holds the altitude: thrust (pulling, along
                     // −X_B tilted by λ) whose upward part is m(g + a_up).
-                    let a_up = self.alt.update(r.altitude_m, h);
-                    let lambda = -self.u_prev.u2 / 2.0;
-                    let axis = q * Vector3::new(lambda.cos(), 0.0, -lambda.sin());
-                    // Upward force per unit u4 (both rotors): −2 k_T axis_z.
-                    let up_per_u4 = -2.0 * self.k_thrust * axis.z;
+                    let a_up = self.hold.climb_demand(r.altitude_m, h);
+                    let up_per_pull = self.hold.up_force_per_pull(&q, &self.u_prev);
                     let need = self.mass_kg * (self.gravity + a_up);
-                    if up_per_u4 < -1e-3 {
-                        (need / up_per_u4).clamp(-1.0, -0.05)
+                    if up_per_pull > 1e-3 {
+                        -(need / up_per_pull).clamp(0.05, 1.0)
                     } else {
                         // Nose at or above the horizon: pulling thrust
                         // would push down, so pull as little as allowed.
@@ -354,21 +335,19 @@ impl TransitionController {
                     ((target - prev) * p.pitch_approach_per_s * self.ts).clamp(-max_step, max_step);
                 let pitch_ref = prev + step;
                 self.pitch_ref = Some(pitch_ref);
-                let q_ref = quat_from_euler(Euler {
+                let euler_ref = Euler {
                     roll: 0.0,
                     pitch: pitch_ref,
                     yaw: r.bearing_rad,
-                });
-                let err = attitude_error_body(&q, &q_ref);
-                let accel = Vector3::new(
-                    self.att[0].update(err.x, 0.0),
-                    self.att[1].update(err.y, 0.0),
-                    self.att[2].update(err.z, 0.0),
+                };
+                let (u, loops) = self.hold.attitude(
+                    &q,
+                    &quat_from_euler(euler_ref),
+                    euler_ref,
+                    u4,
+                    &self.u_prev,
                 );
-                let u = self.alloc.allocate(&accel, u4, &self.u_prev, 0.03);
-                log.attitude.pitch_ref = pitch_ref;
-                log.attitude.attitude_error = err;
-                log.attitude.accel_demand = accel;
+                log.attitude = loops;
                 if self.phase == TransitionPhase::Accelerate
                     && m.airspeed_m_s >= p.handover_airspeed_m_s
                 {
@@ -438,6 +417,7 @@ mod tests {
     use crate::frames::{quat_from_vertical, VerticalEuler};
     use crate::mixer::{mix, unmix};
     use crate::rotors::Actuators;
+    use nalgebra::Vector3;
 
     /// What a transition run measured.
     #[derive(Debug)]

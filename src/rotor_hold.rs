@@ -1,0 +1,168 @@
+//! Attitude and altitude held by the rotors alone, for the manoeuvres
+//! between hover and wing-borne flight (transition and back-transition).
+//!
+//! Both fly the aircraft through attitudes where neither the VTOL cascade
+//! (built around nose-down hover) nor the fixed-wing loops (built around a
+//! lifting wing) apply, so both use the same two loops: a quaternion
+//! attitude PD on the allocated double integrator, and an altitude PD that
+//! asks the (pulling) collective for an upward acceleration.
+
+use crate::fixed_wing::{Allocator, AttitudeLoops};
+use crate::frames::{attitude_error_body, Euler};
+use crate::mixer::Virtual;
+use crate::params::Airframe;
+use crate::pid::{Pid, PidGains};
+use crate::rotors::rotor_axis_body;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Loop memories of the rotor-borne attitude and altitude hold.
+#[derive(Debug, Clone)]
+pub struct RotorHold {
+    alloc: Allocator,
+    att: [Pid; 3],
+    alt: Pid,
+    k_thrust_n: f64,
+}
+
+impl RotorHold {
+    /// Attitude loops with natural frequency `att_omega` (rad/s) and damping
+    /// `att_zeta`; the altitude loop likewise; `ts` the control period.
+    pub fn new(
+        af: &Airframe,
+        (att_omega, att_zeta): (f64, f64),
+        (alt_omega, alt_zeta): (f64, f64),
+        ts: f64,
+    ) -> Self {
+        let (w, z) = (att_omega, att_zeta);
+        // PD on the allocated double integrator: s² + 2ζω s + ω². The limit
+        // is above the rotors' authority (≈ 80 rad/s² in pitch in hover):
+        // the allocation's actuator limits bind first.
+        let lim = 400.0;
+        let att = PidGains::new(w * w, 0.0, 2.0 * z / w, -lim, lim);
+        let (w, z) = (alt_omega, alt_zeta);
+        // Altitude PD → upward acceleration demand (m/s²), derivative on the
+        // measurement so that the hold does not kick.
+        let g = af.gravity_m_s2;
+        let alt = PidGains::new(w * w, 0.0, 2.0 * z / w, -g, g).d_on_measurement();
+        Self {
+            alloc: Allocator::new(af),
+            att: [Pid::new(att, ts), Pid::new(att, ts), Pid::new(att, ts)],
+            alt: Pid::new(alt, ts),
+            k_thrust_n: af.k_thrust_n,
+        }
+    }
+
+    /// Forgets the loop memories (a new manoeuvre or phase starts).
+    pub fn reset(&mut self) {
+        self.att.iter_mut().for_each(Pid::reset);
+        self.alt.reset();
+    }
+
+    /// Attitude PD from `q` toward `q_ref`, allocated at collective `u4`
+    /// from the inputs applied last (`u_prev`). `euler_ref` is `q_ref` as
+    /// the caller names it, for the log (near nose-down the 3-2-1 angles of
+    /// a quaternion trade roll against yaw, so they are not recomputed).
+    pub fn attitude(
+        &mut self,
+        q: &UnitQuaternion<f64>,
+        q_ref: &UnitQuaternion<f64>,
+        euler_ref: Euler,
+        u4: f64,
+        u_prev: &Virtual,
+    ) -> (Virtual, AttitudeLoops) {
+        let err = attitude_error_body(q, q_ref);
+        let accel = Vector3::new(
+            self.att[0].update(err.x, 0.0),
+            self.att[1].update(err.y, 0.0),
+            self.att[2].update(err.z, 0.0),
+        );
+        let loops = AttitudeLoops {
+            roll_ref: euler_ref.roll,
+            pitch_ref: euler_ref.pitch,
+            yaw_ref: euler_ref.yaw,
+            attitude_error: err,
+            accel_demand: accel,
+        };
+        (self.alloc.allocate(&accel, u4, u_prev, 0.03), loops)
+    }
+
+    /// Upward acceleration (m/s², within ±g) that holds `altitude_m` at the
+    /// measured height `h_m`.
+    pub fn climb_demand(&mut self, altitude_m: f64, h_m: f64) -> f64 {
+        self.alt.update(altitude_m, h_m)
+    }
+
+    /// Upward force (N, NED up) per unit of *pulling* collective (δ < 0 on
+    /// both rotors) at attitude `q`, the rotors at the collective tilt of
+    /// `u_prev`. Pulling thrust points along −X_B tilted by λ, so this is
+    /// positive while the nose is below the horizon.
+    pub fn up_force_per_pull(&self, q: &UnitQuaternion<f64>, u_prev: &Virtual) -> f64 {
+        let axis_ned = q * rotor_axis_body(-u_prev.u2 / 2.0);
+        2.0 * self.k_thrust_n * axis_ned.z
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frames::quat_from_euler;
+    use crate::mixer::mix;
+    use crate::rotors::RotorLoads;
+
+    fn hold() -> RotorHold {
+        RotorHold::new(&Airframe::default(), (10.0, 0.8), (2.0, 0.9), 0.02)
+    }
+
+    /// The force the rotors really make, from the mixer and the rotor model,
+    /// must match the closed form at any nose-down-ish attitude.
+    #[test]
+    fn up_force_per_pull_matches_the_rotor_model() {
+        let af = Airframe::default();
+        let h = hold();
+        for (pitch_deg, u2) in [(-90.0, 0.0), (-60.0, 0.2), (-30.0, -0.3), (10.0, 0.1)] {
+            let q = quat_from_euler(Euler {
+                roll: 0.0,
+                pitch: f64::to_radians(pitch_deg),
+                yaw: 0.4,
+            });
+            let u = Virtual {
+                u1: 0.0,
+                u2,
+                u3: 0.0,
+                u4: -0.5,
+            };
+            let loads = RotorLoads::new(&af, &mix(&u));
+            let up_n = -(q * loads.force_body).z;
+            let expected = 0.5 * h.up_force_per_pull(&q, &u);
+            assert!(
+                (up_n - expected).abs() < 1e-12,
+                "pitch {pitch_deg}°: rotors {up_n} N, closed form {expected} N"
+            );
+        }
+    }
+
+    /// At the reference there is no error and no demand; away from it the
+    /// demand opposes the error on each axis.
+    #[test]
+    fn attitude_demand_opposes_the_error() {
+        let mut h = hold();
+        let q_ref = quat_from_euler(Euler {
+            roll: 0.0,
+            pitch: -1.2,
+            yaw: 0.3,
+        });
+        let (_, at_ref) = h.attitude(&q_ref, &q_ref, Euler::default(), -0.5, &Virtual::default());
+        assert!(at_ref.accel_demand.norm() < 1e-12);
+        h.reset();
+        let q = q_ref * UnitQuaternion::from_euler_angles(0.05, -0.04, 0.03);
+        let (_, off) = h.attitude(&q, &q_ref, Euler::default(), -0.5, &Virtual::default());
+        for i in 0..3 {
+            let (e, a) = (off.attitude_error[i], off.accel_demand[i]);
+            assert!(e.abs() > 1e-3, "axis {i}: error {e}");
+            assert!(
+                a * e > 0.0,
+                "axis {i}: demand {a} does not correct error {e}"
+            );
+        }
+    }
+}
