@@ -61,9 +61,12 @@
 //! The wing's share of the vertical force is taken from the model with
 //! the inertial velocity (no wind estimate); in wind the altitude loop
 //! takes up the error (1.5 m/s steady wind: 0.54 m peak deviation). The
-//! completion needs a hover tilt below `max_tilt_deg`, i.e. winds below
-//! ≈ 2.5 m/s — beyond that the VTOL cascade's ±10° tilt limit cannot
-//! hold a position either.
+//! hover ends with the wing broadside to the flight direction, so into a
+//! headwind it needs a lean of about atan(½ρV²S·C_D90 / mg): the default
+//! `max_tilt_deg` allows headwinds up to ≈ 2.5 m/s, as does the VTOL
+//! cascade's ±10° x/y tilt limit. Both are parameters
+//! (`[controller.back_transition]`, `[controller.vtol.x]`); with 40° and
+//! ±0.7 rad a 4 m/s headwind works (`tests/fixed_wing.rs`).
 
 use crate::aerodynamics::aero_loads;
 use crate::fixed_wing::{
@@ -204,19 +207,28 @@ impl BackTransitionParams {
                 self.brake_at_stall_ratio, self.decelerate_to_stall_ratio
             ));
         }
-        if self.max_brake_tilt_deg >= 60.0 || self.max_tilt_deg >= 45.0 {
+        if self.max_brake_tilt_deg >= 60.0 {
             return Err(format!(
-                "back_transition: max_brake_tilt_deg must be < 60 and max_tilt_deg < 45, got {} and {}",
-                self.max_brake_tilt_deg, self.max_tilt_deg
+                "back_transition.max_brake_tilt_deg must be < 60, got {}",
+                self.max_brake_tilt_deg
             ));
         }
-        if !(self.min_pull_throttle > 0.0
-            && self.min_pull_throttle < self.max_pull_throttle
-            && self.max_pull_throttle <= 1.0)
-        {
+        if self.max_tilt_deg >= 45.0 {
             return Err(format!(
-                "back_transition: need 0 < min_pull_throttle ({}) < max_pull_throttle ({}) ≤ 1",
-                self.min_pull_throttle, self.max_pull_throttle
+                "back_transition.max_tilt_deg must be < 45, got {}",
+                self.max_tilt_deg
+            ));
+        }
+        if !(self.min_pull_throttle > 0.0 && self.min_pull_throttle < self.max_pull_throttle) {
+            return Err(format!(
+                "back_transition.min_pull_throttle must be in (0, max_pull_throttle = {}), got {}",
+                self.max_pull_throttle, self.min_pull_throttle
+            ));
+        }
+        if self.max_pull_throttle > 1.0 {
+            return Err(format!(
+                "back_transition.max_pull_throttle must be ≤ 1, got {}",
+                self.max_pull_throttle
             ));
         }
         Ok(())

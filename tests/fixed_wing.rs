@@ -382,3 +382,85 @@ steps = [
         .iter()
         .all(|s| s.alpha.abs() < 10f64.to_radians() && s.mode == Mode::FixedWing));
 }
+
+/// A back-transition into a 4 m/s headwind ends in hover with the wing
+/// broadside to the wind, which needs ≈ 23° of lean (½ρV²S·C_D90 ≈ 3.5 N
+/// against 7.3 N of weight, less the wing's lift at that α). With the
+/// default 10° criterion and VTOL tilt limits it cannot finish and times
+/// out; with `[controller.back_transition] max_tilt_deg` and the VTOL x
+/// limits widened it hovers, and the VTOL cascade holds a point 5 m upwind
+/// — short of it by the offset a P-only lean needs (lean / |K_x|), since
+/// the x/y integral acts only within 0.25 m of the reference.
+#[test]
+fn a_back_transition_into_a_headwind_finishes_with_wider_tilt_limits() {
+    let target = nalgebra::Vector3::new(0.0, -125.0, -200.0);
+    let mission = |extra: &str| {
+        let src = format!(
+            r#"
+name = "headwind"
+duration = 60.0
+[initial]
+kind = "level"
+position_ned = [0.0, 0.0, -200.0]
+heading_deg = -90.0
+airspeed_m_s = 15.0
+[wind]
+velocity_ned = [0.0, 4.0, 0.0]
+{extra}
+[[phases]]
+kind = "fixed_wing"
+waypoints = [ {{ position_ned = [0.0, -150.0, -200.0] }} ]
+[[phases]]
+kind = "back_transition"
+timeout_s = 20.0
+[[phases]]
+kind = "setpoints"
+duration_s = 20.0
+steps = [ {{ t_s = 0.0, position_ned = [{}, {}, {}] }} ]
+"#,
+            target.x, target.y, target.z
+        );
+        vskye_viz::mission::Mission::from_toml(&src, "headwind.toml", None)
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let (_, narrow) = fly(mission(""));
+    assert_eq!(narrow.outcome, Outcome::TimedOut, "{}", narrow.summary());
+    let (samples, wide) = fly(mission(
+        "[controller.back_transition]\nmax_tilt_deg = 40.0\n[controller.vtol.x]\nmin = -0.7\nmax = 0.7\n",
+    ));
+    assert_eq!(wide.outcome, Outcome::Completed, "{}", wide.summary());
+    let back = wide
+        .transitions
+        .iter()
+        .find(|t| t.strategy == "back_transition")
+        .unwrap();
+    assert!(
+        back.duration_s.is_some_and(|d| d < 15.0) && back.altitude_loss_m < 2.0,
+        "{back:?}"
+    );
+    // The last 5 s of the hold: steady, leaning into the wind, short of the
+    // reference by lean / |K_x|.
+    let k_x = vskye_viz::vtol::VtolGains::tuned(&vskye_viz::params::Airframe::default())
+        .x
+        .kc
+        .abs();
+    let end = samples.last().unwrap().t;
+    let tail: Vec<&Sample> = samples.iter().filter(|s| s.t >= end - 5.0).collect();
+    assert!(tail.len() > 200 && tail.iter().all(|s| s.mode == Mode::Vtol));
+    for s in &tail {
+        let lean = vskye_viz::frames::vertical_from_quat(&s.state.attitude()).theta_v;
+        let short = (target - s.state.p_ned).norm();
+        assert!(
+            (15f64.to_radians()..30f64.to_radians()).contains(&lean.abs()),
+            "t {}: lean {:.1}°",
+            s.t,
+            lean.to_degrees()
+        );
+        assert!(
+            (short - lean.abs() / k_x).abs() < 0.05 && short < 1.0,
+            "t {}: {short} m short, lean {lean} rad",
+            s.t
+        );
+        assert!(s.state.v_ned().norm() < 0.05, "t {}: drifting", s.t);
+    }
+}

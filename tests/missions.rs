@@ -49,6 +49,9 @@ fn malformed() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
         ("back-transition in hover", with("[[phases]]\nkind = \"back_transition\"\n"), "6:1", vec!["`phases[0].kind`", "needs fixed-wing flight before it"]),
         ("unknown transition parameter", hold("[controller.transition]\npitch_rate = 90.0\n"), "6:1", vec!["`controller.transition.pitch_rate`", "did you mean `pitch_rate_deg_s`?"]),
         ("transition parameter out of range", hold("[controller.transition]\naccelerate_throttle = 1.5\n"), "6:1", vec!["`controller.transition.accelerate_throttle`", "must be in (0, 1], got 1.5"]),
+        ("unknown back-transition parameter", hold("[controller.back_transition]\nmax_tilt = 20.0\n"), "6:1", vec!["`controller.back_transition.max_tilt`", "unknown back-transition parameter", "did you mean `max_tilt_deg`?"]),
+        ("back-transition parameter out of range", hold("[controller.back_transition]\nmax_pull_throttle = 1.5\n"), "6:1", vec!["`controller.back_transition.max_pull_throttle`", "must be ≤ 1, got 1.5"]),
+        ("back-transition parameter of the wrong type", hold("[controller.back_transition]\nhold_s = \"long\"\n"), "6:1", vec!["`controller.back_transition.hold_s`", "invalid type: string \"long\", expected"]),
         ("transition from level flight", "[initial]\nkind = \"level\"\nposition_ned = [0.0, 0.0, -200.0]\n[[phases]]\nkind = \"transition\"\n".to_string(), "5:1", vec!["`phases[0].kind`", "needs VTOL flight before it"]),
         ("transition reverse pitch out of range", with("[[phases]]\nkind = \"transition\"\nreverse_at_pitch_deg = 30.0\n"), "7:1", vec!["`phases[0].reverse_at_pitch_deg`", "must be within -90..0 deg, got 30"]),
     ]

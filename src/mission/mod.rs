@@ -25,7 +25,7 @@ use check::*;
 use located::*;
 pub use located::{field_at, line_col, locate};
 use overrides::*;
-pub use overrides::{merge_airframe, suggest, transition_params};
+pub use overrides::{manoeuvre_params, merge_airframe, suggest, ManoeuvreParams};
 
 /// A mission error with its location.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,6 +91,10 @@ pub struct ControllerSpec {
     /// a transition phase's own keys win over them.
     #[serde(default)]
     pub transition: Option<toml::Table>,
+    /// Overrides of the back-transition parameters
+    /// (`back_transition::BackTransitionParams`).
+    #[serde(default)]
+    pub back_transition: Option<toml::Table>,
 }
 
 /// `[wind]`: a constant wind.
@@ -398,6 +402,8 @@ pub struct Mission {
     pub fixed_wing_overrides: Option<toml::Table>,
     /// `[controller.transition]`, checked against `TransitionParams`.
     pub transition_overrides: Option<toml::Table>,
+    /// `[controller.back_transition]`, checked against `BackTransitionParams`.
+    pub back_transition_overrides: Option<toml::Table>,
     pub timing: Timing,
     pub wind_ned: Vector3<f64>,
     pub initial: InitialCondition,
@@ -583,7 +589,12 @@ impl Mission {
             )?;
         }
         if let Some(over) = &spec.controller.transition {
-            transition_params(over).map_err(|(field, m)| ctx.err(field, m))?;
+            manoeuvre_params::<crate::transition::TransitionParams>(over)
+                .map_err(|(field, m)| ctx.err(field, m))?;
+        }
+        if let Some(over) = &spec.controller.back_transition {
+            manoeuvre_params::<crate::back_transition::BackTransitionParams>(over)
+                .map_err(|(field, m)| ctx.err(field, m))?;
         }
         let mission = Mission {
             inputs,
@@ -597,6 +608,7 @@ impl Mission {
             vtol_overrides: spec.controller.vtol,
             fixed_wing_overrides: spec.controller.fixed_wing,
             transition_overrides: spec.controller.transition,
+            back_transition_overrides: spec.controller.back_transition,
             timing: spec.timing,
             wind_ned,
             initial,

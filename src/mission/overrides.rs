@@ -3,29 +3,58 @@
 
 use super::*;
 
-/// The transition parameters with `[controller.transition]` applied; an
-/// error names the field (dotted path) and the reason.
-pub fn transition_params(
-    over: &toml::Table,
-) -> Result<crate::transition::TransitionParams, (String, String)> {
-    use crate::transition::TransitionParams;
-    let at = |k: &str| format!("controller.transition.{k}");
-    let mut table = toml::Table::try_from(TransitionParams::default())
-        .map_err(|e| ("controller.transition".to_string(), e.to_string()))?;
+/// Manoeuvre parameters (the transitions') that a `[controller.SECTION]`
+/// table may override: serde gives their names and types, `validate` their
+/// ranges, and `reserved` names keys set elsewhere.
+pub trait ManoeuvreParams: Default + serde::Serialize + serde::de::DeserializeOwned {
+    /// The table's name under `[controller]`, and the prefix `validate`
+    /// puts on its messages.
+    const SECTION: &'static str;
+    /// Keys that may not be set in the table, with the reason.
+    const RESERVED: &'static [(&'static str, &'static str)] = &[];
+    fn validate(&self) -> Result<(), String>;
+}
+
+impl ManoeuvreParams for crate::transition::TransitionParams {
+    const SECTION: &'static str = "transition";
+    // One place decides the strategy, so none is silently ignored.
+    const RESERVED: &'static [(&'static str, &'static str)] = &[(
+        "strategy",
+        "set `strategy` on the `transition` phase, not in [controller.transition]",
+    )];
+    fn validate(&self) -> Result<(), String> {
+        crate::transition::TransitionParams::validate(self)
+    }
+}
+
+impl ManoeuvreParams for crate::back_transition::BackTransitionParams {
+    const SECTION: &'static str = "back_transition";
+    fn validate(&self) -> Result<(), String> {
+        crate::back_transition::BackTransitionParams::validate(self)
+    }
+}
+
+/// `P`'s defaults with a `[controller.SECTION]` table applied; an error
+/// names the field (dotted path) and the reason.
+pub fn manoeuvre_params<P: ManoeuvreParams>(over: &toml::Table) -> Result<P, (String, String)> {
+    let section = format!("controller.{}", P::SECTION);
+    let at = |k: &str| format!("{section}.{k}");
+    let mut table =
+        toml::Table::try_from(P::default()).map_err(|e| (section.clone(), e.to_string()))?;
     let known: Vec<String> = table.keys().cloned().collect();
     let known: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
     for (k, v) in over {
-        if k == "strategy" {
-            // One place decides the strategy, so none is silently ignored.
-            return Err((
-                at(k),
-                "set `strategy` on the `transition` phase, not in [controller.transition]".into(),
-            ));
+        if let Some((_, why)) = P::RESERVED.iter().find(|(name, _)| name == k) {
+            return Err((at(k), why.to_string()));
         }
         if !table.contains_key(k) {
             return Err((
                 at(k),
-                format!("unknown transition parameter `{k}`{}", suggest(k, &known)),
+                format!(
+                    "unknown {} parameter `{k}`{}",
+                    P::SECTION.replace('_', "-"),
+                    suggest(k, &known)
+                ),
             ));
         }
         if let toml::Value::Float(x) = v {
@@ -33,31 +62,29 @@ pub fn transition_params(
                 return Err((at(k), format!("must be a finite number, got {x}")));
             }
         }
-        let v = match v {
-            toml::Value::Integer(i) if k != "strategy" => toml::Value::Float(*i as f64),
-            o => o.clone(),
+        // Whole numbers are welcome where a float is meant (`hold_s = 1`).
+        let v = match (v, &table[k]) {
+            (toml::Value::Integer(i), toml::Value::Float(_)) => toml::Value::Float(*i as f64),
+            (o, _) => o.clone(),
         };
         // One key at a time, so a type error names its key.
         let mut one = table.clone();
         one.insert(k.clone(), v.clone());
         toml::Value::Table(one)
-            .try_into::<TransitionParams>()
+            .try_into::<P>()
             .map_err(|e| (at(k), explain_serde(e.message())))?;
         table.insert(k.clone(), v);
     }
-    let params: TransitionParams = toml::Value::Table(table).try_into().map_err(|e| {
-        (
-            "controller.transition".to_string(),
-            explain_serde(e.message()),
-        )
-    })?;
+    let params: P = toml::Value::Table(table)
+        .try_into()
+        .map_err(|e| (section.clone(), explain_serde(e.message())))?;
     params.validate().map_err(|m| {
-        let m = m.replacen("transition.", "controller.transition.", 1);
+        let m = m.replacen(&format!("{}.", P::SECTION), &format!("{section}."), 1);
         match m.split_once(' ') {
-            Some((field, rest)) if field.starts_with("controller.transition.") => {
+            Some((field, rest)) if field.starts_with(&format!("{section}.")) => {
                 (field.to_string(), rest.to_string())
             }
-            _ => ("controller.transition".to_string(), m),
+            _ => (section.clone(), m),
         }
     })?;
     Ok(params)

@@ -16,7 +16,7 @@ use crate::fixed_wing::{
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, Euler, VerticalEuler};
 use crate::metrics::{Quantity, Tracker, VariableMetrics};
 use crate::mission::{
-    GainSet, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy, Waypoint,
+    GainSet, ManoeuvreParams, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy, Waypoint,
 };
 use crate::mixer::{mix, unmix};
 use crate::params::Airframe;
@@ -974,6 +974,22 @@ impl Simulation {
         cmd
     }
 
+    /// A manoeuvre's parameters with the mission's overrides. A loaded
+    /// mission had them checked; a built one with bad overrides flies the
+    /// defaults, and says so.
+    fn manoeuvre_params<P: ManoeuvreParams>(&mut self, over: Option<&toml::Table>) -> P {
+        match over.map(crate::mission::manoeuvre_params::<P>) {
+            Some(Ok(p)) => p,
+            Some(Err((field, why))) => {
+                self.emit(EventKind::Info {
+                    message: format!("{field}: {why}; using the defaults"),
+                });
+                P::default()
+            }
+            None => P::default(),
+        }
+    }
+
     fn begin_back_transition(&mut self, index: usize) {
         let gains = match &self.fw_gains {
             Ok(g) => g.clone(),
@@ -992,12 +1008,9 @@ impl Simulation {
         } else {
             self.fw_refs.bearing_rad
         };
-        let mut bt = BackTransitionController::new(
-            &self.plant.af,
-            &BackTransitionParams::default(),
-            &gains,
-            self.ts,
-        );
+        let over = self.mission.back_transition_overrides.clone();
+        let params: BackTransitionParams = self.manoeuvre_params(over.as_ref());
+        let mut bt = BackTransitionController::new(&self.plant.af, &params, &gains, self.ts);
         let m = FwMeasurement::new(&self.plant.af, &self.plant.state, &self.plant.wind_ned);
         bt.start(&unmix(&self.last_cmd), &m);
         self.fw_refs.altitude_m = -pos.z;
@@ -1064,18 +1077,8 @@ impl Simulation {
     ) {
         let t = self.time();
         let pos = self.plant.state.p_ned;
-        let base = match &self.mission.transition_overrides {
-            Some(over) => match crate::mission::transition_params(over) {
-                Ok(p) => p,
-                Err((field, why)) => {
-                    self.emit(EventKind::Info {
-                        message: format!("{field}: {why}; using the defaults"),
-                    });
-                    TransitionParams::default()
-                }
-            },
-            None => TransitionParams::default(),
-        };
+        let over = self.mission.transition_overrides.clone();
+        let base: TransitionParams = self.manoeuvre_params(over.as_ref());
         let params = TransitionParams {
             strategy: match strategy {
                 TransitionStrategy::Paper => Strategy::Paper,
