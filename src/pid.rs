@@ -40,6 +40,13 @@ pub struct PidGains {
     /// without winding up during large steps (not in the paper).
     #[serde(default)]
     pub integral_zone: f64,
+    /// With a zone: also integrate outside it while the measurement's rate
+    /// (known to `update_with_rate`) is below this (0 = never). The loop
+    /// has then come to rest short of the reference, held off by a steady
+    /// disturbance larger than the zone's P action (a strong wind), which
+    /// only the integral can trim out (not in the paper).
+    #[serde(default)]
+    pub integrate_at_rest_below: f64,
 }
 
 impl PidGains {
@@ -53,11 +60,17 @@ impl PidGains {
             offset: 0.0,
             d_on_measurement: false,
             integral_zone: 0.0,
+            integrate_at_rest_below: 0.0,
         }
     }
 
     pub const fn with_integral_zone(mut self, zone: f64) -> Self {
         self.integral_zone = zone;
+        self
+    }
+
+    pub const fn with_integration_at_rest(mut self, rate: f64) -> Self {
+        self.integrate_at_rest_below = rate;
         self
     }
 
@@ -79,6 +92,8 @@ impl PidGains {
             ("min", self.min),
             ("max", self.max),
             ("offset", self.offset),
+            ("integral_zone", self.integral_zone),
+            ("integrate_at_rest_below", self.integrate_at_rest_below),
         ] {
             if v.is_nan() || (v.is_infinite() && f != "ti") {
                 return Err(format!("{name}.{f} must be a finite number, got {v}"));
@@ -86,6 +101,11 @@ impl PidGains {
         }
         if self.ti < 0.0 || self.td < 0.0 {
             return Err(format!("{name}: ti and td must be ≥ 0"));
+        }
+        if self.integral_zone < 0.0 || self.integrate_at_rest_below < 0.0 {
+            return Err(format!(
+                "{name}: integral_zone and integrate_at_rest_below must be ≥ 0"
+            ));
         }
         if self.min > self.max {
             return Err(format!(
@@ -169,7 +189,8 @@ impl Pid {
             (true, Some(rate)) => -g.kc * g.td * rate,
             _ => g.kc * g.td / self.ts * (d_signal - prev),
         };
-        let in_zone = g.integral_zone <= 0.0 || e.abs() < g.integral_zone;
+        let at_rest = y_rate.is_some_and(|rate| rate.abs() < g.integrate_at_rest_below);
+        let in_zone = g.integral_zone <= 0.0 || e.abs() < g.integral_zone || at_rest;
         let inc = if self.has_integral() && in_zone {
             g.kc * self.ts / g.ti * e
         } else {
@@ -241,6 +262,27 @@ mod tests {
         assert_eq!(pid.integral(), 0.0);
         pid.update(0.4, 0.0);
         assert!((pid.integral() - 0.008).abs() < 1e-15);
+    }
+
+    #[test]
+    fn outside_the_zone_it_integrates_only_at_rest() {
+        let g = PidGains::new(1.0, 1.0, 0.0, -100.0, 100.0)
+            .with_integral_zone(0.5)
+            .with_integration_at_rest(0.05);
+        let mut pid = Pid::new(g, 0.02);
+        // Moving (0.2 > 0.05): outside the zone, no integral.
+        pid.update_with_rate(2.0, 0.0, 0.2);
+        assert_eq!(pid.integral(), 0.0);
+        // At rest 2 short: Kc·Ts/Ti·e = 0.04.
+        pid.update_with_rate(2.0, 0.0, -0.01);
+        assert!((pid.integral() - 0.04).abs() < 1e-15);
+        // Without a known rate the rule cannot apply.
+        pid.update(2.0, 0.0);
+        assert!((pid.integral() - 0.04).abs() < 1e-15);
+        // Saturated at rest: conditional integration still drops it.
+        let mut tight = Pid::new(PidGains { max: 2.0, ..g }, 0.02);
+        tight.update_with_rate(2.0, 0.0, 0.0);
+        assert_eq!(tight.integral(), 0.0);
     }
 
     #[test]

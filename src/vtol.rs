@@ -135,10 +135,12 @@ impl VtolGains {
             vz,
             x: PidGains::new(kp, XY_TI, td_xy, -deg10, deg10)
                 .d_on_measurement()
-                .with_integral_zone(XY_ZONE),
+                .with_integral_zone(XY_ZONE)
+                .with_integration_at_rest(XY_AT_REST_M_S),
             y: PidGains::new(kp, XY_TI, td_xy, -deg10, deg10)
                 .d_on_measurement()
-                .with_integral_zone(XY_ZONE),
+                .with_integral_zone(XY_ZONE)
+                .with_integration_at_rest(XY_AT_REST_M_S),
             z: PidGains::new(ALT_KP, 0.0, 0.0, -4.0, 4.0),
             heading: Some(PidGains::new(2.0, 0.0, 0.0, -1.0, 1.0)),
         }
@@ -201,6 +203,10 @@ pub const ALT_KP: f64 = 1.2;
 /// trims out the steady lean against a wind without step overshoot.
 pub const XY_TI: f64 = 6.0;
 pub const XY_ZONE: f64 = 0.25;
+/// ... and also beyond it once the aircraft has stopped short (m/s): a wind
+/// needing more lean than 0.25 m of P error gives would otherwise leave a
+/// steady offset of lean / |K|.
+pub const XY_AT_REST_M_S: f64 = 0.05;
 
 /// The VTOL controller with its loop memories.
 #[derive(Debug, Clone)]

@@ -388,9 +388,9 @@ steps = [
 /// against 7.3 N of weight, less the wing's lift at that α). With the
 /// default 10° criterion and VTOL tilt limits it cannot finish and times
 /// out; with `[controller.back_transition] max_tilt_deg` and the VTOL x
-/// limits widened it hovers, and the VTOL cascade holds a point 5 m upwind
-/// — short of it by the offset a P-only lean needs (lean / |K_x|), since
-/// the x/y integral acts only within 0.25 m of the reference.
+/// limits widened it hovers, and the VTOL cascade holds a point 5 m upwind.
+/// The P action alone would stop 0.8 m short (lean / |K_x|, outside the
+/// x/y integral's 0.25 m zone); the integral's at-rest rule brings it in.
 #[test]
 fn a_back_transition_into_a_headwind_finishes_with_wider_tilt_limits() {
     let target = nalgebra::Vector3::new(0.0, -125.0, -200.0);
@@ -398,7 +398,7 @@ fn a_back_transition_into_a_headwind_finishes_with_wider_tilt_limits() {
         let src = format!(
             r#"
 name = "headwind"
-duration = 60.0
+duration = 80.0
 [initial]
 kind = "level"
 position_ned = [0.0, 0.0, -200.0]
@@ -415,7 +415,7 @@ kind = "back_transition"
 timeout_s = 20.0
 [[phases]]
 kind = "setpoints"
-duration_s = 20.0
+duration_s = 40.0
 steps = [ {{ t_s = 0.0, position_ned = [{}, {}, {}] }} ]
 "#,
             target.x, target.y, target.z
@@ -438,8 +438,9 @@ steps = [ {{ t_s = 0.0, position_ned = [{}, {}, {}] }} ]
         back.duration_s.is_some_and(|d| d < 15.0) && back.altitude_loss_m < 2.0,
         "{back:?}"
     );
-    // The last 5 s of the hold: steady, leaning into the wind, short of the
-    // reference by lean / |K_x|.
+    // The last 5 s of the hold: steady, leaning into the wind, on the
+    // reference although the lean is far more than the P action within
+    // 0.25 m gives.
     let k_x = vskye_viz::vtol::VtolGains::tuned(&vskye_viz::params::Airframe::default())
         .x
         .kc
@@ -449,18 +450,15 @@ steps = [ {{ t_s = 0.0, position_ned = [{}, {}, {}] }} ]
     assert!(tail.len() > 200 && tail.iter().all(|s| s.mode == Mode::Vtol));
     for s in &tail {
         let lean = vskye_viz::frames::vertical_from_quat(&s.state.attitude()).theta_v;
-        let short = (target - s.state.p_ned).norm();
+        let off = (target - s.state.p_ned).norm();
         assert!(
             (15f64.to_radians()..30f64.to_radians()).contains(&lean.abs()),
             "t {}: lean {:.1}°",
             s.t,
             lean.to_degrees()
         );
-        assert!(
-            (short - lean.abs() / k_x).abs() < 0.05 && short < 1.0,
-            "t {}: {short} m short, lean {lean} rad",
-            s.t
-        );
+        assert!(lean.abs() / k_x > 0.7, "the P action alone would hold it");
+        assert!(off < 0.05, "t {}: {off} m off, lean {lean} rad", s.t);
         assert!(s.state.v_ned().norm() < 0.05, "t {}: drifting", s.t);
     }
 }
