@@ -26,7 +26,6 @@ pub(super) fn resolve_initial(
         Some(h) => finite(ctx, "initial.heading_deg", h)?.to_radians(),
         None => 0.0,
     };
-    let hover_act = Actuators::hover(af);
     let forbid = |name: &str, present: bool| -> Result<(), MissionError> {
         if present {
             Err(ctx.err(
@@ -65,21 +64,13 @@ pub(super) fn resolve_initial(
                     "kind = \"hover\" needs a position above the ground (z < 0)",
                 ));
             }
-            Ok(InitialCondition {
-                state: State {
-                    p_ned: p,
-                    v_body: Vector3::zeros(),
-                    q: q.into_inner(),
-                    w_body: Vector3::zeros(),
-                },
-                on_ground,
-                actuators: if on_ground {
-                    Actuators::default()
-                } else {
-                    hover_act
-                },
-                kind_level: false,
-            })
+            let state = State {
+                p_ned: p,
+                v_body: Vector3::zeros(),
+                q: q.into_inner(),
+                w_body: Vector3::zeros(),
+            };
+            Ok(InitialCondition::vtol(state, on_ground, af))
         }
         InitialKind::Level => {
             forbid("velocity_body", s.velocity_body.is_some())?;
@@ -167,21 +158,30 @@ pub(super) fn resolve_initial(
             )?;
             let w_body = finite3(ctx, "initial.rates_body", s.rates_body.unwrap_or_default())?;
             let on_ground = p.z == 0.0 && v_body == Vector3::zeros() && w_body == Vector3::zeros();
-            Ok(InitialCondition {
-                state: State {
-                    p_ned: p,
-                    v_body,
-                    q: q.into_inner(),
-                    w_body,
-                },
-                on_ground,
-                actuators: if on_ground {
-                    Actuators::default()
-                } else {
-                    hover_act
-                },
-                kind_level: false,
-            })
+            let state = State {
+                p_ned: p,
+                v_body,
+                q: q.into_inner(),
+                w_body,
+            };
+            Ok(InitialCondition::vtol(state, on_ground, af))
+        }
+    }
+}
+
+impl InitialCondition {
+    /// A start under the VTOL cascade: rotors idle on the ground, at the
+    /// hover throttle otherwise.
+    fn vtol(state: State, on_ground: bool, af: &Airframe) -> Self {
+        Self {
+            state,
+            on_ground,
+            actuators: if on_ground {
+                Actuators::default()
+            } else {
+                Actuators::hover(af)
+            },
+            kind_level: false,
         }
     }
 }
