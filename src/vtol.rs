@@ -106,8 +106,9 @@ impl VtolGains {
     ///   5 rad/s, ζ 0.8 and 0.9;
     /// - x, y (ẍ = ∓g·angle): PD, ω 2.2 rad/s, ζ 0.8, derivative on the
     ///   measured velocity so setpoint steps give no kick, plus a slow
-    ///   integral (Ti 6 s) active only within 0.25 m of the reference, which
-    ///   trims out the lean a wind needs without overshooting the steps;
+    ///   integral (Ti 6 s) active within 0.25 m of the reference, or beyond
+    ///   once stopped short (< 0.05 m/s), which trims out the lean a wind
+    ///   needs without overshooting the steps;
     /// - altitude: P, 1.2 /s, into a ±4 m/s vertical-speed reference;
     /// - heading: P, 2 /s, into a ±1 rad/s rate reference.
     ///

@@ -400,10 +400,11 @@ pub struct Mission {
     pub gains: GainSet,
     pub vtol_overrides: Option<toml::Table>,
     pub fixed_wing_overrides: Option<toml::Table>,
-    /// `[controller.transition]`, checked against `TransitionParams`.
-    pub transition_overrides: Option<toml::Table>,
-    /// `[controller.back_transition]`, checked against `BackTransitionParams`.
-    pub back_transition_overrides: Option<toml::Table>,
+    /// The transition parameters with `[controller.transition]` applied (a
+    /// `transition` phase's own strategy and reversal pitch win over them).
+    pub transition: crate::transition::TransitionParams,
+    /// The back-transition parameters with `[controller.back_transition]`.
+    pub back_transition: crate::back_transition::BackTransitionParams,
     pub timing: Timing,
     pub wind_ned: Vector3<f64>,
     pub initial: InitialCondition,
@@ -588,14 +589,14 @@ impl Mission {
                 fixed_wing_names(&airframe).as_ref(),
             )?;
         }
-        if let Some(over) = &spec.controller.transition {
-            manoeuvre_params::<crate::transition::TransitionParams>(over)
-                .map_err(|(field, m)| ctx.err(field, m))?;
-        }
-        if let Some(over) = &spec.controller.back_transition {
-            manoeuvre_params::<crate::back_transition::BackTransitionParams>(over)
-                .map_err(|(field, m)| ctx.err(field, m))?;
-        }
+        let transition = match &spec.controller.transition {
+            Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
+            None => Default::default(),
+        };
+        let back_transition = match &spec.controller.back_transition {
+            Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
+            None => Default::default(),
+        };
         let mission = Mission {
             inputs,
             name: spec.name,
@@ -607,8 +608,8 @@ impl Mission {
             gains: spec.controller.gains,
             vtol_overrides: spec.controller.vtol,
             fixed_wing_overrides: spec.controller.fixed_wing,
-            transition_overrides: spec.controller.transition,
-            back_transition_overrides: spec.controller.back_transition,
+            transition,
+            back_transition,
             timing: spec.timing,
             wind_ned,
             initial,

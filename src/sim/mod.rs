@@ -8,7 +8,7 @@
 //! period. It does no I/O: threads and sinks live in the binary.
 
 use crate::aerodynamics::AeroState;
-use crate::back_transition::{BackTransitionController, BackTransitionParams, BackTransitionRefs};
+use crate::back_transition::{BackTransitionController, BackTransitionRefs};
 use crate::dynamics::{GroundEvent, Plant};
 use crate::fixed_wing::{
     AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwRefs,
@@ -16,7 +16,7 @@ use crate::fixed_wing::{
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, Euler, VerticalEuler};
 use crate::metrics::{Quantity, Tracker, VariableMetrics};
 use crate::mission::{
-    GainSet, ManoeuvreParams, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy, Waypoint,
+    GainSet, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy, Waypoint,
 };
 use crate::mixer::{mix, unmix};
 use crate::params::Airframe;
@@ -172,11 +172,26 @@ enum Var {
     Yaw,
 }
 
-// `Values` is indexed by `Var`: the last variant closes the count.
-const _: () = assert!(Var::Yaw as usize + 1 == Var::COUNT);
-
 impl Var {
-    const COUNT: usize = 11;
+    /// `Values` is indexed by `Var`; `Var::last` fails to compile when a
+    /// variant is added, so the count cannot fall behind.
+    const COUNT: usize = Var::last() as usize + 1;
+
+    const fn last() -> Var {
+        match Var::Yaw {
+            Var::X
+            | Var::Y
+            | Var::Altitude
+            | Var::ThetaV
+            | Var::PsiV
+            | Var::Heading
+            | Var::Airspeed
+            | Var::Course
+            | Var::Roll
+            | Var::Pitch
+            | Var::Yaw => Var::Yaw,
+        }
+    }
 
     fn unit(self) -> &'static str {
         match self {
@@ -394,11 +409,11 @@ impl Simulation {
             sim.scripted.push_back((step, inp.command));
         }
         if level_start {
-            let airspeed = sim.plant.loads().aero.airspeed;
-            sim.fw_refs.airspeed_m_s = airspeed;
+            let aero = sim.plant.loads().aero;
+            sim.fw_refs.airspeed_m_s = aero.airspeed;
             let gains = sim.fw_gains.clone()?;
             let mut fw = FixedWingController::new(&sim.mission.airframe, &gains, ts);
-            let m = FwMeasurement::new(&sim.plant.af, &sim.plant.state, &sim.plant.wind_ned);
+            let m = FwMeasurement::from_air_data(&sim.plant.state, &aero);
             fw.preload(&unmix(&ic.actuators), &m);
             sim.active = Active::FixedWing(Box::new(fw));
         }
@@ -974,22 +989,6 @@ impl Simulation {
         cmd
     }
 
-    /// A manoeuvre's parameters with the mission's overrides. A loaded
-    /// mission had them checked; a built one with bad overrides flies the
-    /// defaults, and says so.
-    fn manoeuvre_params<P: ManoeuvreParams>(&mut self, over: Option<&toml::Table>) -> P {
-        match over.map(crate::mission::manoeuvre_params::<P>) {
-            Some(Ok(p)) => p,
-            Some(Err((field, why))) => {
-                self.emit(EventKind::Info {
-                    message: format!("{field}: {why}; using the defaults"),
-                });
-                P::default()
-            }
-            None => P::default(),
-        }
-    }
-
     fn begin_back_transition(&mut self, index: usize) {
         let gains = match &self.fw_gains {
             Ok(g) => g.clone(),
@@ -1008,9 +1007,12 @@ impl Simulation {
         } else {
             self.fw_refs.bearing_rad
         };
-        let over = self.mission.back_transition_overrides.clone();
-        let params: BackTransitionParams = self.manoeuvre_params(over.as_ref());
-        let mut bt = BackTransitionController::new(&self.plant.af, &params, &gains, self.ts);
+        let mut bt = BackTransitionController::new(
+            &self.plant.af,
+            &self.mission.back_transition,
+            &gains,
+            self.ts,
+        );
         let m = FwMeasurement::new(&self.plant.af, &self.plant.state, &self.plant.wind_ned);
         bt.start(&unmix(&self.last_cmd), &m);
         self.fw_refs.altitude_m = -pos.z;
@@ -1077,8 +1079,7 @@ impl Simulation {
     ) {
         let t = self.time();
         let pos = self.plant.state.p_ned;
-        let over = self.mission.transition_overrides.clone();
-        let base: TransitionParams = self.manoeuvre_params(over.as_ref());
+        let base = self.mission.transition.clone();
         let params = TransitionParams {
             strategy: match strategy {
                 TransitionStrategy::Paper => Strategy::Paper,
