@@ -489,18 +489,18 @@ impl BackTransitionController {
                 // supplies what the wing does not of m(g + a_up). The wing's
                 // share is the model's, from the inertial velocity (no wind
                 // estimate: in wind the altitude loop takes up the error).
-                let a_up = self.hold.climb_demand(r.altitude_m, h);
+                // With the nose at or above the horizon the thrust cannot
+                // lift, so it brakes as hard as allowed.
                 let aero = aero_loads(&self.af, &s.v_body, &q, &Vector3::zeros());
                 let aero_up = -(q * aero.force_body).z;
-                let up_per_pull = self.hold.up_force_per_pull(&q, &self.u_prev);
-                let need = self.af.mass_kg * (self.af.gravity_m_s2 + a_up) - aero_up;
-                let pull = if up_per_pull > 1e-3 {
-                    (need / up_per_pull).clamp(p.min_pull_throttle, p.max_pull_throttle)
-                } else {
-                    // Nose at or above the horizon: the thrust cannot lift,
-                    // so it brakes as hard as allowed.
-                    p.max_pull_throttle
-                };
+                let pull =
+                    match self
+                        .hold
+                        .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, aero_up)
+                    {
+                        Some(pull) => pull.clamp(p.min_pull_throttle, p.max_pull_throttle),
+                        None => p.max_pull_throttle,
+                    };
                 log.theta_v_ref = theta_v_ref;
                 log.psi_v_ref = psi_v_ref;
                 self.attitude(&q, &q_ref, -pull, &mut log)

@@ -22,6 +22,8 @@ pub struct RotorHold {
     att: [Pid; 3],
     alt: Pid,
     k_thrust_n: f64,
+    mass_kg: f64,
+    gravity_m_s2: f64,
 }
 
 impl RotorHold {
@@ -49,6 +51,8 @@ impl RotorHold {
             att: [Pid::new(att, ts), Pid::new(att, ts), Pid::new(att, ts)],
             alt: Pid::new(alt, ts),
             k_thrust_n: af.k_thrust_n,
+            mass_kg: af.mass_kg,
+            gravity_m_s2: af.gravity_m_s2,
         }
     }
 
@@ -86,17 +90,30 @@ impl RotorHold {
         (self.alloc.allocate(&accel, u4, u_prev, 0.03), loops)
     }
 
-    /// Upward acceleration (m/s², within ±g) that holds `altitude_m` at the
-    /// measured height `h_m`.
-    pub fn climb_demand(&mut self, altitude_m: f64, h_m: f64) -> f64 {
-        self.alt.update(altitude_m, h_m)
+    /// The pulling collective |u4| (unclamped) whose upward thrust, with
+    /// `other_up_n` (N) from elsewhere (the wing), gives m(g + a_up): a_up
+    /// from the altitude PD holding `altitude_m` at the measured height
+    /// `h_m`. `None` while the pulling thrust cannot lift (nose at or above
+    /// the horizon); the altitude PD runs either way.
+    pub fn pull_for_altitude(
+        &mut self,
+        altitude_m: f64,
+        h_m: f64,
+        q: &UnitQuaternion<f64>,
+        u_prev: &Virtual,
+        other_up_n: f64,
+    ) -> Option<f64> {
+        let a_up = self.alt.update(altitude_m, h_m);
+        let up_per_pull = self.up_force_per_pull(q, u_prev);
+        let need = self.mass_kg * (self.gravity_m_s2 + a_up) - other_up_n;
+        (up_per_pull > 1e-3).then(|| need / up_per_pull)
     }
 
     /// Upward force (N, NED up) per unit of *pulling* collective (δ < 0 on
     /// both rotors) at attitude `q`, the rotors at the collective tilt of
     /// `u_prev`. Pulling thrust points along −X_B tilted by λ, so this is
     /// positive while the nose is below the horizon.
-    pub fn up_force_per_pull(&self, q: &UnitQuaternion<f64>, u_prev: &Virtual) -> f64 {
+    fn up_force_per_pull(&self, q: &UnitQuaternion<f64>, u_prev: &Virtual) -> f64 {
         let axis_ned = q * rotor_axis_body(-u_prev.u2 / 2.0);
         2.0 * self.k_thrust_n * axis_ned.z
     }

@@ -185,8 +185,6 @@ pub struct TransitionController {
     params: TransitionParams,
     fw: FixedWingController,
     ts: f64,
-    mass_kg: f64,
-    gravity: f64,
     hold: RotorHold,
     phase: TransitionPhase,
     t: f64,
@@ -212,8 +210,6 @@ impl TransitionController {
             params: params.clone(),
             fw,
             ts,
-            mass_kg: af.mass_kg,
-            gravity: af.gravity_m_s2,
             hold: RotorHold::new(
                 af,
                 (params.attitude_omega_rad_s, params.attitude_zeta),
@@ -309,17 +305,15 @@ impl TransitionController {
                     self.phase = TransitionPhase::Accelerate;
                 }
                 let u4 = if self.phase == TransitionPhase::Rotate {
-                    // Collective holds the altitude: thrust (pulling, along
-                    // −X_B tilted by λ) whose upward part is m(g + a_up).
-                    let a_up = self.hold.climb_demand(r.altitude_m, h);
-                    let up_per_pull = self.hold.up_force_per_pull(&q, &self.u_prev);
-                    let need = self.mass_kg * (self.gravity + a_up);
-                    if up_per_pull > 1e-3 {
-                        -(need / up_per_pull).clamp(0.05, 1.0)
-                    } else {
-                        // Nose at or above the horizon: pulling thrust
-                        // would push down, so pull as little as allowed.
-                        -0.05
+                    // Collective holds the altitude with pulling thrust; with
+                    // the nose at or above the horizon that would push down,
+                    // so it pulls as little as allowed.
+                    match self
+                        .hold
+                        .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, 0.0)
+                    {
+                        Some(pull) => -pull.clamp(0.05, 1.0),
+                        None => -0.05,
                     }
                 } else {
                     p.accelerate_throttle
