@@ -256,6 +256,32 @@ pub fn aero_from_air_velocity(af: &Airframe, v_air_body: &Vector3<f64>) -> AeroS
 mod tests {
     use super::*;
 
+    /// The integrator's folded evaluation (`loads`) against the coefficient
+    /// laws the other tests check, all round the circle and with sideslip:
+    /// the two are separate code, so this is what ties the flight to them.
+    #[test]
+    fn folded_loads_follow_the_coefficient_laws() {
+        let af = Airframe::default();
+        let c = AeroCoeffs::new(&af);
+        let mut checked = 0;
+        for i in 0..7200 {
+            let alpha = -PI + (i as f64 + 0.5) * (2.0 * PI / 7200.0);
+            for (speed, uy) in [(0.5, 0.0), (15.0, 0.0), (15.0, 4.0), (40.0, -10.0)] {
+                let v = [speed * alpha.cos(), uy, speed * alpha.sin()];
+                let p = c.loads(v);
+                let q = 0.5 * af.air_density * af.wing_area_m2 * p.airspeed * p.airspeed;
+                let (cl, cd) = (p.lift_n / q, p.drag_n / q);
+                let (cl_ref, cd_ref) = (lift_coefficient(&af, alpha), drag_coefficient(&af, alpha));
+                assert!(
+                    (cl - cl_ref).abs() < 1e-13 && (cd - cd_ref).abs() < 1e-13,
+                    "α {alpha}: C_L {cl} vs {cl_ref}, C_D {cd} vs {cd_ref}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 4 * 7200);
+    }
+
     #[test]
     fn lift_curve_shape() {
         let af = Airframe::default();

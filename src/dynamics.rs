@@ -176,7 +176,7 @@ impl FlightModel {
             ],
             aero_rates: [-inertia.c4 * lever, inertia.c7 * lever, -inertia.c9 * lever],
             aero: AeroCoeffs::new(af).scaled(1.0 / af.mass_kg),
-            rotor: RotorLoads::new(af, act),
+            rotor: RotorLoads::default(),
             wind_ned: None,
             inertia,
             mass_kg: af.mass_kg,
@@ -605,13 +605,12 @@ mod tests {
         let af = Airframe::default();
         let h = af.hover_throttle();
         assert!((h - 0.374597).abs() < 1e-6);
-        let act = Actuators {
-            delta_r: -h,
-            delta_l: -h,
-            lambda_r: 0.0,
-            lambda_l: 0.0,
-        };
-        let d = derivative(&af, &hover_state(), &act, &Vector3::zeros());
+        let d = derivative(
+            &af,
+            &hover_state(),
+            &Actuators::hover(&af),
+            &Vector3::zeros(),
+        );
         assert!(d.v_body.norm() < 1e-9, "{:?}", d.v_body);
         assert!(d.w_body.norm() < 1e-9, "{:?}", d.w_body);
     }

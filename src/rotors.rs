@@ -75,7 +75,7 @@ pub fn rotor_loads(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vector3<f64
 }
 
 /// Everything the rotors do at one actuator position (body axes).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RotorLoads {
     /// Thrust vectors (N): right, left.
     pub thrust_r_body: Vector3<f64>,
