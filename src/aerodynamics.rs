@@ -52,8 +52,6 @@ pub struct AeroCoeffs {
 /// Air data and loads of one evaluation (hot path; see `AeroState`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct AeroPoint {
-    /// The air-relative velocity it was evaluated at (m/s, body axes).
-    pub v_air_body: [f64; 3],
     pub airspeed: f64,
     pub lift_n: f64,
     pub drag_n: f64,
@@ -61,14 +59,6 @@ pub struct AeroPoint {
     pub force_body: [f64; 3],
     /// Moment about the CG in body axes (N·m).
     pub moment_body: [f64; 3],
-}
-
-impl AeroPoint {
-    /// Angle of attack atan2(w_a, u_a) (rad), for the air data; the loads
-    /// themselves need only its folded form.
-    pub fn alpha(&self) -> f64 {
-        fast_atan2(self.v_air_body[2], self.v_air_body[0])
-    }
 }
 
 impl AeroCoeffs {
@@ -147,7 +137,6 @@ impl AeroCoeffs {
         if self.is_calm(v_air_body) {
             let [ux, uy, uz] = v_air_body;
             return AeroPoint {
-                v_air_body,
                 airspeed: (ux * ux + uz * uz + uy * uy).sqrt(),
                 ..Default::default()
             };
@@ -189,7 +178,6 @@ impl AeroCoeffs {
             -self.x_ac_m * force_body[1],
         ];
         AeroPoint {
-            v_air_body,
             airspeed,
             lift_n,
             drag_n,
@@ -243,7 +231,7 @@ pub fn aero_from_air_velocity(af: &Airframe, v_air_body: &Vector3<f64>) -> AeroS
     AeroState {
         v_air_body: *v_air_body,
         airspeed: p.airspeed,
-        alpha: p.alpha(),
+        alpha: fast_atan2(v_air_body.z, v_air_body.x),
         beta: 0.0,
         lift_n: p.lift_n,
         drag_n: p.drag_n,

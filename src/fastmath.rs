@@ -128,7 +128,7 @@ mod tests {
         let ulp = if want == 0.0 {
             f64::MIN_POSITIVE
         } else {
-            (want.abs().next_up() - want.abs()).max(f64::EPSILON * 1e-3)
+            want.abs().next_up() - want.abs()
         };
         (got - want).abs() / ulp
     }

@@ -210,18 +210,13 @@ impl Timing {
     /// Physics steps per control step; the control period must be a whole
     /// multiple of the physics step so time can be counted exactly.
     pub fn substeps(&self) -> Result<u32, String> {
-        if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0) {
-            return Err(format!(
-                "timing.physics_dt_s must be > 0, got {}",
-                self.physics_dt_s
-            ));
-        }
-        if !(self.control_period_s.is_finite() && self.control_period_s > 0.0) {
-            return Err(format!(
-                "timing.control_period_s must be > 0, got {}",
-                self.control_period_s
-            ));
-        }
+        require_positive(
+            "timing",
+            &[
+                ("physics_dt_s", self.physics_dt_s),
+                ("control_period_s", self.control_period_s),
+            ],
+        )?;
         let n = self.control_period_s / self.physics_dt_s;
         let r = n.round();
         if r < 1.0 || (n - r).abs() > 1e-9 * n.max(1.0) {
