@@ -25,8 +25,11 @@ use nalgebra::{
 };
 use std::fmt;
 
+mod corridor;
 mod linearise;
 mod transfer;
+
+pub use corridor::*;
 
 pub use linearise::*;
 pub use transfer::*;
