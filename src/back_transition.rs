@@ -69,14 +69,11 @@
 //! ±0.7 rad a 4 m/s headwind works (`tests/fixed_wing.rs`).
 
 use crate::aerodynamics::aero_loads;
-use crate::fixed_wing::{
-    AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwRefs,
-};
+use crate::control::shaping::{approach, Dwell};
+use crate::control::{AttitudeLoops, Pid, PidGains, RotorHold, Virtual};
+use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
 use crate::frames::{euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler};
-use crate::mixer::Virtual;
 use crate::params::{require_non_negative, require_positive, Airframe};
-use crate::pid::{Pid, PidGains};
-use crate::rotor_hold::RotorHold;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
@@ -296,7 +293,7 @@ pub struct BackTransitionController {
     q_hold: UnitQuaternion<f64>,
     brake_at: Option<f64>,
     pitch_ref: Option<f64>,
-    settled_since: Option<f64>,
+    settled: Dwell,
     u_prev: Virtual,
 }
 
@@ -335,7 +332,7 @@ impl BackTransitionController {
             q_hold: UnitQuaternion::identity(),
             brake_at: None,
             pitch_ref: None,
-            settled_since: None,
+            settled: Dwell::default(),
             u_prev: Virtual::default(),
         }
     }
@@ -358,7 +355,7 @@ impl BackTransitionController {
         self.t = 0.0;
         self.brake_at = None;
         self.pitch_ref = None;
-        self.settled_since = None;
+        self.settled.reset();
         self.hold.reset();
         self.vel.iter_mut().for_each(Pid::reset);
         self.q_hold = m.state.attitude();
@@ -468,9 +465,7 @@ impl BackTransitionController {
                 let target = theta_v_cmd - FRAC_PI_2;
                 let max_step = p.pitch_rate_deg_s.to_radians() * self.ts;
                 let prev = self.pitch_ref.unwrap_or(target);
-                let step =
-                    ((target - prev) * p.pitch_approach_per_s * self.ts).clamp(-max_step, max_step);
-                let pitch_ref = prev + step;
+                let pitch_ref = approach(prev, target, p.pitch_approach_per_s, max_step, self.ts);
                 self.pitch_ref = Some(pitch_ref);
                 let theta_v_ref = pitch_ref + FRAC_PI_2;
                 // Sideways tilt only once the nose is well down: near level
@@ -514,13 +509,8 @@ impl BackTransitionController {
             && v_ned.x.hypot(v_ned.y) <= p.max_ground_speed_m_s
             && v_ned.z.abs() <= p.max_vertical_speed_m_s
             && s.w_body.norm() <= p.max_rate_rad_s;
-        if settled {
-            let since = *self.settled_since.get_or_insert(self.t);
-            if self.t - since >= p.hold_s - 1e-9 {
-                self.phase = BackTransitionPhase::Done;
-            }
-        } else if self.phase != BackTransitionPhase::Done {
-            self.settled_since = None;
+        if self.phase != BackTransitionPhase::Done && self.settled.held(settled, self.t, p.hold_s) {
+            self.phase = BackTransitionPhase::Done;
         }
         log.settled = settled;
         log.phase = self.phase;
@@ -533,10 +523,10 @@ impl BackTransitionController {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::mix;
     use crate::dynamics::{Plant, State};
     use crate::fixed_wing::tests::{DT, SUBSTEPS};
     use crate::frames::{vertical_from_quat, wrap_pi};
-    use crate::mixer::mix;
     use crate::trim::level_trim;
     use crate::vtol::{VtolController, VtolGains, VtolMeasurement, VtolRefs};
 

@@ -4,12 +4,13 @@
 //!
 //! Physics modules are pure functions of state and input
 //! (`frames`, `aerodynamics`, `rotors`, `dynamics`); control modules hold
-//! only their loop memories (`pid`, `mixer`, `vtol`); `sim` steps plant
+//! only their loop memories (`control`, `vtol`, `fixed_wing`); `sim` steps plant
 //! and controller; the binary's threads only move data.
 
 pub mod aerodynamics;
 pub mod back_transition;
 pub mod bench;
+pub mod control;
 pub mod csvlog;
 pub mod dynamics;
 pub mod fastmath;
@@ -20,11 +21,8 @@ pub mod keyboard;
 pub mod logger;
 pub mod metrics;
 pub mod mission;
-pub mod mixer;
 pub mod params;
-pub mod pid;
 pub mod plan;
-pub mod rotor_hold;
 pub mod rotors;
 pub mod run;
 pub mod sim;

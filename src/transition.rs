@@ -33,13 +33,11 @@
 //! fixed-wing controller is flying. "Level flight" is reached at the start
 //! of that window.
 
-use crate::fixed_wing::{
-    AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwOutput, FwRefs,
-};
+use crate::control::shaping::{approach, Dwell};
+use crate::control::{AttitudeLoops, RotorHold, Virtual};
+use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwOutput, FwRefs};
 use crate::frames::{euler_from_quat, quat_from_euler, Euler};
-use crate::mixer::Virtual;
 use crate::params::{require_non_negative, require_positive, Airframe};
-use crate::rotor_hold::RotorHold;
 use serde::{Deserialize, Serialize};
 
 /// How the transition is flown.
@@ -189,7 +187,7 @@ pub struct TransitionController {
     phase: TransitionPhase,
     t: f64,
     pitch_ref: Option<f64>,
-    level_since: Option<f64>,
+    level: Dwell,
     u_prev: Virtual,
 }
 
@@ -222,7 +220,7 @@ impl TransitionController {
             },
             t: 0.0,
             pitch_ref: None,
-            level_since: None,
+            level: Dwell::default(),
             u_prev: Virtual::default(),
         }
     }
@@ -248,7 +246,7 @@ impl TransitionController {
     pub fn start(&mut self, u_now: &Virtual, m: &FwMeasurement) {
         self.u_prev = *u_now;
         self.t = 0.0;
-        self.level_since = None;
+        self.level.reset();
         self.pitch_ref = None;
         self.hold.reset();
         match self.params.strategy {
@@ -325,9 +323,7 @@ impl TransitionController {
                 };
                 let max_step = p.pitch_rate_deg_s.to_radians() * self.ts;
                 let prev = self.pitch_ref.unwrap_or(e.pitch);
-                let step =
-                    ((target - prev) * p.pitch_approach_per_s * self.ts).clamp(-max_step, max_step);
-                let pitch_ref = prev + step;
+                let pitch_ref = approach(prev, target, p.pitch_approach_per_s, max_step, self.ts);
                 self.pitch_ref = Some(pitch_ref);
                 let euler_ref = Euler {
                     roll: 0.0,
@@ -376,14 +372,10 @@ impl TransitionController {
                 self.phase,
                 TransitionPhase::FixedWing | TransitionPhase::Done
             );
-        if level {
-            let since = *self.level_since.get_or_insert(self.t);
-            if self.t - since >= p.hold_s - 1e-9 && self.phase != TransitionPhase::Done {
-                self.phase = TransitionPhase::Done;
-                self.fw.set_throttle_override(None);
-            }
-        } else if self.phase != TransitionPhase::Done {
-            self.level_since = None;
+        // Once done the window is kept: it dates the level flight.
+        if self.phase != TransitionPhase::Done && self.level.held(level, self.t, p.hold_s) {
+            self.phase = TransitionPhase::Done;
+            self.fw.set_throttle_override(None);
         }
         log.level = level;
         log.phase = self.phase;
@@ -396,7 +388,7 @@ impl TransitionController {
     /// transition is done.
     pub fn level_at_s(&self) -> Option<f64> {
         if self.phase == TransitionPhase::Done {
-            self.level_since
+            self.level.since()
         } else {
             None
         }
@@ -406,10 +398,10 @@ impl TransitionController {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::{mix, unmix};
     use crate::dynamics::{Plant, State};
     use crate::fixed_wing::tests::{DT, SUBSTEPS};
     use crate::frames::{quat_from_vertical, VerticalEuler};
-    use crate::mixer::{mix, unmix};
     use crate::rotors::Actuators;
     use nalgebra::Vector3;
 

@@ -7,10 +7,10 @@
 //! working when the heading is not north), altitude → vertical-speed
 //! reference, and, in the tuned set, heading φ_v → p reference.
 
+pub use crate::control::design::{pi_for_integrator, pid_for_double_integrator};
+use crate::control::{Pid, PidGains, Virtual};
 use crate::frames::{wrap_pi, VerticalEuler};
-use crate::mixer::Virtual;
 use crate::params::Airframe;
-use crate::pid::{Pid, PidGains};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -62,22 +62,6 @@ impl HoverEffectiveness {
             z_ddot_u4: 2.0 * af.k_thrust_n / af.mass_kg,
         }
     }
-}
-
-/// Pole placement of a PID on `ÿ = b·u`: closed loop
-/// `(s² + 2ζω s + ω²)(s + a)`.
-pub fn pid_for_double_integrator(b: f64, omega: f64, zeta: f64, a: f64) -> (f64, f64, f64) {
-    let bkc = omega * omega + 2.0 * zeta * omega * a;
-    let kc = bkc / b;
-    let td = (2.0 * zeta * omega + a) / bkc;
-    let ti = bkc / (omega * omega * a);
-    (kc, ti, td)
-}
-
-/// Pole placement of a PI on `ẏ = b·u`: closed loop `s² + 2ζω s + ω²`.
-pub fn pi_for_integrator(b: f64, omega: f64, zeta: f64) -> (f64, f64) {
-    let bkc = 2.0 * zeta * omega;
-    (bkc / b, bkc / (omega * omega))
 }
 
 impl VtolGains {

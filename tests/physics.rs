@@ -2,9 +2,9 @@
 //! responses of the 6-DoF model.
 
 use nalgebra::{Matrix3, Vector3};
+use vskye_viz::control::{mix, Virtual};
 use vskye_viz::dynamics::{derivative, inertia, loads, rk4_step, State};
 use vskye_viz::frames::{q_nose_down, quat_from_vertical, VerticalEuler};
-use vskye_viz::mixer::{mix, Virtual};
 use vskye_viz::params::Airframe;
 use vskye_viz::rotors::Actuators;
 

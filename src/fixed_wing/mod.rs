@@ -65,26 +65,20 @@
 //! `trim`); see [`FixedWingGains::design`] for the method.
 
 use crate::aerodynamics::{aero_loads, AeroState};
-use crate::dynamics::{inertia, State};
+use crate::control::allocator::SHORT_TOL;
+use crate::control::shaping::{fraction, shape, slew};
+use crate::control::PidGains;
+use crate::control::{Allocator, AttitudeLoops, AttitudePids, Pid, Virtual};
+use crate::dynamics::State;
 use crate::frames::{attitude_error_body, euler_from_quat, quat_from_euler, wrap_pi, Euler};
-use crate::mixer::{mix, Virtual};
 use crate::params::{require_positive, Airframe};
-use crate::pid::{Pid, PidGains};
-use crate::rotors::rotor_loads;
-use crate::trim::{
-    level_trim, linearise, poly_eval, poly_roots, Linearisation, Output, TransferFunction, NX,
-};
-use nalgebra::{Complex, Matrix3, SVector, Vector3};
+use crate::trim::{level_trim, linearise, Linearisation, Output, TransferFunction, NX};
+use nalgebra::{Complex, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-mod allocator;
 mod design;
 
-use allocator::SHORT_TOL;
-pub use allocator::{Allocation, Allocator};
-pub use design::{
-    closed_loop_poles, place_pid, FixedWingGains, FwDesignReport, FwDesignSpec, PlacedPid,
-};
+pub use design::{FixedWingGains, FwDesignReport, FwDesignSpec};
 
 // ---------------------------------------------------------------------------
 // The controller
@@ -136,27 +130,13 @@ pub struct FwOutput {
     pub bearing_error: f64,
 }
 
-/// What the attitude loops were asked and asked for at one control step
-/// (fixed wing, transition and back-transition alike).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct AttitudeLoops {
-    /// 3-2-1 attitude references (rad).
-    pub roll_ref: f64,
-    pub pitch_ref: f64,
-    pub yaw_ref: f64,
-    /// Body-axis attitude error (rad) and angular-acceleration demand (rad/s²).
-    pub attitude_error: Vector3<f64>,
-    pub accel_demand: Vector3<f64>,
-}
-
 /// The fixed-wing controller with its loop memories.
 #[derive(Debug, Clone)]
 pub struct FixedWingController {
     gains: FixedWingGains,
     alloc: Allocator,
-    roll: Pid,
-    pitch: Pid,
-    yaw: Pid,
+    /// Roll, pitch and yaw loops (body x, y, z).
+    att: AttitudePids,
     airspeed: Pid,
     altitude: Pid,
     bearing: Pid,
@@ -184,9 +164,7 @@ impl FixedWingController {
         let mut c = Self {
             gains: gains.clone(),
             alloc: Allocator::new(af),
-            roll: Pid::new(gains.roll, ts),
-            pitch: Pid::new(gains.pitch, ts),
-            yaw: Pid::new(gains.yaw, ts),
+            att: AttitudePids::new([gains.roll, gains.pitch, gains.yaw], ts),
             airspeed: Pid::new(gains.airspeed, ts),
             altitude: Pid::new(gains.altitude, ts),
             bearing: Pid::new(gains.bearing, ts),
@@ -210,14 +188,8 @@ impl FixedWingController {
     /// Clears every loop memory. Until the first update the allocation
     /// linearises about zero tilt at the trim throttle.
     pub fn reset(&mut self) {
-        for p in [
-            &mut self.roll,
-            &mut self.pitch,
-            &mut self.yaw,
-            &mut self.airspeed,
-            &mut self.altitude,
-            &mut self.bearing,
-        ] {
+        self.att.reset();
+        for p in [&mut self.airspeed, &mut self.altitude, &mut self.bearing] {
             p.reset();
         }
         self.u_prev = Virtual {
@@ -252,7 +224,7 @@ impl FixedWingController {
     pub fn preload(&mut self, u: &Virtual, m: &FwMeasurement) {
         self.reset();
         self.airspeed.preload(u.u4);
-        self.pitch.preload(self.gains.trim_pitch_accel_rad_s2);
+        self.att.axes[1].preload(self.gains.trim_pitch_accel_rad_s2);
         let e = euler_from_quat(&m.state.attitude());
         let ff = self.pitch_feed_forward(m.airspeed_m_s);
         self.altitude
@@ -285,7 +257,8 @@ impl FixedWingController {
             Some(u4) => u4,
             None => {
                 let freeze = self.boosted && m.airspeed_m_s > r.airspeed_m_s;
-                pid_step(&mut self.airspeed, r.airspeed_m_s, m.airspeed_m_s, freeze)
+                self.airspeed
+                    .update_holding(r.airspeed_m_s, m.airspeed_m_s, freeze)
             }
         };
         let release = (-ts / g.boost_release_s).exp();
@@ -301,8 +274,7 @@ impl FixedWingController {
         // paper's transition, is flown as commanded).
         let ff = self.pitch_feed_forward(m.airspeed_m_s);
         let h = -s.p_ned.z;
-        let alt_raw = pid_step(
-            &mut self.altitude,
+        let alt_raw = self.altitude.update_holding(
             r.altitude_m,
             h,
             self.altitude_clipped * (r.altitude_m - h) > 0.0,
@@ -382,11 +354,8 @@ impl FixedWingController {
         let short = self
             .shortfall
             .map(|x| if x.abs() > SHORT_TOL { x } else { 0.0 });
-        let accel = Vector3::new(
-            pid_step(&mut self.roll, err.x, 0.0, short.x * err.x > 0.0),
-            pid_step(&mut self.pitch, err.y, 0.0, short.y * err.y > 0.0),
-            pid_step(&mut self.yaw, err.z, 0.0, short.z * err.z > 0.0),
-        );
+        let hold = [0, 1, 2].map(|i| short[i] * err[i] > 0.0);
+        let accel = self.att.update(&err, hold);
 
         // Allocation; attitude authority has priority over airspeed: if
         // the demand does not fit at this throttle, find the lowest one
@@ -442,59 +411,12 @@ impl FixedWingController {
     }
 }
 
-/// One PID sample; with `freeze` the integral holds its value (the
-/// derivative memory is kept, unlike a preload).
-fn pid_step(pid: &mut Pid, r: f64, y: f64, freeze: bool) -> f64 {
-    if !freeze {
-        return pid.update(r, y);
-    }
-    let ti = pid.gains.ti;
-    pid.gains.ti = f64::INFINITY;
-    let out = pid.update(r, y);
-    pid.gains.ti = ti;
-    out
-}
-
-/// `x` clamped into [0, 1]; 1 (no protection) when it is not a number.
-fn fraction(x: f64) -> f64 {
-    if x.is_nan() {
-        1.0
-    } else {
-        x.clamp(0.0, 1.0)
-    }
-}
-
-/// Moves `prev` toward `target` by at most `max_step` (starts at target).
-fn slew(prev: Option<f64>, target: f64, max_step: f64) -> f64 {
-    match prev {
-        Some(p) => p + (target - p).clamp(-max_step, max_step),
-        None => target,
-    }
-}
-
-/// One step of a reference model: `(value, rate)` toward `target`,
-/// critically damped at `omega`, with |rate| ≤ `max_rate` and |accel| ≤
-/// `max_accel` (starts at the target, at rest).
-fn shape(
-    prev: Option<(f64, f64)>,
-    target: f64,
-    omega: f64,
-    max_rate: f64,
-    max_accel: f64,
-    ts: f64,
-) -> (f64, f64) {
-    let Some((x, v)) = prev else {
-        return (target, 0.0);
-    };
-    let a = (omega * omega * (target - x) - 2.0 * omega * v).clamp(-max_accel, max_accel);
-    let v = (v + a * ts).clamp(-max_rate, max_rate);
-    (x + v * ts, v)
-}
-
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
     use crate::dynamics::Plant;
+    use crate::control::design::{place_pid, PlacedPid};
+    use crate::control::mix;
     use crate::trim::TrimPoint;
 
     /// Physics step and control period of every closed-loop test: 1 ms RK4,

@@ -104,7 +104,7 @@ pub(super) fn names_of(table: &toml::Table) -> GainNames {
 }
 
 pub(super) fn pid_keys() -> Vec<String> {
-    let t = toml::Table::try_from(crate::pid::PidGains::new(1.0, 0.0, 0.0, -1.0, 1.0))
+    let t = toml::Table::try_from(crate::control::PidGains::new(1.0, 0.0, 0.0, -1.0, 1.0))
         .unwrap_or_default();
     t.keys().cloned().collect()
 }

@@ -3,6 +3,7 @@
 //! phase to the next.
 
 use super::*;
+use crate::control::shaping::Dwell;
 
 /// Guidance memory of the phase being flown.
 #[derive(Debug, Clone, Default)]
@@ -10,7 +11,7 @@ pub(super) struct Guidance {
     /// Moving reference (m, NED).
     pub(super) carrot: Vector3<f64>,
     pub(super) waypoint: usize,
-    pub(super) inside_since: Option<f64>,
+    pub(super) inside: Dwell,
     pub(super) closest: f64,
     pub(super) heading: f64,
     pub(super) carrot_speed: f64,
@@ -194,31 +195,27 @@ impl Simulation {
         {
             r.miss_distance_m = r.miss_distance_m.min(d);
         }
-        if d <= w.acceptance_radius_m && self.guidance.carrot == w.p_ned {
-            let since = *self.guidance.inside_since.get_or_insert(t);
-            if t - since >= w.hold_s - 1e-9 {
-                let miss = self.guidance.closest;
-                if let Some(r) = self
-                    .waypoints
-                    .iter_mut()
-                    .find(|r| r.phase == phase && r.index == idx)
-                {
-                    r.reached_s = Some(t);
-                }
-                self.emit(EventKind::WaypointReached {
-                    phase,
-                    index: idx,
-                    miss_distance_m: miss,
-                });
-                self.guidance.waypoint += 1;
-                self.guidance.inside_since = None;
-                self.guidance.closest = f64::INFINITY;
-                if self.guidance.waypoint >= waypoints.len() {
-                    self.start_phase(self.phase + 1);
-                }
+        let inside = d <= w.acceptance_radius_m && self.guidance.carrot == w.p_ned;
+        if self.guidance.inside.held(inside, t, w.hold_s) {
+            let miss = self.guidance.closest;
+            if let Some(r) = self
+                .waypoints
+                .iter_mut()
+                .find(|r| r.phase == phase && r.index == idx)
+            {
+                r.reached_s = Some(t);
             }
-        } else {
-            self.guidance.inside_since = None;
+            self.emit(EventKind::WaypointReached {
+                phase,
+                index: idx,
+                miss_distance_m: miss,
+            });
+            self.guidance.waypoint += 1;
+            self.guidance.inside.reset();
+            self.guidance.closest = f64::INFINITY;
+            if self.guidance.waypoint >= waypoints.len() {
+                self.start_phase(self.phase + 1);
+            }
         }
     }
 

@@ -9,16 +9,15 @@
 
 use crate::aerodynamics::AeroState;
 use crate::back_transition::{BackTransitionController, BackTransitionRefs};
+use crate::control::AttitudeLoops;
+use crate::control::{mix, unmix};
 use crate::dynamics::{GroundEvent, Plant};
-use crate::fixed_wing::{
-    AttitudeLoops, FixedWingController, FixedWingGains, FwMeasurement, FwRefs,
-};
+use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, Euler, VerticalEuler};
 use crate::metrics::{Quantity, Tracker, VariableMetrics};
 use crate::mission::{
     GainSet, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy, Waypoint,
 };
-use crate::mixer::{mix, unmix};
 use crate::params::Airframe;
 use crate::rotors::Actuators;
 use crate::telemetry::{Event, EventKind, Mode, References, Sample};
@@ -504,7 +503,7 @@ impl Simulation {
         self.guidance = Guidance {
             carrot: self.refs.p_ned,
             waypoint: 0,
-            inside_since: None,
+            inside: Default::default(),
             closest: f64::INFINITY,
             heading: self.guidance.heading,
             carrot_speed: 0.0,

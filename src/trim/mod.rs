@@ -15,9 +15,9 @@
 //!   pole/zero cancellations removed so it prints readably.
 
 use crate::aerodynamics::aero_loads;
+use crate::control::{mix, unmix, Virtual};
 use crate::dynamics::{derivative, State};
 use crate::frames::{euler_from_quat, quat_from_euler, vertical_from_quat, wrap_pi, Euler};
-use crate::mixer::{mix, unmix, Virtual};
 use crate::params::Airframe;
 use crate::rotors::Actuators;
 use nalgebra::{

@@ -1,7 +1,11 @@
 //! Control allocation: angular-acceleration demands onto the virtual inputs
 //! u1..u3, by inverting the rotors' moment map about the last command.
 
-use super::*;
+use crate::control::mixer::{mix, Virtual};
+use crate::dynamics::inertia;
+use crate::params::Airframe;
+use crate::rotors::rotor_loads;
+use nalgebra::{Matrix3, Vector3};
 
 /// Maps angular-acceleration demands onto the virtual inputs u1..u3 by
 /// inverting the rotors' moment map (rotors::rotor_loads, J⁻¹) about the
@@ -273,7 +277,7 @@ pub struct Allocation {
 
 /// Shortfall (rad/s²) below which an axis counts as served: far above the
 /// round-off of the solve (~1e-14), far below any demand that matters.
-pub(super) const SHORT_TOL: f64 = 1e-6;
+pub(crate) const SHORT_TOL: f64 = 1e-6;
 
 impl Allocation {
     /// Whether every axis got what it asked for (to [`SHORT_TOL`]).

@@ -168,17 +168,25 @@ impl Pid {
 
     /// One sample with reference `r` and measurement `y`.
     pub fn update(&mut self, r: f64, y: f64) -> f64 {
-        self.update_inner(r, y, None)
+        self.update_inner(r, y, None, true)
+    }
+
+    /// One sample; with `hold` the integral keeps its value (the
+    /// derivative memory is updated, unlike a preload): an outer limit or
+    /// a short actuator clips what this loop asks for, so winding on would
+    /// only store error to unwind later.
+    pub fn update_holding(&mut self, r: f64, y: f64, hold: bool) -> f64 {
+        self.update_inner(r, y, None, !hold)
     }
 
     /// One sample where the measurement's rate `y_rate` is known (e.g. a
     /// velocity): with `d_on_measurement` the derivative term is then
     /// `−Kc·Td·y_rate` instead of a finite difference.
     pub fn update_with_rate(&mut self, r: f64, y: f64, y_rate: f64) -> f64 {
-        self.update_inner(r, y, Some(y_rate))
+        self.update_inner(r, y, Some(y_rate), true)
     }
 
-    fn update_inner(&mut self, r: f64, y: f64, y_rate: Option<f64>) -> f64 {
+    fn update_inner(&mut self, r: f64, y: f64, y_rate: Option<f64>, integrate: bool) -> f64 {
         let e = r - y;
         let g = self.gains;
         let d_signal = if g.d_on_measurement { -y } else { e };
@@ -191,7 +199,7 @@ impl Pid {
         };
         let at_rest = y_rate.is_some_and(|rate| rate.abs() < g.integrate_at_rest_below);
         let in_zone = g.integral_zone <= 0.0 || e.abs() < g.integral_zone || at_rest;
-        let inc = if self.has_integral() && in_zone {
+        let inc = if integrate && self.has_integral() && in_zone {
             g.kc * self.ts / g.ti * e
         } else {
             0.0
@@ -242,6 +250,22 @@ mod tests {
         }
         assert_eq!(pid.integral(), 0.0);
         assert!(pid.saturated);
+    }
+
+    #[test]
+    fn holding_keeps_the_integral_but_not_the_derivative_memory() {
+        let g = PidGains::new(1.0, 0.5, 0.1, -10.0, 10.0);
+        let mut pid = Pid::new(g, 0.02);
+        pid.update(1.0, 0.0);
+        let i = pid.integral();
+        // Held: P = 2, D = Kc·Td/Ts·(2 − 1) = 5, I unchanged.
+        let out = pid.update_holding(2.0, 0.0, true);
+        assert_eq!(pid.integral(), i);
+        assert!((out - (2.0 + 5.0 + i)).abs() < 1e-12, "{out}");
+        // Not held: the same as update.
+        let mut twin = pid.clone();
+        assert_eq!(pid.update_holding(2.0, 0.0, false), twin.update(2.0, 0.0));
+        assert!(pid.integral() > i);
     }
 
     #[test]

@@ -7,19 +7,18 @@
 //! attitude PD on the allocated double integrator, and an altitude PD that
 //! asks the (pulling) collective for an upward acceleration.
 
-use crate::fixed_wing::{Allocator, AttitudeLoops};
+use crate::control::pid::Pid;
+use crate::control::{Allocator, AttitudeLoops, AttitudePids, PidGains, Virtual};
 use crate::frames::{attitude_error_body, Euler};
-use crate::mixer::Virtual;
 use crate::params::Airframe;
-use crate::pid::{Pid, PidGains};
 use crate::rotors::rotor_axis_body;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::UnitQuaternion;
 
 /// Loop memories of the rotor-borne attitude and altitude hold.
 #[derive(Debug, Clone)]
 pub struct RotorHold {
     alloc: Allocator,
-    att: [Pid; 3],
+    att: AttitudePids,
     alt: Pid,
     k_thrust_n: f64,
     mass_kg: f64,
@@ -48,7 +47,7 @@ impl RotorHold {
         let alt = PidGains::new(w * w, 0.0, 2.0 * z / w, -g, g).d_on_measurement();
         Self {
             alloc: Allocator::new(af),
-            att: [Pid::new(att, ts), Pid::new(att, ts), Pid::new(att, ts)],
+            att: AttitudePids::new([att; 3], ts),
             alt: Pid::new(alt, ts),
             k_thrust_n: af.k_thrust_n,
             mass_kg: af.mass_kg,
@@ -58,7 +57,7 @@ impl RotorHold {
 
     /// Forgets the loop memories (a new manoeuvre or phase starts).
     pub fn reset(&mut self) {
-        self.att.iter_mut().for_each(Pid::reset);
+        self.att.reset();
         self.alt.reset();
     }
 
@@ -75,11 +74,7 @@ impl RotorHold {
         u_prev: &Virtual,
     ) -> (Virtual, AttitudeLoops) {
         let err = attitude_error_body(q, q_ref);
-        let accel = Vector3::new(
-            self.att[0].update(err.x, 0.0),
-            self.att[1].update(err.y, 0.0),
-            self.att[2].update(err.z, 0.0),
-        );
+        let accel = self.att.update(&err, [false; 3]);
         let loops = AttitudeLoops {
             roll_ref: euler_ref.roll,
             pitch_ref: euler_ref.pitch,
@@ -122,8 +117,8 @@ impl RotorHold {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::mix;
     use crate::frames::quat_from_euler;
-    use crate::mixer::mix;
     use crate::rotors::RotorLoads;
 
     fn hold() -> RotorHold {

@@ -1,0 +1,21 @@
+//! The control layer, one module per concept (like PX4's control
+//! libraries): the ISA PID, the mixer between virtual inputs and
+//! actuators, the allocation of angular-acceleration demands onto the
+//! rotors, the quaternion attitude loops, reference shaping, the
+//! pole-placement design helpers and the rotor-borne hold of the
+//! transitions. The flight controllers (`vtol`, `fixed_wing`,
+//! `transition`, `back_transition`) are built from these.
+
+pub mod allocator;
+pub mod attitude;
+pub mod design;
+pub mod mixer;
+pub mod pid;
+pub mod rotor_hold;
+pub mod shaping;
+
+pub use allocator::{Allocation, Allocator};
+pub use attitude::{AttitudeLoops, AttitudePids};
+pub use mixer::{mix, unmix, Virtual};
+pub use pid::{Pid, PidGains};
+pub use rotor_hold::RotorHold;
