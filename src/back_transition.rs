@@ -70,8 +70,8 @@
 
 use crate::aerodynamics::aero_loads;
 use crate::control::shaping::{approach, Dwell};
-use crate::control::{AttitudeLoops, Pid, PidGains, RotorHold, Virtual};
-use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
+use crate::control::{AttitudeLoops, Estimate, Pid, PidGains, RotorHold, Virtual};
+use crate::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::frames::{euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler};
 use crate::params::{require_non_negative, require_positive, Airframe};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -350,7 +350,7 @@ impl BackTransitionController {
     /// inputs currently applied (e.g. the fixed-wing controller's last
     /// output). Call it once before the first
     /// [`BackTransitionController::update`].
-    pub fn start(&mut self, u_now: &Virtual, m: &FwMeasurement) {
+    pub fn start(&mut self, u_now: &Virtual, m: &Estimate) {
         self.u_prev = *u_now;
         self.t = 0.0;
         self.brake_at = None;
@@ -358,7 +358,7 @@ impl BackTransitionController {
         self.settled.reset();
         self.hold.reset();
         self.vel.iter_mut().for_each(Pid::reset);
-        self.q_hold = m.state.attitude();
+        self.q_hold = m.q;
         let pull = self.params.decelerate_pull_throttle;
         if pull > 0.0 && self.af.reversal_time_s > 0.0 && u_now.u4 > 0.0 {
             self.phase = BackTransitionPhase::Reverse;
@@ -367,7 +367,7 @@ impl BackTransitionController {
         }
     }
 
-    fn begin_decelerate(&mut self, u: &Virtual, m: &FwMeasurement) {
+    fn begin_decelerate(&mut self, u: &Virtual, m: &Estimate) {
         self.phase = BackTransitionPhase::Decelerate;
         self.fw.preload(u, m);
         let pull = self.params.decelerate_pull_throttle;
@@ -395,13 +395,12 @@ impl BackTransitionController {
     pub fn update(
         &mut self,
         r: &BackTransitionRefs,
-        m: &FwMeasurement,
+        m: &Estimate,
     ) -> (Virtual, bool, BackTransitionLog) {
         let p = self.params.clone();
-        let s = &m.state;
-        let q = s.attitude();
-        let v_ned = s.v_ned();
-        let h = -s.p_ned.z;
+        let q = m.q;
+        let v_ned = m.v_ned;
+        let h = m.altitude_m();
 
         if self.phase == BackTransitionPhase::Reverse
             && self.t >= self.af.reversal_time_s + p.reverse_settle_s - 1e-9
@@ -417,7 +416,7 @@ impl BackTransitionController {
         {
             self.phase = BackTransitionPhase::Brake;
             self.brake_at = Some(self.t);
-            self.pitch_ref = Some(euler_from_quat(&q).pitch);
+            self.pitch_ref = Some(m.euler.pitch);
             self.hold.reset();
             self.vel.iter_mut().for_each(Pid::reset);
         }
@@ -486,7 +485,7 @@ impl BackTransitionController {
                 // estimate: in wind the altitude loop takes up the error).
                 // With the nose at or above the horizon the thrust cannot
                 // lift, so it brakes as hard as allowed.
-                let aero = aero_loads(&self.af, &s.v_body, &q, &Vector3::zeros());
+                let aero = aero_loads(&self.af, &m.v_body, &q, &Vector3::zeros());
                 let aero_up = -(q * aero.force_body).z;
                 let pull =
                     match self
@@ -508,7 +507,7 @@ impl BackTransitionController {
         ) && nose_tilt_from_down(&q) <= p.max_tilt_deg.to_radians()
             && v_ned.x.hypot(v_ned.y) <= p.max_ground_speed_m_s
             && v_ned.z.abs() <= p.max_vertical_speed_m_s
-            && s.w_body.norm() <= p.max_rate_rad_s;
+            && m.w_body.norm() <= p.max_rate_rad_s;
         if self.phase != BackTransitionPhase::Done && self.settled.held(settled, self.t, p.hold_s) {
             self.phase = BackTransitionPhase::Done;
         }
@@ -528,7 +527,7 @@ mod tests {
     use crate::fixed_wing::tests::{DT, SUBSTEPS};
     use crate::frames::{vertical_from_quat, wrap_pi};
     use crate::trim::level_trim;
-    use crate::vtol::{VtolController, VtolGains, VtolMeasurement, VtolRefs};
+    use crate::vtol::{VtolController, VtolGains, VtolRefs};
 
     /// Trimmed level flight at `airspeed` and 200 m, flying `bearing` (the
     /// north trim turned about the vertical), with the trim's virtual inputs.
@@ -618,7 +617,7 @@ mod tests {
         plant.wind_ned = c.wind_ned;
         let gains = FixedWingGains::tuned(af).unwrap();
         let mut bt = BackTransitionController::new(af, &c.params, &gains, 0.02);
-        bt.start(&u0, &FwMeasurement::new(af, &plant.state, &plant.wind_ned));
+        bt.start(&u0, &Estimate::of_plant(&plant));
         let refs = BackTransitionRefs {
             altitude_m: 200.0,
             bearing_rad: c.bearing,
@@ -633,7 +632,7 @@ mod tests {
         let steps = (20.0 / (DT * SUBSTEPS as f64)).round() as usize;
         for k in 0..steps {
             let t = k as f64 * DT * SUBSTEPS as f64;
-            let m = FwMeasurement::new(af, &plant.state, &plant.wind_ned);
+            let m = Estimate::of_plant(&plant);
             let (u, done, log) = bt.update(&refs, &m);
             let s = plant.state;
             let h = -s.p_ned.z;
@@ -685,15 +684,7 @@ mod tests {
         for k in 0..steps {
             let s = plant.state;
             let vertical = vertical_from_quat(&s.attitude());
-            let out = vtol.update(
-                &vrefs,
-                &VtolMeasurement {
-                    p_ned: s.p_ned,
-                    v_ned: s.v_ned(),
-                    vertical,
-                    w_body: s.w_body,
-                },
-            );
+            let out = vtol.update(&vrefs, &Estimate::of_plant(&plant));
             if k == 0 {
                 o.hold_u4_step = (out.u.u4 - u_end.u4).abs();
             }

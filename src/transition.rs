@@ -34,9 +34,9 @@
 //! of that window.
 
 use crate::control::shaping::{approach, Dwell};
-use crate::control::{AttitudeLoops, RotorHold, Virtual};
-use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwOutput, FwRefs};
-use crate::frames::{euler_from_quat, quat_from_euler, Euler};
+use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
+use crate::fixed_wing::{FixedWingController, FixedWingGains, FwOutput, FwRefs};
+use crate::frames::{quat_from_euler, Euler};
 use crate::params::{require_non_negative, require_positive, Airframe};
 use serde::{Deserialize, Serialize};
 
@@ -243,7 +243,7 @@ impl TransitionController {
     /// Starts the transition from the measured state with the virtual
     /// inputs currently applied (e.g. the hover trim). Call it once before
     /// the first [`TransitionController::update`].
-    pub fn start(&mut self, u_now: &Virtual, m: &FwMeasurement) {
+    pub fn start(&mut self, u_now: &Virtual, m: &Estimate) {
         self.u_prev = *u_now;
         self.t = 0.0;
         self.level.reset();
@@ -265,22 +265,17 @@ impl TransitionController {
     /// One control step. Returns the virtual inputs, whether the transition
     /// is complete (hand over to [`TransitionController::fixed_wing`]) and
     /// what it did.
-    pub fn update(
-        &mut self,
-        r: &TransitionRefs,
-        m: &FwMeasurement,
-    ) -> (Virtual, bool, TransitionLog) {
-        let s = &m.state;
-        let q = s.attitude();
-        let e = euler_from_quat(&q);
-        let v_ned = s.v_ned();
+    pub fn update(&mut self, r: &TransitionRefs, m: &Estimate) -> (Virtual, bool, TransitionLog) {
+        let q = m.q;
+        let e = m.euler;
+        let v_ned = m.v_ned;
         let speed = v_ned.norm();
         let gamma = if speed > 0.1 {
             (-v_ned.z / speed).clamp(-1.0, 1.0).asin()
         } else {
             0.0
         };
-        let h = -s.p_ned.z;
+        let h = m.altitude_m();
         let p = self.params.clone();
 
         let mut log = TransitionLog {
@@ -401,7 +396,7 @@ mod tests {
     use crate::control::{mix, unmix};
     use crate::dynamics::{Plant, State};
     use crate::fixed_wing::tests::{DT, SUBSTEPS};
-    use crate::frames::{quat_from_vertical, VerticalEuler};
+    use crate::frames::{euler_from_quat, quat_from_vertical, VerticalEuler};
     use crate::rotors::Actuators;
     use nalgebra::Vector3;
 
@@ -477,10 +472,7 @@ mod tests {
         }
         let mut plant = Plant::new(af.clone(), state, false, hover);
         let mut tc = TransitionController::new(af, params, gains, 0.02);
-        tc.start(
-            &unmix(&hover),
-            &FwMeasurement::new(af, &plant.state, &plant.wind_ned),
-        );
+        tc.start(&unmix(&hover), &Estimate::of_plant(&plant));
         let refs = FwRefs {
             altitude_m: 200.0,
             airspeed_m_s: 15.0,
@@ -505,7 +497,7 @@ mod tests {
         let steps = (duration / (DT * SUBSTEPS as f64)).round() as usize;
         for k in 0..steps {
             let t = k as f64 * 0.02;
-            let m = FwMeasurement::new(af, &plant.state, &plant.wind_ned);
+            let m = Estimate::of_plant(&plant);
             let (u, done, _log) = tc.update(&refs, &m);
             let e = euler_from_quat(&plant.state.attitude());
             if done && o.done_at.is_none() {
@@ -541,7 +533,7 @@ mod tests {
             );
         }
         o.final_alt = -plant.state.p_ned.z;
-        o.final_v = FwMeasurement::new(af, &plant.state, &plant.wind_ned).airspeed_m_s;
+        o.final_v = Estimate::of_plant(&plant).airspeed_m_s;
         o.final_sink = plant.state.v_ned().z;
         o
     }

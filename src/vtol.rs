@@ -8,8 +8,8 @@
 //! reference, and, in the tuned set, heading φ_v → p reference.
 
 pub use crate::control::design::{pi_for_integrator, pid_for_double_integrator};
-use crate::control::{Pid, PidGains, Virtual};
-use crate::frames::{wrap_pi, VerticalEuler};
+use crate::control::{Estimate, Pid, PidGains, Virtual};
+use crate::frames::wrap_pi;
 use crate::params::Airframe;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -171,15 +171,6 @@ pub struct VtolOutput {
     pub p_ref: f64,
 }
 
-/// Measurements the cascade uses.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct VtolMeasurement {
-    pub p_ned: Vector3<f64>,
-    pub v_ned: Vector3<f64>,
-    pub vertical: VerticalEuler,
-    pub w_body: Vector3<f64>,
-}
-
 /// Outer-loop design targets (see `VtolGains::tuned`).
 pub const XY_OMEGA: f64 = 2.2;
 pub const XY_ZETA: f64 = 0.8;
@@ -247,7 +238,7 @@ impl VtolController {
         self.vz.preload(u4);
     }
 
-    pub fn update(&mut self, r: &VtolRefs, m: &VtolMeasurement) -> VtolOutput {
+    pub fn update(&mut self, r: &VtolRefs, m: &Estimate) -> VtolOutput {
         let h = m.vertical.phi_v;
         let (s, c) = h.sin_cos();
         // Errors and velocities in the heading frame (x_h along the heading).

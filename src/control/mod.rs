@@ -2,13 +2,14 @@
 //! libraries): the ISA PID, the mixer between virtual inputs and
 //! actuators, the allocation of angular-acceleration demands onto the
 //! rotors, the quaternion attitude loops, reference shaping, the
-//! pole-placement design helpers and the rotor-borne hold of the
-//! transitions. The flight controllers (`vtol`, `fixed_wing`,
+//! pole-placement design helpers, the rotor-borne hold of the
+//! transitions, and the [`Estimate`] every controller reads. The flight controllers (`vtol`, `fixed_wing`,
 //! `transition`, `back_transition`) are built from these.
 
 pub mod allocator;
 pub mod attitude;
 pub mod design;
+pub mod estimate;
 pub mod mixer;
 pub mod pid;
 pub mod rotor_hold;
@@ -16,6 +17,7 @@ pub mod shaping;
 
 pub use allocator::{Allocation, Allocator};
 pub use attitude::{AttitudeLoops, AttitudePids};
+pub use estimate::Estimate;
 pub use mixer::{mix, unmix, Virtual};
 pub use pid::{Pid, PidGains};
 pub use rotor_hold::RotorHold;

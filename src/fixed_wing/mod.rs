@@ -64,13 +64,11 @@
 //! time (pole placement on the linearised level-flight models of
 //! `trim`); see [`FixedWingGains::design`] for the method.
 
-use crate::aerodynamics::{aero_loads, AeroState};
 use crate::control::allocator::SHORT_TOL;
 use crate::control::shaping::{fraction, shape, slew};
 use crate::control::PidGains;
-use crate::control::{Allocator, AttitudeLoops, AttitudePids, Pid, Virtual};
-use crate::dynamics::State;
-use crate::frames::{attitude_error_body, euler_from_quat, quat_from_euler, wrap_pi, Euler};
+use crate::control::{Allocator, AttitudeLoops, AttitudePids, Estimate, Pid, Virtual};
+use crate::frames::{attitude_error_body, quat_from_euler, wrap_pi, Euler};
 use crate::params::{require_positive, Airframe};
 use crate::trim::{level_trim, linearise, Linearisation, Output, TransferFunction, NX};
 use nalgebra::{Complex, SVector, Vector3};
@@ -91,33 +89,6 @@ pub struct FwRefs {
     pub airspeed_m_s: f64,
     /// Desired course over the ground (rad from north, clockwise).
     pub bearing_rad: f64,
-}
-
-/// What the controller measures: the rigid-body state and the air data.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FwMeasurement {
-    pub state: State,
-    pub airspeed_m_s: f64,
-    pub sideslip_rad: f64,
-}
-
-impl FwMeasurement {
-    /// Air data from `aerodynamics::aero_loads` with the given wind.
-    pub fn new(af: &Airframe, state: &State, wind_ned: &Vector3<f64>) -> Self {
-        Self::from_air_data(
-            state,
-            &aero_loads(af, &state.v_body, &state.attitude(), wind_ned),
-        )
-    }
-
-    /// With the air data already computed for `state`.
-    pub fn from_air_data(state: &State, air: &AeroState) -> Self {
-        Self {
-            state: *state,
-            airspeed_m_s: air.airspeed,
-            sideslip_rad: air.beta,
-        }
-    }
 }
 
 /// What the cascade commanded, for logging and metrics.
@@ -221,11 +192,11 @@ impl FixedWingController {
     /// yaw integrals at zero, the altitude integral so that the pitch
     /// reference starts at the measured pitch, and the reference slews at
     /// the measured attitude; the allocation linearises about `u`.
-    pub fn preload(&mut self, u: &Virtual, m: &FwMeasurement) {
+    pub fn preload(&mut self, u: &Virtual, m: &Estimate) {
         self.reset();
         self.airspeed.preload(u.u4);
         self.att.axes[1].preload(self.gains.trim_pitch_accel_rad_s2);
-        let e = euler_from_quat(&m.state.attitude());
+        let e = m.euler;
         let ff = self.pitch_feed_forward(m.airspeed_m_s);
         self.altitude
             .preload((e.pitch - ff).clamp(self.gains.altitude.min, self.gains.altitude.max));
@@ -241,12 +212,11 @@ impl FixedWingController {
         (g.trim_alpha_rad * (g.trim_airspeed_m_s / v).powi(2)).min(4.0 * g.trim_alpha_rad.abs())
     }
 
-    pub fn update(&mut self, r: &FwRefs, m: &FwMeasurement) -> FwOutput {
+    pub fn update(&mut self, r: &FwRefs, m: &Estimate) -> FwOutput {
         let g = self.gains.clone();
-        let s = &m.state;
-        let q = s.attitude();
-        let e = euler_from_quat(&q);
-        let v_ned = s.v_ned();
+        let q = m.q;
+        let e = m.euler;
+        let v_ned = m.v_ned;
         let ts = self.airspeed.ts;
         let speed_loop = self.throttle_override.is_none();
 
@@ -273,7 +243,7 @@ impl FixedWingController {
         // (only when the airspeed loop flies: a held throttle, as in the
         // paper's transition, is flown as commanded).
         let ff = self.pitch_feed_forward(m.airspeed_m_s);
-        let h = -s.p_ned.z;
+        let h = m.altitude_m();
         let alt_raw = self.altitude.update_holding(
             r.altitude_m,
             h,
@@ -414,9 +384,11 @@ impl FixedWingController {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::dynamics::Plant;
     use crate::control::design::{place_pid, PlacedPid};
     use crate::control::mix;
+    use crate::dynamics::Plant;
+    use crate::dynamics::State;
+    use crate::frames::euler_from_quat;
     use crate::trim::TrimPoint;
 
     /// Physics step and control period of every closed-loop test: 1 ms RK4,
@@ -455,7 +427,7 @@ pub(crate) mod tests {
         let steps = (duration / (DT * SUBSTEPS as f64)).round() as usize;
         for k in 0..steps {
             let t = k as f64 * DT * SUBSTEPS as f64;
-            let m = FwMeasurement::new(&plant.af, &plant.state, &plant.wind_ned);
+            let m = Estimate::of_plant(plant);
             let out = ctl.update(&refs(t), &m);
             let a = plant.loads().aero;
             log.push(Sample {
@@ -483,10 +455,7 @@ pub(crate) mod tests {
         let plant = trimmed_plant(af, &trim, 200.0);
         let gains = FixedWingGains::tuned(af).unwrap();
         let mut ctl = FixedWingController::new(af, &gains, 0.02);
-        ctl.preload(
-            &trim.virtual_inputs(),
-            &FwMeasurement::new(af, &plant.state, &plant.wind_ned),
-        );
+        ctl.preload(&trim.virtual_inputs(), &Estimate::of_plant(&plant));
         (plant, ctl, trim)
     }
 
@@ -976,10 +945,7 @@ pub(crate) mod tests {
         let mut plant = trimmed_plant(&af, &trim, 220.0);
         let gains = FixedWingGains::tuned(&af).unwrap();
         let mut ctl = FixedWingController::new(&af, &gains, 0.02);
-        ctl.preload(
-            &trim.virtual_inputs(),
-            &FwMeasurement::new(&af, &plant.state, &plant.wind_ned),
-        );
+        ctl.preload(&trim.virtual_inputs(), &Estimate::of_plant(&plant));
         let bearing = 120f64.to_radians();
         let log = fly(&mut plant, &mut ctl, 60.0, cruise(200.0, 15.0, bearing));
         let e = assert_in_control(&af, &log, "16 → 15 m/s, 120°, −20 m");

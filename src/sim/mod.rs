@@ -8,13 +8,14 @@
 //! period. It does no I/O: threads and sinks live in the binary.
 
 use crate::aerodynamics::AeroState;
-use crate::back_transition::{BackTransitionController, BackTransitionRefs};
-use crate::control::AttitudeLoops;
+use crate::autopilot::{ControlLog, Controller, Refs};
+use crate::back_transition::BackTransitionController;
+use crate::control::Estimate;
 use crate::control::{mix, unmix};
 use crate::dynamics::{GroundEvent, Plant};
-use crate::fixed_wing::{FixedWingController, FixedWingGains, FwMeasurement, FwRefs};
-use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi, Euler, VerticalEuler};
-use crate::metrics::{Quantity, Tracker, VariableMetrics};
+use crate::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
+use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
+use crate::metrics::{Tracker, VariableMetrics};
 use crate::mission::{
     GainSet, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy, Waypoint,
 };
@@ -22,17 +23,19 @@ use crate::params::Airframe;
 use crate::rotors::Actuators;
 use crate::telemetry::{Event, EventKind, Mode, References, Sample};
 use crate::transition::{Strategy, TransitionController, TransitionParams};
-use crate::vtol::{VtolController, VtolGains, VtolMeasurement, VtolRefs};
+use crate::vtol::{VtolController, VtolGains, VtolRefs};
 use nalgebra::Vector3;
 use serde::Serialize;
 
 mod gains;
 mod guidance;
 mod report;
+mod tracking;
 
 pub use gains::{fixed_wing_gains, tuned_controller_toml, vtol_gains};
 use guidance::Guidance;
 pub use report::{PhaseReport, Report, WaypointReport};
+use tracking::Var;
 
 /// Flight-time cap (s) when a mission gives no `duration`.
 pub const DEFAULT_CAP_S: f64 = 3600.0;
@@ -132,73 +135,6 @@ enum Active {
     Transition(Box<TransitionController>),
     BackTransition(Box<BackTransitionController>),
     FixedWing(Box<FixedWingController>),
-}
-
-/// The (reference, measurement) pairs of one control step, at most one per
-/// `Var`: kept on the stack, as the control loop runs 50 times a second.
-#[derive(Debug, Default)]
-struct Values([Option<(f64, f64)>; Var::COUNT]);
-
-impl Values {
-    fn push(&mut self, (v, r, y): (Var, f64, f64)) {
-        self.0[v as usize] = Some((r, y));
-    }
-
-    fn extend(&mut self, pairs: impl IntoIterator<Item = (Var, f64, f64)>) {
-        for p in pairs {
-            self.push(p);
-        }
-    }
-
-    fn get(&self, v: Var) -> Option<(f64, f64)> {
-        self.0[v as usize]
-    }
-}
-
-/// A controlled variable the metrics follow.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Var {
-    X,
-    Y,
-    Altitude,
-    ThetaV,
-    PsiV,
-    Heading,
-    Airspeed,
-    Course,
-    Roll,
-    Pitch,
-    Yaw,
-}
-
-impl Var {
-    /// `Values` is indexed by `Var`; `Var::last` fails to compile when a
-    /// variant is added, so the count cannot fall behind.
-    const COUNT: usize = Var::last() as usize + 1;
-
-    const fn last() -> Var {
-        match Var::Yaw {
-            Var::X
-            | Var::Y
-            | Var::Altitude
-            | Var::ThetaV
-            | Var::PsiV
-            | Var::Heading
-            | Var::Airspeed
-            | Var::Course
-            | Var::Roll
-            | Var::Pitch
-            | Var::Yaw => Var::Yaw,
-        }
-    }
-
-    fn unit(self) -> &'static str {
-        match self {
-            Var::X | Var::Y | Var::Altitude => "m",
-            Var::Airspeed => "m/s",
-            _ => "rad",
-        }
-    }
 }
 
 /// The figures of one transition (`--report`).
@@ -412,7 +348,7 @@ impl Simulation {
             sim.fw_refs.airspeed_m_s = aero.airspeed;
             let gains = sim.fw_gains.clone()?;
             let mut fw = FixedWingController::new(&sim.mission.airframe, &gains, ts);
-            let m = FwMeasurement::from_air_data(&sim.plant.state, &aero);
+            let m = sim.estimate(&sim.truth(&aero));
             fw.preload(&unmix(&ic.actuators), &m);
             sim.active = Active::FixedWing(Box::new(fw));
         }
@@ -461,6 +397,18 @@ impl Simulation {
     pub fn control_period(&self) -> f64 {
         self.ts
     }
+    /// The true state as perfect sensors would give it (with its air data
+    /// `air`): what samples, metrics and the report use.
+    fn truth(&self, air: &AeroState) -> Estimate {
+        Estimate::from_truth(&self.plant.state, air, self.plant.on_ground)
+    }
+
+    /// What the controllers see: the one place an estimator stands in for
+    /// the truth (sensors issue); without sensors, the truth itself.
+    fn estimate(&self, truth: &Estimate) -> Estimate {
+        *truth
+    }
+
     pub fn steps(&self) -> u64 {
         self.step
     }
@@ -511,53 +459,7 @@ impl Simulation {
         if kind == PhaseKind::Takeoff {
             self.guidance.carrot = pos;
         }
-        let ts = self.ts;
-        // Wing-borne phases: altitude, airspeed and bearing step trackers,
-        // then the attitude (roll and yaw are singular at the nose-down
-        // start of a transition, so only pitch is tracked there).
-        let wing = || {
-            vec![
-                (
-                    Var::Altitude,
-                    Tracker::with_floor("altitude", Quantity::Position, ts, 1.0),
-                ),
-                (
-                    Var::Airspeed,
-                    Tracker::with_floor("airspeed", Quantity::Speed, ts, 0.5),
-                ),
-                (
-                    Var::Course,
-                    Tracker::with_floor("bearing", Quantity::Angle, ts, 2f64.to_radians()),
-                ),
-                (
-                    Var::Pitch,
-                    Tracker::regulation("pitch", Quantity::Angle, ts),
-                ),
-            ]
-        };
-        let vars: Vec<(Var, Tracker)> = match kind {
-            PhaseKind::Transition | PhaseKind::BackTransition => wing(),
-            PhaseKind::FixedWing => {
-                let mut v = wing();
-                v.push((Var::Roll, Tracker::regulation("roll", Quantity::Angle, ts)));
-                v.push((Var::Yaw, Tracker::regulation("yaw", Quantity::Angle, ts)));
-                v
-            }
-            _ => vec![
-                (Var::X, Tracker::new("x", Quantity::Position, ts)),
-                (Var::Y, Tracker::new("y", Quantity::Position, ts)),
-                (
-                    Var::Altitude,
-                    Tracker::new("altitude", Quantity::Position, ts),
-                ),
-                (
-                    Var::ThetaV,
-                    Tracker::regulation("theta_v", Quantity::Angle, ts),
-                ),
-                (Var::PsiV, Tracker::regulation("psi_v", Quantity::Angle, ts)),
-                (Var::Heading, Tracker::new("heading", Quantity::Angle, ts)),
-            ],
-        };
+        let vars = tracking::phase_trackers(kind, self.ts);
         (self.var_trackers, self.trackers) = vars.into_iter().unzip();
         if let Phase::Transition {
             strategy,
@@ -726,14 +628,12 @@ impl Simulation {
         }
         let t = self.time();
         let s = self.plant.state;
-        let q = s.attitude();
-        let vertical = vertical_from_quat(&q);
-        let euler = euler_from_quat(&q);
-        let v_ned = q * s.v_body;
         let mut refs_out = References::default();
         // The loads now (state and actuators as the step begins): logged
         // with the sample, and the air data the fixed-wing loops measure.
         let loads = self.plant.loads();
+        let truth = self.truth(&loads.aero);
+        let (q, vertical, euler, v_ned) = (truth.q, truth.vertical, truth.euler, truth.v_ned);
         let cmd = if self.outcome.is_some() || self.plant.crashed {
             Actuators::default()
         } else if self.mode == Mode::OpenLoop {
@@ -751,7 +651,8 @@ impl Simulation {
             })
         } else {
             self.guide(t, &v_ned);
-            self.control(t, vertical, euler, v_ned, &loads.aero, &mut refs_out)
+            let est = self.estimate(&truth);
+            self.control(t, &truth, &est, &mut refs_out)
         };
         let cmd = cmd.clamped(&self.plant.af);
         let actual = self.plant.actuators.actual;
@@ -864,125 +765,48 @@ impl Simulation {
         self.outcome = Some(Outcome::Crashed);
     }
 
-    /// The active controller: references, command and the metrics' values.
+    /// The active controller's step: the command, the references shown
+    /// with the sample, the metrics fed (on the true state `truth`) and
+    /// the hand-over once a manoeuvre is done.
     fn control(
         &mut self,
         t: f64,
-        vertical: VerticalEuler,
-        e: Euler,
-        v_ned: Vector3<f64>,
-        air: &AeroState,
+        truth: &Estimate,
+        est: &Estimate,
         refs_out: &mut References,
     ) -> Actuators {
-        let s = self.plant.state;
-        let mut values = Values::default();
-        let fw_refs = self.fw_refs;
-        let m_fw = || FwMeasurement::from_air_data(&s, air);
-        let course = v_ned.y.atan2(v_ned.x);
-        let unwrap_to = |r: f64, y: f64| r - wrap_pi(r - y);
-        // Wing-borne loops: the tracked values, and the attitude references
-        // shown with the sample.
-        let fw_values =
-            |values: &mut Values, refs_out: &mut References, att: &AttitudeLoops, airspeed: f64| {
-                let (roll, pitch, yaw) = (att.roll_ref, att.pitch_ref, att.yaw_ref);
-                refs_out.roll = Some(roll);
-                refs_out.pitch = Some(pitch);
-                refs_out.yaw = Some(yaw);
-                values.push((Var::Altitude, fw_refs.altitude_m, -s.p_ned.z));
-                values.push((Var::Airspeed, fw_refs.airspeed_m_s, airspeed));
-                values.push((
-                    Var::Course,
-                    fw_refs.bearing_rad,
-                    unwrap_to(fw_refs.bearing_rad, course),
-                ));
-                values.push((Var::Roll, roll, e.roll));
-                values.push((Var::Pitch, pitch, e.pitch));
-                values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
-            };
-        let mut handed_over = false;
-        let mut back_done = None;
-        let cmd = match &mut self.active {
-            Active::Vtol => {
-                let m = VtolMeasurement {
-                    p_ned: s.p_ned,
-                    v_ned,
-                    vertical,
-                    w_body: s.w_body,
-                };
-                let out = self.vtol.update(&self.refs, &m);
-                refs_out.p_ned = self.refs.p_ned;
-                refs_out.vz = Some(out.vz_ref);
-                refs_out.heading = Some(self.refs.heading);
-                refs_out.theta_v = Some(out.theta_v_ref);
-                refs_out.psi_v = Some(out.psi_v_ref);
-                refs_out.rate_p = Some(out.p_ref);
-                values.extend([
-                    (Var::X, self.refs.p_ned.x, s.p_ned.x),
-                    (Var::Y, self.refs.p_ned.y, s.p_ned.y),
-                    (Var::Altitude, -self.refs.p_ned.z, -s.p_ned.z),
-                    (Var::ThetaV, out.theta_v_ref, vertical.theta_v),
-                    (Var::PsiV, out.psi_v_ref, vertical.psi_v),
-                    (
-                        Var::Heading,
-                        self.refs.heading,
-                        unwrap_to(self.refs.heading, vertical.phi_v),
-                    ),
-                ]);
-                let idle = self.mode == Mode::Ground
-                    && self.plant.on_ground
-                    && self.phases.get(self.phase).map(|p| p.kind) != Some(PhaseKind::Takeoff);
-                // Idle on the ground unless a take-off phase spools up.
-                if idle {
-                    Actuators::default()
-                } else {
-                    mix(&out.u)
-                }
-            }
-            Active::Transition(tc) => {
-                let m = m_fw();
-                let (u, done, log) = tc.update(&fw_refs, &m);
-                fw_values(&mut values, refs_out, &log.attitude, m.airspeed_m_s);
-                handed_over = done;
-                mix(&u)
-            }
-            Active::FixedWing(fw) => {
-                let m = m_fw();
-                let out = fw.update(&fw_refs, &m);
-                fw_values(&mut values, refs_out, &out.attitude, m.airspeed_m_s);
-                mix(&out.u)
-            }
-            Active::BackTransition(bt) => {
-                let m = m_fw();
-                let r = BackTransitionRefs {
-                    altitude_m: fw_refs.altitude_m,
-                    bearing_rad: fw_refs.bearing_rad,
-                };
-                let (u, done, log) = bt.update(&r, &m);
-                refs_out.theta_v = Some(log.theta_v_ref);
-                refs_out.psi_v = Some(log.psi_v_ref);
-                fw_values(&mut values, refs_out, &log.attitude, m.airspeed_m_s);
-                if done {
-                    back_done = Some(u.u4);
-                }
-                mix(&u)
-            }
+        let refs = Refs {
+            vtol: self.refs,
+            fw: self.fw_refs,
         };
-        if !matches!(self.active, Active::Vtol) {
-            refs_out.p_ned =
-                Vector3::new(self.refs.p_ned.x, self.refs.p_ned.y, -fw_refs.altitude_m);
-            refs_out.bearing = Some(fw_refs.bearing_rad);
-            refs_out.airspeed = Some(fw_refs.airspeed_m_s);
-        }
+        let step = match &mut self.active {
+            Active::Vtol => Controller::update(&mut self.vtol, &refs, est),
+            Active::Transition(c) => Controller::update(c.as_mut(), &refs, est),
+            Active::FixedWing(c) => Controller::update(c.as_mut(), &refs, est),
+            Active::BackTransition(c) => Controller::update(c.as_mut(), &refs, est),
+        };
+        let values = tracking::step_values(&step.log, &refs, truth, refs_out);
+        // Idle on the ground unless a take-off phase spools up.
+        let idle = matches!(step.log, ControlLog::Vtol(_))
+            && self.mode == Mode::Ground
+            && est.on_ground
+            && self.phases.get(self.phase).map(|p| p.kind) != Some(PhaseKind::Takeoff);
+        let cmd = if idle {
+            Actuators::default()
+        } else {
+            mix(&step.u)
+        };
         for (tr, var) in self.trackers.iter_mut().zip(&self.var_trackers) {
             if let Some((r, y)) = values.get(*var) {
                 tr.add(t, r, y);
             }
         }
-        if handed_over {
-            self.finish_transition(t);
-        }
-        if let Some(u4) = back_done {
-            self.finish_back_transition(t, u4);
+        if step.done {
+            match step.log {
+                ControlLog::Transition(_) => self.finish_transition(t),
+                ControlLog::BackTransition(_) => self.finish_back_transition(t, step.u.u4),
+                _ => {}
+            }
         }
         self.last_cmd = cmd;
         cmd
@@ -1012,7 +836,7 @@ impl Simulation {
             &gains,
             self.ts,
         );
-        let m = FwMeasurement::new(&self.plant.af, &self.plant.state, &self.plant.wind_ned);
+        let m = self.estimate(&self.truth(&self.plant.loads().aero));
         bt.start(&unmix(&self.last_cmd), &m);
         self.fw_refs.altitude_m = -pos.z;
         self.fw_refs.bearing_rad = bearing;
@@ -1097,7 +921,7 @@ impl Simulation {
             }
         };
         let mut tc = TransitionController::new(&self.plant.af, &params, &gains, self.ts);
-        let m = FwMeasurement::new(&self.plant.af, &self.plant.state, &self.plant.wind_ned);
+        let m = self.estimate(&self.truth(&self.plant.loads().aero));
         tc.start(&unmix(&self.last_cmd), &m);
         let heading = vertical_from_quat(&self.plant.state.attitude()).phi_v;
         let bearing = toward

@@ -1,0 +1,98 @@
+//! The flight controllers behind one interface: each reads the references
+//! guidance gives and the [`Estimate`] (never the plant's state) and
+//! returns a [`ControlStep`]: the virtual inputs for the mixer, whether
+//! its manoeuvre is complete (the simulation then hands over), and what
+//! it did, for the sample and the metrics.
+//!
+//! | controller | flies | done when |
+//! |---|---|---|
+//! | [`VtolController`] | hover, take-off, waypoints, landing (a descending reference) | never: guidance moves on |
+//! | [`TransitionController`] | VTOL → wing-borne | level flight held (its module doc) |
+//! | [`FixedWingController`] | wing-borne flight | never |
+//! | [`BackTransitionController`] | wing-borne → hover | hover held (its module doc) |
+
+use crate::back_transition::{BackTransitionController, BackTransitionLog, BackTransitionRefs};
+use crate::control::{Estimate, Virtual};
+use crate::fixed_wing::{FixedWingController, FwOutput, FwRefs};
+use crate::transition::{TransitionController, TransitionLog};
+use crate::vtol::{VtolController, VtolOutput, VtolRefs};
+
+/// The references of one control step: guidance keeps both sets, each
+/// controller reads the one it flies by.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Refs {
+    pub vtol: VtolRefs,
+    pub fw: FwRefs,
+}
+
+/// What a controller did at one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControlLog {
+    Vtol(VtolOutput),
+    FixedWing(FwOutput),
+    Transition(TransitionLog),
+    BackTransition(BackTransitionLog),
+}
+
+/// One control step's output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlStep {
+    /// Virtual inputs for the mixer.
+    pub u: Virtual,
+    /// The manoeuvre is complete: hand over to the next controller.
+    pub done: bool,
+    pub log: ControlLog,
+}
+
+/// A flight controller: loop memories in, one step per control period.
+pub trait Controller {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep;
+}
+
+impl Controller for VtolController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let out = VtolController::update(self, &refs.vtol, est);
+        ControlStep {
+            u: out.u,
+            done: false,
+            log: ControlLog::Vtol(out),
+        }
+    }
+}
+
+impl Controller for FixedWingController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let out = FixedWingController::update(self, &refs.fw, est);
+        ControlStep {
+            u: out.u,
+            done: false,
+            log: ControlLog::FixedWing(out),
+        }
+    }
+}
+
+impl Controller for TransitionController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let (u, done, log) = TransitionController::update(self, &refs.fw, est);
+        ControlStep {
+            u,
+            done,
+            log: ControlLog::Transition(log),
+        }
+    }
+}
+
+impl Controller for BackTransitionController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let r = BackTransitionRefs {
+            altitude_m: refs.fw.altitude_m,
+            bearing_rad: refs.fw.bearing_rad,
+        };
+        let (u, done, log) = BackTransitionController::update(self, &r, est);
+        ControlStep {
+            u,
+            done,
+            log: ControlLog::BackTransition(log),
+        }
+    }
+}
