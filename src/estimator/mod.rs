@@ -1,0 +1,409 @@
+//! The state estimator the controllers fly on when sensors are on
+//! (issue 10): attitude (`attitude`: the paper's complementary filter or
+//! the GNSS-aided Mahony filter), position / velocity / altitude (`nav`:
+//! accelerometer dead-reckoning corrected by GNSS and barometer) and
+//! airspeed (`airspeed`: nose pitot with a validity flag).
+//!
+//! Use: feed every IMU sample as it comes (`push_imu`, at physics
+//! substeps) — or one pre-averaged sample per control period, with
+//! `dt_s` = the period — then once per control step call `update` with
+//! the aiding samples of the period. `update(&mut Readings)` does both.
+
+pub mod airspeed;
+pub mod attitude;
+pub mod nav;
+
+pub use airspeed::AirspeedParams;
+pub use attitude::{AidedParams, AttitudeFilter, AttitudeFilterKind, PaperParams};
+pub use nav::{NavFilter, NavParams};
+
+use crate::sensors::{
+    BaroSample, GnssFix, ImuSample, MagSample, PitotSample, Problem, Readings, SensorSuite,
+    SensorsConfig, Truth, GRAVITY_M_S2,
+};
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// `[estimator]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EstimatorParams {
+    /// `aided` (default: stays right in turns and through the transition)
+    /// or `paper` (the paper's complementary filter, to reproduce it).
+    pub attitude: AttitudeFilterKind,
+    pub paper: PaperParams,
+    pub aided: AidedParams,
+    pub nav: NavParams,
+    pub airspeed: AirspeedParams,
+    /// Reference Earth field, NED (µT) — the autopilot's WMM value; only
+    /// its horizontal direction (declination) is used.
+    pub mag_field_ned_ut: [f64; 3],
+}
+
+impl Default for EstimatorParams {
+    fn default() -> Self {
+        Self {
+            attitude: AttitudeFilterKind::Aided,
+            paper: PaperParams::default(),
+            aided: AidedParams::default(),
+            nav: NavParams::default(),
+            airspeed: AirspeedParams::default(),
+            mag_field_ned_ut: crate::sensors::MagParams::default().field_ned_ut,
+        }
+    }
+}
+
+impl EstimatorParams {
+    /// Every bad value as (dotted path, message).
+    pub fn validate(&self) -> Vec<Problem> {
+        let mut out = Vec::new();
+        self.paper.validate("estimator.paper", &mut out);
+        self.aided.validate("estimator.aided", &mut out);
+        self.nav.validate("estimator.nav", &mut out);
+        self.airspeed.validate("estimator.airspeed", &mut out);
+        let f = self.mag_field_ned_ut;
+        if !(f.iter().all(|x| x.is_finite()) && f[0].hypot(f[1]) > 1e-3) {
+            out.push((
+                "estimator.mag_field_ned_ut".into(),
+                format!("must be finite with a horizontal component, got {f:?}"),
+            ));
+        }
+        out
+    }
+
+    /// The estimator for `vskye-viz check`.
+    pub fn describe(&self) -> String {
+        let att = match self.attitude {
+            AttitudeFilterKind::Paper => format!(
+                "paper complementary (k_acc {} /s, k_mag {} /s, no bias estimate)",
+                self.paper.k_acc, self.paper.k_mag
+            ),
+            AttitudeFilterKind::Aided => format!(
+                "GNSS-aided Mahony (k_p {} /s, k_i {} /s², k_mag {} /s, GNSS window {} s, gravity gate {} g)",
+                self.aided.k_p,
+                self.aided.k_i,
+                self.aided.k_mag,
+                self.aided.gnss_window_s,
+                self.aided.gravity_gate
+            ),
+        };
+        format!(
+            "  estimator: attitude {att}\n\
+             \x20   nav: GNSS τ {} s (+ velocity gain {} /s), baro τ {} s, assumed GNSS delay {} s\n\
+             \x20   airspeed: pitot valid ≥ {} m/s and flow angle ≤ {}°, else ground speed along the nose\n",
+            self.nav.horizontal_tau_s,
+            self.nav.gnss_vel_gain,
+            self.nav.vertical_tau_s,
+            self.nav.gnss_delay_s,
+            self.airspeed.min_valid_m_s,
+            self.airspeed.max_flow_angle_deg,
+        )
+    }
+}
+
+/// How the estimator starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Init {
+    /// Initial attitude; `None`: from the first control period's mean
+    /// accelerometer (levelling) and magnetometer (heading).
+    pub attitude: Option<UnitQuaternion<f64>>,
+    /// Initial position, NED (m): the mission's start point (the pad is the
+    /// origin); the baro reference is taken against it.
+    pub p_ned: Vector3<f64>,
+    /// Initial velocity, NED (m/s).
+    pub v_ned: Vector3<f64>,
+}
+
+/// What the controllers read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Time of the last update (s).
+    pub t_s: f64,
+    /// False until the attitude is initialised; the other fields are then
+    /// the initial values.
+    pub valid: bool,
+    /// Attitude body → NED.
+    pub q: UnitQuaternion<f64>,
+    /// Bias-corrected mean gyro rate of the period, body (rad/s).
+    pub w_body: Vector3<f64>,
+    pub p_ned: Vector3<f64>,
+    pub v_ned: Vector3<f64>,
+    /// Altitude above the pad (m) = −p_ned.z.
+    pub altitude_m: f64,
+    /// Vertical speed, NED down positive (m/s) = v_ned.z.
+    pub vz_ned_m_s: f64,
+    pub airspeed_m_s: f64,
+    /// The pitot is read (true) or the still-air fallback is used (false).
+    pub airspeed_valid: bool,
+    /// Mean measured specific force of the period, body (m/s²).
+    pub f_body: Vector3<f64>,
+    pub gyro_bias_body: Vector3<f64>,
+    pub accel_bias_ned: Vector3<f64>,
+    /// The aided filter used the GNSS tilt reference this step.
+    pub gnss_aided: bool,
+}
+
+impl Estimate {
+    /// Velocity in body axes of the estimated attitude (m/s).
+    pub fn v_body(&self) -> Vector3<f64> {
+        self.q.inverse_transform_vector(&self.v_ned)
+    }
+}
+
+/// The estimator.
+#[derive(Debug, Clone)]
+pub struct Estimator {
+    p: EstimatorParams,
+    att: AttitudeFilter,
+    nav: NavFilter,
+    initialised: bool,
+    /// Sums over the period: gyro·dt, accel·dt, dt.
+    sum_gyro: Vector3<f64>,
+    sum_accel: Vector3<f64>,
+    sum_dt: f64,
+    last_pitot: Option<PitotSample>,
+    last_mag: Option<MagSample>,
+    est: Estimate,
+}
+
+impl Estimator {
+    /// `p` must validate; `init` gives the start.
+    pub fn new(p: &EstimatorParams, init: &Init) -> Self {
+        let field = Vector3::from(p.mag_field_ned_ut);
+        let q0 = init.attitude.unwrap_or_else(UnitQuaternion::identity);
+        let att = AttitudeFilter::new(p.attitude, &p.paper, &p.aided, &field, q0);
+        let nav = NavFilter::new(&p.nav, init.p_ned, init.v_ned);
+        let est = Estimate {
+            t_s: 0.0,
+            valid: false,
+            q: q0,
+            w_body: Vector3::zeros(),
+            p_ned: init.p_ned,
+            v_ned: init.v_ned,
+            altitude_m: -init.p_ned.z,
+            vz_ned_m_s: init.v_ned.z,
+            airspeed_m_s: 0.0,
+            airspeed_valid: false,
+            f_body: Vector3::zeros(),
+            gyro_bias_body: Vector3::zeros(),
+            accel_bias_ned: Vector3::zeros(),
+            gnss_aided: false,
+        };
+        Self {
+            p: p.clone(),
+            att,
+            nav,
+            initialised: init.attitude.is_some(),
+            sum_gyro: Vector3::zeros(),
+            sum_accel: Vector3::zeros(),
+            sum_dt: 0.0,
+            last_pitot: None,
+            last_mag: None,
+            est,
+        }
+    }
+
+    /// Integrates one IMU sample (raw, or pre-averaged over `dt_s`).
+    #[inline]
+    pub fn push_imu(&mut self, s: &ImuSample) {
+        self.sum_gyro += s.gyro_rad_s * s.dt_s;
+        self.sum_accel += s.accel_m_s2 * s.dt_s;
+        self.sum_dt += s.dt_s;
+        if !self.initialised {
+            return;
+        }
+        let f_ned = self.att.propagate(&s.gyro_rad_s, &s.accel_m_s2, s.dt_s);
+        self.nav
+            .propagate(&(f_ned + Vector3::new(0.0, 0.0, GRAVITY_M_S2)), s.dt_s);
+    }
+
+    /// Feeds the period's IMU samples (drained) and aiding samples (taken),
+    /// then updates: call once per control step at time `t_s`.
+    pub fn update(&mut self, t_s: f64, ts: f64, r: &mut Readings) -> &Estimate {
+        for s in r.imu.drain(..) {
+            self.push_imu(&s);
+        }
+        let (mag, baro, gnss, pitot) = (r.mag.take(), r.baro.take(), r.gnss.take(), r.pitot.take());
+        self.step(t_s, ts, mag.as_ref(), baro.as_ref(), gnss.as_ref(), pitot.as_ref())
+    }
+
+    /// The control-step update with the aiding samples that arrived in the
+    /// period (`None`: nothing new). IMU samples must have been pushed.
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        ts: f64,
+        mag: Option<&MagSample>,
+        baro: Option<&BaroSample>,
+        gnss: Option<&GnssFix>,
+        pitot: Option<&PitotSample>,
+    ) -> &Estimate {
+        if let Some(m) = mag {
+            self.last_mag = Some(*m);
+        }
+        if let Some(p) = pitot {
+            self.last_pitot = Some(*p);
+        }
+        let mean = (self.sum_dt > 0.0)
+            .then(|| (self.sum_gyro / self.sum_dt, self.sum_accel / self.sum_dt));
+        self.sum_gyro = Vector3::zeros();
+        self.sum_accel = Vector3::zeros();
+        self.sum_dt = 0.0;
+        self.est.t_s = t_s;
+        if !self.initialised {
+            let (Some((_, f)), Some(m)) = (mean, self.last_mag) else {
+                return &self.est;
+            };
+            let Some(q) = attitude::attitude_from_vectors(&f, &m.field_body_ut, &self.att.ref_h())
+            else {
+                return &self.est;
+            };
+            self.att.q = q;
+            self.initialised = true;
+        }
+        let (w_mean, f_mean) = match mean {
+            Some((g, f)) => (g - self.att.gyro_bias, Some(f)),
+            None => (self.est.w_body, None),
+        };
+        let gnss_vel = gnss.map(|g| (g.t_s - self.p.nav.gnss_delay_s, g.v_ned));
+        self.att.correct(
+            t_s,
+            ts,
+            f_mean.as_ref(),
+            mag.map(|m| &m.field_body_ut),
+            gnss_vel,
+            &w_mean,
+        );
+        if let Some(b) = baro {
+            self.nav.fuse_baro(b.t_s, b.altitude_m);
+        }
+        if let Some(g) = gnss {
+            self.nav.fuse_gnss(g.t_s, &g.p_ned, &g.v_ned);
+        }
+        self.nav.keep(t_s);
+        let (airspeed_m_s, airspeed_valid) = airspeed::airspeed(
+            &self.p.airspeed,
+            self.last_pitot.as_ref(),
+            &self.att.q,
+            &self.nav.v_ned,
+        );
+        self.est = Estimate {
+            t_s,
+            valid: true,
+            q: self.att.q,
+            w_body: w_mean,
+            p_ned: self.nav.p_ned,
+            v_ned: self.nav.v_ned,
+            altitude_m: -self.nav.p_ned.z,
+            vz_ned_m_s: self.nav.v_ned.z,
+            airspeed_m_s,
+            airspeed_valid,
+            f_body: f_mean.unwrap_or(self.est.f_body),
+            gyro_bias_body: self.att.gyro_bias,
+            accel_bias_ned: self.nav.accel_bias_ned,
+            gnss_aided: self.att.gnss_aided,
+        };
+        &self.est
+    }
+
+    pub fn estimate(&self) -> &Estimate {
+        &self.est
+    }
+
+    /// The baro reference taken at the first sample (m), once known.
+    pub fn baro_offset_m(&self) -> Option<f64> {
+        self.nav.baro_offset_m
+    }
+}
+
+/// Cost of one control period of sensors + estimator (ns), for
+/// `vskye-viz bench`: a slowly turning hover is sampled at every physics
+/// substep (`physics_dt_s`) and the estimator updated every
+/// `control_dt_s`, for `periods` periods; best of `repeat`. Builds the
+/// `Truth` too, as the simulation will.
+pub fn control_period_cost_ns(
+    sensors: &SensorsConfig,
+    est: &EstimatorParams,
+    physics_dt_s: f64,
+    control_dt_s: f64,
+    periods: u32,
+    repeat: u32,
+) -> f64 {
+    let q_nd = crate::frames::q_nose_down();
+    let substeps = (control_dt_s / physics_dt_s).round().max(1.0) as u32;
+    let truth_at = |t: f64| {
+        let yaw = 0.1 * t;
+        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * q_nd;
+        Truth {
+            t_s: t,
+            p_ned: Vector3::new(0.0, 0.0, -50.0),
+            v_body: Vector3::zeros(),
+            q,
+            w_body: q.inverse_transform_vector(&Vector3::new(0.0, 0.0, 0.1)),
+            f_body: q.inverse_transform_vector(&Vector3::new(0.0, 0.0, -GRAVITY_M_S2)),
+            v_air_body: Vector3::zeros(),
+        }
+    };
+    let mut best = f64::INFINITY;
+    for _ in 0..repeat.max(1) {
+        let mut suite = SensorSuite::new(sensors, 1);
+        let init = Init {
+            attitude: Some(q_nd),
+            p_ned: Vector3::new(0.0, 0.0, -50.0),
+            v_ned: Vector3::zeros(),
+        };
+        let mut e = Estimator::new(est, &init);
+        let mut readings = Readings::default();
+        let t0 = std::time::Instant::now();
+        let mut k: u64 = 0;
+        for period in 0..periods {
+            for _ in 0..substeps {
+                k += 1;
+                let truth = truth_at(k as f64 * physics_dt_s);
+                suite.sample(std::hint::black_box(&truth), &mut readings);
+            }
+            let t = (period + 1) as f64 * control_dt_s;
+            std::hint::black_box(e.update(t, control_dt_s, &mut readings));
+        }
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    best / periods.max(1) as f64 * 1e9
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_bad_values_are_located() {
+        assert!(EstimatorParams::default().validate().is_empty());
+        let mut p = EstimatorParams::default();
+        p.aided.k_p = -1.0;
+        p.nav.vertical_tau_s = 0.0;
+        let paths: Vec<String> = p.validate().into_iter().map(|(f, _)| f).collect();
+        assert_eq!(paths, ["estimator.aided.k_p", "estimator.nav.vertical_tau_s"]);
+    }
+
+    #[test]
+    fn parses_with_located_unknown_keys() {
+        let p: EstimatorParams =
+            toml::from_str("attitude = \"paper\"\n[paper]\nk_acc = 2.0\n").unwrap();
+        assert_eq!(p.attitude, AttitudeFilterKind::Paper);
+        assert_eq!(p.paper.k_acc, 2.0);
+        let e = toml::from_str::<EstimatorParams>("[nav]\ntau = 1.0\n").unwrap_err();
+        assert!(e.to_string().contains("tau"), "{e}");
+    }
+
+    #[test]
+    fn the_cost_figure_is_measured() {
+        let ns = control_period_cost_ns(
+            &SensorsConfig::default(),
+            &EstimatorParams::default(),
+            1e-3,
+            0.02,
+            50,
+            1,
+        );
+        assert!(ns.is_finite() && ns > 0.0);
+    }
+}

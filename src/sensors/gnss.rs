@@ -1,0 +1,153 @@
+//! GNSS receiver: position and velocity (NED, of the CG; no antenna
+//! offset) measured at t_k = k / rate and delivered `latency_s` later.
+//! Position error = per-axis first-order Gauss-Markov (the slow wander of
+//! a real fix) + white noise; velocity error = white noise.
+
+use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
+use super::{STREAM_GNSS, TIME_EPS_S};
+use nalgebra::Vector3;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+
+/// `[sensors.gnss]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GnssParams {
+    /// Fix rate (Hz): 5, ArduPilot's SIM_GPS1_HZ (u-blox M8: 10 Hz max
+    /// with two constellations).
+    pub rate_hz: f64,
+    /// Delay from time of validity to delivery (s): 0.12, ArduPilot's lag
+    /// budget for u-blox M8/M9 (`AP_GPS_UBLOX.cpp`; PX4 EKF2_GPS_DELAY
+    /// 0.11 s).
+    pub latency_s: f64,
+    /// White position noise σ per axis (m): 0.1, an *estimate* (fix-to-fix
+    /// jitter).
+    pub pos_noise_m: f64,
+    /// Gauss-Markov position error σ per horizontal axis (m): 2.1 = the
+    /// u-blox M8's 2.5 m CEP / 1.1774.
+    pub pos_markov_h_m: f64,
+    /// Gauss-Markov position error σ, down (m): 1.5 × horizontal, as PX4's
+    /// GPS simulator (u-blox gives no vertical figure).
+    pub pos_markov_v_m: f64,
+    /// Gauss-Markov correlation time (s): 60, an *estimate* ("tens of
+    /// seconds or more" is the usual assumption; no source found).
+    pub pos_markov_tau_s: f64,
+    /// Velocity noise σ per horizontal axis (m/s): 0.05, u-blox M8.
+    pub vel_noise_h_m_s: f64,
+    /// Velocity noise σ, down (m/s): 1.5 × horizontal (*estimate*).
+    pub vel_noise_v_m_s: f64,
+}
+
+impl Default for GnssParams {
+    fn default() -> Self {
+        Self {
+            rate_hz: 5.0,
+            latency_s: 0.12,
+            pos_noise_m: 0.1,
+            pos_markov_h_m: 2.1,
+            pos_markov_v_m: 3.2,
+            pos_markov_tau_s: 60.0,
+            vel_noise_h_m_s: 0.05,
+            vel_noise_v_m_s: 0.075,
+        }
+    }
+}
+
+impl GnssParams {
+    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
+        check_positive(out, &format!("{path}.rate_hz"), self.rate_hz);
+        check_non_negative(out, &format!("{path}.latency_s"), self.latency_s);
+        check_non_negative(out, &format!("{path}.pos_noise_m"), self.pos_noise_m);
+        check_non_negative(out, &format!("{path}.pos_markov_h_m"), self.pos_markov_h_m);
+        check_non_negative(out, &format!("{path}.pos_markov_v_m"), self.pos_markov_v_m);
+        check_positive(out, &format!("{path}.pos_markov_tau_s"), self.pos_markov_tau_s);
+        check_non_negative(out, &format!("{path}.vel_noise_h_m_s"), self.vel_noise_h_m_s);
+        check_non_negative(out, &format!("{path}.vel_noise_v_m_s"), self.vel_noise_v_m_s);
+    }
+}
+
+/// One fix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GnssFix {
+    /// Delivery time (s).
+    pub t_s: f64,
+    /// Time of validity (s): the instant the fix describes, t_s − latency.
+    pub t_meas_s: f64,
+    pub p_ned: Vector3<f64>,
+    pub v_ned: Vector3<f64>,
+    /// Reported 1σ horizontal / vertical position accuracy (m).
+    pub eph_m: f64,
+    pub epv_m: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Gnss {
+    p: GnssParams,
+    a: f64,
+    drive: Vector3<f64>,
+    markov: Vector3<f64>,
+    pending: VecDeque<GnssFix>,
+    schedule: Schedule,
+    rng: ChaCha8Rng,
+}
+
+impl Gnss {
+    pub fn new(p: &GnssParams, seed: u64) -> Self {
+        let mut rng = sensor_rng(seed, STREAM_GNSS);
+        let sigma = Vector3::new(p.pos_markov_h_m, p.pos_markov_h_m, p.pos_markov_v_m);
+        let a = (-1.0 / (p.rate_hz * p.pos_markov_tau_s)).exp();
+        let markov = Vector3::new(normal(&mut rng), normal(&mut rng), normal(&mut rng))
+            .component_mul(&sigma);
+        Self {
+            p: p.clone(),
+            a,
+            drive: sigma * (1.0 - a * a).sqrt(),
+            markov,
+            pending: VecDeque::with_capacity(4),
+            schedule: Schedule::new(p.rate_hz),
+            rng,
+        }
+    }
+
+    /// The current correlated position error (m, NED), for logging and tests.
+    pub fn markov_error_ned(&self) -> Vector3<f64> {
+        self.markov
+    }
+
+    /// Measures when a fix is due and delivers the newest fix whose delivery
+    /// time has come (older undelivered ones are dropped: latest wins).
+    pub fn sample(&mut self, truth: &Truth) -> Option<GnssFix> {
+        if self.schedule.take(truth.t_s) {
+            self.measure(truth);
+        }
+        let mut out = None;
+        while let Some(f) = self.pending.front() {
+            if truth.t_s + TIME_EPS_S < f.t_s {
+                break;
+            }
+            out = self.pending.pop_front();
+        }
+        out
+    }
+
+    fn measure(&mut self, truth: &Truth) {
+        let p = &self.p;
+        let rng = &mut self.rng;
+        let white = Vector3::new(normal(rng), normal(rng), normal(rng)) * p.pos_noise_m;
+        let vel_sigma = Vector3::new(p.vel_noise_h_m_s, p.vel_noise_h_m_s, p.vel_noise_v_m_s);
+        let vel_noise =
+            Vector3::new(normal(rng), normal(rng), normal(rng)).component_mul(&vel_sigma);
+        let fix = GnssFix {
+            t_s: truth.t_s + p.latency_s,
+            t_meas_s: truth.t_s,
+            p_ned: truth.p_ned + self.markov + white,
+            v_ned: truth.v_ned() + vel_noise,
+            eph_m: p.pos_markov_h_m.hypot(p.pos_noise_m),
+            epv_m: p.pos_markov_v_m.hypot(p.pos_noise_m),
+        };
+        let step = Vector3::new(normal(rng), normal(rng), normal(rng)).component_mul(&self.drive);
+        self.markov = self.markov * self.a + step;
+        self.pending.push_back(fix);
+    }
+}

@@ -1,0 +1,218 @@
+//! Gyro and accelerometer (body axes, at the CG): reading = (1 + s) x +
+//! b + n, with a per-axis scale error s drawn once, a bias b that starts
+//! from N(0, bias_sigma²) and random-walks by `K √Δt n` per sample, white
+//! noise of one-sided density D (σ = D √(f_s/2) per sample) and
+//! saturation at the chip's full scale.
+
+use super::{
+    check_non_negative, check_positive, normal3, sensor_rng, Problem, Schedule, Truth,
+    STREAM_ACCEL, STREAM_GYRO,
+};
+use nalgebra::Vector3;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// `[sensors.gyro]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GyroParams {
+    /// White noise density, one-sided (rad/s/√Hz). 4.9e-5 = 2.8 mdps/√Hz,
+    /// TDK ICM-42688-P datasheet DS-000347 (BMI088: 0.014 °/s/√Hz =
+    /// 2.4e-4). In flight, rotor vibration dominates (ArduPilot SITL quotes
+    /// 0.2-0.4 rad/s on a small copter): raise this to model it.
+    pub noise_density: f64,
+    /// Turn-on bias σ per axis (rad/s). 0.0087 = 0.5 °/s: the BMI088's
+    /// typical zero-rate offset is ±1 °/s (Bosch Sensortec FAE).
+    pub bias_sigma: f64,
+    /// Bias random walk K (rad/s/√s). 1e-4 (0.34 °/s/√h) is an *estimate*
+    /// for this class: the datasheets give no bias instability.
+    pub bias_random_walk: f64,
+    /// Scale-factor error σ per axis (1), drawn once; 0 = none.
+    pub scale_sigma: f64,
+    /// Full scale (rad/s): ±2000 °/s.
+    pub range: f64,
+}
+
+impl Default for GyroParams {
+    fn default() -> Self {
+        Self {
+            noise_density: 4.9e-5,
+            bias_sigma: 0.5_f64.to_radians(),
+            bias_random_walk: 1e-4,
+            scale_sigma: 0.0,
+            range: 2000_f64.to_radians(),
+        }
+    }
+}
+
+/// `[sensors.accel]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AccelParams {
+    /// White noise density, one-sided (m/s²/√Hz). 6.9e-4 = 70 µg/√Hz,
+    /// ICM-42688-P datasheet DS-000347. Vibration (ArduPilot SITL: 0.8-4
+    /// m/s² in flight) is not included.
+    pub noise_density: f64,
+    /// Turn-on bias σ per axis (m/s²). 0.05 (≈ 5 mg) is an *estimate*.
+    pub bias_sigma: f64,
+    /// Bias random walk (m/s²/√s). 1e-4 is an *estimate*.
+    pub bias_random_walk: f64,
+    /// Scale-factor error σ per axis (1); 0 = none.
+    pub scale_sigma: f64,
+    /// Full scale (m/s²): ±16 g.
+    pub range: f64,
+}
+
+impl Default for AccelParams {
+    fn default() -> Self {
+        Self {
+            noise_density: 6.9e-4,
+            bias_sigma: 0.05,
+            bias_random_walk: 1e-4,
+            scale_sigma: 0.0,
+            range: 16.0 * 9.80665,
+        }
+    }
+}
+
+fn validate_triad(p: &TriadSpec, path: &str, out: &mut Vec<Problem>) {
+    check_non_negative(out, &format!("{path}.noise_density"), p.noise_density);
+    check_non_negative(out, &format!("{path}.bias_sigma"), p.bias_sigma);
+    check_non_negative(out, &format!("{path}.bias_random_walk"), p.bias_random_walk);
+    check_non_negative(out, &format!("{path}.scale_sigma"), p.scale_sigma);
+    check_positive(out, &format!("{path}.range"), p.range);
+}
+
+impl GyroParams {
+    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
+        validate_triad(&self.spec(), path, out);
+    }
+    fn spec(&self) -> TriadSpec {
+        TriadSpec {
+            noise_density: self.noise_density,
+            bias_sigma: self.bias_sigma,
+            bias_random_walk: self.bias_random_walk,
+            scale_sigma: self.scale_sigma,
+            range: self.range,
+        }
+    }
+}
+
+impl AccelParams {
+    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
+        validate_triad(&self.spec(), path, out);
+    }
+    fn spec(&self) -> TriadSpec {
+        TriadSpec {
+            noise_density: self.noise_density,
+            bias_sigma: self.bias_sigma,
+            bias_random_walk: self.bias_random_walk,
+            scale_sigma: self.scale_sigma,
+            range: self.range,
+        }
+    }
+}
+
+/// The error model shared by gyro and accelerometer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TriadSpec {
+    noise_density: f64,
+    bias_sigma: f64,
+    bias_random_walk: f64,
+    scale_sigma: f64,
+    range: f64,
+}
+
+/// One three-axis inertial sensor with its error state.
+#[derive(Debug, Clone)]
+pub struct Triad {
+    sigma_white: f64,
+    sigma_walk: f64,
+    range: f64,
+    scale: Vector3<f64>,
+    bias: Vector3<f64>,
+    rng: ChaCha8Rng,
+}
+
+impl Triad {
+    fn new(p: &TriadSpec, rate_hz: f64, seed: u64, stream: u64) -> Self {
+        let mut rng = sensor_rng(seed, stream);
+        // Turn-on errors first, so they do not depend on the noise figures.
+        let bias = normal3(&mut rng, p.bias_sigma);
+        let scale = normal3(&mut rng, p.scale_sigma);
+        Self {
+            sigma_white: p.noise_density * (rate_hz / 2.0).sqrt(),
+            sigma_walk: p.bias_random_walk * (1.0 / rate_hz).sqrt(),
+            range: p.range,
+            scale,
+            bias,
+            rng,
+        }
+    }
+
+    /// Reads the true value `x`, then steps the bias.
+    #[inline]
+    fn read(&mut self, x: &Vector3<f64>) -> Vector3<f64> {
+        let n = normal3(&mut self.rng, self.sigma_white);
+        let y = x + x.component_mul(&self.scale) + self.bias + n;
+        if self.sigma_walk > 0.0 {
+            self.bias += normal3(&mut self.rng, self.sigma_walk);
+        }
+        y.map(|v| v.clamp(-self.range, self.range))
+    }
+
+    /// The current (true) bias, for logging and tests.
+    pub fn bias(&self) -> Vector3<f64> {
+        self.bias
+    }
+    /// The scale-factor errors drawn at turn-on.
+    pub fn scale(&self) -> Vector3<f64> {
+        self.scale
+    }
+    /// Per-sample white-noise σ (D √(f_s/2)).
+    pub fn sigma_white(&self) -> f64 {
+        self.sigma_white
+    }
+}
+
+/// One IMU sample (body axes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuSample {
+    /// Sample time (s).
+    pub t_s: f64,
+    /// Interval this sample stands for (s): 1 / imu_rate_hz.
+    pub dt_s: f64,
+    pub gyro_rad_s: Vector3<f64>,
+    /// Specific force (m/s²).
+    pub accel_m_s2: Vector3<f64>,
+}
+
+/// Gyro + accelerometer on one clock.
+#[derive(Debug, Clone)]
+pub struct Imu {
+    pub gyro: Triad,
+    pub accel: Triad,
+    schedule: Schedule,
+}
+
+impl Imu {
+    pub fn new(g: &GyroParams, a: &AccelParams, rate_hz: f64, seed: u64) -> Self {
+        Self {
+            gyro: Triad::new(&g.spec(), rate_hz, seed, STREAM_GYRO),
+            accel: Triad::new(&a.spec(), rate_hz, seed, STREAM_ACCEL),
+            schedule: Schedule::new(rate_hz),
+        }
+    }
+
+    pub fn sample(&mut self, truth: &Truth) -> Option<ImuSample> {
+        if !self.schedule.take(truth.t_s) {
+            return None;
+        }
+        Some(ImuSample {
+            t_s: truth.t_s,
+            dt_s: self.schedule.period_s(),
+            gyro_rad_s: self.gyro.read(&truth.w_body),
+            accel_m_s2: self.accel.read(&truth.f_body),
+        })
+    }
+}

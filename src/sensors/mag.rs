@@ -1,0 +1,94 @@
+//! Three-axis magnetometer: the Earth field rotated into body axes, plus a
+//! hard-iron offset and white noise. (Soft iron and motor-current fields,
+//! which dominate on real airframes, are not modelled.)
+
+use super::{check_finite3, check_non_negative, check_positive, normal3, sensor_rng, Problem};
+use super::{Schedule, Truth, STREAM_MAG};
+use nalgebra::Vector3;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// `[sensors.mag]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MagParams {
+    /// Sample rate (Hz): 50, as PX4's `sensor_mag_sim`.
+    pub rate_hz: f64,
+    /// Earth field, NED (µT). (25.5, 0.5, 36.5): ≈ 44.5 µT, inclination
+    /// 55°, declination 1° — an *estimate* of the WMM field near Valencia,
+    /// where the V-Skye was built.
+    pub field_ned_ut: [f64; 3],
+    /// White noise σ per axis (µT): 0.3, the IST8310's resolution
+    /// (0.3 µT/LSB, driver constants citing its datasheet).
+    pub noise_ut: f64,
+    /// Constant hard-iron offset, body axes (µT).
+    pub hard_iron_ut: [f64; 3],
+}
+
+impl Default for MagParams {
+    fn default() -> Self {
+        Self {
+            rate_hz: 50.0,
+            field_ned_ut: [25.5, 0.5, 36.5],
+            noise_ut: 0.3,
+            hard_iron_ut: [0.0; 3],
+        }
+    }
+}
+
+impl MagParams {
+    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
+        check_positive(out, &format!("{path}.rate_hz"), self.rate_hz);
+        check_finite3(out, &format!("{path}.field_ned_ut"), &self.field_ned_ut);
+        if self.field_ned_ut.iter().all(|x| x.is_finite())
+            && self.field_ned_ut[0].hypot(self.field_ned_ut[1]) < 1e-3
+        {
+            out.push((
+                format!("{path}.field_ned_ut"),
+                "needs a horizontal component (heading is unobservable otherwise)".into(),
+            ));
+        }
+        check_non_negative(out, &format!("{path}.noise_ut"), self.noise_ut);
+        check_finite3(out, &format!("{path}.hard_iron_ut"), &self.hard_iron_ut);
+    }
+}
+
+/// One magnetometer sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MagSample {
+    pub t_s: f64,
+    /// Field, body axes (µT).
+    pub field_body_ut: Vector3<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Magnetometer {
+    field_ned: Vector3<f64>,
+    hard_iron: Vector3<f64>,
+    sigma: f64,
+    schedule: Schedule,
+    rng: ChaCha8Rng,
+}
+
+impl Magnetometer {
+    pub fn new(p: &MagParams, seed: u64) -> Self {
+        Self {
+            field_ned: Vector3::from(p.field_ned_ut),
+            hard_iron: Vector3::from(p.hard_iron_ut),
+            sigma: p.noise_ut,
+            schedule: Schedule::new(p.rate_hz),
+            rng: sensor_rng(seed, STREAM_MAG),
+        }
+    }
+
+    pub fn sample(&mut self, truth: &Truth) -> Option<MagSample> {
+        if !self.schedule.take(truth.t_s) {
+            return None;
+        }
+        let b = truth.q.inverse_transform_vector(&self.field_ned);
+        Some(MagSample {
+            t_s: truth.t_s,
+            field_body_ut: b + self.hard_iron + normal3(&mut self.rng, self.sigma),
+        })
+    }
+}

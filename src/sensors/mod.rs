@@ -1,0 +1,380 @@
+//! Sensor models of a small-UAV autopilot (issue 10): IMU (gyro and
+//! accelerometer), magnetometer, barometer, GNSS with latency and a pitot
+//! along the nose axis, sampled from the true state at their own rates.
+//!
+//! Every sensor draws from its own `ChaCha8Rng` stream, seeded with the
+//! mission seed and a fixed stream id (`STREAM_*`), so adding or retuning
+//! one sensor never changes what another reads. Noise densities follow
+//! the one-sided datasheet convention: per-sample σ = D √(f_s / 2)
+//! (atmosphere-sensors-notes §2.1); bias random walks step `K √Δt n`.
+
+pub mod baro;
+pub mod gnss;
+pub mod imu;
+pub mod mag;
+pub mod pitot;
+
+pub use baro::{BaroParams, BaroSample, Barometer};
+pub use gnss::{Gnss, GnssFix, GnssParams};
+pub use imu::{AccelParams, GyroParams, Imu, ImuSample};
+pub use mag::{MagParams, MagSample, Magnetometer};
+pub use pitot::{Pitot, PitotParams, PitotSample};
+
+use crate::dynamics::State;
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+/// Stream ids ("SENS" + index): fixed, so each sensor's noise depends on
+/// the seed and on its own parameters only.
+pub const STREAM_GYRO: u64 = 0x5345_4E53_0001;
+pub const STREAM_ACCEL: u64 = 0x5345_4E53_0002;
+pub const STREAM_MAG: u64 = 0x5345_4E53_0003;
+pub const STREAM_BARO: u64 = 0x5345_4E53_0004;
+pub const STREAM_GNSS: u64 = 0x5345_4E53_0005;
+pub const STREAM_PITOT: u64 = 0x5345_4E53_0006;
+
+/// Standard gravity used to express the specific force (m/s²).
+pub const GRAVITY_M_S2: f64 = 9.81;
+
+/// Tolerance on sample instants (s): a sample due at t_k is taken at the
+/// first call with t ≥ t_k − `TIME_EPS_S` (physics times are sums of dt).
+pub const TIME_EPS_S: f64 = 1e-9;
+
+/// The true state the sensors measure, at time `t_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Truth {
+    /// Simulated time (s).
+    pub t_s: f64,
+    /// CG position, NED (m).
+    pub p_ned: Vector3<f64>,
+    /// CG velocity, body axes (m/s).
+    pub v_body: Vector3<f64>,
+    /// Attitude body → NED.
+    pub q: UnitQuaternion<f64>,
+    /// Angular rate, body axes (rad/s).
+    pub w_body: Vector3<f64>,
+    /// Specific force, body axes (m/s²): non-gravity force / mass (what an
+    /// accelerometer at the CG reads; (−g, 0, 0) hovering nose down).
+    pub f_body: Vector3<f64>,
+    /// Air-relative velocity, body axes (m/s): v_body − Rᵀ wind_ned.
+    pub v_air_body: Vector3<f64>,
+}
+
+impl Truth {
+    /// From the plant's state, its non-gravity force (body axes, N), mass
+    /// and the wind (NED, m/s).
+    pub fn from_state(
+        t_s: f64,
+        s: &State,
+        non_gravity_force_body: &Vector3<f64>,
+        mass_kg: f64,
+        wind_ned: &Vector3<f64>,
+    ) -> Self {
+        let q = s.attitude();
+        Self {
+            t_s,
+            p_ned: s.p_ned,
+            v_body: s.v_body,
+            q,
+            w_body: s.w_body,
+            f_body: non_gravity_force_body / mass_kg,
+            v_air_body: s.v_body - q.inverse_transform_vector(wind_ned),
+        }
+    }
+
+    /// Velocity, NED (m/s).
+    pub fn v_ned(&self) -> Vector3<f64> {
+        self.q * self.v_body
+    }
+}
+
+/// `[sensors]`: the whole sensor set. Off by default (flights on the true
+/// state stay as they were).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorsConfig {
+    pub enabled: bool,
+    /// Gyro and accelerometer sample rate (Hz); one chip samples both.
+    pub imu_rate_hz: f64,
+    pub gyro: GyroParams,
+    pub accel: AccelParams,
+    pub mag: MagParams,
+    pub baro: BaroParams,
+    pub gnss: GnssParams,
+    pub pitot: PitotParams,
+}
+
+impl Default for SensorsConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            // ICM-42688 / BMI088 run at 0.2-8 kHz; 250 Hz keeps the cost
+            // within the bench budget and is 5 samples per 50 Hz step.
+            imu_rate_hz: 250.0,
+            gyro: GyroParams::default(),
+            accel: AccelParams::default(),
+            mag: MagParams::default(),
+            baro: BaroParams::default(),
+            gnss: GnssParams::default(),
+            pitot: PitotParams::default(),
+        }
+    }
+}
+
+/// A bad parameter: (dotted field path, message).
+pub type Problem = (String, String);
+
+/// Pushes a problem unless `v` is finite and > 0.
+pub(crate) fn check_positive(out: &mut Vec<Problem>, path: &str, v: f64) {
+    if !(v.is_finite() && v > 0.0) {
+        out.push((path.to_string(), format!("must be a finite number > 0, got {v}")));
+    }
+}
+
+/// Pushes a problem unless `v` is finite and ≥ 0.
+pub(crate) fn check_non_negative(out: &mut Vec<Problem>, path: &str, v: f64) {
+    if !(v.is_finite() && v >= 0.0) {
+        out.push((path.to_string(), format!("must be a finite number ≥ 0, got {v}")));
+    }
+}
+
+/// Pushes a problem unless every component is finite.
+pub(crate) fn check_finite3(out: &mut Vec<Problem>, path: &str, v: &[f64; 3]) {
+    if !v.iter().all(|x| x.is_finite()) {
+        out.push((path.to_string(), format!("must be finite, got {v:?}")));
+    }
+}
+
+impl SensorsConfig {
+    /// Every bad value, as (dotted path such as `sensors.gyro.noise_density`,
+    /// message). Empty when the set is usable.
+    pub fn validate(&self) -> Vec<Problem> {
+        let mut out = Vec::new();
+        check_positive(&mut out, "sensors.imu_rate_hz", self.imu_rate_hz);
+        self.gyro.validate("sensors.gyro", &mut out);
+        self.accel.validate("sensors.accel", &mut out);
+        self.mag.validate("sensors.mag", &mut out);
+        self.baro.validate("sensors.baro", &mut out);
+        self.gnss.validate("sensors.gnss", &mut out);
+        self.pitot.validate("sensors.pitot", &mut out);
+        out
+    }
+
+    /// The sensor set for `vskye-viz check`.
+    pub fn describe(&self) -> String {
+        if !self.enabled {
+            return "  sensors: off (controllers read the true state)\n".to_string();
+        }
+        let g = &self.gyro;
+        let a = &self.accel;
+        let imu_sigma = |d: f64| d * (self.imu_rate_hz / 2.0).sqrt();
+        format!(
+            "  sensors: on\n\
+             \x20   imu {} Hz\n\
+             \x20   gyro: noise {:.2e} rad/s/√Hz (σ {:.2e} rad/s per sample), bias σ {:.2e} rad/s, random walk {:.2e} rad/s/√s, scale σ {}\n\
+             \x20   accel: noise {:.2e} m/s²/√Hz (σ {:.2e} m/s² per sample), bias σ {:.2e} m/s², random walk {:.2e} m/s²/√s, scale σ {}\n\
+             \x20   mag {} Hz: field NED {:?} µT, noise σ {} µT, hard iron {:?} µT\n\
+             \x20   baro {} Hz: noise σ {} Pa, drift σ {} Pa (τ {} s), offset {} Pa\n\
+             \x20   gnss {} Hz, latency {} s: position σ {} m white + {} m / {} m (h/v) Gauss-Markov τ {} s; velocity σ {} / {} m/s (h/v)\n\
+             \x20   pitot {} Hz along X_B: noise σ {} Pa, offset {} Pa\n",
+            self.imu_rate_hz,
+            g.noise_density,
+            imu_sigma(g.noise_density),
+            g.bias_sigma,
+            g.bias_random_walk,
+            g.scale_sigma,
+            a.noise_density,
+            imu_sigma(a.noise_density),
+            a.bias_sigma,
+            a.bias_random_walk,
+            a.scale_sigma,
+            self.mag.rate_hz,
+            self.mag.field_ned_ut,
+            self.mag.noise_ut,
+            self.mag.hard_iron_ut,
+            self.baro.rate_hz,
+            self.baro.noise_pa,
+            self.baro.drift_sigma_pa,
+            self.baro.drift_tau_s,
+            self.baro.offset_pa,
+            self.gnss.rate_hz,
+            self.gnss.latency_s,
+            self.gnss.pos_noise_m,
+            self.gnss.pos_markov_h_m,
+            self.gnss.pos_markov_v_m,
+            self.gnss.pos_markov_tau_s,
+            self.gnss.vel_noise_h_m_s,
+            self.gnss.vel_noise_v_m_s,
+            self.pitot.rate_hz,
+            self.pitot.noise_pa,
+            self.pitot.offset_pa,
+        )
+    }
+}
+
+/// A `ChaCha8Rng` for one sensor: the mission seed, the sensor's stream.
+pub fn sensor_rng(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng
+}
+
+/// One N(0, 1) draw.
+#[inline]
+pub(crate) fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    use rand::Rng;
+    rng.sample::<f64, _>(StandardNormal)
+}
+
+/// Three N(0, σ²) draws.
+#[inline]
+pub(crate) fn normal3(rng: &mut ChaCha8Rng, sigma: f64) -> Vector3<f64> {
+    Vector3::new(normal(rng), normal(rng), normal(rng)) * sigma
+}
+
+/// Sample instants k / rate from t = 0: `due` says whether sample k is due
+/// at time t; `advance` moves to the next one. Counting instead of adding
+/// periods keeps the rate exact over hours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Schedule {
+    period_s: f64,
+    next: u64,
+}
+
+impl Schedule {
+    pub fn new(rate_hz: f64) -> Self {
+        Self {
+            period_s: 1.0 / rate_hz,
+            next: 0,
+        }
+    }
+    /// Time of the next sample (s).
+    pub fn next_time(&self) -> f64 {
+        self.next as f64 * self.period_s
+    }
+    pub fn period_s(&self) -> f64 {
+        self.period_s
+    }
+    /// True (and moves on) when the next sample is due at `t_s`. A caller
+    /// that skips past several instants gets one sample and the schedule
+    /// resynchronises on the next instant after `t_s`.
+    pub fn take(&mut self, t_s: f64) -> bool {
+        if t_s + TIME_EPS_S < self.next_time() {
+            return false;
+        }
+        self.next = ((t_s + TIME_EPS_S) / self.period_s).floor() as u64 + 1;
+        true
+    }
+}
+
+/// What the sensors delivered since the estimator last consumed them:
+/// every IMU sample in order, and the latest of each aiding sensor.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Readings {
+    pub imu: Vec<ImuSample>,
+    pub mag: Option<MagSample>,
+    pub baro: Option<BaroSample>,
+    pub gnss: Option<GnssFix>,
+    pub pitot: Option<PitotSample>,
+}
+
+impl Readings {
+    pub fn clear(&mut self) {
+        self.imu.clear();
+        self.mag = None;
+        self.baro = None;
+        self.gnss = None;
+        self.pitot = None;
+    }
+}
+
+/// All sensors, each at its own rate.
+#[derive(Debug, Clone)]
+pub struct SensorSuite {
+    pub imu: Imu,
+    pub mag: Magnetometer,
+    pub baro: Barometer,
+    pub gnss: Gnss,
+    pub pitot: Pitot,
+}
+
+impl SensorSuite {
+    /// The suite of `cfg` (call `cfg.validate()` first), seeded by the
+    /// mission `seed`.
+    pub fn new(cfg: &SensorsConfig, seed: u64) -> Self {
+        Self {
+            imu: Imu::new(&cfg.gyro, &cfg.accel, cfg.imu_rate_hz, seed),
+            mag: Magnetometer::new(&cfg.mag, seed),
+            baro: Barometer::new(&cfg.baro, seed),
+            gnss: Gnss::new(&cfg.gnss, seed),
+            pitot: Pitot::new(&cfg.pitot, seed),
+        }
+    }
+
+    /// Samples every sensor that is due at `truth.t_s` into `out`. Call it
+    /// at every physics substep (times non-decreasing); a sensor whose
+    /// instant falls between two calls samples at the later call.
+    pub fn sample(&mut self, truth: &Truth, out: &mut Readings) {
+        if let Some(s) = self.imu.sample(truth) {
+            out.imu.push(s);
+        }
+        if let Some(s) = self.mag.sample(truth) {
+            out.mag = Some(s);
+        }
+        if let Some(s) = self.baro.sample(truth) {
+            out.baro = Some(s);
+        }
+        if let Some(s) = self.gnss.sample(truth) {
+            out.gnss = Some(s);
+        }
+        if let Some(s) = self.pitot.sample(truth) {
+            out.pitot = Some(s);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schedule_is_exact_on_a_millisecond_grid() {
+        let mut s = Schedule::new(250.0);
+        let n = (0..10_000).filter(|&k| s.take(k as f64 * 1e-3)).count();
+        assert_eq!(n, 2500);
+        let mut s = Schedule::new(3.0);
+        let n = (0..10_000).filter(|&k| s.take(k as f64 * 1e-3)).count();
+        assert_eq!(n, 30);
+    }
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_located() {
+        assert!(SensorsConfig::default().validate().is_empty());
+        let mut c = SensorsConfig::default();
+        c.gyro.noise_density = -1.0;
+        c.gnss.rate_hz = 0.0;
+        c.baro.drift_tau_s = f64::NAN;
+        let p = c.validate();
+        let paths: Vec<&str> = p.iter().map(|(f, _)| f.as_str()).collect();
+        assert_eq!(
+            paths,
+            [
+                "sensors.gyro.noise_density",
+                "sensors.baro.drift_tau_s",
+                "sensors.gnss.rate_hz"
+            ]
+        );
+    }
+
+    #[test]
+    fn streams_are_distinct() {
+        use rand::RngCore;
+        let a = sensor_rng(7, STREAM_GYRO).next_u64();
+        let b = sensor_rng(7, STREAM_ACCEL).next_u64();
+        assert_ne!(a, b);
+        assert_eq!(a, sensor_rng(7, STREAM_GYRO).next_u64());
+    }
+}

@@ -1,0 +1,102 @@
+//! Pitot-static probe along the nose axis X_B: it reads the dynamic
+//! pressure of the air-velocity component along the nose,
+//! Δp = ½ ρ u_a |u_a| + offset + n (u_a = v_air_body.x; the PX4 and
+//! ArduPilot models), i.e. the probe-axis component only.
+//!
+//! What that means on a tail-sitter: hovering nose down, X_B points down,
+//! so the probe reads the *descent* air speed (air coming up from below);
+//! climbing, the flow arrives from behind and Δp is negative (the
+//! bidirectional ±1 psi sensor reports it; the airspeed derived from it is
+//! 0); flow from the side (translation in hover) reads ≈ 0. A plain probe
+//! is good to ~10° flow angle and badly wrong beyond ~20°: the estimator
+//! flags airspeed invalid there. The rotor slipstream is not modelled.
+
+use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
+use super::STREAM_PITOT;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// `[sensors.pitot]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PitotParams {
+    /// Sample rate (Hz): 50, one per control step (a choice; the MS4525DO
+    /// converts at up to 1 kHz).
+    pub rate_hz: f64,
+    /// White noise σ on Δp (Pa): 1.0, as PX4's `sensor_airspeed_sim`
+    /// (MS4525DO ±1 psi: ≈1.05 Pa per count; noise not published). 1 Pa
+    /// is 0.05 m/s at 15 m/s, 0.27 m/s at 3 m/s.
+    pub noise_pa: f64,
+    /// Constant offset (Pa); users report offset drift on the MS4525DO.
+    pub offset_pa: f64,
+    /// Air density (kg/m³) of the true dynamic pressure.
+    pub rho_kg_m3: f64,
+}
+
+impl Default for PitotParams {
+    fn default() -> Self {
+        Self {
+            rate_hz: 50.0,
+            noise_pa: 1.0,
+            offset_pa: 0.0,
+            rho_kg_m3: 1.225,
+        }
+    }
+}
+
+impl PitotParams {
+    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
+        check_positive(out, &format!("{path}.rate_hz"), self.rate_hz);
+        check_non_negative(out, &format!("{path}.noise_pa"), self.noise_pa);
+        if !self.offset_pa.is_finite() {
+            out.push((format!("{path}.offset_pa"), "must be finite".into()));
+        }
+        check_positive(out, &format!("{path}.rho_kg_m3"), self.rho_kg_m3);
+    }
+}
+
+/// One pitot sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PitotSample {
+    pub t_s: f64,
+    /// Differential pressure (Pa), signed: negative for flow from behind.
+    pub dp_pa: f64,
+}
+
+impl PitotSample {
+    /// Indicated airspeed (m/s) at density `rho`: √(2 Δp / ρ) for Δp > 0,
+    /// 0 otherwise (reversed or no flow).
+    pub fn airspeed_m_s(&self, rho_kg_m3: f64) -> f64 {
+        (2.0 * self.dp_pa.max(0.0) / rho_kg_m3).sqrt()
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Pitot {
+    p: PitotParams,
+    schedule: Schedule,
+    rng: ChaCha8Rng,
+}
+
+impl Pitot {
+    pub fn new(p: &PitotParams, seed: u64) -> Self {
+        Self {
+            p: p.clone(),
+            schedule: Schedule::new(p.rate_hz),
+            rng: sensor_rng(seed, STREAM_PITOT),
+        }
+    }
+
+    pub fn sample(&mut self, truth: &Truth) -> Option<PitotSample> {
+        if !self.schedule.take(truth.t_s) {
+            return None;
+        }
+        let u = truth.v_air_body.x;
+        Some(PitotSample {
+            t_s: truth.t_s,
+            dp_pa: 0.5 * self.p.rho_kg_m3 * u * u.abs()
+                + self.p.offset_pa
+                + self.p.noise_pa * normal(&mut self.rng),
+        })
+    }
+}
