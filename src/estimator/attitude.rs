@@ -72,19 +72,23 @@ pub struct AidedParams {
     pub bias_max_rad_s: f64,
     /// Bias learning only below this body rate (rad/s): 0.175, PX4.
     pub bias_learn_max_rate_rad_s: f64,
+    /// Bias learning only while the tilt / heading error is below this
+    /// (rad), so a large initial error does not wind the bias up.
+    pub bias_learn_max_error_rad: f64,
 }
 
 impl Default for AidedParams {
     fn default() -> Self {
         Self {
             k_p: 1.0,
-            k_i: 0.05,
+            k_i: 0.1,
             k_mag: 0.5,
             gnss_window_s: 0.6,
             gnss_timeout_s: 0.5,
             gravity_gate: 0.1,
             bias_max_rad_s: 0.05,
             bias_learn_max_rate_rad_s: 0.175,
+            bias_learn_max_error_rad: 0.05,
         }
     }
 }
@@ -109,6 +113,11 @@ impl AidedParams {
             out,
             &format!("{path}.bias_learn_max_rate_rad_s"),
             self.bias_learn_max_rate_rad_s,
+        );
+        check_positive(
+            out,
+            &format!("{path}.bias_learn_max_error_rad"),
+            self.bias_learn_max_error_rad,
         );
     }
 }
@@ -285,6 +294,8 @@ impl AttitudeFilter {
         // Raw errors × their time weight (rad): tilt and heading.
         let mut e_acc = Vector3::zeros();
         let mut e_mag = 0.0;
+        // Largest error seen this step (sin of the angle), for bias gating.
+        let mut err = 0.0_f64;
         let up = Vector3::new(0.0, 0.0, -1.0);
         match self.kind {
             AttitudeFilterKind::Paper => {
@@ -299,6 +310,7 @@ impl AttitudeFilter {
                         self.v_hist.pop_front();
                     }
                     if let Some(e) = self.gnss_tilt_error(t_m, &v, &g_ned) {
+                        err = err.max(e.norm());
                         let since = self
                             .last_gnss_corr_s
                             .map_or(ts, |t0| (t_s - t0).clamp(0.0, self.aided.gnss_timeout_s));
@@ -313,13 +325,17 @@ impl AttitudeFilter {
                     if let Some(f) = f_mean_body {
                         let dev = (f.norm() - GRAVITY_M_S2).abs() / GRAVITY_M_S2;
                         let w = (1.0 - dev / self.aided.gravity_gate).clamp(0.0, 1.0);
-                        e_acc = tilt_error(&(self.q * f), &up) * (w * ts);
+                        let e = tilt_error(&(self.q * f), &up);
+                        err = err.max(e.norm() * w);
+                        e_acc = e * (w * ts);
                     }
                 }
             }
         }
         if let Some(m) = mag_body {
-            e_mag = heading_error(&(self.q * m), &self.ref_h) * ts;
+            let e = heading_error(&(self.q * m), &self.ref_h);
+            err = err.max(e.abs());
+            e_mag = e * ts;
         }
         let (k_acc, k_mag) = match self.kind {
             AttitudeFilterKind::Paper => (self.paper.k_acc, self.paper.k_mag),
@@ -330,6 +346,7 @@ impl AttitudeFilter {
         if self.kind == AttitudeFilterKind::Aided
             && self.aided.k_i > 0.0
             && w_body.norm() < self.aided.bias_learn_max_rate_rad_s
+            && err < self.aided.bias_learn_max_error_rad
         {
             let e_body = self
                 .q
