@@ -382,6 +382,20 @@ fn pitch_sweep_through_the_euler_singularity() {
 }
 
 #[test]
+fn raw_imu_samples_give_the_same_accuracy() {
+    // Every 250 Hz sample integrated (imu_average 1) instead of the
+    // default per-period mean: same bounds in the turn and the sweep.
+    for (name, traj, dur) in [("turn", turn as fn(f64) -> Truth, 20.0), ("sweep", pitch_sweep, 10.0)] {
+        let mut r = base(AttitudeFilterKind::Aided, dur);
+        r.sensors.imu_average = 1;
+        let e = run(traj, &r);
+        show(&format!("Aided {name}, raw IMU"), &e);
+        assert!(e.att_rms_deg < 1.5 && e.att_max_deg < 2.5, "{e:?}");
+        assert!(e.pos_rms_m < 0.5 && e.pos_max_m < 1.2, "{e:?}");
+    }
+}
+
+#[test]
 fn gnss_latency_is_compensated() {
     // 15 m/s straight and level; the receiver delivers 0.12 s late.
     let with = run(straight_level, &Run {

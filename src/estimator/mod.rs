@@ -317,10 +317,11 @@ impl Estimator {
 }
 
 /// Cost of one control period of sensors + estimator (ns), for
-/// `vskye-viz bench`: a slowly turning hover is sampled at every physics
+/// `vskye-viz bench`: a hover is sampled at every physics
 /// substep (`physics_dt_s`) and the estimator updated every
 /// `control_dt_s`, for `periods` periods; best of `repeat`. Builds the
-/// `Truth` too, as the simulation will.
+/// `Truth` too, as the simulation will, at the substeps where a sensor is
+/// due (`SensorSuite::next_due_s`).
 pub fn control_period_cost_ns(
     sensors: &SensorsConfig,
     est: &EstimatorParams,
@@ -331,19 +332,17 @@ pub fn control_period_cost_ns(
 ) -> f64 {
     let q_nd = crate::frames::q_nose_down();
     let substeps = (control_dt_s / physics_dt_s).round().max(1.0) as u32;
-    let truth_at = |t: f64| {
-        let yaw = 0.1 * t;
-        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * q_nd;
-        Truth {
-            t_s: t,
-            p_ned: Vector3::new(0.0, 0.0, -50.0),
-            v_body: Vector3::zeros(),
-            q,
-            w_body: q.inverse_transform_vector(&Vector3::new(0.0, 0.0, 0.1)),
-            f_body: q.inverse_transform_vector(&Vector3::new(0.0, 0.0, -GRAVITY_M_S2)),
-            v_air_body: Vector3::zeros(),
-        }
+    // A hover in a light wind, as the plant hands it over: state, the
+    // non-gravity force (here: thrust balancing the weight) and the wind.
+    let mass_kg = 0.748;
+    let mut state = crate::dynamics::State {
+        p_ned: Vector3::new(0.0, 0.0, -50.0),
+        v_body: Vector3::new(0.01, 0.02, -0.01),
+        q: q_nd.into_inner(),
+        w_body: Vector3::new(0.001, -0.002, 0.05),
     };
+    let force_body = Vector3::new(-mass_kg * GRAVITY_M_S2, 0.0, 0.0);
+    let wind_ned = Vector3::new(1.0, 0.5, 0.0);
     let mut best = f64::INFINITY;
     for _ in 0..repeat.max(1) {
         let mut suite = SensorSuite::new(sensors, 1);
@@ -359,8 +358,19 @@ pub fn control_period_cost_ns(
         for period in 0..periods {
             for _ in 0..substeps {
                 k += 1;
-                let truth = truth_at(k as f64 * physics_dt_s);
-                suite.sample(std::hint::black_box(&truth), &mut readings);
+                state.p_ned.x += 1e-5;
+                let t = k as f64 * physics_dt_s;
+                if t < suite.next_due_s() {
+                    continue;
+                }
+                let truth = Truth::from_state(
+                    t,
+                    std::hint::black_box(&state),
+                    &force_body,
+                    mass_kg,
+                    &wind_ned,
+                );
+                suite.sample(&truth, &mut readings);
             }
             let t = (period + 1) as f64 * control_dt_s;
             std::hint::black_box(e.update(t, control_dt_s, &mut readings));
@@ -396,14 +406,15 @@ mod tests {
 
     #[test]
     fn the_cost_figure_is_measured() {
-        let ns = control_period_cost_ns(
-            &SensorsConfig::default(),
-            &EstimatorParams::default(),
-            1e-3,
-            0.02,
-            50,
-            1,
-        );
-        assert!(ns.is_finite() && ns > 0.0);
+        for average in [1, 5] {
+            let sensors = SensorsConfig {
+                imu_average: average,
+                ..SensorsConfig::default()
+            };
+            let ns =
+                control_period_cost_ns(&sensors, &EstimatorParams::default(), 1e-3, 0.02, 500, 5);
+            eprintln!("sensors + estimator, IMU mean of {average}: {ns:.0} ns per 50 Hz period");
+            assert!(ns.is_finite() && ns > 0.0);
+        }
     }
 }

@@ -120,6 +120,11 @@ impl Barometer {
         self.drift_pa
     }
 
+    /// The next sample instant (s).
+    pub fn next_due_s(&self) -> f64 {
+        self.schedule.next_time()
+    }
+
     pub fn sample(&mut self, truth: &Truth) -> Option<BaroSample> {
         if !self.schedule.take(truth.t_s) {
             return None;

@@ -115,6 +115,12 @@ impl Gnss {
         self.markov
     }
 
+    /// The next measurement or delivery instant (s).
+    pub fn next_due_s(&self) -> f64 {
+        let next = self.schedule.next_time();
+        self.pending.front().map_or(next, |f| next.min(f.t_s))
+    }
+
     /// Measures when a fix is due and delivers the newest fix whose delivery
     /// time has come (older undelivered ones are dropped: latest wins).
     pub fn sample(&mut self, truth: &Truth) -> Option<GnssFix> {

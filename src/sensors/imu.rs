@@ -123,11 +123,21 @@ struct TriadSpec {
     range: f64,
 }
 
+/// The rate at which the bias random walk is stepped (Hz, at most the
+/// sample rate).
+const WALK_RATE_HZ: f64 = 50.0;
+
 /// One three-axis inertial sensor with its error state.
 #[derive(Debug, Clone)]
 pub struct Triad {
     sigma_white: f64,
     sigma_walk: f64,
+    /// The bias walk steps once every `walk_every` samples (at ≈ 50 Hz,
+    /// by σ √(walk_every Δt)): the same statistics at the step instants,
+    /// a fifth of the draws at 250 Hz (the walk is far below the noise
+    /// within 20 ms).
+    walk_every: u32,
+    walk_count: u32,
     range: f64,
     scale: Vector3<f64>,
     bias: Vector3<f64>,
@@ -140,9 +150,12 @@ impl Triad {
         // Turn-on errors first, so they do not depend on the noise figures.
         let bias = normal3(&mut rng, p.bias_sigma);
         let scale = normal3(&mut rng, p.scale_sigma);
+        let walk_every = (rate_hz / WALK_RATE_HZ).floor().max(1.0) as u32;
         Self {
             sigma_white: p.noise_density * (rate_hz / 2.0).sqrt(),
-            sigma_walk: p.bias_random_walk * (1.0 / rate_hz).sqrt(),
+            sigma_walk: p.bias_random_walk * (walk_every as f64 / rate_hz).sqrt(),
+            walk_every,
+            walk_count: 0,
             range: p.range,
             scale,
             bias,
@@ -150,13 +163,19 @@ impl Triad {
         }
     }
 
-    /// Reads the true value `x`, then steps the bias.
+    /// Reads the true value `x` (the mean of `n` samples' truths: white
+    /// noise σ/√n, exactly the mean of n raw readings' noise), then steps
+    /// the bias.
     #[inline]
-    fn read(&mut self, x: &Vector3<f64>) -> Vector3<f64> {
-        let n = normal3(&mut self.rng, self.sigma_white);
+    fn read(&mut self, x: &Vector3<f64>, n: u32) -> Vector3<f64> {
+        let n = normal3(&mut self.rng, self.sigma_white / (n as f64).sqrt());
         let y = x + x.component_mul(&self.scale) + self.bias + n;
-        if self.sigma_walk > 0.0 {
-            self.bias += normal3(&mut self.rng, self.sigma_walk);
+        self.walk_count += 1;
+        if self.walk_count >= self.walk_every {
+            self.walk_count = 0;
+            if self.sigma_walk > 0.0 {
+                self.bias += normal3(&mut self.rng, self.sigma_walk);
+            }
         }
         y.map(|v| v.clamp(-self.range, self.range))
     }
@@ -187,32 +206,78 @@ pub struct ImuSample {
     pub accel_m_s2: Vector3<f64>,
 }
 
-/// Gyro + accelerometer on one clock.
+/// Gyro + accelerometer on one clock. With `average` = n > 1 the IMU
+/// delivers the mean of every n samples (one sample standing for n / rate
+/// seconds), as an autopilot driver averaging its FIFO does: the truth is
+/// still sampled at every instant, the noise is that of the mean.
 #[derive(Debug, Clone)]
 pub struct Imu {
     pub gyro: Triad,
     pub accel: Triad,
     schedule: Schedule,
+    average: u32,
+    count: u32,
+    sum_w: Vector3<f64>,
+    sum_f: Vector3<f64>,
 }
 
 impl Imu {
-    pub fn new(g: &GyroParams, a: &AccelParams, rate_hz: f64, seed: u64) -> Self {
-        Self {
-            gyro: Triad::new(&g.spec(), rate_hz, seed, STREAM_GYRO),
-            accel: Triad::new(&a.spec(), rate_hz, seed, STREAM_ACCEL),
-            schedule: Schedule::new(rate_hz),
+    /// Raw samples (`average` 1) or the mean of every `average` samples.
+    pub fn new(g: &GyroParams, a: &AccelParams, rate_hz: f64, average: u32, seed: u64) -> Self {
+        let average = average.max(1);
+        let mut gyro = Triad::new(&g.spec(), rate_hz, seed, STREAM_GYRO);
+        let mut accel = Triad::new(&a.spec(), rate_hz, seed, STREAM_ACCEL);
+        // One bias step per delivered sample at least.
+        for t in [&mut gyro, &mut accel] {
+            let every = (t.walk_every / average).max(1);
+            t.sigma_walk *= ((every * average) as f64 / t.walk_every as f64).sqrt();
+            t.walk_every = every;
         }
+        Self {
+            gyro,
+            accel,
+            schedule: Schedule::new(rate_hz),
+            average,
+            count: 0,
+            sum_w: Vector3::zeros(),
+            sum_f: Vector3::zeros(),
+        }
+    }
+
+    /// The next sample instant (s).
+    pub fn next_due_s(&self) -> f64 {
+        self.schedule.next_time()
     }
 
     pub fn sample(&mut self, truth: &Truth) -> Option<ImuSample> {
         if !self.schedule.take(truth.t_s) {
             return None;
         }
-        Some(ImuSample {
+        if self.average == 1 {
+            return Some(ImuSample {
+                t_s: truth.t_s,
+                dt_s: self.schedule.period_s(),
+                gyro_rad_s: self.gyro.read(&truth.w_body, 1),
+                accel_m_s2: self.accel.read(&truth.f_body, 1),
+            });
+        }
+        self.sum_w += truth.w_body;
+        self.sum_f += truth.f_body;
+        self.count += 1;
+        if self.count < self.average {
+            return None;
+        }
+        let n = self.average;
+        let k = 1.0 / n as f64;
+        let s = ImuSample {
             t_s: truth.t_s,
-            dt_s: self.schedule.period_s(),
-            gyro_rad_s: self.gyro.read(&truth.w_body),
-            accel_m_s2: self.accel.read(&truth.f_body),
-        })
+            dt_s: self.schedule.period_s() * n as f64,
+            gyro_rad_s: self.gyro.read(&(self.sum_w * k), n),
+            accel_m_s2: self.accel.read(&(self.sum_f * k), n),
+        };
+        self.count = 0;
+        self.sum_w = Vector3::zeros();
+        self.sum_f = Vector3::zeros();
+        Some(s)
     }
 }

@@ -81,6 +81,11 @@ impl Magnetometer {
         }
     }
 
+    /// The next sample instant (s).
+    pub fn next_due_s(&self) -> f64 {
+        self.schedule.next_time()
+    }
+
     pub fn sample(&mut self, truth: &Truth) -> Option<MagSample> {
         if !self.schedule.take(truth.t_s) {
             return None;

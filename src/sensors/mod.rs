@@ -99,6 +99,11 @@ pub struct SensorsConfig {
     pub enabled: bool,
     /// Gyro and accelerometer sample rate (Hz); one chip samples both.
     pub imu_rate_hz: f64,
+    /// Deliver the mean of every n IMU samples (1 = every raw sample).
+    /// 5 at 250 Hz is one averaged sample per 50 Hz control step, what an
+    /// autopilot driver averaging its FIFO hands on; a fifth of the noise
+    /// draws (the bench budget).
+    pub imu_average: u32,
     pub gyro: GyroParams,
     pub accel: AccelParams,
     pub mag: MagParams,
@@ -114,6 +119,7 @@ impl Default for SensorsConfig {
             // ICM-42688 / BMI088 run at 0.2-8 kHz; 250 Hz keeps the cost
             // within the bench budget and is 5 samples per 50 Hz step.
             imu_rate_hz: 250.0,
+            imu_average: 5,
             gyro: GyroParams::default(),
             accel: AccelParams::default(),
             mag: MagParams::default(),
@@ -154,6 +160,9 @@ impl SensorsConfig {
     pub fn validate(&self) -> Vec<Problem> {
         let mut out = Vec::new();
         check_positive(&mut out, "sensors.imu_rate_hz", self.imu_rate_hz);
+        if self.imu_average == 0 {
+            out.push(("sensors.imu_average".into(), "must be ≥ 1".into()));
+        }
         self.gyro.validate("sensors.gyro", &mut out);
         self.accel.validate("sensors.accel", &mut out);
         self.mag.validate("sensors.mag", &mut out);
@@ -173,7 +182,7 @@ impl SensorsConfig {
         let imu_sigma = |d: f64| d * (self.imu_rate_hz / 2.0).sqrt();
         format!(
             "  sensors: on\n\
-             \x20   imu {} Hz\n\
+             \x20   imu {} Hz, delivered as the mean of {} sample(s)\n\
              \x20   gyro: noise {:.2e} rad/s/√Hz (σ {:.2e} rad/s per sample), bias σ {:.2e} rad/s, random walk {:.2e} rad/s/√s, scale σ {}\n\
              \x20   accel: noise {:.2e} m/s²/√Hz (σ {:.2e} m/s² per sample), bias σ {:.2e} m/s², random walk {:.2e} m/s²/√s, scale σ {}\n\
              \x20   mag {} Hz: field NED {:?} µT, noise σ {} µT, hard iron {:?} µT\n\
@@ -181,6 +190,7 @@ impl SensorsConfig {
              \x20   gnss {} Hz, latency {} s: position σ {} m white + {} m / {} m (h/v) Gauss-Markov τ {} s; velocity σ {} / {} m/s (h/v)\n\
              \x20   pitot {} Hz along X_B: noise σ {} Pa, offset {} Pa\n",
             self.imu_rate_hz,
+            self.imu_average,
             g.noise_density,
             imu_sigma(g.noise_density),
             g.bias_sigma,
@@ -306,12 +316,25 @@ impl SensorSuite {
     /// mission `seed`.
     pub fn new(cfg: &SensorsConfig, seed: u64) -> Self {
         Self {
-            imu: Imu::new(&cfg.gyro, &cfg.accel, cfg.imu_rate_hz, seed),
+            imu: Imu::new(&cfg.gyro, &cfg.accel, cfg.imu_rate_hz, cfg.imu_average, seed),
             mag: Magnetometer::new(&cfg.mag, seed),
             baro: Barometer::new(&cfg.baro, seed),
             gnss: Gnss::new(&cfg.gnss, seed),
             pitot: Pitot::new(&cfg.pitot, seed),
         }
+    }
+
+    /// The earliest time (s) at which `sample` will have something to do:
+    /// the simulation may skip building `Truth` and calling `sample` at
+    /// substeps before it.
+    pub fn next_due_s(&self) -> f64 {
+        self.imu
+            .next_due_s()
+            .min(self.mag.next_due_s())
+            .min(self.baro.next_due_s())
+            .min(self.gnss.next_due_s())
+            .min(self.pitot.next_due_s())
+            - TIME_EPS_S
     }
 
     /// Samples every sensor that is due at `truth.t_s` into `out`. Call it

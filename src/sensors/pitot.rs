@@ -87,6 +87,11 @@ impl Pitot {
         }
     }
 
+    /// The next sample instant (s).
+    pub fn next_due_s(&self) -> f64 {
+        self.schedule.next_time()
+    }
+
     pub fn sample(&mut self, truth: &Truth) -> Option<PitotSample> {
         if !self.schedule.take(truth.t_s) {
             return None;
