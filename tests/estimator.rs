@@ -54,7 +54,14 @@ const YAW_RATE: f64 = 0.5;
 fn yawing_hover(t: f64) -> Truth {
     let z = Vector3::zeros();
     let w = Vector3::new(0.0, 0.0, YAW_RATE);
-    truth(t, qz(YAW_RATE * t) * q_nose_down(), w, Vector3::new(0.0, 0.0, -ALT), z, z)
+    truth(
+        t,
+        qz(YAW_RATE * t) * q_nose_down(),
+        w,
+        Vector3::new(0.0, 0.0, -ALT),
+        z,
+        z,
+    )
 }
 
 const V_TURN: f64 = 15.0;
@@ -82,7 +89,11 @@ fn pitch_sweep(t: f64) -> Truth {
     let tau = ((t - SWEEP_START) / SWEEP_S).clamp(0.0, 1.0);
     let inside = t > SWEEP_START && t < SWEEP_START + SWEEP_S;
     let s = (1.0 - (PI * tau).cos()) / 2.0;
-    let ds = if inside { PI / (2.0 * SWEEP_S) * (PI * tau).sin() } else { 0.0 };
+    let ds = if inside {
+        PI / (2.0 * SWEEP_S) * (PI * tau).sin()
+    } else {
+        0.0
+    };
     // Distance north: ∫ 15 s dt.
     let dist = |t: f64| {
         let tau = ((t - SWEEP_START) / SWEEP_S).clamp(0.0, 1.0);
@@ -191,7 +202,11 @@ fn run(traj: fn(f64) -> Truth, r: &Run) -> Errors {
     e.pos_rms_m = (pos2 / n as f64).sqrt();
     e.vel_rms_m_s = (vel2 / n as f64).sqrt();
     e.airspeed_valid_steps = na;
-    e.airspeed_rms_m_s = if na > 0 { (as2 / na as f64).sqrt() } else { 0.0 };
+    e.airspeed_rms_m_s = if na > 0 {
+        (as2 / na as f64).sqrt()
+    } else {
+        0.0
+    };
     e
 }
 
@@ -280,7 +295,10 @@ fn converges_from_60_degrees_nose_up_of_the_truth() {
         r.score_from_s = 10.0;
         let e = run(hover, &r);
         show(&format!("{kind:?} converge 60°"), &e);
-        assert!(e.settled_2deg_s < 10.0 && e.att_max_deg < 2.0, "{kind:?}: {e:?}");
+        assert!(
+            e.settled_2deg_s < 10.0 && e.att_max_deg < 2.0,
+            "{kind:?}: {e:?}"
+        );
     }
 }
 
@@ -319,7 +337,10 @@ fn hover_nose_down_error_bounds() {
         assert_not_exact(&e);
         // Attitude: the paper's filter keeps bias / k_acc of tilt
         // (0.5 °/s gyro bias σ → ≈ 0.5° per axis); the aided one learns it.
-        assert!(e.att_rms_deg < 1.2 && e.att_max_deg < 2.0, "{kind:?}: {e:?}");
+        assert!(
+            e.att_rms_deg < 1.2 && e.att_max_deg < 2.0,
+            "{kind:?}: {e:?}"
+        );
         // Position: GNSS 0.5 m white, τ 2.5 s.
         assert!(e.pos_rms_m < 0.5 && e.pos_max_m < 1.2, "{kind:?}: {e:?}");
         // Altitude: baro 1.2 Pa noise + 6 Pa drift (its start value is
@@ -336,7 +357,10 @@ fn constant_rate_yaw_in_hover_error_bounds() {
         let e = run(yawing_hover, &base(kind, 20.0));
         show(&format!("{kind:?} yaw 0.5 rad/s"), &e);
         assert_not_exact(&e);
-        assert!(e.att_rms_deg < 1.5 && e.att_max_deg < 2.5, "{kind:?}: {e:?}");
+        assert!(
+            e.att_rms_deg < 1.5 && e.att_max_deg < 2.5,
+            "{kind:?}: {e:?}"
+        );
         assert!(e.pos_rms_m < 0.5 && e.pos_max_m < 1.2, "{kind:?}: {e:?}");
     }
 }
@@ -353,13 +377,19 @@ fn coordinated_turn_paper_filter_leans_the_aided_one_does_not() {
     // The paper's filter takes the apparent vertical for the vertical:
     // its error grows to the bank angle and beyond.
     assert!(paper.att_max_deg > 20.0, "{paper:?}");
-    assert!(aided.att_rms_deg < 1.5 && aided.att_max_deg < 2.5, "{aided:?}");
+    assert!(
+        aided.att_rms_deg < 1.5 && aided.att_max_deg < 2.5,
+        "{aided:?}"
+    );
     assert!(aided.pos_rms_m < 0.5 && aided.pos_max_m < 1.2, "{aided:?}");
     assert!(aided.alt_max_m < 0.4, "{aided:?}");
     // The pitot sees the whole 15 m/s (zero α and β here) at 1 Pa noise:
     // 0.054 m/s σ.
     assert_eq!(aided.airspeed_valid_steps, 1000);
-    assert!(aided.airspeed_rms_m_s < 0.1 && aided.airspeed_max_m_s < 0.3, "{aided:?}");
+    assert!(
+        aided.airspeed_rms_m_s < 0.1 && aided.airspeed_max_m_s < 0.3,
+        "{aided:?}"
+    );
 }
 
 #[test]
@@ -370,7 +400,10 @@ fn pitch_sweep_through_the_euler_singularity() {
     show("Paper sweep", &paper);
     show("Aided sweep", &aided);
     assert_not_exact(&aided);
-    assert!(aided.att_rms_deg < 1.2 && aided.att_max_deg < 2.0, "{aided:?}");
+    assert!(
+        aided.att_rms_deg < 1.2 && aided.att_max_deg < 2.0,
+        "{aided:?}"
+    );
     assert!(aided.pos_rms_m < 0.5 && aided.pos_max_m < 1.2, "{aided:?}");
     // The paper's filter is pulled by the dive's acceleration but stays
     // bounded (quaternion: nothing blows up at −90°).
@@ -378,14 +411,20 @@ fn pitch_sweep_through_the_euler_singularity() {
     // Airspeed where flagged valid: the pitot reads V cos(flow angle),
     // ≤ 20° → ≤ 0.9 m/s low at 15 m/s, plus noise.
     assert!(aided.airspeed_valid_steps > 200);
-    assert!(aided.airspeed_max_m_s < 1.0 && aided.airspeed_rms_m_s < 0.3, "{aided:?}");
+    assert!(
+        aided.airspeed_max_m_s < 1.0 && aided.airspeed_rms_m_s < 0.3,
+        "{aided:?}"
+    );
 }
 
 #[test]
 fn raw_imu_samples_give_the_same_accuracy() {
     // Every 250 Hz sample integrated (imu_average 1) instead of the
     // default per-period mean: same bounds in the turn and the sweep.
-    for (name, traj, dur) in [("turn", turn as fn(f64) -> Truth, 20.0), ("sweep", pitch_sweep, 10.0)] {
+    for (name, traj, dur) in [
+        ("turn", turn as fn(f64) -> Truth, 20.0),
+        ("sweep", pitch_sweep, 10.0),
+    ] {
         let mut r = base(AttitudeFilterKind::Aided, dur);
         r.sensors.imu_average = 1;
         let e = run(traj, &r);
@@ -398,10 +437,13 @@ fn raw_imu_samples_give_the_same_accuracy() {
 #[test]
 fn gnss_latency_is_compensated() {
     // 15 m/s straight and level; the receiver delivers 0.12 s late.
-    let with = run(straight_level, &Run {
-        score_from_s: 5.0,
-        ..base(AttitudeFilterKind::Aided, 15.0)
-    });
+    let with = run(
+        straight_level,
+        &Run {
+            score_from_s: 5.0,
+            ..base(AttitudeFilterKind::Aided, 15.0)
+        },
+    );
     let mut r = base(AttitudeFilterKind::Aided, 15.0);
     r.est.nav.gnss_delay_s = 0.0;
     r.score_from_s = 5.0;
@@ -412,4 +454,3 @@ fn gnss_latency_is_compensated() {
     assert!(without.pos_rms_m > 1.4, "{without:?}");
     assert!(with.pos_rms_m < 0.5, "{with:?}");
 }
-

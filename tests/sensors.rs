@@ -84,7 +84,10 @@ fn imu_white_noise_matches_the_density() {
     let mut sum = 0.0;
     let mut count = 0;
     for axis in &g {
-        let means: Vec<f64> = axis.chunks_exact(m).map(|c| c.iter().sum::<f64>() / m as f64).collect();
+        let means: Vec<f64> = axis
+            .chunks_exact(m)
+            .map(|c| c.iter().sum::<f64>() / m as f64)
+            .collect();
         for w in means.windows(2) {
             sum += 0.5 * (w[1] - w[0]).powi(2);
             count += 1;
@@ -92,7 +95,10 @@ fn imu_white_noise_matches_the_density() {
     }
     let adev = (sum / count as f64).sqrt();
     let expect = c.gyro.noise_density / 2f64.sqrt();
-    assert!((adev / expect - 1.0).abs() < 0.08, "Allan {adev} vs {expect}");
+    assert!(
+        (adev / expect - 1.0).abs() < 0.08,
+        "Allan {adev} vs {expect}"
+    );
 }
 
 #[test]
@@ -122,7 +128,10 @@ fn averaged_imu_delivers_the_mean_of_its_samples() {
     assert_eq!(delivered, n / 5);
     let sigma = c.gyro.noise_density * (c.imu_rate_hz / 2.0).sqrt() / 5f64.sqrt();
     let (m, s) = mean_std(&g);
-    assert!((s / sigma - 1.0).abs() < 4.0 / (2.0 * g.len() as f64).sqrt(), "{s} vs {sigma}");
+    assert!(
+        (s / sigma - 1.0).abs() < 4.0 / (2.0 * g.len() as f64).sqrt(),
+        "{s} vs {sigma}"
+    );
     assert!(m.abs() < 4.0 * sigma / (g.len() as f64).sqrt());
     let mut c = SensorsConfig::default();
     c.gyro.bias_random_walk = 2e-3;
@@ -131,7 +140,10 @@ fn averaged_imu_delivers_the_mean_of_its_samples() {
         let mut imu = Imu::new(&c.gyro, &c.accel, c.imu_rate_hz, 5, seed);
         let b0 = imu.gyro.bias();
         for k in 0..2500 {
-            imu.sample(&Truth { t_s: k as f64 / 250.0, ..hover(0.0) });
+            imu.sample(&Truth {
+                t_s: k as f64 / 250.0,
+                ..hover(0.0)
+            });
         }
         d.extend((imu.gyro.bias() - b0).iter().copied());
     }
@@ -185,13 +197,24 @@ fn imu_bias_turn_on_spread_and_random_walk_growth() {
     // 900 values each: relative std of σ̂ ≈ 1/√1800 = 2.4 %; tolerance 8 %.
     let check = |x: &[f64], expect: f64, what: &str| {
         let rms = (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
-        assert!((rms / expect - 1.0).abs() < 0.08, "{what}: {rms} vs {expect}");
+        assert!(
+            (rms / expect - 1.0).abs() < 0.08,
+            "{what}: {rms} vs {expect}"
+        );
     };
     check(&b0g, c.gyro.bias_sigma, "gyro turn-on bias");
     check(&b0a, c.accel.bias_sigma, "accel turn-on bias");
     // Random walk: b(T) − b(0) has σ = K √T.
-    check(&dbg, c.gyro.bias_random_walk * t_end.sqrt(), "gyro bias walk");
-    check(&dba, c.accel.bias_random_walk * t_end.sqrt(), "accel bias walk");
+    check(
+        &dbg,
+        c.gyro.bias_random_walk * t_end.sqrt(),
+        "gyro bias walk",
+    );
+    check(
+        &dba,
+        c.accel.bias_random_walk * t_end.sqrt(),
+        "accel bias walk",
+    );
 }
 
 #[test]
@@ -208,7 +231,12 @@ fn imu_reads_rate_specific_force_and_scale_error() {
     let mut sum = Vector3::zeros();
     let mut fsum = Vector3::zeros();
     for k in 0..n {
-        let s = imu.sample(&Truth { t_s: k as f64 * 0.004, ..tr }).unwrap();
+        let s = imu
+            .sample(&Truth {
+                t_s: k as f64 * 0.004,
+                ..tr
+            })
+            .unwrap();
         sum += s.gyro_rad_s;
         fsum += s.accel_m_s2;
     }
@@ -237,7 +265,10 @@ fn baro_noise_drift_and_altitude() {
         let s = baro.sample(&hover(k as f64 * 0.02)).unwrap();
         alt.push(s.altitude_m);
         p.push(s.pressure_pa);
-        assert_eq!(s.altitude_m, isa_altitude_m(s.pressure_pa, c.baro.ground_pressure_pa));
+        assert_eq!(
+            s.altitude_m,
+            isa_altitude_m(s.pressure_pa, c.baro.ground_pressure_pa)
+        );
     }
     let (ma, _) = mean_std(&alt);
     let (_, sp) = mean_std(&p);
@@ -303,7 +334,10 @@ fn gnss_latency_and_rate_are_exactly_as_set() {
         assert!((f.t_meas_s - 0.2 * i as f64).abs() < 1e-9);
         assert!((f.t_s - f.t_meas_s - c.gnss.latency_s).abs() < 1e-9);
         let then = moving(f.t_meas_s);
-        assert!((f.p_ned - then.p_ned).norm() < 1e-9, "the fix is the state at t − latency");
+        assert!(
+            (f.p_ned - then.p_ned).norm() < 1e-9,
+            "the fix is the state at t − latency"
+        );
         assert!((f.p_ned - moving(f.t_s).p_ned).norm() > 0.4);
         assert!((f.v_ned - then.v_ned()).norm() < 1e-12);
     }
@@ -358,7 +392,9 @@ fn magnetometer_reads_the_field_in_body_axes() {
     let n = 20_000;
     let mut e = vec![Vec::new(); 3];
     for k in 0..n {
-        let s = mag.sample(&still(k as f64 * 0.02, q, Vector3::zeros())).unwrap();
+        let s = mag
+            .sample(&still(k as f64 * 0.02, q, Vector3::zeros()))
+            .unwrap();
         for i in 0..3 {
             e[i].push(s.field_body_ut[i] - expect[i]);
         }
@@ -428,7 +464,11 @@ fn pitot_in_level_flight_reads_the_airspeed() {
         let tr = Truth {
             v_body: v,
             v_air_body: v,
-            ..still(k as f64 * 0.02, UnitQuaternion::identity(), Vector3::zeros())
+            ..still(
+                k as f64 * 0.02,
+                UnitQuaternion::identity(),
+                Vector3::zeros(),
+            )
         };
         sum.push(pitot.sample(&tr).unwrap().airspeed_m_s(1.225));
     }
@@ -516,8 +556,7 @@ fn config_parses_and_bad_keys_and_values_are_located() {
     assert_eq!(c.accel, SensorsConfig::default().accel);
     let e = toml::from_str::<SensorsConfig>("[gyro]\nnoise = 1\n").unwrap_err();
     assert!(e.to_string().contains("noise"), "{e}");
-    let c: SensorsConfig =
-        toml::from_str("[pitot]\nnoise_pa = -1\n[mag]\nrate_hz = 0\n").unwrap();
+    let c: SensorsConfig = toml::from_str("[pitot]\nnoise_pa = -1\n[mag]\nrate_hz = 0\n").unwrap();
     let p = c.validate();
     assert_eq!(p.len(), 2);
     assert_eq!(p[0].0, "sensors.mag.rate_hz");

@@ -64,8 +64,8 @@ pub fn airspeed(
     let speed = v_ned.norm();
     // cos(flow angle) from the ground velocity; at low ground speed the
     // direction is noise, so only the pitot threshold decides.
-    let flow_ok = speed < p.min_valid_m_s
-        || along >= speed * p.max_flow_angle_deg.to_radians().cos();
+    let flow_ok =
+        speed < p.min_valid_m_s || along >= speed * p.max_flow_angle_deg.to_radians().cos();
     if let Some(s) = pitot {
         let v = s.airspeed_m_s(p.rho_kg_m3);
         if v >= p.min_valid_m_s && flow_ok {

@@ -260,7 +260,12 @@ impl AttitudeFilter {
 
     /// Integrates one IMU sample; returns the specific force in NED.
     #[inline]
-    pub fn propagate(&mut self, gyro: &Vector3<f64>, accel: &Vector3<f64>, dt: f64) -> Vector3<f64> {
+    pub fn propagate(
+        &mut self,
+        gyro: &Vector3<f64>,
+        accel: &Vector3<f64>,
+        dt: f64,
+    ) -> Vector3<f64> {
         let w = gyro - self.gyro_bias;
         self.q = UnitQuaternion::new_unchecked(rotate_body(self.q.quaternion(), &(w * dt)));
         let f_ned = self.q * accel;
@@ -365,11 +370,7 @@ impl AttitudeFilter {
         g_ned: &Vector3<f64>,
     ) -> Option<Vector3<f64>> {
         let w = self.aided.gnss_window_s;
-        let old = self
-            .v_hist
-            .iter()
-            .rev()
-            .find(|s| t_m - s.t_s >= w - 1e-6)?;
+        let old = self.v_hist.iter().rev().find(|s| t_m - s.t_s >= w - 1e-6)?;
         let dt = t_m - old.t_s;
         if dt > 2.0 * w + 0.5 {
             return None;

@@ -224,7 +224,14 @@ impl Estimator {
             self.push_imu(&s);
         }
         let (mag, baro, gnss, pitot) = (r.mag.take(), r.baro.take(), r.gnss.take(), r.pitot.take());
-        self.step(t_s, ts, mag.as_ref(), baro.as_ref(), gnss.as_ref(), pitot.as_ref())
+        self.step(
+            t_s,
+            ts,
+            mag.as_ref(),
+            baro.as_ref(),
+            gnss.as_ref(),
+            pitot.as_ref(),
+        )
     }
 
     /// The control-step update with the aiding samples that arrived in the
@@ -391,7 +398,10 @@ mod tests {
         p.aided.k_p = -1.0;
         p.nav.vertical_tau_s = 0.0;
         let paths: Vec<String> = p.validate().into_iter().map(|(f, _)| f).collect();
-        assert_eq!(paths, ["estimator.aided.k_p", "estimator.nav.vertical_tau_s"]);
+        assert_eq!(
+            paths,
+            ["estimator.aided.k_p", "estimator.nav.vertical_tau_s"]
+        );
     }
 
     #[test]

@@ -53,7 +53,11 @@ impl Default for NavParams {
 
 impl NavParams {
     pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_positive(out, &format!("{path}.horizontal_tau_s"), self.horizontal_tau_s);
+        check_positive(
+            out,
+            &format!("{path}.horizontal_tau_s"),
+            self.horizontal_tau_s,
+        );
         check_positive(out, &format!("{path}.vertical_tau_s"), self.vertical_tau_s);
         check_non_negative(out, &format!("{path}.gnss_vel_gain"), self.gnss_vel_gain);
         check_non_negative(
@@ -164,7 +168,11 @@ impl NavFilter {
         let tau = self.p.horizontal_tau_s;
         let (k1, k2, k3) = (3.0 / tau, 3.0 / (tau * tau), 1.0 / (tau * tau * tau));
         let (kv, kvb) = (self.p.gnss_vel_gain, self.p.gnss_vel_bias_gain);
-        let vz = if self.p.gnss_vertical_velocity { 1.0 } else { 0.0 };
+        let vz = if self.p.gnss_vertical_velocity {
+            1.0
+        } else {
+            0.0
+        };
         // Horizontal: position and velocity; down: velocity only (the baro
         // holds the altitude).
         let ep_h = Vector3::new(ep.x, ep.y, 0.0);
@@ -181,7 +189,9 @@ impl NavFilter {
         let offset = *self
             .baro_offset_m
             .get_or_insert(baro_alt_m - (-self.p_ned.z));
-        let dt = self.last_baro_s.map_or(0.0, |t0| (t_s - t0).clamp(0.0, 1.0));
+        let dt = self
+            .last_baro_s
+            .map_or(0.0, |t0| (t_s - t0).clamp(0.0, 1.0));
         self.last_baro_s = Some(t_s);
         let e = -(baro_alt_m - offset) - self.p_ned.z;
         let tau = self.p.vertical_tau_s;

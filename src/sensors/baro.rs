@@ -73,7 +73,11 @@ impl BaroParams {
         if !self.offset_pa.is_finite() {
             out.push((format!("{path}.offset_pa"), "must be finite".into()));
         }
-        check_positive(out, &format!("{path}.ground_pressure_pa"), self.ground_pressure_pa);
+        check_positive(
+            out,
+            &format!("{path}.ground_pressure_pa"),
+            self.ground_pressure_pa,
+        );
     }
 }
 

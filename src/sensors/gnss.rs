@@ -61,9 +61,21 @@ impl GnssParams {
         check_non_negative(out, &format!("{path}.pos_noise_m"), self.pos_noise_m);
         check_non_negative(out, &format!("{path}.pos_markov_h_m"), self.pos_markov_h_m);
         check_non_negative(out, &format!("{path}.pos_markov_v_m"), self.pos_markov_v_m);
-        check_positive(out, &format!("{path}.pos_markov_tau_s"), self.pos_markov_tau_s);
-        check_non_negative(out, &format!("{path}.vel_noise_h_m_s"), self.vel_noise_h_m_s);
-        check_non_negative(out, &format!("{path}.vel_noise_v_m_s"), self.vel_noise_v_m_s);
+        check_positive(
+            out,
+            &format!("{path}.pos_markov_tau_s"),
+            self.pos_markov_tau_s,
+        );
+        check_non_negative(
+            out,
+            &format!("{path}.vel_noise_h_m_s"),
+            self.vel_noise_h_m_s,
+        );
+        check_non_negative(
+            out,
+            &format!("{path}.vel_noise_v_m_s"),
+            self.vel_noise_v_m_s,
+        );
     }
 }
 

@@ -136,14 +136,20 @@ pub type Problem = (String, String);
 /// Pushes a problem unless `v` is finite and > 0.
 pub(crate) fn check_positive(out: &mut Vec<Problem>, path: &str, v: f64) {
     if !(v.is_finite() && v > 0.0) {
-        out.push((path.to_string(), format!("must be a finite number > 0, got {v}")));
+        out.push((
+            path.to_string(),
+            format!("must be a finite number > 0, got {v}"),
+        ));
     }
 }
 
 /// Pushes a problem unless `v` is finite and ≥ 0.
 pub(crate) fn check_non_negative(out: &mut Vec<Problem>, path: &str, v: f64) {
     if !(v.is_finite() && v >= 0.0) {
-        out.push((path.to_string(), format!("must be a finite number ≥ 0, got {v}")));
+        out.push((
+            path.to_string(),
+            format!("must be a finite number ≥ 0, got {v}"),
+        ));
     }
 }
 
@@ -316,7 +322,13 @@ impl SensorSuite {
     /// mission `seed`.
     pub fn new(cfg: &SensorsConfig, seed: u64) -> Self {
         Self {
-            imu: Imu::new(&cfg.gyro, &cfg.accel, cfg.imu_rate_hz, cfg.imu_average, seed),
+            imu: Imu::new(
+                &cfg.gyro,
+                &cfg.accel,
+                cfg.imu_rate_hz,
+                cfg.imu_average,
+                seed,
+            ),
             mag: Magnetometer::new(&cfg.mag, seed),
             baro: Barometer::new(&cfg.baro, seed),
             gnss: Gnss::new(&cfg.gnss, seed),

@@ -11,8 +11,8 @@
 //! is good to ~10° flow angle and badly wrong beyond ~20°: the estimator
 //! flags airspeed invalid there. The rotor slipstream is not modelled.
 
-use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
 use super::STREAM_PITOT;
+use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
