@@ -4,10 +4,49 @@
 //! accelerometer dead-reckoning corrected by GNSS and barometer) and
 //! airspeed (`airspeed`: nose pitot with a validity flag).
 //!
-//! Use: feed every IMU sample as it comes (`push_imu`, at physics
-//! substeps) — or one pre-averaged sample per control period, with
-//! `dt_s` = the period — then once per control step call `update` with
-//! the aiding samples of the period. `update(&mut Readings)` does both.
+//! Use: feed every IMU sample as it comes (`push_imu`) — raw, or the
+//! per-period mean the IMU delivers with `[sensors] imu_average` — then
+//! once per control step call `update` with the aiding samples of the
+//! period. `update(t, Ts, &mut Readings)` does both.
+//!
+//! # Wiring into the simulation
+//!
+//! - Build `SensorSuite::new(&mission.sensors, mission.seed)` and
+//!   `Estimator::new(&mission.estimator, &Init { .. })` (after both
+//!   `validate()`s are empty). `Init::attitude`: `None` starting on the
+//!   ground (levelling + magnetic heading from the first period), the
+//!   true start attitude for starts in the air (an autopilot that has
+//!   been running); `p_ned`, `v_ned`: the mission's start.
+//! - At every physics substep time t (including the control instant
+//!   itself, before the update) at or after `suite.next_due_s()`: build
+//!   `Truth::from_state(t, &plant.state, &f_ng, mass, &wind_ned)` with
+//!   the non-gravity force f_ng = rotor force + aerodynamic force (body
+//!   axes: `plant.rotor_loads().force_body + plant.loads().aero.force_body`,
+//!   or `loads().force_body` minus gravity), and call
+//!   `suite.sample(&truth, &mut readings)`. Between instants the plant
+//!   can keep stepping in chunks (`step_many`).
+//! - At each control instant t_k = k·Ts: log `readings` (raw sensors),
+//!   then `let est = *estimator.update(t_k, Ts, &mut readings);` and give
+//!   the controllers `est` instead of the true state; the plant and the
+//!   report's metrics stay on the truth.
+//! - Mapping onto the controllers' estimate: attitude `est.q`, body rates
+//!   `est.w_body`, position `est.p_ned`, velocity `est.v_ned` (body:
+//!   `est.v_body()`), vertical speed `est.vz_ned_m_s`, airspeed
+//!   `est.airspeed_m_s` with `est.airspeed_valid` (false in hover and at
+//!   high flow angle: the value is then the ground velocity along the
+//!   nose; transition completion and the fixed-wing airspeed loop should
+//!   require it valid). No wind estimate: α, β from `est.v_body()` are
+//!   ground-relative.
+//! - CSV: `q0_est..q3_est` = `est.q.{w,i,j,k}`, `x_est, y_est, z_est` =
+//!   `est.p_ned`, `airspeed_est`, plus `vz_est`, `airspeed_valid`,
+//!   `gyro_bias_{x,y,z}` = `est.gyro_bias_body`, `accel_bias_{n,e,d}` =
+//!   `est.accel_bias_ned`, `gnss_aided`. Recording: the estimated pose,
+//!   true-vs-estimated attitude/altitude/position/airspeed, raw IMU,
+//!   `baro.altitude_m`, GNSS fixes (`p_ned` at `t_meas_s`) as 3D points,
+//!   pitot `dp_pa` and `airspeed_m_s(ρ)`; the sensors' true error states
+//!   (`suite.imu.gyro.bias()`, `suite.baro.drift_pa()`,
+//!   `suite.gnss.markov_error_ned()`) are there for plots.
+//! - Cost: `control_period_cost_ns` times exactly this loop for `bench`.
 
 pub mod airspeed;
 pub mod attitude;
