@@ -17,26 +17,33 @@
 //!   ground (levelling + magnetic heading from the first period), the
 //!   true start attitude for starts in the air (an autopilot that has
 //!   been running); `p_ned`, `v_ned`: the mission's start.
-//! - At every physics substep time t (including the control instant
-//!   itself, before the update) at or after `suite.next_due_s()`: build
-//!   `Truth::from_state(t, &plant.state, &f_ng, mass, &wind_ned)` with
-//!   the non-gravity force f_ng = rotor force + aerodynamic force (body
-//!   axes: `plant.rotor_loads().force_body + plant.loads().aero.force_body`,
-//!   or `loads().force_body` minus gravity), and call
-//!   `suite.sample(&truth, &mut readings)`. Between instants the plant
-//!   can keep stepping in chunks (`step_many`).
-//! - At each control instant t_k = k·Ts: log `readings` (raw sensors),
-//!   then `let est = *estimator.update(t_k, Ts, &mut readings);` and give
-//!   the controllers `est` instead of the true state; the plant and the
-//!   report's metrics stay on the truth.
-//! - Mapping onto the controllers' estimate: attitude `est.q`, body rates
-//!   `est.w_body`, position `est.p_ned`, velocity `est.v_ned` (body:
-//!   `est.v_body()`), vertical speed `est.vz_ned_m_s`, airspeed
-//!   `est.airspeed_m_s` with `est.airspeed_valid` (false in hover and at
-//!   high flow angle: the value is then the ground velocity along the
+//! - `Simulation::step` at the control instant t_k = k·Ts, after
+//!   `plant.loads()`: `Truth::from_state(t_k, &s, &(loads.force_body −
+//!   gravity_body), mass, &plant.wind_ned)`, `suite.sample(&truth, &mut
+//!   readings)`, log `readings` (raw sensors), then `let e =
+//!   *estimator.update(t_k, Ts, &mut readings);` and hand the controllers
+//!   a `control::Estimate` built from `e` where `Simulation::estimate`
+//!   now copies the truth; the plant and the report's metrics stay on
+//!   the truth.
+//! - `Simulation::integrate`: step the plant in chunks up to the next
+//!   sensor instant (`n = ceil((suite.next_due_s() − t)/dt)` capped by
+//!   the substeps left, through `step_many`), and at each instant build
+//!   the `Truth` the same way (`plant.loads()` gives the non-gravity
+//!   force; a cheaper equivalent is the mean NED acceleration of the
+//!   chunk, Δv_ned/Δt − g, rotated into body axes) and `suite.sample` it.
+//!   With the defaults (IMU 250 Hz averaged by 5, others ≤ 50 Hz) that is
+//!   5 chunks of 4 ms per 20 ms period.
+//! - `control::Estimate` from `e`: `q` = `e.q`; `euler` / `vertical` from
+//!   `e.q` (`euler_from_quat`, `vertical_from_quat`); `p_ned`, `v_ned` =
+//!   `e.p_ned`, `e.v_ned`; `v_body` = `e.v_body()`; `w_body` = `e.w_body`
+//!   (bias-corrected mean gyro of the period); `airspeed_m_s` =
+//!   `e.airspeed_m_s` (check `e.airspeed_valid`: false in hover and at
+//!   high flow angle, the value is then the ground velocity along the
 //!   nose; transition completion and the fixed-wing airspeed loop should
-//!   require it valid). No wind estimate: α, β from `est.v_body()` are
-//!   ground-relative.
+//!   require it valid); `alpha_rad`, `sideslip_rad` from `e.v_body()`
+//!   (ground-relative: no wind estimate); `on_ground` stays the plant's
+//!   contact flag (a weight-on-wheels switch) or becomes altitude ≲ 0.1 m
+//!   and |vz| small.
 //! - CSV: `q0_est..q3_est` = `est.q.{w,i,j,k}`, `x_est, y_est, z_est` =
 //!   `est.p_ned`, `airspeed_est`, plus `vz_est`, `airspeed_valid`,
 //!   `gyro_bias_{x,y,z}` = `est.gyro_bias_body`, `accel_bias_{n,e,d}` =
