@@ -8,6 +8,7 @@
 //! and controller; the binary's threads only move data.
 
 pub mod aerodynamics;
+pub mod atmosphere;
 pub mod autopilot;
 pub mod back_transition;
 pub mod bench;
