@@ -105,9 +105,9 @@ pub fn sigma_high_m_s(h_ft: f64, w20_m_s: f64) -> f64 {
 /// σ in units of W20's, L in ft.
 fn low(h_ft: f64, w20: f64) -> (f64, f64, f64, f64) {
     let h = h_ft.max(H_MIN_FT);
-    let k = 0.177 + 0.000823 * h;
+    let k04 = (0.177 + 0.000823 * h).powf(0.4);
     let sigma_w = 0.1 * w20;
-    (sigma_w / k.powf(0.4), sigma_w, h / k.powf(1.2), h)
+    (sigma_w / k04, sigma_w, h / (k04 * k04 * k04), h)
 }
 
 /// MIL-F-8785C scales at `h_agl_m` for the wind speed at 20 ft `w20_m_s`:
@@ -148,7 +148,7 @@ pub fn dryden_scales(h_agl_m: f64, w20_m_s: f64) -> DrydenScales {
 /// ∫₀^d τ^m e^{−2τ} dτ for m = 0, 1, 2. The closed forms lose everything
 /// to cancellation at the small steps a hover gives (d ≈ 1e-4: I₂ ≈ d³/3),
 /// so below d = 0.1 the Taylor series is summed (terms fall as (2d)^k/k!;
-/// 16 terms leave < 1e-20 relative).
+/// 13 terms leave < 1e-17 relative).
 fn moments(d: f64) -> [f64; 3] {
     if d < 0.1 {
         moments_series(d)
@@ -157,31 +157,41 @@ fn moments(d: f64) -> [f64; 3] {
     }
 }
 
-fn moments_series(d: f64) -> [f64; 3] {
-    {
-        let mut out = [0.0; 3];
-        let mut c = 1.0; // (−2)^k / k!
-        let mut dp = d; // d^(k+1)
-        for k in 0..16 {
-            for (m, o) in out.iter_mut().enumerate() {
-                *o += c * dp * d.powi(m as i32) / (k + m + 1) as f64;
-            }
-            c *= -2.0 / (k + 1) as f64;
-            dp *= d;
+const SERIES_TERMS: usize = 13;
+
+/// Coefficients (−2)^k / (k! (k + m + 1)) of I_m = d^{m+1} Σ_k c_{m,k} d^k.
+const SERIES: [[f64; SERIES_TERMS]; 3] = {
+    let mut c = [[0.0; SERIES_TERMS]; 3];
+    let mut m = 0;
+    while m < 3 {
+        let mut a = 1.0;
+        let mut k = 0;
+        while k < SERIES_TERMS {
+            c[m][k] = a / (k + m + 1) as f64;
+            a *= -2.0 / (k + 1) as f64;
+            k += 1;
         }
-        out
+        m += 1;
     }
+    c
+};
+
+fn moments_series(d: f64) -> [f64; 3] {
+    let horner = |c: &[f64; SERIES_TERMS]| c.iter().rev().fold(0.0, |acc, &ck| acc * d + ck);
+    [
+        d * horner(&SERIES[0]),
+        d * d * horner(&SERIES[1]),
+        d * d * d * horner(&SERIES[2]),
+    ]
 }
 
 fn moments_closed(d: f64) -> [f64; 3] {
-    {
-        let e2 = (-2.0 * d).exp();
-        [
-            -0.5 * (-2.0 * d).exp_m1(),
-            0.25 - e2 * (0.5 * d + 0.25),
-            0.25 - e2 * (0.5 * d * d + 0.5 * d + 0.25),
-        ]
-    }
+    let e2 = (-2.0 * d).exp();
+    [
+        -0.5 * (-2.0 * d).exp_m1(),
+        0.25 - e2 * (0.5 * d + 0.25),
+        0.25 - e2 * (0.5 * d * d + 0.5 * d + 0.25),
+    ]
 }
 
 /// One exact step of the second-order (v, w) filter over normalised
