@@ -70,7 +70,8 @@ mod tests {
         let both = [a.clone(), b.clone()];
         for k in 0..=80 {
             let t = -0.5 + k as f64 * 0.05;
-            let sum = gusts_ned(&[a.clone()], t) + gusts_ned(&[b.clone()], t);
+            let sum =
+                gusts_ned(std::slice::from_ref(&a), t) + gusts_ned(std::slice::from_ref(&b), t);
             assert_eq!(gusts_ned(&both, t), sum);
         }
         // Where both act the sum exceeds each.
