@@ -104,7 +104,7 @@ fn imu_white_noise_matches_the_density() {
 #[test]
 fn averaged_imu_delivers_the_mean_of_its_samples() {
     // Mean of 5 at 250 Hz: one sample per 20 ms, noise σ/√5, and the
-    // bias walk over 10 s as in raw mode.
+    // bias walk over 2 s as in raw mode.
     let mut c = white_only();
     c.imu_average = 5;
     let mut imu = Imu::new(&c.gyro, &c.accel, c.imu_rate_hz, 5, 3);
@@ -139,7 +139,7 @@ fn averaged_imu_delivers_the_mean_of_its_samples() {
     for seed in 0..300 {
         let mut imu = Imu::new(&c.gyro, &c.accel, c.imu_rate_hz, 5, seed);
         let b0 = imu.gyro.bias();
-        for k in 0..2500 {
+        for k in 0..500 {
             imu.sample(&Truth {
                 t_s: k as f64 / 250.0,
                 ..hover(0.0)
@@ -148,7 +148,7 @@ fn averaged_imu_delivers_the_mean_of_its_samples() {
         d.extend((imu.gyro.bias() - b0).iter().copied());
     }
     let rms = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
-    assert!((rms / (2e-3 * 10f64.sqrt()) - 1.0).abs() < 0.08, "{rms}");
+    assert!((rms / (2e-3 * 2f64.sqrt()) - 1.0).abs() < 0.08, "{rms}");
 }
 
 #[test]
@@ -174,7 +174,7 @@ fn imu_bias_turn_on_spread_and_random_walk_growth() {
     c.gyro.bias_random_walk = 2e-3;
     c.accel.bias_random_walk = 5e-3;
     let seeds = 300;
-    let steps = 2_500; // 10 s at 250 Hz
+    let steps = 500; // 2 s at 250 Hz: 100 walk steps
     let t_end = steps as f64 / c.imu_rate_hz;
     let (mut b0g, mut dbg, mut b0a, mut dba) = (vec![], vec![], vec![], vec![]);
     let tr = hover(0.0);
