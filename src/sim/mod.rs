@@ -16,9 +16,7 @@ use crate::dynamics::{GroundEvent, Plant};
 use crate::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
 use crate::metrics::{Tracker, VariableMetrics};
-use crate::mission::{
-    GainSet, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy, Waypoint,
-};
+use crate::mission::{GainSet, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy};
 use crate::params::Airframe;
 use crate::rotors::Actuators;
 use crate::telemetry::{Event, EventKind, Mode, References, Sample};
@@ -28,12 +26,14 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 mod gains;
-mod guidance;
+pub mod guidance;
+mod phases;
 mod report;
 mod tracking;
 
 pub use gains::{fixed_wing_gains, tuned_controller_toml, vtol_gains};
 use guidance::Guidance;
+pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
 pub use report::{PhaseReport, Report, WaypointReport};
 use tracking::Var;
 
@@ -114,17 +114,10 @@ pub fn level_trim_for(af: &Airframe, airspeed: f64) -> Result<(f64, Actuators), 
     crate::trim::level_trim(af, airspeed).map(|t| (t.alpha_rad, t.actuators))
 }
 
-/// Default time limit of a transition phase (s): the paper's recipe can end
-/// in a stable deep stall that never levels out.
-pub const TRANSITION_TIMEOUT_S: f64 = 30.0;
-
 /// Lowest fixed-wing altitude setpoint and transition start (m).
 pub const FW_MIN_ALTITUDE_M: f64 = 20.0;
 /// Highest fixed-wing airspeed setpoint (m/s).
 pub const FW_MAX_AIRSPEED_M_S: f64 = 25.0;
-
-/// Acceleration of the VTOL moving reference along a leg (m/s²).
-pub const VTOL_ACCEL_M_S2: f64 = 0.5;
 
 /// Course within this of the new leg (deg) completes a fixed-wing turn.
 pub const TURN_DONE_DEG: f64 = 5.0;
@@ -241,7 +234,6 @@ pub struct Simulation {
     transition: Option<TransitionRecorder>,
     transitions: Vec<TransitionReport>,
     /// Fixed-wing leg start (m, NED) and the turn being timed: (start t, leg bearing, waypoint report index).
-    leg_start: Vector3<f64>,
     turn: Option<(f64, f64, usize)>,
 }
 
@@ -331,7 +323,6 @@ impl Simulation {
             var_trackers: Vec::new(),
             transition: None,
             transitions: Vec::new(),
-            leg_start: ic.state.p_ned,
             turn: None,
             final_emitted: false,
             last_sample_t: 0.0,
@@ -432,91 +423,6 @@ impl Simulation {
                 reason: reason.to_string(),
             });
         }
-    }
-
-    fn start_phase(&mut self, index: usize) {
-        self.close_phase(true);
-        self.phase = index;
-        self.phase_start_s = self.time();
-        let Some(p) = self.phases.get(index) else {
-            self.outcome = Some(Outcome::Completed);
-            self.emit(EventKind::Info {
-                message: "mission completed".into(),
-            });
-            return;
-        };
-        let (name, kind, phase_spec) = (p.name.clone(), p.kind, p.phase.clone());
-        self.emit(EventKind::PhaseStart { index, name });
-        let pos = self.plant.state.p_ned;
-        self.guidance = Guidance {
-            carrot: self.refs.p_ned,
-            waypoint: 0,
-            inside: Default::default(),
-            closest: f64::INFINITY,
-            heading: self.guidance.heading,
-            carrot_speed: 0.0,
-        };
-        if kind == PhaseKind::Takeoff {
-            self.guidance.carrot = pos;
-        }
-        let vars = tracking::phase_trackers(kind, self.ts);
-        (self.var_trackers, self.trackers) = vars.into_iter().unzip();
-        if let Phase::Transition {
-            strategy,
-            toward_ned,
-            airspeed_m_s,
-            reverse_at_pitch_deg,
-        } = phase_spec
-        {
-            self.begin_transition(
-                index,
-                strategy,
-                toward_ned,
-                airspeed_m_s,
-                reverse_at_pitch_deg,
-            );
-        }
-        if kind == PhaseKind::FixedWing {
-            self.leg_start = pos;
-        }
-        if kind == PhaseKind::BackTransition {
-            self.begin_back_transition(index);
-        }
-        if kind == PhaseKind::Land && !self.plant.on_ground {
-            self.set_mode(Mode::Landing, "land phase: descending");
-        }
-        if !self.plant.on_ground
-            && matches!(self.mode, Mode::Ground | Mode::Takeoff)
-            && kind != PhaseKind::Takeoff
-        {
-            self.set_mode(Mode::Vtol, "take-off complete");
-        }
-    }
-
-    fn close_phase(&mut self, completed: bool) {
-        if self.trackers.is_empty() {
-            return;
-        }
-        let Some(p) = self.phases.get(self.phase) else {
-            return;
-        };
-        let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
-        let variables = std::mem::take(&mut self.trackers)
-            .into_iter()
-            .zip(units)
-            .map(|(t, u)| t.finish(u))
-            .collect();
-        if let Some(rec) = self.transition.take() {
-            self.transitions.push(rec.report);
-        }
-        self.phase_reports.push(PhaseReport {
-            name: p.name.clone(),
-            kind: p.kind,
-            start_s: self.phase_start_s,
-            end_s: self.time(),
-            completed,
-            variables,
-        });
     }
 
     /// Applies a live setpoint change from the next control step on.
@@ -650,8 +556,8 @@ impl Simulation {
                 lambda_l: e.lambda_l,
             })
         } else {
-            self.guide(t, &v_ned);
             let est = self.estimate(&truth);
+            self.guide(t, &est);
             self.control(t, &truth, &est, &mut refs_out)
         };
         let cmd = cmd.clamped(&self.plant.af);
@@ -973,7 +879,7 @@ impl Simulation {
             &format!("level flight at {airspeed:.1} m/s"),
         );
         self.turn = None;
-        self.leg_start = self.plant.state.p_ned;
+        self.guidance.leg_start = self.plant.state.p_ned;
         if self.manual {
             if let Some(rec) = self.transition.take() {
                 self.transitions.push(rec.report);

@@ -1,0 +1,207 @@
+//! The flow through the mission's phases: phase guidance applied each
+//! step (its references, waypoint reports and events, phase ends), and
+//! the opening and closing of a phase (trackers, handovers, reports).
+
+use super::guidance::{GuidanceStep, GuidanceView, PhaseEnd};
+use super::*;
+
+impl Simulation {
+    /// Guidance for this step: a land command's descent, the user's held
+    /// setpoint, or the phase's guidance applied.
+    pub(super) fn guide(&mut self, t: f64, est: &Estimate) {
+        if self.landing {
+            let tp = t - self.phase_start_s;
+            let rate = 0.8;
+            self.refs.vz_ff = rate;
+            self.refs.p_ned.z = (self.guidance.carrot.z + rate * tp).min(1.0);
+            if est.on_ground {
+                self.landing = false;
+                self.outcome = Some(Outcome::Completed);
+                self.emit(EventKind::Info {
+                    message: "landed".into(),
+                });
+            }
+            return;
+        }
+        if self.manual {
+            self.refs.vz_ff = 0.0;
+            self.refs.v_ff_ned = Vector3::zeros();
+            return;
+        }
+        let phases = std::sync::Arc::clone(&self.phases);
+        let Some(p) = phases.get(self.phase) else {
+            return;
+        };
+        let view = GuidanceView {
+            refs: Refs {
+                vtol: self.refs,
+                fw: self.fw_refs,
+            },
+            p_ned: est.p_ned,
+            v_ned: est.v_ned,
+            on_ground: est.on_ground,
+            wing_borne: !matches!(self.active, Active::Vtol),
+            phase_index: self.phase,
+            phase_start_s: self.phase_start_s,
+            ts: self.ts,
+        };
+        let step = self.guidance.update(p, &view, t);
+        self.apply_guidance(t, p, step);
+    }
+
+    /// The simulation's side of a guidance step: references, the waypoint
+    /// report (miss distance, reached time, the fixed-wing turn timing on
+    /// the true velocity), events and the phase change.
+    fn apply_guidance(&mut self, t: f64, p: &PlannedPhase, step: GuidanceStep) {
+        self.refs = step.refs.vtol;
+        self.fw_refs = step.refs.fw;
+        let phase = self.phase;
+        if let Some(leg) = step.progress {
+            let report = self
+                .waypoints
+                .iter()
+                .position(|r| r.phase == phase && r.index == leg.index);
+            if let Some(b) = leg.leg_bearing {
+                self.time_turn(t, b, report);
+            }
+            if let Some(i) = report {
+                let r = &mut self.waypoints[i];
+                r.miss_distance_m = r.miss_distance_m.min(leg.distance_m);
+                if step.reached.is_some() {
+                    r.reached_s = Some(t);
+                }
+            }
+        }
+        for e in step.events {
+            self.emit(e);
+        }
+        if step.airborne {
+            self.set_mode(Mode::Vtol, "take-off altitude reached");
+        }
+        match step.next_phase {
+            None => {}
+            Some(PhaseEnd::Next) => self.start_phase(self.phase + 1),
+            Some(PhaseEnd::TimedOut(limit)) => {
+                self.time_out(format!("phase `{}` timed out after {limit} s", p.name))
+            }
+            Some(PhaseEnd::Failed(limit)) => {
+                let message = if let Phase::Transition { strategy, .. } = &p.phase {
+                    let lost = self
+                        .transition
+                        .as_ref()
+                        .map_or(0.0, |r| r.report.altitude_loss_m);
+                    let name = if *strategy == TransitionStrategy::Paper {
+                        "paper"
+                    } else {
+                        "pitch_up"
+                    };
+                    format!("transition ({name}) FAILED: no level flight within {limit} s ({lost:.1} m lost)")
+                } else {
+                    format!("back-transition FAILED: not in hover within {limit} s")
+                };
+                self.time_out(message);
+            }
+        }
+    }
+
+    fn time_out(&mut self, message: String) {
+        self.emit(EventKind::Info { message });
+        self.close_phase(false);
+        self.outcome = Some(Outcome::TimedOut);
+    }
+
+    /// Fixed-wing turn timing (report `turn_s`): from the start of a leg
+    /// until the true course is within TURN_DONE_DEG of the leg bearing.
+    fn time_turn(&mut self, t: f64, leg_bearing: f64, report: Option<usize>) {
+        if self.turn.is_none_or(|(_, _, i)| Some(i) != report) {
+            if let Some(i) = report {
+                if self.waypoints[i].turn_s.is_none() {
+                    self.turn = Some((t, leg_bearing, i));
+                }
+            }
+        }
+        let v = self.plant.state.v_ned();
+        if let Some((t0, b, i)) = self.turn {
+            if self.waypoints[i].turn_s.is_none()
+                && wrap_pi(v.y.atan2(v.x) - b).abs() < TURN_DONE_DEG.to_radians()
+            {
+                self.waypoints[i].turn_s = Some(t - t0);
+            }
+        }
+    }
+
+    pub(super) fn start_phase(&mut self, index: usize) {
+        self.close_phase(true);
+        self.phase = index;
+        self.phase_start_s = self.time();
+        let Some(p) = self.phases.get(index) else {
+            self.outcome = Some(Outcome::Completed);
+            self.emit(EventKind::Info {
+                message: "mission completed".into(),
+            });
+            return;
+        };
+        let (name, kind, phase_spec) = (p.name.clone(), p.kind, p.phase.clone());
+        self.emit(EventKind::PhaseStart { index, name });
+        let pos = self.plant.state.p_ned;
+        self.guidance = Guidance::for_phase(self.refs.p_ned, pos, self.guidance.heading);
+        if kind == PhaseKind::Takeoff {
+            self.guidance.carrot = pos;
+        }
+        let vars = tracking::phase_trackers(kind, self.ts);
+        (self.var_trackers, self.trackers) = vars.into_iter().unzip();
+        if let Phase::Transition {
+            strategy,
+            toward_ned,
+            airspeed_m_s,
+            reverse_at_pitch_deg,
+        } = phase_spec
+        {
+            self.begin_transition(
+                index,
+                strategy,
+                toward_ned,
+                airspeed_m_s,
+                reverse_at_pitch_deg,
+            );
+        }
+        if kind == PhaseKind::BackTransition {
+            self.begin_back_transition(index);
+        }
+        if kind == PhaseKind::Land && !self.plant.on_ground {
+            self.set_mode(Mode::Landing, "land phase: descending");
+        }
+        if !self.plant.on_ground
+            && matches!(self.mode, Mode::Ground | Mode::Takeoff)
+            && kind != PhaseKind::Takeoff
+        {
+            self.set_mode(Mode::Vtol, "take-off complete");
+        }
+    }
+
+    pub(super) fn close_phase(&mut self, completed: bool) {
+        if self.trackers.is_empty() {
+            return;
+        }
+        let Some(p) = self.phases.get(self.phase) else {
+            return;
+        };
+        let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
+        let variables = std::mem::take(&mut self.trackers)
+            .into_iter()
+            .zip(units)
+            .map(|(t, u)| t.finish(u))
+            .collect();
+        if let Some(rec) = self.transition.take() {
+            self.transitions.push(rec.report);
+        }
+        self.phase_reports.push(PhaseReport {
+            name: p.name.clone(),
+            kind: p.kind,
+            start_s: self.phase_start_s,
+            end_s: self.time(),
+            completed,
+            variables,
+        });
+    }
+}
