@@ -25,17 +25,22 @@ use crate::vtol::{VtolController, VtolGains, VtolRefs};
 use nalgebra::Vector3;
 use serde::Serialize;
 
+mod commands;
 mod gains;
 pub mod guidance;
+mod handover;
 mod phases;
 mod report;
 mod tracking;
+mod transition_record;
 
 pub use gains::{fixed_wing_gains, tuned_controller_toml, vtol_gains};
 use guidance::Guidance;
 pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
 pub use report::{PhaseReport, Report, WaypointReport};
 use tracking::Var;
+use transition_record::TransitionRecorder;
+pub use transition_record::TransitionReport;
 
 /// Flight-time cap (s) when a mission gives no `duration`.
 pub const DEFAULT_CAP_S: f64 = 3600.0;
@@ -128,62 +133,6 @@ enum Active {
     Transition(Box<TransitionController>),
     BackTransition(Box<BackTransitionController>),
     FixedWing(Box<FixedWingController>),
-}
-
-/// The figures of one transition (`--report`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TransitionReport {
-    pub phase: usize,
-    pub strategy: &'static str,
-    pub reversal_time_s: f64,
-    pub start_s: f64,
-    /// When the completion criterion was met (s), `None` if never.
-    pub completed_s: Option<f64>,
-    pub duration_s: Option<f64>,
-    /// Start altitude minus the lowest altitude during the transition (m).
-    pub altitude_loss_m: f64,
-    /// Largest horizontal distance from the line through the start point
-    /// along the transition bearing (m).
-    pub lateral_deviation_m: f64,
-    pub peak_alpha_deg: f64,
-    pub peak_load_factor: f64,
-    pub end_airspeed_m_s: f64,
-}
-
-struct TransitionRecorder {
-    report: TransitionReport,
-    start_p: Vector3<f64>,
-    bearing: f64,
-}
-
-impl TransitionRecorder {
-    fn new(
-        phase: usize,
-        strategy: &'static str,
-        reversal_time_s: f64,
-        start_s: f64,
-        start_p: Vector3<f64>,
-        bearing: f64,
-    ) -> Self {
-        let report = TransitionReport {
-            phase,
-            strategy,
-            reversal_time_s,
-            start_s,
-            completed_s: None,
-            duration_s: None,
-            altitude_loss_m: 0.0,
-            lateral_deviation_m: 0.0,
-            peak_alpha_deg: 0.0,
-            peak_load_factor: 0.0,
-            end_airspeed_m_s: 0.0,
-        };
-        Self {
-            report,
-            start_p,
-            bearing,
-        }
-    }
 }
 
 /// The simulation of one mission.
@@ -425,107 +374,6 @@ impl Simulation {
         }
     }
 
-    /// Applies a live setpoint change from the next control step on.
-    pub fn apply(&mut self, cmd: SetpointCommand) {
-        if self.outcome.is_some() || self.mode == Mode::OpenLoop {
-            return;
-        }
-        self.applied.push((self.step, cmd));
-        if !self.manual {
-            self.manual = true;
-            self.emit(EventKind::Info {
-                message: "user control: mission guidance suspended".into(),
-            });
-        }
-        let vtol = matches!(self.active, Active::Vtol);
-        let stall = self.plant.af.stall_speed_m_s();
-        match cmd {
-            SetpointCommand::Move {
-                north_m,
-                east_m,
-                up_m,
-            } if vtol => {
-                self.refs.p_ned += Vector3::new(north_m, east_m, -up_m);
-                self.refs.p_ned.z = self.refs.p_ned.z.min(0.0);
-            }
-            SetpointCommand::Move { up_m, .. } => {
-                self.fw_refs.altitude_m = (self.fw_refs.altitude_m + up_m).max(FW_MIN_ALTITUDE_M);
-            }
-            SetpointCommand::Turn { delta_deg } if vtol => {
-                self.refs.heading = wrap_pi(self.refs.heading + delta_deg.to_radians());
-                self.guidance.heading = self.refs.heading;
-            }
-            SetpointCommand::Turn { delta_deg } => {
-                self.fw_refs.bearing_rad =
-                    wrap_pi(self.fw_refs.bearing_rad + delta_deg.to_radians());
-            }
-            SetpointCommand::Altitude { delta_m } if vtol => {
-                self.refs.p_ned.z = (self.refs.p_ned.z - delta_m).min(0.0);
-            }
-            SetpointCommand::Altitude { delta_m } => {
-                self.fw_refs.altitude_m =
-                    (self.fw_refs.altitude_m + delta_m).max(FW_MIN_ALTITUDE_M);
-            }
-            SetpointCommand::Airspeed { delta_m_s } if !vtol => {
-                self.fw_refs.airspeed_m_s =
-                    (self.fw_refs.airspeed_m_s + delta_m_s).clamp(1.1 * stall, FW_MAX_AIRSPEED_M_S);
-            }
-            SetpointCommand::Transition
-                if vtol
-                    && !self.plant.on_ground
-                    && -self.plant.state.p_ned.z >= FW_MIN_ALTITUDE_M =>
-            {
-                let phase = self.phase;
-                self.begin_transition(
-                    phase,
-                    TransitionStrategy::PitchUp,
-                    None,
-                    crate::mission::CRUISE_M_S,
-                    -10.0,
-                );
-            }
-            SetpointCommand::BackTransition if matches!(self.active, Active::FixedWing(_)) => {
-                let phase = self.phase;
-                self.begin_back_transition(phase);
-            }
-            SetpointCommand::Land if vtol => {
-                self.guidance.carrot = self.refs.p_ned;
-                self.phase_start_s = self.time();
-                self.manual = false;
-                self.landing = true;
-                self.set_mode(Mode::Landing, "land command");
-            }
-            _ => {
-                let why = match cmd {
-                    SetpointCommand::Airspeed { .. } => {
-                        "airspeed is a fixed-wing setpoint".to_string()
-                    }
-                    SetpointCommand::Transition => {
-                        format!("transition needs VTOL flight at ≥ {FW_MIN_ALTITUDE_M} m")
-                    }
-                    SetpointCommand::BackTransition => {
-                        "back-transition needs fixed-wing flight".to_string()
-                    }
-                    _ => "land from VTOL flight".to_string(),
-                };
-                self.emit(EventKind::Info {
-                    message: format!("`{}` ignored: {why}", cmd.describe()),
-                });
-                return;
-            }
-        }
-        let d = cmd.describe();
-        self.emit(EventKind::SetpointChange { description: d });
-    }
-
-    /// Commands applied so far, with the time they took effect (s).
-    pub fn applied_inputs(&self) -> Vec<(f64, SetpointCommand)> {
-        self.applied
-            .iter()
-            .map(|(k, c)| (*k as f64 * self.ts, *c))
-            .collect()
-    }
-
     /// Advances one control period.
     pub fn step(&mut self) -> StepOutput {
         while self.scripted.front().is_some_and(|(k, _)| *k <= self.step) {
@@ -716,206 +564,6 @@ impl Simulation {
         }
         self.last_cmd = cmd;
         cmd
-    }
-
-    fn begin_back_transition(&mut self, index: usize) {
-        let gains = match &self.fw_gains {
-            Ok(g) => g.clone(),
-            Err(e) => {
-                self.emit(EventKind::Info {
-                    message: format!("no back-transition: fixed-wing gains unavailable ({e})"),
-                });
-                return;
-            }
-        };
-        let t = self.time();
-        let pos = self.plant.state.p_ned;
-        let v = self.plant.state.v_ned();
-        let bearing = if v.xy().norm() > 1.0 {
-            v.y.atan2(v.x)
-        } else {
-            self.fw_refs.bearing_rad
-        };
-        let mut bt = BackTransitionController::new(
-            &self.plant.af,
-            &self.mission.back_transition,
-            &gains,
-            self.ts,
-        );
-        let m = self.estimate(&self.truth(&self.plant.loads().aero));
-        bt.start(&unmix(&self.last_cmd), &m);
-        self.fw_refs.altitude_m = -pos.z;
-        self.fw_refs.bearing_rad = bearing;
-        self.refs.p_ned = pos;
-        self.active = Active::BackTransition(Box::new(bt));
-        self.set_mode(
-            Mode::BackTransition,
-            &format!("back-transition on bearing {:.0}°", bearing.to_degrees()),
-        );
-        self.transition = Some(TransitionRecorder::new(
-            index,
-            "back_transition",
-            self.plant.af.reversal_time_s,
-            t,
-            pos,
-            bearing,
-        ));
-    }
-
-    /// Hover reached: the VTOL cascade takes over where the aircraft is,
-    /// its collective integrator preloaded with the last throttle.
-    fn finish_back_transition(&mut self, t: f64, u4: f64) {
-        self.active = Active::Vtol;
-        self.vtol.reset();
-        self.vtol.preload_collective(u4);
-        let pos = self.plant.state.p_ned;
-        self.refs = VtolRefs {
-            p_ned: pos,
-            vz_ff: 0.0,
-            v_ff_ned: Vector3::zeros(),
-            heading: self.fw_refs.bearing_rad,
-        };
-        self.guidance.heading = self.fw_refs.bearing_rad;
-        self.guidance.carrot = pos;
-        if let Some(rec) = &mut self.transition {
-            rec.report.completed_s = Some(t);
-            rec.report.duration_s = Some(t - rec.report.start_s);
-        }
-        let d = self
-            .transition
-            .as_ref()
-            .map_or(0.0, |r| (pos - r.start_p).xy().norm());
-        self.set_mode(
-            Mode::Vtol,
-            &format!("hovering {d:.1} m from where the back-transition began"),
-        );
-        if self.manual {
-            if let Some(rec) = self.transition.take() {
-                self.transitions.push(rec.report);
-            }
-        } else {
-            self.start_phase(self.phase + 1);
-        }
-    }
-
-    fn begin_transition(
-        &mut self,
-        index: usize,
-        strategy: TransitionStrategy,
-        toward: Option<Vector3<f64>>,
-        airspeed: f64,
-        reverse_at_pitch_deg: f64,
-    ) {
-        let t = self.time();
-        let pos = self.plant.state.p_ned;
-        let base = self.mission.transition.clone();
-        let params = TransitionParams {
-            strategy: match strategy {
-                TransitionStrategy::Paper => Strategy::Paper,
-                TransitionStrategy::PitchUp => Strategy::PitchUp,
-            },
-            reverse_at_pitch_deg,
-            ..base
-        };
-        let gains = match &self.fw_gains {
-            Ok(g) => g.clone(),
-            Err(e) => {
-                self.emit(EventKind::Info {
-                    message: format!("no transition: fixed-wing gains unavailable ({e})"),
-                });
-                return;
-            }
-        };
-        let mut tc = TransitionController::new(&self.plant.af, &params, &gains, self.ts);
-        let m = self.estimate(&self.truth(&self.plant.loads().aero));
-        tc.start(&unmix(&self.last_cmd), &m);
-        let heading = vertical_from_quat(&self.plant.state.attitude()).phi_v;
-        let bearing = toward
-            .filter(|p| (p - pos).xy().norm() > 1.0)
-            .map_or(heading, |p| (p.y - pos.y).atan2(p.x - pos.x));
-        self.fw_refs = FwRefs {
-            altitude_m: -pos.z,
-            airspeed_m_s: airspeed,
-            bearing_rad: bearing,
-        };
-        self.refs.p_ned =
-            toward.unwrap_or(pos + Vector3::new(bearing.cos(), bearing.sin(), 0.0) * 150.0);
-        self.refs.p_ned.z = pos.z;
-        self.active = Active::Transition(Box::new(tc));
-        let name = if strategy == TransitionStrategy::Paper {
-            "paper"
-        } else {
-            "pitch_up"
-        };
-        self.set_mode(
-            Mode::Transition,
-            &format!(
-                "transition ({name} strategy) toward bearing {:.0}°",
-                bearing.to_degrees()
-            ),
-        );
-        self.transition = Some(TransitionRecorder::new(
-            index,
-            name,
-            self.plant.af.reversal_time_s,
-            t,
-            pos,
-            bearing,
-        ));
-    }
-
-    fn finish_transition(&mut self, t: f64) {
-        let Active::Transition(tc) = std::mem::replace(&mut self.active, Active::Vtol) else {
-            return;
-        };
-        self.active = Active::FixedWing(Box::new(tc.into_fixed_wing()));
-        let airspeed = self.plant.loads().aero.airspeed;
-        if let Some(rec) = &mut self.transition {
-            rec.report.completed_s = Some(t);
-            rec.report.duration_s = Some(t - rec.report.start_s);
-        }
-        self.set_mode(
-            Mode::FixedWing,
-            &format!("level flight at {airspeed:.1} m/s"),
-        );
-        self.turn = None;
-        self.guidance.leg_start = self.plant.state.p_ned;
-        if self.manual {
-            if let Some(rec) = self.transition.take() {
-                self.transitions.push(rec.report);
-            }
-        } else {
-            self.start_phase(self.phase + 1);
-        }
-    }
-
-    /// Transition figures from each sample while a transition is flown.
-    fn record_transition(&mut self, s: &Sample) {
-        let Some(rec) = &mut self.transition else {
-            return;
-        };
-        if rec.report.completed_s.is_some() {
-            return;
-        }
-        let r = &mut rec.report;
-        r.altitude_loss_m = r.altitude_loss_m.max(s.state.p_ned.z - rec.start_p.z);
-        let d = s.state.p_ned - rec.start_p;
-        let lateral = (-rec.bearing.sin() * d.x + rec.bearing.cos() * d.y).abs();
-        r.lateral_deviation_m = r.lateral_deviation_m.max(lateral);
-        // α means little at walking speed (hovering it is just the fall direction).
-        if s.airspeed >= 3.0 {
-            r.peak_alpha_deg = r.peak_alpha_deg.max(s.alpha.abs().to_degrees());
-        }
-        r.peak_load_factor = r.peak_load_factor.max(s.load_factor);
-        r.end_airspeed_m_s = s.airspeed;
-    }
-
-    fn all_transitions(&self) -> Vec<TransitionReport> {
-        let mut v = self.transitions.clone();
-        if let Some(rec) = &self.transition {
-            v.push(rec.report.clone());
-        }
-        v
     }
 
     /// Ends the run early (user stop), closing the phase being flown.

@@ -1,0 +1,179 @@
+//! Handovers between controllers: the start of a transition or
+//! back-transition (the new controller preloaded from what is applied and
+//! estimated now) and their ends (the next controller takes over
+//! bumplessly), with their mode changes and transition records.
+
+use super::*;
+
+impl Simulation {
+    pub(super) fn begin_back_transition(&mut self, index: usize) {
+        let gains = match &self.fw_gains {
+            Ok(g) => g.clone(),
+            Err(e) => {
+                self.emit(EventKind::Info {
+                    message: format!("no back-transition: fixed-wing gains unavailable ({e})"),
+                });
+                return;
+            }
+        };
+        let t = self.time();
+        let pos = self.plant.state.p_ned;
+        let v = self.plant.state.v_ned();
+        let bearing = if v.xy().norm() > 1.0 {
+            v.y.atan2(v.x)
+        } else {
+            self.fw_refs.bearing_rad
+        };
+        let mut bt = BackTransitionController::new(
+            &self.plant.af,
+            &self.mission.back_transition,
+            &gains,
+            self.ts,
+        );
+        let m = self.estimate(&self.truth(&self.plant.loads().aero));
+        bt.start(&unmix(&self.last_cmd), &m);
+        self.fw_refs.altitude_m = -pos.z;
+        self.fw_refs.bearing_rad = bearing;
+        self.refs.p_ned = pos;
+        self.active = Active::BackTransition(Box::new(bt));
+        self.set_mode(
+            Mode::BackTransition,
+            &format!("back-transition on bearing {:.0}°", bearing.to_degrees()),
+        );
+        self.transition = Some(TransitionRecorder::new(
+            index,
+            "back_transition",
+            self.plant.af.reversal_time_s,
+            t,
+            pos,
+            bearing,
+        ));
+    }
+
+    /// Hover reached: the VTOL cascade takes over where the aircraft is,
+    /// its collective integrator preloaded with the last throttle.
+    pub(super) fn finish_back_transition(&mut self, t: f64, u4: f64) {
+        self.active = Active::Vtol;
+        self.vtol.reset();
+        self.vtol.preload_collective(u4);
+        let pos = self.plant.state.p_ned;
+        self.refs = VtolRefs {
+            p_ned: pos,
+            vz_ff: 0.0,
+            v_ff_ned: Vector3::zeros(),
+            heading: self.fw_refs.bearing_rad,
+        };
+        self.guidance.heading = self.fw_refs.bearing_rad;
+        self.guidance.carrot = pos;
+        if let Some(rec) = &mut self.transition {
+            rec.report.completed_s = Some(t);
+            rec.report.duration_s = Some(t - rec.report.start_s);
+        }
+        let d = self
+            .transition
+            .as_ref()
+            .map_or(0.0, |r| (pos - r.start_p).xy().norm());
+        self.set_mode(
+            Mode::Vtol,
+            &format!("hovering {d:.1} m from where the back-transition began"),
+        );
+        if self.manual {
+            if let Some(rec) = self.transition.take() {
+                self.transitions.push(rec.report);
+            }
+        } else {
+            self.start_phase(self.phase + 1);
+        }
+    }
+
+    pub(super) fn begin_transition(
+        &mut self,
+        index: usize,
+        strategy: TransitionStrategy,
+        toward: Option<Vector3<f64>>,
+        airspeed: f64,
+        reverse_at_pitch_deg: f64,
+    ) {
+        let t = self.time();
+        let pos = self.plant.state.p_ned;
+        let base = self.mission.transition.clone();
+        let params = TransitionParams {
+            strategy: match strategy {
+                TransitionStrategy::Paper => Strategy::Paper,
+                TransitionStrategy::PitchUp => Strategy::PitchUp,
+            },
+            reverse_at_pitch_deg,
+            ..base
+        };
+        let gains = match &self.fw_gains {
+            Ok(g) => g.clone(),
+            Err(e) => {
+                self.emit(EventKind::Info {
+                    message: format!("no transition: fixed-wing gains unavailable ({e})"),
+                });
+                return;
+            }
+        };
+        let mut tc = TransitionController::new(&self.plant.af, &params, &gains, self.ts);
+        let m = self.estimate(&self.truth(&self.plant.loads().aero));
+        tc.start(&unmix(&self.last_cmd), &m);
+        let heading = vertical_from_quat(&self.plant.state.attitude()).phi_v;
+        let bearing = toward
+            .filter(|p| (p - pos).xy().norm() > 1.0)
+            .map_or(heading, |p| (p.y - pos.y).atan2(p.x - pos.x));
+        self.fw_refs = FwRefs {
+            altitude_m: -pos.z,
+            airspeed_m_s: airspeed,
+            bearing_rad: bearing,
+        };
+        self.refs.p_ned =
+            toward.unwrap_or(pos + Vector3::new(bearing.cos(), bearing.sin(), 0.0) * 150.0);
+        self.refs.p_ned.z = pos.z;
+        self.active = Active::Transition(Box::new(tc));
+        let name = if strategy == TransitionStrategy::Paper {
+            "paper"
+        } else {
+            "pitch_up"
+        };
+        self.set_mode(
+            Mode::Transition,
+            &format!(
+                "transition ({name} strategy) toward bearing {:.0}°",
+                bearing.to_degrees()
+            ),
+        );
+        self.transition = Some(TransitionRecorder::new(
+            index,
+            name,
+            self.plant.af.reversal_time_s,
+            t,
+            pos,
+            bearing,
+        ));
+    }
+
+    pub(super) fn finish_transition(&mut self, t: f64) {
+        let Active::Transition(tc) = std::mem::replace(&mut self.active, Active::Vtol) else {
+            return;
+        };
+        self.active = Active::FixedWing(Box::new(tc.into_fixed_wing()));
+        let airspeed = self.plant.loads().aero.airspeed;
+        if let Some(rec) = &mut self.transition {
+            rec.report.completed_s = Some(t);
+            rec.report.duration_s = Some(t - rec.report.start_s);
+        }
+        self.set_mode(
+            Mode::FixedWing,
+            &format!("level flight at {airspeed:.1} m/s"),
+        );
+        self.turn = None;
+        self.guidance.leg_start = self.plant.state.p_ned;
+        if self.manual {
+            if let Some(rec) = self.transition.take() {
+                self.transitions.push(rec.report);
+            }
+        } else {
+            self.start_phase(self.phase + 1);
+        }
+    }
+}
