@@ -12,6 +12,7 @@ pub mod atmosphere;
 pub mod autopilot;
 pub mod back_transition;
 pub mod bench;
+pub mod campaign;
 pub mod control;
 pub mod csvlog;
 pub mod dynamics;

@@ -64,6 +64,10 @@ enum Command {
         #[arg(long, default_value_t = 10)]
         repeat: u32,
     },
+    /// Fly a campaign (dispersions, grids) in parallel; `sweep merge` joins shards.
+    Sweep(vskye_viz::campaign::cli::SweepArgs),
+    /// Optimise mission parameters over a campaign.
+    Optimize(vskye_viz::campaign::cli::OptimizeArgs),
 }
 
 #[derive(Args, Debug)]
@@ -419,6 +423,8 @@ fn main() {
 fn real_main(cli: Cli) -> Result<i32> {
     match cli.command {
         None => fly(cli.fly),
+        Some(Command::Sweep(a)) => vskye_viz::campaign::cli::sweep_main(a),
+        Some(Command::Optimize(a)) => vskye_viz::campaign::cli::optimize_main(a),
         Some(Command::Check { mission }) => {
             // Validates and plans without flying; the first error (file,
             // line, column, field, reason) exits with status 2.

@@ -1,0 +1,318 @@
+//! `vskye-viz sweep` and `vskye-viz optimize`: the arguments and what they
+//! do, so that the binary only dispatches to them.
+
+use super::runner::{fly, fly_run, job_count, Columns};
+use super::spec::{load_table, Campaign};
+use super::{optimize, output, sweep};
+use anyhow::{anyhow, bail, Context, Result};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Fly a campaign: Monte-Carlo dispersions and grids over one mission.
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub command: Option<SweepCommand>,
+    /// Campaign file (TOML).
+    pub campaign: Option<PathBuf>,
+    /// Directory for runs.csv and summary.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub jobs: usize,
+    /// Fly only the runs with run % N == K-1 (a batch job's share).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Fly run I alone, identically, with the outputs of a single flight.
+    #[arg(long, value_name = "I")]
+    pub run: Option<u64>,
+    /// With --run: write a CSV row per control step.
+    #[arg(long, value_name = "FILE.csv", requires = "run")]
+    pub csv: Option<PathBuf>,
+    /// With --run: write the run report as JSON.
+    #[arg(long, value_name = "FILE.json", requires = "run")]
+    pub report: Option<PathBuf>,
+    /// With --run: that flight's recording; otherwise the campaign's
+    /// (trajectories coloured by outcome, metric histograms).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub save: Option<PathBuf>,
+    /// Measure the sweep's speed against single flights and print figures.
+    #[arg(long, conflicts_with_all = ["run", "out", "shard"])]
+    pub bench: bool,
+    /// Don't print the table (or the run's summary).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(clap::Subcommand, Debug)]
+pub enum SweepCommand {
+    /// Merge the output directories of a sharded sweep into one.
+    Merge {
+        /// Shard output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        #[arg(long, short)]
+        quiet: bool,
+    },
+}
+
+/// Optimise mission parameters over a campaign (a study file).
+#[derive(clap::Args, Debug)]
+pub struct OptimizeArgs {
+    /// Study file (a campaign with an [optimize] table).
+    pub study: PathBuf,
+    /// Directory for history.csv, best.toml and best-mission.toml.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Worker threads per evaluation [default: all cores].
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub jobs: usize,
+    /// Record the convergence (Rerun).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub save: Option<PathBuf>,
+    /// Print only the result.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn stdout(s: &str) {
+    let _ = std::io::stdout().write_all(s.as_bytes());
+}
+
+fn load(path: &Path) -> Result<Campaign> {
+    Ok(Campaign::load(path)?)
+}
+
+/// `vskye-viz sweep …`; the exit status.
+pub fn sweep_main(a: SweepArgs) -> Result<i32> {
+    if let Some(SweepCommand::Merge { dirs, out, quiet }) = &a.command {
+        let dirs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
+        let (name, table, planned) = output::merge(&dirs).map_err(|e| anyhow!(e))?;
+        let s = output::write_dir(out, &name, &table, planned, None).map_err(|e| anyhow!(e))?;
+        if !quiet {
+            stdout(&s.table());
+        }
+        return Ok(0);
+    }
+    let path = a.campaign.as_deref().ok_or_else(|| {
+        anyhow!("sweep: give a campaign file (or `sweep merge DIR... --out DIR`)")
+    })?;
+    let c = load(path)?;
+    if a.bench {
+        return bench(&c, a.jobs);
+    }
+    if let Some(i) = a.run {
+        return reproduce(&c, i, &a);
+    }
+    let out = a
+        .out
+        .as_deref()
+        .ok_or_else(|| anyhow!("sweep: give --out DIR for runs.csv and summary.json"))?;
+    let shard = a
+        .shard
+        .as_deref()
+        .map(super::parse_shard)
+        .transpose()
+        .map_err(|e| anyhow!(e))?;
+    #[cfg(not(feature = "viz"))]
+    if a.save.is_some() {
+        bail!("--save: this build has no Rerun support (the `viz` feature is off)");
+    }
+    let s = sweep(&c, a.jobs, shard, !a.quiet).map_err(|e| anyhow!(e))?;
+    let summary =
+        output::write_dir(out, &c.name, &s.table, c.total_runs(), shard).map_err(|e| anyhow!(e))?;
+    report_invalid(&s.rows);
+    #[cfg(feature = "viz")]
+    if let Some(p) = &a.save {
+        super::record::save_campaign(p, &c, &s).map_err(|e| anyhow!(e))?;
+    }
+    if !a.quiet {
+        stdout(&summary.table());
+        stdout(&format!(
+            "{} runs flown in {:.2} s wall on {} thread(s); wrote {}/runs.csv and summary.json\n",
+            s.rows.len(),
+            s.wall_s,
+            job_count(a.jobs),
+            out.display()
+        ));
+    }
+    Ok(0)
+}
+
+/// The first few loader rejections, on stderr (the table says `invalid`).
+fn report_invalid(rows: &[super::RunRow]) {
+    let bad: Vec<_> = rows.iter().filter(|r| r.error.is_some()).collect();
+    for r in bad.iter().take(3) {
+        eprintln!(
+            "warning: run {}: its mission was rejected: {}",
+            r.run,
+            r.error.as_deref().unwrap_or("")
+        );
+    }
+    if bad.len() > 3 {
+        eprintln!(
+            "warning: {} runs rejected in all (outcome `invalid`)",
+            bad.len()
+        );
+    }
+}
+
+/// `--run I`: the run's flight with a single flight's outputs, then its
+/// row of the table (header and row, as in runs.csv).
+fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
+    if i >= c.total_runs() {
+        bail!(
+            "--run {i}: the campaign has {} runs (0..{})",
+            c.total_runs(),
+            c.total_runs() - 1
+        );
+    }
+    let cols = Columns::probe(c).map_err(|e| anyhow!("the nominal flight: {e}"))?;
+    let mut csv = match &a.csv {
+        Some(p) => Some(crate::csvlog::CsvWriter::new(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
+        ))?),
+        None => None,
+    };
+    #[cfg(feature = "viz")]
+    let mut rec = match &a.save {
+        Some(p) => {
+            let (t, _) = c.mission_table(i, &[]).map_err(|e| anyhow!(e))?;
+            let m = load_table(&t, &c.mission_file()).map_err(|e| anyhow!(e))?;
+            Some(super::record::RunRecorder::open(p, &m)?)
+        }
+        None => None,
+    };
+    #[cfg(not(feature = "viz"))]
+    if a.save.is_some() {
+        bail!("--save: this build has no Rerun support (the `viz` feature is off)");
+    }
+    let mut write_err = None;
+    let (row, flight) = fly_run(c, &cols, i, &[], |out| {
+        if let Some(w) = &mut csv {
+            if let Err(e) = w.write(&out.sample) {
+                write_err.get_or_insert(e);
+            }
+        }
+        #[cfg(feature = "viz")]
+        if let Some(r) = &mut rec {
+            r.sample(out);
+        }
+    });
+    if let Some(e) = write_err {
+        bail!("writing the CSV: {e}");
+    }
+    if let (Some(w), Some(p)) = (csv, &a.csv) {
+        w.finish()
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(e) = &row.error {
+        bail!("run {i}: its mission was rejected: {e}");
+    }
+    let flight = flight.expect("a flown run has its flight");
+    #[cfg(feature = "viz")]
+    if let Some(r) = rec {
+        r.finish(&flight.report)?;
+    }
+    if let Some(p) = &a.report {
+        std::fs::write(p, serde_json::to_string_pretty(&flight.report)?)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if !a.quiet {
+        stdout(&flight.report.summary());
+    }
+    stdout(&output::RunsTable::new(&cols, &[row]).to_csv());
+    Ok(0)
+}
+
+/// `--bench`: the campaign's missions flown one after another as single
+/// flights (no metrics, nothing kept), then as a sweep on 1 thread and on
+/// every core (or --jobs): simulated seconds per wall second.
+fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
+    let cols = Columns::probe(c).map_err(|e| anyhow!(e))?;
+    let runs: Vec<u64> = (0..c.total_runs()).collect();
+    let jobs = job_count(jobs).max(2);
+    let missions: Vec<_> = runs
+        .iter()
+        .map(|&i| {
+            let (t, _) = c.mission_table(i, &[])?;
+            load_table(&t, &c.mission_file())
+        })
+        .collect::<Result<_, _>>()
+        .map_err(|e| anyhow!(e))?;
+    let t0 = Instant::now();
+    let mut sim_s = 0.0;
+    for m in missions {
+        let mut sim = crate::sim::Simulation::new(m).map_err(|e| anyhow!(e))?;
+        while !sim.finished() {
+            std::hint::black_box(sim.step());
+        }
+        sim_s += sim.report(0.0).sim_time_s;
+    }
+    let single = t0.elapsed().as_secs_f64();
+    let timed = |j: usize| -> Result<(f64, f64)> {
+        let t0 = Instant::now();
+        let rows = super::fly_all(c, &cols, &runs, &[], j, false).map_err(|e| anyhow!(e))?;
+        let wall = t0.elapsed().as_secs_f64();
+        Ok((rows.iter().filter_map(|r| r.sim_time_s).sum(), wall))
+    };
+    let (s1, w1) = timed(1)?;
+    let (sn, wn) = timed(jobs)?;
+    // The nominal flight as `vskye-viz bench` times it, for reference.
+    let nominal = {
+        let (t, _) = c.mission_table(0, &[]).map_err(|e| anyhow!(e))?;
+        let m = load_table(&t, &c.mission_file()).map_err(|e| anyhow!(e))?;
+        let t0 = Instant::now();
+        let f = fly(m, |_| {}).map_err(|e| anyhow!(e))?;
+        f.report.sim_time_s / t0.elapsed().as_secs_f64()
+    };
+    stdout(&format!(
+        "campaign `{}`: {} runs, {:.1} s simulated in all\n\
+         run 0 alone (like `bench`, one pass):   {:>8.0}× real time\n\
+         single flights one after another:      {:>8.0}× real time ({:.3} s wall)\n\
+         sweep, 1 thread:                       {:>8.0}× real time ({:.3} s wall): {:.1} % of single flights\n\
+         sweep, {jobs} threads:                      {:>8.0}× real time ({:.3} s wall): {:.2}× 1 thread\n",
+        c.name,
+        runs.len(),
+        sim_s,
+        nominal,
+        sim_s / single,
+        single,
+        s1 / w1,
+        w1,
+        100.0 * (s1 / w1) / (sim_s / single),
+        sn / wn,
+        wn,
+        w1 / wn,
+    ));
+    Ok(0)
+}
+
+/// `vskye-viz optimize …`; the exit status.
+pub fn optimize_main(a: OptimizeArgs) -> Result<i32> {
+    let c = load(&a.study)?;
+    let study = optimize::Study::from_campaign(&c)?;
+    #[cfg(not(feature = "viz"))]
+    if a.save.is_some() {
+        bail!("--save: this build has no Rerun support (the `viz` feature is off)");
+    }
+    let result = optimize::run(&c, &study, a.jobs, !a.quiet).map_err(|e| anyhow!(e))?;
+    optimize::write_dir(&a.out, &c, &study, &result).map_err(|e| anyhow!(e))?;
+    #[cfg(feature = "viz")]
+    if let Some(p) = &a.save {
+        super::record::save_convergence(p, &study, &result).map_err(|e| anyhow!(e))?;
+    }
+    stdout(&result.describe(&study));
+    if !a.quiet {
+        stdout(&format!(
+            "wrote {0}/history.csv, {0}/best.toml and {0}/best-mission.toml\n",
+            a.out.display()
+        ));
+    }
+    Ok(0)
+}

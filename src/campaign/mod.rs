@@ -1,0 +1,63 @@
+//! Campaigns: one mission flown many times — Monte-Carlo dispersions
+//! (`[vary]`), parametric grids (`[grid]`), and the optimisation of mission
+//! parameters over them (`optimize`).
+//!
+//! A campaign file names a mission, a number of runs per grid point and a
+//! seed. Run `i` gets its own seed (`dist::run_seed`, SplitMix64 of the
+//! campaign seed and `i`), draws its values from its own generator and
+//! flies, in-process, exactly what a single headless flight does; its
+//! metrics come from the report. So a run depends on nothing but the
+//! campaign and its index: not on the job count, the shard or the other
+//! runs, and `sweep --run I` flies it again, identically.
+//!
+//! `spec` reads the file, `edit` applies dotted-key edits to the mission
+//! table, `dist` draws, `runner` flies on a rayon pool, `output` writes
+//! `runs.csv` and `summary.json`, `optimize` runs studies, `cli` is the
+//! command line.
+
+pub mod cli;
+pub mod dist;
+pub mod edit;
+pub mod optimize;
+pub mod output;
+pub mod runner;
+pub mod spec;
+
+pub use edit::KeyPath;
+pub use output::{merge, quantile, wilson, RunsTable, Stats, Summary};
+pub use runner::{fly_all, fly_run, parse_shard, shard_runs, Columns, RunRow};
+pub use spec::{Campaign, CampaignError};
+
+/// A flown campaign (or shard).
+pub struct Sweep {
+    pub columns: Columns,
+    pub rows: Vec<RunRow>,
+    pub table: RunsTable,
+    pub summary: Summary,
+    /// Wall time of the flying alone (s).
+    pub wall_s: f64,
+}
+
+/// Flies the campaign's runs (those of `shard`, if given) on `jobs`
+/// threads (0: all cores).
+pub fn sweep(
+    c: &Campaign,
+    jobs: usize,
+    shard: Option<(u64, u64)>,
+    progress: bool,
+) -> Result<Sweep, String> {
+    let columns = Columns::probe(c).map_err(|e| format!("the nominal flight: {e}"))?;
+    let runs = shard_runs(c.total_runs(), shard);
+    let t0 = std::time::Instant::now();
+    let rows = fly_all(c, &columns, &runs, &[], jobs, progress)?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    let table = RunsTable::new(&columns, &rows);
+    let summary = Summary::of(&c.name, &table, c.total_runs(), shard);
+    Ok(Sweep {
+        columns,
+        rows,
+        table,
+        summary,
+        wall_s,
+    })
+}

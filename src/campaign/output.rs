@@ -1,0 +1,463 @@
+//! `runs.csv`, `summary.json` and the printed table. The summary is always
+//! computed from the table's text, so a merged table of shards gives the
+//! unsharded summary exactly.
+
+use super::runner::{Columns, RunRow};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// z of a two-sided 95 % normal interval.
+const Z95: f64 = 1.959_963_984_540_054;
+
+/// The table of runs as CSV cells (header + one row per run); a cell that
+/// needed quotes keeps them, so the text is written back unchanged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunsTable {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+/// A number as the table writes it: the shortest text that reads back
+/// to the same f64; empty for none.
+fn num(x: Option<f64>) -> String {
+    x.map_or(String::new(), |x| format!("{x:?}"))
+}
+
+fn cell(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => quote(s),
+        toml::Value::Float(x) => format!("{x:?}"),
+        other => quote(&other.to_string()),
+    }
+}
+
+fn quote(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+impl RunsTable {
+    pub fn new(cols: &Columns, rows: &[RunRow]) -> RunsTable {
+        let mut header = vec!["run".to_string(), "seed".to_string()];
+        header.extend(cols.keys.iter().cloned());
+        header.push("outcome".into());
+        header.push("sim_time_s".into());
+        header.extend(cols.metrics.iter().cloned());
+        let rows = rows
+            .iter()
+            .map(|r| {
+                let mut c = vec![r.run.to_string(), r.seed.to_string()];
+                c.extend(r.values.iter().map(cell));
+                c.push(r.outcome.clone());
+                c.push(num(r.sim_time_s));
+                c.extend(r.metrics.iter().map(|m| num(*m)));
+                c
+            })
+            .collect();
+        RunsTable { header, rows }
+    }
+
+    pub fn to_csv(&self) -> String {
+        let mut s = String::new();
+        for line in std::iter::once(&self.header).chain(&self.rows) {
+            s.push_str(&line.join(","));
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Reads a `runs.csv` back (as `to_csv` writes it).
+    pub fn parse(text: &str) -> Result<RunsTable, String> {
+        let mut lines = text.lines().filter(|l| !l.is_empty()).map(split_csv);
+        let header = lines.next().ok_or("empty file")??;
+        if header.first().map(String::as_str) != Some("run") || !header.contains(&"outcome".into())
+        {
+            return Err("not a campaign table (no `run` and `outcome` columns)".into());
+        }
+        let mut rows = Vec::new();
+        for (i, l) in lines.enumerate() {
+            let l = l?;
+            if l.len() != header.len() {
+                return Err(format!(
+                    "line {}: {} cells, the header has {}",
+                    i + 2,
+                    l.len(),
+                    header.len()
+                ));
+            }
+            rows.push(l);
+        }
+        Ok(RunsTable { header, rows })
+    }
+
+    /// The run index of each row.
+    pub fn run_indices(&self) -> Result<Vec<u64>, String> {
+        self.rows
+            .iter()
+            .map(|r| {
+                r[0].parse()
+                    .map_err(|_| format!("bad run index `{}`", r[0]))
+            })
+            .collect()
+    }
+}
+
+fn split_csv(line: &str) -> Result<Vec<String>, String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    for ch in line.chars() {
+        match ch {
+            '"' => {
+                quoted = !quoted;
+                cur.push(ch);
+            }
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(ch),
+        }
+    }
+    if quoted {
+        return Err(format!("unterminated quote in `{line}`"));
+    }
+    out.push(cur);
+    Ok(out)
+}
+
+/// mean, p5, p50, p95, max of one metric over the runs that have it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stats {
+    pub count: usize,
+    pub mean: f64,
+    pub p5: f64,
+    pub p50: f64,
+    pub p95: f64,
+    pub max: f64,
+}
+
+impl Stats {
+    pub fn of(values: &[f64]) -> Option<Stats> {
+        if values.is_empty() {
+            return None;
+        }
+        let mut v = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        Some(Stats {
+            count: v.len(),
+            mean: v.iter().sum::<f64>() / v.len() as f64,
+            p5: quantile(&v, 0.05),
+            p50: quantile(&v, 0.50),
+            p95: quantile(&v, 0.95),
+            max: v[v.len() - 1],
+        })
+    }
+
+    /// `mean`, `p5`, `p50`, `p95` or `max` by name.
+    pub fn get(&self, stat: &str) -> Option<f64> {
+        Some(match stat {
+            "mean" => self.mean,
+            "p5" => self.p5,
+            "p50" => self.p50,
+            "p95" => self.p95,
+            "max" => self.max,
+            _ => return None,
+        })
+    }
+}
+
+/// The statistics a summary gives per metric.
+pub const STATS: &[&str] = &["mean", "p5", "p50", "p95", "max"];
+
+/// The `p` quantile of sorted values, interpolated linearly between the
+/// closest ranks (position `p·(n−1)`: numpy's default, R's type 7).
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
+    let h = p * (sorted.len() - 1) as f64;
+    let (lo, frac) = (h.floor() as usize, h - h.floor());
+    match sorted.get(lo + 1) {
+        Some(hi) if frac > 0.0 => sorted[lo] + frac * (hi - sorted[lo]),
+        _ => sorted[lo],
+    }
+}
+
+/// The Wilson score interval (95 %) of `k` successes in `n` trials.
+pub fn wilson(k: u64, n: u64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (n, p, z2) = (n as f64, k as f64 / n as f64, Z95 * Z95);
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = Z95 / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    pub name: String,
+    /// Rows of this table.
+    pub runs: u64,
+    /// Runs of the whole campaign (all shards).
+    pub planned_runs: u64,
+    pub shard: Option<(u64, u64)>,
+    pub completed: u64,
+    pub success_rate: f64,
+    pub success_ci95: (f64, f64),
+    pub outcomes: BTreeMap<String, u64>,
+    /// Every column after `outcome`, in table order.
+    pub metrics: Vec<(String, Option<Stats>)>,
+}
+
+impl Summary {
+    pub fn of(name: &str, t: &RunsTable, planned_runs: u64, shard: Option<(u64, u64)>) -> Summary {
+        let oc = t
+            .header
+            .iter()
+            .position(|h| h == "outcome")
+            .expect("checked");
+        let mut outcomes = BTreeMap::new();
+        for r in &t.rows {
+            *outcomes.entry(r[oc].clone()).or_insert(0) += 1;
+        }
+        let completed = outcomes.get("completed").copied().unwrap_or(0);
+        let n = t.rows.len() as u64;
+        let metrics = t.header[oc + 1..]
+            .iter()
+            .enumerate()
+            .map(|(j, name)| {
+                let vals: Vec<f64> = t
+                    .rows
+                    .iter()
+                    .filter_map(|r| r[oc + 1 + j].parse::<f64>().ok())
+                    .collect();
+                (name.clone(), Stats::of(&vals))
+            })
+            .collect();
+        Summary {
+            name: name.into(),
+            runs: n,
+            planned_runs,
+            shard,
+            completed,
+            success_rate: if n == 0 {
+                0.0
+            } else {
+                completed as f64 / n as f64
+            },
+            success_ci95: wilson(completed, n),
+            outcomes,
+            metrics,
+        }
+    }
+
+    /// The metric's statistic, or `success_rate`.
+    pub fn value(&self, metric: &str, stat: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|(m, _)| m == metric)
+            .and_then(|(_, s)| s.as_ref())
+            .and_then(|s| s.get(stat))
+    }
+
+    pub fn to_json(&self) -> String {
+        use serde_json::{json, Map, Value};
+        let mut metrics = Map::new();
+        for (m, s) in &self.metrics {
+            let v = match s {
+                None => json!({ "count": 0 }),
+                Some(s) => json!({
+                    "count": s.count, "mean": s.mean, "p5": s.p5, "p50": s.p50,
+                    "p95": s.p95, "max": s.max,
+                }),
+            };
+            metrics.insert(m.clone(), v);
+        }
+        let v = json!({
+            "campaign": self.name,
+            "runs": self.runs,
+            "planned_runs": self.planned_runs,
+            "shard": self.shard.map(|(k, n)| format!("{k}/{n}")),
+            "completed": self.completed,
+            "success_rate": self.success_rate,
+            "success_ci95": [self.success_ci95.0, self.success_ci95.1],
+            "outcomes": self.outcomes,
+            "metrics": Value::Object(metrics),
+        });
+        serde_json::to_string_pretty(&v).expect("plain JSON") + "\n"
+    }
+
+    /// Reads the fields `merge` needs back from `summary.json`.
+    pub fn planned_from_json(text: &str) -> Result<(String, u64), String> {
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let planned = v["planned_runs"].as_u64().ok_or("no `planned_runs`")?;
+        let name = v["campaign"].as_str().unwrap_or("campaign").to_string();
+        Ok((name, planned))
+    }
+
+    /// The table printed at the end of a sweep.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let shard = self
+            .shard
+            .map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"));
+        let _ = writeln!(
+            s,
+            "campaign `{}`{shard}: {} runs, {} completed — success rate {:.1} % (95 % CI {:.1}–{:.1} %)",
+            self.name,
+            self.runs,
+            self.completed,
+            100.0 * self.success_rate,
+            100.0 * self.success_ci95.0,
+            100.0 * self.success_ci95.1
+        );
+        let oc: Vec<String> = self
+            .outcomes
+            .iter()
+            .map(|(k, v)| format!("{k} {v}"))
+            .collect();
+        let _ = writeln!(s, "outcomes: {}", oc.join(", "));
+        let w = self
+            .metrics
+            .iter()
+            .map(|(m, _)| m.chars().count())
+            .max()
+            .unwrap_or(6)
+            .max(6);
+        let _ = writeln!(
+            s,
+            "{:<w$} {:>5} {:>10} {:>10} {:>10} {:>10} {:>10}",
+            "metric", "n", "mean", "p5", "p50", "p95", "max"
+        );
+        for (m, st) in &self.metrics {
+            match st {
+                None => {
+                    let _ = writeln!(s, "{m:<w$} {:>5} {:>10}", 0, "—");
+                }
+                Some(st) => {
+                    let _ = writeln!(
+                        s,
+                        "{m:<w$} {:>5} {:>10} {:>10} {:>10} {:>10} {:>10}",
+                        st.count,
+                        sig(st.mean),
+                        sig(st.p5),
+                        sig(st.p50),
+                        sig(st.p95),
+                        sig(st.max)
+                    );
+                }
+            }
+        }
+        s
+    }
+}
+
+/// Four significant digits, without an exponent for everyday magnitudes.
+fn sig(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let a = x.abs();
+    if a != 0.0 && !(1e-3..1e6).contains(&a) {
+        return format!("{x:.3e}");
+    }
+    let digits = if a == 0.0 {
+        0
+    } else {
+        a.log10().floor() as i32
+    };
+    let dec = (3 - digits).clamp(0, 6) as usize;
+    format!("{x:.dec$}")
+}
+
+/// Writes `runs.csv` and `summary.json` into `dir` (created); returns the summary.
+pub fn write_dir(
+    dir: &Path,
+    name: &str,
+    t: &RunsTable,
+    planned_runs: u64,
+    shard: Option<(u64, u64)>,
+) -> Result<Summary, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+    let s = Summary::of(name, t, planned_runs, shard);
+    let w = |f: &str, text: String| {
+        let p = dir.join(f);
+        std::fs::write(&p, text).map_err(|e| format!("writing {}: {e}", p.display()))
+    };
+    w("runs.csv", t.to_csv())?;
+    w("summary.json", s.to_json())?;
+    Ok(s)
+}
+
+/// Merges shard directories into one table: the same header everywhere,
+/// every run of the campaign exactly once, in run order.
+pub fn merge(dirs: &[&Path]) -> Result<(String, RunsTable, u64), String> {
+    let mut all: Option<(String, RunsTable, u64)> = None;
+    for d in dirs {
+        let read = |f: &str| {
+            let p = d.join(f);
+            std::fs::read_to_string(&p).map_err(|e| format!("reading {}: {e}", p.display()))
+        };
+        let t = RunsTable::parse(&read("runs.csv")?)
+            .map_err(|e| format!("{}: {e}", d.join("runs.csv").display()))?;
+        let (name, planned) = Summary::planned_from_json(&read("summary.json")?)
+            .map_err(|e| format!("{}: {e}", d.join("summary.json").display()))?;
+        match &mut all {
+            None => all = Some((name, t, planned)),
+            Some((_, acc, p)) => {
+                if acc.header != t.header || *p != planned {
+                    return Err(format!(
+                        "{}: not a shard of the same campaign (other columns or run count)",
+                        d.display()
+                    ));
+                }
+                acc.rows.extend(t.rows);
+            }
+        }
+    }
+    let (name, mut t, planned) = all.ok_or("merge: give the shard directories")?;
+    let idx = t.run_indices()?;
+    let mut order: Vec<(u64, Vec<String>)> = idx.into_iter().zip(t.rows).collect();
+    order.sort_by_key(|(i, _)| *i);
+    for (want, (i, _)) in order.iter().enumerate() {
+        if *i != want as u64 {
+            return Err(if *i < want as u64 {
+                format!("run {i} is in more than one shard")
+            } else {
+                format!("run {want} is missing: is a shard missing? ({planned} runs planned)")
+            });
+        }
+    }
+    if order.len() as u64 != planned {
+        return Err(format!(
+            "{} of {planned} runs: is a shard missing?",
+            order.len()
+        ));
+    }
+    t.rows = order.into_iter().map(|(_, r)| r).collect();
+    Ok((name, t, planned))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_interpolate_between_ranks() {
+        let v: Vec<f64> = (1..=11).map(|i| i as f64).collect();
+        assert_eq!(quantile(&v, 0.5), 6.0);
+        assert_eq!(quantile(&v, 0.05), 1.5);
+        assert!((quantile(&v, 0.95) - 10.5).abs() < 1e-12);
+        assert_eq!(quantile(&[3.0], 0.95), 3.0);
+    }
+
+    #[test]
+    fn csv_cells_with_commas_are_quoted_and_read_back() {
+        let l = split_csv("1,\"a,b\",x").unwrap();
+        assert_eq!(l, vec!["1", "\"a,b\"", "x"]);
+        assert_eq!(quote("a,b"), "\"a,b\"");
+        assert_eq!(quote("say \"hi\""), "\"say \"\"hi\"\"\"");
+        assert_eq!(split_csv("\"say \"\"hi,\"\"\",2").unwrap().len(), 2);
+    }
+}
