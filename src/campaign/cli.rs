@@ -1,7 +1,7 @@
 //! `vskye-viz sweep` and `vskye-viz optimize`: the arguments and what they
 //! do, so that the binary only dispatches to them.
 
-use super::runner::{fly, fly_run, job_count, Columns};
+use super::runner::{fly_run, job_count, Columns};
 use super::spec::{load_table, Campaign};
 use super::{optimize, output, sweep};
 use anyhow::{anyhow, bail, Context, Result};
@@ -149,14 +149,15 @@ fn report_invalid(rows: &[super::RunRow]) {
     let bad: Vec<_> = rows.iter().filter(|r| r.error.is_some()).collect();
     for r in bad.iter().take(3) {
         eprintln!(
-            "warning: run {}: its mission was rejected: {}",
+            "warning: run {} ({}): {}",
             r.run,
+            r.outcome,
             r.error.as_deref().unwrap_or("")
         );
     }
     if bad.len() > 3 {
         eprintln!(
-            "warning: {} runs rejected in all (outcome `invalid`)",
+            "warning: {} runs not flown in all (outcome `invalid` or `not_flyable`)",
             bad.len()
         );
     }
@@ -212,7 +213,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(e) = &row.error {
-        bail!("run {i}: its mission was rejected: {e}");
+        bail!("run {i} ({}): {e}", row.outcome);
     }
     let flight = flight.expect("a flown run has its flight");
     #[cfg(feature = "viz")]
@@ -231,12 +232,16 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
 }
 
 /// `--bench`: the campaign's missions flown one after another as single
-/// flights (no metrics, nothing kept), then as a sweep on 1 thread and on
-/// every core (or --jobs): simulated seconds per wall second.
+/// flights (loaded beforehand, nothing kept: what `vskye-viz bench` times),
+/// then as a sweep (loading, flying, metrics) on 1 thread and on every core
+/// (at least 2, or --jobs); best of 3 each, in simulated seconds per wall
+/// second. The machine's other load only ever slows a pass down.
 fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
+    const REPEAT: usize = 3;
     let cols = Columns::probe(c).map_err(|e| anyhow!(e))?;
     let runs: Vec<u64> = (0..c.total_runs()).collect();
     let jobs = job_count(jobs).max(2);
+    let t0 = Instant::now();
     let missions: Vec<_> = runs
         .iter()
         .map(|&i| {
@@ -245,48 +250,49 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
         })
         .collect::<Result<_, _>>()
         .map_err(|e| anyhow!(e))?;
-    let t0 = Instant::now();
+    let load = t0.elapsed().as_secs_f64();
+    let mut single = f64::INFINITY;
     let mut sim_s = 0.0;
-    for m in missions {
-        let mut sim = crate::sim::Simulation::new(m).map_err(|e| anyhow!(e))?;
-        while !sim.finished() {
-            std::hint::black_box(sim.step());
+    for _ in 0..REPEAT {
+        let t0 = Instant::now();
+        sim_s = 0.0;
+        for m in &missions {
+            let mut sim = crate::sim::Simulation::new(m.clone()).map_err(|e| anyhow!(e))?;
+            while !sim.finished() {
+                std::hint::black_box(sim.step());
+            }
+            sim_s += sim.report(0.0).sim_time_s;
         }
-        sim_s += sim.report(0.0).sim_time_s;
+        single = single.min(t0.elapsed().as_secs_f64());
     }
-    let single = t0.elapsed().as_secs_f64();
-    let timed = |j: usize| -> Result<(f64, f64)> {
-        let t0 = Instant::now();
-        let rows = super::fly_all(c, &cols, &runs, &[], j, false).map_err(|e| anyhow!(e))?;
-        let wall = t0.elapsed().as_secs_f64();
-        Ok((rows.iter().filter_map(|r| r.sim_time_s).sum(), wall))
+    let timed = |j: usize| -> Result<f64> {
+        let mut best = f64::INFINITY;
+        for _ in 0..REPEAT {
+            let t0 = Instant::now();
+            super::fly_all(c, &cols, &runs, &[], j, false).map_err(|e| anyhow!(e))?;
+            best = best.min(t0.elapsed().as_secs_f64());
+        }
+        Ok(best)
     };
-    let (s1, w1) = timed(1)?;
-    let (sn, wn) = timed(jobs)?;
-    // The nominal flight as `vskye-viz bench` times it, for reference.
-    let nominal = {
-        let (t, _) = c.mission_table(0, &[]).map_err(|e| anyhow!(e))?;
-        let m = load_table(&t, &c.mission_file()).map_err(|e| anyhow!(e))?;
-        let t0 = Instant::now();
-        let f = fly(m, |_| {}).map_err(|e| anyhow!(e))?;
-        f.report.sim_time_s / t0.elapsed().as_secs_f64()
-    };
+    let w1 = timed(1)?;
+    let wn = timed(jobs)?;
+    let n = runs.len() as f64;
     stdout(&format!(
-        "campaign `{}`: {} runs, {:.1} s simulated in all\n\
-         run 0 alone (like `bench`, one pass):   {:>8.0}× real time\n\
+        "campaign `{}`: {} runs, {:.1} s simulated per pass, best of {REPEAT}\n\
+         loading the runs' missions alone:      {:>8.2} ms per run\n\
          single flights one after another:      {:>8.0}× real time ({:.3} s wall)\n\
          sweep, 1 thread:                       {:>8.0}× real time ({:.3} s wall): {:.1} % of single flights\n\
          sweep, {jobs} threads:                      {:>8.0}× real time ({:.3} s wall): {:.2}× 1 thread\n",
         c.name,
         runs.len(),
         sim_s,
-        nominal,
+        1e3 * load / n,
         sim_s / single,
         single,
-        s1 / w1,
+        sim_s / w1,
         w1,
-        100.0 * (s1 / w1) / (sim_s / single),
-        sn / wn,
+        100.0 * single / w1,
+        sim_s / wn,
         wn,
         w1 / wn,
     ));

@@ -23,6 +23,9 @@ pub const FIXED_METRICS: &[&str] = &[
 
 /// Outcome of a run whose drawn values the mission loader rejected.
 pub const INVALID: &str = "invalid";
+/// Outcome of a run whose mission loads but cannot be flown (e.g. the gain
+/// design fails for its airframe: `Simulation::new` refuses it).
+pub const NOT_FLYABLE: &str = "not_flyable";
 
 /// The columns of a campaign's table after `run`, `seed`: the varied
 /// keys, then `outcome`, `sim_time_s` and the metrics.
@@ -103,7 +106,7 @@ pub struct RunRow {
     pub sim_time_s: Option<f64>,
     /// In `Columns::metrics` order.
     pub metrics: Vec<Option<f64>>,
-    /// Why the loader rejected the run's mission (outcome `invalid`).
+    /// Why the run was not flown (outcome `invalid` or `not_flyable`).
     pub error: Option<String>,
 }
 
@@ -151,21 +154,24 @@ pub fn fly_run(
     observe: impl FnMut(&StepOutput),
 ) -> (RunRow, Option<Flight>) {
     let seed = c.run_seed(run);
-    let invalid = |values: Vec<toml::Value>, e: String| RunRow {
+    let invalid = |values: Vec<toml::Value>, outcome: &str, e: String| RunRow {
         run,
         seed,
         values,
-        outcome: INVALID.into(),
+        outcome: outcome.into(),
         sim_time_s: None,
         metrics: vec![None; cols.metrics.len()],
         error: Some(e),
     };
     let (table, values) = match c.mission_table(run, extra) {
         Ok(x) => x,
-        Err(e) => return (invalid(c.values(run), e), None),
+        Err(e) => return (invalid(c.values(run), INVALID, e), None),
     };
-    let flight = load_table(&table, &c.mission_file()).and_then(|m| fly(m, observe));
-    match flight {
+    let mission = match load_table(&table, &c.mission_file()) {
+        Ok(m) => m,
+        Err(e) => return (invalid(values, INVALID, e), None),
+    };
+    match fly(mission, observe) {
         Ok(f) => {
             let row = RunRow {
                 run,
@@ -178,7 +184,7 @@ pub fn fly_run(
             };
             (row, Some(f))
         }
-        Err(e) => (invalid(values, e), None),
+        Err(e) => (invalid(values, NOT_FLYABLE, e), None),
     }
 }
 
