@@ -140,24 +140,40 @@ fn three_shards_merged_are_the_unsharded_sweep_byte_for_byte() {
         .args(["--jobs", "2", "-q"])
         .output()
         .unwrap());
-    for k in 1..=3 {
-        ok(&bin()
-            .arg("sweep")
+    // The shards as a batch engine's tasks 0, 1, 2 run them, through the
+    // script the Kubernetes and Slurm manifests call.
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/run-shard.sh");
+    for index in 0..3u64 {
+        ok(&Command::new("sh")
+            .arg(&script)
+            .arg(index.to_string())
+            .arg("3")
             .arg(&cfile)
-            .arg("--out")
-            .arg(d(&format!("s{k}")))
-            .args(["--jobs", "1", "-q", "--shard", &format!("{k}/3")])
+            .arg(dir.path())
+            .args(["--jobs", "1"])
+            .env("VSKYE_VIZ", env!("CARGO_BIN_EXE_vskye-viz"))
             .output()
             .unwrap());
-        // Shard k holds the runs with run % 3 == k - 1.
-        let t = RunsTable::parse(&std::fs::read_to_string(d(&format!("s{k}/runs.csv"))).unwrap())
-            .unwrap();
-        assert!(t.run_indices().unwrap().iter().all(|i| i % 3 == k - 1));
+        // Task k holds the runs with run % 3 == k.
+        let t = RunsTable::parse(
+            &std::fs::read_to_string(d(&format!("shard-{index}/runs.csv"))).unwrap(),
+        )
+        .unwrap();
+        assert!(t.run_indices().unwrap().iter().all(|i| i % 3 == index));
         assert_eq!(t.rows.len(), 4);
     }
+    // A task index past the count is refused.
+    let bad = Command::new("sh")
+        .arg(&script)
+        .args(["3", "3"])
+        .arg(&cfile)
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
     let merged = ok(&bin()
         .args(["sweep", "merge"])
-        .args([d("s3"), d("s1"), d("s2")])
+        .args([d("shard-2"), d("shard-0"), d("shard-1")])
         .arg("--out")
         .arg(d("merged"))
         .output()
@@ -173,7 +189,7 @@ fn three_shards_merged_are_the_unsharded_sweep_byte_for_byte() {
     // A missing shard is an error, not a smaller table.
     let out = bin()
         .args(["sweep", "merge"])
-        .args([d("s1"), d("s3")])
+        .args([d("shard-0"), d("shard-2")])
         .arg("--out")
         .arg(d("bad"))
         .output()
@@ -476,7 +492,7 @@ fn campaign_file_errors_are_located() {
         (
             "mission = \"hop.toml\"\n[optimize]\nobjective = \"touchdown.miss_m\"\n\
              [optimize.parameters]\n\"phases[1].speed_m_s\" = [-1.0, 3.0]\n",
-            "c.toml:5:1: `optimize.parameters.phases[1].speed_m_s`: the mission loader rejects `phases[1].speed_m_s` = -1",
+            "c.toml:5:1: `optimize.parameters.\"phases[1].speed_m_s\"`: the mission loader rejects `phases[1].speed_m_s` = -1",
         ),
     ];
     for (src, want) in cases {

@@ -119,18 +119,13 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
         .map(super::parse_shard)
         .transpose()
         .map_err(|e| anyhow!(e))?;
-    #[cfg(not(feature = "viz"))]
     if a.save.is_some() {
-        bail!("--save: this build has no Rerun support (the `viz` feature is off)");
+        bail!("--save: campaign recordings are not built yet (re-fly one run with --run I --save FILE.rrd)");
     }
     let s = sweep(&c, a.jobs, shard, !a.quiet).map_err(|e| anyhow!(e))?;
     let summary =
         output::write_dir(out, &c.name, &s.table, c.total_runs(), shard).map_err(|e| anyhow!(e))?;
     report_invalid(&s.rows);
-    #[cfg(feature = "viz")]
-    if let Some(p) = &a.save {
-        super::record::save_campaign(p, &c, &s).map_err(|e| anyhow!(e))?;
-    }
     if !a.quiet {
         stdout(&summary.table());
         stdout(&format!(
@@ -183,9 +178,17 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     #[cfg(feature = "viz")]
     let mut rec = match &a.save {
         Some(p) => {
+            use crate::logger::{open, RerunConfig};
             let (t, _) = c.mission_table(i, &[]).map_err(|e| anyhow!(e))?;
             let m = load_table(&t, &c.mission_file()).map_err(|e| anyhow!(e))?;
-            Some(super::record::RunRecorder::open(p, &m)?)
+            let cfg = RerunConfig {
+                save: Some(p.clone()),
+                live: Vec::new(),
+                log_rate_hz: 1.0 / m.timing.control_period_s,
+                quiet: a.quiet,
+                live_plot_window_s: None,
+            };
+            Some(open(&cfg, &m)?.sink)
         }
         None => None,
     };
@@ -194,6 +197,8 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
         bail!("--save: this build has no Rerun support (the `viz` feature is off)");
     }
     let mut write_err = None;
+    #[cfg(feature = "viz")]
+    let mut rec_err: Option<anyhow::Error> = None;
     let (row, flight) = fly_run(c, &cols, i, &[], |out| {
         if let Some(w) = &mut csv {
             if let Err(e) = w.write(&out.sample) {
@@ -202,7 +207,10 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
         }
         #[cfg(feature = "viz")]
         if let Some(r) = &mut rec {
-            r.sample(out);
+            use crate::run::Sink;
+            if let Err(e) = r.sample(out) {
+                rec_err.get_or_insert(e);
+            }
         }
     });
     if let Some(e) = write_err {
@@ -217,8 +225,13 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     }
     let flight = flight.expect("a flown run has its flight");
     #[cfg(feature = "viz")]
-    if let Some(r) = rec {
-        r.finish(&flight.report)?;
+    if let Some(mut r) = rec {
+        use crate::run::Sink;
+        if let Some(e) = rec_err {
+            return Err(e.context("recording the run"));
+        }
+        r.finish(&flight.report, 0)
+            .context("finishing the recording")?;
     }
     if let Some(p) = &a.report {
         std::fs::write(p, serde_json::to_string_pretty(&flight.report)?)
@@ -303,16 +316,11 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
 pub fn optimize_main(a: OptimizeArgs) -> Result<i32> {
     let c = load(&a.study)?;
     let study = optimize::Study::from_campaign(&c)?;
-    #[cfg(not(feature = "viz"))]
     if a.save.is_some() {
-        bail!("--save: this build has no Rerun support (the `viz` feature is off)");
+        bail!("--save: convergence recordings are not built yet");
     }
     let result = optimize::run(&c, &study, a.jobs, !a.quiet).map_err(|e| anyhow!(e))?;
     optimize::write_dir(&a.out, &c, &study, &result).map_err(|e| anyhow!(e))?;
-    #[cfg(feature = "viz")]
-    if let Some(p) = &a.save {
-        super::record::save_convergence(p, &study, &result).map_err(|e| anyhow!(e))?;
-    }
     stdout(&result.describe(&study));
     if !a.quiet {
         stdout(&format!(

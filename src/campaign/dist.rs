@@ -7,7 +7,7 @@ use rand_distr::{Distribution, Normal};
 
 /// ChaCha stream of the campaign's own draws, apart from the streams the
 /// mission's random processes use with the same (run) seed.
-pub const SAMPLING_STREAM: u64 = 0xCA_3FA1_6E;
+pub const SAMPLING_STREAM: u64 = 0xCA3F_A16E;
 
 /// Truncated draws are resampled; a truncation must keep at least this
 /// much of a normal (the interval overlaps mean ± 3 sd), so a draw ends.

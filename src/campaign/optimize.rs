@@ -507,10 +507,11 @@ impl OptResult {
             self.best
         );
         for (p, (x0, x)) in s.parameters.iter().zip(e0.params.iter().zip(&b.params)) {
-            let _ = writeln!(out, "  {} = {x} (start {x0})", p.key);
+            let _ = writeln!(out, "  {} = {x:.4} (start {x0})", p.key);
         }
         for (k, v) in s.constraints.iter().zip(&b.constraint_values) {
-            let _ = writeln!(out, "  constraint {}: {}", k.text, opt(*v));
+            let v = v.map_or("—".into(), |v| format!("{v:.4}"));
+            let _ = writeln!(out, "  constraint {}: {v}", k.text);
         }
         out
     }

@@ -19,7 +19,7 @@ pub struct RunsTable {
 }
 
 /// A number as the table writes it: the shortest text that reads back
-/// to the same f64; empty for none.
+/// to the same f64 (exponent form for tiny and huge values); empty for none.
 fn num(x: Option<f64>) -> String {
     x.map_or(String::new(), |x| format!("{x:?}"))
 }

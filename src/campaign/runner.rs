@@ -264,3 +264,21 @@ pub fn fly_all(
     bar.finish_and_clear();
     Ok(rows)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_partition_the_runs() {
+        assert_eq!(parse_shard("2/8"), Ok((2, 8)));
+        for bad in ["0/3", "4/3", "1/0", "x", "1/2/3", "-1/2"] {
+            assert!(parse_shard(bad).is_err(), "{bad}");
+        }
+        let mut all: Vec<u64> = (1..=3).flat_map(|k| shard_runs(10, Some((k, 3)))).collect();
+        assert_eq!(shard_runs(10, Some((2, 3))), vec![1, 4, 7]);
+        all.sort();
+        assert_eq!(all, shard_runs(10, None));
+        assert!(shard_runs(2, Some((3, 3))).is_empty());
+    }
+}

@@ -388,12 +388,20 @@ impl Ctx<'_> {
     /// An error at the entry `path` (top-level key, or section and key).
     fn err(&self, path: &[&str], message: impl Into<String>) -> CampaignError {
         let (line, col) = entry_pos(self.src, path).unwrap_or((1, 1));
-        let field = match path {
-            [] => None,
-            [k] => Some(k.to_string()),
-            [sec, k] if k.contains(['.', '[']) => Some(format!("{sec}.\"{k}\"")),
-            _ => Some(path.join(".")),
-        };
+        // Dotted keys inside a section are quoted, as written in the file.
+        let field = (!path.is_empty()).then(|| {
+            path.iter()
+                .enumerate()
+                .map(|(i, k)| {
+                    if i > 0 && k.contains(['.', '[']) {
+                        format!("\"{k}\"")
+                    } else {
+                        k.to_string()
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(".")
+        });
         CampaignError {
             file: self.file.into(),
             line: Some(line),
