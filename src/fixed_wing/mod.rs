@@ -67,7 +67,7 @@
 use crate::control::allocator::SHORT_TOL;
 use crate::control::shaping::{fraction, shape, slew};
 use crate::control::PidGains;
-use crate::control::{Allocator, AttitudeLoops, AttitudePids, Estimate, Pid, Virtual};
+use crate::control::{Allocation, Allocator, AttitudeLoops, AttitudePids, Estimate, Pid, Virtual};
 use crate::frames::{attitude_error_body, quat_from_euler, wrap_pi, Euler};
 use crate::params::{require_positive, Airframe};
 use crate::trim::{level_trim, linearise, Linearisation, Output, TransferFunction, NX};
@@ -205,24 +205,11 @@ impl FixedWingController {
         self.pitch_ref = Some(e.pitch);
     }
 
-    /// Pitch feed-forward: the trim α scaled as lift ∝ V² α, capped below stall.
-    fn pitch_feed_forward(&self, airspeed: f64) -> f64 {
-        let g = &self.gains;
-        let v = airspeed.max(0.5 * g.trim_airspeed_m_s);
-        (g.trim_alpha_rad * (g.trim_airspeed_m_s / v).powi(2)).min(4.0 * g.trim_alpha_rad.abs())
-    }
-
-    pub fn update(&mut self, r: &FwRefs, m: &Estimate) -> FwOutput {
-        let g = self.gains.clone();
-        let q = m.q;
-        let e = m.euler;
-        let v_ned = m.v_ned;
-        let ts = self.airspeed.ts;
+    /// Airspeed → collective (its floor keeps some authority). While a
+    /// boost holds the throttle above it, the loop does not wind down on
+    /// the overspeed the boost causes; the boost decays toward it.
+    fn speed_loop(&mut self, r: &FwRefs, m: &Estimate, g: &FixedWingGains, ts: f64) -> f64 {
         let speed_loop = self.throttle_override.is_none();
-
-        // Airspeed → collective (its floor keeps some authority). While a
-        // boost holds the throttle above it, the loop does not wind down
-        // on the overspeed the boost causes.
         let u4_speed = match self.throttle_override {
             Some(u4) => u4,
             None => {
@@ -237,11 +224,16 @@ impl FixedWingController {
         } else {
             0.0
         };
+        u4_speed
+    }
 
-        // Altitude → pitch reference about the α feed-forward. Speed
-        // protection: no descent while too fast, no climb while too slow
-        // (only when the airspeed loop flies: a held throttle, as in the
-        // paper's transition, is flown as commanded).
+    /// Altitude → pitch command about the α feed-forward. Speed
+    /// protection: no descent while too fast, no climb while too slow
+    /// (only when the airspeed loop flies: a held throttle, as in the
+    /// paper's transition, is flown as commanded); then the stall guard.
+    fn pitch_command(&mut self, r: &FwRefs, m: &Estimate, g: &FixedWingGains) -> f64 {
+        let speed_loop = self.throttle_override.is_none();
+        let (e, v_ned) = (m.euler, m.v_ned);
         let ff = self.pitch_feed_forward(m.airspeed_m_s);
         let h = m.altitude_m();
         let alt_raw = self.altitude.update_holding(
@@ -274,6 +266,71 @@ impl FixedWingController {
             let gamma = (-v_ned.z / speed).clamp(-1.0, 1.0).asin();
             pitch_cmd = pitch_cmd.min(gamma + g.alpha_guard_rad * e.roll.cos().max(0.0));
         }
+        pitch_cmd
+    }
+
+    /// Allocation; attitude authority has priority over airspeed: if the
+    /// demand does not fit at the airspeed loop's throttle, find the
+    /// lowest one (up to the boost ceiling) at which it does.
+    fn allocate(
+        &mut self,
+        accel: &Vector3<f64>,
+        u4_speed: f64,
+        speed_loop: bool,
+        g: &FixedWingGains,
+    ) -> (f64, Allocation) {
+        let mut u4 = if speed_loop {
+            u4_speed.max(self.boost)
+        } else {
+            u4_speed
+        };
+        let floor = g.motor_floor;
+        let mut a = self
+            .alloc
+            .allocate_prioritised(accel, u4, &self.u_prev, floor);
+        if speed_loop && !a.is_met() && u4 < g.max_boost_throttle {
+            let top =
+                self.alloc
+                    .allocate_prioritised(accel, g.max_boost_throttle, &self.u_prev, floor);
+            if top.is_met() {
+                let (mut lo, mut hi, mut best) = (u4, g.max_boost_throttle, top);
+                for _ in 0..6 {
+                    let mid = 0.5 * (lo + hi);
+                    let am = self
+                        .alloc
+                        .allocate_prioritised(accel, mid, &self.u_prev, floor);
+                    if am.is_met() {
+                        (hi, best) = (mid, am);
+                    } else {
+                        lo = mid;
+                    }
+                }
+                (u4, a) = (hi, best);
+            } else {
+                (u4, a) = (g.max_boost_throttle, top);
+            }
+            self.boost = u4;
+        }
+        (u4, a)
+    }
+
+    /// Pitch feed-forward: the trim α scaled as lift ∝ V² α, capped below stall.
+    fn pitch_feed_forward(&self, airspeed: f64) -> f64 {
+        let g = &self.gains;
+        let v = airspeed.max(0.5 * g.trim_airspeed_m_s);
+        (g.trim_alpha_rad * (g.trim_airspeed_m_s / v).powi(2)).min(4.0 * g.trim_alpha_rad.abs())
+    }
+
+    pub fn update(&mut self, r: &FwRefs, m: &Estimate) -> FwOutput {
+        let g = self.gains.clone();
+        let q = m.q;
+        let e = m.euler;
+        let v_ned = m.v_ned;
+        let ts = self.airspeed.ts;
+        let speed_loop = self.throttle_override.is_none();
+
+        let u4_speed = self.speed_loop(r, m, &g, ts);
+        let pitch_cmd = self.pitch_command(r, m, &g);
         // The references restart from the aircraft when it is far from
         // them (an upset), then slew toward the commands.
         let lim = g.max_tracking_error_rad;
@@ -327,41 +384,7 @@ impl FixedWingController {
         let hold = [0, 1, 2].map(|i| short[i] * err[i] > 0.0);
         let accel = self.att.update(&err, hold);
 
-        // Allocation; attitude authority has priority over airspeed: if
-        // the demand does not fit at this throttle, find the lowest one
-        // (up to the boost ceiling) at which it does.
-        let mut u4 = if speed_loop {
-            u4_speed.max(self.boost)
-        } else {
-            u4_speed
-        };
-        let floor = g.motor_floor;
-        let mut a = self
-            .alloc
-            .allocate_prioritised(&accel, u4, &self.u_prev, floor);
-        if speed_loop && !a.is_met() && u4 < g.max_boost_throttle {
-            let top =
-                self.alloc
-                    .allocate_prioritised(&accel, g.max_boost_throttle, &self.u_prev, floor);
-            if top.is_met() {
-                let (mut lo, mut hi, mut best) = (u4, g.max_boost_throttle, top);
-                for _ in 0..6 {
-                    let mid = 0.5 * (lo + hi);
-                    let am = self
-                        .alloc
-                        .allocate_prioritised(&accel, mid, &self.u_prev, floor);
-                    if am.is_met() {
-                        (hi, best) = (mid, am);
-                    } else {
-                        lo = mid;
-                    }
-                }
-                (u4, a) = (hi, best);
-            } else {
-                (u4, a) = (g.max_boost_throttle, top);
-            }
-            self.boost = u4;
-        }
+        let (u4, a) = self.allocate(&accel, u4_speed, speed_loop, &g);
         self.boosted = u4 > u4_speed + 1e-9;
         self.shortfall = a.shortfall;
         let u = a.u;
