@@ -44,6 +44,12 @@ pub struct ControlStep {
     pub log: ControlLog,
 }
 
+impl ControlStep {
+    pub fn new(u: Virtual, done: bool, log: ControlLog) -> Self {
+        Self { u, done, log }
+    }
+}
+
 /// A flight controller: loop memories in, one step per control period.
 pub trait Controller {
     fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep;
@@ -52,33 +58,21 @@ pub trait Controller {
 impl Controller for VtolController {
     fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
         let out = VtolController::update(self, &refs.vtol, est);
-        ControlStep {
-            u: out.u,
-            done: false,
-            log: ControlLog::Vtol(out),
-        }
+        ControlStep::new(out.u, false, ControlLog::Vtol(out))
     }
 }
 
 impl Controller for FixedWingController {
     fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
         let out = FixedWingController::update(self, &refs.fw, est);
-        ControlStep {
-            u: out.u,
-            done: false,
-            log: ControlLog::FixedWing(out),
-        }
+        ControlStep::new(out.u, false, ControlLog::FixedWing(out))
     }
 }
 
 impl Controller for TransitionController {
     fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
         let (u, done, log) = TransitionController::update(self, &refs.fw, est);
-        ControlStep {
-            u,
-            done,
-            log: ControlLog::Transition(log),
-        }
+        ControlStep::new(u, done, ControlLog::Transition(log))
     }
 }
 
@@ -89,10 +83,6 @@ impl Controller for BackTransitionController {
             bearing_rad: refs.fw.bearing_rad,
         };
         let (u, done, log) = BackTransitionController::update(self, &r, est);
-        ControlStep {
-            u,
-            done,
-            log: ControlLog::BackTransition(log),
-        }
+        ControlStep::new(u, done, ControlLog::BackTransition(log))
     }
 }

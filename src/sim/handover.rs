@@ -6,19 +6,26 @@
 use super::*;
 
 impl Simulation {
-    pub(super) fn begin_back_transition(&mut self, index: usize) {
-        let gains = match &self.fw_gains {
-            Ok(g) => g.clone(),
+    /// The fixed-wing gains a wing-borne manoeuvre flies with, or an event
+    /// saying why `what` cannot start.
+    fn wing_gains(&mut self, what: &str) -> Option<FixedWingGains> {
+        match &self.fw_gains {
+            Ok(g) => Some(g.clone()),
             Err(e) => {
-                self.emit(EventKind::Info {
-                    message: format!("no back-transition: fixed-wing gains unavailable ({e})"),
-                });
-                return;
+                let message = format!("no {what}: fixed-wing gains unavailable ({e})");
+                self.emit(EventKind::Info { message });
+                None
             }
+        }
+    }
+
+    pub(super) fn begin_back_transition(&mut self, index: usize) {
+        let Some(gains) = self.wing_gains("back-transition") else {
+            return;
         };
         let t = self.time();
-        let pos = self.plant.state.p_ned;
-        let v = self.plant.state.v_ned();
+        let m = self.estimate(&self.truth(&self.plant.loads().aero));
+        let (pos, v) = (m.p_ned, m.v_ned);
         let bearing = if v.xy().norm() > 1.0 {
             v.y.atan2(v.x)
         } else {
@@ -30,7 +37,6 @@ impl Simulation {
             &gains,
             self.ts,
         );
-        let m = self.estimate(&self.truth(&self.plant.loads().aero));
         bt.start(&unmix(&self.last_cmd), &m);
         self.fw_refs.altitude_m = -pos.z;
         self.fw_refs.bearing_rad = bearing;
@@ -105,19 +111,13 @@ impl Simulation {
             reverse_at_pitch_deg,
             ..base
         };
-        let gains = match &self.fw_gains {
-            Ok(g) => g.clone(),
-            Err(e) => {
-                self.emit(EventKind::Info {
-                    message: format!("no transition: fixed-wing gains unavailable ({e})"),
-                });
-                return;
-            }
+        let Some(gains) = self.wing_gains("transition") else {
+            return;
         };
         let mut tc = TransitionController::new(&self.plant.af, &params, &gains, self.ts);
         let m = self.estimate(&self.truth(&self.plant.loads().aero));
         tc.start(&unmix(&self.last_cmd), &m);
-        let heading = vertical_from_quat(&self.plant.state.attitude()).phi_v;
+        let heading = m.vertical.phi_v;
         let bearing = toward
             .filter(|p| (p - pos).xy().norm() > 1.0)
             .map_or(heading, |p| (p.y - pos.y).atan2(p.x - pos.x));
