@@ -517,3 +517,81 @@ fn campaign_file_errors_are_located() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("c.toml:3:1: `vary.\"airframe.mas_kg\"`"));
 }
+
+/// Whether the Python Rerun reader is there (`VSKYE_REQUIRE_RERUN=1`
+/// makes its absence a failure, as in tests/rrd.rs).
+#[cfg(feature = "viz")]
+fn reader_available(test: &str) -> bool {
+    let ok = Command::new("python3")
+        .args([
+            "-c",
+            "import rerun.experimental; rerun.experimental.RrdReader",
+        ])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        let msg = "the Rerun reader is missing (python3 with `pip install rerun-sdk==0.36.3`)";
+        if std::env::var_os("VSKYE_REQUIRE_RERUN").is_some_and(|v| v == "1") {
+            panic!("{test}: {msg}, and VSKYE_REQUIRE_RERUN=1");
+        }
+        eprintln!("SKIPPED {test}: {msg}");
+    }
+    ok
+}
+
+#[cfg(feature = "viz")]
+#[test]
+fn a_campaign_recording_holds_every_run_the_histograms_and_the_scatter_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfile = setup(dir.path(), DISPERSED);
+    let rrd = dir.path().join("c.rrd");
+    let out = dir.path().join("o");
+    ok(&bin()
+        .arg("sweep")
+        .arg(&cfile)
+        .arg("--out")
+        .arg(&out)
+        .arg("--save")
+        .arg(&rrd)
+        .arg("-q")
+        .output()
+        .unwrap());
+    // Recording changes nothing in the table.
+    let c = Campaign::load(&cfile).unwrap();
+    let plain = sweep(&c, 1, None, false).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(out.join("runs.csv")).unwrap(),
+        plain.table.to_csv()
+    );
+    if !reader_available("a_campaign_recording_holds_every_run") {
+        return;
+    }
+    let o = Command::new("python3")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/helpers/rrd_summary.py"))
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(s["complete"], true, "{s}");
+    let entities = s["entities"].as_object().unwrap();
+    // One trajectory per run, under its outcome.
+    for r in &plain.rows {
+        let p = format!("/world/runs/{}/run\\ {}", r.outcome, r.run);
+        assert!(entities.contains_key(&p), "{p} missing");
+    }
+    let runs = entities
+        .keys()
+        .filter(|k| k.starts_with("/world/runs/"))
+        .count();
+    assert_eq!(runs, 12);
+    for p in [
+        "/histograms/touchdown.speed_m_s",
+        "/histograms/ise.1.x",
+        "/versus/touchdown.miss_m/airframe.mass_kg",
+        "/versus/touchdown.miss_m/wind.velocity_ned\\[1\\]",
+    ] {
+        assert!(entities.contains_key(p), "{p} missing from {entities:?}");
+    }
+    // No histogram of a metric no run has (the hop has no transition).
+    assert!(!entities.contains_key("/histograms/transition.altitude_lost_m"));
+}

@@ -3,7 +3,7 @@
 
 use super::runner::{fly_run, job_count, Columns};
 use super::spec::{load_table, Campaign};
-use super::{optimize, output, sweep};
+use super::{optimize, output};
 use anyhow::{anyhow, bail, Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -119,13 +119,23 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
         .map(super::parse_shard)
         .transpose()
         .map_err(|e| anyhow!(e))?;
+    #[cfg(not(feature = "viz"))]
     if a.save.is_some() {
-        bail!("--save: campaign recordings are not built yet (re-fly one run with --run I --save FILE.rrd)");
+        bail!("--save: this build has no Rerun support (the `viz` feature is off)");
     }
-    let s = sweep(&c, a.jobs, shard, !a.quiet).map_err(|e| anyhow!(e))?;
+    #[cfg(feature = "viz")]
+    let every = a.save.is_some().then_some(super::record::TRACK_EVERY);
+    #[cfg(not(feature = "viz"))]
+    let every = None;
+    let (s, _tracks) =
+        super::sweep_tracked(&c, a.jobs, shard, !a.quiet, every).map_err(|e| anyhow!(e))?;
     let summary =
         output::write_dir(out, &c.name, &s.table, c.total_runs(), shard).map_err(|e| anyhow!(e))?;
     report_invalid(&s.rows);
+    #[cfg(feature = "viz")]
+    if let Some(p) = &a.save {
+        super::record::save_campaign(p, &c, &s, &_tracks).map_err(|e| anyhow!(e))?;
+    }
     if !a.quiet {
         stdout(&summary.table());
         stdout(&format!(
@@ -265,9 +275,10 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
         .map_err(|e| anyhow!(e))?;
     let load = t0.elapsed().as_secs_f64();
     let mut single = f64::INFINITY;
+    let mut cpu0 = None;
     let mut sim_s = 0.0;
     for _ in 0..REPEAT {
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), process_cpu_s());
         sim_s = 0.0;
         for m in &missions {
             let mut sim = crate::sim::Simulation::new(m.clone()).map_err(|e| anyhow!(e))?;
@@ -276,51 +287,95 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
             }
             sim_s += sim.report(0.0).sim_time_s;
         }
-        single = single.min(t0.elapsed().as_secs_f64());
+        let wall = t0.elapsed().as_secs_f64();
+        if wall < single {
+            single = wall;
+            cpu0 = process_cpu_s().zip(c0).map(|(a, b)| a - b);
+        }
     }
-    let timed = |j: usize| -> Result<f64> {
-        let mut best = f64::INFINITY;
+    let timed = |j: usize| -> Result<(f64, Option<f64>)> {
+        let mut best = (f64::INFINITY, None);
         for _ in 0..REPEAT {
-            let t0 = Instant::now();
+            let (t0, c0) = (Instant::now(), process_cpu_s());
             super::fly_all(c, &cols, &runs, &[], j, false).map_err(|e| anyhow!(e))?;
-            best = best.min(t0.elapsed().as_secs_f64());
+            let wall = t0.elapsed().as_secs_f64();
+            if wall < best.0 {
+                best = (wall, process_cpu_s().zip(c0).map(|(a, b)| a - b));
+            }
         }
         Ok(best)
     };
-    let w1 = timed(1)?;
-    let wn = timed(jobs)?;
+    let (w1, cpu1) = timed(1)?;
+    let (wn, cpun) = timed(jobs)?;
     let n = runs.len() as f64;
+    let cpu = |c: Option<f64>| c.map_or(String::new(), |c| format!(", {:.3} s CPU", c));
     stdout(&format!(
         "campaign `{}`: {} runs, {:.1} s simulated per pass, best of {REPEAT}\n\
          loading the runs' missions alone:      {:>8.2} ms per run\n\
-         single flights one after another:      {:>8.0}× real time ({:.3} s wall)\n\
-         sweep, 1 thread:                       {:>8.0}× real time ({:.3} s wall): {:.1} % of single flights\n\
-         sweep, {jobs} threads:                      {:>8.0}× real time ({:.3} s wall): {:.2}× 1 thread\n",
+         single flights one after another:      {:>8.0}× real time ({:.3} s wall{})\n\
+         sweep, 1 thread:                       {:>8.0}× real time ({:.3} s wall{}): {:.1} % of single flights\n\
+         sweep, {jobs} threads:                      {:>8.0}× real time ({:.3} s wall{}): {:.2}× 1 thread\n",
         c.name,
         runs.len(),
         sim_s,
         1e3 * load / n,
         sim_s / single,
         single,
+        cpu(cpu0),
         sim_s / w1,
         w1,
+        cpu(cpu1),
         100.0 * single / w1,
         sim_s / wn,
         wn,
+        cpu(cpun),
         w1 / wn,
     ));
+    if let (Some(a), Some(s0)) = (cpu1, cpu0) {
+        stdout(&format!(
+            "per CPU second: single flights {:.0}×, sweep {:.0}× real time: the sweep at {:.1} % \
+             (this holds under load, when the wall clock does not)\n",
+            sim_s / s0,
+            sim_s / a,
+            100.0 * s0 / a
+        ));
+    }
+    if let (Some(a), Some(b)) = (cpu1, cpun) {
+        stdout(&format!(
+            "CPU time, {jobs} threads / 1 thread: {:.2} (1.00 = no parallel overhead: on idle cores the \
+             speed-up is then the job count; the wall-clock figure above needs idle cores)\n",
+            b / a
+        ));
+    }
     Ok(0)
+}
+
+/// CPU time of this process so far (user + system, every thread, also
+/// the ended ones), from /proc (Linux; USER_HZ is 100 there).
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the `(comm)`, which may contain spaces: utime and stime
+    // are the 14th and 15th fields of the line.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: u64 = f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?;
+    Some(ticks as f64 / 100.0)
 }
 
 /// `vskye-viz optimize …`; the exit status.
 pub fn optimize_main(a: OptimizeArgs) -> Result<i32> {
     let c = load(&a.study)?;
     let study = optimize::Study::from_campaign(&c)?;
+    #[cfg(not(feature = "viz"))]
     if a.save.is_some() {
-        bail!("--save: convergence recordings are not built yet");
+        bail!("--save: this build has no Rerun support (the `viz` feature is off)");
     }
     let result = optimize::run(&c, &study, a.jobs, !a.quiet).map_err(|e| anyhow!(e))?;
     optimize::write_dir(&a.out, &c, &study, &result).map_err(|e| anyhow!(e))?;
+    #[cfg(feature = "viz")]
+    if let Some(p) = &a.save {
+        super::record::save_convergence(p, &study, &result).map_err(|e| anyhow!(e))?;
+    }
     stdout(&result.describe(&study));
     if !a.quiet {
         stdout(&format!(

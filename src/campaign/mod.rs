@@ -12,20 +12,22 @@
 //!
 //! `spec` reads the file, `edit` applies dotted-key edits to the mission
 //! table, `dist` draws, `runner` flies on a rayon pool, `output` writes
-//! `runs.csv` and `summary.json`, `optimize` runs studies, `cli` is the
-//! command line.
+//! `runs.csv` and `summary.json`, `optimize` runs studies, `record` (feature
+//! `viz`) writes a campaign recording, `cli` is the command line.
 
 pub mod cli;
 pub mod dist;
 pub mod edit;
 pub mod optimize;
 pub mod output;
+#[cfg(feature = "viz")]
+pub mod record;
 pub mod runner;
 pub mod spec;
 
 pub use edit::KeyPath;
 pub use output::{merge, quantile, wilson, RunsTable, Stats, Summary};
-pub use runner::{fly_all, fly_run, parse_shard, shard_runs, Columns, RunRow};
+pub use runner::{fly_all, fly_run, parse_shard, shard_runs, Columns, RunRow, Track};
 pub use spec::{Campaign, CampaignError};
 
 /// A flown campaign (or shard).
@@ -46,18 +48,36 @@ pub fn sweep(
     shard: Option<(u64, u64)>,
     progress: bool,
 ) -> Result<Sweep, String> {
+    sweep_tracked(c, jobs, shard, progress, None).map(|(s, _)| s)
+}
+
+/// `sweep`, also keeping each run's trajectory every `track_every` control
+/// steps (for a recording).
+pub fn sweep_tracked(
+    c: &Campaign,
+    jobs: usize,
+    shard: Option<(u64, u64)>,
+    progress: bool,
+    track_every: Option<u64>,
+) -> Result<(Sweep, Vec<runner::Track>), String> {
     let columns = Columns::probe(c).map_err(|e| format!("the nominal flight: {e}"))?;
     let runs = shard_runs(c.total_runs(), shard);
     let t0 = std::time::Instant::now();
-    let rows = fly_all(c, &columns, &runs, &[], jobs, progress)?;
+    let (rows, tracks): (Vec<_>, Vec<_>) =
+        runner::fly_many(c, &columns, &runs, &[], jobs, progress, track_every)?
+            .into_iter()
+            .unzip();
     let wall_s = t0.elapsed().as_secs_f64();
     let table = RunsTable::new(&columns, &rows);
     let summary = Summary::of(&c.name, &table, c.total_runs(), shard);
-    Ok(Sweep {
-        columns,
-        rows,
-        table,
-        summary,
-        wall_s,
-    })
+    Ok((
+        Sweep {
+            columns,
+            rows,
+            table,
+            summary,
+            wall_s,
+        },
+        tracks,
+    ))
 }

@@ -229,6 +229,24 @@ pub fn fly_all(
     jobs: usize,
     progress: bool,
 ) -> Result<Vec<RunRow>, String> {
+    let rows = fly_many(c, cols, runs, extra, jobs, progress, None)?;
+    Ok(rows.into_iter().map(|(r, _)| r).collect())
+}
+
+/// A run's trajectory, decimated (m, NED), for a campaign recording.
+pub type Track = Vec<[f32; 3]>;
+
+/// `fly_all`, keeping each run's position every `track_every` control
+/// steps (and the last one) when asked: only a recording needs them.
+pub fn fly_many(
+    c: &Campaign,
+    cols: &Columns,
+    runs: &[u64],
+    extra: &[(KeyPath, toml::Value)],
+    jobs: usize,
+    progress: bool,
+    track_every: Option<u64>,
+) -> Result<Vec<(RunRow, Track)>, String> {
     use rayon::prelude::*;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(job_count(jobs))
@@ -251,13 +269,27 @@ pub fn fly_all(
     let rows = pool.install(|| {
         runs.par_iter()
             .map(|&i| {
-                let (row, _) = fly_run(c, cols, i, extra, |_| {});
+                let mut track = Track::new();
+                let mut last = None;
+                let (row, _) = fly_run(c, cols, i, extra, |out| {
+                    if let Some(every) = track_every {
+                        let p = out.sample.state.p_ned;
+                        let p = [p.x as f32, p.y as f32, p.z as f32];
+                        if out.sample.step % every == 0 {
+                            track.push(p);
+                            last = None;
+                        } else {
+                            last = Some(p);
+                        }
+                    }
+                });
+                track.extend(last);
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                 let k = ok.fetch_add(row.completed() as u64, Ordering::Relaxed)
                     + row.completed() as u64;
                 bar.set_message(format!("success {:.1} %", 100.0 * k as f64 / d as f64));
                 bar.inc(1);
-                row
+                (row, track)
             })
             .collect::<Vec<_>>()
     });
