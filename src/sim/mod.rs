@@ -26,6 +26,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 mod commands;
+mod envelope;
 mod gains;
 pub mod guidance;
 mod handover;
@@ -34,6 +35,7 @@ mod report;
 mod tracking;
 mod transition_record;
 
+pub use envelope::Envelope;
 pub use gains::{fixed_wing_gains, tuned_controller_toml, vtol_gains};
 use guidance::Guidance;
 pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
@@ -143,6 +145,8 @@ pub struct Simulation {
     /// simulation (no per-step copy).
     phases: std::sync::Arc<[PlannedPhase]>,
     pub plant: Plant,
+    /// Envelope figures of the phase being flown.
+    envelope: Envelope,
     vtol: VtolController,
     substeps: u32,
     ts: f64,
@@ -272,6 +276,7 @@ impl Simulation {
             var_trackers: Vec::new(),
             transition: None,
             transitions: Vec::new(),
+            envelope: Envelope::default(),
             turn: None,
             final_emitted: false,
             last_sample_t: 0.0,
@@ -451,6 +456,7 @@ impl Simulation {
         }
         self.last_sample_t = t;
         self.record_transition(&sample);
+        self.envelope.add(&sample, self.plant.af.stall_speed_m_s());
         if self.outcome.is_some() {
             self.final_emitted = true;
         } else {

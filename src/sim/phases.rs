@@ -150,6 +150,7 @@ impl Simulation {
         }
         let vars = tracking::phase_trackers(kind, self.ts);
         (self.var_trackers, self.trackers) = vars.into_iter().unzip();
+        self.envelope = Envelope::default();
         if let Phase::Transition {
             strategy,
             toward_ned,
@@ -202,6 +203,7 @@ impl Simulation {
             end_s: self.time(),
             completed,
             variables,
+            envelope: std::mem::take(&mut self.envelope),
         });
     }
 }

@@ -11,6 +11,8 @@ pub struct PhaseReport {
     pub end_s: f64,
     pub completed: bool,
     pub variables: Vec<VariableMetrics>,
+    /// Peak α, peak load factor and stall margin over the phase.
+    pub envelope: Envelope,
 }
 
 /// One waypoint's result.
@@ -71,6 +73,7 @@ impl Simulation {
                         .zip(units)
                         .map(|(t, u)| t.finish(u))
                         .collect(),
+                    envelope: self.envelope,
                 });
             }
         }
@@ -135,6 +138,7 @@ impl Report {
                 "    {:<10} {:>12} {:>12} {:>12} {:>10}",
                 "variable", "ISE", "settling s", "max |e|", "overshoot"
             );
+            let _ = writeln!(s, "    {}", p.envelope.describe());
             for v in &p.variables {
                 let settle = v
                     .settling_time_s
