@@ -595,3 +595,63 @@ fn a_campaign_recording_holds_every_run_the_histograms_and_the_scatter_plots() {
     // No histogram of a metric no run has (the hop has no transition).
     assert!(!entities.contains_key("/histograms/transition.altitude_lost_m"));
 }
+
+#[test]
+fn runs_that_cannot_be_flown_are_counted_not_hidden() {
+    // Choices whose first values are fine (the campaign loads: grid values
+    // and typical draws are checked before flying), with a second value the
+    // loader rejects (below the stall speed: `invalid`) or for which the
+    // fixed-wing design fails (`not_flyable`, see the README's example).
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/transition-mission.toml"),
+        dir.path().join("t.toml"),
+    )
+    .unwrap();
+    let p = dir.path().join("c.toml");
+    std::fs::write(
+        &p,
+        r#"
+mission = "t.toml"
+runs = 12
+seed = 4
+[set]
+duration = 20.0
+[vary]
+"phases[0].airspeed_m_s" = { choice = [15.0, 5.0] }
+"airframe.x_ac_m" = { choice = [0.008, 0.013] }
+"#,
+    )
+    .unwrap();
+    let c = Campaign::load(&p).unwrap();
+    let s = sweep(&c, 2, None, false).unwrap();
+    // Columns: airframe.x_ac_m, phases[0].airspeed_m_s.
+    let mut seen = std::collections::BTreeSet::new();
+    for r in &s.rows {
+        let (x_ac, v) = (
+            r.values[0].as_float().unwrap(),
+            r.values[1].as_float().unwrap(),
+        );
+        let err = r.error.as_deref().unwrap_or("");
+        if v == 5.0 {
+            assert_eq!(r.outcome, "invalid");
+            assert!(err.contains("stall"), "{err}");
+        } else if x_ac == 0.013 {
+            assert_eq!(r.outcome, "not_flyable");
+            assert!(err.contains("fixed-wing gains"), "{err}");
+        } else {
+            assert!(r.error.is_none() && r.sim_time_s.is_some(), "{r:?}");
+            continue;
+        }
+        assert!(r.sim_time_s.is_none() && r.metrics.iter().all(Option::is_none));
+        seen.insert(r.outcome.clone());
+    }
+    assert_eq!(seen.len(), 2, "both kinds drawn in 12 runs: {seen:?}");
+    let n = |o: &str| s.rows.iter().filter(|r| r.outcome == o).count() as u64;
+    assert_eq!(s.summary.outcomes.get("invalid"), Some(&n("invalid")));
+    assert_eq!(
+        s.summary.outcomes.get("not_flyable"),
+        Some(&n("not_flyable"))
+    );
+    assert_eq!(s.summary.completed, n("completed"));
+}
