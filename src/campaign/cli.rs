@@ -20,7 +20,7 @@ pub struct SweepArgs {
     /// Directory for runs.csv and summary.json.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Worker threads [default: all cores].
+    /// Worker threads (0: all cores).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub jobs: usize,
     /// Fly only the runs with run % N == K-1 (a batch job's share).
@@ -54,8 +54,10 @@ pub enum SweepCommand {
         /// Shard output directories.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
+        /// Directory for the merged runs.csv and summary.json.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Don't print the table.
         #[arg(long, short)]
         quiet: bool,
     },
@@ -69,7 +71,7 @@ pub struct OptimizeArgs {
     /// Directory for history.csv, best.toml and best-mission.toml.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Worker threads per evaluation [default: all cores].
+    /// Worker threads per evaluation (0: all cores).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub jobs: usize,
     /// Record the convergence (Rerun).
