@@ -18,7 +18,8 @@
 
 use crate::mission::Mission;
 use crate::run::{run, Control, Pacing, RunOptions, RunResult, Sink};
-use crate::sim::{Outcome, Report, SetpointCommand, Simulation, StepOutput};
+use crate::setpoint::SetpointCommand;
+use crate::sim::{Outcome, Report, Simulation, StepOutput};
 use crate::telemetry::{Event, Mode, References, Sample};
 use anyhow::{bail, Context, Result};
 use crossbeam_channel::{bounded, unbounded, Receiver, Sender};
@@ -538,30 +539,17 @@ pub fn recorded_inputs(report: &Report, ts: f64) -> Vec<(f64, SetpointCommand)> 
         .collect()
 }
 
-/// One `[[inputs]]` entry, as (key, TOML value) in order.
-fn input_fields(t: f64, c: &SetpointCommand) -> Vec<(&'static str, toml::Value)> {
-    let mut tab = vec![("t", toml::Value::Float(t))];
-    let (name, fields): (&str, Vec<(&str, f64)>) = match *c {
-        SetpointCommand::Move {
-            north_m,
-            east_m,
-            up_m,
-        } => (
-            "move",
-            vec![("north_m", north_m), ("east_m", east_m), ("up_m", up_m)],
-        ),
-        SetpointCommand::Turn { delta_deg } => ("turn", vec![("delta_deg", delta_deg)]),
-        SetpointCommand::Altitude { delta_m } => ("altitude", vec![("delta_m", delta_m)]),
-        SetpointCommand::Airspeed { delta_m_s } => ("airspeed", vec![("delta_m_s", delta_m_s)]),
-        SetpointCommand::Transition => ("transition", vec![]),
-        SetpointCommand::BackTransition => ("back_transition", vec![]),
-        SetpointCommand::Land => ("land", vec![]),
-    };
-    tab.push(("command", toml::Value::String(name.into())));
-    for (k, v) in fields {
-        tab.push((k, toml::Value::Float(v)));
-    }
-    tab
+/// One `[[inputs]]` entry, as (key, TOML value): `t` and `command` first.
+fn input_fields(t: f64, c: &SetpointCommand) -> Vec<(String, toml::Value)> {
+    let mut table = c.to_table();
+    let command = table.remove("command").expect("serde writes the tag");
+    [
+        ("t".to_string(), toml::Value::Float(t)),
+        ("command".into(), command),
+    ]
+    .into_iter()
+    .chain(table)
+    .collect()
 }
 
 /// The mission that reproduces a session: the original text re-serialised
@@ -585,7 +573,7 @@ pub fn script_toml(
     if let toml::Value::Table(c) = controller {
         c.insert(
             "gains".into(),
-            toml::Value::String(mission.gains.name().into()),
+            toml::Value::String(mission.gains.set.name().into()),
         );
     }
     let defaults = toml::Table::try_from(crate::params::Airframe::default())?;

@@ -20,6 +20,7 @@ pub mod estimator;
 pub mod fastmath;
 pub mod fixed_wing;
 pub mod frames;
+pub mod gains;
 pub mod keyboard;
 #[cfg(feature = "viz")]
 pub mod logger;
@@ -30,6 +31,7 @@ pub mod plan;
 pub mod rotors;
 pub mod run;
 pub mod sensors;
+pub mod setpoint;
 pub mod sim;
 pub mod telemetry;
 pub mod transition;

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use vskye_viz::csvlog::CsvWriter;
-use vskye_viz::mission::{GainSet, Mission};
+use vskye_viz::mission::{GainSet, LoadOptions, Mission};
 use vskye_viz::run::{run, EventPrinter, Pacing, RunOptions, Sink};
 use vskye_viz::sim::{Report, Simulation, StepOutput};
 
@@ -184,11 +184,27 @@ fn read_table(path: &Path) -> Result<toml::Table> {
     })
 }
 
-fn load_mission(path: Option<&Path>, airframe: Option<&Path>) -> Result<Mission> {
+fn load_mission(
+    path: Option<&Path>,
+    airframe: Option<&Path>,
+    gains: Option<&str>,
+) -> Result<Mission> {
     let base = airframe.map(read_table).transpose()?;
+    let gains = match gains {
+        None => None,
+        Some("tuned") => Some(GainSet::Tuned),
+        Some("published") => Some(GainSet::Published),
+        Some(other) => {
+            bail!("--gains: unknown gain set `{other}` (expected `tuned` or `published`)")
+        }
+    };
+    let opts = LoadOptions {
+        airframe_base: base.as_ref(),
+        gains,
+    };
     let m = match path {
-        Some(p) => Mission::load_with(p, base.as_ref())?,
-        None => Mission::from_toml(DEFAULT_MISSION, DEFAULT_MISSION_NAME, base.as_ref())?,
+        Some(p) => Mission::load_with(p, &opts)?,
+        None => Mission::from_toml_with(DEFAULT_MISSION, DEFAULT_MISSION_NAME, &opts)?,
     };
     Ok(m)
 }
@@ -220,14 +236,11 @@ impl Sink for CsvSink {
 
 fn fly(args: FlyArgs) -> Result<i32> {
     let args = args.connect_fixed();
-    let mut mission = load_mission(args.mission.as_deref(), args.airframe.as_deref())?;
-    if let Some(g) = &args.gains {
-        mission.gains = match g.as_str() {
-            "tuned" => GainSet::Tuned,
-            "published" => GainSet::Published,
-            other => bail!("--gains: unknown gain set `{other}` (expected `tuned` or `published`)"),
-        };
-    }
+    let mut mission = load_mission(
+        args.mission.as_deref(),
+        args.airframe.as_deref(),
+        args.gains.as_deref(),
+    )?;
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
             bail!("--duration must be a positive number of seconds, got {d}");
@@ -428,7 +441,7 @@ fn real_main(cli: Cli) -> Result<i32> {
         Some(Command::Check { mission }) => {
             // Validates and plans without flying; the first error (file,
             // line, column, field, reason) exits with status 2.
-            let m = load_mission(Some(&mission), None)?;
+            let m = load_mission(Some(&mission), None, None)?;
             outln!("{}: ok", mission.display());
             out!("{}", vskye_viz::plan::describe(&m));
             if let Err(e) = Simulation::new(m) {
@@ -464,7 +477,7 @@ fn real_main(cli: Cli) -> Result<i32> {
         }
         Some(Command::Bench { mission, repeat }) => {
             let m = match mission {
-                Some(p) => load_mission(Some(&p), None)?,
+                Some(p) => load_mission(Some(&p), None, None)?,
                 None => {
                     Mission::from_toml(BENCH_MISSION, "built-in:missions/vtol-steps.toml", None)?
                 }

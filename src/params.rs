@@ -250,3 +250,13 @@ pub fn require_non_negative(table: &str, values: &[(&str, f64)]) -> Result<(), S
         None => Ok(()),
     }
 }
+
+/// ", did you mean `x`?" for the nearest known name, if close enough.
+pub fn suggest(word: &str, known: &[&str]) -> String {
+    known
+        .iter()
+        .map(|k| (strsim::jaro_winkler(word, k), k))
+        .filter(|(s, _)| *s > 0.8)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or(String::new(), |(_, k)| format!(", did you mean `{k}`?"))
+}

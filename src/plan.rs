@@ -400,17 +400,16 @@ pub fn describe(m: &Mission) -> String {
         );
     }
     let mut overrides = Vec::new();
-    if let Some(t) = &m.vtol_overrides {
-        overrides.push(format!(
-            "controller.vtol ({})",
-            t.keys().cloned().collect::<Vec<_>>().join(", ")
-        ));
+    let named = crate::gains::Gains::named(&m.airframe, m.gains.set);
+    let vtol = changed_loops(&named.vtol, &m.gains.vtol);
+    if !vtol.is_empty() {
+        overrides.push(format!("controller.vtol ({})", vtol.join(", ")));
     }
-    if let Some(t) = &m.fixed_wing_overrides {
-        overrides.push(format!(
-            "controller.fixed_wing ({})",
-            t.keys().cloned().collect::<Vec<_>>().join(", ")
-        ));
+    if let (Ok(a), Ok(b)) = (&named.fixed_wing, &m.gains.fixed_wing) {
+        let fw = changed_loops(a, b);
+        if !fw.is_empty() {
+            overrides.push(format!("controller.fixed_wing ({})", fw.join(", ")));
+        }
     }
     if m.airframe != crate::params::Airframe::default() {
         overrides.push("airframe".into());
@@ -418,7 +417,7 @@ pub fn describe(m: &Mission) -> String {
     let _ = writeln!(
         s,
         "  gains: {}{}",
-        m.gains.name(),
+        m.gains.set.name(),
         if overrides.is_empty() {
             String::new()
         } else {
@@ -499,4 +498,15 @@ pub fn describe(m: &Mission) -> String {
         }
     }
     s
+}
+
+/// The loops (top-level entries) in which two gain sets differ.
+fn changed_loops<G: serde::Serialize>(base: &G, flown: &G) -> Vec<String> {
+    let (Ok(a), Ok(b)) = (toml::Table::try_from(base), toml::Table::try_from(flown)) else {
+        return Vec::new();
+    };
+    b.into_iter()
+        .filter(|(k, v)| a.get(k) != Some(v))
+        .map(|(k, _)| k)
+        .collect()
 }

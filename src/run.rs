@@ -32,7 +32,7 @@ pub enum Pacing {
 
 /// Commands into the simulation thread (keyboard, tests).
 pub enum Control {
-    Apply(crate::sim::SetpointCommand),
+    Apply(crate::setpoint::SetpointCommand),
     Pause(bool),
     SetSpeed(f64),
     Stop,

@@ -51,6 +51,10 @@ pub enum Strategy {
     PitchUp,
 }
 
+/// The pitches (deg) the thrust may be reversed at: from well into the
+/// rotation to just past level.
+pub const REVERSE_AT_PITCH_RANGE_DEG: std::ops::RangeInclusive<f64> = -80.0..=10.0;
+
 /// Parameters of the transition (defaults designed for the V-Skye).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -127,7 +131,7 @@ impl TransitionParams {
         ];
         require_positive("transition", &positive)?;
         require_non_negative("transition", &[("hold_s", self.hold_s)])?;
-        if !(-80.0..=10.0).contains(&self.reverse_at_pitch_deg) {
+        if !REVERSE_AT_PITCH_RANGE_DEG.contains(&self.reverse_at_pitch_deg) {
             return Err(format!(
                 "transition.reverse_at_pitch_deg must be in [-80, 10], got {}",
                 self.reverse_at_pitch_deg

@@ -264,8 +264,13 @@ fn the_committed_tuned_gains_are_what_the_design_gives() {
     // Pasted into a mission, the file flies exactly the default flight.
     let mut pinned = mission_file("paper.toml");
     let c = committed["controller"].as_table().unwrap();
-    pinned.vtol_overrides = c["vtol"].as_table().cloned();
-    pinned.fixed_wing_overrides = c["fixed_wing"].as_table().cloned();
+    pinned.gains = vskye_viz::mission::Gains::resolve(
+        &pinned.airframe,
+        vskye_viz::mission::GainSet::Tuned,
+        c["vtol"].as_table(),
+        c["fixed_wing"].as_table(),
+    )
+    .unwrap();
     pinned.duration_s = Some(200.0);
     let mut default = mission_file("paper.toml");
     default.duration_s = Some(200.0);

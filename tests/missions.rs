@@ -53,7 +53,7 @@ fn malformed() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
         ("back-transition parameter out of range", hold("[controller.back_transition]\nmax_pull_throttle = 1.5\n"), "6:1", vec!["`controller.back_transition.max_pull_throttle`", "must be ≤ 1, got 1.5"]),
         ("back-transition parameter of the wrong type", hold("[controller.back_transition]\nhold_s = \"long\"\n"), "6:1", vec!["`controller.back_transition.hold_s`", "invalid type: string \"long\", expected"]),
         ("transition from level flight", "[initial]\nkind = \"level\"\nposition_ned = [0.0, 0.0, -200.0]\n[[phases]]\nkind = \"transition\"\n".to_string(), "5:1", vec!["`phases[0].kind`", "needs VTOL flight before it"]),
-        ("transition reverse pitch out of range", with("[[phases]]\nkind = \"transition\"\nreverse_at_pitch_deg = 30.0\n"), "7:1", vec!["`phases[0].reverse_at_pitch_deg`", "must be within -90..0 deg, got 30"]),
+        ("transition reverse pitch out of range", with("[[phases]]\nkind = \"transition\"\nreverse_at_pitch_deg = 30.0\n"), "7:1", vec!["`phases[0].reverse_at_pitch_deg`", "must be within -80..10 deg, got 30"]),
     ]
 }
 

@@ -4,7 +4,7 @@ mod common;
 
 use common::{mission_file, mission_str};
 use vskye_viz::frames::{quat_from_vertical, VerticalEuler};
-use vskye_viz::mission::GainSet;
+use vskye_viz::mission::{GainSet, Gains};
 use vskye_viz::sim::{Outcome, Simulation};
 use vskye_viz::telemetry::{Mode, Sample};
 
@@ -22,7 +22,7 @@ steps = [{ t_s = 0.0, position_ned = [0.0, 0.0, -200.0] }]
 
 fn fly_kicked(gains: GainSet, kick: VerticalEuler) -> Vec<Sample> {
     let mut m = mission_str(HOVER_60S);
-    m.gains = gains;
+    m.gains = Gains::named(&m.airframe, gains);
     m.initial.state.q = quat_from_vertical(kick).into_inner();
     let mut sim = Simulation::new(m).unwrap();
     sim.run_collect()
@@ -92,7 +92,7 @@ const SCHEDULE: [(f64, f64, f64, f64); 10] = [
 #[test]
 fn tuned_set_tracks_the_step_schedule_and_beats_the_published_ise() {
     let mut m = mission_file("vtol-steps.toml");
-    m.gains = GainSet::Tuned;
+    m.gains = Gains::named(&m.airframe, GainSet::Tuned);
     let mut sim = Simulation::new(m.clone()).unwrap();
     let samples = sim.run_collect();
     let tuned = sim.report(0.0);
@@ -147,7 +147,7 @@ fn tuned_set_tracks_the_step_schedule_and_beats_the_published_ise() {
         worst.to_degrees()
     );
 
-    m.gains = GainSet::Published;
+    m.gains = Gains::named(&m.airframe, GainSet::Published);
     let mut sim = Simulation::new(m).unwrap();
     sim.run_collect();
     let published = sim.report(0.0);
@@ -263,7 +263,7 @@ fn tuned_set_is_stable_with_gain_and_phase_margin() {
     // control effectiveness is halved or doubled (inertias ×2 / ×0.5: gain
     // margin ≥ 2 in every attitude loop) and with 30 ms first-order servo and
     // motor lags (phase margin: ~14° at the 8 rad/s loops).
-    let nominal = toml::Table::try_from(VtolGains::tuned(&Airframe::default())).unwrap();
+    let nominal = VtolGains::tuned(&Airframe::default());
     let base = Airframe::default();
     let variants = [
         (
@@ -296,7 +296,7 @@ fn tuned_set_is_stable_with_gain_and_phase_margin() {
     for (name, af) in variants {
         let mut m = mission_file("vtol-steps.toml");
         m.airframe = af;
-        m.vtol_overrides = Some(nominal.clone());
+        m.gains.vtol = nominal.clone();
         let mut sim = Simulation::new(m).unwrap();
         let samples = sim.run_collect();
         let r = sim.report(0.0);

@@ -87,7 +87,7 @@ pub(super) fn mission_markdown(m: &Mission) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Mission `{}`\n\n{}\n", m.name, m.description.trim());
     let _ = writeln!(s, "- source: `{}`", m.source);
-    let _ = writeln!(s, "- gains: {}", m.gains.name());
+    let _ = writeln!(s, "- gains: {}", m.gains.set.name());
     let p = m.initial.state.p_ned;
     let _ = writeln!(
         s,

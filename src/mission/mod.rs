@@ -5,27 +5,37 @@
 //! open-loop `[[actuators]]` table (model validation, no controller). The
 //! field-by-field reference is `missions/README.md`. Every error names the
 //! file, line and column, the field and the reason (`located`); the
-//! overrides of gains and airframe are checked in `overrides`, the initial
-//! condition, phases and inputs resolved in `check`.
+//! overrides of gains and airframe are checked in `overrides`; the initial
+//! condition is resolved in `initial`, the phases in `phases`, the scripted
+//! inputs in `inputs`.
 
+use crate::back_transition::BackTransitionParams;
 use crate::dynamics::State;
 use crate::frames::{q_nose_down, quat_from_euler, quat_from_vertical, Euler, VerticalEuler};
 use crate::params::{Airframe, Timing};
 use crate::rotors::Actuators;
+use crate::setpoint::SetpointCommand;
+use crate::transition::TransitionParams;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use std::fmt;
 use std::path::Path;
 
-mod check;
+mod initial;
+mod inputs;
 mod located;
 mod overrides;
+mod phases;
 
-use check::*;
+pub use crate::gains::{GainSet, Gains};
+pub use crate::params::suggest;
+use initial::*;
+use inputs::*;
 use located::*;
 pub use located::{field_at, line_col, locate};
 use overrides::*;
-pub use overrides::{manoeuvre_params, merge_airframe, suggest, ManoeuvreParams};
+pub use overrides::{manoeuvre_params, merge_airframe, ManoeuvreParams};
+use phases::*;
 
 /// A mission error with its location.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,26 +64,6 @@ impl fmt::Display for MissionError {
 }
 
 impl std::error::Error for MissionError {}
-
-/// Which VTOL gain set to fly with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum GainSet {
-    /// This project's pole-placement design (default).
-    #[default]
-    Tuned,
-    /// The authors' gains (limit-cycles in θ_v).
-    Published,
-}
-
-impl GainSet {
-    pub fn name(self) -> &'static str {
-        match self {
-            GainSet::Tuned => "tuned",
-            GainSet::Published => "published",
-        }
-    }
-}
 
 /// `[controller]`: gain set and overrides.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
@@ -292,38 +282,20 @@ pub struct MissionSpec {
     pub inputs: Vec<InputSpec>,
 }
 
-/// Input commands, as `command = "..."` in `[[inputs]]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum InputKind {
-    Move,
-    Turn,
-    Altitude,
-    Airspeed,
-    Transition,
-    BackTransition,
-    Land,
-}
-
-/// One `[[inputs]]` entry: a live setpoint change at time `t` (s).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// One `[[inputs]]` entry: a live setpoint change at time `t` (s); the
+/// other keys are the command (`SetpointCommand`, read in `check`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct InputSpec {
     pub t: f64,
-    pub command: InputKind,
-    pub north_m: Option<f64>,
-    pub east_m: Option<f64>,
-    pub up_m: Option<f64>,
-    pub delta_deg: Option<f64>,
-    pub delta_m: Option<f64>,
-    pub delta_m_s: Option<f64>,
+    #[serde(flatten)]
+    pub command: toml::Table,
 }
 
 /// A checked input.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimedInput {
     pub t: f64,
-    pub command: crate::sim::SetpointCommand,
+    pub command: SetpointCommand,
 }
 
 /// A VTOL waypoint, checked.
@@ -397,14 +369,14 @@ pub struct Mission {
     pub duration_s: Option<f64>,
     pub seed: u64,
     pub airframe: Airframe,
-    pub gains: GainSet,
-    pub vtol_overrides: Option<toml::Table>,
-    pub fixed_wing_overrides: Option<toml::Table>,
+    /// The gain set with `[controller.vtol]` and `[controller.fixed_wing]`
+    /// applied.
+    pub gains: Gains,
     /// The transition parameters with `[controller.transition]` applied (a
     /// `transition` phase's own strategy and reversal pitch win over them).
-    pub transition: crate::transition::TransitionParams,
+    pub transition: TransitionParams,
     /// The back-transition parameters with `[controller.back_transition]`.
-    pub back_transition: crate::back_transition::BackTransitionParams,
+    pub back_transition: BackTransitionParams,
     pub timing: Timing,
     pub wind_ned: Vector3<f64>,
     pub initial: InitialCondition,
@@ -419,18 +391,33 @@ pub const VTOL_ACCEPTANCE_M: f64 = 1.0;
 pub const FW_ACCEPTANCE_M: f64 = 30.0;
 /// Default cruise airspeed (m/s), paper §5.1.2.
 pub const CRUISE_M_S: f64 = 15.0;
+/// Lowest fixed-wing waypoint, altitude setpoint and transition start (m).
+pub const FW_MIN_ALTITUDE_M: f64 = 20.0;
+/// Default descent rate of a `land` phase or command (m/s).
+pub const LAND_RATE_M_S: f64 = 0.8;
+/// Default climb rate of a `takeoff` phase (m/s).
+pub const TAKEOFF_RATE_M_S: f64 = 1.5;
+/// Default speed of the VTOL moving reference along a leg (m/s).
+pub const VTOL_LEG_SPEED_M_S: f64 = 3.0;
+
+/// What the command line lays over a mission file.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LoadOptions<'a> {
+    /// `--airframe`: sits between the built-in defaults and the mission's
+    /// `[airframe]`.
+    pub airframe_base: Option<&'a toml::Table>,
+    /// `--gains`: replaces the mission's `[controller] gains`.
+    pub gains: Option<GainSet>,
+}
 
 impl Mission {
     /// Reads and checks a mission file.
     pub fn load(path: &Path) -> Result<Mission, MissionError> {
-        Self::load_with(path, None)
+        Self::load_with(path, &LoadOptions::default())
     }
 
-    /// Reads and checks a mission file over an `--airframe` base table.
-    pub fn load_with(
-        path: &Path,
-        airframe_base: Option<&toml::Table>,
-    ) -> Result<Mission, MissionError> {
+    /// Reads and checks a mission file with the command line's options.
+    pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Mission, MissionError> {
         let file = path.display().to_string();
         let bytes = std::fs::read(path).map_err(|e| MissionError {
             file: file.clone(),
@@ -452,7 +439,7 @@ impl Mission {
                 message: "is not valid UTF-8".into(),
             }
         })?;
-        Self::from_toml(&src, &file, airframe_base)
+        Self::from_toml_with(&src, &file, opts)
     }
 
     /// Parses and checks mission text. `airframe_base` (from `--airframe`)
@@ -461,6 +448,22 @@ impl Mission {
         src: &str,
         file: &str,
         airframe_base: Option<&toml::Table>,
+    ) -> Result<Mission, MissionError> {
+        Self::from_toml_with(
+            src,
+            file,
+            &LoadOptions {
+                airframe_base,
+                gains: None,
+            },
+        )
+    }
+
+    /// Parses and checks mission text with the command line's options.
+    pub fn from_toml_with(
+        src: &str,
+        file: &str,
+        opts: &LoadOptions,
     ) -> Result<Mission, MissionError> {
         let spec: MissionSpec = toml::from_str(src).map_err(|e| {
             let (line, col) = e.span().map_or((None, None), |s| {
@@ -477,18 +480,14 @@ impl Mission {
             }
         })?;
         let ctx = Ctx { file, src };
-        Self::check(spec, &ctx, airframe_base)
+        Self::check(spec, &ctx, opts)
     }
 
-    fn check(
-        spec: MissionSpec,
-        ctx: &Ctx,
-        airframe_base: Option<&toml::Table>,
-    ) -> Result<Mission, MissionError> {
+    fn check(spec: MissionSpec, ctx: &Ctx, opts: &LoadOptions) -> Result<Mission, MissionError> {
         if let Some(over) = &spec.airframe {
             check_airframe_keys(ctx, over)?;
         }
-        let airframe = merge_airframe(airframe_base, spec.airframe.as_ref())
+        let airframe = merge_airframe(opts.airframe_base, spec.airframe.as_ref())
             .map_err(|m| ctx.err_at_path("airframe", m))?;
         airframe
             .validate()
@@ -509,39 +508,7 @@ impl Mission {
                 "an open-loop mission cannot also have [[phases]]",
             ));
         }
-        let mut prev_t = f64::NEG_INFINITY;
-        for (i, a) in spec.actuators.iter().enumerate() {
-            let f = |n: &str| format!("actuators[{i}].{n}");
-            finite(ctx, &f("t"), a.t)?;
-            if a.t < 0.0 || a.t <= prev_t {
-                return Err(ctx.err(
-                    f("t"),
-                    format!(
-                        "times must start at ≥ 0 and increase, got {} after {}",
-                        a.t, prev_t
-                    ),
-                ));
-            }
-            prev_t = a.t;
-            for (n, v) in [("delta_r", a.delta_r), ("delta_l", a.delta_l)] {
-                finite(ctx, &f(n), v)?;
-                if v.abs() > 1.0 {
-                    return Err(ctx.err(f(n), format!("throttle must be within [-1, 1], got {v}")));
-                }
-            }
-            for (n, v) in [("lambda_r", a.lambda_r), ("lambda_l", a.lambda_l)] {
-                finite(ctx, &f(n), v)?;
-                if v.abs() > airframe.tilt_limit_rad {
-                    return Err(ctx.err(
-                        f(n),
-                        format!(
-                            "tilt must be within ±{} rad (servo range), got {v}",
-                            airframe.tilt_limit_rad
-                        ),
-                    ));
-                }
-            }
-        }
+        check_open_loop(ctx, &spec.actuators, &airframe)?;
         if !spec.actuators.is_empty() && duration_s.is_none() {
             return Err(ctx.err(
                 "duration",
@@ -554,50 +521,28 @@ impl Mission {
                 "the mission has no [[phases]] (and no open-loop [[actuators]])",
             ));
         }
-        let mut phases = Vec::new();
-        // A level-flight start is already wing-borne.
-        let mut fixed_wing_ok = initial.kind_level;
-        for (i, p) in spec.phases.iter().enumerate() {
-            let planned = check_phase(ctx, i, p, &airframe, fixed_wing_ok)?;
-            match planned.kind {
-                PhaseKind::Transition => fixed_wing_ok = true,
-                PhaseKind::BackTransition => fixed_wing_ok = false,
-                _ => {}
-            }
-            phases.push(planned);
-        }
         if !spec.actuators.is_empty() && !spec.inputs.is_empty() {
             return Err(ctx.err(
                 "inputs",
                 "an open-loop mission takes no [[inputs]] (no controller runs)",
             ));
         }
-        let inputs = check_inputs(ctx, &spec.inputs, spec.timing.control_period_s, duration_s)?;
-        if let Some(over) = &spec.controller.vtol {
-            check_gain_overrides(
-                ctx,
-                "controller.vtol",
-                over,
-                Some(&vtol_loop_names(&airframe)),
-            )?;
-        }
-        if let Some(over) = &spec.controller.fixed_wing {
-            check_gain_overrides(
-                ctx,
-                "controller.fixed_wing",
-                over,
-                fixed_wing_names(&airframe).as_ref(),
-            )?;
-        }
+        // A phase's reversal pitch defaults to `[controller.transition]`'s.
         let transition = match &spec.controller.transition {
             Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
-            None => Default::default(),
+            None => TransitionParams::default(),
         };
-        let back_transition = match &spec.controller.back_transition {
-            Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
-            None => Default::default(),
-        };
-        let mission = Mission {
+        let phases = check_phases(
+            ctx,
+            &spec.phases,
+            &airframe,
+            &transition,
+            initial.kind_level,
+        )?;
+        let inputs = check_inputs(ctx, &spec.inputs, spec.timing.control_period_s, duration_s)?;
+        let (gains, back_transition) =
+            check_controller(ctx, &spec.controller, &airframe, opts.gains)?;
+        Ok(Mission {
             inputs,
             name: spec.name,
             description: spec.description,
@@ -605,9 +550,7 @@ impl Mission {
             duration_s,
             seed: spec.seed,
             airframe,
-            gains: spec.controller.gains,
-            vtol_overrides: spec.controller.vtol,
-            fixed_wing_overrides: spec.controller.fixed_wing,
+            gains,
             transition,
             back_transition,
             timing: spec.timing,
@@ -615,15 +558,114 @@ impl Mission {
             initial,
             open_loop: spec.actuators,
             phases,
-        };
-        if mission.vtol_overrides.is_some() {
-            crate::sim::vtol_gains(&mission).map_err(|m| {
-                ctx.err_at_path(
-                    "controller.vtol",
-                    m.replacen("vtol.", "controller.vtol.", 1),
-                )
-            })?;
-        }
-        Ok(mission)
+        })
     }
+}
+
+/// The `[controller]` gains and back-transition parameters, resolved.
+fn check_controller(
+    ctx: &Ctx,
+    spec: &ControllerSpec,
+    airframe: &Airframe,
+    gain_set: Option<GainSet>,
+) -> Result<(Gains, BackTransitionParams), MissionError> {
+    if let Some(over) = &spec.vtol {
+        check_gain_overrides(
+            ctx,
+            "controller.vtol",
+            over,
+            Some(&vtol_loop_names(airframe)),
+        )?;
+    }
+    if let Some(over) = &spec.fixed_wing {
+        check_gain_overrides(
+            ctx,
+            "controller.fixed_wing",
+            over,
+            fixed_wing_names(airframe).as_ref(),
+        )?;
+    }
+    let back_transition = match &spec.back_transition {
+        Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
+        None => Default::default(),
+    };
+    let gains = Gains::resolve(
+        airframe,
+        gain_set.unwrap_or(spec.gains),
+        spec.vtol.as_ref(),
+        spec.fixed_wing.as_ref(),
+    )
+    .map_err(|m| {
+        ctx.err_at_path(
+            "controller.vtol",
+            m.replacen("vtol.", "controller.vtol.", 1),
+        )
+    })?;
+    Ok((gains, back_transition))
+}
+
+/// The phases in order; which may follow which depends on whether the
+/// aircraft is wing-borne by then.
+fn check_phases(
+    ctx: &Ctx,
+    specs: &[PhaseSpec],
+    airframe: &Airframe,
+    transition: &TransitionParams,
+    level_start: bool,
+) -> Result<Vec<PlannedPhase>, MissionError> {
+    let mut phases = Vec::new();
+    // A level-flight start is already wing-borne.
+    let mut fixed_wing_ok = level_start;
+    for (i, p) in specs.iter().enumerate() {
+        let planned = check_phase(ctx, i, p, airframe, transition, fixed_wing_ok)?;
+        match planned.kind {
+            PhaseKind::Transition => fixed_wing_ok = true,
+            PhaseKind::BackTransition => fixed_wing_ok = false,
+            _ => {}
+        }
+        phases.push(planned);
+    }
+    Ok(phases)
+}
+
+/// Open-loop actuator entries: increasing times, commands within range.
+fn check_open_loop(
+    ctx: &Ctx,
+    entries: &[ActuatorEntry],
+    airframe: &Airframe,
+) -> Result<(), MissionError> {
+    let mut prev_t = f64::NEG_INFINITY;
+    for (i, a) in entries.iter().enumerate() {
+        let f = |n: &str| format!("actuators[{i}].{n}");
+        finite(ctx, &f("t"), a.t)?;
+        if a.t < 0.0 || a.t <= prev_t {
+            return Err(ctx.err(
+                f("t"),
+                format!(
+                    "times must start at ≥ 0 and increase, got {} after {}",
+                    a.t, prev_t
+                ),
+            ));
+        }
+        prev_t = a.t;
+        for (n, v) in [("delta_r", a.delta_r), ("delta_l", a.delta_l)] {
+            finite(ctx, &f(n), v)?;
+            if v.abs() > 1.0 {
+                return Err(ctx.err(f(n), format!("throttle must be within [-1, 1], got {v}")));
+            }
+        }
+        for (n, v) in [("lambda_r", a.lambda_r), ("lambda_l", a.lambda_l)] {
+            finite(ctx, &f(n), v)?;
+            if v.abs() > airframe.tilt_limit_rad {
+                return Err(ctx.err(
+                    f(n),
+                    format!(
+                        "tilt must be within ±{} rad (servo range), got {v}",
+                        airframe.tilt_limit_rad
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }

@@ -236,13 +236,3 @@ pub fn merge_airframe(
         .try_into::<Airframe>()
         .map_err(|e| e.message().trim().to_string())
 }
-
-/// ", did you mean `x`?" for the nearest known name, if close enough.
-pub fn suggest(word: &str, known: &[&str]) -> String {
-    known
-        .iter()
-        .map(|k| (strsim::jaro_winkler(word, k), k))
-        .filter(|(s, _)| *s > 0.8)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map_or(String::new(), |(_, k)| format!(", did you mean `{k}`?"))
-}

@@ -60,7 +60,7 @@ impl Simulation {
                     TransitionStrategy::PitchUp,
                     None,
                     crate::mission::CRUISE_M_S,
-                    -10.0,
+                    self.mission.transition.reverse_at_pitch_deg,
                 );
             }
             SetpointCommand::BackTransition if matches!(self.active, Active::FixedWing(_)) => {

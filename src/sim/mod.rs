@@ -16,18 +16,16 @@ use crate::dynamics::{GroundEvent, Plant};
 use crate::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
 use crate::metrics::{Tracker, VariableMetrics};
-use crate::mission::{GainSet, Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy};
-use crate::params::Airframe;
+use crate::mission::{Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy};
 use crate::rotors::Actuators;
 use crate::telemetry::{Event, EventKind, Mode, References, Sample};
 use crate::transition::{Strategy, TransitionController, TransitionParams};
-use crate::vtol::{VtolController, VtolGains, VtolRefs};
+use crate::vtol::{VtolController, VtolRefs};
 use nalgebra::Vector3;
 use serde::Serialize;
 
 mod commands;
 mod envelope;
-mod gains;
 pub mod guidance;
 mod handover;
 mod phases;
@@ -35,8 +33,10 @@ mod report;
 mod tracking;
 mod transition_record;
 
+pub use crate::gains::tuned_controller_toml;
+pub use crate::mission::FW_MIN_ALTITUDE_M;
+pub use crate::setpoint::SetpointCommand;
 pub use envelope::Envelope;
-pub use gains::{fixed_wing_gains, tuned_controller_toml, vtol_gains};
 use guidance::Guidance;
 pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
 pub use report::{PhaseReport, Report, WaypointReport};
@@ -71,58 +71,6 @@ impl Outcome {
     }
 }
 
-/// A live setpoint change (keyboard, or a recorded script's `[[inputs]]`).
-/// Applied at a control-step boundary, so a recorded session replays
-/// exactly. Any nudge hands the aircraft to the user: the mission's phase
-/// guidance is suspended and the nudged setpoint is held.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(tag = "command", rename_all = "snake_case")]
-pub enum SetpointCommand {
-    /// Move the VTOL position setpoint (m).
-    Move {
-        north_m: f64,
-        east_m: f64,
-        up_m: f64,
-    },
-    /// Turn the hover heading (deg), or the bearing in fixed wing.
-    Turn { delta_deg: f64 },
-    /// Change the fixed-wing altitude setpoint (m).
-    Altitude { delta_m: f64 },
-    /// Change the fixed-wing airspeed setpoint (m/s).
-    Airspeed { delta_m_s: f64 },
-    /// Start the transition to fixed wing.
-    Transition,
-    /// Start the back-transition to hover.
-    BackTransition,
-    /// Descend and land where the aircraft is.
-    Land,
-}
-
-impl SetpointCommand {
-    pub fn describe(&self) -> String {
-        match self {
-            SetpointCommand::Move {
-                north_m,
-                east_m,
-                up_m,
-            } => format!("move N {north_m:+} m, E {east_m:+} m, up {up_m:+} m"),
-            SetpointCommand::Turn { delta_deg } => format!("turn {delta_deg:+}°"),
-            SetpointCommand::Altitude { delta_m } => format!("altitude {delta_m:+} m"),
-            SetpointCommand::Airspeed { delta_m_s } => format!("airspeed {delta_m_s:+} m/s"),
-            SetpointCommand::Transition => "transition to fixed wing".into(),
-            SetpointCommand::BackTransition => "back-transition to hover".into(),
-            SetpointCommand::Land => "land".into(),
-        }
-    }
-}
-
-/// Trim (α, actuators) of level flight at `airspeed` m/s.
-pub fn level_trim_for(af: &Airframe, airspeed: f64) -> Result<(f64, Actuators), String> {
-    crate::trim::level_trim(af, airspeed).map(|t| (t.alpha_rad, t.actuators))
-}
-
-/// Lowest fixed-wing altitude setpoint and transition start (m).
-pub const FW_MIN_ALTITUDE_M: f64 = 20.0;
 /// Highest fixed-wing airspeed setpoint (m/s).
 pub const FW_MAX_AIRSPEED_M_S: f64 = 25.0;
 
@@ -202,9 +150,9 @@ impl Simulation {
         let substeps = mission.timing.substeps()?;
         let ts = mission.timing.control_period_s;
         let dt = ts / substeps as f64;
-        let gains = vtol_gains(&mission)?;
+        let gains = mission.gains.vtol.clone();
         let ic = mission.initial.clone();
-        let fw_gains = fixed_wing_gains(&mission);
+        let fw_gains = mission.gains.fixed_wing.clone();
         let needs_fw = mission.initial.kind_level
             || mission
                 .phases

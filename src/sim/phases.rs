@@ -11,7 +11,7 @@ impl Simulation {
     pub(super) fn guide(&mut self, t: f64, est: &Estimate) {
         if self.landing {
             let tp = t - self.phase_start_s;
-            let rate = 0.8;
+            let rate = crate::mission::LAND_RATE_M_S;
             self.refs.vz_ff = rate;
             self.refs.p_ned.z = (self.guidance.carrot.z + rate * tp).min(1.0);
             if est.on_ground {

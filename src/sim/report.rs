@@ -84,7 +84,7 @@ impl Simulation {
         Report {
             mission: self.mission.name.clone(),
             source: self.mission.source.clone(),
-            gains: self.mission.gains.name(),
+            gains: self.mission.gains.set.name(),
             seed: self.mission.seed,
             outcome,
             sim_time_s: self.last_sample_t,

@@ -1,7 +1,65 @@
 //! The gains a mission flies with: the named VTOL set or the tuned design,
-//! with the mission's `[controller.*]` overrides laid over them.
+//! with the mission's `[controller.*]` overrides laid over them. Resolved
+//! once, when the mission is loaded; the simulation only reads them.
 
-use super::*;
+use crate::fixed_wing::FixedWingGains;
+use crate::params::Airframe;
+use crate::vtol::VtolGains;
+use serde::{Deserialize, Serialize};
+
+/// Which VTOL gain set to fly with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GainSet {
+    /// This project's pole-placement design (default).
+    #[default]
+    Tuned,
+    /// The authors' gains (limit-cycles in θ_v).
+    Published,
+}
+
+impl GainSet {
+    pub fn name(self) -> &'static str {
+        match self {
+            GainSet::Tuned => "tuned",
+            GainSet::Published => "published",
+        }
+    }
+}
+
+/// The resolved gains of a mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gains {
+    /// The named VTOL set the VTOL gains start from.
+    pub set: GainSet,
+    pub vtol: VtolGains,
+    /// The fixed-wing design with its overrides, or why it failed for this
+    /// airframe (only an error when fixed-wing flight is asked for).
+    pub fixed_wing: Result<FixedWingGains, String>,
+}
+
+impl Gains {
+    /// The named VTOL set and the fixed-wing design of `af`, no overrides.
+    pub fn named(af: &Airframe, set: GainSet) -> Self {
+        Self::resolve(af, set, None, None).expect("the built-in gain sets are valid")
+    }
+
+    /// The named set and the fixed-wing design of `af` with a mission's
+    /// `[controller.vtol]` and `[controller.fixed_wing]` tables overlaid.
+    /// An error is a VTOL one; a fixed-wing one is kept in `fixed_wing`.
+    pub fn resolve(
+        af: &Airframe,
+        set: GainSet,
+        vtol_over: Option<&toml::Table>,
+        fixed_wing_over: Option<&toml::Table>,
+    ) -> Result<Self, String> {
+        Ok(Self {
+            set,
+            vtol: vtol_gains(af, set, vtol_over)?,
+            fixed_wing: fixed_wing_gains(af, fixed_wing_over),
+        })
+    }
+}
 
 /// The tuned VTOL and fixed-wing gains of `af` as a mission `[controller]`
 /// table (`vskye-viz tune`; committed as `assets/controller-tuned.toml`).
@@ -24,14 +82,10 @@ pub fn tuned_controller_toml(af: &Airframe) -> Result<String, String> {
     ))
 }
 
-/// Resolves the fixed-wing gains of a mission: the tuned design, then overrides.
-pub fn fixed_wing_gains(m: &Mission) -> Result<FixedWingGains, String> {
-    let base = FixedWingGains::tuned(&m.airframe)?;
-    let gains = with_overrides(
-        base,
-        m.fixed_wing_overrides.as_ref(),
-        "controller.fixed_wing",
-    )?;
+/// The fixed-wing gains: the tuned design, then overrides.
+fn fixed_wing_gains(af: &Airframe, over: Option<&toml::Table>) -> Result<FixedWingGains, String> {
+    let base = FixedWingGains::tuned(af)?;
+    let gains = with_overrides(base, over, "controller.fixed_wing")?;
     gains.validate()?;
     Ok(gains)
 }
@@ -39,11 +93,7 @@ pub fn fixed_wing_gains(m: &Mission) -> Result<FixedWingGains, String> {
 /// `base` with a mission's `[controller.*]` table overlaid (`merge_tables`).
 /// Loop tables are located and checked field by field at mission check
 /// time (mission/overrides.rs); here they are only overlaid.
-pub(super) fn with_overrides<G>(
-    base: G,
-    over: Option<&toml::Table>,
-    path: &str,
-) -> Result<G, String>
+fn with_overrides<G>(base: G, over: Option<&toml::Table>, path: &str) -> Result<G, String>
 where
     G: Serialize + serde::de::DeserializeOwned,
 {
@@ -58,7 +108,7 @@ where
 
 /// Overlays `over` on `base` one level deep (tables of loop gains), turning
 /// integers into floats; unknown names are errors with a suggestion.
-pub(super) fn merge_tables(
+fn merge_tables(
     mut base: toml::Table,
     over: &toml::Table,
     what: &str,
@@ -84,7 +134,7 @@ pub(super) fn merge_tables(
                 let names: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
                 return Err(format!(
                     "{what}: unknown entry `{k}`{}",
-                    crate::mission::suggest(k, &names)
+                    crate::params::suggest(k, &names)
                 ));
             }
         }
@@ -92,13 +142,17 @@ pub(super) fn merge_tables(
     Ok(base)
 }
 
-/// Resolves the VTOL gains of a mission: the named set, then overrides.
-pub fn vtol_gains(m: &Mission) -> Result<VtolGains, String> {
-    let base = match m.gains {
-        GainSet::Tuned => VtolGains::tuned(&m.airframe),
-        GainSet::Published => VtolGains::published(&m.airframe),
+/// The VTOL gains: the named set, then overrides.
+fn vtol_gains(
+    af: &Airframe,
+    set: GainSet,
+    over: Option<&toml::Table>,
+) -> Result<VtolGains, String> {
+    let base = match set {
+        GainSet::Tuned => VtolGains::tuned(af),
+        GainSet::Published => VtolGains::published(af),
     };
-    let gains = with_overrides(base, m.vtol_overrides.as_ref(), "controller.vtol")?;
+    let gains = with_overrides(base, over, "controller.vtol")?;
     gains.validate()?;
     Ok(gains)
 }
