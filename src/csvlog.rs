@@ -56,7 +56,52 @@ pub const COLUMNS: &[&str] = &[
     "load_factor",
     "mode",
     "phase",
+    "q0_est",
+    "q1_est",
+    "q2_est",
+    "q3_est",
+    "x_est",
+    "y_est",
+    "z_est",
+    "airspeed_est",
+    "vz_est",
+    "airspeed_valid",
+    "gyro_bias_x",
+    "gyro_bias_y",
+    "gyro_bias_z",
+    "accel_bias_n",
+    "accel_bias_e",
+    "accel_bias_d",
 ];
+
+/// Empty estimate columns (sensors off, or not yet aligned).
+const NO_ESTIMATE: &str = ",,,,,,,,,,,,,,,";
+
+/// The estimate columns of a sample (with their leading commas).
+fn estimate_columns(s: &Sample) -> String {
+    match &s.sensed {
+        Some(e) if e.valid => format!(
+            ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            e.q.w,
+            e.q.i,
+            e.q.j,
+            e.q.k,
+            e.p_ned.x,
+            e.p_ned.y,
+            e.p_ned.z,
+            e.airspeed_m_s,
+            e.v_ned.z,
+            u8::from(e.airspeed_valid),
+            e.gyro_bias_body.x,
+            e.gyro_bias_body.y,
+            e.gyro_bias_body.z,
+            e.accel_bias_ned.x,
+            e.accel_bias_ned.y,
+            e.accel_bias_ned.z,
+        ),
+        _ => format!(",{NO_ESTIMATE}"),
+    }
+}
 
 pub struct CsvWriter<W: Write> {
     out: W,
@@ -77,7 +122,7 @@ impl<W: Write> CsvWriter<W> {
         let r = &s.refs;
         writeln!(
             self.out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{}",
             s.t,
             st.p_ned.x, st.p_ned.y, st.p_ned.z,
             st.v_body.x, st.v_body.y, st.v_body.z,
@@ -93,6 +138,7 @@ impl<W: Write> CsvWriter<W> {
             opt(r.roll), opt(r.pitch), opt(r.yaw), opt(r.airspeed),
             s.lift_n, s.drag_n, s.load_factor,
             s.mode.name(), s.phase,
+            estimate_columns(s),
         )
     }
 

@@ -170,6 +170,47 @@ const DEFAULT_MISSION_NAME: &str = "built-in:missions/paper.toml";
 /// What `bench` flies by default: the authors' step schedule.
 const BENCH_MISSION: &str = include_str!("../missions/vtol-steps.toml");
 
+/// CPU time of the calling thread (s), from `/proc/thread-self/schedstat`
+/// (Linux; `None` elsewhere).
+fn thread_cpu_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// Flies `m` headless `repeat` times: (best wall s, simulated s). With
+/// `observe_only` the sensors and estimator run beside a flight on the
+/// true state.
+fn bench_flight(m: &Mission, repeat: u32) -> Result<(f64, f64)> {
+    bench_flight_with(m, repeat, false)
+}
+
+fn bench_flight_with(m: &Mission, repeat: u32, observe_only: bool) -> Result<(f64, f64)> {
+    let mut best = f64::INFINITY;
+    let mut sim_s = 0.0;
+    for _ in 0..repeat.max(1) {
+        let mut sim = Simulation::new(m.clone()).map_err(|e| anyhow::anyhow!(e))?;
+        if observe_only {
+            sim.sensors_observe_only();
+        }
+        let t0 = std::time::Instant::now();
+        let c0 = thread_cpu_s();
+        while !sim.finished() {
+            std::hint::black_box(sim.step());
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        // On a shared machine the thread's CPU time leaves out the time it
+        // waited for a core (Linux); elsewhere, wall time.
+        let spent = match (c0, thread_cpu_s()) {
+            (Some(a), Some(b)) if b > a => b - a,
+            _ => wall,
+        };
+        best = best.min(spent);
+        sim_s = sim.report(0.0).sim_time_s;
+    }
+    Ok((best, sim_s))
+}
+
 fn read_table(path: &Path) -> Result<toml::Table> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
@@ -482,17 +523,7 @@ fn real_main(cli: Cli) -> Result<i32> {
                     Mission::from_toml(BENCH_MISSION, "built-in:missions/vtol-steps.toml", None)?
                 }
             };
-            let mut best = f64::INFINITY;
-            let mut sim_s = 0.0;
-            for _ in 0..repeat.max(1) {
-                let mut sim = Simulation::new(m.clone()).map_err(|e| anyhow::anyhow!(e))?;
-                let t0 = std::time::Instant::now();
-                while !sim.finished() {
-                    std::hint::black_box(sim.step());
-                }
-                best = best.min(t0.elapsed().as_secs_f64());
-                sim_s = sim.report(0.0).sim_time_s;
-            }
+            let (best, sim_s) = bench_flight(&m, repeat)?;
             let steps = sim_s / m.timing.physics_dt_s;
             outln!("mission: {}", m.source);
             outln!("simulated {sim_s:.2} s at {} ms physics ({} RK4 steps), best of {repeat}: {best:.4} s wall", m.timing.physics_dt_s * 1e3, steps as u64);
@@ -510,6 +541,67 @@ fn real_main(cli: Cli) -> Result<i32> {
             ) {
                 outln!("  {:<26} {:6.1} ns", f.condition, f.ns_per_step);
             }
+            // The mission on sensors and the estimator (issue 10: at most
+            // 25 % of the speed), back to back with the flight without
+            // them, each best of `repeat`: the sensing alone (sensors and
+            // estimator beside the same flight on the truth) and flying
+            // on it (a different flight: noise keeps the air moving).
+            let mut on = m.clone();
+            on.sensors.enabled = true;
+            let mut off = m.clone();
+            off.sensors.enabled = false;
+            // Interleaved, so that a busy moment of a shared machine
+            // hits the three alike; best of `repeat` each.
+            let mut best = [(f64::INFINITY, 0.0); 3];
+            for _ in 0..repeat.max(1) {
+                for (i, (mission, observe)) in [(&off, false), (&on, true), (&on, false)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let (wall, sim) = bench_flight_with(mission, 1, observe)?;
+                    if wall < best[i].0 {
+                        best[i] = (wall, sim);
+                    }
+                }
+            }
+            let [(off_best, off_sim_s), (obs_best, obs_sim_s), (on_best, on_sim_s)] = best;
+            let speed = |sim: f64, wall: f64| sim / wall;
+            let off_speed = speed(off_sim_s, off_best);
+            outln!(
+                "sensors and estimator ({}), back to back; without: {:.0}× real time",
+                if m.sensors.enabled {
+                    "as the mission sets them"
+                } else {
+                    "defaults switched on"
+                },
+                off_speed,
+            );
+            for (what, sp) in [
+                (
+                    "running beside the same flight (the sensing alone)",
+                    speed(obs_sim_s, obs_best),
+                ),
+                (
+                    "flown on (controllers on the estimate)",
+                    speed(on_sim_s, on_best),
+                ),
+            ] {
+                outln!(
+                    "  {what}: {sp:.0}× real time, {:.1} % slower",
+                    100.0 * (1.0 - sp / off_speed)
+                );
+            }
+            outln!(
+                "  sensors + estimator alone: {:.0} ns per control period",
+                vskye_viz::estimator::control_period_cost_ns(
+                    &on.sensors,
+                    &on.estimator,
+                    m.timing.physics_dt_s,
+                    m.timing.control_period_s,
+                    2000,
+                    repeat,
+                )
+            );
             Ok(0)
         }
     }

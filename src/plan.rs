@@ -433,6 +433,10 @@ pub fn describe(m: &Mission) -> String {
         m.duration_s
             .map_or(format!("none (default {})", fmt_s(DEFAULT_CAP_S)), fmt_s)
     );
+    s.push_str(&m.sensors.describe());
+    if m.sensors.enabled {
+        s.push_str(&m.estimator.describe());
+    }
     let _ = writeln!(s, "  phases:");
     for p in &plan.phases {
         let _ = writeln!(

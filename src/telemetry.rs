@@ -114,6 +114,41 @@ pub struct Sample {
     pub on_ground: bool,
     /// Load factor: aerodynamic + rotor force over weight.
     pub load_factor: f64,
+    /// What the sensors read and the estimator made of it this step
+    /// (`None` with sensors off).
+    pub sensed: Option<Sensed>,
+}
+
+/// One control step of the sensors and the estimator: the estimate the
+/// controllers flew on and the raw readings of the period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensed {
+    /// The estimator is aligned (false on the ground before the first
+    /// levelling period; the other fields are then its initial values).
+    pub valid: bool,
+    /// Estimated attitude, body → NED.
+    pub q: nalgebra::UnitQuaternion<f64>,
+    pub p_ned: Vector3<f64>,
+    pub v_ned: Vector3<f64>,
+    /// Airspeed the controllers read (m/s), and whether the pitot gave it.
+    pub airspeed_m_s: f64,
+    pub airspeed_valid: bool,
+    pub gyro_bias_body: Vector3<f64>,
+    pub accel_bias_ned: Vector3<f64>,
+    pub gnss_aided: bool,
+    /// Mean gyro and accelerometer readings of the period (body; `None`:
+    /// no IMU sample delivered in it).
+    pub gyro_rad_s: Option<Vector3<f64>>,
+    pub accel_m_s2: Option<Vector3<f64>>,
+    /// Barometric altitude (m), the latest of the period.
+    pub baro_altitude_m: Option<f64>,
+    /// A GNSS fix delivered in the period: position (NED, m) and the time
+    /// it was measured (s; delivered `latency` later).
+    pub gnss_p_ned: Option<Vector3<f64>>,
+    pub gnss_t_meas_s: Option<f64>,
+    /// Pitot: dynamic pressure (Pa) and the airspeed it gives (m/s).
+    pub pitot_dp_pa: Option<f64>,
+    pub pitot_airspeed_m_s: Option<f64>,
 }
 
 /// Something that happened, with the simulated time it happened at.

@@ -338,6 +338,7 @@ impl TransitionController {
                 );
                 log.attitude = loops;
                 if self.phase == TransitionPhase::Accelerate
+                    && m.airspeed_valid
                     && m.airspeed_m_s >= p.handover_airspeed_m_s
                 {
                     // Hand over: the fixed-wing loops start from what is
@@ -366,6 +367,7 @@ impl TransitionController {
         let level = e.pitch.abs() < max_att
             && e.roll.abs() < max_att
             && gamma.abs() < p.max_gamma_deg.to_radians()
+            && m.airspeed_valid
             && m.airspeed_m_s >= p.handover_airspeed_m_s
             && matches!(
                 self.phase,

@@ -29,6 +29,11 @@ pub struct Estimate {
     pub airspeed_m_s: f64,
     pub alpha_rad: f64,
     pub sideslip_rad: f64,
+    /// The airspeed is measured (a valid pitot reading, or the truth);
+    /// false when it is the still-air fallback of a tail-sitter in hover
+    /// or at a high flow angle: nothing that needs the true airspeed
+    /// (transition hand-over and completion) may trust it then.
+    pub airspeed_valid: bool,
     /// Resting on the ground (touch-down and take-off logic).
     pub on_ground: bool,
 }
@@ -48,6 +53,7 @@ impl Estimate {
             airspeed_m_s: air.airspeed,
             alpha_rad: air.alpha,
             sideslip_rad: air.beta,
+            airspeed_valid: true,
             on_ground,
         }
     }

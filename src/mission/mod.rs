@@ -26,6 +26,7 @@ mod inputs;
 mod located;
 mod overrides;
 mod phases;
+mod sensing;
 
 pub use crate::gains::{GainSet, Gains};
 pub use crate::params::suggest;
@@ -36,6 +37,7 @@ pub use located::{field_at, line_col, locate};
 use overrides::*;
 pub use overrides::{manoeuvre_params, merge_airframe, ManoeuvreParams};
 use phases::*;
+use sensing::*;
 
 /// A mission error with its location.
 #[derive(Debug, Clone, PartialEq)]
@@ -280,6 +282,12 @@ pub struct MissionSpec {
     /// Timed live setpoint changes (written by `--record-script`).
     #[serde(default)]
     pub inputs: Vec<InputSpec>,
+    /// `[sensors]`: fly on sensors and the estimator (off by default).
+    #[serde(default)]
+    pub sensors: crate::sensors::SensorsConfig,
+    /// `[estimator]`: its options (used when sensors are on).
+    #[serde(default)]
+    pub estimator: crate::estimator::EstimatorParams,
 }
 
 /// One `[[inputs]]` entry: a live setpoint change at time `t` (s); the
@@ -383,6 +391,9 @@ pub struct Mission {
     pub open_loop: Vec<ActuatorEntry>,
     pub phases: Vec<PlannedPhase>,
     pub inputs: Vec<TimedInput>,
+    /// The sensor set; the controllers fly on the estimator when enabled.
+    pub sensors: crate::sensors::SensorsConfig,
+    pub estimator: crate::estimator::EstimatorParams,
 }
 
 /// Default VTOL acceptance radius (m).
@@ -542,8 +553,11 @@ impl Mission {
         let inputs = check_inputs(ctx, &spec.inputs, spec.timing.control_period_s, duration_s)?;
         let (gains, back_transition) =
             check_controller(ctx, &spec.controller, &airframe, opts.gains)?;
+        check_sensing(ctx, &spec.sensors, &spec.estimator)?;
         Ok(Mission {
             inputs,
+            sensors: spec.sensors,
+            estimator: spec.estimator,
             name: spec.name,
             description: spec.description,
             source: ctx.file.to_string(),

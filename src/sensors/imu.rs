@@ -4,12 +4,12 @@
 //! noise of one-sided density D (σ = D √(f_s/2) per sample) and
 //! saturation at the chip's full scale.
 
+use super::rng::SensorRng;
 use super::{
     check_non_negative, check_positive, normal3, sensor_rng, Problem, Schedule, Truth,
     STREAM_ACCEL, STREAM_GYRO,
 };
 use nalgebra::Vector3;
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 /// `[sensors.gyro]`.
@@ -141,7 +141,7 @@ pub struct Triad {
     range: f64,
     scale: Vector3<f64>,
     bias: Vector3<f64>,
-    rng: ChaCha8Rng,
+    rng: SensorRng,
 }
 
 impl Triad {

@@ -50,9 +50,7 @@ impl Simulation {
                     (self.fw_refs.airspeed_m_s + delta_m_s).clamp(1.1 * stall, FW_MAX_AIRSPEED_M_S);
             }
             SetpointCommand::Transition
-                if vtol
-                    && !self.plant.on_ground
-                    && -self.plant.state.p_ned.z >= FW_MIN_ALTITUDE_M =>
+                if vtol && !self.plant.on_ground && -self.seen_p_ned().z >= FW_MIN_ALTITUDE_M =>
             {
                 let phase = self.phase;
                 self.begin_transition(

@@ -51,7 +51,7 @@ impl Simulation {
             "back_transition",
             self.plant.af.reversal_time_s,
             t,
-            pos,
+            self.plant.state.p_ned,
             bearing,
         ));
     }
@@ -62,7 +62,8 @@ impl Simulation {
         self.active = Active::Vtol;
         self.vtol.reset();
         self.vtol.preload_collective(u4);
-        let pos = self.plant.state.p_ned;
+        let pos = self.seen_p_ned();
+        let true_pos = self.plant.state.p_ned;
         self.refs = VtolRefs {
             p_ned: pos,
             vz_ff: 0.0,
@@ -78,7 +79,7 @@ impl Simulation {
         let d = self
             .transition
             .as_ref()
-            .map_or(0.0, |r| (pos - r.start_p).xy().norm());
+            .map_or(0.0, |r| (true_pos - r.start_p).xy().norm());
         self.set_mode(
             Mode::Vtol,
             &format!("hovering {d:.1} m from where the back-transition began"),
@@ -101,7 +102,7 @@ impl Simulation {
         reverse_at_pitch_deg: f64,
     ) {
         let t = self.time();
-        let pos = self.plant.state.p_ned;
+        let pos = self.seen_p_ned();
         let base = self.mission.transition.clone();
         let params = TransitionParams {
             strategy: match strategy {
@@ -147,7 +148,7 @@ impl Simulation {
             name,
             self.plant.af.reversal_time_s,
             t,
-            pos,
+            self.plant.state.p_ned,
             bearing,
         ));
     }
@@ -167,7 +168,7 @@ impl Simulation {
             &format!("level flight at {airspeed:.1} m/s"),
         );
         self.turn = None;
-        self.guidance.leg_start = self.plant.state.p_ned;
+        self.guidance.leg_start = self.seen_p_ned();
         if self.manual {
             if let Some(rec) = self.transition.take() {
                 self.transitions.push(rec.report);

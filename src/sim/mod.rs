@@ -30,6 +30,7 @@ pub mod guidance;
 mod handover;
 mod phases;
 mod report;
+mod sensing;
 mod tracking;
 mod transition_record;
 
@@ -40,6 +41,7 @@ pub use envelope::Envelope;
 use guidance::Guidance;
 pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
 pub use report::{PhaseReport, Report, WaypointReport};
+pub use sensing::EstimationErrors;
 use tracking::Var;
 use transition_record::TransitionRecorder;
 pub use transition_record::TransitionReport;
@@ -136,6 +138,8 @@ pub struct Simulation {
     transitions: Vec<TransitionReport>,
     /// Fixed-wing leg start (m, NED) and the turn being timed: (start t, leg bearing, waypoint report index).
     turn: Option<(f64, f64, usize)>,
+    /// Sensors and estimator, when the mission flies on them.
+    sensing: Option<Box<sensing::Sensing>>,
 }
 
 /// One step's output.
@@ -230,8 +234,12 @@ impl Simulation {
             last_sample_t: 0.0,
             applied: Vec::new(),
             scripted: Default::default(),
+            sensing: None,
             mission,
         };
+        if sim.mission.sensors.enabled && sim.mode != Mode::OpenLoop {
+            sim.sensing = Some(Box::new(sensing::Sensing::new(&sim.mission, &sim.plant)));
+        }
         for inp in &sim.mission.inputs {
             let step = (inp.t / ts).round() as u64;
             sim.scripted.push_back((step, inp.command));
@@ -299,7 +307,7 @@ impl Simulation {
     /// What the controllers see: the one place an estimator stands in for
     /// the truth (sensors issue); without sensors, the truth itself.
     fn estimate(&self, truth: &Estimate) -> Estimate {
-        *truth
+        self.flying_on().map_or(*truth, |s| s.ctl)
     }
 
     pub fn steps(&self) -> u64 {
@@ -341,7 +349,14 @@ impl Simulation {
         let loads = self.plant.loads();
         let truth = self.truth(&loads.aero);
         let (q, vertical, euler, v_ned) = (truth.q, truth.vertical, truth.euler, truth.v_ned);
-        let cmd = if self.outcome.is_some() || self.plant.crashed {
+        let live = self.outcome.is_none() && !self.plant.crashed;
+        if let (Some(sn), true) = (self.sensing.as_mut(), live) {
+            sn.update(t, self.ts, &self.plant, &truth, self.mode);
+        }
+        // Not armed until the estimator has aligned (a ground start's
+        // first levelling period).
+        let aligned = self.flying_on().is_none_or(|s| s.sensed.valid);
+        let cmd = if !live || !aligned {
             Actuators::default()
         } else if self.mode == Mode::OpenLoop {
             let entry = self
@@ -390,6 +405,7 @@ impl Simulation {
                 - q.inverse_transform_vector(&Vector3::new(0.0, 0.0, weight)))
             .norm()
                 / weight,
+            sensed: self.sensing.as_ref().map(|s| s.sensed),
         };
         if self.outcome.is_none() && t >= self.cap_s - 1e-9 {
             if self.mode == Mode::OpenLoop {
@@ -419,8 +435,13 @@ impl Simulation {
 
     fn integrate(&mut self, cmd: &Actuators) {
         let mut left = self.substeps;
+        let t0 = self.time();
         while left > 0 {
-            let (done, ev) = self.plant.step_many(cmd, self.dt, left);
+            let (done, ev) = if self.sensing.is_some() {
+                self.step_sensed(cmd, t0, left)
+            } else {
+                self.plant.step_many(cmd, self.dt, left)
+            };
             left -= done;
             match ev {
                 Some(GroundEvent::LiftOff) => {

@@ -143,7 +143,7 @@ impl Simulation {
         };
         let (name, kind, phase_spec) = (p.name.clone(), p.kind, p.phase.clone());
         self.emit(EventKind::PhaseStart { index, name });
-        let pos = self.plant.state.p_ned;
+        let pos = self.seen_p_ned();
         self.guidance = Guidance::for_phase(self.refs.p_ned, pos, self.guidance.heading);
         if kind == PhaseKind::Takeoff {
             self.guidance.carrot = pos;

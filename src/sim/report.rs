@@ -50,6 +50,9 @@ pub struct Report {
     /// Every setpoint change applied (live or scripted, ignored ones too),
     /// with the time it took effect (s): what `--record-script` replays.
     pub inputs: Vec<(f64, SetpointCommand)>,
+    /// Flying on sensors: estimate − truth per flight mode (`None` with
+    /// sensors off).
+    pub estimation: Option<Vec<EstimationErrors>>,
 }
 
 impl Simulation {
@@ -97,6 +100,7 @@ impl Simulation {
             crash: self.crash.clone(),
             events: self.events.clone(),
             inputs: self.applied_inputs(),
+            estimation: self.sensing.as_ref().map(|s| s.report()),
         }
     }
 }
@@ -166,6 +170,9 @@ impl Report {
                 t.strategy, t.reversal_time_s, t.altitude_loss_m, t.lateral_deviation_m, t.peak_alpha_deg, t.peak_load_factor
             );
         }
+        if let Some(rows) = &self.estimation {
+            s.push_str(&estimation_table(rows));
+        }
         if !self.waypoints.is_empty() {
             let _ = writeln!(s, "  waypoints:");
             for w in &self.waypoints {
@@ -189,4 +196,35 @@ impl Report {
         }
         s
     }
+}
+
+/// The per-mode estimation-error table of the summary.
+pub fn estimation_table(rows: &[EstimationErrors]) -> String {
+    use std::fmt::Write;
+    let mut s = String::from(
+        "  estimation error (estimate − truth), RMS / worst:\n    \
+         mode              steps   attitude °      horizontal m    altitude m      velocity m/s    airspeed m/s (valid %)\n",
+    );
+    for r in rows {
+        let air = match (r.airspeed_rms_m_s, r.airspeed_max_m_s) {
+            (Some(a), Some(b)) => format!("{a:.3} / {b:.3}"),
+            _ => "—".into(),
+        };
+        let _ = writeln!(
+            s,
+            "    {:<16} {:>6}   {:>5.2} / {:<6.2}  {:>5.2} / {:<6.2}  {:>5.2} / {:<6.2}  {:>5.2} / {:<6.2}  {air} ({:.0} %)",
+            r.mode.name(),
+            r.steps,
+            r.attitude_rms_deg,
+            r.attitude_max_deg,
+            r.horizontal_rms_m,
+            r.horizontal_max_m,
+            r.altitude_rms_m,
+            r.altitude_max_m,
+            r.velocity_rms_m_s,
+            r.velocity_max_m_s,
+            100.0 * r.airspeed_valid_fraction,
+        );
+    }
+    s
 }

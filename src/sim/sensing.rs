@@ -1,0 +1,349 @@
+//! Flying on sensors (`[sensors] enabled = true`): the sensor suite sampled
+//! from the plant at its own instants between control steps, the estimator
+//! updated at each control step, and the `control::Estimate` every
+//! controller then reads built from it. The plant, the report's metrics
+//! and the samples' true state stay on the truth; the estimation error
+//! against it is accumulated per flight mode for the report.
+
+use super::*;
+use crate::estimator::{self, Estimator, Init};
+use crate::sensors::{Readings, SensorSuite, Truth};
+use crate::telemetry::Sensed;
+use nalgebra::UnitQuaternion;
+
+/// The sensors, the estimator and what they gave this step.
+pub(super) struct Sensing {
+    suite: SensorSuite,
+    est: Estimator,
+    readings: Readings,
+    /// The previous sensor instant: (t, true v_ned).
+    last: Option<(f64, Vector3<f64>)>,
+    airspeed_rho: f64,
+    /// What the controllers read (valid once `sensed.valid`).
+    pub(super) ctl: Estimate,
+    pub(super) sensed: Sensed,
+    /// The controllers fly on the estimate (false: the sensors and the
+    /// estimator run alongside a flight on the truth — `bench` uses it to
+    /// time them apart from how the flight changes).
+    pub(super) fly_on: bool,
+    errors: Vec<(Mode, ErrorSums)>,
+}
+
+/// What the sensors measure at `t_s`. The specific force is the mean
+/// acceleration since the previous sensor instant `last` (t, v_ned) less
+/// gravity — what an accelerometer averaging over the interval reads, and
+/// no extra load evaluation; without a previous instant, the plant's
+/// non-gravity force now. Resting on the ground the contact holds the
+/// aircraft: it reads the reaction to gravity.
+fn truth_at(plant: &Plant, t_s: f64, last: Option<(f64, Vector3<f64>)>) -> Truth {
+    let s = &plant.state;
+    let af = &plant.af;
+    let q = s.attitude();
+    let g_ned = Vector3::new(0.0, 0.0, af.gravity_m_s2);
+    let f_body = match last {
+        _ if plant.on_ground => -q.inverse_transform_vector(&g_ned),
+        Some((t0, v0)) if t_s > t0 + 1e-9 => {
+            q.inverse_transform_vector(&((q * s.v_body - v0) / (t_s - t0) - g_ned))
+        }
+        _ => plant.loads().force_body / af.mass_kg - q.inverse_transform_vector(&g_ned),
+    };
+    Truth::from_state(t_s, s, &(f_body * af.mass_kg), af.mass_kg, &plant.wind_ned)
+}
+
+/// The controllers' view from the estimator's output; `on_ground` is the
+/// contact switch (weight on the landing feet).
+fn control_estimate(e: &estimator::Estimate, on_ground: bool) -> Estimate {
+    let v_body = e.v_body();
+    let speed = v_body.norm();
+    // Flow angles from the ground velocity: there is no wind estimate.
+    let (alpha_rad, sideslip_rad) = if speed > 0.1 {
+        (
+            v_body.z.atan2(v_body.x),
+            (v_body.y / speed).clamp(-1.0, 1.0).asin(),
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    Estimate {
+        q: e.q,
+        euler: euler_from_quat(&e.q),
+        vertical: vertical_from_quat(&e.q),
+        p_ned: e.p_ned,
+        v_ned: e.v_ned,
+        v_body,
+        w_body: e.w_body,
+        airspeed_m_s: e.airspeed_m_s,
+        alpha_rad,
+        sideslip_rad,
+        airspeed_valid: e.airspeed_valid,
+        on_ground,
+    }
+}
+
+impl Sensing {
+    /// Sensors and estimator of `mission` (validated when it was loaded)
+    /// for a plant starting as `plant`: aligned on the ground at the first
+    /// period, or already aligned in the air (an autopilot that has been
+    /// running).
+    pub(super) fn new(mission: &Mission, plant: &Plant) -> Self {
+        let s = &plant.state;
+        let init = Init {
+            attitude: (!plant.on_ground).then(|| s.attitude()),
+            p_ned: s.p_ned,
+            v_ned: s.v_ned(),
+        };
+        let est = Estimator::new(&mission.estimator, &init);
+        let e = *est.estimate();
+        let truth = Estimate::from_truth(s, &plant.loads().aero, plant.on_ground);
+        Self {
+            suite: SensorSuite::new(&mission.sensors, mission.seed),
+            est,
+            readings: Readings::default(),
+            last: None,
+            airspeed_rho: mission.estimator.airspeed.rho_kg_m3,
+            ctl: truth,
+            sensed: sensed_of(&e, raw_of(&Readings::default(), 1.0)),
+            fly_on: true,
+            errors: Vec::new(),
+        }
+    }
+
+    /// Physics substeps from `t_s` to the next sensor instant (≥ 1).
+    pub(super) fn substeps_to_next(&self, t_s: f64, dt: f64) -> u32 {
+        let n = ((self.suite.next_due_s() - t_s) / dt - 1e-6).ceil();
+        n.clamp(1.0, u32::MAX as f64) as u32
+    }
+
+    /// Samples every sensor due at `t_s` from the plant.
+    pub(super) fn sample(&mut self, t_s: f64, plant: &Plant) {
+        if t_s >= self.suite.next_due_s() {
+            let truth = truth_at(plant, t_s, self.last);
+            self.suite.sample(&truth, &mut self.readings);
+            self.last = Some((t_s, truth.v_ned()));
+        }
+    }
+
+    /// The control step at `t_s`: the sensors due now sampled, the
+    /// estimator updated with the period's readings, the controllers'
+    /// view rebuilt and its error against `truth` counted under `mode`.
+    pub(super) fn update(
+        &mut self,
+        t_s: f64,
+        ts: f64,
+        plant: &Plant,
+        truth: &Estimate,
+        mode: Mode,
+    ) {
+        self.sample(t_s, plant);
+        let raw = raw_of(&self.readings, self.airspeed_rho);
+        let e = *self.est.update(t_s, ts, &mut self.readings);
+        self.readings.clear();
+        self.sensed = sensed_of(&e, raw);
+        if e.valid {
+            self.ctl = control_estimate(&e, plant.on_ground);
+            let i = match self.errors.iter().position(|(m, _)| *m == mode) {
+                Some(i) => i,
+                None => {
+                    self.errors.push((mode, ErrorSums::default()));
+                    self.errors.len() - 1
+                }
+            };
+            self.errors[i].1.add(&self.ctl, truth);
+        }
+    }
+
+    /// The estimation errors so far, per flight mode in flight order.
+    pub(super) fn report(&self) -> Vec<EstimationErrors> {
+        self.errors.iter().map(|(m, e)| e.finish(*m)).collect()
+    }
+}
+
+/// The raw readings of one period, as logged: mean gyro and accelerometer,
+/// the latest of each aiding sensor.
+#[derive(Debug, Clone, Copy)]
+struct Raw {
+    gyro: Option<Vector3<f64>>,
+    accel: Option<Vector3<f64>>,
+    baro_m: Option<f64>,
+    gnss: Option<(Vector3<f64>, f64)>,
+    pitot: Option<(f64, f64)>,
+}
+
+fn raw_of(r: &Readings, rho: f64) -> Raw {
+    let n = r.imu.len() as f64;
+    let mean = |f: fn(&crate::sensors::ImuSample) -> Vector3<f64>| {
+        (!r.imu.is_empty()).then(|| r.imu.iter().map(f).sum::<Vector3<f64>>() / n)
+    };
+    Raw {
+        gyro: mean(|s| s.gyro_rad_s),
+        accel: mean(|s| s.accel_m_s2),
+        baro_m: r.baro.map(|b| b.altitude_m),
+        gnss: r.gnss.map(|g| (g.p_ned, g.t_meas_s)),
+        pitot: r.pitot.map(|p| (p.dp_pa, p.airspeed_m_s(rho))),
+    }
+}
+
+/// The readings of one period and the estimate, for the sample.
+fn sensed_of(e: &estimator::Estimate, r: Raw) -> Sensed {
+    Sensed {
+        valid: e.valid,
+        q: e.q,
+        p_ned: e.p_ned,
+        v_ned: e.v_ned,
+        airspeed_m_s: e.airspeed_m_s,
+        airspeed_valid: e.airspeed_valid,
+        gyro_bias_body: e.gyro_bias_body,
+        accel_bias_ned: e.accel_bias_ned,
+        gnss_aided: e.gnss_aided,
+        gyro_rad_s: r.gyro,
+        accel_m_s2: r.accel,
+        baro_altitude_m: r.baro_m,
+        gnss_p_ned: r.gnss.map(|g| g.0),
+        gnss_t_meas_s: r.gnss.map(|g| g.1),
+        pitot_dp_pa: r.pitot.map(|p| p.0),
+        pitot_airspeed_m_s: r.pitot.map(|p| p.1),
+    }
+}
+
+/// Sums of squares and worst values of the estimation errors.
+#[derive(Debug, Clone, Default)]
+struct ErrorSums {
+    n: u64,
+    attitude: (f64, f64),
+    horizontal: (f64, f64),
+    altitude: (f64, f64),
+    velocity: (f64, f64),
+    n_air: u64,
+    airspeed: (f64, f64),
+}
+
+fn add(acc: &mut (f64, f64), e: f64) {
+    acc.0 += e * e;
+    acc.1 = acc.1.max(e.abs());
+}
+
+fn rms(acc: (f64, f64), n: u64) -> f64 {
+    if n == 0 {
+        0.0
+    } else {
+        (acc.0 / n as f64).sqrt()
+    }
+}
+
+impl ErrorSums {
+    fn add(&mut self, est: &Estimate, truth: &Estimate) {
+        self.n += 1;
+        add(&mut self.attitude, est.q.angle_to(&truth.q));
+        add(&mut self.horizontal, (est.p_ned - truth.p_ned).xy().norm());
+        add(&mut self.altitude, est.p_ned.z - truth.p_ned.z);
+        add(&mut self.velocity, (est.v_ned - truth.v_ned).norm());
+        if est.airspeed_valid {
+            self.n_air += 1;
+            add(&mut self.airspeed, est.airspeed_m_s - truth.airspeed_m_s);
+        }
+    }
+
+    fn finish(&self, mode: Mode) -> EstimationErrors {
+        let air = (self.n_air > 0).then_some(self.airspeed);
+        EstimationErrors {
+            mode,
+            steps: self.n,
+            attitude_rms_deg: rms(self.attitude, self.n).to_degrees(),
+            attitude_max_deg: self.attitude.1.to_degrees(),
+            horizontal_rms_m: rms(self.horizontal, self.n),
+            horizontal_max_m: self.horizontal.1,
+            altitude_rms_m: rms(self.altitude, self.n),
+            altitude_max_m: self.altitude.1,
+            velocity_rms_m_s: rms(self.velocity, self.n),
+            velocity_max_m_s: self.velocity.1,
+            airspeed_valid_fraction: self.n_air as f64 / self.n.max(1) as f64,
+            airspeed_rms_m_s: air.map(|a| rms(a, self.n_air)),
+            airspeed_max_m_s: air.map(|a| a.1),
+        }
+    }
+}
+
+/// Estimate − truth over one flight mode (control steps with an aligned
+/// estimator): attitude as the rotation angle between the two attitudes,
+/// position as horizontal distance and altitude, velocity as the norm of
+/// the NED difference, airspeed over the steps the pitot was valid.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EstimationErrors {
+    pub mode: Mode,
+    pub steps: u64,
+    pub attitude_rms_deg: f64,
+    pub attitude_max_deg: f64,
+    pub horizontal_rms_m: f64,
+    pub horizontal_max_m: f64,
+    pub altitude_rms_m: f64,
+    pub altitude_max_m: f64,
+    pub velocity_rms_m_s: f64,
+    pub velocity_max_m_s: f64,
+    /// Share of the steps on a valid pitot reading.
+    pub airspeed_valid_fraction: f64,
+    pub airspeed_rms_m_s: Option<f64>,
+    pub airspeed_max_m_s: Option<f64>,
+}
+
+impl Simulation {
+    /// The sensors and estimator of the flight, when the controllers fly
+    /// on them.
+    pub(super) fn flying_on(&self) -> Option<&Sensing> {
+        self.sensing.as_deref().filter(|s| s.fly_on)
+    }
+
+    /// Keeps the sensors and the estimator running (samples, report) but
+    /// has the controllers read the true state: the flight is the one
+    /// without sensors, bit for bit, so `bench` can time the sensing
+    /// alone. No effect with sensors off.
+    pub fn sensors_observe_only(&mut self) {
+        if let Some(s) = self.sensing.as_mut() {
+            s.fly_on = false;
+        }
+    }
+
+    /// Where the controllers believe the aircraft is (m, NED): the
+    /// estimate with sensors on, the truth without.
+    pub(super) fn seen_p_ned(&self) -> Vector3<f64> {
+        self.flying_on()
+            .map_or(self.plant.state.p_ned, |s| s.ctl.p_ned)
+    }
+
+    /// The velocity the controllers believe (m/s, NED).
+    pub(super) fn seen_v_ned(&self) -> Vector3<f64> {
+        self.flying_on()
+            .map_or_else(|| self.plant.state.v_ned(), |s| s.ctl.v_ned)
+    }
+
+    /// The attitude the controllers believe (body → NED).
+    pub(super) fn seen_attitude(&self) -> UnitQuaternion<f64> {
+        self.flying_on()
+            .map_or_else(|| self.plant.state.attitude(), |s| s.ctl.q)
+    }
+
+    /// Steps the plant `left` substeps with `cmd` in chunks ending at the
+    /// sensor instants, sampling the sensors there; `t0` is the time at
+    /// the start. Returns what the last chunk returned (a ground event
+    /// stops the chunk early, as `step_many` does).
+    pub(super) fn step_sensed(
+        &mut self,
+        cmd: &Actuators,
+        t0: f64,
+        left: u32,
+    ) -> (u32, Option<GroundEvent>) {
+        let done_before = self.substeps - left;
+        let t = t0 + done_before as f64 * self.dt;
+        let n = self
+            .sensing
+            .as_ref()
+            .map_or(left, |s| s.substeps_to_next(t, self.dt).min(left));
+        let (done, ev) = self.plant.step_many(cmd, self.dt, n);
+        if done < left && self.plant.state.is_finite() {
+            let t = t0 + (done_before + done) as f64 * self.dt;
+            if let Some(s) = self.sensing.as_mut() {
+                s.sample(t, &self.plant);
+            }
+        }
+        (done, ev)
+    }
+}

@@ -1,0 +1,238 @@
+//! The whole flight on sensors and the estimator (`[sensors] enabled =
+//! true`): the paper mission with a back-transition and a landing
+//! (`missions/paper-sensors.toml`) completes on estimates for several
+//! seeds; the estimate differs from the truth (the noise reaches the
+//! loops) and stays within bounds set by the sensors' own error budget,
+//! per flight mode; sensors off leaves a flight bit-identical; bad sensor
+//! keys and values are located errors. Run with `--nocapture` for the
+//! per-mode error tables.
+
+mod common;
+
+use vskye_viz::mission::Mission;
+use vskye_viz::sensors::GnssParams;
+use vskye_viz::sim::{Outcome, Report, Simulation};
+use vskye_viz::telemetry::Mode;
+
+fn paper_sensors(seed: u64, attitude: &str) -> Mission {
+    let src = std::fs::read_to_string(common::repo().join("missions/paper-sensors.toml")).unwrap();
+    let src = src
+        .replace("seed = 1\n", &format!("seed = {seed}\n"))
+        .replace(
+            "attitude = \"aided\"",
+            &format!("attitude = \"{attitude}\""),
+        );
+    common::mission_str(&src)
+}
+
+fn fly(m: Mission) -> Report {
+    let mut sim = Simulation::new(m).unwrap();
+    while !sim.finished() {
+        sim.step();
+    }
+    sim.report(0.0)
+}
+
+#[test]
+fn paper_mission_completes_on_estimates_for_several_seeds() {
+    let reports: Vec<(u64, Report)> = std::thread::scope(|sc| {
+        let hs: Vec<_> = [1u64, 2, 3]
+            .into_iter()
+            .map(|seed| sc.spawn(move || (seed, fly(paper_sensors(seed, "aided")))))
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    // Bounds from the sensors' error budget: the GNSS position error is a
+    // Gauss-Markov process of σ_h per horizontal axis, so the horizontal
+    // distance error is ≈ σ_h √2 RMS; a phase may sit at up to 3 σ of it
+    // for its whole length and reach 4 σ at worst. Altitude: the baro drift
+    // (6 Pa ≈ 0.5 m, σ) at 3 σ RMS, 5 σ worst.
+    let sh = GnssParams::default().pos_markov_h_m * 2f64.sqrt();
+    for (seed, r) in &reports {
+        println!("seed {seed}:\n{}", r.summary());
+        assert_eq!(r.outcome, Outcome::Completed, "seed {seed}: {:?}", r.crash);
+        assert!(r.waypoints.iter().all(|w| w.reached_s.is_some()));
+        assert_eq!(r.transitions.len(), 2, "seed {seed}");
+        let (tr, bt) = (&r.transitions[0], &r.transitions[1]);
+        assert!(tr.completed_s.is_some() && bt.completed_s.is_some());
+        assert!(
+            tr.altitude_loss_m < 1.5 && tr.duration_s.unwrap() < 4.0,
+            "seed {seed}: transition lost {} m in {:?} s",
+            tr.altitude_loss_m,
+            tr.duration_s
+        );
+        assert!(bt.altitude_loss_m < 1.5, "seed {seed}");
+        assert!(
+            !r.touchdowns.is_empty() && r.touchdowns.iter().all(|&v| v < 1.5),
+            "seed {seed}: touchdowns {:?} (crash above 3 m/s)",
+            r.touchdowns
+        );
+        let circuit = r
+            .phases
+            .iter()
+            .find(|p| p.name.starts_with("circuit"))
+            .unwrap();
+        let var = |n: &str| circuit.variables.iter().find(|v| v.name == n).unwrap();
+        assert!(var("airspeed").max_abs_error < 1.0, "seed {seed}");
+        assert!(var("altitude").max_abs_error < 3.0, "seed {seed}");
+
+        let est = r.estimation.as_ref().expect("sensors on: estimation table");
+        let modes: Vec<Mode> = est.iter().map(|e| e.mode).collect();
+        for m in [
+            Mode::Takeoff,
+            Mode::Vtol,
+            Mode::Transition,
+            Mode::FixedWing,
+            Mode::BackTransition,
+            Mode::Landing,
+        ] {
+            assert!(modes.contains(&m), "seed {seed}: no {m} steps");
+        }
+        for e in est.iter().filter(|e| e.steps >= 50) {
+            let what = format!("seed {seed}, {}: {e:?}", e.mode);
+            // Noise really reaches the loops.
+            assert!(
+                e.attitude_rms_deg > 0.1 && e.horizontal_rms_m > 0.1,
+                "{what}"
+            );
+            assert!(e.velocity_rms_m_s > 0.01, "{what}");
+            assert!(
+                e.attitude_rms_deg < 2.5 && e.attitude_max_deg < 5.0,
+                "{what}"
+            );
+            assert!(
+                e.horizontal_rms_m < 3.0 * sh && e.horizontal_max_m < 4.0 * sh,
+                "{what}"
+            );
+            assert!(e.altitude_rms_m < 1.5 && e.altitude_max_m < 2.5, "{what}");
+            assert!(
+                e.velocity_rms_m_s < 0.5 && e.velocity_max_m_s < 1.5,
+                "{what}"
+            );
+            if let (Some(rms), Some(max)) = (e.airspeed_rms_m_s, e.airspeed_max_m_s) {
+                assert!(rms < 0.3 && max < 1.0, "{what}");
+            }
+            if e.mode == Mode::FixedWing {
+                assert!(e.airspeed_valid_fraction > 0.99, "{what}");
+            }
+            if matches!(e.mode, Mode::Vtol | Mode::Takeoff | Mode::Landing) {
+                // Hover: the nose pitot reads the vertical air speed only.
+                assert!(e.airspeed_valid_fraction < 0.05, "{what}");
+            }
+        }
+    }
+    // Different seeds, different flights.
+    assert_ne!(reports[0].1.transitions, reports[1].1.transitions);
+}
+
+/// The controllers fly on the estimate: the command (hence the
+/// trajectory) departs from the flight on the true state.
+#[test]
+fn the_loops_read_the_estimate_not_the_truth() {
+    let on = paper_sensors(1, "aided");
+    let mut off = on.clone();
+    off.sensors.enabled = false;
+    let (mut a, mut b) = (Simulation::new(on).unwrap(), Simulation::new(off).unwrap());
+    let mut differ = 0;
+    for _ in 0..1500 {
+        let (sa, sb) = (a.step().sample, b.step().sample);
+        assert!(sb.sensed.is_none());
+        let e = sa.sensed.expect("sensors on");
+        if sa.step > 5 {
+            assert!(e.valid, "aligned within the first periods");
+        }
+        if sa.cmd != sb.cmd {
+            differ += 1;
+        }
+    }
+    assert!(differ > 1400, "commands differ at {differ} of 1500 steps");
+}
+
+/// A mission with the sensor tables but `enabled = false` flies exactly
+/// as one without them (the full golden check is tests/golden.rs).
+#[test]
+fn sensors_off_is_bit_identical() {
+    let base = std::fs::read_to_string(common::repo().join("missions/vtol-steps.toml")).unwrap();
+    let with = format!(
+        "{base}\n[sensors]\nenabled = false\nimu_rate_hz = 500.0\n[sensors.gyro]\nnoise_density = 0.01\n[estimator]\nattitude = \"paper\"\n"
+    );
+    let run = |src: &str| {
+        let mut m = common::mission_str(src);
+        m.duration_s = Some(20.0);
+        Simulation::new(m).unwrap().run_collect()
+    };
+    assert_eq!(run(&base), run(&with));
+}
+
+/// Same seed, same flight; the estimate is on every sample.
+#[test]
+fn deterministic_per_seed() {
+    let run = |seed: u64| {
+        let mut m = paper_sensors(seed, "aided");
+        m.duration_s = Some(15.0);
+        Simulation::new(m).unwrap().run_collect()
+    };
+    let (a, b, c) = (run(4), run(4), run(5));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert!(a.iter().all(|s| s.sensed.is_some()));
+}
+
+/// The paper's complementary filter takes the accelerometer for gravity:
+/// measured against the aided filter on the same flight (the figures are
+/// in the README). It flies the take-off and the VTOL legs with a much
+/// larger attitude error; the test states that ordering.
+#[test]
+fn paper_filter_against_aided_filter() {
+    let fly_to = |kind: &str| {
+        let mut m = paper_sensors(1, kind);
+        m.duration_s = Some(150.0);
+        fly(m)
+    };
+    let (paper, aided) = (fly_to("paper"), fly_to("aided"));
+    let vtol = |r: &Report| {
+        r.estimation
+            .as_ref()
+            .unwrap()
+            .iter()
+            .find(|e| e.mode == Mode::Vtol)
+            .unwrap()
+            .clone()
+    };
+    let (p, a) = (vtol(&paper), vtol(&aided));
+    println!("paper filter, VTOL: {p:?}\naided filter, VTOL: {a:?}");
+    assert!(p.attitude_rms_deg > 3.0 * a.attitude_rms_deg);
+}
+
+fn load_err(extra: &str) -> String {
+    let base = std::fs::read_to_string(common::repo().join("missions/hover.toml")).unwrap();
+    let src = format!("{base}\n{extra}");
+    match Mission::from_toml(&src, "bad.toml", None) {
+        Ok(_) => panic!("accepted: {extra}"),
+        Err(e) => {
+            // Located on the offending line: the last line of `extra`.
+            let line = e.line.and_then(|l| src.lines().nth(l - 1));
+            assert_eq!(line, extra.lines().last(), "{e}");
+            e.to_string()
+        }
+    }
+}
+
+#[test]
+fn bad_sensor_keys_and_values_are_located() {
+    let e = load_err("[sensors]\nenabled = true\n[sensors.gyro]\nnoise_density = -1.0\n");
+    assert!(
+        e.contains("sensors.gyro.noise_density") && e.contains("≥ 0"),
+        "{e}"
+    );
+    let e = load_err("[sensors]\nenabled = true\n[sensors.gnss]\nlatency = 0.1\n");
+    assert!(e.contains("latency") && e.contains("latency_s"), "{e}");
+    let e = load_err("[sensors]\nimu_average = 0\n");
+    assert!(e.contains("sensors.imu_average"), "{e}");
+    let e = load_err("[estimator]\nattitude = \"kalman\"\n");
+    assert!(e.contains("kalman") && e.contains("aided"), "{e}");
+    let e = load_err("[estimator.nav]\nvertical_tau_s = 0.0\n");
+    assert!(e.contains("estimator.nav.vertical_tau_s"), "{e}");
+    let e = load_err("[sensors]\nenabled = \"yes\"\n");
+    assert!(e.contains("enabled"), "{e}");
+}
