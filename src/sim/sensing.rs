@@ -9,7 +9,6 @@ use super::*;
 use crate::estimator::{self, Estimator, Init};
 use crate::sensors::{Readings, SensorSuite, Truth};
 use crate::telemetry::Sensed;
-use nalgebra::UnitQuaternion;
 
 /// The sensors, the estimator and what they gave this step.
 pub(super) struct Sensing {
@@ -307,18 +306,6 @@ impl Simulation {
     pub(super) fn seen_p_ned(&self) -> Vector3<f64> {
         self.flying_on()
             .map_or(self.plant.state.p_ned, |s| s.ctl.p_ned)
-    }
-
-    /// The velocity the controllers believe (m/s, NED).
-    pub(super) fn seen_v_ned(&self) -> Vector3<f64> {
-        self.flying_on()
-            .map_or_else(|| self.plant.state.v_ned(), |s| s.ctl.v_ned)
-    }
-
-    /// The attitude the controllers believe (body → NED).
-    pub(super) fn seen_attitude(&self) -> UnitQuaternion<f64> {
-        self.flying_on()
-            .map_or_else(|| self.plant.state.attitude(), |s| s.ctl.q)
     }
 
     /// Steps the plant `left` substeps with `cmd` in chunks ending at the
