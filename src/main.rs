@@ -182,10 +182,18 @@ fn thread_cpu_s() -> Option<f64> {
 /// `observe_only` the sensors and estimator run beside a flight on the
 /// true state.
 fn bench_flight(m: &Mission, repeat: u32) -> Result<(f64, f64)> {
-    bench_flight_with(m, repeat, false)
+    bench_flight_with(m, repeat, false, false)
 }
 
-fn bench_flight_with(m: &Mission, repeat: u32, observe_only: bool) -> Result<(f64, f64)> {
+/// As `bench_flight`; with `cpu` the time is the thread's CPU time where
+/// the platform gives it (Linux), so that waiting for a core on a shared
+/// machine does not count.
+fn bench_flight_with(
+    m: &Mission,
+    repeat: u32,
+    observe_only: bool,
+    cpu: bool,
+) -> Result<(f64, f64)> {
     let mut best = f64::INFINITY;
     let mut sim_s = 0.0;
     for _ in 0..repeat.max(1) {
@@ -199,10 +207,8 @@ fn bench_flight_with(m: &Mission, repeat: u32, observe_only: bool) -> Result<(f6
             std::hint::black_box(sim.step());
         }
         let wall = t0.elapsed().as_secs_f64();
-        // On a shared machine the thread's CPU time leaves out the time it
-        // waited for a core (Linux); elsewhere, wall time.
         let spent = match (c0, thread_cpu_s()) {
-            (Some(a), Some(b)) if b > a => b - a,
+            (Some(a), Some(b)) if cpu && b > a => b - a,
             _ => wall,
         };
         best = best.min(spent);
@@ -558,7 +564,7 @@ fn real_main(cli: Cli) -> Result<i32> {
                     .into_iter()
                     .enumerate()
                 {
-                    let (wall, sim) = bench_flight_with(mission, 1, observe)?;
+                    let (wall, sim) = bench_flight_with(mission, 1, observe, true)?;
                     if wall < best[i].0 {
                         best[i] = (wall, sim);
                     }
@@ -568,7 +574,7 @@ fn real_main(cli: Cli) -> Result<i32> {
             let speed = |sim: f64, wall: f64| sim / wall;
             let off_speed = speed(off_sim_s, off_best);
             outln!(
-                "sensors and estimator ({}), back to back; without: {:.0}× real time",
+                "sensors and estimator ({}), back to back, thread CPU time; without: {:.0}× real time",
                 if m.sensors.enabled {
                     "as the mission sets them"
                 } else {
