@@ -721,3 +721,55 @@ fn a_live_viewer_gets_every_sample_at_8x() {
         "the layout is sent to the viewer"
     );
 }
+
+/// Flying on sensors, the recording holds the estimated pose (a second,
+/// translucent aircraft), the true-vs-estimated and raw-sensor plots and
+/// the GNSS fixes as 3D points; without sensors none of them.
+#[test]
+fn sensors_are_recorded() {
+    if !reader_available("sensors_are_recorded") {
+        return;
+    }
+    let dir = tempdir();
+    let (on, off) = (dir.path().join("on.rrd"), dir.path().join("off.rrd"));
+    for (m, rrd) in [("paper-sensors.toml", &on), ("paper.toml", &off)] {
+        let out = bin()
+            .arg(mission(m))
+            .args(["--fast", "--quiet", "--duration", "20", "--save"])
+            .arg(rrd)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    let s = summary(&on);
+    assert_complete(&s);
+    // Aligned from the second step on: 1001 samples, one before alignment.
+    assert_eq!(rows(&s, "/world/aircraft"), 1001);
+    assert_eq!(rows(&s, "/world/estimate"), 1000);
+    assert_eq!(s["entities"]["/world/estimate/model"]["static_rows"], 1);
+    for p in [
+        "/plots/estimate/attitude_vertical",
+        "/plots/estimate/attitude_euler",
+        "/plots/estimate/altitude",
+        "/plots/estimate/position",
+        "/plots/estimate/airspeed",
+        "/plots/sensors/gyro",
+        "/plots/sensors/accel",
+    ] {
+        assert_eq!(rows(&s, p), 1001, "{p}");
+    }
+    // 5 Hz fixes, delivered 0.12 s after their time of validity: 100 in 20 s.
+    let fixes: u64 = s["entities"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .filter(|(k, _)| k.starts_with("/world/sensors/gnss/"))
+        .map(|(_, v)| v["rows"].as_u64().unwrap())
+        .sum();
+    assert!((99..=100).contains(&fixes), "{fixes} GNSS fixes");
+    let s = summary(&off);
+    let ents = s["entities"].as_object().unwrap();
+    assert!(!ents
+        .keys()
+        .any(|k| k.starts_with("/world/estimate") || k.starts_with("/world/sensors")));
+}

@@ -248,13 +248,29 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
     let vtol = bp.plots("VTOL loops", &[POS_NE, ALT, VZ, ATT_V, HEADING, RATE_P])?;
     let fw = bp.plots("fixed-wing loops", &[ROLL_PITCH, YAW, AIRSPEED])?;
     let aero = bp.plots("aerodynamics", &[ALPHA, AIRSPEED, FORCES])?;
-    let loops = bp.container(
-        bpc::ContainerKind::Tabs,
-        "loops",
-        &[&vtol, &fw, &aero],
-        &[],
-        Some(&vtol),
-    )?;
+    let sensing = if m.sensors.enabled {
+        Some((
+            bp.plots(
+                "estimate vs truth",
+                &[
+                    EST_ATT_V,
+                    EST_ATT_E,
+                    EST_ATT_ERR,
+                    EST_ALT,
+                    EST_POS,
+                    EST_AIRSPEED,
+                ],
+            )?,
+            bp.plots("sensors", &[SENS_GYRO, SENS_ACCEL, EST_BIAS])?,
+        ))
+    } else {
+        None
+    };
+    let mut tabs = vec![&vtol, &fw, &aero];
+    if let Some((est, raw)) = &sensing {
+        tabs.extend([est, raw]);
+    }
+    let loops = bp.container(bpc::ContainerKind::Tabs, "loops", &tabs, &[], Some(&vtol))?;
     let act_nodes = [THROTTLE, TILT, THRUST]
         .iter()
         .map(|&i| bp.plot(i))

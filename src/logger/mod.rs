@@ -213,6 +213,7 @@ mod blueprint;
 mod live;
 mod plots;
 mod scene;
+mod sensed;
 
 use blueprint::*;
 use live::*;
@@ -651,6 +652,9 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         d.rec.set_log_tick_enabled(false);
         d.rec.set_log_time_enabled(false);
         log_static_scene(&d.rec, mission)?;
+        if mission.sensors.enabled {
+            sensed::log_static_estimate(&d.rec)?;
+        }
         send_blueprint(&d.rec, &blueprint(mission, window)?);
     }
 

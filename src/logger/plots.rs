@@ -83,7 +83,24 @@ pub(super) mod ix {
     pub const THRUST: usize = 11;
     pub const ALPHA: usize = 12;
     pub const FORCES: usize = 13;
+    pub const EST_ATT_V: usize = 14;
+    pub const EST_ATT_E: usize = 15;
+    pub const EST_ATT_ERR: usize = 16;
+    pub const EST_ALT: usize = 17;
+    pub const EST_POS: usize = 18;
+    pub const EST_AIRSPEED: usize = 19;
+    pub const SENS_GYRO: usize = 20;
+    pub const SENS_ACCEL: usize = 21;
+    pub const EST_BIAS: usize = 22;
 }
+
+/// True / estimated / raw colours of the sensor plots.
+const TRUE_C: (u8, u8, u8) = (235, 235, 235);
+const EST_C: (u8, u8, u8) = (120, 230, 255);
+const RAW_C: (u8, u8, u8) = (255, 220, 60);
+const AX_X: (u8, u8, u8) = (230, 70, 70);
+const AX_Y: (u8, u8, u8) = (70, 210, 90);
+const AX_Z: (u8, u8, u8) = (80, 130, 255);
 
 pub(super) const X_C: (u8, u8, u8) = (80, 170, 255);
 pub(super) const Y_C: (u8, u8, u8) = (120, 225, 120);
@@ -185,6 +202,88 @@ pub(super) const PLOTS: &[PlotDef] = &[
         "lift L, drag D (N)",
         &[("L (N)", MEAS), ("D (N)", (255, 110, 80))],
     ),
+    // Flying on sensors (rows are empty with sensors off): true, then
+    // estimated (`^`), then raw sensor values.
+    p(
+        "plots/estimate/attitude_vertical",
+        "vertical Euler θ_v, ψ_v, φ_v: true vs estimated (deg)",
+        &[
+            ("θ_v (deg)", X_C),
+            ("ψ_v (deg)", Y_C),
+            ("φ_v (deg)", TRUE_C),
+            ("θ_v^ (deg)", X_REF),
+            ("ψ_v^ (deg)", Y_REF),
+            ("φ_v^ (deg)", EST_C),
+        ],
+    ),
+    p(
+        "plots/estimate/attitude_euler",
+        "3-2-1 Euler roll, pitch, yaw: true vs estimated (deg)",
+        &[
+            ("roll (deg)", X_C),
+            ("pitch (deg)", Y_C),
+            ("yaw (deg)", TRUE_C),
+            ("roll^ (deg)", X_REF),
+            ("pitch^ (deg)", Y_REF),
+            ("yaw^ (deg)", EST_C),
+        ],
+    ),
+    p(
+        "plots/estimate/attitude_error",
+        "attitude error: angle between estimated and true attitude (deg)",
+        &[("error (deg)", EST_C)],
+    ),
+    p(
+        "plots/estimate/altitude",
+        "altitude: true, estimated, barometer (m)",
+        &[("h (m)", TRUE_C), ("h^ (m)", EST_C), ("h baro (m)", RAW_C)],
+    ),
+    p(
+        "plots/estimate/position",
+        "x north, y east: true, estimated, GNSS fix (m)",
+        &[
+            ("x (m)", X_C),
+            ("y (m)", Y_C),
+            ("x^ (m)", X_REF),
+            ("y^ (m)", Y_REF),
+            ("x GNSS (m)", RAW_C),
+            ("y GNSS (m)", (200, 160, 40)),
+        ],
+    ),
+    PlotDef {
+        path: "plots/estimate/airspeed",
+        title: "airspeed: true, estimated, pitot (m/s); pitot valid (1)",
+        series: &[
+            ("V (m/s)", TRUE_C),
+            ("V^ (m/s)", EST_C),
+            ("V pitot (m/s)", RAW_C),
+            ("valid", (150, 150, 150)),
+        ],
+        hidden_from: 3,
+    },
+    p(
+        "plots/sensors/gyro",
+        "gyro, mean of the period, body (deg/s)",
+        &[
+            ("x (deg/s)", AX_X),
+            ("y (deg/s)", AX_Y),
+            ("z (deg/s)", AX_Z),
+        ],
+    ),
+    p(
+        "plots/sensors/accel",
+        "accelerometer, mean of the period, body (m/s²)",
+        &[("x (m/s²)", AX_X), ("y (m/s²)", AX_Y), ("z (m/s²)", AX_Z)],
+    ),
+    p(
+        "plots/estimate/gyro_bias",
+        "gyro bias estimate, body (deg/s)",
+        &[
+            ("x (deg/s)", AX_X),
+            ("y (deg/s)", AX_Y),
+            ("z (deg/s)", AX_Z),
+        ],
+    ),
 ];
 
 /// Whether a controller is flying (references exist).
@@ -273,6 +372,7 @@ pub(super) fn push_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     bufs[ix::THRUST].push(&[tr, tl]);
     bufs[ix::ALPHA].push(&[deg(s.alpha), deg(s.beta)]);
     bufs[ix::FORCES].push(&[s.lift_n, s.drag_n]);
+    super::sensed::push_sensed_plots(bufs, s);
 }
 
 /// Signed thrust along each rotor axis (N): < 0 toward the tail.
@@ -305,6 +405,7 @@ pub(super) struct Rows {
     pub(super) setpoint: Vec<[f32; 3]>,
     pub(super) setpoint_len: Vec<usize>,
     pub(super) plots: Vec<ScalarBuf>,
+    pub(super) sensed: super::sensed::SensedRows,
 }
 
 /// What changes rarely is logged only when it changes.
@@ -353,6 +454,7 @@ impl Rows {
             }
         }
         push_plots(&mut self.plots, s);
+        self.sensed.push(s);
     }
 
     /// Sends the buffered rows as columns and empties the buffers.
@@ -405,6 +507,7 @@ impl Rows {
             )?;
             buf.clear();
         }
+        self.sensed.send(rec)?;
         self.t.clear();
         Ok(())
     }
