@@ -87,7 +87,12 @@ pub struct NavFilter {
     /// Baro altitude minus true-altitude estimate at start (m): the
     /// reference that makes baro altitude relative to the start point.
     pub baro_offset_m: Option<f64>,
+    /// Kept states, less the corrections applied up to when they were
+    /// kept (`shift_*`): a correction moves the whole history by adding
+    /// to the shift, not to every entry.
     hist: VecDeque<Kept>,
+    shift_p: Vector3<f64>,
+    shift_v: Vector3<f64>,
     last_gnss_s: Option<f64>,
     last_baro_s: Option<f64>,
 }
@@ -101,6 +106,8 @@ impl NavFilter {
             accel_bias_ned: Vector3::zeros(),
             baro_offset_m: None,
             hist: VecDeque::with_capacity(128),
+            shift_p: Vector3::zeros(),
+            shift_v: Vector3::zeros(),
             last_gnss_s: None,
             last_baro_s: None,
         }
@@ -119,8 +126,8 @@ impl NavFilter {
     pub fn keep(&mut self, t_s: f64) {
         self.hist.push_back(Kept {
             t_s,
-            p: self.p_ned,
-            v: self.v_ned,
+            p: self.p_ned - self.shift_p,
+            v: self.v_ned - self.shift_v,
         });
         while self.hist.front().is_some_and(|k| k.t_s < t_s - 2.0) {
             self.hist.pop_front();
@@ -138,21 +145,20 @@ impl NavFilter {
             return (self.p_ned, self.v_ned);
         }
         let i = h.partition_point(|k| k.t_s < t);
+        let (sp, sv) = (self.shift_p, self.shift_v);
         if i == 0 {
-            return (h[0].p, h[0].v);
+            return (h[0].p + sp, h[0].v + sv);
         }
         let (a, b) = (h[i - 1], h[i]);
         let w = (t - a.t_s) / (b.t_s - a.t_s).max(1e-12);
-        (a.p + (b.p - a.p) * w, a.v + (b.v - a.v) * w)
+        (a.p + (b.p - a.p) * w + sp, a.v + (b.v - a.v) * w + sv)
     }
 
     fn apply(&mut self, dp: Vector3<f64>, dv: Vector3<f64>) {
         self.p_ned += dp;
         self.v_ned += dv;
-        for k in self.hist.iter_mut() {
-            k.p += dp;
-            k.v += dv;
-        }
+        self.shift_p += dp;
+        self.shift_v += dv;
     }
 
     /// Fuses a GNSS fix delivered at `t_arrival_s`.
