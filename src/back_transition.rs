@@ -74,6 +74,7 @@ use crate::control::{AttitudeLoops, Estimate, Pid, PidGains, RotorHold, Virtual}
 use crate::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::frames::{euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler};
 use crate::params::{require_non_negative, require_positive, Airframe};
+use crate::wind::WindParams;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
@@ -295,6 +296,10 @@ pub struct BackTransitionController {
     pitch_ref: Option<f64>,
     settled: Dwell,
     u_prev: Virtual,
+    /// Wind-aware completion and brake limits (`[controller.wind]`).
+    wind: Option<WindParams>,
+    /// Thrust-axis reference of the last brake step (NED unit vector).
+    nose_ref: Option<Vector3<f64>>,
 }
 
 impl BackTransitionController {
@@ -334,7 +339,27 @@ impl BackTransitionController {
             pitch_ref: None,
             settled: Dwell::default(),
             u_prev: Virtual::default(),
+            wind: None,
+            nose_ref: None,
         }
+    }
+
+    /// With the wind laws on: the brake may lean as far as the rotors can
+    /// hold (not `max_brake_tilt_deg`), and the hover is reached when the
+    /// attitude is within `max_tilt_deg` of the brake's own reference, i.e.
+    /// of the lean that holds the aircraft still in the wind, not of the
+    /// vertical; after `back_transition_max_brake_s` slow enough, the VTOL
+    /// cascade (which leans for the wind itself) takes over anyway.
+    pub fn with_wind(mut self, p: &WindParams) -> Self {
+        if p.enabled {
+            let tilt = p.lean_limit(&self.af);
+            for pid in &mut self.vel {
+                pid.gains.min = -tilt;
+                pid.gains.max = tilt;
+            }
+            self.wind = Some(p.clone());
+        }
+        self
     }
 
     pub fn phase(&self) -> BackTransitionPhase {
@@ -497,14 +522,29 @@ impl BackTransitionController {
                     };
                 log.theta_v_ref = theta_v_ref;
                 log.psi_v_ref = psi_v_ref;
+                self.nose_ref = Some(q_ref * Vector3::x());
                 self.attitude(&q, &q_ref, -pull, &mut log)
             }
         };
 
-        let settled = matches!(
+        let braking = matches!(
             self.phase,
             BackTransitionPhase::Brake | BackTransitionPhase::Done
-        ) && nose_tilt_from_down(&q) <= p.max_tilt_deg.to_radians()
+        );
+        let tilt_ok = match (&self.wind, self.nose_ref) {
+            (Some(_), Some(nose)) => (q * Vector3::x()).angle(&nose) <= p.max_tilt_deg.to_radians(),
+            _ => nose_tilt_from_down(&q) <= p.max_tilt_deg.to_radians(),
+        };
+        if let (Some(w), Some(t0)) = (&self.wind, self.brake_at) {
+            if braking
+                && self.t - t0 >= w.back_transition_max_brake_s
+                && v_ned.norm() <= w.back_transition_backstop_speed_m_s
+            {
+                self.phase = BackTransitionPhase::Done;
+            }
+        }
+        let settled = braking
+            && tilt_ok
             && v_ned.x.hypot(v_ned.y) <= p.max_ground_speed_m_s
             && v_ned.z.abs() <= p.max_vertical_speed_m_s
             && m.w_body.norm() <= p.max_rate_rad_s;
@@ -679,6 +719,7 @@ mod tests {
             vz_ff: 0.0,
             v_ff_ned: Vector3::zeros(),
             heading: c.bearing,
+            weathervane: false,
         };
         let steps = (c.hold_s / (DT * SUBSTEPS as f64)).round() as usize;
         for k in 0..steps {

@@ -37,3 +37,4 @@ pub mod telemetry;
 pub mod transition;
 pub mod trim;
 pub mod vtol;
+pub mod wind;

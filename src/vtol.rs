@@ -11,6 +11,7 @@ pub use crate::control::design::{pi_for_integrator, pid_for_double_integrator};
 use crate::control::{Estimate, Pid, PidGains, Virtual};
 use crate::frames::wrap_pi;
 use crate::params::Airframe;
+use crate::wind::{weathervane_rate, WindHover, WindParams};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -159,6 +160,10 @@ pub struct VtolRefs {
     pub v_ff_ned: Vector3<f64>,
     /// Heading φ_v (rad).
     pub heading: f64,
+    /// With the wind laws (`[controller.wind]`): weathervane side-in, the
+    /// heading reference starting from `heading` and then the controller's
+    /// own (reported in [`VtolOutput::heading_ref`]). Ignored without them.
+    pub weathervane: bool,
 }
 
 /// What the cascade measured and commanded, for plots and metrics.
@@ -169,6 +174,8 @@ pub struct VtolOutput {
     pub psi_v_ref: f64,
     pub vz_ref: f64,
     pub p_ref: f64,
+    /// Heading reference flown (rad): the refs' one, or the weathervane's.
+    pub heading_ref: f64,
 }
 
 /// Outer-loop design targets (see `VtolGains::tuned`).
@@ -195,6 +202,10 @@ pub struct VtolController {
     y: Pid,
     z: Pid,
     heading: Option<Pid>,
+    /// Wind-aware laws (`[controller.wind]`), none in calm-air missions.
+    wind: Option<WindHover>,
+    /// Heading measured at the last step (integrators follow its turns).
+    last_heading: Option<f64>,
 }
 
 impl VtolController {
@@ -208,6 +219,29 @@ impl VtolController {
             y: Pid::new(g.y, ts),
             z: Pid::new(g.z, ts),
             heading: g.heading.map(|h| Pid::new(h, ts)),
+            wind: None,
+            last_heading: None,
+        }
+    }
+
+    /// Turns the wind-aware laws on (when `p.enabled`).
+    pub fn with_wind(mut self, p: &WindParams, af: &Airframe) -> Self {
+        if p.enabled {
+            self.wind = Some(WindHover::new(p, af, self.x.ts));
+        }
+        self
+    }
+
+    /// The wind laws' state, if on.
+    pub fn wind(&self) -> Option<&WindHover> {
+        self.wind.as_ref()
+    }
+
+    /// Starts the aero-force estimate at `f_ned` (N), e.g. at a hand-over.
+    pub fn preload_wind_force(&mut self, f_ned: Vector3<f64>) {
+        if let Some(w) = &mut self.wind {
+            w.observer.preload(f_ned);
+            w.observer.restart();
         }
     }
 
@@ -215,6 +249,10 @@ impl VtolController {
     pub fn reset(&mut self) {
         for pid in self.pids_mut() {
             pid.reset();
+        }
+        self.last_heading = None;
+        if let Some(w) = &mut self.wind {
+            w.observer.restart();
         }
     }
 
@@ -239,6 +277,9 @@ impl VtolController {
     }
 
     pub fn update(&mut self, r: &VtolRefs, m: &Estimate) -> VtolOutput {
+        if self.wind.is_some() {
+            return self.update_in_wind(r, m);
+        }
         let h = m.vertical.phi_v;
         let (s, c) = h.sin_cos();
         // Errors and velocities in the heading frame (x_h along the heading).
@@ -268,6 +309,83 @@ impl VtolController {
             psi_v_ref,
             vz_ref,
             p_ref,
+            heading_ref: r.heading,
+        }
+    }
+
+    /// `update` with the wind laws: lean feed-forward from the aero-force
+    /// observer, lean limits around it, weathervane heading, and the x/y
+    /// integrators turned with the heading (they hold a lean fixed in NED).
+    fn update_in_wind(&mut self, r: &VtolRefs, m: &Estimate) -> VtolOutput {
+        let h = m.vertical.phi_v;
+        if let Some(h0) = self.last_heading {
+            let (s, c) = wrap_pi(h - h0).sin_cos();
+            let (ix, iy) = (self.x.integral(), self.y.integral());
+            self.x.set_integral(c * ix + s * iy);
+            self.y.set_integral(-s * ix + c * iy);
+        }
+        self.last_heading = Some(h);
+        let w = self.wind.as_mut().expect("wind laws on");
+        let height = -m.p_ned.z;
+        if height <= 0.01 {
+            // On the ground the observer would see the ground's reaction.
+            w.observer.restart();
+            w.observer.preload(Vector3::zeros());
+        }
+        let (th_w, ps_w) = w.wind_lean(h);
+        // Near the ground the lean is capped at what a touch-down survives:
+        // the aircraft may drift a little, but lands upright.
+        let lim = if height < w.params.touchdown_height_m {
+            w.lean_limit
+                .min(w.params.touchdown_max_lean_deg.to_radians())
+        } else {
+            w.lean_limit
+        };
+        let mut heading_ref = r.heading;
+        let mut rate_ff = 0.0;
+        w.weathervane = r.weathervane && w.params.weathervane;
+        if !w.weathervane {
+            w.heading_ref = None;
+        } else {
+            let hr = w.heading_ref.get_or_insert(r.heading);
+            if height > w.params.weathervane_min_height_m {
+                rate_ff = weathervane_rate(&w.params, th_w, ps_w);
+                *hr = wrap_pi(*hr + rate_ff * self.x.ts);
+            }
+            heading_ref = *hr;
+        }
+        let (s, c) = h.sin_cos();
+        let to_h = |p: &Vector3<f64>| (c * p.x + s * p.y, -s * p.x + c * p.y);
+        let (ex, ey) = to_h(&(r.p_ned - m.p_ned));
+        let (vx, vy) = to_h(&(m.v_ned - r.v_ff_ned));
+        let theta_v_ref =
+            (th_w.clamp(-lim, lim) + self.x.update_with_rate(ex, 0.0, vx)).clamp(-lim, lim);
+        let psi_v_ref =
+            (ps_w.clamp(-lim, lim) + self.y.update_with_rate(ey, 0.0, vy)).clamp(-lim, lim);
+        let vz_ref = (self.z.update(r.p_ned.z, m.p_ned.z) + r.vz_ff)
+            .clamp(self.z.gains.min, self.z.gains.max);
+        // The weathervane's rate goes straight to the rate loop as well, so
+        // the heading follows its reference without the heading loop's lag.
+        let p_ref = rate_ff
+            + match &mut self.heading {
+                Some(pid) => pid.update(wrap_pi(heading_ref - h), 0.0),
+                None => 0.0,
+            };
+        let u = Virtual {
+            u1: self.psi_v.update(psi_v_ref, m.vertical.psi_v),
+            u2: self.theta_v.update(theta_v_ref, m.vertical.theta_v),
+            u3: self.rate_p.update(p_ref, m.w_body.x),
+            u4: self.vz.update(vz_ref, m.v_ned.z),
+        };
+        let w = self.wind.as_mut().expect("wind laws on");
+        w.observer.update(&m.v_ned, &m.q, &u);
+        VtolOutput {
+            u,
+            theta_v_ref,
+            psi_v_ref,
+            vz_ref,
+            p_ref,
+            heading_ref,
         }
     }
 }

@@ -151,6 +151,11 @@ impl Pid {
         self.integral
     }
 
+    /// Sets the integral (e.g. to turn a lean held in a rotating frame).
+    pub fn set_integral(&mut self, i: f64) {
+        self.integral = i;
+    }
+
     /// Preloads the integral so the output starts at `u` for zero error
     /// (bumpless hand-over between controllers).
     pub fn preload(&mut self, u: f64) {

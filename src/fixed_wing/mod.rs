@@ -233,7 +233,7 @@ impl FixedWingController {
     /// paper's transition, is flown as commanded); then the stall guard.
     fn pitch_command(&mut self, r: &FwRefs, m: &Estimate, g: &FixedWingGains) -> f64 {
         let speed_loop = self.throttle_override.is_none();
-        let (e, v_ned) = (m.euler, m.v_ned);
+        let e = m.euler;
         let ff = self.pitch_feed_forward(m.airspeed_m_s);
         let h = m.altitude_m();
         let alt_raw = self.altitude.update_holding(
@@ -262,8 +262,9 @@ impl FixedWingController {
         let mut pitch_cmd = ff + alt_out;
         // Stall guard (only with a defined flow: α ≈ (θ − γ)/cos φ).
         if m.airspeed_m_s > g.sideslip_min_airspeed_m_s {
-            let speed = v_ned.norm().max(1e-6);
-            let gamma = (-v_ned.z / speed).clamp(-1.0, 1.0).asin();
+            let v_path = air_path_velocity(m);
+            let speed = v_path.norm().max(1e-6);
+            let gamma = (-v_path.z / speed).clamp(-1.0, 1.0).asin();
             pitch_cmd = pitch_cmd.min(gamma + g.alpha_guard_rad * e.roll.cos().max(0.0));
         }
         pitch_cmd
@@ -403,6 +404,26 @@ impl FixedWingController {
         }
     }
 }
+
+/// The velocity (m/s, NED) whose flight path the stall guard limits α
+/// against: the air-relative one from the air data. In a vertical gust the
+/// ground path is not the air path: capping the pitch at the ground path
+/// in a downdraft (worse in a headwind, at low ground speed) pitched the
+/// nose down after the sinking air into a dive. In still air (air and
+/// ground velocities within 5 cm/s) the ground velocity, as before.
+fn air_path_velocity(m: &Estimate) -> Vector3<f64> {
+    let (sa, ca) = m.alpha_rad.sin_cos();
+    let (sb, cb) = m.sideslip_rad.sin_cos();
+    let v_air = m.q * (m.airspeed_m_s * Vector3::new(ca * cb, sb, sa * cb));
+    if (v_air - m.v_ned).norm() > STILL_AIR_M_S {
+        v_air
+    } else {
+        m.v_ned
+    }
+}
+
+/// Air and ground velocity closer than this (m/s): still air.
+const STILL_AIR_M_S: f64 = 0.05;
 
 #[cfg(test)]
 pub(crate) mod tests {

@@ -87,6 +87,9 @@ pub struct ControllerSpec {
     /// (`back_transition::BackTransitionParams`).
     #[serde(default)]
     pub back_transition: Option<toml::Table>,
+    /// The wind-aware laws (`wind::WindParams`), off unless `enabled`.
+    #[serde(default)]
+    pub wind: Option<toml::Table>,
 }
 
 /// `[wind]`: a constant wind.
@@ -235,6 +238,9 @@ pub struct PhaseSpec {
     pub duration_s: Option<f64>,
     /// Give up on this phase after this long (s).
     pub timeout_s: Option<f64>,
+    /// takeoff/setpoints/vtol/land: weathervane the hover heading (with
+    /// `[controller.wind] enabled`); default on unless the phase sets a heading.
+    pub weathervane: Option<bool>,
     /// vtol: speed of the moving reference along a leg (m/s).
     pub speed_m_s: Option<f64>,
     #[serde(default)]
@@ -355,6 +361,8 @@ pub struct PlannedPhase {
     pub kind: PhaseKind,
     pub phase: Phase,
     pub timeout_s: Option<f64>,
+    /// The phase's `weathervane` key, if given.
+    pub weathervane: Option<bool>,
 }
 
 /// The resolved initial condition.
@@ -385,6 +393,8 @@ pub struct Mission {
     pub transition: TransitionParams,
     /// The back-transition parameters with `[controller.back_transition]`.
     pub back_transition: BackTransitionParams,
+    /// The wind-aware laws with `[controller.wind]` applied.
+    pub wind_control: crate::wind::WindParams,
     pub timing: Timing,
     pub wind_ned: Vector3<f64>,
     pub initial: InitialCondition,
@@ -554,7 +564,12 @@ impl Mission {
         let (gains, back_transition) =
             check_controller(ctx, &spec.controller, &airframe, opts.gains)?;
         check_sensing(ctx, &spec.sensors, &spec.estimator)?;
+        let wind_control = match &spec.controller.wind {
+            Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
+            None => Default::default(),
+        };
         Ok(Mission {
+            wind_control,
             inputs,
             sensors: spec.sensors,
             estimator: spec.estimator,

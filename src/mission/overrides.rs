@@ -34,6 +34,13 @@ impl ManoeuvreParams for crate::back_transition::BackTransitionParams {
     }
 }
 
+impl ManoeuvreParams for crate::wind::WindParams {
+    const SECTION: &'static str = "wind";
+    fn validate(&self) -> Result<(), String> {
+        crate::wind::WindParams::validate(self)
+    }
+}
+
 /// `P`'s defaults with a `[controller.SECTION]` table applied; an error
 /// names the field (dotted path) and the reason.
 pub fn manoeuvre_params<P: ManoeuvreParams>(over: &toml::Table) -> Result<P, (String, String)> {

@@ -6,9 +6,9 @@ use super::*;
 /// The keys a phase kind takes besides `kind`, `name` and `timeout_s`.
 fn allowed_keys(kind: PhaseKind) -> &'static [&'static str] {
     match kind {
-        PhaseKind::Takeoff => &["altitude_m", "climb_rate_m_s"],
-        PhaseKind::Setpoints => &["duration_s", "steps"],
-        PhaseKind::Vtol => &["waypoints", "speed_m_s"],
+        PhaseKind::Takeoff => &["altitude_m", "climb_rate_m_s", "weathervane"],
+        PhaseKind::Setpoints => &["duration_s", "steps", "weathervane"],
+        PhaseKind::Vtol => &["waypoints", "speed_m_s", "weathervane"],
         PhaseKind::Transition => &[
             "strategy",
             "toward_ned",
@@ -17,7 +17,7 @@ fn allowed_keys(kind: PhaseKind) -> &'static [&'static str] {
         ],
         PhaseKind::FixedWing => &["waypoints", "airspeed_m_s"],
         PhaseKind::BackTransition => &[],
-        PhaseKind::Land => &["climb_rate_m_s"],
+        PhaseKind::Land => &["climb_rate_m_s", "weathervane"],
     }
 }
 
@@ -96,6 +96,7 @@ pub(super) fn check_phase(
         kind: p.kind,
         phase,
         timeout_s,
+        weathervane: p.weathervane,
     })
 }
 
@@ -128,6 +129,7 @@ impl PhaseCtx<'_> {
             ("toward_ned", p.toward_ned.is_some()),
             ("airspeed_m_s", p.airspeed_m_s.is_some()),
             ("reverse_at_pitch_deg", p.reverse_at_pitch_deg.is_some()),
+            ("weathervane", p.weathervane.is_some()),
         ];
         let allowed = allowed_keys(p.kind);
         match present

@@ -99,6 +99,9 @@ pub struct Guidance {
     pub closest: f64,
     pub heading: f64,
     pub carrot_speed: f64,
+    /// The phase weathervanes (wind laws) where it sets no heading: a
+    /// waypoint's `heading_deg` wins on its leg.
+    pub weathervane: bool,
     /// Start of the fixed-wing leg being flown (m, NED).
     pub leg_start: Vector3<f64>,
 }
@@ -114,6 +117,7 @@ impl Guidance {
             closest: f64::INFINITY,
             heading,
             carrot_speed: 0.0,
+            weathervane: false,
             leg_start: pos,
         }
     }
@@ -243,6 +247,7 @@ impl Guidance {
             refs.heading = h;
             self.heading = h;
         }
+        refs.weathervane = self.weathervane && w.heading.is_none();
         let d = (view.p_ned - w.p_ned).norm();
         self.closest = self.closest.min(d);
         let idx = self.waypoint;
@@ -347,6 +352,7 @@ mod tests {
             kind,
             phase,
             timeout_s: None,
+            weathervane: None,
         }
     }
 

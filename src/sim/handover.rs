@@ -36,7 +36,8 @@ impl Simulation {
             &self.mission.back_transition,
             &gains,
             self.ts,
-        );
+        )
+        .with_wind(&self.mission.wind_control);
         bt.start(&unmix(&self.last_cmd), &m);
         self.fw_refs.altitude_m = -pos.z;
         self.fw_refs.bearing_rad = bearing;
@@ -62,6 +63,16 @@ impl Simulation {
         self.active = Active::Vtol;
         self.vtol.reset();
         self.vtol.preload_collective(u4);
+        // Wind laws: the lean the brake ended with is the wind's push, so
+        // the lean feed-forward starts there (bumpless in a leaned hover).
+        let v = self
+            .estimate(&self.truth(&self.plant.loads().aero))
+            .vertical;
+        let w = self.plant.af.mass_kg * self.plant.af.gravity_m_s2;
+        let (fx, fy) = (w * v.theta_v.tan(), w * v.psi_v.tan());
+        let (s, c) = v.phi_v.sin_cos();
+        self.vtol
+            .preload_wind_force(Vector3::new(c * fx - s * fy, s * fx + c * fy, 0.0));
         let pos = self.seen_p_ned();
         let true_pos = self.plant.state.p_ned;
         self.refs = VtolRefs {
@@ -69,6 +80,7 @@ impl Simulation {
             vz_ff: 0.0,
             v_ff_ned: Vector3::zeros(),
             heading: self.fw_refs.bearing_rad,
+            weathervane: false,
         };
         self.guidance.heading = self.fw_refs.bearing_rad;
         self.guidance.carrot = pos;

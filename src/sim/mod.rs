@@ -140,6 +140,9 @@ pub struct Simulation {
     turn: Option<(f64, f64, usize)>,
     /// Sensors and estimator, when the mission flies on them.
     sensing: Option<Box<sensing::Sensing>>,
+    /// Wind laws: the hover is turning to this transition bearing (rad)
+    /// before the transition starts.
+    aligning: Option<f64>,
 }
 
 /// One step's output.
@@ -184,7 +187,8 @@ impl Simulation {
         } else {
             Mode::Vtol
         };
-        let mut vtol = VtolController::new(&gains, ts);
+        let mut vtol =
+            VtolController::new(&gains, ts).with_wind(&mission.wind_control, &mission.airframe);
         vtol.preload_collective(0.5 * (ic.actuators.delta_r + ic.actuators.delta_l));
         let heading = vertical_from_quat(&plant.state.attitude()).phi_v;
         let cap_s = mission.duration_s.unwrap_or(DEFAULT_CAP_S);
@@ -205,6 +209,7 @@ impl Simulation {
                 vz_ff: 0.0,
                 v_ff_ned: Vector3::zeros(),
                 heading,
+                weathervane: false,
             },
             pending: Vec::new(),
             events: Vec::new(),
@@ -230,6 +235,7 @@ impl Simulation {
             transitions: Vec::new(),
             envelope: Envelope::default(),
             turn: None,
+            aligning: None,
             final_emitted: false,
             last_sample_t: 0.0,
             applied: Vec::new(),
@@ -504,7 +510,7 @@ impl Simulation {
         est: &Estimate,
         refs_out: &mut References,
     ) -> Actuators {
-        let refs = Refs {
+        let mut refs = Refs {
             vtol: self.refs,
             fw: self.fw_refs,
         };
@@ -514,6 +520,14 @@ impl Simulation {
             Active::FixedWing(c) => Controller::update(c.as_mut(), &refs, est),
             Active::BackTransition(c) => Controller::update(c.as_mut(), &refs, est),
         };
+        // The weathervane's heading is the phase's from now on.
+        if let ControlLog::Vtol(out) = &step.log {
+            if self.vtol.wind().is_some_and(|w| w.weathervane) {
+                self.refs.heading = out.heading_ref;
+                self.guidance.heading = out.heading_ref;
+                refs.vtol.heading = out.heading_ref;
+            }
+        }
         let values = tracking::step_values(&step.log, &refs, truth, refs_out);
         // Idle on the ground unless a take-off phase spools up.
         let idle = matches!(step.log, ControlLog::Vtol(_))

@@ -5,6 +5,9 @@
 use super::guidance::{GuidanceStep, GuidanceView, PhaseEnd};
 use super::*;
 
+/// Heading within this of the transition bearing (rad) starts it (wind laws).
+const ALIGNED_RAD: f64 = 0.05;
+
 impl Simulation {
     /// Guidance for this step: a land command's descent, the user's held
     /// setpoint, or the phase's guidance applied.
@@ -47,6 +50,36 @@ impl Simulation {
         };
         let step = self.guidance.update(p, &view, t);
         self.apply_guidance(t, p, step);
+        self.align_for_transition(est);
+    }
+
+    /// Wind laws: once the hover faces the transition bearing (within
+    /// ALIGNED_RAD, heading rate below 0.1 rad/s), the transition starts.
+    fn align_for_transition(&mut self, est: &Estimate) {
+        let Some(bearing) = self.aligning else {
+            return;
+        };
+        // The phase now: guidance may just have started the transition phase.
+        let Some(Phase::Transition {
+            strategy,
+            toward_ned,
+            airspeed_m_s,
+            reverse_at_pitch_deg,
+        }) = self.phases.get(self.phase).map(|p| p.phase.clone())
+        else {
+            self.aligning = None;
+            return;
+        };
+        if wrap_pi(est.vertical.phi_v - bearing).abs() < ALIGNED_RAD && est.w_body.x.abs() < 0.1 {
+            self.aligning = None;
+            self.begin_transition(
+                self.phase,
+                strategy,
+                toward_ned,
+                airspeed_m_s,
+                reverse_at_pitch_deg,
+            );
+        }
     }
 
     /// The simulation's side of a guidance step: references, the waypoint
@@ -142,6 +175,7 @@ impl Simulation {
             return;
         };
         let (name, kind, phase_spec) = (p.name.clone(), p.kind, p.phase.clone());
+        let weathervane_key = p.weathervane;
         self.emit(EventKind::PhaseStart { index, name });
         let pos = self.seen_p_ned();
         self.guidance = Guidance::for_phase(self.refs.p_ned, pos, self.guidance.heading);
@@ -151,6 +185,29 @@ impl Simulation {
         let vars = tracking::phase_trackers(kind, self.ts);
         (self.var_trackers, self.trackers) = vars.into_iter().unzip();
         self.envelope = Envelope::default();
+        // Weathervane (wind laws) in rotor-borne phases that set no heading
+        // themselves, unless the phase says otherwise; a waypoint's heading
+        // wins on its leg (guidance).
+        let weathervane = weathervane_key.unwrap_or(match &phase_spec {
+            Phase::Takeoff { .. } | Phase::Land { .. } | Phase::Vtol { .. } => true,
+            Phase::Setpoints { steps, .. } => steps.iter().all(|s| s.heading_deg.is_none()),
+            _ => false,
+        });
+        self.guidance.weathervane = weathervane;
+        self.refs.weathervane = weathervane;
+        if let Phase::Transition { toward_ned, .. } = &phase_spec {
+            if self.mission.wind_control.enabled {
+                // Wind laws: turn to the transition's bearing in hover first
+                // (weathervane off), then pitch up; yawing up to 90° from a
+                // side-in hover during the pitch-up loses control in wind.
+                let bearing = toward_ned
+                    .filter(|q| (q - pos).xy().norm() > 1.0)
+                    .map_or(self.refs.heading, |q| (q.y - pos.y).atan2(q.x - pos.x));
+                self.aligning = Some(bearing);
+                self.refs.heading = bearing;
+                self.guidance.heading = bearing;
+            }
+        }
         if let Phase::Transition {
             strategy,
             toward_ned,
@@ -158,13 +215,15 @@ impl Simulation {
             reverse_at_pitch_deg,
         } = phase_spec
         {
-            self.begin_transition(
-                index,
-                strategy,
-                toward_ned,
-                airspeed_m_s,
-                reverse_at_pitch_deg,
-            );
+            if self.aligning.is_none() {
+                self.begin_transition(
+                    index,
+                    strategy,
+                    toward_ned,
+                    airspeed_m_s,
+                    reverse_at_pitch_deg,
+                );
+            }
         }
         if kind == PhaseKind::BackTransition {
             self.begin_back_transition(index);
