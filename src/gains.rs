@@ -39,9 +39,11 @@ pub struct Gains {
 }
 
 impl Gains {
-    /// The named VTOL set and the fixed-wing design of `af`, no overrides.
-    pub fn named(af: &Airframe, set: GainSet) -> Self {
-        Self::resolve(af, set, None, None).expect("the built-in gain sets are valid")
+    /// The named VTOL set and the fixed-wing design of `af`, no overrides;
+    /// an error when the set alone is invalid for this airframe (a
+    /// mission's overrides may be what makes it fly).
+    pub fn named(af: &Airframe, set: GainSet) -> Result<Self, String> {
+        Self::resolve(af, set, None, None)
     }
 
     /// The named set and the fixed-wing design of `af` with a mission's

@@ -17,11 +17,12 @@ pub mod control;
 pub mod csvlog;
 pub mod dynamics;
 pub mod estimator;
-pub mod fastmath;
+mod fastmath;
 pub mod fixed_wing;
 pub mod frames;
 pub mod gains;
 pub mod keyboard;
+pub mod linear;
 #[cfg(feature = "viz")]
 pub mod logger;
 pub mod metrics;

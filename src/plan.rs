@@ -400,16 +400,23 @@ pub fn describe(m: &Mission) -> String {
         );
     }
     let mut overrides = Vec::new();
-    let named = crate::gains::Gains::named(&m.airframe, m.gains.set);
-    let vtol = changed_loops(&named.vtol, &m.gains.vtol);
-    if !vtol.is_empty() {
-        overrides.push(format!("controller.vtol ({})", vtol.join(", ")));
-    }
-    if let (Ok(a), Ok(b)) = (&named.fixed_wing, &m.gains.fixed_wing) {
-        let fw = changed_loops(a, b);
-        if !fw.is_empty() {
-            overrides.push(format!("controller.fixed_wing ({})", fw.join(", ")));
+    match crate::gains::Gains::named(&m.airframe, m.gains.set) {
+        Ok(named) => {
+            let vtol = changed_loops(&named.vtol, &m.gains.vtol);
+            if !vtol.is_empty() {
+                overrides.push(format!("controller.vtol ({})", vtol.join(", ")));
+            }
+            if let (Ok(a), Ok(b)) = (&named.fixed_wing, &m.gains.fixed_wing) {
+                let fw = changed_loops(a, b);
+                if !fw.is_empty() {
+                    overrides.push(format!("controller.fixed_wing ({})", fw.join(", ")));
+                }
+            }
         }
+        Err(e) => overrides.push(format!(
+            "controller.vtol (the {} set alone is invalid for this airframe: {e})",
+            m.gains.set.name()
+        )),
     }
     if m.airframe != crate::params::Airframe::default() {
         overrides.push("airframe".into());

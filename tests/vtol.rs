@@ -22,7 +22,7 @@ steps = [{ t_s = 0.0, position_ned = [0.0, 0.0, -200.0] }]
 
 fn fly_kicked(gains: GainSet, kick: VerticalEuler) -> Vec<Sample> {
     let mut m = mission_str(HOVER_60S);
-    m.gains = Gains::named(&m.airframe, gains);
+    m.gains = Gains::named(&m.airframe, gains).unwrap();
     m.initial.state.q = quat_from_vertical(kick).into_inner();
     let mut sim = Simulation::new(m).unwrap();
     sim.run_collect()
@@ -92,7 +92,7 @@ const SCHEDULE: [(f64, f64, f64, f64); 10] = [
 #[test]
 fn tuned_set_tracks_the_step_schedule_and_beats_the_published_ise() {
     let mut m = mission_file("vtol-steps.toml");
-    m.gains = Gains::named(&m.airframe, GainSet::Tuned);
+    m.gains = Gains::named(&m.airframe, GainSet::Tuned).unwrap();
     let mut sim = Simulation::new(m.clone()).unwrap();
     let samples = sim.run_collect();
     let tuned = sim.report(0.0);
@@ -147,7 +147,7 @@ fn tuned_set_tracks_the_step_schedule_and_beats_the_published_ise() {
         worst.to_degrees()
     );
 
-    m.gains = Gains::named(&m.airframe, GainSet::Published);
+    m.gains = Gains::named(&m.airframe, GainSet::Published).unwrap();
     let mut sim = Simulation::new(m).unwrap();
     sim.run_collect();
     let published = sim.report(0.0);

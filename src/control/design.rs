@@ -2,7 +2,7 @@
 //! designs: closed forms on integrator plants, and exact placement of a PID
 //! on a transfer function.
 
-use crate::trim::{poly_eval, poly_roots, TransferFunction};
+use crate::linear::{poly_eval, poly_roots, TransferFunction};
 use nalgebra::{Complex, Matrix3, Vector3};
 
 /// Pole placement of a PID on `ÿ = b·u`: closed loop

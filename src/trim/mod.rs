@@ -27,12 +27,11 @@ use std::fmt;
 
 mod corridor;
 mod linearise;
-mod transfer;
 
 pub use corridor::*;
 
+pub use crate::linear::*;
 pub use linearise::*;
-pub use transfer::*;
 
 /// Number of perturbation states: δp (3), δv (3), δattitude (3), δω (3).
 pub const NX: usize = 12;

@@ -1,7 +1,10 @@
-//! Transfer functions of the linearised model (Krylov reduction, pole-zero
-//! cancellation) and the polynomial helpers they need.
+//! Transfer functions (Krylov reduction, pole-zero cancellation) and the
+//! polynomial helpers they need: plain linear-systems math, below both the
+//! trim analysis that produces the models and the controller design that
+//! places their poles (so neither imports the other).
 
-use super::*;
+use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector, Schur};
+use std::fmt;
 
 /// A SISO transfer function `num(s)/den(s)` (descending powers, monic
 /// denominator), with its poles and zeros.
@@ -23,22 +26,22 @@ pub struct TransferFunction {
 /// reduction: directions whose residual is below this fraction of ‖A‖ are
 /// numerically unreachable. The finite-difference noise in A is ~1e-10
 /// relative, physical couplings are many orders larger.
-pub(super) const KRYLOV_TOL: f64 = 1e-8;
+pub(crate) const KRYLOV_TOL: f64 = 1e-8;
 /// A zero within this relative distance of a pole cancels it: the mode is
 /// then at most 1e-4 of the response (residue ∝ the distance), invisible at
 /// the 4 significant figures printed.
-pub(super) const CANCEL_TOL: f64 = 1e-4;
+pub(crate) const CANCEL_TOL: f64 = 1e-4;
 
 impl TransferFunction {
     /// Minimal realisation of (A, b, c) and its transfer function.
-    pub fn from_state_space(
+    pub fn from_state_space<const N: usize>(
         name: &str,
         label: &str,
-        a: &SMatrix<f64, NX, NX>,
-        b: &SVector<f64, NX>,
-        c: &SMatrix<f64, 1, NX>,
+        a: &SMatrix<f64, N, N>,
+        b: &SVector<f64, N>,
+        c: &SMatrix<f64, 1, N>,
     ) -> Self {
-        let a = DMatrix::from_column_slice(NX, NX, a.as_slice());
+        let a = DMatrix::from_column_slice(N, N, a.as_slice());
         let b = DVector::from_column_slice(b.as_slice());
         let c = DVector::from_column_slice(c.as_slice());
         let anorm = a.norm().max(1.0);
@@ -178,7 +181,7 @@ impl fmt::Display for TransferFunction {
 
 /// Orthonormal basis of span{b, Ab, A²b, ...} (Arnoldi with twice-repeated
 /// Gram-Schmidt), stopping when the new direction is numerically inside.
-pub(super) fn krylov_basis(a: &DMatrix<f64>, b: &DVector<f64>, anorm: f64) -> DMatrix<f64> {
+pub(crate) fn krylov_basis(a: &DMatrix<f64>, b: &DVector<f64>, anorm: f64) -> DMatrix<f64> {
     let n = a.nrows();
     let mut basis: Vec<DVector<f64>> = Vec::new();
     let bn = b.norm();
@@ -203,7 +206,7 @@ pub(super) fn krylov_basis(a: &DMatrix<f64>, b: &DVector<f64>, anorm: f64) -> DM
     DMatrix::from_columns(&basis)
 }
 
-pub(super) fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
+pub(crate) fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
     if a.nrows() == 0 {
         return vec![];
     }
@@ -220,7 +223,7 @@ pub(super) fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
 }
 
 /// Real monic polynomial (descending) with the given roots (conjugate pairs).
-pub(super) fn poly_from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
+pub(crate) fn poly_from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
     let mut c = vec![Complex::new(1.0, 0.0)];
     for r in roots {
         let mut next = vec![Complex::new(0.0, 0.0); c.len() + 1];
@@ -272,7 +275,7 @@ pub fn sig4(x: f64) -> String {
     }
 }
 
-pub(super) fn poly_string(p: &[f64]) -> String {
+pub(crate) fn poly_string(p: &[f64]) -> String {
     let n = p.len() - 1;
     let mut out = String::new();
     for (i, &c) in p.iter().enumerate() {
