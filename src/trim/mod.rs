@@ -20,10 +20,7 @@ use crate::dynamics::{derivative, State};
 use crate::frames::{euler_from_quat, quat_from_euler, vertical_from_quat, wrap_pi, Euler};
 use crate::params::Airframe;
 use crate::rotors::Actuators;
-use nalgebra::{
-    Complex, DMatrix, DVector, Matrix3, SMatrix, SVector, Schur, UnitQuaternion, Vector3,
-};
-use std::fmt;
+use nalgebra::{Complex, Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 mod corridor;
 mod linearise;
@@ -393,7 +390,7 @@ pub fn complex_string(z: Complex<f64>) -> String {
 mod tests {
     use super::*;
     use crate::vtol::HoverEffectiveness;
-    use nalgebra::DMatrix;
+    use nalgebra::{DMatrix, DVector};
 
     #[test]
     fn level_trim_at_15_m_s_reproduces_section_3() {
