@@ -245,6 +245,12 @@ pub(super) fn open_live(
                 None,
             ))
         }
+        #[cfg(not(feature = "serve"))]
+        LiveTarget::Serve { .. } => bail!(
+            "--serve: this build has no web viewer (the `serve` feature is off); \
+             rebuild with default features, or use --save FILE.rrd, --spawn or --connect"
+        ),
+        #[cfg(feature = "serve")]
         LiveTarget::Serve {
             bind,
             grpc_port,

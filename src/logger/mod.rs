@@ -53,7 +53,9 @@ use rerun::{
     TextDocument, TextLog, TextLogLevel, TimeColumn, Transform3D, ViewCoordinates,
 };
 use std::fmt::Write as _;
-use std::net::{TcpListener, TcpStream, ToSocketAddrs};
+#[cfg(feature = "serve")]
+use std::net::TcpListener;
+use std::net::{TcpStream, ToSocketAddrs};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
