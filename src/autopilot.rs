@@ -11,10 +11,13 @@
 //! | [`FixedWingController`] | wing-borne flight | never |
 //! | [`BackTransitionController`] | wing-borne → hover | hover held (its module doc) |
 
-use crate::back_transition::{BackTransitionController, BackTransitionLog, BackTransitionRefs};
+use crate::back_transition::{
+    BackTransitionController, BackTransitionLog, BackTransitionPhase, BackTransitionRefs,
+};
 use crate::control::{Estimate, Virtual};
 use crate::fixed_wing::{FixedWingController, FwOutput, FwRefs};
-use crate::transition::{TransitionController, TransitionLog};
+use crate::telemetry::Flying;
+use crate::transition::{TransitionController, TransitionLog, TransitionPhase};
 use crate::vtol::{VtolController, VtolOutput, VtolRefs};
 
 /// The references of one control step: guidance keeps both sets, each
@@ -32,6 +35,28 @@ pub enum ControlLog {
     FixedWing(FwOutput),
     Transition(TransitionLog),
     BackTransition(BackTransitionLog),
+}
+
+impl ControlLog {
+    /// Which controller flew, and on the rotors or on the wing.
+    pub fn flying(&self) -> Flying {
+        match self {
+            ControlLog::Vtol(_) => Flying::Vtol,
+            ControlLog::FixedWing(_) => Flying::FixedWing,
+            ControlLog::Transition(log) => match log.phase {
+                TransitionPhase::Rotate => Flying::TransitionRotorBorne,
+                _ => Flying::TransitionWingBorne,
+            },
+            ControlLog::BackTransition(log) => match log.phase {
+                BackTransitionPhase::Reverse | BackTransitionPhase::Decelerate => {
+                    Flying::BackTransitionWingBorne
+                }
+                BackTransitionPhase::Brake | BackTransitionPhase::Done => {
+                    Flying::BackTransitionRotorBorne
+                }
+            },
+        }
+    }
 }
 
 /// One control step's output.

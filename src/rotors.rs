@@ -80,6 +80,8 @@ pub struct RotorLoads {
     /// Thrust vectors (N): right, left.
     pub thrust_r_body: Vector3<f64>,
     pub thrust_l_body: Vector3<f64>,
+    /// Signed thrust along each rotor axis (N, `k_T δ`, < 0 toward the tail): right, left.
+    pub thrust_axial_n: [f64; 2],
     /// Total force (N) and moment about the CG (N·m), as `rotor_loads`.
     pub force_body: Vector3<f64>,
     pub moment_body: Vector3<f64>,
@@ -98,6 +100,7 @@ impl RotorLoads {
         Self {
             thrust_r_body: t_r,
             thrust_l_body: t_l,
+            thrust_axial_n: [af.k_thrust_n * act.delta_r, af.k_thrust_n * act.delta_l],
             force_body: t_r + t_l,
             moment_body: r_r.cross(&t_r) + r_l.cross(&t_l) + tau_r + tau_l,
         }

@@ -61,6 +61,47 @@ impl fmt::Display for Mode {
     }
 }
 
+/// Which controller flies a step, and whether the rotors or the wing carry
+/// the aircraft: the sinks show a loop's plots only while its controller
+/// flies (the vertical Euler angles are singular in wing-borne flight, the
+/// 3-2-1 roll and yaw in the nose-down hover).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Flying {
+    /// No controller: open loop, crashed, or the run has ended.
+    Nothing,
+    /// The VTOL cascade: on the ground, take-off, hover, waypoints, landing.
+    Vtol,
+    /// The transition's nose-up rotation on the rotors (still pulling).
+    TransitionRotorBorne,
+    /// The transition once the rotors push, and its fixed-wing loops.
+    TransitionWingBorne,
+    FixedWing,
+    /// The back-transition's reversal and deceleration on the wing.
+    BackTransitionWingBorne,
+    /// The back-transition's brake toward the hover, on the rotors.
+    BackTransitionRotorBorne,
+}
+
+impl Flying {
+    /// The rotors carry the aircraft: the VTOL cascade's variables
+    /// (position, vertical Euler angles, heading rate) are the ones flown.
+    pub fn rotor_borne(self) -> bool {
+        matches!(
+            self,
+            Flying::Vtol | Flying::TransitionRotorBorne | Flying::BackTransitionRotorBorne
+        )
+    }
+
+    /// The wing carries the aircraft: the 3-2-1 attitude is the one flown.
+    pub fn wing_borne(self) -> bool {
+        matches!(
+            self,
+            Flying::FixedWing | Flying::TransitionWingBorne | Flying::BackTransitionWingBorne
+        )
+    }
+}
+
 /// The active references. Entries a mode does not control are `None`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct References {
@@ -107,8 +148,12 @@ pub struct Sample {
     /// Rotor thrust vectors (N, body axes): right, left.
     pub thrust_r_body: Vector3<f64>,
     pub thrust_l_body: Vector3<f64>,
+    /// Signed thrust along each rotor axis (N, < 0 toward the tail): right, left.
+    pub thrust_axial_n: [f64; 2],
     pub refs: References,
     pub mode: Mode,
+    /// Which controller flies this step.
+    pub flying: Flying,
     /// Index of the mission phase being flown.
     pub phase: usize,
     pub on_ground: bool,
@@ -155,8 +200,35 @@ pub struct Sensed {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Event {
     pub t: f64,
+    /// How much it matters (the event log's colour and filter).
+    pub level: Level,
     #[serde(flatten)]
     pub kind: EventKind,
+}
+
+/// Severity of an event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Level {
+    /// Routine detail (setpoint changes).
+    Debug,
+    Info,
+    /// Something did not go as planned: a time-out, the duration cap, an
+    /// ignored command, a manoeuvre that cannot be flown.
+    Warning,
+    /// The flight is lost (a crash).
+    Critical,
+}
+
+impl EventKind {
+    /// The level of this kind of event when nothing says otherwise.
+    pub fn default_level(&self) -> Level {
+        match self {
+            EventKind::Crash { .. } => Level::Critical,
+            EventKind::SetpointChange { .. } => Level::Debug,
+            _ => Level::Info,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

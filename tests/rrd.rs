@@ -773,3 +773,154 @@ fn sensors_are_recorded() {
         .keys()
         .any(|k| k.starts_with("/world/estimate") || k.starts_with("/world/sensors")));
 }
+
+/// Time intervals of the mode lane: [(start_ns, end_ns, mode)].
+fn mode_intervals(s: &Value) -> Vec<(i64, i64, String)> {
+    let modes: Vec<(i64, String)> = s["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| (m[0].as_i64().unwrap(), m[1].as_str().unwrap().to_string()))
+        .collect();
+    modes
+        .iter()
+        .enumerate()
+        .map(|(i, (t, m))| {
+            let end = modes.get(i + 1).map_or(i64::MAX, |n| n.0);
+            (*t, end, m.clone())
+        })
+        .filter(|(t, end, _)| end > t)
+        .collect()
+}
+
+/// (rows, rows with values) of a plot inside the intervals of `mode`.
+fn rows_in_mode(s: &Value, plot: &str, modes: &[(i64, i64, String)], mode: &str) -> (usize, usize) {
+    let rows = s["plot_rows"][plot]
+        .as_array()
+        .unwrap_or_else(|| panic!("no rows of {plot}"));
+    let inside: Vec<u64> = rows
+        .iter()
+        .filter(|r| {
+            let t = r[0].as_i64().unwrap();
+            modes.iter().any(|(a, b, m)| m == mode && *a <= t && t < *b)
+        })
+        .map(|r| r[1].as_u64().unwrap())
+        .collect();
+    (inside.len(), inside.iter().filter(|n| **n > 0).count())
+}
+
+#[test]
+fn the_default_mission_plots_each_loop_in_its_mode_and_records_the_corridor() {
+    if !reader_available("the_default_mission_plots_each_loop_in_its_mode_and_records_the_corridor")
+    {
+        return;
+    }
+    let dir = tempdir();
+    let rrd = dir.path().join("flight.rrd");
+    let out = bin().args(["-q", "--save"]).arg(&rrd).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&rrd);
+    assert_complete(&s);
+    let modes = mode_intervals(&s);
+    for m in ["vtol", "transition", "fixed_wing"] {
+        assert!(modes.iter().any(|i| i.2 == m), "no {m} in {modes:?}");
+    }
+    // The VTOL cascade's plots (vertical Euler angles, position, heading):
+    // values all through the hover, none in fixed-wing flight (at most the
+    // one empty row that breaks the line).
+    for p in vskye_viz::logger::ROTOR_BORNE_PLOTS {
+        let p = format!("/{p}");
+        let (hover, hover_values) = rows_in_mode(&s, &p, &modes, "vtol");
+        assert!(
+            hover > 1000 && hover_values == hover,
+            "{p}: {hover_values} of {hover} in hover"
+        );
+        let (fw, fw_values) = rows_in_mode(&s, &p, &modes, "fixed_wing");
+        assert_eq!(fw_values, 0, "{p}: {fw_values} values in fixed-wing flight");
+        assert!(fw <= 1, "{p}: {fw} rows in fixed-wing flight");
+    }
+    // The fixed-wing attitude plots: the other way round.
+    for p in vskye_viz::logger::WING_BORNE_PLOTS {
+        let p = format!("/{p}");
+        let (hover, hover_values) = rows_in_mode(&s, &p, &modes, "vtol");
+        assert_eq!(hover_values, 0, "{p}: {hover_values} values in hover");
+        assert!(hover <= 1, "{p}: {hover} rows in hover");
+        let (fw, fw_values) = rows_in_mode(&s, &p, &modes, "fixed_wing");
+        assert!(
+            fw > 1000 && fw_values == fw,
+            "{p}: {fw_values} of {fw} in fixed wing"
+        );
+    }
+    // Plots valid in every mode stay continuous.
+    let n = rows(&s, "/world/aircraft");
+    for p in [
+        "/plots/vtol/altitude",
+        "/plots/airspeed",
+        "/plots/aero/alpha_beta",
+    ] {
+        assert_eq!(rows(&s, p), n, "{p}");
+    }
+
+    // The corridor: cells on both branches, the trim line, the stall lines.
+    let c = &s["corridor"];
+    let count = |p: &str, k: &str| c[p][k].as_u64().unwrap_or(0);
+    assert!(
+        count("/plots/transition/corridor/pulling", "positions") > 100,
+        "{c}"
+    );
+    assert!(
+        count("/plots/transition/corridor/pushing", "positions") > 100,
+        "{c}"
+    );
+    assert!(count("/plots/transition/trim", "strips") > 20, "{c}");
+    assert_eq!(count("/plots/transition/stall", "strips"), 3, "{c}");
+    // Its trim points are the library's corridor, in chart coordinates.
+    let cols = vskye_viz::trim::default_corridor(&vskye_viz::params::Airframe::default());
+    let lib: Vec<[f32; 2]> = cols
+        .iter()
+        .flat_map(|col| &col.trims)
+        .map(|t| vskye_viz::logger::chart_xy(t.airspeed_m_s, t.pitch_rad))
+        .collect();
+    let rec: Vec<[f64; 2]> = c["trim_points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect();
+    assert_eq!(rec.len(), lib.len());
+    for (r, l) in rec.iter().zip(&lib) {
+        assert!(
+            (r[0] - l[0] as f64).abs() < 1e-4 && (r[1] - l[1] as f64).abs() < 1e-4,
+            "{r:?} vs {l:?}"
+        );
+    }
+    // The flown transition is drawn on it while the mode is `transition`.
+    let flown = s["flown"]["/plots/transition/flown/0"]
+        .as_array()
+        .expect("the flown transition");
+    let (t0, t1, _) = modes.iter().find(|m| m.2 == "transition").unwrap();
+    for r in flown {
+        let t = r[0].as_i64().unwrap();
+        assert!(
+            *t0 <= t && t < *t1,
+            "a path row at {t} ns outside the transition"
+        );
+    }
+    assert!(
+        flown.last().unwrap()[1].as_u64().unwrap() >= 20,
+        "{flown:?}"
+    );
+}
+
+/// Built with `--no-default-features --features viz`: no web viewer.
+#[cfg(not(feature = "serve"))]
+#[test]
+fn serve_without_the_serve_feature_is_a_clear_error() {
+    let out = bin().args(["--duration", "1", "--serve"]).output().unwrap();
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(
+        err.contains("--serve") && err.contains("`serve` feature"),
+        "{err}"
+    );
+}

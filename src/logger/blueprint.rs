@@ -246,7 +246,7 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
 
     use ix::*;
     let vtol = bp.plots("VTOL loops", &[POS_NE, ALT, VZ, ATT_V, HEADING, RATE_P])?;
-    let fw = bp.plots("fixed-wing loops", &[ROLL_PITCH, YAW, AIRSPEED])?;
+    let fw = bp.plots("fixed-wing loops", &[ROLL_PITCH, YAW, AIRSPEED, ALT])?;
     let aero = bp.plots("aerodynamics", &[ALPHA, AIRSPEED, FORCES])?;
     let sensing = if m.sensors.enabled {
         Some((
@@ -266,11 +266,19 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
     } else {
         None
     };
-    let mut tabs = vec![&vtol, &fw, &aero];
+    let corridor = corridor_view(&mut bp)?;
+    let open_tab = if flies_fixed_wing(m) { &fw } else { &vtol };
+    let mut tabs = vec![&vtol, &fw, &aero, &corridor];
     if let Some((est, raw)) = &sensing {
         tabs.extend([est, raw]);
     }
-    let loops = bp.container(bpc::ContainerKind::Tabs, "loops", &tabs, &[], Some(&vtol))?;
+    let loops = bp.container(
+        bpc::ContainerKind::Tabs,
+        "loops",
+        &tabs,
+        &[],
+        Some(open_tab),
+    )?;
     let act_nodes = [THROTTLE, TILT, THRUST]
         .iter()
         .map(|&i| bp.plot(i))
@@ -327,6 +335,35 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
         .flush_blocking()
         .map_err(|e| anyhow!("building the layout: {e}"))?;
     Ok(storage.take())
+}
+
+/// Whether the mission flies a fixed-wing phase: its circuit is then most
+/// of the flight (a transition lasts seconds), so the layout opens on the
+/// fixed-wing loops; otherwise on the VTOL loops.
+pub(super) fn flies_fixed_wing(m: &Mission) -> bool {
+    m.phases
+        .iter()
+        .any(|p| matches!(p.phase, Phase::FixedWing { .. }))
+}
+
+/// The transition corridor: a 2D view framed on the chart.
+fn corridor_view(bp: &mut Bp) -> Result<Node> {
+    let v = bp.view(
+        "2D",
+        "transition corridor — pitch (°) vs airspeed (m/s)",
+        &format!("/{CORRIDOR_ROOT}"),
+        &["$origin/**"],
+    )?;
+    let [x1, _] = chart_xy(24.0, 0.0);
+    bp.prop(
+        &v,
+        "VisualBounds2D",
+        &bpa::VisualBounds2D::new(rerun::datatypes::Range2D {
+            x_range: [-14.0, x1 as f64 + 6.0].into(),
+            y_range: [-95.0, 100.0].into(),
+        }),
+    )?;
+    Ok(v)
 }
 
 pub(super) fn send_blueprint(rec: &RecordingStream, msgs: &[LogMsg]) {

@@ -40,7 +40,7 @@
 use crate::mission::{Mission, Phase};
 use crate::run::Sink;
 use crate::sim::{Report, StepOutput};
-use crate::telemetry::{Event, EventKind, Mode, Sample};
+use crate::telemetry::{Event, EventKind, Level, Mode, Sample};
 use anyhow::{anyhow, bail, Context, Result};
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg};
 use rerun::external::re_sdk_types::blueprint::archetypes as bpa;
@@ -48,9 +48,10 @@ use rerun::external::re_sdk_types::blueprint::components as bpc;
 use rerun::external::re_uri;
 use rerun::sink::{GrpcSink, GrpcSinkConnectionState, LogSink, SinkFlushError};
 use rerun::{
-    Arrows3D, AsComponents, Asset3D, Color, LineStrips3D, Mesh3D, Points3D, Quaternion,
-    RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, StateChange, StateConfiguration,
-    TextDocument, TextLog, TextLogLevel, TimeColumn, Transform3D, ViewCoordinates,
+    Arrows3D, AsComponents, Asset3D, Color, LineStrips2D, LineStrips3D, Mesh3D, Points2D, Points3D,
+    Quaternion, RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, StateChange,
+    StateConfiguration, TextDocument, TextLog, TextLogLevel, TimeColumn, Transform3D,
+    ViewCoordinates,
 };
 use std::fmt::Write as _;
 #[cfg(feature = "serve")]
@@ -212,13 +213,18 @@ pub struct Opened {
 }
 
 mod blueprint;
+mod corridor;
 mod live;
+mod modes;
 mod plots;
 mod scene;
 mod sensed;
 
 use blueprint::*;
+pub use corridor::*;
 use live::*;
+use modes::*;
+pub use modes::{ROTOR_BORNE_PLOTS, WING_BORNE_PLOTS};
 pub use plots::mode_color;
 use plots::*;
 use scene::*;
@@ -263,6 +269,8 @@ pub struct RerunSink {
     mode: Option<Mode>,
     last_t: f64,
     quiet: bool,
+    /// The flown path on the transition corridor.
+    flown: Flown,
 }
 
 impl RerunSink {
@@ -279,22 +287,17 @@ impl RerunSink {
     }
 
     fn log_event(&mut self, e: &Event) -> Result<()> {
-        let (level, color) = match &e.kind {
-            EventKind::Crash { .. } => (TextLogLevel::CRITICAL, Some(rgb(255, 60, 60))),
-            EventKind::ModeChange { to, .. } => (TextLogLevel::INFO, Some(mode_color(*to))),
-            EventKind::Touchdown { .. } | EventKind::LiftOff => {
-                (TextLogLevel::INFO, Some(rgb(255, 205, 50)))
-            }
-            EventKind::PhaseStart { .. } | EventKind::WaypointReached { .. } => {
-                (TextLogLevel::INFO, None)
-            }
-            EventKind::SetpointChange { .. } => (TextLogLevel::DEBUG, None),
-            EventKind::Info { message }
-                if message.contains("timed out") || message.contains("cap") =>
-            {
-                (TextLogLevel::WARN, None)
-            }
-            EventKind::Info { .. } => (TextLogLevel::INFO, None),
+        let level = match e.level {
+            Level::Debug => TextLogLevel::DEBUG,
+            Level::Info => TextLogLevel::INFO,
+            Level::Warning => TextLogLevel::WARN,
+            Level::Critical => TextLogLevel::CRITICAL,
+        };
+        let color = match &e.kind {
+            EventKind::Crash { .. } => Some(rgb(255, 60, 60)),
+            EventKind::ModeChange { to, .. } => Some(mode_color(*to)),
+            EventKind::Touchdown { .. } | EventKind::LiftOff => Some(rgb(255, 205, 50)),
+            _ => None,
         };
         let text = e.kind.to_string();
         self.each(e.t, |rec| {
@@ -400,6 +403,7 @@ impl RerunSink {
     fn log_row(&mut self, s: &Sample) -> Result<()> {
         self.logged_rows += 1;
         self.trajectory(s)?;
+        self.log_flown(s)?;
         let sp = controlled(s).then(|| f3(&s.refs.p_ned));
         let sp_changed = (self.held.setpoint != Some(sp)).then(|| {
             self.held.setpoint = Some(sp);
@@ -646,6 +650,8 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         None => None,
     };
 
+    // Computed once (≈0.6 s in a dev build), logged statically to each stream.
+    let corridor = crate::trim::default_corridor(&mission.airframe);
     for (d, window) in file
         .iter()
         .map(|d| (d, None))
@@ -657,6 +663,7 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         if mission.sensors.enabled {
             sensed::log_static_estimate(&d.rec)?;
         }
+        log_corridor_columns(&d.rec, &mission.airframe, &corridor)?;
         send_blueprint(&d.rec, &blueprint(mission, window)?);
     }
 
@@ -696,6 +703,7 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
         mode: None,
         last_t: 0.0,
         quiet: cfg.quiet,
+        flown: Flown::default(),
     };
     Ok(Opened {
         sink,

@@ -299,8 +299,12 @@ pub(super) fn controlled(s: &Sample) -> bool {
 
 #[derive(Default)]
 pub(super) struct ScalarBuf {
+    /// Times of the rows: a plot gated by flight mode skips rows.
+    pub(super) t: Vec<f64>,
     pub(super) values: Vec<f64>,
     pub(super) lengths: Vec<usize>,
+    /// Whether the last row was logged (its gate open).
+    pub(super) open: Option<bool>,
 }
 
 impl ScalarBuf {
@@ -326,6 +330,7 @@ impl ScalarBuf {
         }
     }
     pub(super) fn clear(&mut self) {
+        self.t.clear();
         self.values.clear();
         self.lengths.clear();
     }
@@ -336,12 +341,14 @@ pub(super) fn push_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     let r = &s.refs;
     let pos = r.p_ned;
     let ctl = controlled(s).then_some(());
+    // The x/y loops are the VTOL cascade's.
+    let vtol = (s.flying == crate::telemetry::Flying::Vtol).then_some(());
     let st = &s.state;
     bufs[ix::POS_NE].push4(
         st.p_ned.x,
         st.p_ned.y,
-        ctl.map(|_| pos.x),
-        ctl.map(|_| pos.y),
+        vtol.map(|_| pos.x),
+        vtol.map(|_| pos.y),
     );
     bufs[ix::ALT].push2(-st.p_ned.z, ctl.map(|_| -pos.z));
     bufs[ix::VZ].push2(s.v_ned.z, r.vz);
@@ -368,20 +375,10 @@ pub(super) fn push_plots(bufs: &mut [ScalarBuf], s: &Sample) {
         deg(s.actual.lambda_r),
         deg(s.actual.lambda_l),
     ]);
-    let (tr, tl) = axial_thrust(s);
-    bufs[ix::THRUST].push(&[tr, tl]);
+    bufs[ix::THRUST].push(&s.thrust_axial_n);
     bufs[ix::ALPHA].push(&[deg(s.alpha), deg(s.beta)]);
     bufs[ix::FORCES].push(&[s.lift_n, s.drag_n]);
     super::sensed::push_sensed_plots(bufs, s);
-}
-
-/// Signed thrust along each rotor axis (N): < 0 toward the tail.
-pub(super) fn axial_thrust(s: &Sample) -> (f64, f64) {
-    let axis = |l: f64| nalgebra::Vector3::new(l.cos(), 0.0, -l.sin());
-    (
-        s.thrust_r_body.dot(&axis(s.actual.lambda_r)),
-        s.thrust_l_body.dot(&axis(s.actual.lambda_l)),
-    )
 }
 
 pub(super) fn quat_about_y(angle: f64) -> Quaternion {
@@ -406,6 +403,7 @@ pub(super) struct Rows {
     pub(super) setpoint_len: Vec<usize>,
     pub(super) plots: Vec<ScalarBuf>,
     pub(super) sensed: super::sensed::SensedRows,
+    pub(super) gates: Vec<Gate>,
 }
 
 /// What changes rarely is logged only when it changes.
@@ -419,6 +417,7 @@ impl Rows {
     pub(super) fn new() -> Self {
         Self {
             plots: PLOTS.iter().map(|_| ScalarBuf::default()).collect(),
+            gates: PLOTS.iter().map(|d| Gate::of(d.path)).collect(),
             ..Default::default()
         }
     }
@@ -434,7 +433,7 @@ impl Rows {
         self.quat.push(Quaternion::from_xyzw([
             q.i as f32, q.j as f32, q.k as f32, q.w as f32,
         ]));
-        let (tr, tl) = axial_thrust(s);
+        let [tr, tl] = s.thrust_axial_n;
         for (i, (lambda, thrust)) in [(s.actual.lambda_r, tr), (s.actual.lambda_l, tl)]
             .into_iter()
             .enumerate()
@@ -455,6 +454,9 @@ impl Rows {
         }
         push_plots(&mut self.plots, s);
         self.sensed.push(s);
+        for (buf, gate) in self.plots.iter_mut().zip(&self.gates) {
+            gate_row(buf, s.t, *gate, s.flying);
+        }
     }
 
     /// Sends the buffered rows as columns and empties the buffers.
@@ -500,9 +502,12 @@ impl Rows {
             )?;
         }
         for (def, buf) in PLOTS.iter().zip(self.plots.iter_mut()) {
+            if buf.t.is_empty() {
+                continue;
+            }
             rec.send_columns(
                 def.path,
-                [time()],
+                [TimeColumn::new_duration_secs(TIMELINE, buf.t.drain(..))],
                 Scalars::new(buf.values.drain(..)).columns(std::mem::take(&mut buf.lengths))?,
             )?;
             buf.clear();

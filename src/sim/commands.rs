@@ -85,9 +85,12 @@ impl Simulation {
                     }
                     _ => "land from VTOL flight".to_string(),
                 };
-                self.emit(EventKind::Info {
-                    message: format!("`{}` ignored: {why}", cmd.describe()),
-                });
+                self.emit_at(
+                    Level::Warning,
+                    EventKind::Info {
+                        message: format!("`{}` ignored: {why}", cmd.describe()),
+                    },
+                );
                 return;
             }
         }

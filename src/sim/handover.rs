@@ -13,7 +13,7 @@ impl Simulation {
             Ok(g) => Some(g.clone()),
             Err(e) => {
                 let message = format!("no {what}: fixed-wing gains unavailable ({e})");
-                self.emit(EventKind::Info { message });
+                self.emit_at(Level::Warning, EventKind::Info { message });
                 None
             }
         }

@@ -18,7 +18,7 @@ use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
 use crate::metrics::{Tracker, VariableMetrics};
 use crate::mission::{Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy};
 use crate::rotors::Actuators;
-use crate::telemetry::{Event, EventKind, Mode, References, Sample};
+use crate::telemetry::{Event, EventKind, Flying, Level, Mode, References, Sample};
 use crate::transition::{Strategy, TransitionController, TransitionParams};
 use crate::vtol::{VtolController, VtolRefs};
 use nalgebra::Vector3;
@@ -321,8 +321,14 @@ impl Simulation {
     }
 
     fn emit(&mut self, kind: EventKind) {
+        let level = kind.default_level();
+        self.emit_at(level, kind);
+    }
+
+    fn emit_at(&mut self, level: Level, kind: EventKind) {
         let e = Event {
             t: self.time(),
+            level,
             kind,
         };
         self.pending.push(e.clone());
@@ -350,6 +356,7 @@ impl Simulation {
         let t = self.time();
         let s = self.plant.state;
         let mut refs_out = References::default();
+        let mut flying = Flying::Nothing;
         // The loads now (state and actuators as the step begins): logged
         // with the sample, and the air data the fixed-wing loops measure.
         let loads = self.plant.loads();
@@ -380,7 +387,7 @@ impl Simulation {
         } else {
             let est = self.estimate(&truth);
             self.guide(t, &est);
-            self.control(t, &truth, &est, &mut refs_out)
+            self.control(t, &truth, &est, &mut refs_out, &mut flying)
         };
         let cmd = cmd.clamped(&self.plant.af);
         let actual = self.plant.actuators.actual;
@@ -403,8 +410,10 @@ impl Simulation {
             actual,
             thrust_r_body,
             thrust_l_body,
+            thrust_axial_n: rotor.thrust_axial_n,
             refs: refs_out,
             mode: self.mode,
+            flying,
             phase: self.phase,
             on_ground: self.plant.on_ground,
             load_factor: (loads.force_body
@@ -419,9 +428,12 @@ impl Simulation {
             } else {
                 self.close_phase(false);
                 self.outcome = Some(Outcome::TimedOut);
-                self.emit(EventKind::Info {
-                    message: format!("duration cap of {} s reached", self.cap_s),
-                });
+                self.emit_at(
+                    Level::Warning,
+                    EventKind::Info {
+                        message: format!("duration cap of {} s reached", self.cap_s),
+                    },
+                );
             }
         }
         self.last_sample_t = t;
@@ -509,6 +521,7 @@ impl Simulation {
         truth: &Estimate,
         est: &Estimate,
         refs_out: &mut References,
+        flying: &mut Flying,
     ) -> Actuators {
         let mut refs = Refs {
             vtol: self.refs,
@@ -529,6 +542,7 @@ impl Simulation {
             }
         }
         let values = tracking::step_values(&step.log, &refs, truth, refs_out);
+        *flying = step.log.flying();
         // Idle on the ground unless a take-off phase spools up.
         let idle = matches!(step.log, ControlLog::Vtol(_))
             && self.mode == Mode::Ground

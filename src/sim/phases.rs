@@ -138,7 +138,7 @@ impl Simulation {
     }
 
     fn time_out(&mut self, message: String) {
-        self.emit(EventKind::Info { message });
+        self.emit_at(Level::Warning, EventKind::Info { message });
         self.close_phase(false);
         self.outcome = Some(Outcome::TimedOut);
     }

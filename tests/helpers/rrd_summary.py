@@ -16,6 +16,10 @@ The summary:
   altitude     /plots/vtol/altitude instance 0 (h): [[t_ns, h], ...]
   events       /events text log: [[t_ns, level, text], ...]
   modes        /modes/flight_mode: [[t_ns, mode], ...]
+  plot_rows    /plots/vtol/* and /plots/fixed_wing/*: [[t_ns, number of values], ...]
+  corridor     static /plots/transition/* entities: {path: {positions, strips}}
+               and `trim_points`: the positions of /plots/transition/trim/points
+  flown        /plots/transition/flown/*: {path: [[t_ns, segments], ...]}
 """
 
 import json
@@ -63,6 +67,7 @@ def main():
 
     entities = {}
     pose, altitude, events, modes = [], [], [], []
+    plot_rows, corridor, flown = {}, {}, {}
     for c in chunks:
         e = entities.setdefault(c.entity_path, {"rows": 0, "static_rows": 0, "components": set()})
         rb = c.to_record_batch()
@@ -73,8 +78,27 @@ def main():
         for name in rb.column_names:
             if not name.startswith("rerun.") and name != "sim_time":
                 e["components"].add(name)
+        path = c.entity_path
         if c.is_static:
+            if path.startswith("/plots/transition/"):
+                d = corridor.setdefault(path, {"positions": 0, "strips": 0})
+                if "Points2D:positions" in rb.column_names:
+                    pos = rb.column("Points2D:positions").to_pylist()[-1] or []
+                    d["positions"] = len(pos)
+                    if path == "/plots/transition/trim/points":
+                        corridor["trim_points"] = pos
+                if "LineStrips2D:strips" in rb.column_names:
+                    d["strips"] = len(rb.column("LineStrips2D:strips").to_pylist()[-1] or [])
             continue
+        if path.startswith("/plots/vtol/") or path.startswith("/plots/fixed_wing/"):
+            if "Scalars:scalars" in rb.column_names:
+                rows = plot_rows.setdefault(path, [])
+                for t, v in zip(times(rb), rb.column("Scalars:scalars").to_pylist()):
+                    rows.append([t, len(v or [])])
+        if path.startswith("/plots/transition/flown/") and "LineStrips2D:strips" in rb.column_names:
+            rows = flown.setdefault(path, [])
+            for t, v in zip(times(rb), rb.column("LineStrips2D:strips").to_pylist()):
+                rows.append([t, len(v or [])])
         if c.entity_path == "/world/aircraft" and "Transform3D:translation" in rb.column_names:
             for t, tr in zip(times(rb), rb.column("Transform3D:translation").to_pylist()):
                 if tr:
@@ -98,6 +122,9 @@ def main():
     out["altitude"] = sorted(altitude)
     out["events"] = sorted(events, key=lambda e: e[0])
     out["modes"] = sorted(modes)
+    out["plot_rows"] = {k: sorted(v) for k, v in plot_rows.items()}
+    out["corridor"] = corridor
+    out["flown"] = {k: sorted(v) for k, v in flown.items()}
     print(json.dumps(out))
 
 
