@@ -16,6 +16,8 @@ pub(super) struct LiveStats {
 
 pub(super) enum Inner {
     Grpc(GrpcSink),
+    /// The served web viewer (and, in the tests, a slow viewer).
+    #[cfg_attr(not(feature = "serve"), allow(dead_code))]
     Other(Box<dyn LogSink>),
 }
 
