@@ -26,6 +26,11 @@ def main():
     ap.add_argument("--port", type=int, default=9877)
     ap.add_argument("--wait", type=float, default=12.0, help="seconds after the flight before the screenshot")
     ap.add_argument("--size", default="1600x1000")
+    ap.add_argument(
+        "--view-2d",
+        metavar="ORIGIN",
+        help="after the flight, show only a 2D view of ORIGIN (e.g. /plots/transition, the corridor)",
+    )
     argv = sys.argv[1:]
     if "--" not in argv:
         sys.exit("give the vskye-viz command after --")
@@ -59,8 +64,32 @@ def main():
                 time.sleep(0.2)
         time.sleep(2.0)
         start = time.time()
-        subprocess.run(cmd + ["--connect", url], check=True)
+        saved = os.path.abspath(a.out) + ".rrd"
+        extra = ["--save", saved] if a.view_2d else []
+        subprocess.run(cmd + ["--connect", url] + extra, check=True)
         time.sleep(max(0.0, a.wait - (time.time() - start)) + 2.0)
+        if a.view_2d:
+            import rerun as rr
+            import rerun.blueprint as rrb
+
+            # The flight's own recording id, so that the viewer stays on it.
+            rid = rrx.RrdReader(saved).recordings()[0].recording_id
+            os.remove(saved)
+            rec = rr.RecordingStream("vskye-viz", recording_id=rid)
+            rec.connect_grpc(url)
+            rec.send_blueprint(
+                rrb.Blueprint(
+                    rrb.Spatial2DView(
+                        origin=a.view_2d,
+                        contents="$origin/**",
+                        visual_bounds=rrb.VisualBounds2D(x_range=[-14, 186], y_range=[-95, 100]),
+                    ),
+                    collapse_panels=True,
+                ),
+                make_active=True,
+            )
+            rec.flush()
+            time.sleep(5.0)
         client = client or rrx.ViewerClient.connect(url)
         client.save_screenshot(os.path.abspath(a.out))
         for _ in range(50):
