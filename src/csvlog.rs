@@ -54,6 +54,9 @@ pub const COLUMNS: &[&str] = &[
     "lift",
     "drag",
     "load_factor",
+    "wind_n",
+    "wind_e",
+    "wind_d",
     "mode",
     "phase",
     "q0_est",
@@ -120,9 +123,10 @@ impl<W: Write> CsvWriter<W> {
     pub fn write(&mut self, s: &Sample) -> io::Result<()> {
         let st = &s.state;
         let r = &s.refs;
+        let w = s.wind.total_ned();
         writeln!(
             self.out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{}",
             s.t,
             st.p_ned.x, st.p_ned.y, st.p_ned.z,
             st.v_body.x, st.v_body.y, st.v_body.z,
@@ -137,6 +141,7 @@ impl<W: Write> CsvWriter<W> {
             opt(r.vz), opt(r.heading), opt(r.theta_v), opt(r.psi_v),
             opt(r.roll), opt(r.pitch), opt(r.yaw), opt(r.airspeed),
             s.lift_n, s.drag_n, s.load_factor,
+            w.x, w.y, w.z,
             s.mode.name(), s.phase,
             estimate_columns(s),
         )

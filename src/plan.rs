@@ -399,6 +399,7 @@ pub fn describe(m: &Mission) -> String {
             fmt_ned(&w)
         );
     }
+    let _ = writeln!(s, "  air: {}", m.wind.describe());
     let mut overrides = Vec::new();
     match crate::gains::Gains::named(&m.airframe, m.gains.set) {
         Ok(named) => {

@@ -162,6 +162,9 @@ pub struct Sample {
     /// What the sensors read and the estimator made of it this step
     /// (`None` with sensors off).
     pub sensed: Option<Sensed>,
+    /// The air at the aircraft, held from `t` to `t + Ts` (m/s, NED): its
+    /// total is what the air data above are computed with.
+    pub wind: crate::atmosphere::WindSample,
 }
 
 /// One control step of the sensors and the estimator: the estimate the

@@ -27,6 +27,7 @@ mod located;
 mod overrides;
 mod phases;
 mod sensing;
+mod wind;
 
 pub use crate::gains::{GainSet, Gains};
 pub use crate::params::suggest;
@@ -92,14 +93,8 @@ pub struct ControllerSpec {
     pub wind: Option<toml::Table>,
 }
 
-/// `[wind]`: a constant wind.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WindSpec {
-    /// Wind velocity (m/s, NED): the direction the air moves *to*.
-    #[serde(default)]
-    pub velocity_ned: [f64; 3],
-}
+/// `[wind]`: mean wind, shear, turbulence and gusts (`atmosphere`).
+pub use crate::atmosphere::WindSpec;
 
 /// Initial condition kinds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -397,6 +392,8 @@ pub struct Mission {
     pub wind_control: crate::wind::WindParams,
     pub timing: Timing,
     pub wind_ned: Vector3<f64>,
+    /// The whole `[wind]` (validated): turbulence, gusts, shear.
+    pub wind: WindSpec,
     pub initial: InitialCondition,
     pub open_loop: Vec<ActuatorEntry>,
     pub phases: Vec<PlannedPhase>,
@@ -521,6 +518,7 @@ impl Mission {
             None => None,
         };
         let wind_ned = finite3(ctx, "wind.velocity_ned", spec.wind.velocity_ned)?;
+        wind::check(ctx, &spec.wind)?;
         let initial = resolve_initial(ctx, &spec.initial, &airframe)?;
 
         if !spec.actuators.is_empty() && !spec.phases.is_empty() {
@@ -584,6 +582,7 @@ impl Mission {
             back_transition,
             timing: spec.timing,
             wind_ned,
+            wind: spec.wind,
             initial,
             open_loop: spec.actuators,
             phases,

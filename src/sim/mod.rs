@@ -24,6 +24,7 @@ use crate::vtol::{VtolController, VtolRefs};
 use nalgebra::Vector3;
 use serde::Serialize;
 
+mod air;
 mod commands;
 mod envelope;
 pub mod guidance;
@@ -97,6 +98,7 @@ pub struct Simulation {
     pub plant: Plant,
     /// Envelope figures of the phase being flown.
     envelope: Envelope,
+    air: air::Air,
     vtol: VtolController,
     substeps: u32,
     ts: f64,
@@ -194,6 +196,7 @@ impl Simulation {
         let cap_s = mission.duration_s.unwrap_or(DEFAULT_CAP_S);
         let mut sim = Self {
             phases: mission.phases.clone().into(),
+            air: air::Air::new(&mission),
             plant,
             vtol,
             substeps,
@@ -354,6 +357,7 @@ impl Simulation {
             self.apply(c);
         }
         let t = self.time();
+        let wind = self.air.update(t, self.ts, &mut self.plant);
         let s = self.plant.state;
         let mut refs_out = References::default();
         let mut flying = Flying::Nothing;
@@ -421,6 +425,7 @@ impl Simulation {
             .norm()
                 / weight,
             sensed: self.sensing.as_ref().map(|s| s.sensed),
+            wind,
         };
         if self.outcome.is_none() && t >= self.cap_s - 1e-9 {
             if self.mode == Mode::OpenLoop {
