@@ -924,3 +924,78 @@ fn serve_without_the_serve_feature_is_a_clear_error() {
         "{err}"
     );
 }
+
+/// The air in the recording: the wind arrow at the aircraft and the wind
+/// plot carry the CSV's wind columns row by row, and the mission text names
+/// the turbulence.
+#[test]
+fn turbulent_recording_has_the_wind_arrow_plot_and_level() {
+    if !reader_available("turbulent_recording_has_the_wind_arrow_plot_and_level") {
+        return;
+    }
+    let dir = tempdir();
+    let (rrd, csv) = (dir.path().join("w.rrd"), dir.path().join("w.csv"));
+    let out = bin()
+        .arg(mission("paper-turbulent.toml"))
+        .args(["--duration", "6", "-q", "--save"])
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&rrd);
+    assert_complete(&s);
+    assert_eq!(rows(&s, "/world/wind"), 301);
+    assert_eq!(rows(&s, "/plots/aero/wind"), 301);
+    assert!(s["entities"]["/world/wind"]["static_rows"].as_u64() >= Some(1));
+
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let cols = ["t", "x", "y", "z", "wind_n", "wind_e", "wind_d"].map(col);
+    let rows: Vec<[f64; 7]> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            cols.map(|i| f[i].parse::<f64>().unwrap())
+        })
+        .collect();
+    let (plot, arrow) = (
+        s["wind_plot"].as_array().unwrap(),
+        s["wind_arrow"].as_array().unwrap(),
+    );
+    assert_eq!((plot.len(), arrow.len()), (rows.len(), rows.len()));
+    // Single precision in the recording; the arrow is 0.5 m per m/s, from the CG.
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs().max(1.0);
+    let mut strongest = 0.0f64;
+    for (k, r) in rows.iter().enumerate() {
+        let t_ns = (r[0] * 1e9).round() as i64;
+        assert_eq!(plot[k][0].as_i64().unwrap(), t_ns, "row {k}");
+        assert_eq!(arrow[k][0].as_i64().unwrap(), t_ns, "row {k}");
+        for i in 0..3 {
+            let w = r[4 + i];
+            assert!(
+                close(plot[k][1 + i].as_f64().unwrap(), w),
+                "row {k} plot {i}"
+            );
+            assert!(
+                close(arrow[k][1 + i].as_f64().unwrap(), 0.5 * w),
+                "row {k} arrow {i}"
+            );
+            assert!(
+                close(arrow[k][4 + i].as_f64().unwrap(), r[1 + i]),
+                "row {k} origin {i}"
+            );
+        }
+        strongest = strongest.max(r[4].hypot(r[5] - 1.5));
+    }
+    // Moderate turbulence: the air departs from the 1.5 m/s mean by metres per second.
+    assert!(strongest > 1.0, "{strongest}");
+    let doc = s["mission_text"].as_str().unwrap();
+    assert!(
+        doc.contains("moderate Dryden turbulence") && doc.contains("W20 = 15.4 m/s"),
+        "{doc}"
+    );
+    assert!(doc.contains("wind arrow"), "{doc}");
+}

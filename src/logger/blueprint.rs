@@ -247,7 +247,7 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
     use ix::*;
     let vtol = bp.plots("VTOL loops", &[POS_NE, ALT, VZ, ATT_V, HEADING, RATE_P])?;
     let fw = bp.plots("fixed-wing loops", &[ROLL_PITCH, YAW, AIRSPEED, ALT])?;
-    let aero = bp.plots("aerodynamics", &[ALPHA, AIRSPEED, FORCES])?;
+    let aero = bp.plots("aerodynamics", &[ALPHA, AIRSPEED, FORCES, WIND])?;
     let sensing = if m.sensors.enabled {
         Some((
             bp.plots(

@@ -76,6 +76,8 @@ pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 pub const INSTALL_HINT: &str = "pip install rerun-sdk==0.36.3";
 /// Thrust arrows: metres of arrow per newton.
 pub const THRUST_M_PER_N: f32 = 0.1;
+/// Length of the wind arrow per m/s of air velocity (m).
+pub const WIND_M_PER_M_S: f32 = 0.5;
 /// Rows per file chunk (at 50 Hz: 82 s).
 pub const FILE_CHUNK_ROWS: usize = 4096;
 /// The file is also flushed this often (wall time), so that little is lost
@@ -135,6 +137,9 @@ pub mod paths {
     /// children: `model`, `disc`, `disc_rim`, `thrust` (arrow, N).
     pub const ROTOR_R: &str = "world/aircraft/rotor_r/frame";
     pub const ROTOR_L: &str = "world/aircraft/rotor_l/frame";
+    /// The air's velocity at the aircraft (arrow from the CG, NED, the
+    /// direction the air moves to; `WIND_M_PER_M_S`).
+    pub const WIND: &str = "world/wind";
     /// Flight-mode and phase lanes.
     pub const MODE: &str = "modes/flight_mode";
     pub const PHASE: &str = "modes/phase";

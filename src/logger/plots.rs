@@ -92,6 +92,7 @@ pub(super) mod ix {
     pub const SENS_GYRO: usize = 20;
     pub const SENS_ACCEL: usize = 21;
     pub const EST_BIAS: usize = 22;
+    pub const WIND: usize = 23;
 }
 
 /// True / estimated / raw colours of the sensor plots.
@@ -284,6 +285,26 @@ pub(super) const PLOTS: &[PlotDef] = &[
             ("z (deg/s)", AX_Z),
         ],
     ),
+    // The total first; its mean / turbulence / gust parts hidden (legend).
+    PlotDef {
+        path: "plots/aero/wind",
+        title: "air velocity at the aircraft, NED (m/s)",
+        series: &[
+            ("wind N (m/s)", X_C),
+            ("wind E (m/s)", Y_C),
+            ("wind D (m/s)", (190, 130, 255)),
+            ("mean N (m/s)", (40, 90, 150)),
+            ("mean E (m/s)", (60, 130, 60)),
+            ("mean D (m/s)", (110, 80, 150)),
+            ("turbulence N (m/s)", (150, 200, 255)),
+            ("turbulence E (m/s)", (180, 240, 180)),
+            ("turbulence D (m/s)", (220, 190, 255)),
+            ("gust N (m/s)", (255, 165, 60)),
+            ("gust E (m/s)", (240, 110, 200)),
+            ("gust D (m/s)", (255, 220, 90)),
+        ],
+        hidden_from: 3,
+    },
 ];
 
 /// Whether a controller is flying (references exist).
@@ -379,6 +400,16 @@ pub(super) fn push_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     bufs[ix::ALPHA].push(&[deg(s.alpha), deg(s.beta)]);
     bufs[ix::FORCES].push(&[s.lift_n, s.drag_n]);
     super::sensed::push_sensed_plots(bufs, s);
+    let w = &s.wind;
+    let total = w.total_ned();
+    let mut air = [0.0; 12];
+    for (i, v) in [total, w.mean_ned, w.turbulence_ned, w.gust_ned]
+        .iter()
+        .enumerate()
+    {
+        air[3 * i..3 * i + 3].copy_from_slice(v.as_slice());
+    }
+    bufs[ix::WIND].push(&air);
 }
 
 pub(super) fn quat_about_y(angle: f64) -> Quaternion {
@@ -397,6 +428,8 @@ pub(super) struct Rows {
     pub(super) quat: Vec<Quaternion>,
     pub(super) rotor_q: [Vec<Quaternion>; 2],
     pub(super) thrust_vec: [Vec<[f32; 3]>; 2],
+    /// The wind arrow: from the CG, NED.
+    pub(super) wind_vec: Vec<[f32; 3]>,
     /// The setpoint only when it moves (the viewer holds the last value).
     pub(super) setpoint_t: Vec<f64>,
     pub(super) setpoint: Vec<[f32; 3]>,
@@ -452,6 +485,8 @@ impl Rows {
                 None => self.setpoint_len.push(0),
             }
         }
+        self.wind_vec
+            .push(f3(&(s.wind.total_ned() * f64::from(WIND_M_PER_M_S))));
         push_plots(&mut self.plots, s);
         self.sensed.push(s);
         for (buf, gate) in self.plots.iter_mut().zip(&self.gates) {
@@ -465,6 +500,14 @@ impl Rows {
             return Ok(());
         }
         let time = || TimeColumn::new_duration_secs(TIMELINE, self.t.iter().copied());
+        rec.send_columns(
+            paths::WIND,
+            [time()],
+            Arrows3D::update_fields()
+                .with_origins(self.pos.iter().copied())
+                .with_vectors(self.wind_vec.drain(..))
+                .columns_of_unit_batches()?,
+        )?;
         rec.send_columns(
             paths::AIRCRAFT,
             [time()],

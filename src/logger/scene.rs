@@ -104,6 +104,7 @@ pub(super) fn mission_markdown(m: &Mission) -> String {
     if let Some(d) = m.duration_s {
         let _ = writeln!(s, "- duration cap: {d} s");
     }
+    let _ = writeln!(s, "- air: {}", m.wind.describe());
     let _ = writeln!(s, "\n## Phases\n");
     for (i, ph) in m.phases.iter().enumerate() {
         let _ = writeln!(s, "{i}. **{}** ({})", ph.name, ph.kind.name());
@@ -113,9 +114,11 @@ pub(super) fn mission_markdown(m: &Mission) -> String {
         "\n## Reading the 3D view\n\n- world: NED (x north, y east, z down), ground at z = 0\n\
          - trajectory colour = flight mode (see the mode lane)\n\
          - thrust arrows: {} m per N; orange = thrust toward the tail (δ < 0, VTOL), cyan = toward the nose (δ > 0)\n\
+         - wind arrow (sky blue, from the CG): the air's velocity, {} m per m/s, pointing where the air moves\n\
          - magenta point: the position setpoint; white points: waypoints\n\
          - body axes: `world/aircraft/body_axes` (hidden; show it in the blueprint panel)",
-        THRUST_M_PER_N
+        THRUST_M_PER_N,
+        WIND_M_PER_M_S
     );
     s
 }
@@ -280,6 +283,15 @@ pub(super) fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()>
                 .with_show_labels(false),
         )?;
     }
+
+    rec.log_static(
+        paths::WIND,
+        &Arrows3D::update_fields()
+            .with_colors([rgb(135, 206, 250)])
+            .with_radii([0.015_f32])
+            .with_labels(["wind"])
+            .with_show_labels(false),
+    )?;
 
     // Mode lane: every mode, with the trajectory colours (generic over Mode::ALL).
     rec.log_static(

@@ -20,6 +20,9 @@ The summary:
   corridor     static /plots/transition/* entities: {path: {positions, strips}}
                and `trim_points`: the positions of /plots/transition/trim/points
   flown        /plots/transition/flown/*: {path: [[t_ns, segments], ...]}
+  wind_plot    /plots/aero/wind instances 0-2 (total N, E, D): [[t_ns, n, e, d], ...]
+  wind_arrow   /world/wind arrows: [[t_ns, vx, vy, vz, ox, oy, oz], ...]
+  mission_text /mission text document (static)
 """
 
 import json
@@ -68,6 +71,7 @@ def main():
     entities = {}
     pose, altitude, events, modes = [], [], [], []
     plot_rows, corridor, flown = {}, {}, {}
+    wind_plot, wind_arrow, mission_text = [], [], None
     for c in chunks:
         e = entities.setdefault(c.entity_path, {"rows": 0, "static_rows": 0, "components": set()})
         rb = c.to_record_batch()
@@ -89,6 +93,8 @@ def main():
                         corridor["trim_points"] = pos
                 if "LineStrips2D:strips" in rb.column_names:
                     d["strips"] = len(rb.column("LineStrips2D:strips").to_pylist()[-1] or [])
+            if c.entity_path == "/mission" and "TextDocument:text" in rb.column_names:
+                mission_text = rb.column("TextDocument:text").to_pylist()[-1][0]
             continue
         if path.startswith("/plots/vtol/") or path.startswith("/plots/fixed_wing/"):
             if "Scalars:scalars" in rb.column_names:
@@ -107,6 +113,16 @@ def main():
             for t, v in zip(times(rb), rb.column("Scalars:scalars").to_pylist()):
                 if v:
                     altitude.append([t, v[0]])
+        elif c.entity_path == "/plots/aero/wind":
+            for t, v in zip(times(rb), rb.column("Scalars:scalars").to_pylist()):
+                if v:
+                    wind_plot.append([t, *v[:3]])
+        elif c.entity_path == "/world/wind" and "Arrows3D:vectors" in rb.column_names:
+            vec = rb.column("Arrows3D:vectors").to_pylist()
+            org = rb.column("Arrows3D:origins").to_pylist()
+            for t, v, o in zip(times(rb), vec, org):
+                if v and o:
+                    wind_arrow.append([t, *v[0], *o[0]])
         elif c.entity_path == "/events" and "TextLog:text" in rb.column_names:
             levels = rb.column("TextLog:level").to_pylist() if "TextLog:level" in rb.column_names else None
             for i, (t, txt) in enumerate(zip(times(rb), rb.column("TextLog:text").to_pylist())):
@@ -125,6 +141,9 @@ def main():
     out["plot_rows"] = {k: sorted(v) for k, v in plot_rows.items()}
     out["corridor"] = corridor
     out["flown"] = {k: sorted(v) for k, v in flown.items()}
+    out["wind_plot"] = sorted(wind_plot)
+    out["wind_arrow"] = sorted(wind_arrow)
+    out["mission_text"] = mission_text
     print(json.dumps(out))
 
 
