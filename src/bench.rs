@@ -2,10 +2,13 @@
 //! step at a few flight conditions, so a change to the physics can be
 //! measured apart from the controller and the mission logic.
 
+use crate::atmosphere::{TurbulenceLevel, WindSpec};
 use crate::dynamics::{FlatState, FlightModel};
 use crate::frames::{q_nose_down, quat_from_euler, Euler};
+use crate::mission::Mission;
 use crate::params::Airframe;
 use crate::rotors::Actuators;
+use crate::sim::Simulation;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// One measured condition.
@@ -63,6 +66,70 @@ pub fn kernel_figures(af: &Airframe, dt: f64, steps: u32, repeat: u32) -> Vec<Ke
         .collect()
 }
 
+/// Simulated seconds per wall second of the headless flights of the bench
+/// mission in calm air and in turbulence, measured back to back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TurbulenceCost {
+    /// The bench mission with its turbulence, gusts and shear removed (its
+    /// mean wind kept): × real time, best of the repeats.
+    pub calm_x: f64,
+    /// The same with the mission's turbulence, or moderate turbulence when
+    /// it has none: × real time, best of the repeats.
+    pub turbulent_x: f64,
+    /// The turbulence flown (W20, m/s).
+    pub w20_m_s: f64,
+}
+
+impl TurbulenceCost {
+    /// Fraction of the calm speed lost to the turbulence.
+    pub fn cost(&self) -> f64 {
+        1.0 - self.turbulent_x / self.calm_x
+    }
+}
+
+/// × real time of one headless flight of `m`, in wall time.
+pub fn wall_speed(m: &Mission) -> Result<f64, String> {
+    let mut sim = Simulation::new(m.clone())?;
+    let t0 = std::time::Instant::now();
+    while !sim.finished() {
+        std::hint::black_box(sim.step());
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    Ok(sim.report(0.0).sim_time_s / wall)
+}
+
+/// Flies `m` in calm and in turbulent air, alternating, `repeat` times
+/// each (the best of each: the machine's other load only ever slows a run
+/// down, and alternating spreads a slow spell over both); `speed` flies
+/// one and returns × real time (e.g. [`wall_speed`]).
+pub fn turbulence_cost(
+    m: &Mission,
+    repeat: u32,
+    mut speed: impl FnMut(&Mission) -> Result<f64, String>,
+) -> Result<TurbulenceCost, String> {
+    let mut calm = m.clone();
+    calm.wind = WindSpec {
+        velocity_ned: m.wind.velocity_ned,
+        ..WindSpec::default()
+    };
+    let mut turbulent = m.clone();
+    if turbulent.wind.w20().is_none() {
+        turbulent.wind.turbulence = Some(TurbulenceLevel::Moderate);
+        turbulent.wind.w20_m_s = None;
+    }
+    let w20_m_s = turbulent.wind.w20().unwrap_or_default();
+    let (mut calm_x, mut turbulent_x) = (0.0f64, 0.0f64);
+    for _ in 0..repeat.max(1) {
+        calm_x = calm_x.max(speed(&calm)?);
+        turbulent_x = turbulent_x.max(speed(&turbulent)?);
+    }
+    Ok(TurbulenceCost {
+        calm_x,
+        turbulent_x,
+        w20_m_s,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -74,5 +141,16 @@ mod tests {
         assert!(figures
             .iter()
             .all(|f| f.ns_per_step.is_finite() && f.ns_per_step > 0.0));
+    }
+
+    #[test]
+    fn turbulence_cost_flies_both_airs() {
+        let src = "name = \"b\"\nduration = 1.0\n[initial]\nkind = \"hover\"\n\
+                   position_ned = [0.0, 0.0, -50.0]\n[[phases]]\nkind = \"setpoints\"\n\
+                   duration_s = 1.0\nsteps = [{ t_s = 0.0, position_ned = [0.0, 0.0, -50.0] }]\n";
+        let m = Mission::from_toml(src, "b.toml", None).unwrap();
+        let c = turbulence_cost(&m, 1, wall_speed).unwrap();
+        assert!(c.calm_x > 0.0 && c.turbulent_x > 0.0, "{c:?}");
+        assert!((c.w20_m_s - TurbulenceLevel::Moderate.w20_m_s()).abs() < 1e-12);
     }
 }

@@ -164,6 +164,27 @@ impl FlyArgs {
     }
 }
 
+/// `bench`: what turbulence costs, per control step and on the flight.
+fn print_turbulence_cost(m: &Mission, repeat: u32) -> Result<()> {
+    let ns = vskye_viz::atmosphere::wind_ned_ns_per_call(100_000, repeat);
+    outln!("atmosphere (moderate turbulence, shear, 2 gusts): {ns:.1} ns per wind_ned call, once per control step");
+    // Thread CPU time, like the sensing figures: a busy shared machine
+    // then slows both flights alike.
+    let c = vskye_viz::bench::turbulence_cost(m, repeat, |m| {
+        let (spent, sim_s) = bench_flight_with(m, 1, false, true).map_err(|e| e.to_string())?;
+        Ok(sim_s / spent)
+    })
+    .map_err(|e| anyhow::anyhow!(e))?;
+    outln!(
+        "turbulence on (W20 {:.1} m/s) vs off, back to back, thread CPU time, best of {repeat}: {:.0}× vs {:.0}× real time, {:+.1} % speed",
+        c.w20_m_s,
+        c.turbulent_x,
+        c.calm_x,
+        -100.0 * c.cost()
+    );
+    Ok(())
+}
+
 /// The paper's complete flight, flown when no mission is given.
 const DEFAULT_MISSION: &str = include_str!("../missions/paper.toml");
 const DEFAULT_MISSION_NAME: &str = "built-in:missions/paper.toml";
@@ -608,6 +629,7 @@ fn real_main(cli: Cli) -> Result<i32> {
                     repeat,
                 )
             );
+            print_turbulence_cost(&m, repeat)?;
             Ok(0)
         }
     }
