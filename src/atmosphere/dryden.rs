@@ -23,7 +23,6 @@
 
 use nalgebra::Vector3;
 use rand::Rng;
-use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 /// Feet to metres.
@@ -242,7 +241,7 @@ pub struct DrydenFilter {
 impl DrydenFilter {
     /// Drawn from the stationary distribution: z_u ~ N(0, 1), z_v, z_w ~
     /// N(0, I/4).
-    pub fn stationary(rng: &mut ChaCha8Rng) -> Self {
+    pub fn stationary<R: Rng>(rng: &mut R) -> Self {
         let mut n = || -> f64 { rng.sample(StandardNormal) };
         DrydenFilter {
             z_u: n(),
@@ -255,7 +254,7 @@ impl DrydenFilter {
     /// the current height and returns (u, v, w) (m/s, turbulence axes).
     /// Five normals are drawn every call, whatever ds, so the stream stays
     /// aligned with the step count.
-    pub fn step(&mut self, ds: f64, s: &DrydenScales, rng: &mut ChaCha8Rng) -> Vector3<f64> {
+    pub fn step<R: Rng>(&mut self, ds: f64, s: &DrydenScales, rng: &mut R) -> Vector3<f64> {
         let n: [f64; 5] = std::array::from_fn(|_| rng.sample(StandardNormal));
         let du = ds / s.l_u;
         let a = (-du).exp();
@@ -279,6 +278,7 @@ impl DrydenFilter {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
 
     #[test]
     fn low_altitude_scales_follow_the_standard() {

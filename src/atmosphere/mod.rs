@@ -13,7 +13,9 @@
 //!   20 ms loses nothing; every filter step is exact for the `dt_s` it is
 //!   given, so another control rate needs no other change.
 //! - The turbulence has its own random stream ([`ATMOSPHERE_STREAM`]) of
-//!   `ChaCha8Rng` seeded with the mission seed: processes added later with
+//!   `ChaCha8Rng` seeded with the mission seed (its keystream generated in
+//!   this crate by `sensors::rng::SensorRng`, word for word the same, so the
+//!   dev profile does not pay for `rand_chacha` compiled at opt-level 0): processes added later with
 //!   other stream ids do not change it, and the same seed gives the same
 //!   air bit for bit.
 //!
@@ -31,9 +33,8 @@ pub use dryden::{dryden_scales, DrydenFilter, DrydenScales};
 pub use shear::Shear;
 pub use spec::{GustSpec, ShearLaw, ShearSpec, TurbulenceLevel, WindSpec};
 
+use crate::sensors::rng::SensorRng;
 use nalgebra::Vector3;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
 /// The ChaCha stream id of the turbulence ("ATMO").
 pub const ATMOSPHERE_STREAM: u64 = 0x4154_4d4f;
@@ -71,7 +72,7 @@ struct Turbulence {
     w20_m_s: f64,
     speed_floor_m_s: f64,
     filter: DrydenFilter,
-    rng: ChaCha8Rng,
+    rng: SensorRng,
     /// Azimuth of the u axis from north (rad); `None` until first set.
     axis_rad: Option<f64>,
 }
@@ -96,8 +97,7 @@ impl Atmosphere {
     /// Always builds (steady air too), for tests and tools.
     pub fn new(spec: &WindSpec, seed: u64) -> Self {
         let turbulence = spec.w20().map(|w20| {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            rng.set_stream(ATMOSPHERE_STREAM);
+            let mut rng = SensorRng::new(seed, ATMOSPHERE_STREAM);
             Turbulence {
                 w20_m_s: w20,
                 speed_floor_m_s: spec.turbulence_speed_floor_m_s,
@@ -253,6 +253,8 @@ pub fn wind_ned_ns_per_call(calls: u32, repeat: u32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
 
     fn turbulent(level: TurbulenceLevel) -> WindSpec {
         WindSpec {
