@@ -2,8 +2,8 @@
 //!
 //! `missions/windy-cycle.toml` (take-off at the origin, hover at 60 m for
 //! 10 s, transition, a 600 m square at 60 m, back-transition, home to 20 m
-//! over the pad, land) is flown with its `[wind]` replaced. Steady wind:
-//! the atmosphere module (turbulence) is not wired in yet.
+//! over the pad, land) is flown with its mean wind replaced, in steady air
+//! or in the mission's own light Dryden turbulence.
 
 mod common;
 
@@ -12,9 +12,23 @@ use vskye_viz::mission::Mission;
 use vskye_viz::sim::{Outcome, Simulation};
 
 /// The shipped windy cycle with the wind `speed` m/s blowing from
-/// `from_deg`, and the wind laws on or off.
+/// `from_deg`, and the wind laws on or off, in steady air.
 fn cycle(speed: f64, from_deg: f64, laws: bool) -> Mission {
+    cycle_in(speed, from_deg, laws, None)
+}
+
+/// The same in the mission's light turbulence with `seed`, or steady air.
+fn cycle_in(speed: f64, from_deg: f64, laws: bool, turbulence_seed: Option<u64>) -> Mission {
     let src = std::fs::read_to_string(common::repo().join("missions/windy-cycle.toml")).unwrap();
+    let turbulence = "turbulence = \"light\"";
+    assert!(
+        src.contains(turbulence),
+        "the mission's turbulence line moved"
+    );
+    let src = match turbulence_seed {
+        Some(seed) => format!("seed = {seed}\n{src}"),
+        None => src.replace(turbulence, ""),
+    };
     let (s, c) = from_deg.to_radians().sin_cos();
     let wind = format!("velocity_ned = [{}, {}, 0.0]", -speed * c, -speed * s);
     let src = src.replace("velocity_ned = [-4.0, 6.928, 0.0]", &wind);
@@ -130,41 +144,14 @@ fn fixed_wing_rides_vertical_gusts_into_a_headwind() {
     assert!(worst < 5.0, "altitude off by {worst} m");
 }
 
-/// Drives `sim` to the end in the atmosphere module's Dryden turbulence
-/// on the mission's mean wind, one wind sample per control step held over
-/// its substeps (as the module documents; the simulation does not wire the
-/// atmosphere in yet).
-fn fly_in_turbulence(mut sim: Simulation, mean_ned: [f64; 3], seed: u64) -> (Outcome, f64, f64) {
-    use vskye_viz::atmosphere::{Atmosphere, TurbulenceLevel, WindSpec};
-    let spec = WindSpec {
-        velocity_ned: mean_ned,
-        turbulence: Some(TurbulenceLevel::Light),
-        ..WindSpec::default()
-    };
-    let mut atmo = Atmosphere::new(&spec, seed);
-    let ts = sim.control_period();
-    let mut p = nalgebra::Vector3::zeros();
-    while !sim.finished() {
-        let st = sim.plant.state;
-        let v = st.attitude() * st.v_body;
-        sim.plant.wind_ned = atmo.wind_ned(sim.time(), ts, &st.p_ned, &v).total_ned();
-        p = sim.step().sample.state.p_ned;
-    }
-    let r = sim.report(0.0);
-    let td = r.touchdowns.last().copied().unwrap_or(f64::INFINITY);
-    (r.outcome, td, p.xy().norm())
-}
-
 #[test]
 fn full_cycle_in_8_m_s_with_light_dryden_turbulence_two_seeds() {
     // Measured over 6 seeds × 8 directions: 47 of 48 within 3 m (worst
     // 3.43 m), none tipped over; these two seeds all within 3 m.
     for k in 0..8 {
         let from = 45.0 * k as f64;
-        let (s, c) = f64::to_radians(from).sin_cos();
         for seed in 0..2 {
-            let sim = Simulation::new(cycle(8.0, from, true)).unwrap();
-            let (outcome, td, off) = fly_in_turbulence(sim, [-8.0 * c, -8.0 * s, 0.0], seed);
+            let (outcome, td, off) = fly(cycle_in(8.0, from, true, Some(seed)));
             assert_eq!(outcome, Outcome::Completed, "from {from}°, seed {seed}");
             assert!(td < 1.5, "from {from}°, seed {seed}: touchdown at {td} m/s");
             assert!(
