@@ -23,10 +23,8 @@
 //! Everything comes from the full non-linear model
 //! ([`crate::dynamics::derivative`]), like the trims.
 
-use crate::dynamics::{derivative, State};
-use crate::frames::{quat_from_euler, Euler};
+use crate::dynamics::derivative;
 use crate::params::Airframe;
-use crate::rotors::Actuators;
 use nalgebra::{Matrix2, Vector2, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -82,28 +80,6 @@ impl CorridorColumn {
     }
 }
 
-/// State and actuators of a level path north at `v` m/s, pitch `theta`.
-fn condition(v: f64, theta: f64, delta: f64, lambda: f64) -> (State, Actuators) {
-    let q = quat_from_euler(Euler {
-        roll: 0.0,
-        pitch: theta,
-        yaw: 0.0,
-    });
-    let state = State {
-        p_ned: Vector3::zeros(),
-        v_body: q.inverse_transform_vector(&Vector3::new(v, 0.0, 0.0)),
-        q: q.into_inner(),
-        w_body: Vector3::zeros(),
-    };
-    let act = Actuators {
-        delta_r: delta,
-        delta_l: delta,
-        lambda_r: lambda,
-        lambda_l: lambda,
-    };
-    (state, act)
-}
-
 /// (vertical acceleration, pitch acceleration) and the along-track
 /// acceleration, NED, at rest in rotation (ω = 0, so the NED acceleration
 /// is the rotated body one).
@@ -114,7 +90,8 @@ fn accelerations(
     delta: f64,
     lambda: f64,
 ) -> (Vector2<f64>, f64) {
-    let (s, act) = condition(v, theta, delta, lambda);
+    // The trim solver's level path north: the same state and actuators.
+    let (s, act) = super::trim_condition(v, &Vector3::new(theta, lambda, delta));
     let d = derivative(af, &s, &act, &Vector3::zeros());
     let a_ned = s.attitude() * d.v_body;
     (Vector2::new(a_ned.z, d.w_body.y), a_ned.x)
