@@ -6,35 +6,12 @@
 use super::dist::{run_rng, run_seed, Vary};
 use super::edit::KeyPath;
 use crate::mission::{line_col, Mission};
-use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// A campaign error with its location in the campaign file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CampaignError {
-    pub file: String,
-    pub line: Option<usize>,
-    pub col: Option<usize>,
-    /// The campaign entry, e.g. `vary."airframe.mass_kg"`.
-    pub field: Option<String>,
-    pub message: String,
-}
-
-impl fmt::Display for CampaignError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if let (Some(l), Some(c)) = (self.line, self.col) {
-            write!(f, ":{l}:{c}")?;
-        }
-        write!(f, ": ")?;
-        if let Some(field) = &self.field {
-            write!(f, "`{field}`: ")?;
-        }
-        f.write_str(&self.message)
-    }
-}
-
-impl std::error::Error for CampaignError {}
+/// A campaign error with its location in the campaign file: the mission
+/// error's shape (file:line:col, the entry such as `vary."airframe.mass_kg"`,
+/// the reason), so both print alike.
+pub type CampaignError = crate::mission::MissionError;
 
 /// The keys a campaign file may have at the top level.
 const TOP_KEYS: &[&str] = &[
