@@ -5,16 +5,15 @@
 //! Physics modules are pure functions of state and input
 //! (`frames`, `aerodynamics`, `rotors`, `dynamics`); control modules hold
 //! only their loop memories (`control`, `vtol`, `fixed_wing`); `sim` steps plant
-//! and controller; the binary's threads only move data.
+//! and controller; `run`'s threads only move data. The command line (flags,
+//! terminal, exit status) is the binary's `src/cli/`.
 
 pub mod aerodynamics;
 pub mod atmosphere;
 pub mod autopilot;
 pub mod back_transition;
-pub mod bench;
 pub mod campaign;
 pub mod control;
-pub mod csvlog;
 pub mod dynamics;
 pub mod estimator;
 mod fastmath;

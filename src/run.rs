@@ -7,7 +7,7 @@
 //! written the send blocks instead, so nothing meant for the file is lost.
 
 use crate::sim::{Report, Simulation, StepOutput};
-use crate::telemetry::{Event, EventKind};
+use crate::telemetry::Event;
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -188,77 +188,5 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
         report,
         dropped,
         sink_errors,
-    }
-}
-
-/// Prints events to stderr as they happen (the terminal's event log).
-pub struct EventPrinter;
-
-impl Sink for EventPrinter {
-    fn name(&self) -> &str {
-        "events"
-    }
-    fn sample(&mut self, out: &StepOutput) -> anyhow::Result<()> {
-        for e in &out.events {
-            if !matches!(e.kind, EventKind::SetpointChange { .. }) {
-                eprintln!("{e}");
-            }
-        }
-        Ok(())
-    }
-    fn finish(&mut self, _: &Report, _: u64) -> anyhow::Result<()> {
-        Ok(())
-    }
-}
-
-/// A deliberate failure (`--fault`, a testing hook): what happens to the
-/// other sinks when one fails mid-flight.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Fault {
-    /// The sink thread panics.
-    Panic,
-    /// This sink returns an error (and is dropped by the runner).
-    Error,
-}
-
-/// A sink that fails on purpose at simulated time `at_s`.
-pub struct FaultSink {
-    pub fault: Fault,
-    pub at_s: f64,
-}
-
-impl FaultSink {
-    /// Parses `panic@T` or `error@T` (T in simulated seconds).
-    pub fn parse(spec: &str) -> Result<Self, String> {
-        let (kind, at) = spec
-            .split_once('@')
-            .ok_or_else(|| format!("--fault: expected KIND@SECONDS, got `{spec}`"))?;
-        let fault = match kind {
-            "panic" => Fault::Panic,
-            "error" => Fault::Error,
-            other => return Err(format!("--fault: unknown kind `{other}` (panic, error)")),
-        };
-        let at_s = at
-            .parse::<f64>()
-            .map_err(|_| format!("--fault: `{at}` is not a time in seconds"))?;
-        Ok(Self { fault, at_s })
-    }
-}
-
-impl Sink for FaultSink {
-    fn name(&self) -> &str {
-        "fault"
-    }
-    fn sample(&mut self, out: &StepOutput) -> anyhow::Result<()> {
-        if out.sample.t >= self.at_s {
-            match self.fault {
-                Fault::Panic => panic!("injected fault (--fault) at t = {} s", out.sample.t),
-                Fault::Error => anyhow::bail!("injected error (--fault) at t = {} s", out.sample.t),
-            }
-        }
-        Ok(())
-    }
-    fn finish(&mut self, _: &Report, _: u64) -> anyhow::Result<()> {
-        Ok(())
     }
 }

@@ -13,9 +13,9 @@
 //! `spec` reads the file, `edit` applies dotted-key edits to the mission
 //! table, `dist` draws, `runner` flies on a rayon pool, `output` writes
 //! `runs.csv` and `summary.json`, `optimize` runs studies, `record` (feature
-//! `viz`) writes a campaign recording, `cli` is the command line.
+//! `viz`) writes a campaign recording; the command line (`sweep`,
+//! `optimize`) is the binary's (`src/cli/campaign.rs`).
 
-pub mod cli;
 pub mod dist;
 pub mod edit;
 pub mod optimize;

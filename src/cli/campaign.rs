@@ -1,13 +1,14 @@
 //! `vskye-viz sweep` and `vskye-viz optimize`: the arguments and what they
-//! do, so that the binary only dispatches to them.
+//! do with the library's campaigns (`vskye_viz::campaign`).
 
-use super::runner::{fly_run, job_count, Columns};
-use super::spec::{load_table, Campaign};
-use super::{optimize, output};
+use super::csv::CsvWriter;
 use anyhow::{anyhow, bail, Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use vskye_viz::campaign::runner::{fly_run, job_count, Columns};
+use vskye_viz::campaign::spec::{load_table, Campaign};
+use vskye_viz::campaign::{optimize, output};
 
 /// Fly a campaign: Monte-Carlo dispersions and grids over one mission.
 #[derive(clap::Args, Debug)]
@@ -118,7 +119,7 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
     let shard = a
         .shard
         .as_deref()
-        .map(super::parse_shard)
+        .map(vskye_viz::campaign::parse_shard)
         .transpose()
         .map_err(|e| anyhow!(e))?;
     #[cfg(not(feature = "viz"))]
@@ -126,17 +127,20 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
         bail!("--save: this build has no Rerun support (the `viz` feature is off)");
     }
     #[cfg(feature = "viz")]
-    let every = a.save.is_some().then_some(super::record::TRACK_EVERY);
+    let every = a
+        .save
+        .is_some()
+        .then_some(vskye_viz::campaign::record::TRACK_EVERY);
     #[cfg(not(feature = "viz"))]
     let every = None;
-    let (s, _tracks) =
-        super::sweep_tracked(&c, a.jobs, shard, !a.quiet, every).map_err(|e| anyhow!(e))?;
+    let (s, _tracks) = vskye_viz::campaign::sweep_tracked(&c, a.jobs, shard, !a.quiet, every)
+        .map_err(|e| anyhow!(e))?;
     let summary =
         output::write_dir(out, &c.name, &s.table, c.total_runs(), shard).map_err(|e| anyhow!(e))?;
     report_invalid(&s.rows);
     #[cfg(feature = "viz")]
     if let Some(p) = &a.save {
-        super::record::save_campaign(p, &c, &s, &_tracks).map_err(|e| anyhow!(e))?;
+        vskye_viz::campaign::record::save_campaign(p, &c, &s, &_tracks).map_err(|e| anyhow!(e))?;
     }
     if !a.quiet {
         stdout(&summary.table());
@@ -152,7 +156,7 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
 }
 
 /// The first few loader rejections, on stderr (the table says `invalid`).
-fn report_invalid(rows: &[super::RunRow]) {
+fn report_invalid(rows: &[vskye_viz::campaign::RunRow]) {
     let bad: Vec<_> = rows.iter().filter(|r| r.error.is_some()).collect();
     for r in bad.iter().take(3) {
         eprintln!(
@@ -182,7 +186,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     }
     let cols = Columns::probe(c).map_err(|e| anyhow!("the nominal flight: {e}"))?;
     let mut csv = match &a.csv {
-        Some(p) => Some(crate::csvlog::CsvWriter::new(std::io::BufWriter::new(
+        Some(p) => Some(CsvWriter::new(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
         ))?),
         None => None,
@@ -190,7 +194,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     #[cfg(feature = "viz")]
     let mut rec = match &a.save {
         Some(p) => {
-            use crate::logger::{open, RerunConfig};
+            use vskye_viz::logger::{open, RerunConfig};
             let (t, _) = c.mission_table(i, &[]).map_err(|e| anyhow!(e))?;
             let m = load_table(&t, &c.mission_file()).map_err(|e| anyhow!(e))?;
             let cfg = RerunConfig {
@@ -219,7 +223,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
         }
         #[cfg(feature = "viz")]
         if let Some(r) = &mut rec {
-            use crate::run::Sink;
+            use vskye_viz::run::Sink;
             if let Err(e) = r.sample(out) {
                 rec_err.get_or_insert(e);
             }
@@ -238,7 +242,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     let flight = flight.expect("a flown run has its flight");
     #[cfg(feature = "viz")]
     if let Some(mut r) = rec {
-        use crate::run::Sink;
+        use vskye_viz::run::Sink;
         if let Some(e) = rec_err {
             return Err(e.context("recording the run"));
         }
@@ -283,7 +287,7 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
         let (t0, c0) = (Instant::now(), process_cpu_s());
         sim_s = 0.0;
         for m in &missions {
-            let mut sim = crate::sim::Simulation::new(m.clone()).map_err(|e| anyhow!(e))?;
+            let mut sim = vskye_viz::sim::Simulation::new(m.clone()).map_err(|e| anyhow!(e))?;
             while !sim.finished() {
                 std::hint::black_box(sim.step());
             }
@@ -299,7 +303,7 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
         let mut best = (f64::INFINITY, None);
         for _ in 0..REPEAT {
             let (t0, c0) = (Instant::now(), process_cpu_s());
-            super::fly_all(c, &cols, &runs, &[], j, false).map_err(|e| anyhow!(e))?;
+            vskye_viz::campaign::fly_all(c, &cols, &runs, &[], j, false).map_err(|e| anyhow!(e))?;
             let wall = t0.elapsed().as_secs_f64();
             if wall < best.0 {
                 best = (wall, process_cpu_s().zip(c0).map(|(a, b)| a - b));
@@ -376,7 +380,8 @@ pub fn optimize_main(a: OptimizeArgs) -> Result<i32> {
     optimize::write_dir(&a.out, &c, &study, &result).map_err(|e| anyhow!(e))?;
     #[cfg(feature = "viz")]
     if let Some(p) = &a.save {
-        super::record::save_convergence(p, &study, &result).map_err(|e| anyhow!(e))?;
+        vskye_viz::campaign::record::save_convergence(p, &study, &result)
+            .map_err(|e| anyhow!(e))?;
     }
     stdout(&result.describe(&study));
     if !a.quiet {

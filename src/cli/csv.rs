@@ -4,8 +4,8 @@
 //! Every field is a number or a fixed mode word, so no quoting is needed and
 //! a plain buffered writer is enough (no CSV crate).
 
-use crate::telemetry::Sample;
 use std::io::{self, Write};
+use vskye_viz::telemetry::Sample;
 
 /// Column names, in order.
 pub const COLUMNS: &[&str] = &[
