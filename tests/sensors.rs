@@ -566,3 +566,36 @@ fn config_parses_and_bad_keys_and_values_are_located() {
     assert!(text.contains("gnss 5 Hz, latency 0.12 s"), "{text}");
     assert!(SensorsConfig::default().describe().contains("off"));
 }
+
+#[test]
+fn a_block_sample_is_the_averaged_sample_of_the_same_draws() {
+    // Called once per 20 ms with the period's mean truth, the IMU delivers
+    // what the mean of its 5 raw instants gives: same noise draws, same
+    // bias walk, the same 20 ms interval.
+    let c = SensorsConfig::default();
+    let mut by_instant = Imu::new(&c.gyro, &c.accel, c.imu_rate_hz, 5, 9);
+    let mut by_block = Imu::new(&c.gyro, &c.accel, c.imu_rate_hz, 5, 9);
+    let w = Vector3::new(0.3, -0.2, 0.1);
+    let truth = |t_s: f64| Truth {
+        t_s,
+        w_body: w,
+        ..hover(0.0)
+    };
+    let mut delivered = 0;
+    for k in 1..=5000 {
+        let t_s = k as f64 * 0.004;
+        let a = by_instant.sample(&truth(t_s));
+        if k % 5 == 0 {
+            let b = by_block.sample_block(&truth(t_s)).expect("due every 20 ms");
+            let a = a.expect("the fifth instant delivers");
+            assert!((b.dt_s - 0.02).abs() < 1e-15 && b.t_s == a.t_s);
+            assert!((b.gyro_rad_s - a.gyro_rad_s).norm() < 1e-15);
+            assert!((b.accel_m_s2 - a.accel_m_s2).norm() < 1e-14);
+            delivered += 1;
+        }
+    }
+    assert_eq!(delivered, 1000);
+    assert_eq!(by_block.gyro.bias(), by_instant.gyro.bias());
+    // Not due again at the same instant.
+    assert!(by_block.sample_block(&truth(20.0)).is_none());
+}

@@ -197,6 +197,8 @@ fn moments_closed(d: f64) -> [f64; 3] {
 /// distance d: transition matrix and the Cholesky factor of Q.
 #[derive(Debug, Clone, Copy)]
 struct SecondOrderStep {
+    /// e^{−d}.
+    decay: f64,
     a: [[f64; 2]; 2],
     l11: f64,
     l21: f64,
@@ -217,7 +219,13 @@ impl SecondOrderStep {
         } else {
             (0.0, 0.0)
         };
-        SecondOrderStep { a, l11, l21, l22 }
+        SecondOrderStep {
+            decay: e,
+            a,
+            l11,
+            l21,
+            l22,
+        }
     }
 
     fn apply(&self, z: &mut [f64; 2], n1: f64, n2: f64) {
@@ -257,9 +265,12 @@ impl DrydenFilter {
     pub fn step<R: Rng>(&mut self, ds: f64, s: &DrydenScales, rng: &mut R) -> Vector3<f64> {
         let n: [f64; 5] = std::array::from_fn(|_| rng.sample(StandardNormal));
         let du = ds / s.l_u;
-        let a = (-du).exp();
+        let dv = ds / s.l_v;
+        let step_v = SecondOrderStep::new(dv);
+        // L_u = L_v in MIL-F-8785C: the v step's e^{−d} is the u filter's.
+        let a = if dv == du { step_v.decay } else { (-du).exp() };
         self.z_u = a * self.z_u + (-(-2.0 * du).exp_m1()).sqrt() * n[0];
-        SecondOrderStep::new(ds / s.l_v).apply(&mut self.z_v, n[1], n[2]);
+        step_v.apply(&mut self.z_v, n[1], n[2]);
         SecondOrderStep::new(ds / s.l_w).apply(&mut self.z_w, n[3], n[4]);
         self.output(s)
     }

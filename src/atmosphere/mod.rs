@@ -75,6 +75,8 @@ struct Turbulence {
     rng: SensorRng,
     /// Azimuth of the u axis from north (rad); `None` until first set.
     axis_rad: Option<f64>,
+    /// (axis, sin, cos) of the last rotation: a held axis (hover) reuses it.
+    axis_sin_cos: (f64, f64, f64),
 }
 
 /// The atmosphere of one flight.
@@ -104,6 +106,7 @@ impl Atmosphere {
                 filter: DrydenFilter::stationary(&mut rng),
                 rng,
                 axis_rad: None,
+                axis_sin_cos: (0.0, 0.0, 1.0),
             }
         });
         let mean_ref_ned = Vector3::from(spec.velocity_ned);
@@ -175,7 +178,11 @@ impl Atmosphere {
                 turb.axis_rad = Some(axis);
                 let scales = dryden_scales(h, turb.w20_m_s);
                 let uvw = turb.filter.step(speed * dt_s, &scales, &mut turb.rng);
-                let (s, c) = axis.sin_cos();
+                if turb.axis_sin_cos.0 != axis {
+                    let (s, c) = axis.sin_cos();
+                    turb.axis_sin_cos = (axis, s, c);
+                }
+                let (_, s, c) = turb.axis_sin_cos;
                 Vector3::new(uvw.x * c - uvw.y * s, uvw.x * s + uvw.y * c, uvw.z)
             }
         };

@@ -127,6 +127,16 @@ impl Gnss {
         self.markov
     }
 
+    /// The sample period (s).
+    pub fn period_s(&self) -> f64 {
+        self.schedule.period_s()
+    }
+
+    /// The delivery latency (s).
+    pub fn latency_s(&self) -> f64 {
+        self.p.latency_s
+    }
+
     /// The next measurement or delivery instant (s).
     pub fn next_due_s(&self) -> f64 {
         let next = self.schedule.next_time();

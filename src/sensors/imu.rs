@@ -249,6 +249,36 @@ impl Imu {
         self.schedule.next_time()
     }
 
+    /// Raw samples averaged into one delivered sample.
+    pub fn average_count(&self) -> u32 {
+        self.average
+    }
+
+    /// The interval one delivered sample stands for (s): `average` raw
+    /// sample periods.
+    pub fn block_s(&self) -> f64 {
+        self.schedule.period_s() * self.average as f64
+    }
+
+    /// One delivered sample for the whole block ending at `truth.t_s`,
+    /// whose `w_body` and `f_body` are already the block's means (an
+    /// integrating IMU: delta angle and delta velocity over the block, over
+    /// the interval's time). The noise is that of the mean of `average`
+    /// raw samples, as in [`Imu::sample`]. `None` when no sample is due.
+    pub fn sample_block(&mut self, truth: &Truth) -> Option<ImuSample> {
+        if !self.schedule.take(truth.t_s) {
+            return None;
+        }
+        let n = self.average;
+        self.count = 0;
+        Some(ImuSample {
+            t_s: truth.t_s,
+            dt_s: self.block_s(),
+            gyro_rad_s: self.gyro.read(&truth.w_body, n),
+            accel_m_s2: self.accel.read(&truth.f_body, n),
+        })
+    }
+
     pub fn sample(&mut self, truth: &Truth) -> Option<ImuSample> {
         if !self.schedule.take(truth.t_s) {
             return None;

@@ -81,6 +81,11 @@ impl Magnetometer {
         }
     }
 
+    /// The sample period (s).
+    pub fn period_s(&self) -> f64 {
+        self.schedule.period_s()
+    }
+
     /// The next sample instant (s).
     pub fn next_due_s(&self) -> f64 {
         self.schedule.next_time()

@@ -348,6 +348,42 @@ impl SensorSuite {
             - TIME_EPS_S
     }
 
+    /// True when the whole suite can be sampled at the control instants
+    /// alone (period `ts_s`): the IMU delivers one averaged sample per
+    /// control period and every other sensor's period is a whole number
+    /// of control periods (the GNSS latency too). The simulation then integrates the period in
+    /// one piece and feeds the IMU the period's mean rate and specific
+    /// force ([`SensorSuite::sample_block`]) instead of stopping at every
+    /// raw IMU instant.
+    pub fn samples_per_control_period(&self, ts_s: f64) -> bool {
+        let whole = |period_s: f64| {
+            let k = (period_s / ts_s).round();
+            k >= 1.0 && (period_s - k * ts_s).abs() < TIME_EPS_S
+        };
+        self.imu.average_count() > 1
+            && (self.imu.block_s() - ts_s).abs() < TIME_EPS_S
+            && [
+                self.mag.period_s(),
+                self.baro.period_s(),
+                self.gnss.period_s(),
+                self.pitot.period_s(),
+            ]
+            .into_iter()
+            .all(whole)
+            && (self.gnss.latency_s() == 0.0 || whole(self.gnss.latency_s()))
+    }
+
+    /// [`SensorSuite::sample`] at a control instant in the per-period
+    /// mode: the IMU's sample is the block's, from `truth`'s `w_body` and
+    /// `f_body` taken as the means over the period; without `imu` (the
+    /// first instant, which ends no block) the IMU is left out.
+    pub fn sample_block(&mut self, truth: &Truth, imu: bool, out: &mut Readings) {
+        if let Some(s) = imu.then(|| self.imu.sample_block(truth)).flatten() {
+            out.imu.push(s);
+        }
+        self.sample_aiding(truth, out);
+    }
+
     /// Samples every sensor that is due at `truth.t_s` into `out`. Call it
     /// at every physics substep (times non-decreasing); a sensor whose
     /// instant falls between two calls samples at the later call.
@@ -355,6 +391,11 @@ impl SensorSuite {
         if let Some(s) = self.imu.sample(truth) {
             out.imu.push(s);
         }
+        self.sample_aiding(truth, out);
+    }
+
+    /// The sensors other than the IMU.
+    fn sample_aiding(&mut self, truth: &Truth, out: &mut Readings) {
         if let Some(s) = self.mag.sample(truth) {
             out.mag = Some(s);
         }

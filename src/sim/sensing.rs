@@ -9,14 +9,19 @@ use super::*;
 use crate::estimator::{self, Estimator, Init};
 use crate::sensors::{Readings, SensorSuite, Truth};
 use crate::telemetry::Sensed;
+use nalgebra::UnitQuaternion;
 
 /// The sensors, the estimator and what they gave this step.
 pub(super) struct Sensing {
     suite: SensorSuite,
     est: Estimator,
     readings: Readings,
-    /// The previous sensor instant: (t, true v_ned).
-    last: Option<(f64, Vector3<f64>)>,
+    /// The previous sensor instant: (t, true v_ned, true attitude).
+    last: Option<Instant>,
+    /// The suite is sampled at the control instants only
+    /// (`SensorSuite::samples_per_control_period`, the default set): the
+    /// plant integrates each period in one piece.
+    per_period: bool,
     airspeed_rho: f64,
     /// What the controllers read (valid once `sensed.valid`).
     pub(super) ctl: Estimate,
@@ -28,25 +33,48 @@ pub(super) struct Sensing {
     errors: Vec<(Mode, ErrorSums)>,
 }
 
+/// A sensor instant: time (s), true velocity (m/s, NED), true attitude.
+type Instant = (f64, Vector3<f64>, UnitQuaternion<f64>);
+
 /// What the sensors measure at `t_s`. The specific force is the mean
-/// acceleration since the previous sensor instant `last` (t, v_ned) less
-/// gravity — what an accelerometer averaging over the interval reads, and
-/// no extra load evaluation; without a previous instant, the plant's
-/// non-gravity force now. Resting on the ground the contact holds the
-/// aircraft: it reads the reaction to gravity.
-fn truth_at(plant: &Plant, t_s: f64, last: Option<(f64, Vector3<f64>)>) -> Truth {
+/// acceleration since the previous sensor instant `last` less gravity —
+/// what an accelerometer averaging over the interval reads, and no extra
+/// load evaluation — in the body axes of now, or with `mid` of the
+/// interval's middle attitude (exact to second order in the rotation over
+/// the interval: for a whole control period); without a previous instant,
+/// the plant's non-gravity force now. Resting on the ground the contact
+/// holds the aircraft: it reads the reaction to gravity.
+fn truth_at(plant: &Plant, t_s: f64, last: Option<Instant>, mid: bool) -> Truth {
     let s = &plant.state;
     let af = &plant.af;
     let q = s.attitude();
     let g_ned = Vector3::new(0.0, 0.0, af.gravity_m_s2);
     let f_body = match last {
         _ if plant.on_ground => -q.inverse_transform_vector(&g_ned),
-        Some((t0, v0)) if t_s > t0 + 1e-9 => {
-            q.inverse_transform_vector(&((q * s.v_body - v0) / (t_s - t0) - g_ned))
+        Some((t0, v0, q0)) if t_s > t0 + 1e-9 => {
+            let a_ned = (q * s.v_body - v0) / (t_s - t0) - g_ned;
+            if mid {
+                q0.nlerp(&q, 0.5).inverse_transform_vector(&a_ned)
+            } else {
+                q.inverse_transform_vector(&a_ned)
+            }
         }
         _ => plant.loads().force_body / af.mass_kg - q.inverse_transform_vector(&g_ned),
     };
     Truth::from_state(t_s, s, &(f_body * af.mass_kg), af.mass_kg, &plant.wind_ned)
+}
+
+/// The truth of a whole control period ending at `t_s`, for the
+/// per-period suite: the mean specific force over the period (`truth_at`
+/// with the middle attitude) and the mean body rate, the rotation from the
+/// attitude at the start to the attitude now over the period's length —
+/// what an integrating IMU's delta angle and delta velocity give.
+fn period_truth(plant: &Plant, t_s: f64, last: Option<Instant>) -> Truth {
+    let mut truth = truth_at(plant, t_s, last, true);
+    if let Some((t0, _, q0)) = last.filter(|(t0, _, _)| t_s > t0 + 1e-9) {
+        truth.w_body = (q0.inverse() * truth.q).scaled_axis() / (t_s - t0);
+    }
+    truth
 }
 
 /// The controllers' view from the estimator's output; `on_ground` is the
@@ -92,13 +120,16 @@ impl Sensing {
             v_ned: s.v_ned(),
         };
         let est = Estimator::new(&mission.estimator, &init);
+        let suite = SensorSuite::new(&mission.sensors, mission.seed);
+        let per_period = suite.samples_per_control_period(mission.timing.control_period_s);
         let e = *est.estimate();
         let truth = Estimate::from_truth(s, &plant.loads().aero, plant.on_ground);
         Self {
-            suite: SensorSuite::new(&mission.sensors, mission.seed),
+            suite,
             est,
             readings: Readings::default(),
             last: None,
+            per_period,
             airspeed_rho: mission.estimator.airspeed.rho_kg_m3,
             ctl: truth,
             sensed: sensed_of(&e, raw_of(&Readings::default(), 1.0)),
@@ -107,19 +138,33 @@ impl Sensing {
         }
     }
 
-    /// Physics substeps from `t_s` to the next sensor instant (≥ 1).
+    /// Physics substeps from `t_s` to the next sensor instant (≥ 1; all
+    /// there are, per period).
     pub(super) fn substeps_to_next(&self, t_s: f64, dt: f64) -> u32 {
+        if self.per_period {
+            return u32::MAX;
+        }
         let n = ((self.suite.next_due_s() - t_s) / dt - 1e-6).ceil();
         n.clamp(1.0, u32::MAX as f64) as u32
     }
 
-    /// Samples every sensor due at `t_s` from the plant.
+    /// Samples every sensor due at `t_s` from the plant (per period: only
+    /// at the control instants, from `update`).
     pub(super) fn sample(&mut self, t_s: f64, plant: &Plant) {
-        if t_s >= self.suite.next_due_s() {
-            let truth = truth_at(plant, t_s, self.last);
+        if !self.per_period && t_s >= self.suite.next_due_s() {
+            let truth = truth_at(plant, t_s, self.last, false);
             self.suite.sample(&truth, &mut self.readings);
-            self.last = Some((t_s, truth.v_ned()));
+            self.last = Some((t_s, truth.v_ned(), truth.q));
         }
+    }
+
+    /// The per-period suite at the control instant `t_s` (the IMU from the
+    /// second instant on: its first block ends there).
+    fn sample_period(&mut self, t_s: f64, plant: &Plant) {
+        let truth = period_truth(plant, t_s, self.last);
+        self.suite
+            .sample_block(&truth, self.last.is_some(), &mut self.readings);
+        self.last = Some((t_s, truth.v_ned(), truth.q));
     }
 
     /// The control step at `t_s`: the sensors due now sampled, the
@@ -133,7 +178,11 @@ impl Sensing {
         truth: &Estimate,
         mode: Mode,
     ) {
-        self.sample(t_s, plant);
+        if self.per_period {
+            self.sample_period(t_s, plant);
+        } else {
+            self.sample(t_s, plant);
+        }
         let raw = raw_of(&self.readings, self.airspeed_rho);
         let e = *self.est.update(t_s, ts, &mut self.readings);
         self.readings.clear();
@@ -332,5 +381,82 @@ impl Simulation {
             }
         }
         (done, ev)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Airframe;
+
+    fn plant_at(q: UnitQuaternion<f64>, v_ned: Vector3<f64>) -> Plant {
+        let state = crate::dynamics::State {
+            p_ned: Vector3::new(0.0, 0.0, -50.0),
+            v_body: q.inverse_transform_vector(&v_ned),
+            q: *q.quaternion(),
+            w_body: Vector3::zeros(),
+        };
+        Plant::new(Airframe::default(), state, false, Actuators::default())
+    }
+
+    #[test]
+    fn a_period_gives_the_mean_rate_and_specific_force() {
+        // Over 20 ms: a constant body rate (the attitude's change is its
+        // exponential) and a constant NED acceleration.
+        let t = 0.02;
+        let w_body = Vector3::new(0.7, -1.3, 2.1);
+        let q0 = UnitQuaternion::from_euler_angles(0.2, -1.2, 0.5);
+        let q1 = q0 * UnitQuaternion::from_scaled_axis(w_body * t);
+        let (v0, a_ned) = (Vector3::new(3.0, -1.0, 0.5), Vector3::new(1.5, 0.4, -2.0));
+        let plant = plant_at(q1, v0 + a_ned * t);
+        let truth = period_truth(&plant, 1.0 + t, Some((1.0, v0, q0)));
+        assert!((truth.w_body - w_body).norm() < 1e-12, "{}", truth.w_body);
+        // Mean specific force in the mid-period axes: exact for the
+        // rotation's midpoint; against the mean over the period of
+        // R(t)ᵀ (a − g) the error is second order in the 0.05 rad turned.
+        let g = Vector3::new(0.0, 0.0, plant.af.gravity_m_s2);
+        let n = 2000;
+        let mean: Vector3<f64> = (0..n)
+            .map(|k| {
+                let s = (k as f64 + 0.5) / n as f64;
+                let q = q0 * UnitQuaternion::from_scaled_axis(w_body * t * s);
+                q.inverse_transform_vector(&(a_ned - g))
+            })
+            .sum::<Vector3<f64>>()
+            / n as f64;
+        let err = (truth.f_body - mean).norm();
+        let turned = (w_body * t).norm();
+        assert!(err < (a_ned - g).norm() * turned * turned, "{err}");
+        // The per-instant path, with the attitude now, is first order off.
+        let now = truth_at(&plant, 1.0 + t, Some((1.0, v0, q0)), false);
+        assert!((now.f_body - mean).norm() > 10.0 * err);
+    }
+
+    #[test]
+    fn the_default_suite_samples_per_control_period_and_others_do_not() {
+        use crate::sensors::SensorsConfig;
+        let per =
+            |c: &SensorsConfig, ts: f64| SensorSuite::new(c, 1).samples_per_control_period(ts);
+        let d = SensorsConfig::default();
+        assert!(per(&d, 0.02));
+        assert!(
+            !per(&d, 0.01),
+            "a 10 ms control period wants 2.5 raw samples"
+        );
+        let mut raw = d.clone();
+        raw.imu_average = 1;
+        assert!(!per(&raw, 0.02));
+        let mut imu = d.clone();
+        imu.imu_rate_hz = 200.0;
+        assert!(!per(&imu, 0.02), "5 samples at 200 Hz are 25 ms");
+        let mut mag = d.clone();
+        mag.mag.rate_hz = 30.0;
+        assert!(!per(&mag, 0.02));
+        let mut gnss = d.clone();
+        gnss.gnss.latency_s = 0.13;
+        assert!(!per(&gnss, 0.02));
+        gnss.gnss.latency_s = 0.0;
+        gnss.gnss.rate_hz = 10.0;
+        assert!(per(&gnss, 0.02));
     }
 }
