@@ -57,13 +57,8 @@ impl Campaign {
     /// Reads and checks a campaign file.
     pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
         let file = path.display().to_string();
-        let src = std::fs::read_to_string(path).map_err(|e| CampaignError {
-            file: file.clone(),
-            line: None,
-            col: None,
-            field: None,
-            message: format!("cannot read: {e}"),
-        })?;
+        let src = std::fs::read_to_string(path)
+            .map_err(|e| CampaignError::in_file(&file, format!("cannot read: {e}")))?;
         let dir = path.parent().unwrap_or(Path::new("."));
         Self::from_toml(&src, &file, dir)
     }
@@ -72,34 +67,9 @@ impl Campaign {
     pub fn from_toml(src: &str, file: &str, dir: &Path) -> Result<Campaign, CampaignError> {
         let ctx = Ctx { file, src };
         let root: toml::Table = src.parse().map_err(|e: toml::de::Error| {
-            let (line, col) = e.span().map_or((None, None), |s| {
-                let (l, c) = line_col(src, s.start);
-                (Some(l), Some(c))
-            });
-            CampaignError {
-                file: file.into(),
-                line,
-                col,
-                field: None,
-                message: e.message().trim().to_string(),
-            }
+            CampaignError::at_offset(file, src, e.span().map(|s| s.start), e.message().trim())
         })?;
-        for k in root.keys() {
-            if !TOP_KEYS.contains(&k.as_str()) {
-                return Err(ctx.err(
-                    &[k],
-                    format!(
-                        "unknown key `{k}`{} (valid keys: {})",
-                        crate::mission::suggest(k, TOP_KEYS),
-                        TOP_KEYS
-                            .iter()
-                            .map(|k| format!("`{k}`"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                ));
-            }
-        }
+        ctx.check_top_keys(&root)?;
         let mission_rel = match root.get("mission") {
             Some(toml::Value::String(s)) => s.clone(),
             Some(other) => {
@@ -134,58 +104,19 @@ impl Campaign {
                 .map_or("campaign".into(), |s| s.to_string_lossy().into_owned()),
         };
         let mission_path = dir.join(&mission_rel);
-        let mission_src = std::fs::read_to_string(&mission_path).map_err(|e| {
-            ctx.err(
-                &["mission"],
-                format!("cannot read {}: {e}", mission_path.display()),
-            )
-        })?;
         let mission_file = mission_path.display().to_string();
-        let mut base: toml::Table = mission_src.parse().map_err(|e: toml::de::Error| {
-            ctx.err(
-                &["mission"],
-                format!("{mission_file}: {}", e.message().trim()),
-            )
-        })?;
-        // The mission must load as it is, before anything is changed.
-        Mission::from_toml(&mission_src, &mission_file, None)
-            .map_err(|e| ctx.err(&["mission"], e.to_string()))?;
+        let mut base = ctx.read_mission(&mission_path)?;
 
-        let section = |name: &str| -> Result<Vec<(String, toml::Value)>, CampaignError> {
-            match root.get(name) {
-                None => Ok(Vec::new()),
-                Some(toml::Value::Table(t)) => {
-                    // Alphabetical whatever the TOML map keeps: the column order.
-                    let mut e: Vec<_> = t.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
-                    e.sort_by(|a, b| a.0.cmp(&b.0));
-                    Ok(e)
-                }
-                Some(v) => Err(ctx.err(
-                    &[name],
-                    format!("expected a table [{name}], got a {}", v.type_str()),
-                )),
-            }
-        };
-        let parse_key = |sec: &str, k: &str| -> Result<KeyPath, CampaignError> {
-            let key = KeyPath::parse(k).map_err(|m| ctx.err(&[sec, k], m))?;
-            if k == "seed" {
-                return Err(ctx.err(
-                    &[sec, k],
-                    "the mission seed is the run's own seed (from the campaign `seed` and the run index): vary the campaign `seed` instead",
-                ));
-            }
-            Ok(key)
-        };
-        let set = section("set")?;
+        let set = ctx.section(&root, "set")?;
         for (k, v) in &set {
-            let key = parse_key("set", k)?;
+            let key = ctx.key("set", k)?;
             key.set(&mut base, v.clone())
                 .map_err(|m| ctx.err(&["set", k], m))?;
             check_mission(&base, &mission_file).map_err(|m| ctx.err(&["set", k], m))?;
         }
         let mut varied = Vec::new();
-        for (k, v) in section("grid")? {
-            let key = parse_key("grid", &k)?;
+        for (k, v) in ctx.section(&root, "grid")? {
+            let key = ctx.key("grid", &k)?;
             let values = v
                 .as_array()
                 .filter(|a| !a.is_empty())
@@ -201,8 +132,8 @@ impl Campaign {
                 source: Source::Grid(values),
             });
         }
-        for (k, v) in section("vary")? {
-            let key = parse_key("vary", &k)?;
+        for (k, v) in ctx.section(&root, "vary")? {
+            let key = ctx.key("vary", &k)?;
             if varied.iter().any(|w| w.key == key) {
                 return Err(ctx.err(&["vary", &k], "is already a [grid] key"));
             }
@@ -212,30 +143,7 @@ impl Campaign {
                 source: Source::Vary(vary),
             });
         }
-        // Each varied key alone, at each of its grid values or a typical
-        // draw, must give a mission the loader accepts.
-        for w in &varied {
-            let sec = match w.source {
-                Source::Grid(_) => "grid",
-                Source::Vary(_) => "vary",
-            };
-            let values = match &w.source {
-                Source::Grid(v) => v.clone(),
-                Source::Vary(d) => vec![d.representative()],
-            };
-            for v in values {
-                let mut t = base.clone();
-                w.key
-                    .set(&mut t, v.clone())
-                    .map_err(|m| ctx.err(&[sec, &w.key.text], m))?;
-                check_mission(&t, &mission_file).map_err(|m| {
-                    ctx.err(
-                        &[sec, &w.key.text],
-                        format!("the mission loader rejects `{}` = {v}: {m}", w.key),
-                    )
-                })?;
-            }
-        }
+        ctx.check_varied(&base, &varied, &mission_file)?;
         Ok(Campaign {
             name,
             file: file.into(),
@@ -362,6 +270,109 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// No key but the known ones at the top level.
+    fn check_top_keys(&self, root: &toml::Table) -> Result<(), CampaignError> {
+        for k in root.keys() {
+            if !TOP_KEYS.contains(&k.as_str()) {
+                return Err(self.err(
+                    &[k],
+                    format!(
+                        "unknown key `{k}`{} (valid keys: {})",
+                        crate::mission::suggest(k, TOP_KEYS),
+                        TOP_KEYS
+                            .iter()
+                            .map(|k| format!("`{k}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The mission file's table; it must load as it is, before anything
+    /// is changed.
+    fn read_mission(&self, path: &Path) -> Result<toml::Table, CampaignError> {
+        let mission_file = path.display().to_string();
+        let mission_src = std::fs::read_to_string(path)
+            .map_err(|e| self.err(&["mission"], format!("cannot read {}: {e}", path.display())))?;
+        let base: toml::Table = mission_src.parse().map_err(|e: toml::de::Error| {
+            self.err(
+                &["mission"],
+                format!("{mission_file}: {}", e.message().trim()),
+            )
+        })?;
+        Mission::from_toml(&mission_src, &mission_file, None)
+            .map_err(|e| self.err(&["mission"], e.to_string()))?;
+        Ok(base)
+    }
+
+    /// The entries of section `name`, in alphabetical order whatever the
+    /// TOML map keeps: the column order.
+    fn section(
+        &self,
+        root: &toml::Table,
+        name: &str,
+    ) -> Result<Vec<(String, toml::Value)>, CampaignError> {
+        match root.get(name) {
+            None => Ok(Vec::new()),
+            Some(toml::Value::Table(t)) => {
+                let mut e: Vec<_> = t.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+                e.sort_by(|a, b| a.0.cmp(&b.0));
+                Ok(e)
+            }
+            Some(v) => Err(self.err(
+                &[name],
+                format!("expected a table [{name}], got a {}", v.type_str()),
+            )),
+        }
+    }
+
+    /// The key `k` of section `sec`, parsed; never the mission seed.
+    fn key(&self, sec: &str, k: &str) -> Result<KeyPath, CampaignError> {
+        let key = KeyPath::parse(k).map_err(|m| self.err(&[sec, k], m))?;
+        if k == "seed" {
+            return Err(self.err(
+                &[sec, k],
+                "the mission seed is the run's own seed (from the campaign `seed` and the run index): vary the campaign `seed` instead",
+            ));
+        }
+        Ok(key)
+    }
+
+    /// Each varied key alone, at each of its grid values or a typical
+    /// draw, must give a mission the loader accepts.
+    fn check_varied(
+        &self,
+        base: &toml::Table,
+        varied: &[Varied],
+        mission_file: &str,
+    ) -> Result<(), CampaignError> {
+        for w in varied {
+            let sec = match w.source {
+                Source::Grid(_) => "grid",
+                Source::Vary(_) => "vary",
+            };
+            let values = match &w.source {
+                Source::Grid(v) => v.clone(),
+                Source::Vary(d) => vec![d.representative()],
+            };
+            for v in values {
+                let mut t = base.clone();
+                w.key
+                    .set(&mut t, v.clone())
+                    .map_err(|m| self.err(&[sec, &w.key.text], m))?;
+                check_mission(&t, mission_file).map_err(|m| {
+                    self.err(
+                        &[sec, &w.key.text],
+                        format!("the mission loader rejects `{}` = {v}: {m}", w.key),
+                    )
+                })?;
+            }
+        }
+        Ok(())
+    }
     /// An error at the entry `path` (top-level key, or section and key).
     fn err(&self, path: &[&str], message: impl Into<String>) -> CampaignError {
         let (line, col) = entry_pos(self.src, path).unwrap_or((1, 1));

@@ -3,6 +3,16 @@
 
 use super::*;
 
+/// The geometry of the 3D model (assets/make_model.py), body axes (FRD), m.
+pub(super) mod model {
+    pub const VSKYE_GLB: &[u8] = include_bytes!("../../assets/vskye.glb");
+    pub const ROTOR_GLB: &[u8] = include_bytes!("../../assets/rotor.glb");
+    /// Propeller plane in rotor axes (behind the hub).
+    pub const PROP_X: f32 = -0.045;
+    /// Propeller radius: 8 in diameter.
+    pub const PROP_R: f32 = 0.1016;
+}
+
 /// Waypoints (position, label, acceptance radius) and the planned path.
 pub(super) struct Plan {
     pub(super) points: Vec<([f32; 3], String, f32)>,

@@ -11,116 +11,96 @@ use super::{
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use std::marker::PhantomData;
 
-/// `[sensors.gyro]`.
+/// `[sensors.gyro]` and `[sensors.accel]`: one error model, each with its
+/// own figures. The marker `S` gives each table its defaults, so a table
+/// that sets some keys takes the rest from its own sensor.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct GyroParams {
-    /// White noise density, one-sided (rad/s/√Hz). 4.9e-5 = 2.8 mdps/√Hz,
-    /// TDK ICM-42688-P datasheet DS-000347 (BMI088: 0.014 °/s/√Hz =
-    /// 2.4e-4). In flight, rotor vibration dominates (ArduPilot SITL quotes
-    /// 0.2-0.4 rad/s on a small copter): raise this to model it.
+#[serde(default, deny_unknown_fields, bound = "")]
+pub struct TriadParams<S: TriadDefaults> {
+    /// White noise density, one-sided (rad/s/√Hz, m/s²/√Hz).
     pub noise_density: f64,
-    /// Turn-on bias σ per axis (rad/s). 0.0087 = 0.5 °/s: the BMI088's
-    /// typical zero-rate offset is ±1 °/s (Bosch Sensortec FAE).
+    /// Turn-on bias σ per axis (rad/s, m/s²).
     pub bias_sigma: f64,
-    /// Bias random walk K (rad/s/√s). 1e-4 (0.34 °/s/√h) is an *estimate*
-    /// for this class: the datasheets give no bias instability.
+    /// Bias random walk K (rad/s/√s, m/s²/√s).
     pub bias_random_walk: f64,
     /// Scale-factor error σ per axis (1), drawn once; 0 = none.
     pub scale_sigma: f64,
-    /// Full scale (rad/s): ±2000 °/s.
+    /// Full scale (rad/s, m/s²).
     pub range: f64,
+    #[serde(skip)]
+    sensor: PhantomData<S>,
 }
 
-impl Default for GyroParams {
-    fn default() -> Self {
-        Self {
-            noise_density: 4.9e-5,
-            bias_sigma: 0.5_f64.to_radians(),
-            bias_random_walk: 1e-4,
-            scale_sigma: 0.0,
-            range: 2000_f64.to_radians(),
-        }
-    }
+/// The defaults of one inertial sensor's [`TriadParams`].
+pub trait TriadDefaults: Clone + std::fmt::Debug + PartialEq {
+    fn defaults() -> TriadParams<Self>;
 }
 
-/// `[sensors.accel]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AccelParams {
-    /// White noise density, one-sided (m/s²/√Hz). 6.9e-4 = 70 µg/√Hz,
-    /// ICM-42688-P datasheet DS-000347. Vibration (ArduPilot SITL: 0.8-4
-    /// m/s² in flight) is not included.
-    pub noise_density: f64,
-    /// Turn-on bias σ per axis (m/s²). 0.05 (≈ 5 mg) is an *estimate*.
-    pub bias_sigma: f64,
-    /// Bias random walk (m/s²/√s). 1e-4 is an *estimate*.
-    pub bias_random_walk: f64,
-    /// Scale-factor error σ per axis (1); 0 = none.
-    pub scale_sigma: f64,
-    /// Full scale (m/s²): ±16 g.
-    pub range: f64,
-}
-
-impl Default for AccelParams {
-    fn default() -> Self {
-        Self {
-            noise_density: 6.9e-4,
-            bias_sigma: 0.05,
-            bias_random_walk: 1e-4,
-            scale_sigma: 0.0,
-            range: 16.0 * 9.80665,
-        }
-    }
-}
-
-fn validate_triad(p: &TriadSpec, path: &str, out: &mut Vec<Problem>) {
-    check_non_negative(out, &format!("{path}.noise_density"), p.noise_density);
-    check_non_negative(out, &format!("{path}.bias_sigma"), p.bias_sigma);
-    check_non_negative(out, &format!("{path}.bias_random_walk"), p.bias_random_walk);
-    check_non_negative(out, &format!("{path}.scale_sigma"), p.scale_sigma);
-    check_positive(out, &format!("{path}.range"), p.range);
-}
-
-impl GyroParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        validate_triad(&self.spec(), path, out);
-    }
-    fn spec(&self) -> TriadSpec {
-        TriadSpec {
-            noise_density: self.noise_density,
-            bias_sigma: self.bias_sigma,
-            bias_random_walk: self.bias_random_walk,
-            scale_sigma: self.scale_sigma,
-            range: self.range,
-        }
-    }
-}
-
-impl AccelParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        validate_triad(&self.spec(), path, out);
-    }
-    fn spec(&self) -> TriadSpec {
-        TriadSpec {
-            noise_density: self.noise_density,
-            bias_sigma: self.bias_sigma,
-            bias_random_walk: self.bias_random_walk,
-            scale_sigma: self.scale_sigma,
-            range: self.range,
-        }
-    }
-}
-
-/// The error model shared by gyro and accelerometer.
+/// The gyro's figures.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct TriadSpec {
-    noise_density: f64,
-    bias_sigma: f64,
-    bias_random_walk: f64,
-    scale_sigma: f64,
-    range: f64,
+pub struct Gyro;
+/// The accelerometer's figures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accel;
+
+pub type GyroParams = TriadParams<Gyro>;
+pub type AccelParams = TriadParams<Accel>;
+
+impl TriadDefaults for Gyro {
+    /// Noise 4.9e-5 rad/s/√Hz = 2.8 mdps/√Hz, TDK ICM-42688-P datasheet
+    /// DS-000347 (BMI088: 0.014 °/s/√Hz = 2.4e-4); in flight, rotor
+    /// vibration dominates (ArduPilot SITL quotes 0.2-0.4 rad/s on a small
+    /// copter): raise it to model that. Bias σ 0.5 °/s: the BMI088's
+    /// typical zero-rate offset is ±1 °/s (Bosch Sensortec FAE). Walk 1e-4
+    /// rad/s/√s (0.34 °/s/√h) is an *estimate* for this class: the
+    /// datasheets give no bias instability. Full scale ±2000 °/s.
+    fn defaults() -> GyroParams {
+        TriadParams::new(4.9e-5, 0.5_f64.to_radians(), 1e-4, 2000_f64.to_radians())
+    }
+}
+
+impl TriadDefaults for Accel {
+    /// Noise 6.9e-4 m/s²/√Hz = 70 µg/√Hz, ICM-42688-P datasheet DS-000347
+    /// (vibration, ArduPilot SITL: 0.8-4 m/s² in flight, is not included).
+    /// Bias σ 0.05 m/s² (≈ 5 mg) and walk 1e-4 m/s²/√s are *estimates*.
+    /// Full scale ±16 g.
+    fn defaults() -> AccelParams {
+        TriadParams::new(6.9e-4, 0.05, 1e-4, 16.0 * 9.80665)
+    }
+}
+
+impl<S: TriadDefaults> Default for TriadParams<S> {
+    fn default() -> Self {
+        S::defaults()
+    }
+}
+
+impl<S: TriadDefaults> TriadParams<S> {
+    /// No scale-factor error.
+    fn new(noise_density: f64, bias_sigma: f64, bias_random_walk: f64, range: f64) -> Self {
+        Self {
+            noise_density,
+            bias_sigma,
+            bias_random_walk,
+            scale_sigma: 0.0,
+            range,
+            sensor: PhantomData,
+        }
+    }
+
+    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
+        for (key, v) in [
+            ("noise_density", self.noise_density),
+            ("bias_sigma", self.bias_sigma),
+            ("bias_random_walk", self.bias_random_walk),
+            ("scale_sigma", self.scale_sigma),
+        ] {
+            check_non_negative(out, &format!("{path}.{key}"), v);
+        }
+        check_positive(out, &format!("{path}.range"), self.range);
+    }
 }
 
 /// The rate at which the bias random walk is stepped (Hz, at most the
@@ -145,7 +125,7 @@ pub struct Triad {
 }
 
 impl Triad {
-    fn new(p: &TriadSpec, rate_hz: f64, seed: u64, stream: u64) -> Self {
+    fn new<S: TriadDefaults>(p: &TriadParams<S>, rate_hz: f64, seed: u64, stream: u64) -> Self {
         let mut rng = sensor_rng(seed, stream);
         // Turn-on errors first, so they do not depend on the noise figures.
         let bias = normal3(&mut rng, p.bias_sigma);
@@ -225,8 +205,8 @@ impl Imu {
     /// Raw samples (`average` 1) or the mean of every `average` samples.
     pub fn new(g: &GyroParams, a: &AccelParams, rate_hz: f64, average: u32, seed: u64) -> Self {
         let average = average.max(1);
-        let mut gyro = Triad::new(&g.spec(), rate_hz, seed, STREAM_GYRO);
-        let mut accel = Triad::new(&a.spec(), rate_hz, seed, STREAM_ACCEL);
+        let mut gyro = Triad::new(g, rate_hz, seed, STREAM_GYRO);
+        let mut accel = Triad::new(a, rate_hz, seed, STREAM_ACCEL);
         // One bias step per delivered sample at least.
         for t in [&mut gyro, &mut accel] {
             let every = (t.walk_every / average).max(1);
@@ -309,5 +289,36 @@ impl Imu {
         self.sum_w = Vector3::zeros();
         self.sum_f = Vector3::zeros();
         Some(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::SensorsConfig;
+    use super::*;
+
+    #[test]
+    fn a_partial_table_keeps_its_own_sensors_defaults() {
+        let c: SensorsConfig =
+            toml::from_str("[gyro]\nnoise_density = 0.01\n[accel]\nrange = 50.0\n").unwrap();
+        let (g, a) = (GyroParams::default(), AccelParams::default());
+        assert_eq!(c.gyro.noise_density, 0.01);
+        assert_eq!(c.gyro.bias_sigma, g.bias_sigma);
+        assert_eq!(c.gyro.range, g.range);
+        assert_eq!(c.accel.range, 50.0);
+        assert_eq!(c.accel.noise_density, a.noise_density);
+        assert_eq!(c.accel.bias_sigma, a.bias_sigma);
+        // The figures of the two chips, as before they shared a type.
+        assert_eq!(g.noise_density, 4.9e-5);
+        assert_eq!(g.bias_sigma, 0.5_f64.to_radians());
+        assert_eq!(g.range, 2000_f64.to_radians());
+        assert_eq!(a.noise_density, 6.9e-4);
+        assert_eq!(a.bias_sigma, 0.05);
+        assert_eq!(a.range, 16.0 * 9.80665);
+        for p in [g.bias_random_walk, a.bias_random_walk] {
+            assert_eq!(p, 1e-4);
+        }
+        assert_eq!((g.scale_sigma, a.scale_sigma), (0.0, 0.0));
+        assert!(toml::from_str::<SensorsConfig>("[gyro]\nnoise = 1.0\n").is_err());
     }
 }

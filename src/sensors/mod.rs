@@ -17,7 +17,7 @@ pub mod rng;
 
 pub use baro::{BaroParams, BaroSample, Barometer};
 pub use gnss::{Gnss, GnssFix, GnssParams};
-pub use imu::{AccelParams, GyroParams, Imu, ImuSample};
+pub use imu::{Accel, AccelParams, Gyro, GyroParams, Imu, ImuSample, TriadDefaults, TriadParams};
 pub use mag::{MagParams, MagSample, Magnetometer};
 pub use pitot::{Pitot, PitotParams, PitotSample};
 
