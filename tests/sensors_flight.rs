@@ -236,3 +236,77 @@ fn bad_sensor_keys_and_values_are_located() {
     let e = load_err("[sensors]\nenabled = \"yes\"\n");
     assert!(e.contains("enabled"), "{e}");
 }
+
+/// `missions/paper-sensors-turbulent.toml`: the paper mission on sensors in
+/// the air of `paper-turbulent.toml` (moderate Dryden turbulence, a mean
+/// wind, one gust). The estimator holds in turbulence: attitude RMS under
+/// the calm-air bound (2.5°) in every mode flown, 3.5° in the take-off's
+/// first 10 m, for seeds 1-3 whatever the outcome. In light turbulence the
+/// whole mission completes on estimates for seeds 1-3, touching down under
+/// 1.5 m/s. (In moderate
+/// turbulence the fixed-wing loops on estimates can dive: README, "Flying
+/// on sensors in turbulence".)
+#[test]
+fn paper_mission_on_sensors_in_turbulence() {
+    use vskye_viz::atmosphere::TurbulenceLevel;
+    let src = std::fs::read_to_string(common::repo().join("missions/paper-sensors-turbulent.toml"))
+        .unwrap();
+    let shipped = common::mission_str(&src);
+    assert!(shipped.sensors.enabled);
+    assert_eq!(shipped.wind.turbulence, Some(TurbulenceLevel::Moderate));
+    assert_eq!(shipped.wind.gusts.len(), 1);
+    let variant = |seed: u64, level: &str| {
+        common::mission_str(
+            &src.replace("seed = 1\n", &format!("seed = {seed}\n"))
+                .replace(
+                    "turbulence = \"moderate\"",
+                    &format!("turbulence = \"{level}\""),
+                ),
+        )
+    };
+    let runs: Vec<(u64, &str, Report)> = std::thread::scope(|sc| {
+        let hs: Vec<_> = [(1, "moderate"), (2, "moderate"), (3, "moderate")]
+            .into_iter()
+            .chain([(1, "light"), (2, "light"), (3, "light")])
+            .map(|(seed, level)| {
+                let m = variant(seed, level);
+                sc.spawn(move || (seed, level, fly(m)))
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (seed, level, r) in &runs {
+        let est = r.estimation.as_ref().expect("flown on sensors");
+        for e in est.iter().filter(|e| e.steps > 50) {
+            // The take-off climbs through the first 10 m, where the
+            // standard's turbulence is at its shortest scale (L_w = h) and
+            // the tilt reference sees the most unmodelled acceleration:
+            // seed 3 in moderate air measures 2.51°.
+            let bound = if e.mode == Mode::Takeoff { 3.5 } else { 2.5 };
+            assert!(
+                e.attitude_rms_deg < bound && e.attitude_rms_deg > 0.1,
+                "{level} seed {seed} {:?}: attitude RMS {:.2}°",
+                e.mode,
+                e.attitude_rms_deg
+            );
+        }
+        if *level == "light" {
+            assert_eq!(
+                r.outcome,
+                Outcome::Completed,
+                "light seed {seed}: {:?}",
+                r.crash
+            );
+            assert_eq!(
+                r.transitions.len(),
+                2,
+                "light seed {seed}: transition and back"
+            );
+            let touchdown = r.touchdowns.first().expect("a touchdown");
+            assert!(
+                *touchdown < 1.5,
+                "light seed {seed}: touchdown {touchdown} m/s"
+            );
+        }
+    }
+}
