@@ -93,6 +93,30 @@ fn print_sensing_cost(m: &Mission, repeat: u32) -> Result<()> {
             100.0 * (1.0 - sp / off_speed)
         );
     }
+    if let Some(breeze) = in_moving_air(m) {
+        // Still air lets a hover on the truth skip the aerodynamics (below
+        // 0.1 m/s of airspeed it is exactly zero); on estimates the noise
+        // keeps the aircraft moving, so that flight pays it. In a steady
+        // breeze both pay it, and what is left is the sensing's own cost.
+        let (mut off_b, mut on_b) = ((f64::INFINITY, 0.0), (f64::INFINITY, 0.0));
+        let mut on_breeze = breeze.clone();
+        on_breeze.sensors.enabled = true;
+        let mut off_breeze = breeze;
+        off_breeze.sensors.enabled = false;
+        for _ in 0..repeat.max(1) {
+            for (best, mission) in [(&mut off_b, &off_breeze), (&mut on_b, &on_breeze)] {
+                let (wall, sim) = bench_flight_with(mission, 1, false, true)?;
+                if wall < best.0 {
+                    *best = (wall, sim);
+                }
+            }
+        }
+        let (off_x, on_x) = (speed(off_b.1, off_b.0), speed(on_b.1, on_b.0));
+        outln!(
+            "  flown on, both in a steady {BREEZE_M_S} m/s wind (the aerodynamics evaluated in both): {on_x:.0}× vs {off_x:.0}× real time, {:.1} % slower",
+            100.0 * (1.0 - on_x / off_x)
+        );
+    }
     outln!(
         "  sensors + estimator alone: {:.0} ns per control period",
         vskye_viz::estimator::control_period_cost_ns(
@@ -105,6 +129,23 @@ fn print_sensing_cost(m: &Mission, repeat: u32) -> Result<()> {
         )
     );
     Ok(())
+}
+
+/// The steady wind (m/s, north) in which `bench` also compares a
+/// still-air mission's flights: about the turbulence's own σ, so that the
+/// comparison is between two flights whose air loads are both evaluated.
+const BREEZE_M_S: f64 = 2.0;
+
+/// `m` in a steady [`BREEZE_M_S`] wind when it flies in still air (`None`
+/// when its air already moves).
+fn in_moving_air(m: &Mission) -> Option<Mission> {
+    let still = m.wind.velocity_ned == [0.0; 3] && m.wind.is_steady();
+    still.then(|| {
+        let mut b = m.clone();
+        b.wind.velocity_ned = [BREEZE_M_S, 0.0, 0.0];
+        b.wind_ned = Vector3::new(BREEZE_M_S, 0.0, 0.0);
+        b
+    })
 }
 
 /// `bench`: what turbulence costs, per control step and on the flight.
@@ -124,6 +165,18 @@ fn print_turbulence_cost(m: &Mission, repeat: u32) -> Result<()> {
         c.calm_x,
         -100.0 * c.cost()
     );
+    if let Some(breeze) = in_moving_air(m) {
+        let c = turbulence_cost(&breeze, repeat, |m| {
+            let (spent, sim_s) = bench_flight_with(m, 1, false, true)?;
+            Ok(sim_s / spent)
+        })?;
+        outln!(
+            "  over a steady {BREEZE_M_S} m/s wind vs that wind alone (the aerodynamics evaluated in both): {:.0}× vs {:.0}× real time, {:+.1} % speed",
+            c.turbulent_x,
+            c.calm_x,
+            -100.0 * c.cost()
+        );
+    }
     Ok(())
 }
 
