@@ -5,51 +5,27 @@
 
 mod common;
 
+use common::cli::{bin, with_csv};
+use common::flight::{fly_text, trajectory_bits as bits};
+use common::text::{assert_refused, hold, hover_at};
 use nalgebra::Vector3;
-use std::process::Command;
 use vskye_viz::atmosphere::{Atmosphere, GustSpec, WindSpec};
 use vskye_viz::dynamics::State;
 use vskye_viz::mission::Mission;
-use vskye_viz::sim::Simulation;
 use vskye_viz::telemetry::Sample;
 
 /// Hover at 100 m, holding the point, for `duration` s; `wind` is the
 /// `[wind]` table's body (with its sub-tables).
 fn hover(seed: u64, duration: f64, wind: &str) -> String {
     format!(
-        "name = \"air\"\nseed = {seed}\nduration = {duration}\n\
-         [initial]\nkind = \"hover\"\nposition_ned = [0.0, 0.0, -100.0]\n\
-         [[phases]]\nkind = \"setpoints\"\nduration_s = {duration}\n\
-         steps = [{{ t_s = 0.0, position_ned = [0.0, 0.0, -100.0] }}]\n\
-         [wind]\n{wind}"
+        "name = \"air\"\nseed = {seed}\nduration = {duration}\n{}{}[wind]\n{wind}",
+        hover_at(-100.0),
+        hold(duration, -100.0)
     )
 }
 
 fn fly(src: &str) -> Vec<Sample> {
-    let m = Mission::from_toml(src, "air.toml", None).unwrap_or_else(|e| panic!("{e}"));
-    Simulation::new(m).unwrap().run_collect()
-}
-
-/// Every state component and actuator of every step, as bits.
-fn bits(samples: &[Sample]) -> Vec<u64> {
-    samples
-        .iter()
-        .flat_map(|s| {
-            let st = &s.state;
-            let mut v: Vec<f64> = vec![s.t];
-            v.extend(
-                st.p_ned
-                    .iter()
-                    .chain(st.v_body.iter())
-                    .chain(st.w_body.iter()),
-            );
-            v.extend(st.q.coords.iter());
-            for a in [&s.cmd, &s.actual] {
-                v.extend([a.delta_r, a.delta_l, a.lambda_r, a.lambda_l]);
-            }
-            v.into_iter().map(f64::to_bits).collect::<Vec<_>>()
-        })
-        .collect()
+    fly_text(src).samples
 }
 
 #[test]
@@ -107,30 +83,14 @@ fn bad_wind_values_are_located_errors() {
         ),
     ];
     for (what, wind, loc, needles) in cases {
-        let src = hover(1, 5.0, wind);
-        let err = match Mission::from_toml(&src, "bad.toml", None) {
-            Ok(_) => panic!("{what}: accepted"),
-            Err(e) => e.to_string(),
-        };
-        assert!(
-            err.starts_with(&format!("bad.toml:{loc}: ")),
-            "{what}: expected bad.toml:{loc}, got: {err}"
-        );
-        for n in needles {
-            assert!(err.contains(n), "{what}: `{n}` missing from: {err}");
-        }
+        assert_refused(what, &hover(1, 5.0, wind), loc, needles);
     }
     // Both a level and a W20 is ambiguous.
-    let err = Mission::from_toml(
+    assert_refused(
+        "a level and a W20",
         &hover(1, 5.0, "turbulence = \"light\"\nw20_m_s = 5.0\n"),
-        "bad.toml",
-        None,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(
-        err.starts_with("bad.toml:13:1: ") && err.contains("not both"),
-        "{err}"
+        "13:1",
+        &["not both"],
     );
 }
 
@@ -195,43 +155,16 @@ fn no_turbulence_flies_todays_constant_wind_bit_for_bit() {
     );
 }
 
-fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let mode = header.iter().position(|h| h == "mode").unwrap();
-    let rows = lines
-        .map(|l| {
-            l.split(',')
-                .enumerate()
-                .map(|(i, x)| {
-                    if i == mode || x.is_empty() {
-                        f64::NAN
-                    } else {
-                        x.parse().unwrap()
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    (header, rows)
-}
-
+/// The mission `src` flown by the binary: the CSV's header and rows as
+/// numbers (the mode column NaN).
 fn csv_of(src: &str, dir: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let (toml, csv) = (dir.join("m.toml"), dir.join("m.csv"));
     std::fs::write(&toml, src).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
-        .arg(&toml)
-        .args(["--fast", "--quiet", "--csv"])
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    read_csv(&csv)
+    let mut cmd = bin();
+    cmd.arg(&toml).args(["--fast", "--quiet"]);
+    let csv = with_csv(cmd, &csv).1;
+    let rows = csv.numeric();
+    (csv.header, rows)
 }
 
 #[test]

@@ -2,16 +2,16 @@
 //! = row I, the draws' distributions, summary statistics and the Wilson
 //! interval on known data, the optimiser, located errors in campaign files.
 
+mod common;
+
+use common::cli::{bin, ok, BIN};
+use common::text::{hover_at, step_to};
 use std::path::Path;
 use std::process::Command;
 use vskye_viz::campaign::optimize::{self, Study};
 use vskye_viz::campaign::{
     fly_run, quantile, sweep, wilson, Campaign, Columns, RunsTable, Summary,
 };
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
-}
 
 /// A short flight with a touchdown: take off to 5 m, 3 m north, land (≈ 16 s).
 const HOP: &str = r#"
@@ -52,15 +52,6 @@ seed = 11
 [grid]
 "phases[1].speed_m_s" = [1.0, 2.5]
 "#;
-
-fn ok(out: &std::process::Output) -> String {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout.clone()).unwrap()
-}
 
 #[test]
 fn runs_csv_is_the_same_for_any_job_count_and_run_i_is_row_i() {
@@ -142,7 +133,7 @@ fn three_shards_merged_are_the_unsharded_sweep_byte_for_byte() {
         .unwrap());
     // The shards as a batch engine's tasks 0, 1, 2 run them, through the
     // script the Kubernetes and Slurm manifests call.
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/run-shard.sh");
+    let script = common::repo().join("deploy/run-shard.sh");
     for index in 0..3u64 {
         ok(&Command::new("sh")
             .arg(&script)
@@ -151,7 +142,7 @@ fn three_shards_merged_are_the_unsharded_sweep_byte_for_byte() {
             .arg(&cfile)
             .arg(dir.path())
             .args(["--jobs", "1"])
-            .env("VSKYE_VIZ", env!("CARGO_BIN_EXE_vskye-viz"))
+            .env("VSKYE_VIZ", BIN)
             .output()
             .unwrap());
         // Task k holds the runs with run % 3 == k.
@@ -366,20 +357,12 @@ fn the_optimiser_finds_the_minimum_of_a_known_objective() {
     // Hover with a position step of p metres at t = 0: the x ISE grows with
     // |p| (≈ p² while the tilt is not saturated) and is zero at p = 0.
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("step.toml"),
-        r#"
-duration = 6.0
-[initial]
-kind = "hover"
-position_ned = [0.0, 0.0, -50.0]
-[[phases]]
-kind = "setpoints"
-duration_s = 6.0
-steps = [ { t_s = 0.0, position_ned = [1.5, 0.0, -50.0] } ]
-"#,
-    )
-    .unwrap();
+    let step = format!(
+        "duration = 6.0\n{}{}",
+        hover_at(-50.0),
+        step_to(6.0, [1.5, 0.0, -50.0])
+    );
+    std::fs::write(dir.path().join("step.toml"), step).unwrap();
     let p = dir.path().join("study.toml");
     std::fs::write(
         &p,
@@ -518,27 +501,6 @@ fn campaign_file_errors_are_located() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("c.toml:3:1: `vary.\"airframe.mas_kg\"`"));
 }
 
-/// Whether the Python Rerun reader is there (`VSKYE_REQUIRE_RERUN=1`
-/// makes its absence a failure, as in tests/rrd.rs).
-#[cfg(feature = "viz")]
-fn reader_available(test: &str) -> bool {
-    let ok = Command::new("python3")
-        .args([
-            "-c",
-            "import rerun.experimental; rerun.experimental.RrdReader",
-        ])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        let msg = "the Rerun reader is missing (python3 with `pip install rerun-sdk==0.36.3`)";
-        if std::env::var_os("VSKYE_REQUIRE_RERUN").is_some_and(|v| v == "1") {
-            panic!("{test}: {msg}, and VSKYE_REQUIRE_RERUN=1");
-        }
-        eprintln!("SKIPPED {test}: {msg}");
-    }
-    ok
-}
-
 #[cfg(feature = "viz")]
 #[test]
 fn a_campaign_recording_holds_every_run_the_histograms_and_the_scatter_plots() {
@@ -563,15 +525,10 @@ fn a_campaign_recording_holds_every_run_the_histograms_and_the_scatter_plots() {
         std::fs::read_to_string(out.join("runs.csv")).unwrap(),
         plain.table.to_csv()
     );
-    if !reader_available("a_campaign_recording_holds_every_run") {
+    if !common::rrd::reader_available("a_campaign_recording_holds_every_run") {
         return;
     }
-    let o = Command::new("python3")
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/helpers/rrd_summary.py"))
-        .arg(&rrd)
-        .output()
-        .unwrap();
-    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let s = common::rrd::summary(&rrd);
     assert_eq!(s["complete"], true, "{s}");
     let entities = s["entities"].as_object().unwrap();
     // One trajectory per run, under its outcome.
@@ -604,7 +561,7 @@ fn runs_that_cannot_be_flown_are_counted_not_hidden() {
     // fixed-wing design fails (`not_flyable`, see the README's example).
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/transition-mission.toml"),
+        common::repo().join("campaigns/transition-mission.toml"),
         dir.path().join("t.toml"),
     )
     .unwrap();

@@ -2,46 +2,25 @@
 
 mod common;
 
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
-}
-
-fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    (header, rows)
-}
+use common::cli::{bin, ok, run_ok, stderr, with_csv};
+use common::csv::Csv;
+use common::mission_path;
 
 #[test]
 fn step_schedule_writes_csv_and_report() {
     let dir = tempfile::tempdir().unwrap();
     let (csv, json) = (dir.path().join("f.csv"), dir.path().join("f.json"));
-    let out = bin()
-        .arg(common::repo().join("missions/vtol-steps.toml"))
-        .args(["--fast", "--csv"])
-        .arg(&csv)
+    let mut cmd = bin();
+    cmd.arg(mission_path("vtol-steps.toml"))
+        .arg("--fast")
         .arg("--report")
-        .arg(&json)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+        .arg(&json);
+    let (stdout, Csv { header, rows }) = with_csv(cmd, &csv);
     assert!(
         stdout.contains("completed") && stdout.contains("ISE") && stdout.contains("settling"),
         "{stdout}"
     );
 
-    let (header, rows) = read_csv(&csv);
     let required = "t,x,y,z,u,v,w,q0,q1,q2,q3,p,q,r,roll,pitch,yaw,airspeed,alpha,delta_r,delta_l,lambda_r,lambda_l,x_ref,y_ref,z_ref,mode";
     for col in required.split(',') {
         assert!(header.iter().any(|h| h == col), "missing column {col}");
@@ -90,13 +69,12 @@ fn same_mission_same_output() {
     let dir = tempfile::tempdir().unwrap();
     let run = |name: &str| {
         let p = dir.path().join(name);
-        let st = bin()
-            .arg(common::repo().join("missions/takeoff.toml"))
-            .args(["--quiet", "--duration", "30", "--csv"])
-            .arg(&p)
-            .status()
-            .unwrap();
-        assert!(st.success());
+        run_ok(
+            bin()
+                .arg(mission_path("takeoff.toml"))
+                .args(["--quiet", "--duration", "30", "--csv"])
+                .arg(&p),
+        );
         std::fs::read(p).unwrap()
     };
     assert_eq!(run("a.csv"), run("b.csv"));
@@ -105,10 +83,8 @@ fn same_mission_same_output() {
 #[test]
 fn open_loop_run_follows_the_table_with_no_controller() {
     use vskye_viz::dynamics::Plant;
-    use vskye_viz::sim::Simulation;
     let m = common::mission_file("open-loop.toml");
-    let mut sim = Simulation::new(m.clone()).unwrap();
-    let samples = sim.run_collect();
+    let samples = common::flight::fly(m.clone()).samples;
     assert_eq!(samples.len(), 201);
     assert!(samples
         .iter()
@@ -143,7 +119,7 @@ fn bad_input_gives_a_located_error_not_a_panic() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = stderr(&out);
     assert!(
         err.contains("bad.toml:7:")
             && err.contains("acceptance_radius_m")
@@ -157,20 +133,14 @@ fn bad_input_gives_a_located_error_not_a_panic() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.toml"));
+    assert!(stderr(&out).contains("missing.toml"));
 }
 
 /// The benchmark prints its figures (their values are machine-dependent and
 /// recorded in BENCHMARKS.md, not asserted here).
 #[test]
 fn bench_prints_speed_and_kernel_figures() {
-    let out = bin().args(["bench", "--repeat", "1"]).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = run_ok(bin().args(["bench", "--repeat", "1"]));
     assert!(stdout.contains("simulated 97.00 s"), "{stdout}");
     let speed: f64 = stdout
         .split("speed: ")
@@ -196,7 +166,6 @@ fn a_closed_stdout_is_not_a_panic() {
         .unwrap();
     drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    assert!(out.status.success(), "{:?} {stderr}", out.status);
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+    ok(&out);
 }

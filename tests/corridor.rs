@@ -1,22 +1,15 @@
 //! The transition corridor is computed, not drawn: its level-flight points
 //! are what `vskye-viz trim` prints at the same airspeed.
 
-use std::process::Command;
+mod common;
+
+use common::cli::{bin, run_ok};
 use vskye_viz::params::Airframe;
 use vskye_viz::trim::{default_corridor, Branch};
 
 /// (α = θ deg, λ rad, δ) of the level-flight trim `vskye-viz trim --airspeed V` prints.
 fn cli_level_trim(v: f64) -> (f64, f64, f64) {
-    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
-        .args(["trim", "--airspeed", &v.to_string()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = run_ok(bin().args(["trim", "--airspeed", &v.to_string()]));
     let level = text
         .split("Level flight at")
         .nth(1)

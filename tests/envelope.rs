@@ -4,15 +4,12 @@
 mod common;
 
 use vskye_viz::mission::PhaseKind;
-use vskye_viz::sim::Simulation;
 
 #[test]
 fn the_paper_mission_reports_its_envelope_per_phase() {
     let mission = common::mission_file("paper.toml");
     let af = mission.airframe.clone();
-    let mut sim = Simulation::new(mission).unwrap();
-    let samples = sim.run_collect();
-    let report = sim.report(0.0);
+    let common::flight::Flight { samples, report } = common::flight::fly(mission);
     let fw = report
         .phases
         .iter()

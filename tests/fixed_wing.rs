@@ -2,17 +2,12 @@
 
 mod common;
 
+use common::flight::{fly, fly_text, Flight};
 use common::mission_file;
 use vskye_viz::frames::wrap_pi;
 use vskye_viz::mission::{Phase, TransitionStrategy};
-use vskye_viz::sim::{Outcome, Report, Simulation};
+use vskye_viz::sim::{Outcome, Report};
 use vskye_viz::telemetry::{Mode, Sample};
-
-fn fly(m: vskye_viz::mission::Mission) -> (Vec<Sample>, Report) {
-    let mut sim = Simulation::new(m).unwrap();
-    let samples = sim.run_collect();
-    (samples, sim.report(0.0))
-}
 
 #[test]
 fn trim_at_15_m_s_matches_section_3() {
@@ -75,7 +70,7 @@ fn check_fixed_wing_targets(samples: &[Sample], report: &Report) {
 #[test]
 fn the_complete_paper_mission_meets_every_target() {
     let m = mission_file("paper.toml");
-    let (samples, report) = fly(m);
+    let Flight { samples, report } = fly(m);
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
     assert!(report.waypoints.iter().all(|w| w.reached_s.is_some()));
     // The modes in order, each once.
@@ -116,7 +111,7 @@ fn the_complete_paper_mission_meets_every_target() {
 fn the_default_transition_meets_its_targets_with_a_0_3_s_reversal_time() {
     let mut m = mission_file("paper.toml");
     m.airframe.reversal_time_s = 0.3;
-    let (samples, report) = fly(m);
+    let Flight { samples, report } = fly(m);
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
     let tr = &report.transitions[0];
     eprintln!("with a 0.3 s reversal: {tr:?}");
@@ -143,8 +138,7 @@ kind = "transition"
 strategy = "paper"
 toward_ned = [300.0, 0.0, -200.0]
 "#;
-    let m = vskye_viz::mission::Mission::from_toml(src, "t.toml", None).unwrap();
-    let (samples, report) = fly(m);
+    let Flight { samples, report } = fly_text(src);
     assert_eq!(report.outcome, Outcome::TimedOut);
     let tr = &report.transitions[0];
     eprintln!("paper transition from hover: {tr:?}");
@@ -175,7 +169,7 @@ toward_ned = [300.0, 0.0, -200.0]
             *strategy = TransitionStrategy::Paper;
         }
     }
-    let (_, report) = fly(m);
+    let Flight { report, .. } = fly(m);
     assert_ne!(report.outcome, Outcome::Completed);
     assert!(report.transitions[0].completed_s.is_none());
     assert!(report.transitions[0].altitude_loss_m > 15.0);
@@ -206,9 +200,7 @@ waypoints = [
   { position_ned = [300.0, 600.0, -200.0] },
 ]
 "#;
-    let m = vskye_viz::mission::Mission::from_toml(src, "turn.toml", None)
-        .unwrap_or_else(|e| panic!("{e}"));
-    let (samples, report) = fly(m);
+    let Flight { samples, report } = fly_text(src);
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
     let turn = report.waypoints[1].turn_s.unwrap();
     assert!(turn < 10.0, "turn took {turn} s");
@@ -274,8 +266,8 @@ fn the_committed_tuned_gains_are_what_the_design_gives() {
     pinned.duration_s = Some(200.0);
     let mut default = mission_file("paper.toml");
     default.duration_s = Some(200.0);
-    let (a, _) = fly(pinned);
-    let (b, _) = fly(default);
+    let Flight { samples: a, .. } = fly(pinned);
+    let Flight { samples: b, .. } = fly(default);
     assert_eq!(a.len(), b.len());
     assert!(a.iter().zip(&b).all(|(x, y)| x.state == y.state));
 }
@@ -302,9 +294,7 @@ waypoints = [ { position_ned = [380.0, 0.0, -10.0], hold_s = 2.0 } ]
 [[phases]]
 kind = "land"
 "#;
-    let m = vskye_viz::mission::Mission::from_toml(src, "b.toml", None)
-        .unwrap_or_else(|e| panic!("{e}"));
-    let (samples, report) = fly(m);
+    let Flight { samples, report } = fly_text(src);
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
     let mut modes: Vec<Mode> = samples.iter().map(|s| s.mode).collect();
     modes.dedup();
@@ -362,9 +352,7 @@ steps = [
   { t_s = 25.0, bearing_deg = 90.0, airspeed_m_s = 17.0 },
 ]
 "#;
-    let m = vskye_viz::mission::Mission::from_toml(src, "s.toml", None)
-        .unwrap_or_else(|e| panic!("{e}"));
-    let (samples, report) = fly(m);
+    let Flight { samples, report } = fly_text(src);
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
     let last = samples.last().unwrap();
     assert!(
@@ -428,9 +416,9 @@ steps = [ {{ t_s = 0.0, position_ned = [{}, {}, {}] }} ]
         vskye_viz::mission::Mission::from_toml(&src, "headwind.toml", None)
             .unwrap_or_else(|e| panic!("{e}"))
     };
-    let (_, narrow) = fly(mission(""));
+    let Flight { report: narrow, .. } = fly(mission(""));
     assert_eq!(narrow.outcome, Outcome::TimedOut, "{}", narrow.summary());
-    let (samples, wide) = fly(mission(
+    let Flight { samples, report: wide } = fly(mission(
         "[controller.back_transition]\nmax_tilt_deg = 40.0\n[controller.vtol.x]\nmin = -0.7\nmax = 0.7\n",
     ));
     assert_eq!(wide.outcome, Outcome::Completed, "{}", wide.summary());

@@ -2,6 +2,8 @@
 //! the allocation, the pole-placement design, and closed-loop flights
 //! (trimmed cruise, turns, steps, crosswind, an upset, a waypoint mission).
 
+mod common;
+
 use nalgebra::{Complex, Vector3};
 use vskye_viz::control::design::{place_pid, PlacedPid};
 use vskye_viz::control::{mix, Allocator, Estimate, Virtual};
@@ -695,7 +697,7 @@ fn a_45_degree_bank_upset_is_recovered() {
 /// 199.8 m, ≤ 16.7 m/s, α ≤ 5.1°.
 #[test]
 fn the_reported_waypoint_mission_completes() {
-    use vskye_viz::sim::{Outcome, Simulation};
+    use vskye_viz::sim::Outcome;
     let src = r#"
 name = "lc"
 duration = 300.0
@@ -713,10 +715,7 @@ waypoints = [
   { position_ned = [0.0, 0.0, -200.0], acceptance_radius_m = 40.0 },
 ]
 "#;
-    let m = vskye_viz::mission::Mission::from_toml(src, "lc.toml", None).unwrap();
-    let mut sim = Simulation::new(m).unwrap();
-    let samples = sim.run_collect();
-    let report = sim.report(0.0);
+    let common::flight::Flight { samples, report } = common::flight::fly_text(src);
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
     let roll = samples
         .iter()

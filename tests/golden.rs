@@ -11,7 +11,6 @@
 mod common;
 
 use std::fmt::Write;
-use vskye_viz::sim::Simulation;
 
 const MISSIONS: [&str; 8] = [
     "paper.toml",
@@ -24,8 +23,8 @@ const MISSIONS: [&str; 8] = [
     "open-loop.toml",
 ];
 
-fn fnv(h: &mut u64, x: f64) {
-    for b in x.to_bits().to_le_bytes() {
+fn fnv(h: &mut u64, bits: u64) {
+    for b in bits.to_le_bytes() {
         *h ^= b as u64;
         *h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
@@ -33,29 +32,10 @@ fn fnv(h: &mut u64, x: f64) {
 
 /// (steps, hash) of one mission's flight.
 fn fingerprint(name: &str) -> (usize, u64) {
-    let mission = common::mission_file(name);
-    let mut sim = Simulation::new(mission).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let samples = sim.run_collect();
+    let samples = common::flight::fly_file(name).samples;
     let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for s in &samples {
-        let st = &s.state;
-        fnv(&mut h, s.t);
-        for x in st
-            .p_ned
-            .iter()
-            .chain(st.v_body.iter())
-            .chain(st.w_body.iter())
-        {
-            fnv(&mut h, *x);
-        }
-        for x in st.q.coords.iter() {
-            fnv(&mut h, *x);
-        }
-        for a in [&s.cmd, &s.actual] {
-            for x in [a.delta_r, a.delta_l, a.lambda_r, a.lambda_l] {
-                fnv(&mut h, x);
-            }
-        }
+    for bits in common::flight::trajectory_bits(&samples) {
+        fnv(&mut h, bits);
     }
     (samples.len(), h)
 }

@@ -3,6 +3,8 @@
 
 mod common;
 
+use common::cli::{bin, run_ok, stderr, with_csv, BIN};
+use common::csv::Csv;
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use std::path::Path;
 use std::process::Command;
@@ -103,7 +105,7 @@ fn a_live_session_over_a_scripted_one_replays_bit_for_bit() {
     use SetpointCommand as C;
     // The mission has scripted inputs of its own; live commands arrive
     // in between (and possibly at the same steps) from another thread.
-    let text = std::fs::read_to_string(common::repo().join("missions/hover.toml")).unwrap()
+    let text = common::mission_text("hover.toml")
         + "\n[[inputs]]\nt = 0.5\ncommand = \"move\"\nnorth_m = 2.0\n\n[[inputs]]\nt = 1.0\ncommand = \"turn\"\ndelta_deg = 15.0\n\n[[inputs]]\nt = 1.5\ncommand = \"move\"\nup_m = -1.0\n";
     let mission = Mission::from_toml(&text, "hover+inputs.toml", None).unwrap();
     let sim = Simulation::new(mission.clone()).unwrap();
@@ -161,8 +163,7 @@ fn a_live_session_over_a_scripted_one_replays_bit_for_bit() {
     let replayed = Mission::from_toml(&script, "script.toml", None)
         .unwrap_or_else(|e| panic!("{e}\n{script}"));
     assert_eq!(replayed.inputs.len(), inputs.len());
-    let mut sim = Simulation::new(replayed).unwrap();
-    let again = sim.run_collect();
+    let again = common::flight::fly(replayed).samples;
     assert_eq!(again.len(), live_samples.len());
     let n = again.len();
     // Every sample identical but the last: the live stop zeroes that
@@ -282,16 +283,6 @@ fn wait_file(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap()
 }
 
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    (header, rows)
-}
-
 /// The terminal is back in cooked mode, echoing.
 fn assert_cooked(stty: &str) {
     let words: Vec<&str> = stty.split_whitespace().collect();
@@ -302,10 +293,9 @@ fn assert_cooked(stty: &str) {
 }
 
 fn session_command(extra: &str) -> String {
-    let bin = env!("CARGO_BIN_EXE_vskye-viz");
-    let mission = common::repo().join("missions/hover.toml");
+    let mission = common::mission_path("hover.toml");
     format!(
-        "'{bin}' --keys '{}' {extra}; echo $? > exit.txt; stty -a > stty.txt; sleep 60",
+        "'{BIN}' --keys '{}' {extra}; echo $? > exit.txt; stty -a > stty.txt; sleep 60",
         mission.display()
     )
 }
@@ -373,8 +363,9 @@ fn fly_from_the_keyboard_in_a_terminal_then_replay_the_script() {
     );
 
     // The recording: the references moved and the events say why.
-    let (header, rows) = read_csv(&d.join("a.csv"));
-    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let csv = Csv::read(&d.join("a.csv"));
+    let col = |n: &str| csv.col(n);
+    let (header, rows) = (&csv.header, &csv.rows);
     let last_ref = &rows[rows.len() - 2];
     assert_eq!(
         (
@@ -409,28 +400,17 @@ fn fly_from_the_keyboard_in_a_terminal_then_replay_the_script() {
     let m = Mission::load(&script).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(m.inputs.len(), 4);
     assert_eq!(m.duration_s, Some(report["sim_time_s"].as_f64().unwrap()));
-    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
-        .arg("check")
-        .arg(&script)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
-        .current_dir(d)
-        .args(["s.toml", "--quiet", "--csv", "b.csv"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let (h2, replay) = read_csv(&d.join("b.csv"));
-    assert_eq!(h2, header);
+    run_ok(bin().arg("check").arg(&script));
+    let mut cmd = bin();
+    cmd.current_dir(d).args(["s.toml", "--quiet"]);
+    let (
+        _,
+        Csv {
+            header: h2,
+            rows: replay,
+        },
+    ) = with_csv(cmd, &d.join("b.csv"));
+    assert_eq!(&h2, header);
     assert_eq!(replay.len(), rows.len());
     let n = rows.len();
     // Row for row the same text (same f64 bits), but the last row's
@@ -457,7 +437,7 @@ fn ctrl_c_in_raw_mode_quits_cleanly_and_restores_the_terminal() {
     tmux.send(&["C-c"]);
     assert_ended_cleanly(d, &tmux);
     // The CSV was finished: every row complete.
-    let (header, rows) = read_csv(&d.join("c.csv"));
+    let Csv { header, rows } = Csv::read(&d.join("c.csv"));
     assert!(rows.len() > 10 && rows.iter().all(|r| r.len() == header.len()));
     let m = Mission::load(&d.join("c.toml")).unwrap();
     assert_eq!(m.inputs.len(), 1);
@@ -466,18 +446,18 @@ fn ctrl_c_in_raw_mode_quits_cleanly_and_restores_the_terminal() {
 #[test]
 fn keys_without_a_terminal_is_an_error_not_a_hang() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
+    let out = bin()
         .arg("--keys")
-        .arg(common::repo().join("missions/hover.toml"))
+        .arg(common::mission_path("hover.toml"))
         .arg("--csv")
         .arg(dir.path().join("x.csv"))
         .stdin(std::process::Stdio::null())
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("needs an interactive terminal"));
+    assert!(stderr(&out).contains("needs an interactive terminal"));
     // --record-script only makes sense with --keys.
-    let out = Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
+    let out = bin()
         .args(["--record-script", "s.toml", "--csv", "x.csv"])
         .output()
         .unwrap();

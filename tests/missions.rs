@@ -2,16 +2,16 @@
 
 mod common;
 
+use common::cli::{bin, stderr, stdout};
+use common::flight::fly;
+use common::text::{assert_refused, hover_at};
 use vskye_viz::mission::Mission;
-
-const BASE: &str = "name = \"t\"\n[initial]\nkind = \"hover\"\nposition_ned = [0.0, 0.0, -100.0]\n";
 
 /// (what, mission text, "line:col", substrings the message must contain)
 fn malformed() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
-    let hold = |extra: &str| {
-        format!("{BASE}{extra}[[phases]]\nkind = \"setpoints\"\nduration_s = 10.0\nsteps = [{{ t_s = 0.0, position_ned = [0.0, 0.0, -100.0] }}]\n")
-    };
-    let with = |phases: &str| format!("{BASE}{phases}");
+    let base = format!("name = \"t\"\n{}", hover_at(-100.0));
+    let hold = |extra: &str| format!("{base}{extra}{}", common::text::hold(10.0, -100.0));
+    let with = |phases: &str| format!("{base}{phases}");
     vec![
         ("unknown top-level key", format!("nmae = \"x\"\n{}", &hold("")[11..]), "1:1", vec!["`nmae`", "unknown key `nmae`, did you mean `name`?"]),
         ("unknown phase key", with("[[phases]]\nkind = \"takeoff\"\naltitde_m = 10.0\n"), "7:1", vec!["`phases[0].altitde_m`", "did you mean `altitude_m`?"]),
@@ -23,9 +23,9 @@ fn malformed() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
         ("waypoint below the ground", with("[[phases]]\nkind = \"vtol\"\nwaypoints = [\n  { position_ned = [0.0, 0.0, -10.0] },\n  { position_ned = [5.0, 0.0, 2.0] },\n]\n"), "9:5", vec!["`phases[0].waypoints[1].position_ned`", "is below the ground"]),
         ("airspeed below stall", with("[[phases]]\nkind = \"transition\"\n[[phases]]\nkind = \"fixed_wing\"\nairspeed_m_s = 4.0\nwaypoints = [{ position_ned = [500.0, 0.0, -100.0] }]\n"), "9:1", vec!["`phases[1].airspeed_m_s`", "4 m/s is below the stall speed"]),
         ("fixed wing without transition", with("[[phases]]\nkind = \"fixed_wing\"\nwaypoints = [{ position_ned = [500.0, 0.0, -100.0] }]\n"), "6:1", vec!["`phases[0].kind`", "needs a `transition` phase before it"]),
-        ("empty phase list", BASE.to_string(), "1:1", vec!["`phases`", "the mission has no [[phases]]"]),
+        ("empty phase list", base.clone(), "1:1", vec!["`phases`", "the mission has no [[phases]]"]),
         ("setpoint time backwards", with("[[phases]]\nkind = \"setpoints\"\nduration_s = 20.0\nsteps = [\n  { t_s = 0.0, position_ned = [0.0, 0.0, -100.0] },\n  { t_s = 10.0, position_ned = [1.0, 0.0, -100.0] },\n  { t_s = 5.0, position_ned = [2.0, 0.0, -100.0] },\n]\n"), "11:5", vec!["`phases[0].steps[2].t_s`", "must not go backwards (5 after 10)"]),
-        ("not TOML", format!("{BASE}[[phases]\nkind = \"takeoff\"\n"), "5:10", vec!["unclosed array table"]),
+        ("not TOML", format!("{base}[[phases]\nkind = \"takeoff\"\n"), "5:10", vec!["unclosed array table"]),
         ("array of the wrong length", with("[[phases]]\nkind = \"vtol\"\nwaypoints = [{ position_ned = [1.0, 2.0] }]\n"), "7:31", vec!["`phases[0].waypoints[0].position_ned`", "invalid length 2, expected an array of length 3"]),
         ("missing required key", with("[[phases]]\nkind = \"vtol\"\nwaypoints = [{ acceptance_radius_m = 1.0 }]\n"), "7:14", vec!["`phases[0].waypoints[0]`", "missing field `position_ned`"]),
         ("take-off without altitude", with("[[phases]]\nkind = \"takeoff\"\nclimb_rate_m_s = 1.0\n"), "6:1", vec!["`phases[0].kind`", "needs `altitude_m`"]),
@@ -62,22 +62,8 @@ fn malformed_missions_give_located_reasons() {
     let cases = malformed();
     assert!(cases.len() >= 20);
     for (what, src, loc, needles) in cases {
-        let err = match Mission::from_toml(&src, "bad.toml", None) {
-            Ok(_) => panic!("{what}: accepted"),
-            Err(e) => e.to_string(),
-        };
-        assert!(
-            err.starts_with(&format!("bad.toml:{loc}: ")),
-            "{what}: expected bad.toml:{loc}, got: {err}"
-        );
-        for n in needles {
-            assert!(err.contains(n), "{what}: `{n}` missing from: {err}");
-        }
+        assert_refused(what, &src, loc, &needles);
     }
-}
-
-fn bin() -> std::process::Command {
-    std::process::Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
 }
 
 #[test]
@@ -92,7 +78,7 @@ fn check_reports_bad_files_without_flying_or_panicking() {
         let p = dir.path().join("bad.toml");
         std::fs::write(&p, &src).unwrap();
         let out = bin().arg("check").arg(&p).output().unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
+        let err = stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{what}: {err}");
         assert!(
             err.contains(&format!("bad.toml:{loc}: ")) && err.contains(needles.last().unwrap()),
@@ -103,7 +89,7 @@ fn check_reports_bad_files_without_flying_or_panicking() {
     }
     let out = bin().arg("check").arg(&latin1).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("latin1.toml:2:"));
+    assert!(stderr(&out).contains("latin1.toml:2:"));
     // A bad file is never flown: no CSV appears.
     let p = dir.path().join("bad.toml");
     std::fs::write(&p, &malformed()[6].1).unwrap();
@@ -146,13 +132,8 @@ fn every_shipped_mission_checks_and_the_flyable_ones_fly() {
     let mut flown = 0;
     for f in &files {
         let out = bin().arg("check").arg(f).output().unwrap();
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(
-            out.status.success(),
-            "{}: {}",
-            f.display(),
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let stdout = stdout(&out);
+        assert!(out.status.success(), "{}: {}", f.display(), stderr(&out));
         assert!(
             stdout.contains(": ok") && stdout.contains("phases:") && stdout.contains("total: ≈"),
             "{stdout}"
@@ -176,10 +157,8 @@ fn every_shipped_mission_checks_and_the_flyable_ones_fly() {
 
 #[test]
 fn the_vtol_box_flies_to_the_end_and_lands_softly() {
-    use vskye_viz::sim::{Outcome, Simulation};
-    let mut sim = Simulation::new(common::mission_file("vtol-box.toml")).unwrap();
-    let samples = sim.run_collect();
-    let r = sim.report(0.0);
+    use vskye_viz::sim::Outcome;
+    let common::flight::Flight { samples, report: r } = common::flight::fly_file("vtol-box.toml");
     assert_eq!(r.outcome, Outcome::Completed, "{}", r.summary());
     assert!(r.waypoints.iter().all(|w| w.reached_s.is_some()));
     let last = samples.last().unwrap();
@@ -193,12 +172,12 @@ fn the_vtol_box_flies_to_the_end_and_lands_softly() {
 
 #[test]
 fn the_windy_schedule_holds_every_step_against_the_wind() {
-    use vskye_viz::sim::{Outcome, Simulation};
+    use vskye_viz::sim::Outcome;
     let m = common::mission_file("vtol-steps-windy.toml");
     assert!(m.wind_ned.norm() > 1.9);
-    let mut sim = Simulation::new(m).unwrap();
-    let samples = sim.run_collect();
-    assert_eq!(sim.report(0.0).outcome, Outcome::Completed);
+    let f = fly(m);
+    assert_eq!(f.report.outcome, Outcome::Completed);
+    let samples = f.samples;
     let end = samples.last().unwrap();
     let target = nalgebra::Vector3::new(0.0, 0.0, -215.0);
     let off = (end.state.p_ned - target).norm();
@@ -255,10 +234,10 @@ fn the_plan_lists_phases_legs_and_a_rough_duration() {
     }
     let out = bin()
         .arg("check")
-        .arg(common::repo().join("missions/paper.toml"))
+        .arg(common::mission_path("paper.toml"))
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = stdout(&out);
     assert!(
         stdout.contains("cannot fly it yet") || !stdout.contains("note:"),
         "{stdout}"

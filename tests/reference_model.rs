@@ -10,7 +10,6 @@ mod common;
 
 use std::process::Command;
 use vskye_viz::mission::Mission;
-use vskye_viz::sim::Simulation;
 
 /// The Python model's CSV: header, then t,x,y,z,u,v,w,q0..q3,p,q,r rows.
 fn python_run(mission: &std::path::Path) -> Option<Vec<[f64; 14]>> {
@@ -56,7 +55,7 @@ fn compare(relative: &str) {
     };
     let mission = Mission::load(&path).unwrap_or_else(|e| panic!("{e}"));
     assert!(!mission.open_loop.is_empty(), "{relative} is not open-loop");
-    let samples = Simulation::new(mission).unwrap().run_collect();
+    let samples = common::flight::fly(mission).samples;
     assert_eq!(samples.len(), reference.len(), "{relative}: rows");
     let names = [
         "x", "y", "z", "u", "v", "w", "q0", "q1", "q2", "q3", "p", "q", "r",

@@ -9,126 +9,22 @@
 //! They need the `viz` feature (on by default).
 #![cfg(feature = "viz")]
 
+mod common;
+
+use common::cli::{bin, stderr};
+use common::csv::Csv;
+use common::mission_path as mission;
+use common::rrd::{
+    assert_complete, events, reader_available, rerun_verify, rows, summary, Recording,
+};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_vskye-viz"))
-}
-
-fn mission(name: &str) -> PathBuf {
-    repo().join("missions").join(name)
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Whether the Python reader is there; prints why a test is skipped.
-fn reader_available(test: &str) -> bool {
-    let ok = Command::new("python3")
-        .args([
-            "-c",
-            "import rerun.experimental; rerun.experimental.RrdReader",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if !ok {
-        let msg = "the Rerun reader is missing (python3 with `pip install rerun-sdk==0.36.3`)";
-        if std::env::var_os("VSKYE_REQUIRE_RERUN").is_some_and(|v| v == "1") {
-            panic!("{test}: {msg}, and VSKYE_REQUIRE_RERUN=1");
-        }
-        eprintln!("SKIPPED {test}: {msg}");
-    }
-    ok
-}
-
-/// The summary of tests/helpers/rrd_summary.py.
-fn summary(rrd: &Path) -> Value {
-    let out = Command::new("python3")
-        .arg(repo().join("tests/helpers/rrd_summary.py"))
-        .arg(rrd)
-        .output()
-        .expect("running python3");
-    assert!(
-        out.status.success(),
-        "rrd_summary.py failed: {}",
-        stderr(&out)
-    );
-    serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("bad JSON from rrd_summary.py: {e}"))
-}
-
-/// `rerun rrd verify` too, when the CLI is there (it does not notice a
-/// missing footer on its own, so it is a check in addition to `complete`).
-fn rerun_verify(rrd: &Path) {
-    match Command::new("rerun")
-        .args(["rrd", "verify"])
-        .arg(rrd)
-        .output()
-    {
-        Ok(out) => assert!(
-            out.status.success(),
-            "rerun rrd verify {}: {}",
-            rrd.display(),
-            stderr(&out)
-        ),
-        Err(_) => eprintln!("note: no `rerun` CLI on PATH, `rerun rrd verify` not run"),
-    }
-}
-
-fn assert_complete(s: &Value) {
-    assert_eq!(
-        s["complete"], true,
-        "the recording is not complete: {}",
-        s["error"]
-    );
-    assert_eq!(
-        s["recordings"].as_array().map(Vec::len),
-        Some(1),
-        "{}",
-        s["recordings"]
-    );
-    assert_eq!(s["recordings"][0]["application_id"], "vskye-viz");
-    assert_eq!(s["blueprints"], 1, "the default layout is in the file");
-}
-
-fn rows(s: &Value, entity: &str) -> u64 {
-    s["entities"][entity]["rows"]
-        .as_u64()
-        .unwrap_or_else(|| panic!("no entity {entity}"))
-}
-
-fn events(s: &Value) -> Vec<String> {
-    s["events"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|e| e[2].as_str().unwrap_or("").to_string())
-        .collect()
-}
-
 /// CSV columns t, x, y, z.
 fn csv_txyz(path: &Path) -> Vec<[f64; 4]> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let (t, x, y, z) = (col("t"), col("x"), col("y"), col("z"));
-    lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            [t, x, y, z].map(|i| f[i].parse::<f64>().unwrap())
-        })
-        .collect()
+    Csv::read(path).floats(["t", "x", "y", "z"])
 }
 
 /// The pose rows of the recording equal the CSV positions, row by row.
@@ -159,20 +55,12 @@ fn saved_recording_reads_back_and_matches_the_csv() {
     if !reader_available("saved_recording_reads_back_and_matches_the_csv") {
         return;
     }
-    let dir = tempdir();
-    let (rrd, csv) = (dir.path().join("f.rrd"), dir.path().join("f.csv"));
-    let out = bin()
-        .arg(mission("vtol-steps.toml"))
-        .args(["--duration", "12", "-q", "--save"])
-        .arg(&rrd)
-        .arg("--csv")
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
-    let s = summary(&rrd);
-    assert_complete(&s);
-    rerun_verify(&rrd);
+    let mut cmd = bin();
+    cmd.arg(mission("vtol-steps.toml"))
+        .args(["--duration", "12", "-q"]);
+    let rec = Recording::run(cmd, true).ok();
+    let s = rec.verified();
+    let csv = rec.csv();
 
     // 12 s at the 50 Hz default log rate, both ends included.
     for e in [
@@ -244,17 +132,11 @@ fn log_rate_decimates_samples_not_events() {
     if !reader_available("log_rate_decimates_samples_not_events") {
         return;
     }
-    let dir = tempdir();
-    let rrd = dir.path().join("f.rrd");
-    let out = bin()
-        .arg(mission("vtol-steps.toml"))
-        .args(["--duration", "11", "--log-rate", "10", "-q", "--save"])
-        .arg(&rrd)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
-    let s = summary(&rrd);
-    assert_complete(&s);
+    let mut cmd = bin();
+    cmd.arg(mission("vtol-steps.toml"))
+        .args(["--duration", "11", "--log-rate", "10", "-q"]);
+    let rec = Recording::run(cmd, false).ok();
+    let s = rec.complete();
     assert_eq!(rows(&s, "/world/aircraft"), 111, "11 s at 10 Hz, both ends");
     assert_eq!(rows(&s, "/plots/actuators/tilt"), 111);
     let pose = s["pose"].as_array().unwrap();
@@ -272,7 +154,7 @@ fn log_rate_decimates_samples_not_events() {
     let out = bin()
         .arg(mission("vtol-steps.toml"))
         .args(["--log-rate", "100", "--save"])
-        .arg(&rrd)
+        .arg(rec.rrd())
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
@@ -284,27 +166,18 @@ fn default_mission_is_flown_with_only_save() {
     if !reader_available("default_mission_is_flown_with_only_save") {
         return;
     }
-    let dir = tempdir();
-    let rrd = dir.path().join("flight.rrd");
     // No mission: the built-in one, as fast as possible (a file is the only output).
     let start = Instant::now();
-    let out = bin()
-        .args(["--duration", "3", "--save"])
-        .arg(&rrd)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
+    let mut cmd = bin();
+    cmd.args(["--duration", "3"]);
+    let rec = Recording::run(cmd, false).ok();
     assert!(
         start.elapsed() < Duration::from_secs(60),
         "not paced in real time"
     );
-    let err = stderr(&out);
-    assert!(
-        err.contains("recording:") && err.contains("flight.rrd"),
-        "{err}"
-    );
-    let s = summary(&rrd);
-    assert_complete(&s);
+    let err = rec.stderr();
+    assert!(err.contains("recording:") && err.contains("f.rrd"), "{err}");
+    let s = rec.complete();
     assert_eq!(rows(&s, "/world/aircraft"), 151);
 }
 
@@ -373,28 +246,20 @@ fn a_panic_mid_flight_leaves_a_complete_file() {
     if !reader_available("a_panic_mid_flight_leaves_a_complete_file") {
         return;
     }
-    let dir = tempdir();
-    let (rrd, csv) = (dir.path().join("f.rrd"), dir.path().join("f.csv"));
     // The sink thread panics at t = 3 s (a testing hook).
-    let out = bin()
-        .arg(mission("vtol-steps.toml"))
-        .args(["--duration", "8", "-q", "--fault", "panic@3", "--save"])
-        .arg(&rrd)
-        .arg("--csv")
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
-    assert!(stderr(&out).contains("panicked"), "{}", stderr(&out));
-    let s = summary(&rrd);
-    assert_complete(&s);
-    rerun_verify(&rrd);
+    let mut cmd = bin();
+    cmd.arg(mission("vtol-steps.toml"))
+        .args(["--duration", "8", "-q", "--fault", "panic@3"]);
+    let rec = Recording::run(cmd, true);
+    assert_eq!(rec.out.status.code(), Some(1), "{}", rec.stderr());
+    assert!(rec.stderr().contains("panicked"), "{}", rec.stderr());
+    let s = rec.verified();
     assert_eq!(
         rows(&s, "/world/aircraft"),
         151,
         "every sample up to the panic at 3 s"
     );
-    assert_pose_matches_csv(&s, &csv);
+    assert_pose_matches_csv(&s, &rec.csv());
 }
 
 #[test]
@@ -402,24 +267,19 @@ fn an_error_mid_flight_keeps_the_recording_going() {
     if !reader_available("an_error_mid_flight_keeps_the_recording_going") {
         return;
     }
-    let dir = tempdir();
-    let rrd = dir.path().join("f.rrd");
     // Another sink fails at t = 2 s; the recording is unaffected.
-    let out = bin()
-        .arg(mission("vtol-steps.toml"))
-        .args(["--duration", "5", "-q", "--fault", "error@2", "--save"])
-        .arg(&rrd)
-        .output()
-        .unwrap();
+    let mut cmd = bin();
+    cmd.arg(mission("vtol-steps.toml"))
+        .args(["--duration", "5", "-q", "--fault", "error@2"]);
+    let rec = Recording::run(cmd, false);
     assert_eq!(
-        out.status.code(),
+        rec.out.status.code(),
         Some(1),
         "a failed sink is reported: {}",
-        stderr(&out)
+        rec.stderr()
     );
-    assert!(stderr(&out).contains("injected error"), "{}", stderr(&out));
-    let s = summary(&rrd);
-    assert_complete(&s);
+    assert!(rec.stderr().contains("injected error"), "{}", rec.stderr());
+    let s = rec.complete();
     assert_eq!(rows(&s, "/world/aircraft"), 251);
 }
 
@@ -449,20 +309,12 @@ lambda_l = 0.0
 "#,
     )
     .unwrap();
-    let (rrd, json) = (dir.path().join("f.rrd"), dir.path().join("f.json"));
-    let out = bin()
-        .arg(&m)
-        .args(["-q", "--save"])
-        .arg(&rrd)
-        .arg("--report")
-        .arg(&json)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
+    let json = dir.path().join("f.json");
+    let mut cmd = bin();
+    cmd.arg(&m).arg("-q").arg("--report").arg(&json);
+    let s = Recording::run(cmd, false).ok().complete();
     let report: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["outcome"], "crashed");
-    let s = summary(&rrd);
-    assert_complete(&s);
     let ev = events(&s);
     assert!(ev.iter().any(|e| e.starts_with("CRASH")), "{ev:?}");
     assert!(
@@ -498,22 +350,19 @@ fn free_port() -> u16 {
 fn an_unreachable_viewer_is_a_clear_error() {
     let port = free_port(); // closed again: nobody listens there
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
-    let dir = tempdir();
-    let rrd = dir.path().join("f.rrd");
     let start = Instant::now();
-    let out = bin()
-        .arg(mission("vtol-steps.toml"))
-        .args(["--duration", "1", "--connect", &url, "--save"])
-        .arg(&rrd)
-        .output()
-        .unwrap();
+    let mut cmd = bin();
+    cmd.arg(mission("vtol-steps.toml"))
+        .args(["--duration", "1", "--connect", &url]);
+    let rec = Recording::run(cmd, false);
+    let out = &rec.out;
     assert!(
-        !rrd.exists(),
+        !rec.rrd().exists(),
         "no recording is started when the viewer cannot be reached"
     );
     assert!(start.elapsed() < Duration::from_secs(20));
     assert_eq!(out.status.code(), Some(2));
-    let err = stderr(&out);
+    let err = stderr(out);
     assert!(
         err.contains("cannot reach a Rerun viewer") && err.contains(&url),
         "{err}"
@@ -730,19 +579,13 @@ fn sensors_are_recorded() {
     if !reader_available("sensors_are_recorded") {
         return;
     }
-    let dir = tempdir();
-    let (on, off) = (dir.path().join("on.rrd"), dir.path().join("off.rrd"));
-    for (m, rrd) in [("paper-sensors.toml", &on), ("paper.toml", &off)] {
-        let out = bin()
-            .arg(mission(m))
-            .args(["--fast", "--quiet", "--duration", "20", "--save"])
-            .arg(rrd)
-            .output()
-            .unwrap();
-        assert!(out.status.success(), "{}", stderr(&out));
-    }
-    let s = summary(&on);
-    assert_complete(&s);
+    let [on, off] = ["paper-sensors.toml", "paper.toml"].map(|m| {
+        let mut cmd = bin();
+        cmd.arg(mission(m))
+            .args(["--fast", "--quiet", "--duration", "20"]);
+        Recording::run(cmd, false).ok()
+    });
+    let s = on.complete();
     // Aligned from the second step on: 1001 samples, one before alignment.
     assert_eq!(rows(&s, "/world/aircraft"), 1001);
     assert_eq!(rows(&s, "/world/estimate"), 1000);
@@ -767,7 +610,7 @@ fn sensors_are_recorded() {
         .map(|(_, v)| v["rows"].as_u64().unwrap())
         .sum();
     assert!((99..=100).contains(&fixes), "{fixes} GNSS fixes");
-    let s = summary(&off);
+    let s = summary(&off.rrd());
     let ents = s["entities"].as_object().unwrap();
     assert!(!ents
         .keys()
@@ -815,12 +658,9 @@ fn the_default_mission_plots_each_loop_in_its_mode_and_records_the_corridor() {
     {
         return;
     }
-    let dir = tempdir();
-    let rrd = dir.path().join("flight.rrd");
-    let out = bin().args(["-q", "--save"]).arg(&rrd).output().unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
-    let s = summary(&rrd);
-    assert_complete(&s);
+    let mut cmd = bin();
+    cmd.arg("-q");
+    let s = Recording::run(cmd, false).ok().complete();
     let modes = mode_intervals(&s);
     for m in ["vtol", "transition", "fixed_wing"] {
         assert!(modes.iter().any(|i| i.2 == m), "no {m} in {modes:?}");
@@ -933,34 +773,16 @@ fn turbulent_recording_has_the_wind_arrow_plot_and_level() {
     if !reader_available("turbulent_recording_has_the_wind_arrow_plot_and_level") {
         return;
     }
-    let dir = tempdir();
-    let (rrd, csv) = (dir.path().join("w.rrd"), dir.path().join("w.csv"));
-    let out = bin()
-        .arg(mission("paper-turbulent.toml"))
-        .args(["--duration", "6", "-q", "--save"])
-        .arg(&rrd)
-        .arg("--csv")
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
-    let s = summary(&rrd);
-    assert_complete(&s);
+    let mut cmd = bin();
+    cmd.arg(mission("paper-turbulent.toml"))
+        .args(["--duration", "6", "-q"]);
+    let rec = Recording::run(cmd, true).ok();
+    let s = rec.complete();
     assert_eq!(rows(&s, "/world/wind"), 301);
     assert_eq!(rows(&s, "/plots/aero/wind"), 301);
     assert!(s["entities"]["/world/wind"]["static_rows"].as_u64() >= Some(1));
 
-    let text = std::fs::read_to_string(&csv).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let cols = ["t", "x", "y", "z", "wind_n", "wind_e", "wind_d"].map(col);
-    let rows: Vec<[f64; 7]> = lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            cols.map(|i| f[i].parse::<f64>().unwrap())
-        })
-        .collect();
+    let rows = Csv::read(&rec.csv()).floats(["t", "x", "y", "z", "wind_n", "wind_e", "wind_d"]);
     let (plot, arrow) = (
         s["wind_plot"].as_array().unwrap(),
         s["wind_arrow"].as_array().unwrap(),

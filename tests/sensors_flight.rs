@@ -9,28 +9,25 @@
 
 mod common;
 
+use common::flight::{fly, report_of};
+use common::text::edit;
 use vskye_viz::mission::Mission;
 use vskye_viz::sensors::GnssParams;
 use vskye_viz::sim::{Outcome, Report, Simulation};
 use vskye_viz::telemetry::Mode;
 
 fn paper_sensors(seed: u64, attitude: &str) -> Mission {
-    let src = std::fs::read_to_string(common::repo().join("missions/paper-sensors.toml")).unwrap();
-    let src = src
-        .replace("seed = 1\n", &format!("seed = {seed}\n"))
-        .replace(
-            "attitude = \"aided\"",
-            &format!("attitude = \"{attitude}\""),
-        );
+    let src = edit(
+        &common::mission_text("paper-sensors.toml"),
+        &[
+            ("seed = 1\n", &format!("seed = {seed}\n")),
+            (
+                "attitude = \"aided\"",
+                &format!("attitude = \"{attitude}\""),
+            ),
+        ],
+    );
     common::mission_str(&src)
-}
-
-fn fly(m: Mission) -> Report {
-    let mut sim = Simulation::new(m).unwrap();
-    while !sim.finished() {
-        sim.step();
-    }
-    sim.report(0.0)
 }
 
 #[test]
@@ -38,7 +35,7 @@ fn paper_mission_completes_on_estimates_for_several_seeds() {
     let reports: Vec<(u64, Report)> = std::thread::scope(|sc| {
         let hs: Vec<_> = [1u64, 2, 3]
             .into_iter()
-            .map(|seed| sc.spawn(move || (seed, fly(paper_sensors(seed, "aided")))))
+            .map(|seed| sc.spawn(move || (seed, report_of(paper_sensors(seed, "aided")))))
             .collect();
         hs.into_iter().map(|h| h.join().unwrap()).collect()
     });
@@ -152,14 +149,14 @@ fn the_loops_read_the_estimate_not_the_truth() {
 /// as one without them (the full golden check is tests/golden.rs).
 #[test]
 fn sensors_off_is_bit_identical() {
-    let base = std::fs::read_to_string(common::repo().join("missions/vtol-steps.toml")).unwrap();
+    let base = common::mission_text("vtol-steps.toml");
     let with = format!(
         "{base}\n[sensors]\nenabled = false\nimu_rate_hz = 500.0\n[sensors.gyro]\nnoise_density = 0.01\n[estimator]\nattitude = \"paper\"\n"
     );
     let run = |src: &str| {
         let mut m = common::mission_str(src);
         m.duration_s = Some(20.0);
-        Simulation::new(m).unwrap().run_collect()
+        fly(m).samples
     };
     assert_eq!(run(&base), run(&with));
 }
@@ -170,7 +167,7 @@ fn deterministic_per_seed() {
     let run = |seed: u64| {
         let mut m = paper_sensors(seed, "aided");
         m.duration_s = Some(15.0);
-        Simulation::new(m).unwrap().run_collect()
+        fly(m).samples
     };
     let (a, b, c) = (run(4), run(4), run(5));
     assert_eq!(a, b);
@@ -187,7 +184,7 @@ fn paper_filter_against_aided_filter() {
     let fly_to = |kind: &str| {
         let mut m = paper_sensors(1, kind);
         m.duration_s = Some(150.0);
-        fly(m)
+        report_of(m)
     };
     let (paper, aided) = (fly_to("paper"), fly_to("aided"));
     let vtol = |r: &Report| {
@@ -205,7 +202,7 @@ fn paper_filter_against_aided_filter() {
 }
 
 fn load_err(extra: &str) -> String {
-    let base = std::fs::read_to_string(common::repo().join("missions/hover.toml")).unwrap();
+    let base = common::mission_text("hover.toml");
     let src = format!("{base}\n{extra}");
     match Mission::from_toml(&src, "bad.toml", None) {
         Ok(_) => panic!("accepted: {extra}"),

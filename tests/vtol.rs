@@ -2,30 +2,25 @@
 
 mod common;
 
+use common::flight::{fly, fly_file, Flight};
+use common::text::{hold, hover_at};
 use common::{mission_file, mission_str};
 use vskye_viz::frames::{quat_from_vertical, VerticalEuler};
 use vskye_viz::mission::{GainSet, Gains};
-use vskye_viz::sim::{Outcome, Simulation};
+use vskye_viz::sim::Outcome;
 use vskye_viz::telemetry::{Mode, Sample};
 
-const HOVER_60S: &str = r#"
-name = "hover-kick"
-duration = 60.0
-[initial]
-kind = "hover"
-position_ned = [0.0, 0.0, -200.0]
-[[phases]]
-kind = "setpoints"
-duration_s = 60.0
-steps = [{ t_s = 0.0, position_ned = [0.0, 0.0, -200.0] }]
-"#;
-
+/// Hover at 200 m for 60 s, holding the point, after a kick of the attitude.
 fn fly_kicked(gains: GainSet, kick: VerticalEuler) -> Vec<Sample> {
-    let mut m = mission_str(HOVER_60S);
+    let src = format!(
+        "name = \"hover-kick\"\nduration = 60.0\n{}{}",
+        hover_at(-200.0),
+        hold(60.0, -200.0)
+    );
+    let mut m = mission_str(&src);
     m.gains = Gains::named(&m.airframe, gains).unwrap();
     m.initial.state.q = quat_from_vertical(kick).into_inner();
-    let mut sim = Simulation::new(m).unwrap();
-    sim.run_collect()
+    fly(m).samples
 }
 
 fn max_dev(samples: &[Sample], from_t: f64) -> f64 {
@@ -93,9 +88,10 @@ const SCHEDULE: [(f64, f64, f64, f64); 10] = [
 fn tuned_set_tracks_the_step_schedule_and_beats_the_published_ise() {
     let mut m = mission_file("vtol-steps.toml");
     m.gains = Gains::named(&m.airframe, GainSet::Tuned).unwrap();
-    let mut sim = Simulation::new(m.clone()).unwrap();
-    let samples = sim.run_collect();
-    let tuned = sim.report(0.0);
+    let Flight {
+        samples,
+        report: tuned,
+    } = fly(m.clone());
     assert_eq!(tuned.outcome, Outcome::Completed);
     // Bounds: each step is reached (within 5 cm) within 5 s — a 4 m step
     // at the ±10° tilt limit takes ≥ 3 s bang-bang — and the overshoot stays
@@ -148,9 +144,7 @@ fn tuned_set_tracks_the_step_schedule_and_beats_the_published_ise() {
     );
 
     m.gains = Gains::named(&m.airframe, GainSet::Published).unwrap();
-    let mut sim = Simulation::new(m).unwrap();
-    sim.run_collect();
-    let published = sim.report(0.0);
+    let published = fly(m).report;
     for name in ["x", "y", "altitude", "theta_v", "psi_v"] {
         let get = |r: &vskye_viz::sim::Report| {
             r.phases[0]
@@ -218,9 +212,7 @@ fn published_set_limit_cycles_in_theta_v() {
 
 #[test]
 fn takes_off_from_the_ground_without_going_below_it() {
-    let mut sim = Simulation::new(mission_file("takeoff.toml")).unwrap();
-    let samples = sim.run_collect();
-    let report = sim.report(0.0);
+    let Flight { samples, report } = fly_file("takeoff.toml");
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
     assert!(
         samples.iter().all(|s| s.state.p_ned.z <= 0.0),
@@ -297,9 +289,7 @@ fn tuned_set_is_stable_with_gain_and_phase_margin() {
         let mut m = mission_file("vtol-steps.toml");
         m.airframe = af;
         m.gains.vtol = nominal.clone();
-        let mut sim = Simulation::new(m).unwrap();
-        let samples = sim.run_collect();
-        let r = sim.report(0.0);
+        let Flight { samples, report: r } = fly(m);
         assert_eq!(r.outcome, Outcome::Completed, "{name}");
         // Still settles at the end of the schedule, attitude quiet.
         let last_10 = &samples[samples.len() - 500..];
@@ -325,9 +315,8 @@ fn tuned_set_is_stable_with_gain_and_phase_margin() {
 #[test]
 fn tuned_set_holds_the_schedule_in_a_steady_wind() {
     // 2 m/s from the west-south-west: the x/y integrals trim out the lean.
-    let mut sim = Simulation::new(mission_file("vtol-steps-windy.toml")).unwrap();
-    let samples = sim.run_collect();
-    assert_eq!(sim.report(0.0).outcome, Outcome::Completed);
+    let Flight { samples, report } = fly_file("vtol-steps-windy.toml");
+    assert_eq!(report.outcome, Outcome::Completed);
     let last_10 = &samples[samples.len() - 500..];
     let dev = last_10
         .iter()

@@ -7,6 +7,8 @@
 
 mod common;
 
+use common::flight::{fly as fly_to_end, Flight};
+use common::text::edit;
 use vskye_viz::frames::{vertical_from_quat, wrap_pi};
 use vskye_viz::mission::Mission;
 use vskye_viz::sim::{Outcome, Simulation};
@@ -19,7 +21,7 @@ fn cycle(speed: f64, from_deg: f64, laws: bool) -> Mission {
 
 /// The same in the mission's light turbulence with `seed`, or steady air.
 fn cycle_in(speed: f64, from_deg: f64, laws: bool, turbulence_seed: Option<u64>) -> Mission {
-    let src = std::fs::read_to_string(common::repo().join("missions/windy-cycle.toml")).unwrap();
+    let src = common::mission_text("windy-cycle.toml");
     let turbulence = "turbulence = \"light\"";
     assert!(
         src.contains(turbulence),
@@ -27,25 +29,22 @@ fn cycle_in(speed: f64, from_deg: f64, laws: bool, turbulence_seed: Option<u64>)
     );
     let src = match turbulence_seed {
         Some(seed) => format!("seed = {seed}\n{src}"),
-        None => src.replace(turbulence, ""),
+        None => edit(&src, &[(turbulence, "")]),
     };
     let (s, c) = from_deg.to_radians().sin_cos();
     let wind = format!("velocity_ned = [{}, {}, 0.0]", -speed * c, -speed * s);
-    let src = src.replace("velocity_ned = [-4.0, 6.928, 0.0]", &wind);
+    let src = edit(&src, &[("velocity_ned = [-4.0, 6.928, 0.0]", &wind)]);
     let src = if laws {
         src
     } else {
-        src.replace("enabled = true", "enabled = false")
+        edit(&src, &[("enabled = true", "enabled = false")])
     };
-    assert!(src.contains(&wind), "the mission's wind line moved");
     Mission::from_toml(&src, "windy-cycle.toml", None).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// (outcome, last touchdown speed m/s, distance from the pad m).
 fn fly(m: Mission) -> (Outcome, f64, f64) {
-    let mut sim = Simulation::new(m).unwrap();
-    let samples = sim.run_collect();
-    let r = sim.report(0.0);
+    let Flight { samples, report: r } = fly_to_end(m);
     let p = samples.last().unwrap().state.p_ned;
     (
         r.outcome,
@@ -92,8 +91,7 @@ fn hover_weathervanes_side_in_and_holds_station_in_8_m_s() {
             -8.0 * c,
             -8.0 * s
         );
-        let mut sim = Simulation::new(common::mission_str(&src)).unwrap();
-        let samples = sim.run_collect();
+        let samples = common::flight::fly_text(&src).samples;
         // The last 10 s: span along the wind (heading ⊥ to it, either tip
         // upwind), small lean, on station.
         for smp in samples.iter().filter(|s| s.t >= 30.0) {
