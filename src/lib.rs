@@ -28,6 +28,7 @@ pub mod metrics;
 pub mod mission;
 pub mod params;
 pub mod plan;
+pub mod rng;
 pub mod rotors;
 pub mod run;
 pub mod sensors;

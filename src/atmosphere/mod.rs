@@ -14,7 +14,7 @@
 //!   given, so another control rate needs no other change.
 //! - The turbulence has its own random stream ([`ATMOSPHERE_STREAM`]) of
 //!   `ChaCha8Rng` seeded with the mission seed (its keystream generated in
-//!   this crate by `sensors::rng::SensorRng`, word for word the same, so the
+//!   this crate by `rng::StreamRng`, word for word the same, so the
 //!   dev profile does not pay for `rand_chacha` compiled at opt-level 0): processes added later with
 //!   other stream ids do not change it, and the same seed gives the same
 //!   air bit for bit.
@@ -33,7 +33,7 @@ pub use dryden::{dryden_scales, DrydenFilter, DrydenScales};
 pub use shear::Shear;
 pub use spec::{GustSpec, ShearLaw, ShearSpec, TurbulenceLevel, WindSpec};
 
-use crate::sensors::rng::SensorRng;
+use crate::rng::StreamRng;
 use nalgebra::Vector3;
 
 /// The ChaCha stream id of the turbulence ("ATMO").
@@ -72,7 +72,7 @@ struct Turbulence {
     w20_m_s: f64,
     speed_floor_m_s: f64,
     filter: DrydenFilter,
-    rng: SensorRng,
+    rng: StreamRng,
     /// Azimuth of the u axis from north (rad); `None` until first set.
     axis_rad: Option<f64>,
     /// (axis, sin, cos) of the last rotation: a held axis (hover) reuses it.
@@ -99,7 +99,7 @@ impl Atmosphere {
     /// Always builds (steady air too), for tests and tools.
     pub fn new(spec: &WindSpec, seed: u64) -> Self {
         let turbulence = spec.w20().map(|w20| {
-            let mut rng = SensorRng::new(seed, ATMOSPHERE_STREAM);
+            let mut rng = StreamRng::new(seed, ATMOSPHERE_STREAM);
             Turbulence {
                 w20_m_s: w20,
                 speed_floor_m_s: spec.turbulence_speed_floor_m_s,

@@ -2,9 +2,9 @@
 //! offset, a slow first-order Gauss-Markov drift and white noise. The pad
 //! (NED origin) is at `ground_pressure_pa`.
 
-use super::rng::SensorRng;
 use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
 use super::{GRAVITY_M_S2, STREAM_BARO};
+use crate::rng::StreamRng;
 use serde::{Deserialize, Serialize};
 
 /// ISA troposphere: sea-level temperature (K), lapse rate (K/m), and the
@@ -100,7 +100,7 @@ pub struct Barometer {
     drive: f64,
     drift_pa: f64,
     schedule: Schedule,
-    rng: SensorRng,
+    rng: StreamRng,
 }
 
 impl Barometer {

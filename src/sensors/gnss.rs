@@ -3,9 +3,9 @@
 //! Position error = per-axis first-order Gauss-Markov (the slow wander of
 //! a real fix) + white noise; velocity error = white noise.
 
-use super::rng::SensorRng;
 use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
 use super::{STREAM_GNSS, TIME_EPS_S};
+use crate::rng::StreamRng;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -101,7 +101,7 @@ pub struct Gnss {
     markov: Vector3<f64>,
     pending: VecDeque<GnssFix>,
     schedule: Schedule,
-    rng: SensorRng,
+    rng: StreamRng,
 }
 
 impl Gnss {

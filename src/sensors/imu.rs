@@ -4,11 +4,11 @@
 //! noise of one-sided density D (σ = D √(f_s/2) per sample) and
 //! saturation at the chip's full scale.
 
-use super::rng::SensorRng;
 use super::{
     check_non_negative, check_positive, normal3, sensor_rng, Problem, Schedule, Truth,
     STREAM_ACCEL, STREAM_GYRO,
 };
+use crate::rng::StreamRng;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::marker::PhantomData;
@@ -121,7 +121,7 @@ pub struct Triad {
     range: f64,
     scale: Vector3<f64>,
     bias: Vector3<f64>,
-    rng: SensorRng,
+    rng: StreamRng,
 }
 
 impl Triad {

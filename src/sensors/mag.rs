@@ -2,9 +2,9 @@
 //! hard-iron offset and white noise. (Soft iron and motor-current fields,
 //! which dominate on real airframes, are not modelled.)
 
-use super::rng::SensorRng;
 use super::{check_finite3, check_non_negative, check_positive, normal3, sensor_rng, Problem};
 use super::{Schedule, Truth, STREAM_MAG};
+use crate::rng::StreamRng;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -67,7 +67,7 @@ pub struct Magnetometer {
     hard_iron: Vector3<f64>,
     sigma: f64,
     schedule: Schedule,
-    rng: SensorRng,
+    rng: StreamRng,
 }
 
 impl Magnetometer {

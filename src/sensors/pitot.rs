@@ -11,9 +11,9 @@
 //! is good to ~10° flow angle and badly wrong beyond ~20°: the estimator
 //! flags airspeed invalid there. The rotor slipstream is not modelled.
 
-use super::rng::SensorRng;
 use super::STREAM_PITOT;
 use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
+use crate::rng::StreamRng;
 use serde::{Deserialize, Serialize};
 
 /// `[sensors.pitot]`.
@@ -75,7 +75,7 @@ impl PitotSample {
 pub struct Pitot {
     p: PitotParams,
     schedule: Schedule,
-    rng: SensorRng,
+    rng: StreamRng,
 }
 
 impl Pitot {

@@ -1,4 +1,4 @@
-//! The sensors' random streams: `rand_chacha`'s `ChaCha8Rng` seeded from
+//! The random streams of the sensors and the atmosphere: `rand_chacha`'s `ChaCha8Rng` seeded from
 //! the mission seed and a stream id, with its keystream generated here.
 //!
 //! Why: the dev profile (where tests and `vskye-viz bench` run) optimises
@@ -21,7 +21,7 @@ const SIGMA: [u32; 4] = [0x6170_7865, 0x3320_646e, 0x7962_2d32, 0x6b20_6574];
 
 /// `ChaCha8Rng::seed_from_u64(seed)` with `set_stream(stream)`.
 #[derive(Debug, Clone)]
-pub struct SensorRng {
+pub struct StreamRng {
     key: [u32; 8],
     /// Block counter of the next refill.
     counter: u64,
@@ -42,7 +42,7 @@ fn quarter(x: &mut [u32; 16], a: usize, b: usize, c: usize, d: usize) {
     x[b] = (x[b] ^ x[c]).rotate_left(7);
 }
 
-impl SensorRng {
+impl StreamRng {
     pub fn new(seed: u64, stream: u64) -> Self {
         let seed = ChaCha8Rng::seed_from_u64(seed).get_seed();
         let mut key = [0u32; 8];
@@ -100,7 +100,7 @@ impl SensorRng {
     }
 }
 
-impl RngCore for SensorRng {
+impl RngCore for StreamRng {
     #[inline]
     fn next_u32(&mut self) -> u32 {
         if self.index >= BUF {
@@ -147,7 +147,7 @@ mod tests {
     #[test]
     fn the_stream_is_chacha8rngs() {
         for (seed, stream) in [(0u64, 0u64), (1, 0x5345_4E53_0001), (u64::MAX, 77)] {
-            let mut ours = SensorRng::new(seed, stream);
+            let mut ours = StreamRng::new(seed, stream);
             let mut theirs = ChaCha8Rng::seed_from_u64(seed);
             theirs.set_stream(stream);
             // Mixed widths, so that u64 reads straddle refills both ways.
