@@ -246,20 +246,22 @@ fn bad_sensor_keys_and_values_are_located() {
 #[test]
 fn paper_mission_on_sensors_in_turbulence() {
     use vskye_viz::atmosphere::TurbulenceLevel;
-    let src = std::fs::read_to_string(common::repo().join("missions/paper-sensors-turbulent.toml"))
-        .unwrap();
+    let src = common::mission_text("paper-sensors-turbulent.toml");
     let shipped = common::mission_str(&src);
     assert!(shipped.sensors.enabled);
     assert_eq!(shipped.wind.turbulence, Some(TurbulenceLevel::Moderate));
     assert_eq!(shipped.wind.gusts.len(), 1);
     let variant = |seed: u64, level: &str| {
-        common::mission_str(
-            &src.replace("seed = 1\n", &format!("seed = {seed}\n"))
-                .replace(
+        common::mission_str(&edit(
+            &src,
+            &[
+                ("seed = 1\n", &format!("seed = {seed}\n")),
+                (
                     "turbulence = \"moderate\"",
                     &format!("turbulence = \"{level}\""),
                 ),
-        )
+            ],
+        ))
     };
     let runs: Vec<(u64, &str, Report)> = std::thread::scope(|sc| {
         let hs: Vec<_> = [(1, "moderate"), (2, "moderate"), (3, "moderate")]
@@ -267,7 +269,7 @@ fn paper_mission_on_sensors_in_turbulence() {
             .chain([(1, "light"), (2, "light"), (3, "light")])
             .map(|(seed, level)| {
                 let m = variant(seed, level);
-                sc.spawn(move || (seed, level, fly(m)))
+                sc.spawn(move || (seed, level, report_of(m)))
             })
             .collect();
         hs.into_iter().map(|h| h.join().unwrap()).collect()
