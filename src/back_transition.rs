@@ -69,7 +69,7 @@
 //! ±0.7 rad a 4 m/s headwind works (`tests/fixed_wing.rs`).
 
 use crate::aerodynamics::aero_loads;
-use crate::control::shaping::{approach, Dwell};
+use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, Pid, PidGains, RotorHold, Virtual};
 use crate::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::frames::{euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler};
@@ -293,7 +293,7 @@ pub struct BackTransitionController {
     /// Attitude held while the rotors reverse.
     q_hold: UnitQuaternion<f64>,
     brake_at: Option<f64>,
-    pitch_ref: Option<f64>,
+    pitch: PitchRamp,
     settled: Dwell,
     u_prev: Virtual,
     /// Wind-aware completion and brake limits (`[controller.wind]`).
@@ -336,7 +336,7 @@ impl BackTransitionController {
             t: 0.0,
             q_hold: UnitQuaternion::identity(),
             brake_at: None,
-            pitch_ref: None,
+            pitch: PitchRamp::default(),
             settled: Dwell::default(),
             u_prev: Virtual::default(),
             wind: None,
@@ -379,7 +379,7 @@ impl BackTransitionController {
         self.u_prev = *u_now;
         self.t = 0.0;
         self.brake_at = None;
-        self.pitch_ref = None;
+        self.pitch.reset();
         self.settled.reset();
         self.hold.reset();
         self.vel.iter_mut().for_each(Pid::reset);
@@ -441,7 +441,7 @@ impl BackTransitionController {
         {
             self.phase = BackTransitionPhase::Brake;
             self.brake_at = Some(self.t);
-            self.pitch_ref = Some(m.euler.pitch);
+            self.pitch.start_at(m.euler.pitch);
             self.hold.reset();
             self.vel.iter_mut().for_each(Pid::reset);
         }
@@ -487,10 +487,13 @@ impl BackTransitionController {
                 // The pitch (3-2-1) reference slews from the measured pitch
                 // toward −90° + θ_v: fast, but slowing on the last degrees.
                 let target = theta_v_cmd - FRAC_PI_2;
-                let max_step = p.pitch_rate_deg_s.to_radians() * self.ts;
-                let prev = self.pitch_ref.unwrap_or(target);
-                let pitch_ref = approach(prev, target, p.pitch_approach_per_s, max_step, self.ts);
-                self.pitch_ref = Some(pitch_ref);
+                let pitch_ref = self.pitch.step(
+                    target,
+                    target,
+                    p.pitch_rate_deg_s,
+                    p.pitch_approach_per_s,
+                    self.ts,
+                );
                 let theta_v_ref = pitch_ref + FRAC_PI_2;
                 // Sideways tilt only once the nose is well down: near level
                 // flight ψ_v is a yaw, i.e. sideslip.
@@ -900,16 +903,13 @@ mod tests {
 
     #[test]
     fn params_round_trip_validate_and_reject_unknown_keys() {
-        let p = BackTransitionParams::default();
-        p.validate().unwrap();
-        let text = toml::to_string(&p).unwrap();
-        assert_eq!(toml::from_str::<BackTransitionParams>(&text).unwrap(), p);
+        let p =
+            crate::params::test_support::assert_table_round_trips(BackTransitionParams::validate);
         let partial: BackTransitionParams =
             toml::from_str("decelerate_pull_throttle = 0.0\nmax_tilt_deg = 12.0").unwrap();
         assert_eq!(partial.decelerate_pull_throttle, 0.0);
         assert_eq!(partial.max_tilt_deg, 12.0);
         assert_eq!(partial.hold_s, p.hold_s);
-        assert!(toml::from_str::<BackTransitionParams>("bogus = 1").is_err());
         for bad in [
             BackTransitionParams {
                 decelerate_pull_throttle: 1.5,

@@ -185,31 +185,51 @@ mod tests {
         assert!((e.pitch + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
     }
 
+    /// Every (middle angle, two outer angles) of the grids round-trips
+    /// through the quaternion: the rotation always, the angles (as
+    /// `[middle, outer 1, outer 2]`) while the conditioning allows (error ~
+    /// eps / cos(middle)).
+    fn assert_round_trips<A: Copy + std::fmt::Debug>(
+        grid: ([f64; 8], [f64; 5], [f64; 5]),
+        make: impl Fn([f64; 3]) -> A,
+        angles: impl Fn(&A) -> [f64; 3],
+        to_q: impl Fn(A) -> UnitQuaternion<f64>,
+        from_q: impl Fn(&UnitQuaternion<f64>) -> A,
+    ) {
+        for &mid in &grid.0 {
+            for &a in &grid.1 {
+                for &b in &grid.2 {
+                    let x = make([mid, a, b]);
+                    let q = to_q(x);
+                    let back = from_q(&q);
+                    assert!(same_rotation(&to_q(back), &q, 1e-9), "{x:?} -> {back:?}");
+                    if mid.cos() > 1e-3 {
+                        let [m2, a2, b2] = angles(&back);
+                        assert!((m2 - mid).abs() < 1e-9, "{x:?} {back:?}");
+                        assert!(wrap_pi(a2 - a).abs() < 1e-9, "{x:?} {back:?}");
+                        assert!(wrap_pi(b2 - b).abs() < 1e-9, "{x:?} {back:?}");
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn euler_round_trips_everywhere_including_near_gimbal_lock() {
         // Regular values and ones 3e-8, 1e-4 and 3e-9 rad from gimbal lock.
         let h = std::f64::consts::FRAC_PI_2;
         let pitches = [-h + 3e-8, -1.5, -0.7, 0.0, 0.3, 1.2, h - 1e-4, h - 3e-9];
-        for &pitch in &pitches {
-            for &roll in &[-3.0, -1.0, 0.0, 0.5, 2.9] {
-                for &yaw in &[-3.1, -0.4, 0.0, 1.0, 3.0] {
-                    let e = Euler { roll, pitch, yaw };
-                    let q = quat_from_euler(e);
-                    let back = euler_from_quat(&q);
-                    // The rotation always round-trips exactly.
-                    assert!(
-                        same_rotation(&quat_from_euler(back), &q, 1e-9),
-                        "{e:?} -> {back:?}"
-                    );
-                    // Angles round-trip while conditioning allows (error ~ eps / cos θ).
-                    if pitch.cos() > 1e-3 {
-                        assert!((back.pitch - pitch).abs() < 1e-9);
-                        assert!(wrap_pi(back.roll - roll).abs() < 1e-9, "{e:?} {back:?}");
-                        assert!(wrap_pi(back.yaw - yaw).abs() < 1e-9);
-                    }
-                }
-            }
-        }
+        assert_round_trips(
+            (
+                pitches,
+                [-3.0, -1.0, 0.0, 0.5, 2.9],
+                [-3.1, -0.4, 0.0, 1.0, 3.0],
+            ),
+            |[pitch, roll, yaw]| Euler { roll, pitch, yaw },
+            |e| [e.pitch, e.roll, e.yaw],
+            quat_from_euler,
+            euler_from_quat,
+        );
         // Exactly at the singularity the rotation is still recovered.
         let q = quat_from_euler(Euler {
             roll: 0.4,
@@ -225,28 +245,21 @@ mod tests {
         // Regular values and ones 3e-8, 1e-4 and 3e-9 rad from level flight.
         let h = std::f64::consts::FRAC_PI_2;
         let thetas = [-h + 3e-8, -1.4, -0.5, 0.0, 0.2, 1.0, h - 1e-4, h - 3e-9];
-        for &theta_v in &thetas {
-            for &phi_v in &[-3.0, -1.2, 0.0, 0.7, 3.1] {
-                for &psi_v in &[-2.9, -0.3, 0.0, 0.9, 3.0] {
-                    let v = VerticalEuler {
-                        phi_v,
-                        theta_v,
-                        psi_v,
-                    };
-                    let q = quat_from_vertical(v);
-                    let back = vertical_from_quat(&q);
-                    assert!(
-                        same_rotation(&quat_from_vertical(back), &q, 1e-9),
-                        "{v:?} {back:?}"
-                    );
-                    if theta_v.cos() > 1e-3 {
-                        assert!((back.theta_v - theta_v).abs() < 1e-9);
-                        assert!(wrap_pi(back.phi_v - phi_v).abs() < 1e-9);
-                        assert!(wrap_pi(back.psi_v - psi_v).abs() < 1e-9);
-                    }
-                }
-            }
-        }
+        assert_round_trips(
+            (
+                thetas,
+                [-3.0, -1.2, 0.0, 0.7, 3.1],
+                [-2.9, -0.3, 0.0, 0.9, 3.0],
+            ),
+            |[theta_v, phi_v, psi_v]| VerticalEuler {
+                phi_v,
+                theta_v,
+                psi_v,
+            },
+            |v| [v.theta_v, v.phi_v, v.psi_v],
+            quat_from_vertical,
+            vertical_from_quat,
+        );
         // Level flight is the vertical set's singularity; hover is regular.
         let level = quat_from_euler(Euler {
             roll: 0.0,

@@ -260,3 +260,21 @@ pub fn suggest(word: &str, known: &[&str]) -> String {
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .map_or(String::new(), |(_, k)| format!(", did you mean `{k}`?"))
 }
+
+/// Test support shared by the parameter tables' tests.
+#[cfg(test)]
+pub(crate) mod test_support {
+    /// The table's defaults pass `validate`, survive a TOML round trip and
+    /// an unknown key is refused; returns the defaults.
+    pub(crate) fn assert_table_round_trips<P>(validate: impl Fn(&P) -> Result<(), String>) -> P
+    where
+        P: Default + PartialEq + std::fmt::Debug + serde::Serialize + serde::de::DeserializeOwned,
+    {
+        let p = P::default();
+        validate(&p).unwrap();
+        let text = toml::to_string(&p).unwrap();
+        assert_eq!(toml::from_str::<P>(&text).unwrap(), p);
+        assert!(toml::from_str::<P>("bogus = 1").is_err());
+        p
+    }
+}

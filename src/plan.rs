@@ -7,7 +7,7 @@
 //! [`TRANSITION_S`] each.
 
 use crate::frames::vertical_from_quat;
-use crate::mission::{Mission, Phase, PlannedPhase, TransitionStrategy, Waypoint};
+use crate::mission::{Mission, Phase, PlannedPhase, SetpointStep, TransitionStrategy, Waypoint};
 use crate::sim::DEFAULT_CAP_S;
 use nalgebra::Vector3;
 use std::fmt::Write;
@@ -175,6 +175,89 @@ fn legs_through(
         .collect()
 }
 
+/// The timed setpoint steps, one detail line each; moves `pos` and
+/// `heading` along and returns the distance between the positions.
+fn setpoint_steps(
+    steps: &[SetpointStep],
+    pos: &mut Vector3<f64>,
+    heading: &mut f64,
+    details: &mut Vec<String>,
+) -> f64 {
+    let mut moved = 0.0;
+    for s in steps {
+        let mut what = Vec::new();
+        if let Some(pn) = s.position_ned {
+            let pn = Vector3::from(pn);
+            what.push(format!(
+                "position {} ({} from the last)",
+                fmt_ned(&pn),
+                fmt_m((pn - *pos).norm())
+            ));
+            moved += (pn - *pos).norm();
+            *pos = pn;
+        }
+        if let Some(h) = s.heading_deg {
+            what.push(format!("heading {}", deg(h.to_radians())));
+            *heading = h.to_radians();
+        }
+        if let Some(a) = s.altitude_m {
+            what.push(format!("altitude {} m", num(a)));
+            pos.z = -a;
+        }
+        if let Some(b) = s.bearing_deg {
+            what.push(format!("bearing {}", deg(b.to_radians())));
+        }
+        if let Some(v) = s.airspeed_m_s {
+            what.push(format!("airspeed {v} m/s"));
+        }
+        details.push(format!("t = {} s: {}", s.t_s, what.join(", ")));
+    }
+    moved
+}
+
+/// A transition's leg (about half the airspeed over [`TRANSITION_S`],
+/// toward its target or along the heading) and its summary.
+fn transition_leg(
+    strategy: TransitionStrategy,
+    toward_ned: Option<Vector3<f64>>,
+    airspeed_m_s: f64,
+    reverse_at_pitch_deg: f64,
+    pos: &mut Vector3<f64>,
+    heading: &mut f64,
+) -> (Leg, String) {
+    let dir = match toward_ned {
+        Some(t) if (t - *pos).xy().norm() > 1e-9 => {
+            let d = (t - *pos).xy().normalize();
+            *heading = d.y.atan2(d.x);
+            Vector3::new(d.x, d.y, 0.0)
+        }
+        _ => Vector3::new(heading.cos(), heading.sin(), 0.0),
+    };
+    // About half the airspeed on average over the transition.
+    let d = 0.5 * airspeed_m_s * TRANSITION_S;
+    let to = *pos + dir * d;
+    let leg = Leg {
+        from_ned: *pos,
+        to_ned: to,
+        distance_m: d,
+        duration_s: TRANSITION_S,
+    };
+    *pos = to;
+    let how = match strategy {
+        TransitionStrategy::Paper => "paper strategy (fixed-wing loops at once)".to_string(),
+        TransitionStrategy::PitchUp => {
+            format!("pitch-up strategy, thrust reversed at {reverse_at_pitch_deg}°")
+        }
+    };
+    let toward = toward_ned.map_or(format!("along the heading {}", deg(*heading)), |t| {
+        format!("toward {}", fmt_ned(&t))
+    });
+    (
+        leg,
+        format!("to fixed wing at {airspeed_m_s} m/s {toward}, {how}"),
+    )
+}
+
 fn plan_phase(
     index: usize,
     p: &PlannedPhase,
@@ -206,36 +289,7 @@ fn plan_phase(
             )
         }
         Phase::Setpoints { duration_s, steps } => {
-            let mut moved = 0.0;
-            for s in steps {
-                let mut what = Vec::new();
-                if let Some(pn) = s.position_ned {
-                    let pn = Vector3::from(pn);
-                    what.push(format!(
-                        "position {} ({} from the last)",
-                        fmt_ned(&pn),
-                        fmt_m((pn - *pos).norm())
-                    ));
-                    moved += (pn - *pos).norm();
-                    *pos = pn;
-                }
-                if let Some(h) = s.heading_deg {
-                    what.push(format!("heading {}", deg(h.to_radians())));
-                    *heading = h.to_radians();
-                }
-                if let Some(a) = s.altitude_m {
-                    what.push(format!("altitude {} m", num(a)));
-                    pos.z = -a;
-                }
-                if let Some(b) = s.bearing_deg {
-                    what.push(format!("bearing {}", deg(b.to_radians())));
-                }
-                if let Some(v) = s.airspeed_m_s {
-                    what.push(format!("airspeed {v} m/s"));
-                }
-                details.push(format!("t = {} s: {}", s.t_s, what.join(", ")));
-            }
-            setpoint_distance = moved;
+            setpoint_distance = setpoint_steps(steps, pos, heading, &mut details);
             (
                 format!(
                     "{} timed setpoint step(s) over {}",
@@ -265,39 +319,16 @@ fn plan_phase(
             airspeed_m_s,
             reverse_at_pitch_deg,
         } => {
-            let dir = match toward_ned {
-                Some(t) if (t - *pos).xy().norm() > 1e-9 => {
-                    let d = (t - *pos).xy().normalize();
-                    *heading = d.y.atan2(d.x);
-                    Vector3::new(d.x, d.y, 0.0)
-                }
-                _ => Vector3::new(heading.cos(), heading.sin(), 0.0),
-            };
-            // About half the airspeed on average over the transition.
-            let d = 0.5 * airspeed_m_s * TRANSITION_S;
-            let to = *pos + dir * d;
-            legs.push(Leg {
-                from_ned: *pos,
-                to_ned: to,
-                distance_m: d,
-                duration_s: TRANSITION_S,
-            });
-            *pos = to;
-            let how = match strategy {
-                TransitionStrategy::Paper => {
-                    "paper strategy (fixed-wing loops at once)".to_string()
-                }
-                TransitionStrategy::PitchUp => {
-                    format!("pitch-up strategy, thrust reversed at {reverse_at_pitch_deg}°")
-                }
-            };
-            let toward = toward_ned.map_or(format!("along the heading {}", deg(*heading)), |t| {
-                format!("toward {}", fmt_ned(&t))
-            });
-            (
-                format!("to fixed wing at {airspeed_m_s} m/s {toward}, {how}"),
-                TRANSITION_S,
-            )
+            let (leg, summary) = transition_leg(
+                *strategy,
+                *toward_ned,
+                *airspeed_m_s,
+                *reverse_at_pitch_deg,
+                pos,
+                heading,
+            );
+            legs.push(leg);
+            (summary, TRANSITION_S)
         }
         Phase::FixedWing {
             waypoints,
@@ -365,6 +396,41 @@ pub fn describe(m: &Mission) -> String {
     for line in m.description.trim().lines() {
         let _ = writeln!(s, "  | {}", line.trim_end());
     }
+    describe_setup(&mut s, m);
+    let _ = writeln!(s, "  phases:");
+    for p in &plan.phases {
+        describe_phase(&mut s, m, p);
+    }
+    if !m.inputs.is_empty() {
+        let first = m.inputs.first().map_or(0.0, |i| i.t);
+        let last = m.inputs.last().map_or(0.0, |i| i.t);
+        let _ = writeln!(
+            s,
+            "  inputs: {} scripted setpoint change(s) from t = {first} s to {last} s",
+            m.inputs.len()
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  total: ≈ {}, {} flown",
+        fmt_s(plan.duration_s),
+        fmt_m(plan.distance_m)
+    );
+    if let Some(cap) = m.duration_s {
+        if m.open_loop.is_empty() && cap < plan.duration_s {
+            let _ = writeln!(
+                s,
+                "  note: the duration cap ({}) ends the flight before the plan does",
+                fmt_s(cap)
+            );
+        }
+    }
+    s
+}
+
+/// Where and how the flight starts, the air, the gains (and what
+/// overrides them), the timing and the sensors.
+fn describe_setup(s: &mut String, m: &Mission) {
     let ic = &m.initial;
     let st = &ic.state;
     let start = if !m.open_loop.is_empty() {
@@ -445,71 +511,48 @@ pub fn describe(m: &Mission) -> String {
     if m.sensors.enabled {
         s.push_str(&m.estimator.describe());
     }
-    let _ = writeln!(s, "  phases:");
-    for p in &plan.phases {
-        let _ = writeln!(
-            s,
-            "  {:>3}. {} `{}`: {}  [≈ {}]",
-            p.index,
-            p.kind,
-            p.name,
-            p.summary,
-            fmt_s(p.duration_s)
-        );
-        for (j, l) in p.legs.iter().enumerate() {
-            let extra = match m.phases.get(p.index).map(|x| &x.phase) {
-                Some(Phase::Vtol { waypoints, .. }) | Some(Phase::FixedWing { waypoints, .. }) => {
-                    let w = &waypoints[j];
-                    let mut e = format!(", within {} m", num(w.acceptance_radius_m));
-                    if w.hold_s > 0.0 {
-                        let _ = write!(e, ", hold {}", fmt_s(w.hold_s));
-                    }
-                    if let Some(h) = w.heading {
-                        let _ = write!(e, ", heading {}", deg(h));
-                    }
-                    if let Some(v) = w.airspeed_m_s {
-                        let _ = write!(e, ", {v} m/s");
-                    }
-                    format!("waypoint {j} {}{e}", fmt_ned(&l.to_ned))
-                }
-                _ => format!("{} → {}", fmt_ned(&l.from_ned), fmt_ned(&l.to_ned)),
-            };
-            let _ = writeln!(
-                s,
-                "         {extra}: leg {}, ≈ {}",
-                fmt_m(l.distance_m),
-                fmt_s(l.duration_s)
-            );
-        }
-        for d in &p.details {
-            let _ = writeln!(s, "         {d}");
-        }
-    }
-    if !m.inputs.is_empty() {
-        let first = m.inputs.first().map_or(0.0, |i| i.t);
-        let last = m.inputs.last().map_or(0.0, |i| i.t);
-        let _ = writeln!(
-            s,
-            "  inputs: {} scripted setpoint change(s) from t = {first} s to {last} s",
-            m.inputs.len()
-        );
-    }
+}
+
+/// A phase's line, then one per leg (with a waypoint's radius, hold,
+/// heading and airspeed) and its details.
+fn describe_phase(s: &mut String, m: &Mission, p: &PlanPhase) {
     let _ = writeln!(
         s,
-        "  total: ≈ {}, {} flown",
-        fmt_s(plan.duration_s),
-        fmt_m(plan.distance_m)
+        "  {:>3}. {} `{}`: {}  [≈ {}]",
+        p.index,
+        p.kind,
+        p.name,
+        p.summary,
+        fmt_s(p.duration_s)
     );
-    if let Some(cap) = m.duration_s {
-        if m.open_loop.is_empty() && cap < plan.duration_s {
-            let _ = writeln!(
-                s,
-                "  note: the duration cap ({}) ends the flight before the plan does",
-                fmt_s(cap)
-            );
-        }
+    for (j, l) in p.legs.iter().enumerate() {
+        let extra = match m.phases.get(p.index).map(|x| &x.phase) {
+            Some(Phase::Vtol { waypoints, .. }) | Some(Phase::FixedWing { waypoints, .. }) => {
+                let w = &waypoints[j];
+                let mut e = format!(", within {} m", num(w.acceptance_radius_m));
+                if w.hold_s > 0.0 {
+                    let _ = write!(e, ", hold {}", fmt_s(w.hold_s));
+                }
+                if let Some(h) = w.heading {
+                    let _ = write!(e, ", heading {}", deg(h));
+                }
+                if let Some(v) = w.airspeed_m_s {
+                    let _ = write!(e, ", {v} m/s");
+                }
+                format!("waypoint {j} {}{e}", fmt_ned(&l.to_ned))
+            }
+            _ => format!("{} → {}", fmt_ned(&l.from_ned), fmt_ned(&l.to_ned)),
+        };
+        let _ = writeln!(
+            s,
+            "         {extra}: leg {}, ≈ {}",
+            fmt_m(l.distance_m),
+            fmt_s(l.duration_s)
+        );
     }
-    s
+    for d in &p.details {
+        let _ = writeln!(s, "         {d}");
+    }
 }
 
 /// The loops (top-level entries) in which two gain sets differ.

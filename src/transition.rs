@@ -33,7 +33,7 @@
 //! fixed-wing controller is flying. "Level flight" is reached at the start
 //! of that window.
 
-use crate::control::shaping::{approach, Dwell};
+use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
 use crate::fixed_wing::{FixedWingController, FixedWingGains, FwOutput, FwRefs};
 use crate::frames::{quat_from_euler, Euler};
@@ -190,7 +190,7 @@ pub struct TransitionController {
     hold: RotorHold,
     phase: TransitionPhase,
     t: f64,
-    pitch_ref: Option<f64>,
+    pitch: PitchRamp,
     level: Dwell,
     u_prev: Virtual,
 }
@@ -223,7 +223,7 @@ impl TransitionController {
                 Strategy::PitchUp => TransitionPhase::Rotate,
             },
             t: 0.0,
-            pitch_ref: None,
+            pitch: PitchRamp::default(),
             level: Dwell::default(),
             u_prev: Virtual::default(),
         }
@@ -251,7 +251,7 @@ impl TransitionController {
         self.u_prev = *u_now;
         self.t = 0.0;
         self.level.reset();
-        self.pitch_ref = None;
+        self.pitch.reset();
         self.hold.reset();
         match self.params.strategy {
             Strategy::Paper => {
@@ -320,10 +320,13 @@ impl TransitionController {
                 } else {
                     p.accelerate_pitch_deg.to_radians()
                 };
-                let max_step = p.pitch_rate_deg_s.to_radians() * self.ts;
-                let prev = self.pitch_ref.unwrap_or(e.pitch);
-                let pitch_ref = approach(prev, target, p.pitch_approach_per_s, max_step, self.ts);
-                self.pitch_ref = Some(pitch_ref);
+                let pitch_ref = self.pitch.step(
+                    e.pitch,
+                    target,
+                    p.pitch_rate_deg_s,
+                    p.pitch_approach_per_s,
+                    self.ts,
+                );
                 let euler_ref = Euler {
                     roll: 0.0,
                     pitch: pitch_ref,
@@ -681,15 +684,11 @@ mod tests {
 
     #[test]
     fn params_round_trip_validate_and_reject_unknown_keys() {
-        let p = TransitionParams::default();
-        p.validate().unwrap();
-        let text = toml::to_string(&p).unwrap();
-        assert_eq!(toml::from_str::<TransitionParams>(&text).unwrap(), p);
+        crate::params::test_support::assert_table_round_trips(TransitionParams::validate);
         let partial: TransitionParams =
             toml::from_str("strategy = \"paper\"\nreverse_at_pitch_deg = -20.0").unwrap();
         assert_eq!(partial.strategy, Strategy::Paper);
         assert_eq!(partial.reverse_at_pitch_deg, -20.0);
-        assert!(toml::from_str::<TransitionParams>("bogus = 1").is_err());
         let bad = TransitionParams {
             accelerate_throttle: 1.5,
             ..Default::default()

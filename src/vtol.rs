@@ -297,12 +297,7 @@ impl VtolController {
             Some(pid) => pid.update(wrap_pi(r.heading - h), 0.0),
             None => 0.0,
         };
-        let u = Virtual {
-            u1: self.psi_v.update(psi_v_ref, m.vertical.psi_v),
-            u2: self.theta_v.update(theta_v_ref, m.vertical.theta_v),
-            u3: self.rate_p.update(p_ref, m.w_body.x),
-            u4: self.vz.update(vz_ref, m.v_ned.z),
-        };
+        let u = self.inner(theta_v_ref, psi_v_ref, p_ref, vz_ref, m);
         VtolOutput {
             u,
             theta_v_ref,
@@ -316,6 +311,24 @@ impl VtolController {
     /// `update` with the wind laws: lean feed-forward from the aero-force
     /// observer, lean limits around it, weathervane heading, and the x/y
     /// integrators turned with the heading (they hold a lean fixed in NED).
+    /// The inner loops, the same with and without the wind laws: the
+    /// vertical Euler angles, the heading rate and the vertical speed.
+    fn inner(
+        &mut self,
+        theta_v_ref: f64,
+        psi_v_ref: f64,
+        p_ref: f64,
+        vz_ref: f64,
+        m: &Estimate,
+    ) -> Virtual {
+        Virtual {
+            u1: self.psi_v.update(psi_v_ref, m.vertical.psi_v),
+            u2: self.theta_v.update(theta_v_ref, m.vertical.theta_v),
+            u3: self.rate_p.update(p_ref, m.w_body.x),
+            u4: self.vz.update(vz_ref, m.v_ned.z),
+        }
+    }
+
     fn update_in_wind(&mut self, r: &VtolRefs, m: &Estimate) -> VtolOutput {
         let h = m.vertical.phi_v;
         if let Some(h0) = self.last_heading {
@@ -371,12 +384,7 @@ impl VtolController {
                 Some(pid) => pid.update(wrap_pi(heading_ref - h), 0.0),
                 None => 0.0,
             };
-        let u = Virtual {
-            u1: self.psi_v.update(psi_v_ref, m.vertical.psi_v),
-            u2: self.theta_v.update(theta_v_ref, m.vertical.theta_v),
-            u3: self.rate_p.update(p_ref, m.w_body.x),
-            u4: self.vz.update(vz_ref, m.v_ned.z),
-        };
+        let u = self.inner(theta_v_ref, psi_v_ref, p_ref, vz_ref, m);
         let w = self.wind.as_mut().expect("wind laws on");
         w.observer.update(&m.v_ned, &m.q, &u);
         VtolOutput {

@@ -617,6 +617,62 @@ fn sensors_are_recorded() {
         .any(|k| k.starts_with("/world/estimate") || k.starts_with("/world/sensors")));
 }
 
+/// Flying on sensors, the estimate's vertical Euler plot is gated like the
+/// VTOL loops: values while hovering, none in fixed-wing flight (at most
+/// the one empty row that breaks the line); its 3-2-1 plot is not gated.
+#[test]
+fn the_estimated_vertical_euler_angles_are_plotted_while_rotor_borne() {
+    if !reader_available("the_estimated_vertical_euler_angles_are_plotted_while_rotor_borne") {
+        return;
+    }
+    let dir = tempdir();
+    let (toml, rrd) = (dir.path().join("m.toml"), dir.path().join("m.rrd"));
+    std::fs::write(
+        &toml,
+        r#"
+[sensors]
+enabled = true
+[initial]
+kind = "hover"
+position_ned = [0.0, 0.0, -100.0]
+[[phases]]
+kind = "vtol"
+waypoints = [{ position_ned = [0.0, 0.0, -100.0], hold_s = 5.0 }]
+[[phases]]
+kind = "transition"
+toward_ned = [300.0, 0.0, -100.0]
+[[phases]]
+kind = "fixed_wing"
+waypoints = [{ position_ned = [600.0, 0.0, -100.0] }]
+"#,
+    )
+    .unwrap();
+    let out = bin()
+        .arg(&toml)
+        .args(["--fast", "--quiet", "--duration", "25", "--save"])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&rrd);
+    assert_complete(&s);
+    let modes = mode_intervals(&s);
+    for p in vskye_viz::logger::ROTOR_BORNE_ESTIMATE_PLOTS {
+        let p = format!("/{p}");
+        // Every hover row but the first, before the estimator has aligned.
+        let (hover, hover_values) = rows_in_mode(&s, &p, &modes, "vtol");
+        assert!(
+            hover > 200 && hover_values + 1 >= hover,
+            "{p}: {hover_values} of {hover} in hover"
+        );
+        let (fw, fw_values) = rows_in_mode(&s, &p, &modes, "fixed_wing");
+        assert_eq!(fw_values, 0, "{p}: {fw_values} values in fixed-wing flight");
+        assert!(fw <= 1, "{p}: {fw} rows in fixed-wing flight");
+    }
+    let (fw, fw_values) = rows_in_mode(&s, "/plots/estimate/attitude_euler", &modes, "fixed_wing");
+    assert!(fw > 500 && fw_values == fw, "{fw_values} of {fw}");
+}
+
 /// Time intervals of the mode lane: [(start_ns, end_ns, mode)].
 fn mode_intervals(s: &Value) -> Vec<(i64, i64, String)> {
     let modes: Vec<(i64, String)> = s["modes"]

@@ -208,21 +208,18 @@ mod tests {
 
     #[test]
     fn bad_distributions_say_why() {
-        assert!(vary("{ normal = [1, -1] }")
-            .unwrap_err()
-            .contains("sd must be ≥ 0"));
-        assert!(vary("{ uniform = [2, 1] }")
-            .unwrap_err()
-            .contains("lo < hi"));
-        assert!(vary("{ choice = [] }").unwrap_err().contains("non-empty"));
-        assert!(vary("{ nromal = [1, 1] }")
-            .unwrap_err()
-            .contains("did you mean `normal`"));
-        assert!(vary("{ normal = [0, 1], truncate = [5, 6] }")
-            .unwrap_err()
-            .contains("mean ± 3 sd"));
+        for (src, why) in [
+            ("{ normal = [1, -1] }", "sd must be ≥ 0"),
+            ("{ uniform = [2, 1] }", "lo < hi"),
+            ("{ choice = [] }", "non-empty"),
+            ("{ nromal = [1, 1] }", "did you mean `normal`"),
+            ("{ normal = [0, 1], truncate = [5, 6] }", "mean ± 3 sd"),
+            ("3", "expected a distribution"),
+        ] {
+            let e = vary(src).unwrap_err();
+            assert!(e.contains(why), "{src}: {e}");
+        }
         assert!(vary("{ choice = [1, 2], truncate = [0, 1] }").is_err());
         assert!(vary("{ normal = [0, 1], uniform = [0, 1] }").is_err());
-        assert!(vary("3").unwrap_err().contains("expected a distribution"));
     }
 }

@@ -352,7 +352,6 @@ impl CostFunction for Problem<'_> {
 /// quarter of each range, until the budget is spent or the simplex has
 /// converged.
 pub fn run(c: &Campaign, s: &Study, jobs: usize, progress: bool) -> Result<OptResult, String> {
-    use std::io::IsTerminal;
     let u0: Vec<f64> = s
         .parameters
         .iter()
@@ -364,18 +363,11 @@ pub fn run(c: &Campaign, s: &Study, jobs: usize, progress: bool) -> Result<OptRe
         u[j] += if u[j] + 0.25 <= 1.0 { 0.25 } else { -0.25 };
         simplex.push(u);
     }
-    let bar = if progress && std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(s.budget as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:30} {pos}/{len} evaluations  {elapsed} elapsed, ETA {eta}",
-            )
-            .expect("a valid template"),
-        );
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = super::runner::progress_bar(
+        progress,
+        s.budget as usize,
+        "{bar:30} {pos}/{len} evaluations  {elapsed} elapsed, ETA {eta}",
+    );
     let problem = Problem {
         c,
         s,

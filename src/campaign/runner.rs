@@ -233,6 +233,17 @@ pub fn fly_all(
     Ok(rows.into_iter().map(|(r, _)| r).collect())
 }
 
+/// A progress bar of `len` steps drawn with `template` on a terminal's
+/// stderr when `progress` is asked for; a hidden one otherwise.
+pub(super) fn progress_bar(progress: bool, len: usize, template: &str) -> indicatif::ProgressBar {
+    if !(progress && std::io::stderr().is_terminal()) {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template(template).expect("a valid template"));
+    bar
+}
+
 /// A run's trajectory, decimated (m, NED), for a campaign recording.
 pub type Track = Vec<[f32; 3]>;
 
@@ -253,18 +264,11 @@ pub fn fly_many(
         .thread_name(|i| format!("campaign-{i}"))
         .build()
         .map_err(|e| format!("starting the thread pool: {e}"))?;
-    let bar = if progress && std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(runs.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:30} {pos}/{len} runs  {msg}  {elapsed} elapsed, ETA {eta}",
-            )
-            .expect("a valid template"),
-        );
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = progress_bar(
+        progress,
+        runs.len(),
+        "{bar:30} {pos}/{len} runs  {msg}  {elapsed} elapsed, ETA {eta}",
+    );
     let (done, ok) = (AtomicU64::new(0), AtomicU64::new(0));
     let rows = pool.install(|| {
         runs.par_iter()

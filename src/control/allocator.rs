@@ -62,6 +62,30 @@ impl Allocator {
         m
     }
 
+    /// Where both allocations linearise: `u_prev` with the collective `u4`,
+    /// clamped into the limits (|u1| ≤ min(|u4| − floor, 1 − |u4|), |u2| ≤
+    /// 2λ_max − 0.05, both tilts within λ_max), and the rotor angular
+    /// acceleration and its effectiveness there.
+    fn linearise(&self, u4: f64, u_prev: &Virtual, motor_floor: f64) -> Linearisation {
+        let lim2 = 2.0 * self.af.tilt_limit_rad;
+        let u1_max = (u4.abs() - motor_floor).min(1.0 - u4.abs()).max(0.0);
+        let u2_max = lim2 - 0.05;
+        let mut op = Virtual { u4, ..*u_prev };
+        op.u1 = op.u1.clamp(-u1_max, u1_max);
+        op.u2 = op.u2.clamp(-u2_max, u2_max);
+        op.u3 = op.u3.clamp(-(lim2 - op.u2.abs()), lim2 - op.u2.abs());
+        Linearisation {
+            a0: self.rotor_accel(&op),
+            b: self.effectiveness(&op),
+            op,
+            max: Limits {
+                lim2,
+                u1_max,
+                u2_max,
+            },
+        }
+    }
+
     /// The u1..u3 that give rotor angular acceleration `a_des` with
     /// collective throttle `u4`, linearising about `u_prev` (one Newton step
     /// per control period). Priorities when something saturates: pitch (u2)
@@ -75,29 +99,22 @@ impl Allocator {
         u_prev: &Virtual,
         motor_floor: f64,
     ) -> Virtual {
-        let lim2 = 2.0 * self.af.tilt_limit_rad;
-        let u1_max = (u4.abs() - motor_floor).min(1.0 - u4.abs()).max(0.0);
-        let mut op = Virtual { u4, ..*u_prev };
-        op.u1 = op.u1.clamp(-u1_max, u1_max);
-        op.u2 = op.u2.clamp(-(lim2 - 0.05), lim2 - 0.05);
-        op.u3 = op.u3.clamp(-(lim2 - op.u2.abs()), lim2 - op.u2.abs());
-        let a0 = self.rotor_accel(&op);
-        let b = self.effectiveness(&op);
+        let Linearisation { op, a0, b, max } = self.linearise(u4, u_prev, motor_floor);
         let Some(step) = b.try_inverse().map(|inv| inv * (a_des - a0)) else {
             return op;
         };
         if !step.iter().all(|x| x.is_finite()) {
             return op;
         }
-        let u2 = (op.u2 + step[1]).clamp(-(lim2 - 0.05), lim2 - 0.05);
-        let u1 = (op.u1 + step[0]).clamp(-u1_max, u1_max);
+        let u2 = (op.u2 + step[1]).clamp(-max.u2_max, max.u2_max);
+        let u1 = (op.u1 + step[0]).clamp(-max.u1_max, max.u1_max);
         let u3 = if b[(0, 2)].abs() > 1e-9 {
             op.u3
                 + (a_des.x - a0.x - b[(0, 0)] * (u1 - op.u1) - b[(0, 1)] * (u2 - op.u2)) / b[(0, 2)]
         } else {
             op.u3
         };
-        let u3_max = lim2 - u2.abs();
+        let u3_max = max.lim2 - u2.abs();
         Virtual {
             u1,
             u2,
@@ -128,15 +145,7 @@ impl Allocator {
         u_prev: &Virtual,
         motor_floor: f64,
     ) -> Allocation {
-        let lim2 = 2.0 * self.af.tilt_limit_rad;
-        let u1_max = (u4.abs() - motor_floor).min(1.0 - u4.abs()).max(0.0);
-        let u2_max = lim2 - 0.05;
-        let mut op = Virtual { u4, ..*u_prev };
-        op.u1 = op.u1.clamp(-u1_max, u1_max);
-        op.u2 = op.u2.clamp(-u2_max, u2_max);
-        op.u3 = op.u3.clamp(-(lim2 - op.u2.abs()), lim2 - op.u2.abs());
-        let a0 = self.rotor_accel(&op);
-        let b = self.effectiveness(&op);
+        let Linearisation { op, a0, b, max } = self.linearise(u4, u_prev, motor_floor);
         let x0 = Vector3::new(op.u1, op.u2, op.u3);
         let held = Allocation {
             u: op,
@@ -167,14 +176,14 @@ impl Allocator {
         // c·Δu ≤ room over Δu = (Δu1, Δu2, Δu3); λ_R = (u3 − u2)/2,
         // λ_L = −(u3 + u2)/2. The room is ≥ 0: Δu = 0 is feasible.
         let limits = [
-            (Vector3::new(1.0, 0.0, 0.0), u1_max),
-            (Vector3::new(-1.0, 0.0, 0.0), u1_max),
-            (Vector3::new(0.0, 1.0, 0.0), u2_max),
-            (Vector3::new(0.0, -1.0, 0.0), u2_max),
-            (Vector3::new(0.0, -1.0, 1.0), lim2),
-            (Vector3::new(0.0, 1.0, -1.0), lim2),
-            (Vector3::new(0.0, 1.0, 1.0), lim2),
-            (Vector3::new(0.0, -1.0, -1.0), lim2),
+            (Vector3::new(1.0, 0.0, 0.0), max.u1_max),
+            (Vector3::new(-1.0, 0.0, 0.0), max.u1_max),
+            (Vector3::new(0.0, 1.0, 0.0), max.u2_max),
+            (Vector3::new(0.0, -1.0, 0.0), max.u2_max),
+            (Vector3::new(0.0, -1.0, 1.0), max.lim2),
+            (Vector3::new(0.0, 1.0, -1.0), max.lim2),
+            (Vector3::new(0.0, 1.0, 1.0), max.lim2),
+            (Vector3::new(0.0, -1.0, -1.0), max.lim2),
         ];
         let room: Vec<(Vector3<f64>, f64)> = limits
             .iter()
@@ -263,6 +272,22 @@ fn linear_range(
         }
     }
     range
+}
+
+/// An allocation's operating point (see `Allocator::linearise`).
+struct Linearisation {
+    op: Virtual,
+    a0: Vector3<f64>,
+    b: Matrix3<f64>,
+    max: Limits,
+}
+
+/// The limits there: 2λ_max, |u1| and |u2|.
+#[derive(Clone, Copy)]
+struct Limits {
+    lim2: f64,
+    u1_max: f64,
+    u2_max: f64,
 }
 
 /// What [`Allocator::allocate_prioritised`] commanded and achieved.

@@ -17,6 +17,43 @@ pub fn approach(prev: f64, target: f64, per_s: f64, max_step: f64, ts: f64) -> f
     prev + ((target - prev) * per_s * ts).clamp(-max_step, max_step)
 }
 
+/// The pitch reference of a transition ramp, held between steps: each step
+/// [`approach`]es the target at `approach_per_s` × the remaining angle, at
+/// most `rate_deg_s`, from where the ramp was (or from `from` on its first
+/// step).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PitchRamp {
+    reference: Option<f64>,
+}
+
+impl PitchRamp {
+    /// Forgets the reference: the next step starts from its `from`.
+    pub fn reset(&mut self) {
+        self.reference = None;
+    }
+
+    /// Holds the reference at `pitch` (rad), to ramp on from there.
+    pub fn start_at(&mut self, pitch: f64) {
+        self.reference = Some(pitch);
+    }
+
+    /// One control step toward `target` (rad); returns the new reference.
+    pub fn step(
+        &mut self,
+        from: f64,
+        target: f64,
+        rate_deg_s: f64,
+        approach_per_s: f64,
+        ts: f64,
+    ) -> f64 {
+        let max_step = rate_deg_s.to_radians() * ts;
+        let prev = self.reference.unwrap_or(from);
+        let pitch = approach(prev, target, approach_per_s, max_step, ts);
+        self.reference = Some(pitch);
+        pitch
+    }
+}
+
 /// One step of a reference model: `(value, rate)` toward `target`,
 /// critically damped at `omega`, with |rate| ≤ `max_rate` and |accel| ≤
 /// `max_accel` (starts at the target, at rest).

@@ -184,6 +184,48 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
         time_range,
     };
 
+    let left = left_column(&mut bp, m)?;
+    let right = right_column(&mut bp, m)?;
+    let root = bp.container(
+        bpc::ContainerKind::Horizontal,
+        "root",
+        &[&left, &right],
+        &[0.52, 0.48],
+        None,
+    )?;
+
+    bp.rec.log(
+        "viewport",
+        &bpa::ViewportBlueprint::new()
+            .with_root_container(bpc::RootContainer(root.id.into()))
+            .with_auto_layout(false)
+            .with_auto_views(false),
+    )?;
+    for panel in ["blueprint_panel", "selection_panel"] {
+        bp.rec.log(
+            panel,
+            &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed),
+        )?;
+    }
+    bp.rec.log(
+        "time_panel",
+        // Follow the latest data: live, the view keeps up with the flight; a
+        // file opens at its end, with the whole flight in view (press Home then
+        // play to replay it).
+        &bpa::TimePanelBlueprint::new()
+            .with_state(bpc::PanelState::Collapsed)
+            .with_timeline(TIMELINE)
+            .with_play_state(bpc::PlayState::Following),
+    )?;
+    bp.rec
+        .flush_blocking()
+        .map_err(|e| anyhow!("building the layout: {e}"))?;
+    Ok(storage.take())
+}
+
+/// The 3D view following the aircraft, the mode and phase lanes, and the
+/// tabs of the event log, the mission and the report.
+fn left_column(bp: &mut Bp, m: &Mission) -> Result<Node> {
     let v3d = bp.view(
         "3D",
         "3D — NED world (trajectory colour = flight mode)",
@@ -236,37 +278,31 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
         &[],
         Some(&events),
     )?;
-    let left = bp.container(
+    bp.container(
         bpc::ContainerKind::Vertical,
         "left",
         &[&v3d, &modes, &logs],
         &[0.62, 0.14, 0.24],
         None,
-    )?;
+    )
+}
 
+/// The loop tabs (VTOL, fixed wing, aerodynamics, corridor, and with
+/// sensors the estimate and the raw sensors) over the actuators.
+fn right_column(bp: &mut Bp, m: &Mission) -> Result<Node> {
     use ix::*;
     let vtol = bp.plots("VTOL loops", &[POS_NE, ALT, VZ, ATT_V, HEADING, RATE_P])?;
     let fw = bp.plots("fixed-wing loops", &[ROLL_PITCH, YAW, AIRSPEED, ALT])?;
     let aero = bp.plots("aerodynamics", &[ALPHA, AIRSPEED, FORCES, WIND])?;
     let sensing = if m.sensors.enabled {
         Some((
-            bp.plots(
-                "estimate vs truth",
-                &[
-                    EST_ATT_V,
-                    EST_ATT_E,
-                    EST_ATT_ERR,
-                    EST_ALT,
-                    EST_POS,
-                    EST_AIRSPEED,
-                ],
-            )?,
-            bp.plots("sensors", &[SENS_GYRO, SENS_ACCEL, EST_BIAS])?,
+            bp.plots("estimate vs truth", &sensed::ESTIMATE_PLOTS)?,
+            bp.plots("sensors", &sensed::SENSOR_PLOTS)?,
         ))
     } else {
         None
     };
-    let corridor = corridor_view(&mut bp)?;
+    let corridor = corridor_view(bp)?;
     let open_tab = if flies_fixed_wing(m) { &fw } else { &vtol };
     let mut tabs = vec![&vtol, &fw, &aero, &corridor];
     if let Some((est, raw)) = &sensing {
@@ -291,50 +327,13 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
         &[1.0, 1.0, 1.0],
         None,
     )?;
-    let right = bp.container(
+    bp.container(
         bpc::ContainerKind::Vertical,
         "right",
         &[&loops, &actuators],
         &[0.72, 0.28],
         None,
-    )?;
-    let root = bp.container(
-        bpc::ContainerKind::Horizontal,
-        "root",
-        &[&left, &right],
-        &[0.52, 0.48],
-        None,
-    )?;
-
-    bp.rec.log(
-        "viewport",
-        &bpa::ViewportBlueprint::new()
-            .with_root_container(bpc::RootContainer(root.id.into()))
-            .with_auto_layout(false)
-            .with_auto_views(false),
-    )?;
-    bp.rec.log(
-        "blueprint_panel",
-        &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed),
-    )?;
-    bp.rec.log(
-        "selection_panel",
-        &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed),
-    )?;
-    bp.rec.log(
-        "time_panel",
-        // Follow the latest data: live, the view keeps up with the flight; a
-        // file opens at its end, with the whole flight in view (press Home then
-        // play to replay it).
-        &bpa::TimePanelBlueprint::new()
-            .with_state(bpc::PanelState::Collapsed)
-            .with_timeline(TIMELINE)
-            .with_play_state(bpc::PlayState::Following),
-    )?;
-    bp.rec
-        .flush_blocking()
-        .map_err(|e| anyhow!("building the layout: {e}"))?;
-    Ok(storage.take())
+    )
 }
 
 /// Whether the mission flies a fixed-wing phase: its circuit is then most

@@ -106,7 +106,7 @@ use blueprint::*;
 pub use corridor::*;
 use live::*;
 use modes::*;
-pub use modes::{ROTOR_BORNE_PLOTS, WING_BORNE_PLOTS};
+pub use modes::{ROTOR_BORNE_ESTIMATE_PLOTS, ROTOR_BORNE_PLOTS, WING_BORNE_PLOTS};
 pub use opening::*;
 pub use plots::mode_color;
 use plots::*;

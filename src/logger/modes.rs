@@ -1,7 +1,8 @@
 //! Plots by flight mode: a loop's measured and reference series are logged
 //! only while the controller that flies that loop does ([`Sample::flying`]).
 //! The VTOL cascade's variables (position, vertical Euler angles, heading
-//! rate) are singular in wing-borne flight and swing ±180°; the 3-2-1 roll
+//! rate) are singular in wing-borne flight and swing ±180° (flying on
+//! sensors, so are the estimated ones beside them); the 3-2-1 roll
 //! and yaw are singular in the nose-down hover. Outside its controller a
 //! plot gets one empty row, which the viewer draws as a break in the line,
 //! and nothing after. Plots that hold in every mode (altitude, airspeed,
@@ -30,12 +31,17 @@ pub const ROTOR_BORNE_PLOTS: [&str; 5] = [
     "plots/vtol/rate_p",
 ];
 
+/// Flying on sensors, the estimated vertical Euler angles beside the true
+/// ones: singular in wing-borne flight like the VTOL loops', so logged
+/// while the rotors carry the aircraft too.
+pub const ROTOR_BORNE_ESTIMATE_PLOTS: [&str; 1] = ["plots/estimate/attitude_vertical"];
+
 /// The fixed-wing attitude loops.
 pub const WING_BORNE_PLOTS: [&str; 2] = ["plots/fixed_wing/roll_pitch", "plots/fixed_wing/yaw"];
 
 impl Gate {
     pub(super) fn of(path: &str) -> Gate {
-        if ROTOR_BORNE_PLOTS.contains(&path) {
+        if ROTOR_BORNE_PLOTS.contains(&path) || ROTOR_BORNE_ESTIMATE_PLOTS.contains(&path) {
             Gate::RotorBorne
         } else if WING_BORNE_PLOTS.contains(&path) {
             Gate::WingBorne
@@ -96,12 +102,21 @@ mod tests {
 
     #[test]
     fn the_vtol_and_wing_loops_are_gated_the_rest_is_not() {
-        for path in ROTOR_BORNE_PLOTS.into_iter().chain(WING_BORNE_PLOTS) {
+        for path in ROTOR_BORNE_PLOTS
+            .into_iter()
+            .chain(ROTOR_BORNE_ESTIMATE_PLOTS)
+            .chain(WING_BORNE_PLOTS)
+        {
             assert!(PLOTS.iter().any(|d| d.path == path), "{path}");
         }
         assert_eq!(Gate::of("plots/vtol/attitude"), Gate::RotorBorne);
         assert_eq!(Gate::of("plots/fixed_wing/roll_pitch"), Gate::WingBorne);
+        assert_eq!(
+            Gate::of("plots/estimate/attitude_vertical"),
+            Gate::RotorBorne
+        );
         for p in [
+            "plots/estimate/attitude_euler",
             "plots/vtol/altitude",
             "plots/airspeed",
             "plots/actuators/tilt",

@@ -133,7 +133,22 @@ pub(super) fn mission_markdown(m: &Mission) -> String {
     s
 }
 
+/// Everything that does not change during the flight, once per stream.
 pub(super) fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()> {
+    log_ground(rec, m)?;
+    log_plan(rec, m)?;
+    log_aircraft(rec, m)?;
+    log_lanes(rec, m)?;
+    log_plot_styles(rec)?;
+    rec.log_static(
+        paths::MISSION,
+        &TextDocument::from_markdown(mission_markdown(m)),
+    )?;
+    Ok(())
+}
+
+/// The NED world, the ground and the take-off pad with its north/east arrows.
+fn log_ground(rec: &RecordingStream, m: &Mission) -> Result<()> {
     rec.log_static(paths::WORLD, &ViewCoordinates::FRD())?;
 
     // The ground: a large plane just below z = 0 (the grid of the 3D view is at z = 0).
@@ -168,8 +183,12 @@ pub(super) fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()>
             .with_labels(["N", "E"])
             .with_radii([0.04_f32]),
     )?;
+    Ok(())
+}
 
-    // The mission plan.
+/// The mission plan (waypoints, acceptance rings, planned path) and the
+/// styles of the setpoint and the altitude line.
+fn log_plan(rec: &RecordingStream, m: &Mission) -> Result<()> {
     let plan = plan(m);
     if !plan.points.is_empty() {
         rec.log_static(
@@ -219,8 +238,12 @@ pub(super) fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()>
             .with_labels(["setpoint"])
             .with_show_labels(false),
     )?;
+    Ok(())
+}
 
-    // The aircraft: its model, body axes, rotor frames.
+/// The aircraft: the camera target, its model, body axes, the rotor
+/// frames with their discs and thrust arrows, and the wind arrow.
+fn log_aircraft(rec: &RecordingStream, m: &Mission) -> Result<()> {
     let c = 1.9_f32;
     rec.log_static(
         paths::CAMERA_TARGET,
@@ -240,16 +263,21 @@ pub(super) fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()>
             .with_radii([0.008_f32]),
     )?;
     let (hub_r, hub_l) = crate::rotors::rotor_positions_body(&m.airframe);
+    // The propeller disc: a fan of triangles around its centre, and its rim.
     let disc_n = 40;
-    let mut disc_v = vec![[model::PROP_X, 0.0, 0.0]];
-    for k in 0..disc_n {
-        let a = std::f32::consts::TAU * k as f32 / disc_n as f32;
-        disc_v.push([
-            model::PROP_X,
-            model::PROP_R * a.cos(),
-            model::PROP_R * a.sin(),
-        ]);
-    }
+    let rim: Vec<[f32; 3]> = (0..=disc_n)
+        .map(|k| {
+            let a = std::f32::consts::TAU * k as f32 / disc_n as f32;
+            [
+                model::PROP_X,
+                model::PROP_R * a.cos(),
+                model::PROP_R * a.sin(),
+            ]
+        })
+        .collect();
+    let disc_v: Vec<[f32; 3]> = std::iter::once([model::PROP_X, 0.0, 0.0])
+        .chain(rim[..disc_n].iter().copied())
+        .collect();
     let disc_i: Vec<[u32; 3]> = (0..disc_n as u32)
         .map(|k| [0, 1 + k, 1 + (k + 1) % disc_n as u32])
         .collect();
@@ -271,18 +299,9 @@ pub(super) fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()>
         )?;
         rec.log_static(
             format!("{path}/disc_rim"),
-            &LineStrips3D::new([(0..=disc_n)
-                .map(|k| {
-                    let a = std::f32::consts::TAU * k as f32 / disc_n as f32;
-                    [
-                        model::PROP_X,
-                        model::PROP_R * a.cos(),
-                        model::PROP_R * a.sin(),
-                    ]
-                })
-                .collect::<Vec<_>>()])
-            .with_colors([rgb(220, 220, 230)])
-            .with_radii([-1.0_f32]),
+            &LineStrips3D::new([rim.clone()])
+                .with_colors([rgb(220, 220, 230)])
+                .with_radii([-1.0_f32]),
         )?;
         rec.log_static(
             format!("{path}/thrust"),
@@ -302,7 +321,12 @@ pub(super) fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()>
             .with_labels(["wind"])
             .with_show_labels(false),
     )?;
+    Ok(())
+}
 
+/// The mode lane (every mode, in the trajectory colours) and the phase
+/// lane (the mission's phases, in a palette).
+fn log_lanes(rec: &RecordingStream, m: &Mission) -> Result<()> {
     // Mode lane: every mode, with the trajectory colours (generic over Mode::ALL).
     rec.log_static(
         paths::MODE,
@@ -335,8 +359,11 @@ pub(super) fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()>
                 rgb(c.0, c.1, c.2)
             })),
     )?;
+    Ok(())
+}
 
-    // Plot styles.
+/// The names, colours and default visibility of every plot's series.
+fn log_plot_styles(rec: &RecordingStream) -> Result<()> {
     for def in PLOTS {
         rec.log_static(
             def.path,
@@ -352,9 +379,5 @@ pub(super) fn log_static_scene(rec: &RecordingStream, m: &Mission) -> Result<()>
                 ),
         )?;
     }
-    rec.log_static(
-        paths::MISSION,
-        &TextDocument::from_markdown(mission_markdown(m)),
-    )?;
     Ok(())
 }

@@ -13,6 +13,18 @@ pub(super) const ESTIMATE_MODEL: &str = "world/estimate/model";
 pub(super) const ESTIMATE_AXES: &str = "world/estimate/axes";
 pub(super) const GNSS: &str = "world/sensors/gnss";
 
+/// The true-vs-estimated plots (`plots/estimate/*`, tab "estimate vs truth").
+pub(super) const ESTIMATE_PLOTS: [usize; 6] = [
+    ix::EST_ATT_V,
+    ix::EST_ATT_E,
+    ix::EST_ATT_ERR,
+    ix::EST_ALT,
+    ix::EST_POS,
+    ix::EST_AIRSPEED,
+];
+/// The raw sensors and the bias estimate (tab "sensors").
+pub(super) const SENSOR_PLOTS: [usize; 3] = [ix::SENS_GYRO, ix::SENS_ACCEL, ix::EST_BIAS];
+
 /// GNSS fixes per point batch: each batch entity holds its fixes so far,
 /// logged again at every fix (at its time of validity), so the 3D view
 /// shows every fix up to the time cursor without re-sending the flight.
@@ -99,41 +111,25 @@ impl SensedRows {
 pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     use ix::*;
     let Some(e) = s.sensed.filter(|e| e.valid) else {
-        for i in [
-            EST_ATT_V,
-            EST_ATT_E,
-            EST_ATT_ERR,
-            EST_ALT,
-            EST_POS,
-            EST_AIRSPEED,
-            SENS_GYRO,
-            SENS_ACCEL,
-            EST_BIAS,
-        ] {
+        for i in ESTIMATE_PLOTS.into_iter().chain(SENSOR_PLOTS) {
             bufs[i].push(&[]);
         }
         return;
     };
     let deg = f64::to_degrees;
     let nan = f64::NAN;
-    let v = crate::frames::vertical_from_quat(&e.q);
-    let eu = crate::frames::euler_from_quat(&e.q);
-    bufs[EST_ATT_V].push(&[
-        deg(s.vertical.theta_v),
-        deg(s.vertical.psi_v),
-        deg(s.vertical.phi_v),
-        deg(v.theta_v),
-        deg(v.psi_v),
-        deg(v.phi_v),
-    ]);
-    bufs[EST_ATT_E].push(&[
-        deg(s.euler.roll),
-        deg(s.euler.pitch),
-        deg(s.euler.yaw),
-        deg(eu.roll),
-        deg(eu.pitch),
-        deg(eu.yaw),
-    ]);
+    // True then estimated angles, in degrees.
+    let pair = |t: [f64; 3], e: [f64; 3]| [t[0], t[1], t[2], e[0], e[1], e[2]].map(deg);
+    let vertical = |v: crate::frames::VerticalEuler| [v.theta_v, v.psi_v, v.phi_v];
+    let euler = |a: crate::frames::Euler| [a.roll, a.pitch, a.yaw];
+    bufs[EST_ATT_V].push(&pair(
+        vertical(s.vertical),
+        vertical(crate::frames::vertical_from_quat(&e.q)),
+    ));
+    bufs[EST_ATT_E].push(&pair(
+        euler(s.euler),
+        euler(crate::frames::euler_from_quat(&e.q)),
+    ));
     bufs[EST_ATT_ERR].push(&[deg(e.q.angle_to(&s.state.attitude()))]);
     bufs[EST_ALT].push(&[
         -s.state.p_ned.z,

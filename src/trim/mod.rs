@@ -229,15 +229,14 @@ pub fn level_trim(af: &Airframe, airspeed_m_s: f64) -> Result<TrimPoint, String>
 
 /// Hover models (paper eqs. 84-87): θ_v/u2, ψ_v/u1, p/u3, φ_v/u3, V_z/u4.
 pub fn vtol_models(af: &Airframe) -> Result<Vec<TransferFunction>, String> {
-    let t = hover_trim(af)?;
-    let lin = linearise(af, &t);
-    Ok(vec![
-        lin.siso(af, Output::ThetaV, 2),
-        lin.siso(af, Output::PsiV, 1),
-        lin.siso(af, Output::RateP, 3),
-        lin.siso(af, Output::PhiV, 3),
-        lin.siso(af, Output::VzNed, 4),
-    ])
+    let loops = [
+        (Output::ThetaV, 2),
+        (Output::PsiV, 1),
+        (Output::RateP, 3),
+        (Output::PhiV, 3),
+        (Output::VzNed, 4),
+    ];
+    Ok(siso_models(af, &hover_trim(af)?, &loops))
 }
 
 /// Level-flight models (paper eqs. 88-91): θ/u2, ψ/u1, φ/u3, V/u4.
@@ -245,14 +244,23 @@ pub fn fixed_wing_models(
     af: &Airframe,
     airspeed_m_s: f64,
 ) -> Result<Vec<TransferFunction>, String> {
-    let t = level_trim(af, airspeed_m_s)?;
-    let lin = linearise(af, &t);
-    Ok(vec![
-        lin.siso(af, Output::Pitch, 2),
-        lin.siso(af, Output::Yaw, 1),
-        lin.siso(af, Output::Roll, 3),
-        lin.siso(af, Output::Airspeed, 4),
-    ])
+    let loops = [
+        (Output::Pitch, 2),
+        (Output::Yaw, 1),
+        (Output::Roll, 3),
+        (Output::Airspeed, 4),
+    ];
+    Ok(siso_models(af, &level_trim(af, airspeed_m_s)?, &loops))
+}
+
+/// The model of each (output, virtual input u1..u4) about the trim `t`,
+/// the other loops open.
+fn siso_models(af: &Airframe, t: &TrimPoint, loops: &[(Output, usize)]) -> Vec<TransferFunction> {
+    let lin = linearise(af, t);
+    loops
+        .iter()
+        .map(|&(out, input)| lin.siso(af, out, input))
+        .collect()
 }
 
 /// Both trim points and the SISO models, as text (`vskye-viz trim`).
@@ -261,101 +269,40 @@ pub fn trim_report(af: &Airframe, airspeed_m_s: f64) -> Result<String, String> {
     let mut s = String::new();
     let hover = hover_trim(af)?;
     let level = level_trim(af, airspeed_m_s)?;
-    let w = |s: &mut String, line: String| {
-        s.push_str(&line);
-        s.push('\n');
-    };
-    w(
-        &mut s,
-        "Trim points (full non-linear model, Newton on dynamics::derivative)".into(),
+    let _ = writeln!(
+        s,
+        "Trim points (full non-linear model, Newton on dynamics::derivative)\n"
     );
-    w(&mut s, String::new());
-    w(&mut s, "Hover (nose down, heading north, at rest):".into());
-    w(
-        &mut s,
-        format!(
-            "  pitch θ          {:8.3} deg",
-            hover.pitch_rad.to_degrees()
-        ),
-    );
-    w(
-        &mut s,
-        format!(
-            "  tilt λ_R = λ_L   {:8.4} rad ({:.3} deg)",
-            hover.lambda_rad,
-            hover.lambda_rad.to_degrees()
-        ),
-    );
-    w(
-        &mut s,
-        format!("  throttle δ       {:8.4} (pulling)", hover.delta),
-    );
-    w(
-        &mut s,
-        format!("  thrust           {:8.3} N", hover.thrust_n(af)),
-    );
-    w(
-        &mut s,
-        format!("  residual         {:8.1e}", hover.residual),
-    );
-    w(&mut s, String::new());
+    let _ = writeln!(s, "Hover (nose down, heading north, at rest):");
+    let pitch_deg = hover.pitch_rad.to_degrees();
+    let _ = writeln!(s, "  pitch θ          {pitch_deg:8.3} deg");
+    actuator_lines(&mut s, &hover, af, "pulling");
+    let _ = writeln!(s, "  residual         {:8.1e}\n", hover.residual);
     let (lift, drag) = level.lift_drag_n(af);
-    w(
-        &mut s,
-        format!("Level flight at {airspeed_m_s} m/s (wings level, heading north, no wind):"),
+    let _ = writeln!(
+        s,
+        "Level flight at {airspeed_m_s} m/s (wings level, heading north, no wind):"
     );
-    w(
-        &mut s,
-        format!(
-            "  α = θ            {:8.3} deg",
-            level.alpha_rad.to_degrees()
-        ),
+    let alpha_deg = level.alpha_rad.to_degrees();
+    let _ = writeln!(s, "  α = θ            {alpha_deg:8.3} deg");
+    actuator_lines(&mut s, &level, af, "pushing");
+    let _ = writeln!(
+        s,
+        "  lift, drag       {lift:8.3} N, {drag:.3} N (L/D {:.2})",
+        lift / drag
     );
-    w(
-        &mut s,
-        format!(
-            "  tilt λ_R = λ_L   {:8.4} rad ({:.3} deg)",
-            level.lambda_rad,
-            level.lambda_rad.to_degrees()
-        ),
-    );
-    w(
-        &mut s,
-        format!("  throttle δ       {:8.4} (pushing)", level.delta),
-    );
-    w(
-        &mut s,
-        format!("  thrust           {:8.3} N", level.thrust_n(af)),
-    );
-    w(
-        &mut s,
-        format!(
-            "  lift, drag       {:8.3} N, {:.3} N (L/D {:.2})",
-            lift,
-            drag,
-            lift / drag
-        ),
-    );
-    w(
-        &mut s,
-        format!("  residual         {:8.1e}", level.residual),
-    );
-    w(
-        &mut s,
-        format!("  stall speed      {:8.2} m/s", af.stall_speed_m_s()),
-    );
-    w(&mut s, String::new());
-    w(
-        &mut s,
-        "VTOL models about hover (paper eqs. 84-87; other loops open):".into(),
+    let _ = writeln!(s, "  residual         {:8.1e}", level.residual);
+    let _ = writeln!(s, "  stall speed      {:8.2} m/s\n", af.stall_speed_m_s());
+    let _ = writeln!(
+        s,
+        "VTOL models about hover (paper eqs. 84-87; other loops open):"
     );
     for tf in vtol_models(af)? {
         let _ = writeln!(s, "  {:<10} {tf}", tf.name);
     }
-    w(&mut s, String::new());
-    w(
-        &mut s,
-        format!("Fixed-wing models about level flight at {airspeed_m_s} m/s (paper eqs. 88-91):"),
+    let _ = writeln!(
+        s,
+        "\nFixed-wing models about level flight at {airspeed_m_s} m/s (paper eqs. 88-91):"
     );
     for tf in fixed_wing_models(af, airspeed_m_s)? {
         let _ = writeln!(s, "  {:<10} {tf}", tf.name);
@@ -370,6 +317,19 @@ pub fn trim_report(af: &Airframe, airspeed_m_s: f64) -> Result<String, String> {
         );
     }
     Ok(s)
+}
+
+/// The lines a trim point's rotors share: the tilt, the throttle (its
+/// thrust `sense`) and the thrust.
+fn actuator_lines(s: &mut String, t: &TrimPoint, af: &Airframe, sense: &str) {
+    use std::fmt::Write;
+    let (lambda, lambda_deg) = (t.lambda_rad, t.lambda_rad.to_degrees());
+    let _ = writeln!(
+        s,
+        "  tilt λ_R = λ_L   {lambda:8.4} rad ({lambda_deg:.3} deg)"
+    );
+    let _ = writeln!(s, "  throttle δ       {:8.4} ({sense})", t.delta);
+    let _ = writeln!(s, "  thrust           {:8.3} N", t.thrust_n(af));
 }
 
 /// A complex number with 4 significant figures.

@@ -16,7 +16,7 @@ The summary:
   altitude     /plots/vtol/altitude instance 0 (h): [[t_ns, h], ...]
   events       /events text log: [[t_ns, level, text], ...]
   modes        /modes/flight_mode: [[t_ns, mode], ...]
-  plot_rows    /plots/vtol/* and /plots/fixed_wing/*: [[t_ns, number of values], ...]
+  plot_rows    /plots/vtol/*, /plots/fixed_wing/* and /plots/estimate/*: [[t_ns, number of values], ...]
   corridor     static /plots/transition/* entities: {path: {positions, strips}}
                and `trim_points`: the positions of /plots/transition/trim/points
   flown        /plots/transition/flown/*: {path: [[t_ns, segments], ...]}
@@ -96,7 +96,7 @@ def main():
             if c.entity_path == "/mission" and "TextDocument:text" in rb.column_names:
                 mission_text = rb.column("TextDocument:text").to_pylist()[-1][0]
             continue
-        if path.startswith("/plots/vtol/") or path.startswith("/plots/fixed_wing/"):
+        if path.startswith(("/plots/vtol/", "/plots/fixed_wing/", "/plots/estimate/")):
             if "Scalars:scalars" in rb.column_names:
                 rows = plot_rows.setdefault(path, [])
                 for t, v in zip(times(rb), rb.column("Scalars:scalars").to_pylist()):
