@@ -12,12 +12,14 @@
 //!
 //! `spec` reads the file, `edit` applies dotted-key edits to the mission
 //! table, `dist` draws, `runner` flies on a rayon pool, `output` writes
-//! `runs.csv` and `summary.json`, `optimize` runs studies, `record` (feature
+//! `runs.csv` and `summary.json`, `optimize` runs studies, `error` says what
+//! failed (typed, naming no command-line flag), `record` (feature
 //! `viz`) writes a campaign recording; the command line (`sweep`,
 //! `optimize`) is the binary's (`src/cli/campaign.rs`).
 
 pub mod dist;
 pub mod edit;
+mod error;
 pub mod optimize;
 pub mod output;
 #[cfg(feature = "viz")]
@@ -26,6 +28,7 @@ pub mod runner;
 pub mod spec;
 
 pub use edit::KeyPath;
+pub use error::{Error, ShardError};
 pub use output::{merge, quantile, wilson, RunsTable, Stats, Summary};
 pub use runner::{fly_all, fly_run, parse_shard, shard_runs, Columns, RunRow, Track};
 pub use spec::{Campaign, CampaignError};
@@ -47,7 +50,7 @@ pub fn sweep(
     jobs: usize,
     shard: Option<(u64, u64)>,
     progress: bool,
-) -> Result<Sweep, String> {
+) -> Result<Sweep, Error> {
     sweep_tracked(c, jobs, shard, progress, None).map(|(s, _)| s)
 }
 
@@ -59,8 +62,8 @@ pub fn sweep_tracked(
     shard: Option<(u64, u64)>,
     progress: bool,
     track_every: Option<u64>,
-) -> Result<(Sweep, Vec<runner::Track>), String> {
-    let columns = Columns::probe(c).map_err(|e| format!("the nominal flight: {e}"))?;
+) -> Result<(Sweep, Vec<runner::Track>), Error> {
+    let columns = Columns::probe(c)?;
     let runs = shard_runs(c.total_runs(), shard);
     let t0 = std::time::Instant::now();
     let (rows, tracks): (Vec<_>, Vec<_>) =

@@ -112,7 +112,7 @@ impl Study {
                 return Err(e("method", format!("only `nelder_mead` is built, got {m}")));
             }
         }
-        let columns = Columns::probe(c).map_err(|m| c.err(&["mission"], m))?;
+        let columns = Columns::probe(c).map_err(|m| c.err(&["mission"], m.to_string()))?;
         let metric = t.get("objective").and_then(|v| v.as_str()).ok_or_else(|| {
             e(
                 "objective",
@@ -277,7 +277,12 @@ pub struct OptResult {
 }
 
 /// Flies the campaign at `x` (physical values, inside the bounds).
-pub fn evaluate(c: &Campaign, s: &Study, x: &[f64], jobs: usize) -> Result<Evaluation, String> {
+pub fn evaluate(
+    c: &Campaign,
+    s: &Study,
+    x: &[f64],
+    jobs: usize,
+) -> Result<Evaluation, super::Error> {
     let runs: Vec<u64> = (0..c.total_runs()).collect();
     let rows = fly_all(c, &s.columns, &runs, &s.edits(x), jobs, false)?;
     let table = RunsTable::new(&s.columns, &rows);
@@ -315,6 +320,9 @@ struct Problem<'a> {
     s: &'a Study,
     jobs: usize,
     history: Mutex<Vec<Evaluation>>,
+    /// Why an evaluation could not fly (argmin's errors are strings: the
+    /// typed error is kept here and returned by `run`).
+    failed: Mutex<Option<super::Error>>,
     bar: indicatif::ProgressBar,
 }
 
@@ -340,7 +348,14 @@ impl CostFunction for Problem<'_> {
             .zip(u)
             .map(|(p, u)| p.lo + u.clamp(0.0, 1.0) * (p.hi - p.lo))
             .collect();
-        let e = evaluate(self.c, self.s, &x, self.jobs).map_err(Error::msg)?;
+        let e = match evaluate(self.c, self.s, &x, self.jobs) {
+            Ok(e) => e,
+            Err(e) => {
+                let msg = Error::msg(e.to_string());
+                *self.failed.lock().expect("not poisoned") = Some(e);
+                return Err(msg);
+            }
+        };
         let cost = e.cost + OUT_OF_BOUNDS * outside;
         h.push(e);
         self.bar.inc(1);
@@ -351,7 +366,12 @@ impl CostFunction for Problem<'_> {
 /// Runs the study: Nelder-Mead from the start point, a simplex of a
 /// quarter of each range, until the budget is spent or the simplex has
 /// converged.
-pub fn run(c: &Campaign, s: &Study, jobs: usize, progress: bool) -> Result<OptResult, String> {
+pub fn run(
+    c: &Campaign,
+    s: &Study,
+    jobs: usize,
+    progress: bool,
+) -> Result<OptResult, super::Error> {
     let u0: Vec<f64> = s
         .parameters
         .iter()
@@ -373,11 +393,12 @@ pub fn run(c: &Campaign, s: &Study, jobs: usize, progress: bool) -> Result<OptRe
         s,
         jobs,
         history: Mutex::new(Vec::new()),
+        failed: Mutex::new(None),
         bar,
     };
     let solver = NelderMead::new(simplex)
         .with_sd_tolerance(1e-9)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| super::Error::Optimizer(e.to_string()))?;
     let history = {
         let err = Executor::new(&problem, solver)
             .configure(|st| st.max_iters(s.budget as u64))
@@ -385,7 +406,10 @@ pub fn run(c: &Campaign, s: &Study, jobs: usize, progress: bool) -> Result<OptRe
             .err()
             .map(|e| e.to_string());
         if let Some(e) = err.filter(|e| e != BUDGET_SPENT) {
-            return Err(e);
+            return Err(match problem.failed.into_inner().expect("not poisoned") {
+                Some(failed) => failed,
+                None => super::Error::Optimizer(e),
+            });
         }
         problem.bar.finish_and_clear();
         problem.history.into_inner().expect("not poisoned")
@@ -395,7 +419,7 @@ pub fn run(c: &Campaign, s: &Study, jobs: usize, progress: bool) -> Result<OptRe
         .enumerate()
         .min_by(|a, b| a.1.cost.total_cmp(&b.1.cost))
         .map(|(i, _)| i)
-        .ok_or("no evaluation")?;
+        .ok_or(super::Error::NoEvaluation)?;
     Ok(OptResult { history, best })
 }
 
@@ -517,24 +541,25 @@ fn objective_name(s: &Study) -> String {
 }
 
 /// Writes `history.csv`, `best.toml` and `best-mission.toml` into `dir`.
-pub fn write_dir(dir: &Path, c: &Campaign, s: &Study, r: &OptResult) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+pub fn write_dir(dir: &Path, c: &Campaign, s: &Study, r: &OptResult) -> Result<(), super::Error> {
+    use super::Error;
+    std::fs::create_dir_all(dir).map_err(Error::io("creating", dir))?;
     let w = |f: &str, text: String| {
         let p = dir.join(f);
-        std::fs::write(&p, text).map_err(|e| format!("writing {}: {e}", p.display()))
+        std::fs::write(&p, text).map_err(Error::io("writing", p))
     };
     w("history.csv", r.history_csv(s))?;
     w("best.toml", r.best_toml(s, &objective_name(s)))?;
     let mut t = c.base.clone();
     for (k, v) in s.edits(&r.history[r.best].params) {
-        k.set(&mut t, v)?;
+        k.set(&mut t, v).map_err(Error::Edit)?;
     }
     w(
         "best-mission.toml",
         format!(
             "# {} with the study's [set] edits and its best parameters.\n{}",
             c.mission_file(),
-            toml::to_string(&t).map_err(|e| e.to_string())?
+            toml::to_string(&t)?
         ),
     )
 }

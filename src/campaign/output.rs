@@ -3,6 +3,7 @@
 //! unsharded summary exactly.
 
 use super::runner::{Columns, RunRow};
+use super::Error;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -378,12 +379,12 @@ pub fn write_dir(
     t: &RunsTable,
     planned_runs: u64,
     shard: Option<(u64, u64)>,
-) -> Result<Summary, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+) -> Result<Summary, Error> {
+    std::fs::create_dir_all(dir).map_err(Error::io("creating", dir))?;
     let s = Summary::of(name, t, planned_runs, shard);
     let w = |f: &str, text: String| {
         let p = dir.join(f);
-        std::fs::write(&p, text).map_err(|e| format!("writing {}: {e}", p.display()))
+        std::fs::write(&p, text).map_err(Error::io("writing", p))
     };
     w("runs.csv", t.to_csv())?;
     w("summary.json", s.to_json())?;
@@ -392,48 +393,54 @@ pub fn write_dir(
 
 /// Merges shard directories into one table: the same header everywhere,
 /// every run of the campaign exactly once, in run order.
-pub fn merge(dirs: &[&Path]) -> Result<(String, RunsTable, u64), String> {
+pub fn merge(dirs: &[&Path]) -> Result<(String, RunsTable, u64), Error> {
     let mut all: Option<(String, RunsTable, u64)> = None;
+    let mut idx = Vec::new();
     for d in dirs {
         let read = |f: &str| {
             let p = d.join(f);
-            std::fs::read_to_string(&p).map_err(|e| format!("reading {}: {e}", p.display()))
+            std::fs::read_to_string(&p).map_err(Error::io("reading", p))
         };
-        let t = RunsTable::parse(&read("runs.csv")?)
-            .map_err(|e| format!("{}: {e}", d.join("runs.csv").display()))?;
-        let (name, planned) = Summary::planned_from_json(&read("summary.json")?)
-            .map_err(|e| format!("{}: {e}", d.join("summary.json").display()))?;
+        let bad = |f: &str| {
+            let path = d.join(f);
+            move |reason| Error::Output { path, reason }
+        };
+        let t = RunsTable::parse(&read("runs.csv")?).map_err(bad("runs.csv"))?;
+        idx.extend(t.run_indices().map_err(bad("runs.csv"))?);
+        let (name, planned) =
+            Summary::planned_from_json(&read("summary.json")?).map_err(bad("summary.json"))?;
         match &mut all {
             None => all = Some((name, t, planned)),
             Some((_, acc, p)) => {
                 if acc.header != t.header || *p != planned {
-                    return Err(format!(
-                        "{}: not a shard of the same campaign (other columns or run count)",
-                        d.display()
-                    ));
+                    return Err(Error::Output {
+                        path: d.to_path_buf(),
+                        reason: "not a shard of the same campaign (other columns or run count)"
+                            .into(),
+                    });
                 }
                 acc.rows.extend(t.rows);
             }
         }
     }
-    let (name, mut t, planned) = all.ok_or("merge: give the shard directories")?;
-    let idx = t.run_indices()?;
+    let (name, mut t, planned) = all.ok_or(Error::NoShards)?;
     let mut order: Vec<(u64, Vec<String>)> = idx.into_iter().zip(t.rows).collect();
     order.sort_by_key(|(i, _)| *i);
     for (want, (i, _)) in order.iter().enumerate() {
-        if *i != want as u64 {
-            return Err(if *i < want as u64 {
-                format!("run {i} is in more than one shard")
+        let want = want as u64;
+        if *i != want {
+            return Err(if *i < want {
+                Error::DuplicateRun(*i)
             } else {
-                format!("run {want} is missing: is a shard missing? ({planned} runs planned)")
+                Error::MissingRun { run: want, planned }
             });
         }
     }
     if order.len() as u64 != planned {
-        return Err(format!(
-            "{} of {planned} runs: is a shard missing?",
-            order.len()
-        ));
+        return Err(Error::RunCount {
+            found: order.len() as u64,
+            planned,
+        });
     }
     t.rows = order.into_iter().map(|(_, r)| r).collect();
     Ok((name, t, planned))

@@ -6,7 +6,7 @@
 use super::optimize::{OptResult, Quantity, Study};
 use super::runner::{Track, FIXED_METRICS};
 use super::spec::Campaign;
-use super::Sweep;
+use super::{Error, Sweep};
 use rerun::{
     BarChart, EntityPath, EntityPathPart, LineStrips3D, Points2D, RecordingStream,
     RecordingStreamBuilder, Scalars, TextDocument, ViewCoordinates,
@@ -34,18 +34,25 @@ fn path(parts: &[&str]) -> EntityPath {
     EntityPath::new(parts.iter().map(|p| EntityPathPart::new(*p)).collect())
 }
 
-fn open(p: &Path, name: &str) -> Result<RecordingStream, String> {
+/// The error of writing the recording `p`.
+fn failed<E: std::error::Error + Send + Sync + 'static>(p: &Path) -> impl FnOnce(E) -> Error + '_ {
+    move |e| Error::Recording {
+        path: p.to_path_buf(),
+        source: Box::new(e),
+    }
+}
+
+fn open(p: &Path, name: &str) -> Result<RecordingStream, Error> {
     let rec = RecordingStreamBuilder::new("vskye-viz-campaign")
         .recording_name(name)
         .save(p)
-        .map_err(|e| format!("creating {}: {e}", p.display()))?;
+        .map_err(failed(p))?;
     rec.set_log_time_enabled(false);
     Ok(rec)
 }
 
-fn finish(rec: RecordingStream, p: &Path) -> Result<(), String> {
-    rec.flush_blocking()
-        .map_err(|e| format!("writing {}: {e}", p.display()))?;
+fn finish(rec: RecordingStream, p: &Path) -> Result<(), Error> {
+    rec.flush_blocking().map_err(failed(p))?;
     drop(rec);
     Ok(())
 }
@@ -70,9 +77,9 @@ pub fn histogram(v: &[f64]) -> (Vec<f64>, Vec<f64>, f64) {
 }
 
 /// `sweep --save FILE.rrd`.
-pub fn save_campaign(p: &Path, c: &Campaign, s: &Sweep, tracks: &[Track]) -> Result<(), String> {
+pub fn save_campaign(p: &Path, c: &Campaign, s: &Sweep, tracks: &[Track]) -> Result<(), Error> {
     let rec = open(p, &c.name)?;
-    let e = |r: rerun::RecordingStreamResult<()>| r.map_err(|e| e.to_string());
+    let e = |r: rerun::RecordingStreamResult<()>| r.map_err(failed(p));
     e(rec.log_static("world", &ViewCoordinates::FRD()))?;
     for (row, track) in s.rows.iter().zip(tracks) {
         if track.len() < 2 {
@@ -145,9 +152,9 @@ pub fn save_campaign(p: &Path, c: &Campaign, s: &Sweep, tracks: &[Track]) -> Res
 /// `optimize --save FILE.rrd`: per evaluation (sequence timeline
 /// `evaluation`) the objective, the best so far, the success rate and
 /// every parameter.
-pub fn save_convergence(p: &Path, s: &Study, r: &OptResult) -> Result<(), String> {
+pub fn save_convergence(p: &Path, s: &Study, r: &OptResult) -> Result<(), Error> {
     let rec = open(p, "optimisation study")?;
-    let e = |r: rerun::RecordingStreamResult<()>| r.map_err(|e| e.to_string());
+    let e = |r: rerun::RecordingStreamResult<()>| r.map_err(failed(p));
     let name = match &s.objective {
         Quantity::SuccessRate => "success_rate".to_string(),
         Quantity::Stat { metric, stat } => format!("{stat} of {metric}"),

@@ -5,8 +5,9 @@
 
 use super::edit::KeyPath;
 use super::spec::{load_table, Campaign};
+use super::{Error, ShardError};
 use crate::mission::Mission;
-use crate::sim::{Report, Simulation, StepOutput};
+use crate::sim::{Report, SimError, Simulation, StepOutput};
 use crate::telemetry::EventKind;
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -40,17 +41,17 @@ impl Columns {
     /// for every variable the nominal flight (`[set]`, each distribution's
     /// typical value, the first grid point) tracks: every shard and every
     /// run of a campaign has the same columns.
-    pub fn probe(c: &Campaign) -> Result<Columns, String> {
+    pub fn probe(c: &Campaign) -> Result<Columns, Error> {
         let mut t = c.base.clone();
         for w in &c.varied {
             let v = match &w.source {
                 super::spec::Source::Grid(v) => v[0].clone(),
                 super::spec::Source::Vary(d) => d.representative(),
             };
-            w.key.set(&mut t, v)?;
+            w.key.set(&mut t, v).map_err(Error::Nominal)?;
         }
-        let m = load_table(&t, &c.mission_file())?;
-        let flight = fly(m, |_| {})?;
+        let m = load_table(&t, &c.mission_file()).map_err(Error::Nominal)?;
+        let flight = fly(m, |_| {}).map_err(|e| Error::Nominal(e.to_string()))?;
         let mut metrics: Vec<String> = FIXED_METRICS.iter().map(|s| s.to_string()).collect();
         for (i, p) in flight.report.phases.iter().enumerate() {
             for v in &p.variables {
@@ -74,7 +75,7 @@ pub struct Flight {
 
 /// Flies `mission` to its end, as a single headless flight does; `observe`
 /// sees every step (the sinks of `sweep --run`).
-pub fn fly(mission: Mission, mut observe: impl FnMut(&StepOutput)) -> Result<Flight, String> {
+pub fn fly(mission: Mission, mut observe: impl FnMut(&StepOutput)) -> Result<Flight, SimError> {
     let t0 = Instant::now();
     let mut sim = Simulation::new(mission)?;
     let mut miss = None;
@@ -184,7 +185,7 @@ pub fn fly_run(
             };
             (row, Some(f))
         }
-        Err(e) => (invalid(values, NOT_FLYABLE, e), None),
+        Err(e) => (invalid(values, NOT_FLYABLE, e.to_string()), None),
     }
 }
 
@@ -197,8 +198,8 @@ pub fn shard_runs(total: u64, shard: Option<(u64, u64)>) -> Vec<u64> {
 }
 
 /// Parses `K/N` (1 ≤ K ≤ N).
-pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
-    let bad = || format!("--shard: expected K/N with 1 ≤ K ≤ N (e.g. 2/8), got `{s}`");
+pub fn parse_shard(s: &str) -> Result<(u64, u64), ShardError> {
+    let bad = || ShardError(s.to_string());
     let (k, n) = s.split_once('/').ok_or_else(bad)?;
     let (k, n) = (
         k.trim().parse::<u64>().map_err(|_| bad())?,
@@ -228,7 +229,7 @@ pub fn fly_all(
     extra: &[(KeyPath, toml::Value)],
     jobs: usize,
     progress: bool,
-) -> Result<Vec<RunRow>, String> {
+) -> Result<Vec<RunRow>, Error> {
     let rows = fly_many(c, cols, runs, extra, jobs, progress, None)?;
     Ok(rows.into_iter().map(|(r, _)| r).collect())
 }
@@ -257,13 +258,12 @@ pub fn fly_many(
     jobs: usize,
     progress: bool,
     track_every: Option<u64>,
-) -> Result<Vec<(RunRow, Track)>, String> {
+) -> Result<Vec<(RunRow, Track)>, Error> {
     use rayon::prelude::*;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(job_count(jobs))
         .thread_name(|i| format!("campaign-{i}"))
-        .build()
-        .map_err(|e| format!("starting the thread pool: {e}"))?;
+        .build()?;
     let bar = progress_bar(
         progress,
         runs.len(),

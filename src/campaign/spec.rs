@@ -261,7 +261,9 @@ pub fn load_table(t: &toml::Table, file: &str) -> Result<Mission, String> {
 
 fn check_mission(t: &toml::Table, file: &str) -> Result<(), String> {
     let m = load_table(t, file)?;
-    crate::sim::Simulation::new(m).map(|_| ())
+    crate::sim::Simulation::new(m)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
 }
 
 struct Ctx<'a> {

@@ -4,7 +4,7 @@
 //! from the controller and the mission logic), the sensors' and the
 //! turbulence's cost.
 
-use anyhow::{anyhow, Result};
+use anyhow::Result;
 use nalgebra::{UnitQuaternion, Vector3};
 use std::path::Path;
 use vskye_viz::atmosphere::{TurbulenceLevel, WindSpec};
@@ -207,7 +207,7 @@ fn bench_flight_with(
     let mut best = f64::INFINITY;
     let mut sim_s = 0.0;
     for _ in 0..repeat.max(1) {
-        let mut sim = Simulation::new(m.clone()).map_err(|e| anyhow!(e))?;
+        let mut sim = Simulation::new(m.clone())?;
         if observe_only {
             sim.sensors_observe_only();
         }
@@ -341,7 +341,7 @@ mod tests {
 
     /// × real time of one headless flight of `m`, in wall time.
     pub fn wall_speed(m: &Mission) -> Result<f64> {
-        let mut sim = Simulation::new(m.clone()).map_err(|e| anyhow!(e))?;
+        let mut sim = Simulation::new(m.clone())?;
         let t0 = std::time::Instant::now();
         while !sim.finished() {
             std::hint::black_box(sim.step());

@@ -95,8 +95,8 @@ fn load(path: &Path) -> Result<Campaign> {
 pub fn sweep_main(a: SweepArgs) -> Result<i32> {
     if let Some(SweepCommand::Merge { dirs, out, quiet }) = &a.command {
         let dirs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
-        let (name, table, planned) = output::merge(&dirs).map_err(|e| anyhow!(e))?;
-        let s = output::write_dir(out, &name, &table, planned, None).map_err(|e| anyhow!(e))?;
+        let (name, table, planned) = output::merge(&dirs)?;
+        let s = output::write_dir(out, &name, &table, planned, None)?;
         if !quiet {
             stdout(&s.table());
         }
@@ -121,7 +121,7 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
         .as_deref()
         .map(vskye_viz::campaign::parse_shard)
         .transpose()
-        .map_err(|e| anyhow!(e))?;
+        .map_err(|e| anyhow!("--shard: {e}"))?;
     #[cfg(not(feature = "viz"))]
     if a.save.is_some() {
         bail!("--save: this build has no Rerun support (the `viz` feature is off)");
@@ -133,14 +133,12 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
         .then_some(vskye_viz::campaign::record::TRACK_EVERY);
     #[cfg(not(feature = "viz"))]
     let every = None;
-    let (s, _tracks) = vskye_viz::campaign::sweep_tracked(&c, a.jobs, shard, !a.quiet, every)
-        .map_err(|e| anyhow!(e))?;
-    let summary =
-        output::write_dir(out, &c.name, &s.table, c.total_runs(), shard).map_err(|e| anyhow!(e))?;
+    let (s, _tracks) = vskye_viz::campaign::sweep_tracked(&c, a.jobs, shard, !a.quiet, every)?;
+    let summary = output::write_dir(out, &c.name, &s.table, c.total_runs(), shard)?;
     report_invalid(&s.rows);
     #[cfg(feature = "viz")]
     if let Some(p) = &a.save {
-        vskye_viz::campaign::record::save_campaign(p, &c, &s, &_tracks).map_err(|e| anyhow!(e))?;
+        vskye_viz::campaign::record::save_campaign(p, &c, &s, &_tracks)?;
     }
     if !a.quiet {
         stdout(&summary.table());
@@ -184,7 +182,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
             c.total_runs() - 1
         );
     }
-    let cols = Columns::probe(c).map_err(|e| anyhow!("the nominal flight: {e}"))?;
+    let cols = Columns::probe(c)?;
     let mut csv = match &a.csv {
         Some(p) => Some(CsvWriter::new(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
@@ -267,7 +265,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
 /// second. The machine's other load only ever slows a pass down.
 fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
     const REPEAT: usize = 3;
-    let cols = Columns::probe(c).map_err(|e| anyhow!(e))?;
+    let cols = Columns::probe(c)?;
     let runs: Vec<u64> = (0..c.total_runs()).collect();
     let jobs = job_count(jobs).max(2);
     let t0 = Instant::now();
@@ -287,7 +285,7 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
         let (t0, c0) = (Instant::now(), process_cpu_s());
         sim_s = 0.0;
         for m in &missions {
-            let mut sim = vskye_viz::sim::Simulation::new(m.clone()).map_err(|e| anyhow!(e))?;
+            let mut sim = vskye_viz::sim::Simulation::new(m.clone())?;
             while !sim.finished() {
                 std::hint::black_box(sim.step());
             }
@@ -303,7 +301,7 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
         let mut best = (f64::INFINITY, None);
         for _ in 0..REPEAT {
             let (t0, c0) = (Instant::now(), process_cpu_s());
-            vskye_viz::campaign::fly_all(c, &cols, &runs, &[], j, false).map_err(|e| anyhow!(e))?;
+            vskye_viz::campaign::fly_all(c, &cols, &runs, &[], j, false)?;
             let wall = t0.elapsed().as_secs_f64();
             if wall < best.0 {
                 best = (wall, process_cpu_s().zip(c0).map(|(a, b)| a - b));
@@ -376,12 +374,11 @@ pub fn optimize_main(a: OptimizeArgs) -> Result<i32> {
     if a.save.is_some() {
         bail!("--save: this build has no Rerun support (the `viz` feature is off)");
     }
-    let result = optimize::run(&c, &study, a.jobs, !a.quiet).map_err(|e| anyhow!(e))?;
-    optimize::write_dir(&a.out, &c, &study, &result).map_err(|e| anyhow!(e))?;
+    let result = optimize::run(&c, &study, a.jobs, !a.quiet)?;
+    optimize::write_dir(&a.out, &c, &study, &result)?;
     #[cfg(feature = "viz")]
     if let Some(p) = &a.save {
-        vskye_viz::campaign::record::save_convergence(p, &study, &result)
-            .map_err(|e| anyhow!(e))?;
+        vskye_viz::campaign::record::save_convergence(p, &study, &result)?;
     }
     stdout(&result.describe(&study));
     if !a.quiet {

@@ -53,7 +53,7 @@ pub fn fly(args: FlyArgs) -> Result<i32> {
     }
     let outputs = choose_outputs(&args)?;
     let opened = open_rerun(&args, &outputs, &mission)?;
-    let sim = Simulation::new(mission).map_err(|e| anyhow::anyhow!(e))?;
+    let sim = Simulation::new(mission)?;
     let (sinks, opened) = sinks(&args, opened)?;
     let stop = Arc::new(AtomicBool::new(false));
     {

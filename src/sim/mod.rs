@@ -154,9 +154,21 @@ pub struct StepOutput {
     pub events: Vec<Event>,
 }
 
+/// Why a checked mission cannot be flown by this build.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// `[timing]` gives no whole number of physics steps per control period.
+    #[error("{0}")]
+    Timing(String),
+    /// A fixed-wing phase or a level start, and no fixed-wing gains (their
+    /// design failed for this airframe).
+    #[error("fixed-wing gains: {0}")]
+    FixedWingGains(String),
+}
+
 impl Simulation {
-    pub fn new(mission: Mission) -> Result<Self, String> {
-        let substeps = mission.timing.substeps()?;
+    pub fn new(mission: Mission) -> Result<Self, SimError> {
+        let substeps = mission.timing.substeps().map_err(SimError::Timing)?;
         let ts = mission.timing.control_period_s;
         let dt = ts / substeps as f64;
         let gains = mission.gains.vtol.clone();
@@ -169,7 +181,7 @@ impl Simulation {
                 .any(|p| matches!(p.kind, PhaseKind::Transition | PhaseKind::FixedWing));
         if needs_fw {
             if let Err(e) = &fw_gains {
-                return Err(format!("fixed-wing gains: {e}"));
+                return Err(SimError::FixedWingGains(e.clone()));
             }
         }
         let level_start = mission.initial.kind_level;
@@ -256,7 +268,7 @@ impl Simulation {
         if level_start {
             let aero = sim.plant.loads().aero;
             sim.fw_refs.airspeed_m_s = aero.airspeed;
-            let gains = sim.fw_gains.clone()?;
+            let gains = sim.fw_gains.clone().map_err(SimError::FixedWingGains)?;
             let mut fw = FixedWingController::new(&sim.mission.airframe, &gains, ts);
             let m = sim.estimate(&sim.truth(&aero));
             fw.preload(&unmix(&ic.actuators), &m);
