@@ -13,12 +13,27 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+/// A sink's failure: whatever error type the sink has, with its causes.
+pub type SinkError = Box<dyn std::error::Error + Send + Sync>;
+
 /// Where samples go. Implementations do I/O; errors stop that sink only.
 pub trait Sink: Send {
     fn name(&self) -> &str;
-    fn sample(&mut self, out: &StepOutput) -> anyhow::Result<()>;
+    fn sample(&mut self, out: &StepOutput) -> Result<(), SinkError>;
     /// Called once at the end with the final report and the drop count.
-    fn finish(&mut self, report: &Report, dropped: u64) -> anyhow::Result<()>;
+    fn finish(&mut self, report: &Report, dropped: u64) -> Result<(), SinkError>;
+}
+
+/// An error and its causes on one line: `what: why: why`.
+fn one_line(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut s = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cause = c.source();
+    }
+    s
 }
 
 /// Time pacing of the simulation thread.
@@ -76,7 +91,7 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
                         for (i, s) in sinks.iter_mut().enumerate() {
                             if alive[i] {
                                 if let Err(e) = s.sample(&out) {
-                                    errors.push(format!("{}: {e:#}", s.name()));
+                                    errors.push(format!("{}: {}", s.name(), one_line(&*e)));
                                     alive[i] = false;
                                 }
                             }
@@ -85,7 +100,7 @@ pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions)
                     Msg::End(report, dropped) => {
                         for s in sinks.iter_mut() {
                             if let Err(e) = s.finish(&report, dropped) {
-                                errors.push(format!("{}: {e:#}", s.name()));
+                                errors.push(format!("{}: {}", s.name(), one_line(&*e)));
                             }
                         }
                         result = Some((*report, dropped));

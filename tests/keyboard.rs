@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use vskye_viz::keyboard::{action_for, recorded_inputs, script_toml, Action};
 use vskye_viz::mission::Mission;
-use vskye_viz::run::{run, Control, Pacing, RunOptions, Sink};
+use vskye_viz::run::{run, Control, Pacing, RunOptions, Sink, SinkError};
 use vskye_viz::sim::{Report, SetpointCommand, Simulation, StepOutput};
 use vskye_viz::telemetry::{Mode, Sample};
 
@@ -91,11 +91,11 @@ impl Sink for Collect {
     fn name(&self) -> &str {
         "collect"
     }
-    fn sample(&mut self, out: &StepOutput) -> anyhow::Result<()> {
+    fn sample(&mut self, out: &StepOutput) -> Result<(), SinkError> {
         self.0.lock().unwrap().push(out.sample.clone());
         Ok(())
     }
-    fn finish(&mut self, _: &Report, _: u64) -> anyhow::Result<()> {
+    fn finish(&mut self, _: &Report, _: u64) -> Result<(), SinkError> {
         Ok(())
     }
 }

@@ -202,7 +202,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
                 quiet: a.quiet,
                 live_plot_window_s: None,
             };
-            Some(open(&cfg, &m)?.sink)
+            Some(open(&cfg, &m).map_err(super::fly::viewer_error)?.sink)
         }
         None => None,
     };
@@ -212,7 +212,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     }
     let mut write_err = None;
     #[cfg(feature = "viz")]
-    let mut rec_err: Option<anyhow::Error> = None;
+    let mut rec_err: Option<vskye_viz::run::SinkError> = None;
     let (row, flight) = fly_run(c, &cols, i, &[], |out| {
         if let Some(w) = &mut csv {
             if let Err(e) = w.write(&out.sample) {
@@ -242,10 +242,10 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     if let Some(mut r) = rec {
         use vskye_viz::run::Sink;
         if let Some(e) = rec_err {
-            return Err(e.context("recording the run"));
+            return Err(anyhow!(e).context("recording the run"));
         }
         r.finish(&flight.report, 0)
-            .context("finishing the recording")?;
+            .map_err(|e| anyhow!(e).context("finishing the recording"))?;
     }
     if let Some(p) = &a.report {
         std::fs::write(p, serde_json::to_string_pretty(&flight.report)?)

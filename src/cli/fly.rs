@@ -166,7 +166,7 @@ fn open_rerun(args: &FlyArgs, outputs: &Outputs, mission: &Mission) -> Result<Op
             && (args.speed.is_some() || args.keys || outputs.live_viewer))
             .then_some(60.0),
     };
-    let opened = open(&cfg, mission)?;
+    let opened = open(&cfg, mission).map_err(viewer_error)?;
     if !args.quiet {
         for line in &opened.banner {
             eprintln!("{line}");
@@ -236,6 +236,54 @@ fn finish(args: &FlyArgs, result: &RunResult, opened: Opened, stop: &AtomicBool)
         return Ok(1);
     }
     Ok(0)
+}
+
+/// A logger error with the flag that asked for that destination and what
+/// to do instead (the library's messages name no flag).
+#[cfg(feature = "viz")]
+pub fn viewer_error(e: vskye_viz::logger::Error) -> anyhow::Error {
+    use vskye_viz::logger::{Error as E, Port, INSTALL_HINT};
+    let (flag, hint) = match &e {
+        E::LogRate { .. } => ("--log-rate", String::new()),
+        E::FileIsDirectory(_) | E::NoDirectory(_) | E::Create { .. } => ("--save", String::new()),
+        E::NotAViewerUrl { .. } => ("--connect", String::new()),
+        E::Unreachable { .. } => (
+            "--connect",
+            format!(
+                ".\n  Start one with `rerun` (install it with `{INSTALL_HINT}`), or use --spawn to \
+                 start one, --serve for a browser, or --save FILE.rrd"
+            ),
+        ),
+        E::NoViewerOnPath => (
+            "--spawn",
+            format!(".\n  Install it with `{INSTALL_HINT}`, or use --save FILE.rrd / --serve"),
+        ),
+        E::Spawn(_) => ("--spawn", format!(".\n  Install it with `{INSTALL_HINT}`")),
+        E::ViewerExited | E::ViewerSilent(_) => (
+            "--spawn",
+            format!(
+                " (no display? use --serve to view in a browser, or --save FILE.rrd).\n  \
+                 Is it the right version? `{INSTALL_HINT}`"
+            ),
+        ),
+        E::NoWebViewer => (
+            "--serve",
+            "; rebuild with default features, or use --save FILE.rrd, --spawn or --connect".into(),
+        ),
+        E::Listen { which, .. } => (
+            "--serve",
+            format!(
+                " (another viewer running? choose another {})",
+                match which {
+                    Port::Grpc => "--grpc-port",
+                    Port::Web => "--web-port",
+                }
+            ),
+        ),
+        E::WebViewer(_) => ("--serve", String::new()),
+        E::Finish { .. } | E::Stream(_) | E::Columns(_) => return anyhow::Error::new(e),
+    };
+    anyhow::anyhow!("{flag}: {:#}{hint}", anyhow::Error::new(e))
 }
 
 #[cfg(feature = "viz")]

@@ -25,7 +25,7 @@ use vskye_viz::keyboard::{
     MIN_SPEED,
 };
 use vskye_viz::mission::Mission;
-use vskye_viz::run::{run, Control, Pacing, RunOptions, RunResult, Sink};
+use vskye_viz::run::{run, Control, Pacing, RunOptions, RunResult, Sink, SinkError};
 use vskye_viz::sim::{Outcome, Report, Simulation, StepOutput};
 use vskye_viz::telemetry::{Event, Mode, References, Sample};
 
@@ -46,13 +46,13 @@ impl Sink for EventTap {
     fn name(&self) -> &str {
         "keyboard events"
     }
-    fn sample(&mut self, out: &StepOutput) -> Result<()> {
+    fn sample(&mut self, out: &StepOutput) -> Result<(), SinkError> {
         for e in &out.events {
             let _ = self.0.send(e.clone());
         }
         Ok(())
     }
-    fn finish(&mut self, _: &Report, _: u64) -> Result<()> {
+    fn finish(&mut self, _: &Report, _: u64) -> Result<(), SinkError> {
         Ok(())
     }
 }

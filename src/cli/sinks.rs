@@ -4,7 +4,7 @@
 use super::csv::CsvWriter;
 use anyhow::{anyhow, bail, Context, Result};
 use std::path::{Path, PathBuf};
-use vskye_viz::run::Sink;
+use vskye_viz::run::{Sink, SinkError};
 use vskye_viz::sim::{Report, StepOutput};
 use vskye_viz::telemetry::EventKind;
 
@@ -30,14 +30,14 @@ impl Sink for CsvSink {
     fn name(&self) -> &str {
         "csv"
     }
-    fn sample(&mut self, out: &StepOutput) -> Result<()> {
+    fn sample(&mut self, out: &StepOutput) -> Result<(), SinkError> {
         if let Some(w) = &mut self.w {
             w.write(&out.sample)
                 .with_context(|| format!("writing {}", self.path.display()))?;
         }
         Ok(())
     }
-    fn finish(&mut self, _: &Report, _: u64) -> Result<()> {
+    fn finish(&mut self, _: &Report, _: u64) -> Result<(), SinkError> {
         if let Some(w) = self.w.take() {
             w.finish()
                 .with_context(|| format!("writing {}", self.path.display()))?;
@@ -53,7 +53,7 @@ impl Sink for EventPrinter {
     fn name(&self) -> &str {
         "events"
     }
-    fn sample(&mut self, out: &StepOutput) -> Result<()> {
+    fn sample(&mut self, out: &StepOutput) -> Result<(), SinkError> {
         for e in &out.events {
             if !matches!(e.kind, EventKind::SetpointChange { .. }) {
                 eprintln!("{e}");
@@ -61,7 +61,7 @@ impl Sink for EventPrinter {
         }
         Ok(())
     }
-    fn finish(&mut self, _: &Report, _: u64) -> Result<()> {
+    fn finish(&mut self, _: &Report, _: u64) -> Result<(), SinkError> {
         Ok(())
     }
 }
@@ -104,16 +104,20 @@ impl Sink for FaultSink {
     fn name(&self) -> &str {
         "fault"
     }
-    fn sample(&mut self, out: &StepOutput) -> Result<()> {
+    fn sample(&mut self, out: &StepOutput) -> Result<(), SinkError> {
         if out.sample.t >= self.at_s {
             match self.fault {
                 Fault::Panic => panic!("injected fault (--fault) at t = {} s", out.sample.t),
-                Fault::Error => bail!("injected error (--fault) at t = {} s", out.sample.t),
+                Fault::Error => {
+                    return Err(
+                        anyhow!("injected error (--fault) at t = {} s", out.sample.t).into(),
+                    )
+                }
             }
         }
         Ok(())
     }
-    fn finish(&mut self, _: &Report, _: u64) -> Result<()> {
+    fn finish(&mut self, _: &Report, _: u64) -> Result<(), SinkError> {
         Ok(())
     }
 }

@@ -217,9 +217,10 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
             .with_timeline(TIMELINE)
             .with_play_state(bpc::PlayState::Following),
     )?;
-    bp.rec
-        .flush_blocking()
-        .map_err(|e| anyhow!("building the layout: {e}"))?;
+    bp.rec.flush_blocking().map_err(|source| Error::Finish {
+        what: "building the layout".into(),
+        source,
+    })?;
     Ok(storage.take())
 }
 

@@ -2,6 +2,7 @@
 //! viewer, so a slow or vanished viewer never holds up the flight.
 
 use super::*;
+use super::{Error, Port};
 
 #[derive(Default)]
 pub(super) struct LiveStats {
@@ -142,22 +143,21 @@ impl Drop for Forwarder {
     }
 }
 
-pub(super) fn probe(addr: &str, what: &str) -> Result<()> {
-    let addrs: Vec<_> = addr
-        .to_socket_addrs()
-        .with_context(|| format!("{what}: cannot resolve {addr}"))?
-        .collect();
+/// Whether something listens at `addr` (host:port).
+pub(super) fn probe(addr: &str) -> std::io::Result<()> {
     let mut last = None;
-    for a in &addrs {
-        match TcpStream::connect_timeout(a, Duration::from_secs(2)) {
+    for a in addr.to_socket_addrs()? {
+        match TcpStream::connect_timeout(&a, Duration::from_secs(2)) {
             Ok(_) => return Ok(()),
             Err(e) => last = Some(e),
         }
     }
-    Err(anyhow!(
-        "{}",
-        last.map_or("no address".to_string(), |e| e.to_string())
-    ))
+    Err(last.unwrap_or_else(|| {
+        std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!("no address for {addr}"),
+        )
+    }))
 }
 
 /// Whether a child process has exited (Linux: it is gone or a zombie).
@@ -180,18 +180,17 @@ pub(super) fn open_live(
     target: &LiveTarget,
     stats: &Arc<LiveStats>,
     banner: &mut Vec<String>,
-) -> Result<(Forwarder, Option<String>)> {
+) -> Result<(Forwarder, Option<String>), Error> {
     match target {
         LiveTarget::Connect { url } => {
-            let uri: re_uri::ProxyUri = url.parse().map_err(|e| {
-                anyhow!("--connect: `{url}` is not a Rerun gRPC URL ({e}); expected e.g. {DEFAULT_CONNECT_URL}")
+            let uri: re_uri::ProxyUri = url.parse().map_err(|e| Error::NotAViewerUrl {
+                url: url.clone(),
+                reason: format!("{e}"),
             })?;
             let addr = format!("{}:{}", uri.origin.host, uri.origin.port);
-            probe(&addr, "--connect").map_err(|e| {
-                anyhow!(
-                    "cannot reach a Rerun viewer at {url}: {e}.\n  Start one with `rerun` (install it with \
-                     `{INSTALL_HINT}`), or use --spawn to start one, --serve for a browser, or --save FILE.rrd"
-                )
+            probe(&addr).map_err(|source| Error::Unreachable {
+                url: url.clone(),
+                source,
             })?;
             banner.push(format!("streaming to the viewer at {url}"));
             Ok((
@@ -213,54 +212,46 @@ pub(super) fn open_live(
                 };
                 let info = rerun::spawn(&opts).map_err(|e| match e {
                     rerun::SpawnError::ExecutableNotFoundInPath { .. }
-                    | rerun::SpawnError::ExecutableNotFound { .. } => anyhow!(
-                        "--spawn: cannot start the Rerun viewer: no `rerun` executable on PATH.\n  \
-                         Install it with `{INSTALL_HINT}`, or use --save FILE.rrd / --serve"
-                    ),
-                    e => anyhow!(
-                        "--spawn: cannot start the Rerun viewer: {e}.\n  Install it with `{INSTALL_HINT}`"
-                    ),
+                    | rerun::SpawnError::ExecutableNotFound { .. } => Error::NoViewerOnPath,
+                    e => Error::Spawn(e),
                 })?;
                 let start = Instant::now();
                 while !port_open(port) {
                     let exited = info.child_pid.is_some_and(exited);
-                    if exited || start.elapsed() > Duration::from_secs(20) {
-                        bail!(
-                            "--spawn: started `rerun`, but it {} (no display? use --serve to view \
-                             in a browser, or --save FILE.rrd).\n  Is it the right version? `{INSTALL_HINT}`",
-                            if exited {
-                                "exited at once (its message is above)".to_string()
-                            } else {
-                                format!("did not open port {port} within 20 s")
-                            }
-                        );
+                    if exited {
+                        return Err(Error::ViewerExited);
+                    }
+                    if start.elapsed() > Duration::from_secs(20) {
+                        return Err(Error::ViewerSilent(port));
                     }
                     std::thread::sleep(Duration::from_millis(100));
                 }
                 banner.push(format!("started the Rerun viewer (port {port})"));
             }
-            let uri: re_uri::ProxyUri = format!("rerun+http://127.0.0.1:{port}/proxy")
-                .parse()
-                .map_err(|e| anyhow!("{e}"))?;
+            let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+            let uri: re_uri::ProxyUri = url.parse().map_err(|e| Error::NotAViewerUrl {
+                url: url.clone(),
+                reason: format!("{e}"),
+            })?;
             Ok((
                 Forwarder::new(Inner::Grpc(GrpcSink::new(uri)), stats.clone()),
                 None,
             ))
         }
         #[cfg(not(feature = "serve"))]
-        LiveTarget::Serve { .. } => bail!(
-            "--serve: this build has no web viewer (the `serve` feature is off); \
-             rebuild with default features, or use --save FILE.rrd, --spawn or --connect"
-        ),
+        LiveTarget::Serve { .. } => Err(Error::NoWebViewer),
         #[cfg(feature = "serve")]
         LiveTarget::Serve {
             bind,
             grpc_port,
             web_port,
         } => {
-            for (port, flag) in [(*grpc_port, "--grpc-port"), (*web_port, "--web-port")] {
-                TcpListener::bind((bind.as_str(), port)).map_err(|e| {
-                    anyhow!("--serve: cannot listen on {bind}:{port}: {e} (another viewer running? choose another {flag})")
+            for (port, which) in [(*grpc_port, Port::Grpc), (*web_port, Port::Web)] {
+                TcpListener::bind((bind.as_str(), port)).map_err(|source| Error::Listen {
+                    bind: bind.clone(),
+                    port,
+                    which,
+                    source,
                 })?;
             }
             let options = rerun::ServerOptions {
@@ -275,7 +266,7 @@ pub(super) fn open_live(
                 *grpc_port,
                 options,
             )
-            .map_err(|e| anyhow!("--serve: {e}"))?;
+            .map_err(|e| Error::WebViewer(Box::new(e)))?;
             let host = if bind == "0.0.0.0" || bind == "::" {
                 "localhost"
             } else {

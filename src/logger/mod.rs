@@ -38,10 +38,9 @@
 //! degrees. A default layout (blueprint) is sent with the data.
 
 use crate::mission::{Mission, Phase};
-use crate::run::Sink;
+use crate::run::{Sink, SinkError};
 use crate::sim::{Report, StepOutput};
 use crate::telemetry::{Event, EventKind, Level, Mode, Sample};
-use anyhow::{anyhow, bail, Context, Result};
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg};
 use rerun::external::re_sdk_types::blueprint::archetypes as bpa;
 use rerun::external::re_sdk_types::blueprint::components as bpc;
@@ -94,6 +93,7 @@ const TRAJ_SEGMENT: usize = 25;
 
 mod blueprint;
 mod corridor;
+mod error;
 mod live;
 mod modes;
 mod opening;
@@ -104,6 +104,10 @@ mod sensed;
 
 use blueprint::*;
 pub use corridor::*;
+pub use error::{Error, Port};
+
+/// The logger's results: its own [`Error`] unless said otherwise.
+type Result<T, E = Error> = std::result::Result<T, E>;
 use live::*;
 use modes::*;
 pub use modes::{ROTOR_BORNE_ESTIMATE_PLOTS, ROTOR_BORNE_PLOTS, WING_BORNE_PLOTS};
@@ -338,10 +342,10 @@ impl RerunSink {
             }
         }
         if let Some(d) = self.file.take() {
-            d.rec
-                .flush_blocking()
-                .map_err(|e| anyhow!("{e}"))
-                .with_context(|| self.save_name())?;
+            d.rec.flush_blocking().map_err(|source| Error::Finish {
+                what: self.save_name(),
+                source,
+            })?;
             // Dropping the last handle finishes the file and writes its footer.
             drop(d);
         }
@@ -364,7 +368,7 @@ impl Sink for RerunSink {
         "rerun"
     }
 
-    fn sample(&mut self, out: &StepOutput) -> Result<()> {
+    fn sample(&mut self, out: &StepOutput) -> Result<(), SinkError> {
         let s = &out.sample;
         self.last_t = s.t;
         if self.mode.is_none() {
@@ -384,7 +388,7 @@ impl Sink for RerunSink {
         Ok(())
     }
 
-    fn finish(&mut self, report: &Report, dropped: u64) -> Result<()> {
+    fn finish(&mut self, report: &Report, dropped: u64) -> Result<(), SinkError> {
         if let Some(s) = self.unlogged.take() {
             self.log_row(&s)?;
         }

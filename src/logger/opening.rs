@@ -79,16 +79,16 @@ pub(super) fn new_recording_id() -> String {
 }
 
 /// Opens the destinations, logs the static scene and the layout.
-pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
+pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
     let control_rate = 1.0 / mission.timing.control_period_s;
     if !(cfg.log_rate_hz.is_finite()
         && cfg.log_rate_hz > 0.0
         && cfg.log_rate_hz <= control_rate * (1.0 + 1e-9))
     {
-        bail!(
-            "--log-rate must be in (0, {control_rate}] Hz (the control rate of this mission), got {}",
-            cfg.log_rate_hz
-        );
+        return Err(Error::LogRate {
+            got_hz: cfg.log_rate_hz,
+            max_hz: control_rate,
+        });
     }
     let id = new_recording_id();
     let name = mission.name.clone();
@@ -129,9 +129,10 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
 
     let file = match &cfg.save {
         Some(path) => {
-            let rec = builder()
-                .save(path)
-                .map_err(|e| anyhow!("--save: cannot create {}: {e}", path.display()))?;
+            let rec = builder().save(path).map_err(|source| Error::Create {
+                path: path.clone(),
+                source,
+            })?;
             banner.push(format!("saving the recording to {}", path.display()));
             Some(Dest::new(rec, FILE_CHUNK_ROWS, FILE_FLUSH_WALL))
         }
@@ -200,13 +201,13 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened> {
     })
 }
 
-fn check_writable(path: &Path) -> Result<()> {
+fn check_writable(path: &Path) -> Result<(), Error> {
     if path.is_dir() {
-        bail!("--save: {} is a directory", path.display());
+        return Err(Error::FileIsDirectory(path.to_path_buf()));
     }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
-            bail!("--save: the directory {} does not exist", dir.display());
+            return Err(Error::NoDirectory(dir.to_path_buf()));
         }
     }
     Ok(())
