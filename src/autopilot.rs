@@ -6,16 +6,18 @@
 //!
 //! | controller | flies | done when |
 //! |---|---|---|
-//! | [`VtolController`] | hover, take-off, waypoints, landing (a descending reference) | never: guidance moves on |
+//! | [`VtolController`] | hover, take-off, waypoints | never: guidance moves on |
 //! | [`TransitionController`] | VTOL → wing-borne | level flight held (its module doc) |
 //! | [`FixedWingController`] | wing-borne flight | never |
 //! | [`BackTransitionController`] | wing-borne → hover | hover held (its module doc) |
+//! | [`LandingController`] | the descent and touch-down (the VTOL cascade taken over, lift held to the weight near the ground) | landed: contact switch, or at rest near the ground for a dwell (its module doc) |
 
 use crate::back_transition::{
     BackTransitionController, BackTransitionLog, BackTransitionPhase, BackTransitionRefs,
 };
 use crate::control::{Estimate, Virtual};
 use crate::fixed_wing::{FixedWingController, FwOutput, FwRefs};
+use crate::landing::{LandingController, LandingLog};
 use crate::telemetry::Flying;
 use crate::transition::{TransitionController, TransitionLog, TransitionPhase};
 use crate::vtol::{VtolController, VtolOutput, VtolRefs};
@@ -35,13 +37,25 @@ pub enum ControlLog {
     FixedWing(FwOutput),
     Transition(TransitionLog),
     BackTransition(BackTransitionLog),
+    Landing(LandingLog),
 }
 
 impl ControlLog {
-    /// Which controller flew, and on the rotors or on the wing.
+    /// The VTOL cascade's step, when the cascade flew (hover or landing).
+    pub fn vtol(&self) -> Option<&VtolOutput> {
+        match self {
+            ControlLog::Vtol(out) | ControlLog::Landing(LandingLog { vtol: out, .. }) => Some(out),
+            _ => None,
+        }
+    }
+
+    /// Which controller flew, and on the rotors or on the wing. A landing
+    /// is [`Flying::Vtol`]: the VTOL cascade flies the descent, and the
+    /// recordings gate the VTOL loops' plots on it; a `Flying` of its own
+    /// would move them (and the calm missions' landings in them).
     pub fn flying(&self) -> Flying {
         match self {
-            ControlLog::Vtol(_) => Flying::Vtol,
+            ControlLog::Vtol(_) | ControlLog::Landing(_) => Flying::Vtol,
             ControlLog::FixedWing(_) => Flying::FixedWing,
             ControlLog::Transition(log) => match log.phase {
                 TransitionPhase::Rotate => Flying::TransitionRotorBorne,
@@ -109,5 +123,12 @@ impl Controller for BackTransitionController {
         };
         let (u, done, log) = BackTransitionController::update(self, &r, est);
         ControlStep::new(u, done, ControlLog::BackTransition(log))
+    }
+}
+
+impl Controller for LandingController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let (u, done, log) = LandingController::update(self, &refs.vtol, est);
+        ControlStep::new(u, done, ControlLog::Landing(log))
     }
 }

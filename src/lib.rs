@@ -21,6 +21,7 @@ pub mod fixed_wing;
 pub mod frames;
 pub mod gains;
 pub mod keyboard;
+pub mod landing;
 pub mod linear;
 #[cfg(feature = "viz")]
 pub mod logger;

@@ -14,7 +14,7 @@ use common::text::edit;
 use vskye_viz::mission::Mission;
 use vskye_viz::sensors::GnssParams;
 use vskye_viz::sim::{Outcome, Report, Simulation};
-use vskye_viz::telemetry::Mode;
+use vskye_viz::telemetry::{EventKind, Mode};
 
 fn paper_sensors(seed: u64, attitude: &str) -> Mission {
     let src = edit(
@@ -120,6 +120,90 @@ fn paper_mission_completes_on_estimates_for_several_seeds() {
     }
     // Different seeds, different flights.
     assert_ne!(reports[0].1.transitions, reports[1].1.transitions);
+}
+
+/// The landing on sensors touches down once: before the landing
+/// controller, seeds 1, 3 and 4 hopped (touch-down while the collective,
+/// with the estimate's noise, lifted a little more than the weight; lift-off
+/// in the same control period; touch-down again). Near the ground the
+/// landing now holds the lift to the weight, and its land detector ends
+/// the flight: on the contact switch at once, or without one (`contact_switch
+/// = false`) at rest on the estimate for the 0.5 s dwell.
+#[test]
+fn paper_sensors_touches_down_once_and_the_detector_lands_it() {
+    let flights: Vec<(u64, bool, Report)> = std::thread::scope(|sc| {
+        let hs: Vec<_> = [1u64, 2, 3]
+            .into_iter()
+            .flat_map(|seed| [(seed, true), (seed, false)])
+            .map(|(seed, switch)| {
+                sc.spawn(move || {
+                    let mut m = paper_sensors(seed, "aided");
+                    m.landing.contact_switch = switch;
+                    (seed, switch, report_of(m))
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (seed, switch, r) in &flights {
+        let what = format!("seed {seed}, contact switch {switch}");
+        assert_eq!(r.outcome, Outcome::Completed, "{what}: {:?}", r.crash);
+        assert_eq!(
+            r.touchdowns.len(),
+            1,
+            "{what}: touchdowns {:?}",
+            r.touchdowns
+        );
+        assert!(r.touchdowns[0] < 1.5, "{what}: {:?}", r.touchdowns);
+        let at = |f: &dyn Fn(&EventKind) -> bool| {
+            r.events
+                .iter()
+                .filter(|e| f(&e.kind))
+                .map(|e| e.t)
+                .collect::<Vec<f64>>()
+        };
+        let touchdown = at(&|k| matches!(k, EventKind::Touchdown { .. }))[0];
+        let lift_offs = at(&|k| matches!(k, EventKind::LiftOff));
+        assert!(
+            lift_offs.iter().all(|&t| t < touchdown),
+            "{what}: lift-offs {lift_offs:?}, touchdown at {touchdown} s"
+        );
+        let landed: Vec<&String> = r
+            .events
+            .iter()
+            .filter_map(|e| match &e.kind {
+                EventKind::Info { message } if message.starts_with("landed: ") => Some(message),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(landed.len(), 1, "{what}");
+        let landed_at =
+            at(&|k| matches!(k, EventKind::Info { message } if message.starts_with("landed: ")))[0];
+        if *switch {
+            // The step after the contact, as before the landing controller.
+            assert!(
+                landed[0].contains("contact switch"),
+                "{what}: {}",
+                landed[0]
+            );
+            assert!(
+                (landed_at - touchdown - 0.02).abs() < 1e-9,
+                "{what}: landed at {landed_at} s"
+            );
+        } else {
+            // The estimate's vertical speed settles, then the dwell.
+            assert!(landed[0].contains("at rest"), "{what}: {}", landed[0]);
+            let after = landed_at - touchdown;
+            assert!(
+                (0.5..2.0).contains(&after),
+                "{what}: landed {after} s after the touchdown"
+            );
+        }
+        println!(
+            "{what}: touchdown {:.2} m/s at {touchdown} s, {} at {landed_at} s",
+            r.touchdowns[0], landed[0]
+        );
+    }
 }
 
 /// The controllers fly on the estimate: the command (hence the

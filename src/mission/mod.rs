@@ -190,6 +190,8 @@ pub struct Mission {
     pub back_transition: BackTransitionParams,
     /// The wind-aware laws with `[controller.wind]` applied.
     pub wind_control: crate::wind::WindParams,
+    /// The landing parameters with `[controller.landing]` applied.
+    pub landing: crate::landing::LandingParams,
     pub timing: Timing,
     pub wind_ned: Vector3<f64>,
     /// The whole `[wind]` (validated): turbulence, gusts, shear.
@@ -346,8 +348,13 @@ impl Mission {
             Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
             None => Default::default(),
         };
+        let landing = match &spec.controller.landing {
+            Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
+            None => Default::default(),
+        };
         Ok(Mission {
             wind_control,
+            landing,
             inputs,
             sensors: spec.sensors,
             estimator: spec.estimator,

@@ -34,6 +34,13 @@ impl ManoeuvreParams for crate::back_transition::BackTransitionParams {
     }
 }
 
+impl ManoeuvreParams for crate::landing::LandingParams {
+    const SECTION: &'static str = "landing";
+    fn validate(&self) -> Result<(), String> {
+        crate::landing::LandingParams::validate(self)
+    }
+}
+
 impl ManoeuvreParams for crate::wind::WindParams {
     const SECTION: &'static str = "wind";
     fn validate(&self) -> Result<(), String> {

@@ -29,6 +29,9 @@ pub struct ControllerSpec {
     /// The wind-aware laws (`wind::WindParams`), off unless `enabled`.
     #[serde(default)]
     pub wind: Option<toml::Table>,
+    /// Overrides of the landing parameters (`landing::LandingParams`).
+    #[serde(default)]
+    pub landing: Option<toml::Table>,
 }
 
 /// Initial condition kinds.

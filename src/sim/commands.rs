@@ -16,7 +16,16 @@ impl Simulation {
                 message: "user control: mission guidance suspended".into(),
             });
         }
-        let vtol = matches!(self.active, Active::Vtol);
+        let vtol = matches!(self.active, Active::Vtol | Active::Landing(_));
+        // The user takes a land phase over: the VTOL cascade holds the
+        // setpoint (a land command's descent goes on, moved by the user).
+        if matches!(self.active, Active::Landing(_))
+            && !self.landing
+            && cmd != SetpointCommand::Land
+        {
+            self.take_cascade_back();
+            self.set_mode(Mode::Vtol, "user control: landing abandoned");
+        }
         let stall = self.plant.af.stall_speed_m_s();
         match cmd {
             SetpointCommand::Move {
@@ -70,7 +79,7 @@ impl Simulation {
                 self.phase_start_s = self.time();
                 self.manual = false;
                 self.landing = true;
-                self.set_mode(Mode::Landing, "land command");
+                self.begin_landing("land command");
             }
             _ => {
                 let why = match cmd {

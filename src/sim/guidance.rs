@@ -33,6 +33,8 @@ pub struct GuidanceView {
     pub on_ground: bool,
     /// A wing-borne controller flies (transition, fixed wing, back-transition).
     pub wing_borne: bool,
+    /// The landing controller flies: it, not guidance, ends a land phase.
+    pub landing: bool,
     /// Index of the phase flown, when it started (s) and the control
     /// period (s).
     pub phase_index: usize,
@@ -191,7 +193,8 @@ impl Guidance {
                 refs.vtol.vz_ff = *climb_rate_m_s;
                 let z_ref = (self.carrot.z + climb_rate_m_s * tp).min(1.0);
                 refs.vtol.p_ned = Vector3::new(self.carrot.x, self.carrot.y, z_ref);
-                if view.on_ground {
+                // Begun on the ground: nothing to land.
+                if view.on_ground && !view.landing {
                     step.next_phase = Some(PhaseEnd::Next);
                 }
             }
@@ -340,6 +343,7 @@ mod tests {
             v_ned: Vector3::zeros(),
             on_ground: false,
             wing_borne: false,
+            landing: false,
             phase_index: 0,
             phase_start_s: t0,
             ts: 0.02,

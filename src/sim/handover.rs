@@ -105,6 +105,49 @@ impl Simulation {
         }
     }
 
+    /// A land phase or command: the landing controller takes over the
+    /// VTOL cascade, loop memories and all (no bump); already landing, it
+    /// flies on.
+    pub(super) fn begin_landing(&mut self, reason: &str) {
+        if matches!(self.active, Active::Vtol) {
+            let lc = LandingController::take_over(
+                self.vtol.clone(),
+                &self.mission.landing,
+                &self.plant.af,
+                self.ts,
+            );
+            self.active = Active::Landing(Box::new(lc));
+        }
+        self.set_mode(Mode::Landing, reason);
+    }
+
+    /// The landing's cascade back to the VTOL controller (the landing
+    /// ended or was abandoned); nothing to do when no landing flies.
+    pub(super) fn take_cascade_back(&mut self) {
+        if !matches!(self.active, Active::Landing(_)) {
+            return;
+        }
+        if let Active::Landing(lc) = std::mem::replace(&mut self.active, Active::Vtol) {
+            self.vtol = lc.into_cascade();
+        }
+    }
+
+    /// The land detector fired: on the ground with the motors cut (the
+    /// caller idles them), the land command or phase complete.
+    pub(super) fn finish_landing(&mut self, reason: crate::landing::LandReason) {
+        self.take_cascade_back();
+        self.set_mode(Mode::Ground, "landed");
+        self.emit(EventKind::Info {
+            message: format!("landed: {reason}"),
+        });
+        if self.landing {
+            self.landing = false;
+            self.outcome = Some(Outcome::Completed);
+        } else {
+            self.start_phase(self.phase + 1);
+        }
+    }
+
     pub(super) fn begin_transition(
         &mut self,
         index: usize,
@@ -127,6 +170,9 @@ impl Simulation {
         let Some(gains) = self.wing_gains("transition") else {
             return;
         };
+        // A landing (command) given up for the transition.
+        self.take_cascade_back();
+        self.landing = false;
         let mut tc = TransitionController::new(&self.plant.af, &params, &gains, self.ts);
         let m = self.estimate(&self.truth(&self.plant.loads().aero));
         tc.start(&unmix(&self.last_cmd), &m);

@@ -15,6 +15,7 @@ use crate::control::{mix, unmix};
 use crate::dynamics::{GroundEvent, Plant};
 use crate::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
+use crate::landing::LandingController;
 use crate::metrics::{Tracker, VariableMetrics};
 use crate::mission::{Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy};
 use crate::rotors::Actuators;
@@ -83,6 +84,9 @@ pub const TURN_DONE_DEG: f64 = 5.0;
 /// The controller flying the aircraft.
 enum Active {
     Vtol,
+    /// The VTOL cascade taken over by the landing (`Simulation::vtol` is
+    /// stale until it is handed back).
+    Landing(Box<LandingController>),
     Transition(Box<TransitionController>),
     BackTransition(Box<BackTransitionController>),
     FixedWing(Box<FixedWingController>),
@@ -494,7 +498,9 @@ impl Simulation {
                         speed_m_s,
                         tilt_deg: tilt_rad.to_degrees(),
                     });
-                    if self.mode != Mode::OpenLoop {
+                    // A landing's own detector says when it has landed.
+                    let landing = matches!(self.active, Active::Landing(_));
+                    if self.mode != Mode::OpenLoop && !landing {
                         self.set_mode(Mode::Ground, "touchdown");
                     }
                 }
@@ -546,13 +552,18 @@ impl Simulation {
         };
         let step = match &mut self.active {
             Active::Vtol => Controller::update(&mut self.vtol, &refs, est),
+            Active::Landing(c) => Controller::update(c.as_mut(), &refs, est),
             Active::Transition(c) => Controller::update(c.as_mut(), &refs, est),
             Active::FixedWing(c) => Controller::update(c.as_mut(), &refs, est),
             Active::BackTransition(c) => Controller::update(c.as_mut(), &refs, est),
         };
         // The weathervane's heading is the phase's from now on.
-        if let ControlLog::Vtol(out) = &step.log {
-            if self.vtol.wind().is_some_and(|w| w.weathervane) {
+        if let Some(out) = step.log.vtol() {
+            let cascade = match &self.active {
+                Active::Landing(c) => c.cascade(),
+                _ => &self.vtol,
+            };
+            if cascade.wind().is_some_and(|w| w.weathervane) {
                 self.refs.heading = out.heading_ref;
                 self.guidance.heading = out.heading_ref;
                 refs.vtol.heading = out.heading_ref;
@@ -560,11 +571,21 @@ impl Simulation {
         }
         let values = tracking::step_values(&step.log, &refs, truth, refs_out);
         *flying = step.log.flying();
+        // Landed: the motors are cut and the landing is over before the
+        // step is tracked (the next phase's trackers, if any, take it).
+        let landed = match step.log {
+            ControlLog::Landing(log) if step.done => log.landed,
+            _ => None,
+        };
+        if let Some(reason) = landed {
+            self.finish_landing(reason);
+        }
         // Idle on the ground unless a take-off phase spools up.
-        let idle = matches!(step.log, ControlLog::Vtol(_))
-            && self.mode == Mode::Ground
-            && est.on_ground
-            && self.phases.get(self.phase).map(|p| p.kind) != Some(PhaseKind::Takeoff);
+        let idle = landed.is_some()
+            || matches!(step.log, ControlLog::Vtol(_))
+                && self.mode == Mode::Ground
+                && est.on_ground
+                && self.phases.get(self.phase).map(|p| p.kind) != Some(PhaseKind::Takeoff);
         let cmd = if idle {
             Actuators::default()
         } else {

@@ -9,21 +9,15 @@ use super::*;
 const ALIGNED_RAD: f64 = 0.05;
 
 impl Simulation {
-    /// Guidance for this step: a land command's descent, the user's held
-    /// setpoint, or the phase's guidance applied.
+    /// Guidance for this step: a land command's descent (the landing
+    /// controller says when it has landed), the user's held setpoint, or
+    /// the phase's guidance applied.
     pub(super) fn guide(&mut self, t: f64, est: &Estimate) {
         if self.landing {
             let tp = t - self.phase_start_s;
             let rate = crate::mission::LAND_RATE_M_S;
             self.refs.vz_ff = rate;
             self.refs.p_ned.z = (self.guidance.carrot.z + rate * tp).min(1.0);
-            if est.on_ground {
-                self.landing = false;
-                self.outcome = Some(Outcome::Completed);
-                self.emit(EventKind::Info {
-                    message: "landed".into(),
-                });
-            }
             return;
         }
         if self.manual {
@@ -43,7 +37,8 @@ impl Simulation {
             p_ned: est.p_ned,
             v_ned: est.v_ned,
             on_ground: est.on_ground,
-            wing_borne: !matches!(self.active, Active::Vtol),
+            wing_borne: !matches!(self.active, Active::Vtol | Active::Landing(_)),
+            landing: matches!(self.active, Active::Landing(_)),
             phase_index: self.phase,
             phase_start_s: self.phase_start_s,
             ts: self.ts,
@@ -229,7 +224,7 @@ impl Simulation {
             self.begin_back_transition(index);
         }
         if kind == PhaseKind::Land && !self.plant.on_ground {
-            self.set_mode(Mode::Landing, "land phase: descending");
+            self.begin_landing("land phase: descending");
         }
         if !self.plant.on_ground
             && matches!(self.mode, Mode::Ground | Mode::Takeoff)

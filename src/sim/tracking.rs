@@ -159,7 +159,8 @@ pub(super) fn step_values(
         values.push((Var::Yaw, yaw, unwrap_to(yaw, e.yaw)));
     };
     match log {
-        ControlLog::Vtol(out) => {
+        ControlLog::Vtol(out)
+        | ControlLog::Landing(crate::landing::LandingLog { vtol: out, .. }) => {
             refs_out.p_ned = vtol.p_ned;
             refs_out.vz = Some(out.vz_ref);
             refs_out.heading = Some(vtol.heading);
