@@ -12,7 +12,8 @@
 //!   ground (estimated height), the collective may not lift more than the
 //!   weight: the two rotors' thrust along their axes (tilted by λ, in the
 //!   estimated attitude, credited `tilt_margin_deg` less tilt — an
-//!   attitude estimate off by that much cannot let them lift the weight)
+//!   attitude estimate off by that much cannot let them lift more than
+//!   the weight)
 //!   has an upward share of at most m g. The descent then is no longer
 //!   slowed, so the aircraft touches down at about the descent rate, and
 //!   the rotors cannot lift it off again once the ground holds it. The
@@ -56,7 +57,7 @@
 //!   1.05 m/s). A gust can still lift the broadside wing off after the
 //!   contact there — the aerodynamics, not the rotors (left as it was).
 //! - The limit acts on the collective after the cascade; the cascade's
-//!   vertical-speed integrator does not see it. It is a floor on lift that
+//!   vertical-speed integrator does not see it. It is a ceiling on lift that
 //!   only matters for the last metres, where a wound-up integrator is
 //!   unwound by the contact (the loop then asks to descend).
 //! - [`LandingLog`] logs as [`Flying::Vtol`](crate::telemetry::Flying):
