@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
-"""Sizes the redesign issue bounds: non-test lines per file of src/ and
-lines per fn (from the `fn` line to its closing brace at the same indent).
+"""Sizes the redesign issue bounds: lines of non-test code per file of
+src/ (every line before the file's `#[cfg(test)]` module, comments and
+blank lines included, as issue 13 counted them) and lines per fn (from
+the `fn` line to its closing brace at the same indent).
 Prints the files over --file-max and the fns over --fn-max; exits 1 if any."""
 import argparse, pathlib, re, sys
 
 ap = argparse.ArgumentParser()
-ap.add_argument("--src", default="src")
+ap.add_argument("src", nargs="?", default="src")
 ap.add_argument("--file-max", type=int, default=600)
 ap.add_argument("--fn-max", type=int, default=150)
 a = ap.parse_args()
@@ -16,9 +18,8 @@ for p in sorted(pathlib.Path(a.src).rglob("*.rs")):
     lines = p.read_text().splitlines()
     # Non-test code: stop at the first `#[cfg(test)]` at column 0.
     end = next((i for i, l in enumerate(lines) if l.startswith("#[cfg(test)]")), len(lines))
-    code = [l for l in lines[:end] if l.strip() and not l.strip().startswith("//")]
-    if len(code) > a.file_max:
-        print(f"file {p}: {len(code)} non-test lines")
+    if end > a.file_max:
+        print(f"file {p}: {end} non-test lines")
         bad += 1
     for i, l in enumerate(lines[:end]):
         m = fn_re.match(l)

@@ -1,0 +1,87 @@
+//! The shape issue 13 set for the source tree, kept from coming back:
+//! every source file has a row in the README's Layout table, no file holds
+//! more than 600 lines of non-test code nor any fn more than 150 lines,
+//! and the top-level modules import each other without a cycle. The two
+//! size and cycle checks are the scripts a developer runs by hand
+//! (`scripts/code-sizes.py`, `scripts/import-cycles.py`).
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn rust_files(dir: &Path, out: &mut Vec<String>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            let rel = p.strip_prefix(common::repo()).unwrap();
+            out.push(rel.to_string_lossy().replace('\\', "/"));
+        }
+    }
+}
+
+#[test]
+fn every_source_file_has_a_row_in_the_readme_layout() {
+    let readme = std::fs::read_to_string(common::repo().join("README.md")).unwrap();
+    let layout = readme
+        .split("\n## Layout\n")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("README has a ## Layout section");
+    let mut files = Vec::new();
+    rust_files(&common::repo().join("src"), &mut files);
+    assert!(files.len() > 50, "found {} files", files.len());
+    let missing: Vec<_> = files
+        .iter()
+        .filter(|f| {
+            let dir = format!("`{}/`", Path::new(f).parent().unwrap().display());
+            !layout.contains(&format!("`{f}`")) && !layout.contains(&dir)
+        })
+        .collect();
+    assert!(missing.is_empty(), "not in the README Layout: {missing:?}");
+}
+
+/// Runs one of the structure scripts; None when python3 is absent locally.
+fn script(name: &str) -> Option<std::process::Output> {
+    let out = Command::new("python3")
+        .arg(common::repo().join("scripts").join(name))
+        .arg(common::repo().join("src"))
+        .current_dir(common::repo())
+        .output();
+    match out {
+        Ok(out) => Some(out),
+        Err(e) => {
+            assert!(
+                std::env::var_os("VSKYE_REQUIRE_PYTHON").is_none(),
+                "python3 is required (VSKYE_REQUIRE_PYTHON is set): {e}"
+            );
+            eprintln!("python3 not found ({e}): skipping {name}");
+            None
+        }
+    }
+}
+
+#[test]
+fn no_file_over_600_lines_nor_fn_over_150() {
+    if let Some(out) = script("code-sizes.py") {
+        assert!(
+            out.status.success(),
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
+#[test]
+fn no_import_cycle_between_top_level_modules() {
+    if let Some(out) = script("import-cycles.py") {
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && text.contains("no import cycle"),
+            "{text}"
+        );
+    }
+}
