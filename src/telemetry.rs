@@ -161,7 +161,7 @@ pub struct Sample {
     pub load_factor: f64,
     /// What the sensors read and the estimator made of it this step
     /// (`None` with sensors off).
-    pub sensed: Option<Sensed>,
+    pub sensed: Option<Box<Sensed>>,
     /// The air at the aircraft, held from `t` to `t + Ts` (m/s, NED): its
     /// total is what the air data above are computed with.
     pub wind: crate::atmosphere::WindSample,

@@ -62,7 +62,7 @@ pub(super) struct SensedRows {
 
 impl SensedRows {
     pub(super) fn push(&mut self, s: &Sample) {
-        let Some(e) = s.sensed.filter(|e| e.valid) else {
+        let Some(e) = s.sensed.as_deref().filter(|e| e.valid) else {
             return;
         };
         self.t.push(s.t);
@@ -110,7 +110,7 @@ impl SensedRows {
 /// reading this period) are NaN so every series keeps its index.
 pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     use ix::*;
-    let Some(e) = s.sensed.filter(|e| e.valid) else {
+    let Some(e) = s.sensed.as_deref().filter(|e| e.valid) else {
         for i in ESTIMATE_PLOTS.into_iter().chain(SENSOR_PLOTS) {
             bufs[i].push(&[]);
         }

@@ -440,7 +440,7 @@ impl Simulation {
                 - q.inverse_transform_vector(&Vector3::new(0.0, 0.0, weight)))
             .norm()
                 / weight,
-            sensed: self.sensing.as_ref().map(|s| s.sensed),
+            sensed: self.sensing.as_ref().map(|s| Box::new(s.sensed)),
             wind,
         };
         if self.outcome.is_none() && t >= self.cap_s - 1e-9 {
