@@ -284,7 +284,7 @@ pub fn evaluate(
     jobs: usize,
 ) -> Result<Evaluation, super::Error> {
     let runs: Vec<u64> = (0..c.total_runs()).collect();
-    let rows = fly_all(c, &s.columns, &runs, &s.edits(x), jobs, false)?;
+    let rows = fly_all(c, &s.columns, &runs, &s.edits(x), jobs)?;
     let table = RunsTable::new(&s.columns, &rows);
     let sum = Summary::of(&c.name, &table, c.total_runs(), None);
     let objective = s.objective.of(&sum);

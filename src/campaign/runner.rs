@@ -220,17 +220,16 @@ pub fn job_count(jobs: usize) -> usize {
     }
 }
 
-/// Flies `runs` on `jobs` threads (0: all cores) and returns their rows in
-/// the order of `runs`. With `progress`, a bar on a terminal's stderr.
+/// Flies `runs` on `jobs` threads (0: all cores), silently (no progress
+/// bar), and returns their rows in the order of `runs`.
 pub fn fly_all(
     c: &Campaign,
     cols: &Columns,
     runs: &[u64],
     extra: &[(KeyPath, toml::Value)],
     jobs: usize,
-    progress: bool,
 ) -> Result<Vec<RunRow>, Error> {
-    let rows = fly_many(c, cols, runs, extra, jobs, progress, None)?;
+    let rows = fly_many(c, cols, runs, extra, jobs, false, None)?;
     Ok(rows.into_iter().map(|(r, _)| r).collect())
 }
 
@@ -248,8 +247,9 @@ pub(super) fn progress_bar(progress: bool, len: usize, template: &str) -> indica
 /// A run's trajectory, decimated (m, NED), for a campaign recording.
 pub type Track = Vec<[f32; 3]>;
 
-/// `fly_all`, keeping each run's position every `track_every` control
-/// steps (and the last one) when asked: only a recording needs them.
+/// `fly_all` with a bar on a terminal's stderr when `progress` is asked
+/// for, keeping each run's position every `track_every` control steps (and
+/// the last one) when asked: only a recording needs them.
 pub fn fly_many(
     c: &Campaign,
     cols: &Columns,

@@ -301,7 +301,7 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
         let mut best = (f64::INFINITY, None);
         for _ in 0..REPEAT {
             let (t0, c0) = (Instant::now(), process_cpu_s());
-            vskye_viz::campaign::fly_all(c, &cols, &runs, &[], j, false)?;
+            vskye_viz::campaign::fly_all(c, &cols, &runs, &[], j)?;
             let wall = t0.elapsed().as_secs_f64();
             if wall < best.0 {
                 best = (wall, process_cpu_s().zip(c0).map(|(a, b)| a - b));

@@ -2,7 +2,8 @@
 //! offset, a slow first-order Gauss-Markov drift and white noise. The pad
 //! (NED origin) is at `ground_pressure_pa`.
 
-use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
+use super::{check_finite, check_non_negative, check_positive, normal, sensor_rng, Problem};
+use super::{Measure, Periodic, Truth};
 use super::{GRAVITY_M_S2, STREAM_BARO};
 use crate::rng::StreamRng;
 use serde::{Deserialize, Serialize};
@@ -70,9 +71,7 @@ impl BaroParams {
         check_non_negative(out, &format!("{path}.noise_pa"), self.noise_pa);
         check_non_negative(out, &format!("{path}.drift_sigma_pa"), self.drift_sigma_pa);
         check_positive(out, &format!("{path}.drift_tau_s"), self.drift_tau_s);
-        if !self.offset_pa.is_finite() {
-            out.push((format!("{path}.offset_pa"), "must be finite".into()));
-        }
+        check_finite(out, &format!("{path}.offset_pa"), self.offset_pa);
         check_positive(
             out,
             &format!("{path}.ground_pressure_pa"),
@@ -92,14 +91,17 @@ pub struct BaroSample {
     pub altitude_m: f64,
 }
 
+/// The barometer, sampled at `rate_hz`.
+pub type Barometer = Periodic<BaroModel>;
+
+/// What the barometer measures: pressure with its drift and noise.
 #[derive(Debug, Clone)]
-pub struct Barometer {
+pub struct BaroModel {
     p: BaroParams,
     /// Gauss-Markov step coefficients a = e^(−Δt/τ), σ √(1 − a²).
     a: f64,
     drive: f64,
     drift_pa: f64,
-    schedule: Schedule,
     rng: StreamRng,
 }
 
@@ -109,45 +111,36 @@ impl Barometer {
         let a = (-1.0 / (p.rate_hz * p.drift_tau_s)).exp();
         // Start in the stationary distribution: no start-up transient.
         let drift_pa = p.drift_sigma_pa * normal(&mut rng);
-        Self {
+        let model = BaroModel {
             p: p.clone(),
             a,
             drive: p.drift_sigma_pa * (1.0 - a * a).sqrt(),
             drift_pa,
-            schedule: Schedule::new(p.rate_hz),
             rng,
-        }
+        };
+        Periodic::at_rate(p.rate_hz, model)
     }
 
     /// The current drift (Pa), for logging and tests.
     pub fn drift_pa(&self) -> f64 {
-        self.drift_pa
+        self.model.drift_pa
     }
+}
 
-    /// The sample period (s).
-    pub fn period_s(&self) -> f64 {
-        self.schedule.period_s()
-    }
+impl Measure for BaroModel {
+    type Sample = BaroSample;
 
-    /// The next sample instant (s).
-    pub fn next_due_s(&self) -> f64 {
-        self.schedule.next_time()
-    }
-
-    pub fn sample(&mut self, truth: &Truth) -> Option<BaroSample> {
-        if !self.schedule.take(truth.t_s) {
-            return None;
-        }
+    fn measure(&mut self, truth: &Truth) -> BaroSample {
         let p0 = self.p.ground_pressure_pa;
         let pressure_pa = isa_pressure_pa(-truth.p_ned.z, p0)
             + self.p.offset_pa
             + self.drift_pa
             + self.p.noise_pa * normal(&mut self.rng);
         self.drift_pa = self.a * self.drift_pa + self.drive * normal(&mut self.rng);
-        Some(BaroSample {
+        BaroSample {
             t_s: truth.t_s,
             pressure_pa,
             altitude_m: isa_altitude_m(pressure_pa, p0),
-        })
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! which dominate on real airframes, are not modelled.)
 
 use super::{check_finite3, check_non_negative, check_positive, normal3, sensor_rng, Problem};
-use super::{Schedule, Truth, STREAM_MAG};
+use super::{Measure, Periodic, Truth, STREAM_MAG};
 use crate::rng::StreamRng;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -61,44 +61,38 @@ pub struct MagSample {
     pub field_body_ut: Vector3<f64>,
 }
 
+/// The magnetometer, sampled at `rate_hz`.
+pub type Magnetometer = Periodic<MagModel>;
+
+/// What the magnetometer measures: the field with hard iron and noise.
 #[derive(Debug, Clone)]
-pub struct Magnetometer {
+pub struct MagModel {
     field_ned: Vector3<f64>,
     hard_iron: Vector3<f64>,
     sigma: f64,
-    schedule: Schedule,
     rng: StreamRng,
 }
 
 impl Magnetometer {
     pub fn new(p: &MagParams, seed: u64) -> Self {
-        Self {
+        let model = MagModel {
             field_ned: Vector3::from(p.field_ned_ut),
             hard_iron: Vector3::from(p.hard_iron_ut),
             sigma: p.noise_ut,
-            schedule: Schedule::new(p.rate_hz),
             rng: sensor_rng(seed, STREAM_MAG),
-        }
+        };
+        Periodic::at_rate(p.rate_hz, model)
     }
+}
 
-    /// The sample period (s).
-    pub fn period_s(&self) -> f64 {
-        self.schedule.period_s()
-    }
+impl Measure for MagModel {
+    type Sample = MagSample;
 
-    /// The next sample instant (s).
-    pub fn next_due_s(&self) -> f64 {
-        self.schedule.next_time()
-    }
-
-    pub fn sample(&mut self, truth: &Truth) -> Option<MagSample> {
-        if !self.schedule.take(truth.t_s) {
-            return None;
-        }
+    fn measure(&mut self, truth: &Truth) -> MagSample {
         let b = truth.q.inverse_transform_vector(&self.field_ned);
-        Some(MagSample {
+        MagSample {
             t_s: truth.t_s,
             field_body_ut: b + self.hard_iron + normal3(&mut self.rng, self.sigma),
-        })
+        }
     }
 }

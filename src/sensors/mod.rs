@@ -152,6 +152,13 @@ pub(crate) fn check_non_negative(out: &mut Vec<Problem>, path: &str, v: f64) {
     }
 }
 
+/// Pushes a problem unless `v` is finite.
+pub(crate) fn check_finite(out: &mut Vec<Problem>, path: &str, v: f64) {
+    if !v.is_finite() {
+        out.push((path.to_string(), "must be finite".into()));
+    }
+}
+
 /// Pushes a problem unless every component is finite.
 pub(crate) fn check_finite3(out: &mut Vec<Problem>, path: &str, v: &[f64; 3]) {
     if !v.iter().all(|x| x.is_finite()) {
@@ -281,6 +288,49 @@ impl Schedule {
         }
         self.next = ((t_s + TIME_EPS_S) / self.period_s).floor() as u64 + 1;
         true
+    }
+}
+
+/// A sensor sampled at its own fixed rate: it measures once per
+/// [`Schedule`] instant and has nothing to deliver in between.
+#[derive(Debug, Clone)]
+pub struct Periodic<M> {
+    schedule: Schedule,
+    model: M,
+}
+
+/// What a [`Periodic`] sensor measures when a sample is due.
+pub trait Measure {
+    type Sample;
+    /// The sample of `truth`, taken at `truth.t_s`.
+    fn measure(&mut self, truth: &Truth) -> Self::Sample;
+}
+
+impl<M: Measure> Periodic<M> {
+    /// `model` sampled at `rate_hz`, the first sample at t = 0.
+    pub fn at_rate(rate_hz: f64, model: M) -> Self {
+        Self {
+            schedule: Schedule::new(rate_hz),
+            model,
+        }
+    }
+
+    /// The sample period (s).
+    pub fn period_s(&self) -> f64 {
+        self.schedule.period_s()
+    }
+
+    /// The next sample instant (s).
+    pub fn next_due_s(&self) -> f64 {
+        self.schedule.next_time()
+    }
+
+    /// The sample due at `truth.t_s`, if one is.
+    pub fn sample(&mut self, truth: &Truth) -> Option<M::Sample> {
+        if !self.schedule.take(truth.t_s) {
+            return None;
+        }
+        Some(self.model.measure(truth))
     }
 }
 

@@ -12,7 +12,8 @@
 //! flags airspeed invalid there. The rotor slipstream is not modelled.
 
 use super::STREAM_PITOT;
-use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
+use super::{check_finite, check_non_negative, check_positive, normal, sensor_rng, Problem};
+use super::{Measure, Periodic, Truth};
 use crate::rng::StreamRng;
 use serde::{Deserialize, Serialize};
 
@@ -48,9 +49,7 @@ impl PitotParams {
     pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
         check_positive(out, &format!("{path}.rate_hz"), self.rate_hz);
         check_non_negative(out, &format!("{path}.noise_pa"), self.noise_pa);
-        if !self.offset_pa.is_finite() {
-            out.push((format!("{path}.offset_pa"), "must be finite".into()));
-        }
+        check_finite(out, &format!("{path}.offset_pa"), self.offset_pa);
         check_positive(out, &format!("{path}.rho_kg_m3"), self.rho_kg_m3);
     }
 }
@@ -71,42 +70,36 @@ impl PitotSample {
     }
 }
 
+/// The pitot, sampled at `rate_hz`.
+pub type Pitot = Periodic<PitotModel>;
+
+/// What the pitot measures: the dynamic pressure with offset and noise.
 #[derive(Debug, Clone)]
-pub struct Pitot {
+pub struct PitotModel {
     p: PitotParams,
-    schedule: Schedule,
     rng: StreamRng,
 }
 
 impl Pitot {
     pub fn new(p: &PitotParams, seed: u64) -> Self {
-        Self {
+        let model = PitotModel {
             p: p.clone(),
-            schedule: Schedule::new(p.rate_hz),
             rng: sensor_rng(seed, STREAM_PITOT),
-        }
+        };
+        Periodic::at_rate(p.rate_hz, model)
     }
+}
 
-    /// The sample period (s).
-    pub fn period_s(&self) -> f64 {
-        self.schedule.period_s()
-    }
+impl Measure for PitotModel {
+    type Sample = PitotSample;
 
-    /// The next sample instant (s).
-    pub fn next_due_s(&self) -> f64 {
-        self.schedule.next_time()
-    }
-
-    pub fn sample(&mut self, truth: &Truth) -> Option<PitotSample> {
-        if !self.schedule.take(truth.t_s) {
-            return None;
-        }
+    fn measure(&mut self, truth: &Truth) -> PitotSample {
         let u = truth.v_air_body.x;
-        Some(PitotSample {
+        PitotSample {
             t_s: truth.t_s,
             dp_pa: 0.5 * self.p.rho_kg_m3 * u * u.abs()
                 + self.p.offset_pa
                 + self.p.noise_pa * normal(&mut self.rng),
-        })
+        }
     }
 }
