@@ -36,6 +36,13 @@ impl Quantity {
     }
 }
 
+/// The RMS and the largest magnitude of an error over some steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RmsMax {
+    pub rms: f64,
+    pub max: f64,
+}
+
 /// The figures of one variable over one phase.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct VariableMetrics {

@@ -11,6 +11,7 @@ mod common;
 
 use common::flight::{fly, report_of};
 use common::text::edit;
+use vskye_viz::metrics::RmsMax;
 use vskye_viz::mission::Mission;
 use vskye_viz::sensors::GnssParams;
 use vskye_viz::sim::{Outcome, Report, Simulation};
@@ -89,24 +90,24 @@ fn paper_mission_completes_on_estimates_for_several_seeds() {
             let what = format!("seed {seed}, {}: {e:?}", e.mode);
             // Noise really reaches the loops.
             assert!(
-                e.attitude_rms_deg > 0.1 && e.horizontal_rms_m > 0.1,
+                e.attitude_deg.rms > 0.1 && e.horizontal_m.rms > 0.1,
                 "{what}"
             );
-            assert!(e.velocity_rms_m_s > 0.01, "{what}");
+            assert!(e.velocity_m_s.rms > 0.01, "{what}");
             assert!(
-                e.attitude_rms_deg < 2.5 && e.attitude_max_deg < 5.0,
+                e.attitude_deg.rms < 2.5 && e.attitude_deg.max < 5.0,
                 "{what}"
             );
             assert!(
-                e.horizontal_rms_m < 3.0 * sh && e.horizontal_max_m < 4.0 * sh,
+                e.horizontal_m.rms < 3.0 * sh && e.horizontal_m.max < 4.0 * sh,
                 "{what}"
             );
-            assert!(e.altitude_rms_m < 1.5 && e.altitude_max_m < 2.5, "{what}");
+            assert!(e.altitude_m.rms < 1.5 && e.altitude_m.max < 2.5, "{what}");
             assert!(
-                e.velocity_rms_m_s < 0.5 && e.velocity_max_m_s < 1.5,
+                e.velocity_m_s.rms < 0.5 && e.velocity_m_s.max < 1.5,
                 "{what}"
             );
-            if let (Some(rms), Some(max)) = (e.airspeed_rms_m_s, e.airspeed_max_m_s) {
+            if let Some(RmsMax { rms, max }) = e.airspeed_m_s {
                 assert!(rms < 0.3 && max < 1.0, "{what}");
             }
             if e.mode == Mode::FixedWing {
@@ -198,7 +199,7 @@ fn paper_filter_against_aided_filter() {
     };
     let (p, a) = (vtol(&paper), vtol(&aided));
     println!("paper filter, VTOL: {p:?}\naided filter, VTOL: {a:?}");
-    assert!(p.attitude_rms_deg > 3.0 * a.attitude_rms_deg);
+    assert!(p.attitude_deg.rms > 3.0 * a.attitude_deg.rms);
 }
 
 fn load_err(extra: &str) -> String {
@@ -283,10 +284,10 @@ fn paper_mission_on_sensors_in_turbulence() {
             // seed 3 in moderate air measures 2.51°.
             let bound = if e.mode == Mode::Takeoff { 3.5 } else { 2.5 };
             assert!(
-                e.attitude_rms_deg < bound && e.attitude_rms_deg > 0.1,
+                e.attitude_deg.rms < bound && e.attitude_deg.rms > 0.1,
                 "{level} seed {seed} {:?}: attitude RMS {:.2}°",
                 e.mode,
-                e.attitude_rms_deg
+                e.attitude_deg.rms
             );
         }
         if *level == "light" {

@@ -206,23 +206,20 @@ pub fn estimation_table(rows: &[EstimationErrors]) -> String {
          mode              steps   attitude °      horizontal m    altitude m      velocity m/s    airspeed m/s (valid %)\n",
     );
     for r in rows {
-        let air = match (r.airspeed_rms_m_s, r.airspeed_max_m_s) {
-            (Some(a), Some(b)) => format!("{a:.3} / {b:.3}"),
-            _ => "—".into(),
+        let air = match r.airspeed_m_s {
+            Some(a) => format!("{:.3} / {:.3}", a.rms, a.max),
+            None => "—".into(),
         };
+        let stats: String = r
+            .stats()
+            .iter()
+            .map(|(_, _, e)| format!("{:>5.2} / {:<6.2}  ", e.rms, e.max))
+            .collect();
         let _ = writeln!(
             s,
-            "    {:<16} {:>6}   {:>5.2} / {:<6.2}  {:>5.2} / {:<6.2}  {:>5.2} / {:<6.2}  {:>5.2} / {:<6.2}  {air} ({:.0} %)",
+            "    {:<16} {:>6}   {stats}{air} ({:.0} %)",
             r.mode.name(),
             r.steps,
-            r.attitude_rms_deg,
-            r.attitude_max_deg,
-            r.horizontal_rms_m,
-            r.horizontal_max_m,
-            r.altitude_rms_m,
-            r.altitude_max_m,
-            r.velocity_rms_m_s,
-            r.velocity_max_m_s,
             100.0 * r.airspeed_valid_fraction,
         );
     }

@@ -7,6 +7,7 @@
 
 use super::*;
 use crate::estimator::{self, Estimator, Init};
+use crate::metrics::RmsMax;
 use crate::sensors::{Readings, SensorSuite, Truth};
 use crate::telemetry::Sensed;
 use nalgebra::UnitQuaternion;
@@ -257,56 +258,67 @@ fn sensed_of(e: &estimator::Estimate, r: Raw) -> Sensed {
 #[derive(Debug, Clone, Default)]
 struct ErrorSums {
     n: u64,
-    attitude: (f64, f64),
-    horizontal: (f64, f64),
-    altitude: (f64, f64),
-    velocity: (f64, f64),
+    attitude: ErrorAcc,
+    horizontal: ErrorAcc,
+    altitude: ErrorAcc,
+    velocity: ErrorAcc,
     n_air: u64,
-    airspeed: (f64, f64),
+    airspeed: ErrorAcc,
 }
 
-fn add(acc: &mut (f64, f64), e: f64) {
-    acc.0 += e * e;
-    acc.1 = acc.1.max(e.abs());
+/// One error's sum of squares and largest magnitude, as it accumulates.
+#[derive(Debug, Clone, Copy, Default)]
+struct ErrorAcc {
+    sum_sq: f64,
+    max: f64,
 }
 
-fn rms(acc: (f64, f64), n: u64) -> f64 {
-    if n == 0 {
-        0.0
-    } else {
-        (acc.0 / n as f64).sqrt()
+impl ErrorAcc {
+    fn add(&mut self, e: f64) {
+        self.sum_sq += e * e;
+        self.max = self.max.max(e.abs());
+    }
+
+    /// The statistics over `n` steps (RMS 0 over none).
+    fn over(&self, n: u64) -> RmsMax {
+        RmsMax {
+            rms: if n == 0 {
+                0.0
+            } else {
+                (self.sum_sq / n as f64).sqrt()
+            },
+            max: self.max,
+        }
     }
 }
 
 impl ErrorSums {
     fn add(&mut self, est: &Estimate, truth: &Estimate) {
         self.n += 1;
-        add(&mut self.attitude, est.q.angle_to(&truth.q));
-        add(&mut self.horizontal, (est.p_ned - truth.p_ned).xy().norm());
-        add(&mut self.altitude, est.p_ned.z - truth.p_ned.z);
-        add(&mut self.velocity, (est.v_ned - truth.v_ned).norm());
+        self.attitude.add(est.q.angle_to(&truth.q));
+        self.horizontal.add((est.p_ned - truth.p_ned).xy().norm());
+        self.altitude.add(est.p_ned.z - truth.p_ned.z);
+        self.velocity.add((est.v_ned - truth.v_ned).norm());
         if est.airspeed_valid {
             self.n_air += 1;
-            add(&mut self.airspeed, est.airspeed_m_s - truth.airspeed_m_s);
+            self.airspeed.add(est.airspeed_m_s - truth.airspeed_m_s);
         }
     }
 
     fn finish(&self, mode: Mode) -> EstimationErrors {
-        let air = (self.n_air > 0).then_some(self.airspeed);
+        let attitude = self.attitude.over(self.n);
         EstimationErrors {
             mode,
             steps: self.n,
-            attitude_rms_deg: rms(self.attitude, self.n).to_degrees(),
-            attitude_max_deg: self.attitude.1.to_degrees(),
-            horizontal_rms_m: rms(self.horizontal, self.n),
-            horizontal_max_m: self.horizontal.1,
-            altitude_rms_m: rms(self.altitude, self.n),
-            altitude_max_m: self.altitude.1,
-            velocity_rms_m_s: rms(self.velocity, self.n),
-            velocity_max_m_s: self.velocity.1,
+            attitude_deg: RmsMax {
+                rms: attitude.rms.to_degrees(),
+                max: attitude.max.to_degrees(),
+            },
+            horizontal_m: self.horizontal.over(self.n),
+            altitude_m: self.altitude.over(self.n),
+            velocity_m_s: self.velocity.over(self.n),
             airspeed_valid_fraction: self.n_air as f64 / self.n.max(1) as f64,
-            airspeed_rms_m_s: air.map(|a| rms(a, self.n_air)),
-            airspeed_max_m_s: air.map(|a| a.1),
+            airspeed_m_s: (self.n_air > 0).then(|| self.airspeed.over(self.n_air)),
         }
     }
 }
@@ -315,22 +327,50 @@ impl ErrorSums {
 /// estimator): attitude as the rotation angle between the two attitudes,
 /// position as horizontal distance and altitude, velocity as the norm of
 /// the NED difference, airspeed over the steps the pitot was valid.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// Serialized flat: `attitude_rms_deg`, `attitude_max_deg`, … (see
+/// [`EstimationErrors::stats`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct EstimationErrors {
     pub mode: Mode,
     pub steps: u64,
-    pub attitude_rms_deg: f64,
-    pub attitude_max_deg: f64,
-    pub horizontal_rms_m: f64,
-    pub horizontal_max_m: f64,
-    pub altitude_rms_m: f64,
-    pub altitude_max_m: f64,
-    pub velocity_rms_m_s: f64,
-    pub velocity_max_m_s: f64,
+    pub attitude_deg: RmsMax,
+    pub horizontal_m: RmsMax,
+    pub altitude_m: RmsMax,
+    pub velocity_m_s: RmsMax,
     /// Share of the steps on a valid pitot reading.
     pub airspeed_valid_fraction: f64,
-    pub airspeed_rms_m_s: Option<f64>,
-    pub airspeed_max_m_s: Option<f64>,
+    /// Over the steps on a valid pitot reading; `None` without any.
+    pub airspeed_m_s: Option<RmsMax>,
+}
+
+impl EstimationErrors {
+    /// The always-present statistics with their report keys (RMS, worst),
+    /// in report order.
+    pub fn stats(&self) -> [(&'static str, &'static str, RmsMax); 4] {
+        [
+            ("attitude_rms_deg", "attitude_max_deg", self.attitude_deg),
+            ("horizontal_rms_m", "horizontal_max_m", self.horizontal_m),
+            ("altitude_rms_m", "altitude_max_m", self.altitude_m),
+            ("velocity_rms_m_s", "velocity_max_m_s", self.velocity_m_s),
+        ]
+    }
+}
+
+impl Serialize for EstimationErrors {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut s = ser.serialize_struct("EstimationErrors", 13)?;
+        s.serialize_field("mode", &self.mode)?;
+        s.serialize_field("steps", &self.steps)?;
+        for (rms_key, max_key, e) in self.stats() {
+            s.serialize_field(rms_key, &e.rms)?;
+            s.serialize_field(max_key, &e.max)?;
+        }
+        s.serialize_field("airspeed_valid_fraction", &self.airspeed_valid_fraction)?;
+        s.serialize_field("airspeed_rms_m_s", &self.airspeed_m_s.map(|e| e.rms))?;
+        s.serialize_field("airspeed_max_m_s", &self.airspeed_m_s.map(|e| e.max))?;
+        s.end()
+    }
 }
 
 impl Simulation {
