@@ -185,20 +185,25 @@ mod tests {
         assert!((e.pitch + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
     }
 
-    /// Every (middle angle, two outer angles) of the grids round-trips
+    /// Every (middle angle, two outer angles) of a grid round-trips
     /// through the quaternion: the rotation always, the angles (as
     /// `[middle, outer 1, outer 2]`) while the conditioning allows (error ~
-    /// eps / cos(middle)).
+    /// eps / cos(middle)). The middle angles are regular values and ones
+    /// 3e-8, 1e-4 and 3e-9 rad from the singularity at ±π/2 (gimbal lock
+    /// of the 3-2-1 set, level flight of the vertical one).
     fn assert_round_trips<A: Copy + std::fmt::Debug>(
-        grid: ([f64; 8], [f64; 5], [f64; 5]),
         make: impl Fn([f64; 3]) -> A,
         angles: impl Fn(&A) -> [f64; 3],
         to_q: impl Fn(A) -> UnitQuaternion<f64>,
         from_q: impl Fn(&UnitQuaternion<f64>) -> A,
     ) {
-        for &mid in &grid.0 {
-            for &a in &grid.1 {
-                for &b in &grid.2 {
+        let h = std::f64::consts::FRAC_PI_2;
+        let middle = [-h + 3e-8, -1.5, -0.7, 0.0, 0.3, 1.2, h - 1e-4, h - 3e-9];
+        let outer_1 = [-3.0, -1.0, 0.0, 0.5, 2.9];
+        let outer_2 = [-3.1, -0.4, 0.0, 1.0, 3.0];
+        for &mid in &middle {
+            for &a in &outer_1 {
+                for &b in &outer_2 {
                     let x = make([mid, a, b]);
                     let q = to_q(x);
                     let back = from_q(&q);
@@ -216,15 +221,7 @@ mod tests {
 
     #[test]
     fn euler_round_trips_everywhere_including_near_gimbal_lock() {
-        // Regular values and ones 3e-8, 1e-4 and 3e-9 rad from gimbal lock.
-        let h = std::f64::consts::FRAC_PI_2;
-        let pitches = [-h + 3e-8, -1.5, -0.7, 0.0, 0.3, 1.2, h - 1e-4, h - 3e-9];
         assert_round_trips(
-            (
-                pitches,
-                [-3.0, -1.0, 0.0, 0.5, 2.9],
-                [-3.1, -0.4, 0.0, 1.0, 3.0],
-            ),
             |[pitch, roll, yaw]| Euler { roll, pitch, yaw },
             |e| [e.pitch, e.roll, e.yaw],
             quat_from_euler,
@@ -242,15 +239,7 @@ mod tests {
 
     #[test]
     fn vertical_euler_round_trips_including_near_level_flight() {
-        // Regular values and ones 3e-8, 1e-4 and 3e-9 rad from level flight.
-        let h = std::f64::consts::FRAC_PI_2;
-        let thetas = [-h + 3e-8, -1.4, -0.5, 0.0, 0.2, 1.0, h - 1e-4, h - 3e-9];
         assert_round_trips(
-            (
-                thetas,
-                [-3.0, -1.2, 0.0, 0.7, 3.1],
-                [-2.9, -0.3, 0.0, 0.9, 3.0],
-            ),
             |[theta_v, phi_v, psi_v]| VerticalEuler {
                 phi_v,
                 theta_v,

@@ -366,20 +366,31 @@ mod tests {
         }
     }
 
+    /// A VTOL phase to `wp` at `speed_m_s`.
+    fn vtol_to(wp: Waypoint, speed_m_s: f64) -> PlannedPhase {
+        let vtol = Phase::Vtol {
+            waypoints: vec![wp],
+            speed_m_s,
+        };
+        phase(vtol, PhaseKind::Vtol)
+    }
+
+    /// A fixed-wing phase to `wp` at `airspeed_m_s`.
+    fn fixed_wing_to(wp: Waypoint, airspeed_m_s: f64) -> PlannedPhase {
+        let fw = Phase::FixedWing {
+            waypoints: vec![wp],
+            airspeed_m_s,
+        };
+        phase(fw, PhaseKind::FixedWing)
+    }
+
     /// The VTOL reference follows the trapezoidal profile: it accelerates
     /// at 0.5 m/s², cruises at the leg speed and arrives at rest; the
     /// waypoint is reached after the hold, with the aircraft on the carrot.
     #[test]
     fn vtol_leg_reference_is_a_trapezoid_and_the_waypoint_needs_its_hold() {
         let start = Vector3::new(0.0, 0.0, -10.0);
-        let wp = waypoint([20.0, 0.0, -10.0], 0.5, 1.0);
-        let p = phase(
-            Phase::Vtol {
-                waypoints: vec![wp],
-                speed_m_s: 2.0,
-            },
-            PhaseKind::Vtol,
-        );
+        let p = vtol_to(waypoint([20.0, 0.0, -10.0], 0.5, 1.0), 2.0);
         let mut g = Guidance::for_phase(start, start, 0.0);
         let (mut t, mut reached_at, mut top) = (0.0, None, 0.0f64);
         let mut prev_x = 0.0;
@@ -410,14 +421,7 @@ mod tests {
     /// the closest approach.
     #[test]
     fn a_waypoint_is_not_reached_from_outside_its_radius() {
-        let wp = waypoint([0.0, 0.0, -10.0], 0.5, 0.0);
-        let p = phase(
-            Phase::Vtol {
-                waypoints: vec![wp],
-                speed_m_s: 1.0,
-            },
-            PhaseKind::Vtol,
-        );
+        let p = vtol_to(waypoint([0.0, 0.0, -10.0], 0.5, 0.0), 1.0);
         let here = Vector3::new(0.0, 0.0, -10.0);
         let mut g = Guidance::for_phase(here, here, 0.0);
         let s = g.update(&p, &view(Vector3::new(0.8, 0.0, -10.0), 0.0), 0.0);
@@ -438,14 +442,7 @@ mod tests {
     /// aims at the point 50 m ahead on the line, so it converges onto it.
     #[test]
     fn fixed_wing_guidance_aims_ahead_on_the_leg_line() {
-        let wp = waypoint([1000.0, 0.0, -200.0], 30.0, 0.0);
-        let p = phase(
-            Phase::FixedWing {
-                waypoints: vec![wp],
-                airspeed_m_s: 15.0,
-            },
-            PhaseKind::FixedWing,
-        );
+        let p = fixed_wing_to(waypoint([1000.0, 0.0, -200.0], 30.0, 0.0), 15.0);
         let mut g = Guidance::for_phase(Vector3::zeros(), Vector3::new(0.0, 0.0, -200.0), 0.0);
         // 50 m east of the line at 100 m along: aim at (150, 0).
         let s = g.update(&p, &view(Vector3::new(100.0, 50.0, -200.0), 0.0), 1.0);
