@@ -565,9 +565,8 @@ impl BackTransitionController {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::mix;
     use crate::dynamics::{Plant, State};
-    use crate::fixed_wing::tests::{DT, SUBSTEPS};
+    use crate::fixed_wing::tests::{fly_period, periods, PERIOD_S};
     use crate::frames::{vertical_from_quat, wrap_pi};
     use crate::trim::level_trim;
     use crate::vtol::{VtolController, VtolGains, VtolRefs};
@@ -672,9 +671,9 @@ mod tests {
         };
         let mut brake_p = None;
         let mut u_end = None;
-        let steps = (20.0 / (DT * SUBSTEPS as f64)).round() as usize;
+        let steps = periods(20.0);
         for k in 0..steps {
-            let t = k as f64 * DT * SUBSTEPS as f64;
+            let t = k as f64 * PERIOD_S;
             let m = Estimate::of_plant(&plant);
             let (u, done, log) = bt.update(&refs, &m);
             let s = plant.state;
@@ -705,14 +704,7 @@ mod tests {
                 u_end = Some(u);
                 break;
             }
-            let cmd = mix(&u);
-            for _ in 0..SUBSTEPS {
-                plant.step(&cmd, DT);
-            }
-            assert!(
-                plant.state.is_finite() && !plant.crashed,
-                "flight ended at t = {t}"
-            );
+            fly_period(&mut plant, &u, t);
         }
         let Some(u_end) = u_end else { return o };
         let mut vtol = VtolController::new(&VtolGains::tuned(af), 0.02);
@@ -724,7 +716,7 @@ mod tests {
             heading: c.bearing,
             weathervane: false,
         };
-        let steps = (c.hold_s / (DT * SUBSTEPS as f64)).round() as usize;
+        let steps = periods(c.hold_s);
         for k in 0..steps {
             let s = plant.state;
             let vertical = vertical_from_quat(&s.attitude());
@@ -740,11 +732,7 @@ mod tests {
             o.hold_heading_err = o
                 .hold_heading_err
                 .max(wrap_pi(vertical.phi_v - c.bearing).abs());
-            let cmd = mix(&out.u);
-            for _ in 0..SUBSTEPS {
-                plant.step(&cmd, DT);
-            }
-            assert!(plant.state.is_finite() && !plant.crashed);
+            fly_period(&mut plant, &out.u, k as f64 * PERIOD_S);
         }
         o
     }

@@ -402,9 +402,9 @@ impl TransitionController {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{mix, unmix};
+    use crate::control::unmix;
     use crate::dynamics::{Plant, State};
-    use crate::fixed_wing::tests::{DT, SUBSTEPS};
+    use crate::fixed_wing::tests::{fly_period, periods};
     use crate::frames::{euler_from_quat, quat_from_vertical, VerticalEuler};
     use crate::rotors::Actuators;
     use nalgebra::Vector3;
@@ -503,7 +503,7 @@ mod tests {
             lowest_at: 0.0,
             final_sink: 0.0,
         };
-        let steps = (duration / (DT * SUBSTEPS as f64)).round() as usize;
+        let steps = periods(duration);
         for k in 0..steps {
             let t = k as f64 * 0.02;
             let m = Estimate::of_plant(&plant);
@@ -532,14 +532,7 @@ mod tests {
                 o.max_alpha_after = o.max_alpha_after.max(a.alpha.abs());
             }
             o.final_alpha = a.alpha;
-            let cmd = mix(&u);
-            for _ in 0..SUBSTEPS {
-                plant.step(&cmd, DT);
-            }
-            assert!(
-                plant.state.is_finite() && !plant.crashed,
-                "flight ended at t = {t}"
-            );
+            fly_period(&mut plant, &u, t);
         }
         o.final_alt = -plant.state.p_ned.z;
         o.final_v = Estimate::of_plant(&plant).airspeed_m_s;

@@ -432,4 +432,27 @@ pub(crate) mod tests {
     /// 1 ms RK4, control at 50 Hz, actuators held in between.
     pub(crate) const DT: f64 = 0.001;
     pub(crate) const SUBSTEPS: usize = 20;
+    pub(crate) const PERIOD_S: f64 = DT * SUBSTEPS as f64;
+
+    /// The control periods in `duration_s`.
+    pub(crate) fn periods(duration_s: f64) -> usize {
+        (duration_s / PERIOD_S).round() as usize
+    }
+
+    /// Flies one control period of `plant` with `u` mixed and held; the
+    /// flight must not end (a non-finite state or a crash) at `t` (s).
+    pub(crate) fn fly_period(
+        plant: &mut crate::dynamics::Plant,
+        u: &crate::control::Virtual,
+        t: f64,
+    ) {
+        let cmd = crate::control::mix(u);
+        for _ in 0..SUBSTEPS {
+            plant.step(&cmd, DT);
+        }
+        assert!(
+            plant.state.is_finite() && !plant.crashed,
+            "flight ended at t = {t}"
+        );
+    }
 }
