@@ -439,14 +439,13 @@ mod tests {
 
     #[test]
     fn defaults_validate_and_bad_values_are_located() {
-        assert!(EstimatorParams::default().validate().is_empty());
-        let mut p = EstimatorParams::default();
-        p.aided.k_p = -1.0;
-        p.nav.vertical_tau_s = 0.0;
-        let paths: Vec<String> = p.validate().into_iter().map(|(f, _)| f).collect();
-        assert_eq!(
-            paths,
-            ["estimator.aided.k_p", "estimator.nav.vertical_tau_s"]
+        crate::sensors::test_support::assert_problems_located(
+            EstimatorParams::validate,
+            |p| {
+                p.aided.k_p = -1.0;
+                p.nav.vertical_tau_s = 0.0;
+            },
+            &["estimator.aided.k_p", "estimator.nav.vertical_tau_s"],
         );
     }
 

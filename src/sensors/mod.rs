@@ -461,6 +461,26 @@ impl SensorSuite {
 }
 
 #[cfg(test)]
+pub(crate) mod test_support {
+    use super::Problem;
+
+    /// `P::default()` validates, and with `break_it` applied the problems
+    /// are at `paths`, in that order.
+    pub(crate) fn assert_problems_located<P: Default>(
+        validate: impl Fn(&P) -> Vec<Problem>,
+        break_it: impl FnOnce(&mut P),
+        paths: &[&str],
+    ) {
+        assert!(validate(&P::default()).is_empty());
+        let mut p = P::default();
+        break_it(&mut p);
+        let problems = validate(&p);
+        let at: Vec<&str> = problems.iter().map(|(f, _)| f.as_str()).collect();
+        assert_eq!(at, paths);
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
@@ -476,20 +496,18 @@ mod tests {
 
     #[test]
     fn defaults_are_valid_and_bad_values_are_located() {
-        assert!(SensorsConfig::default().validate().is_empty());
-        let mut c = SensorsConfig::default();
-        c.gyro.noise_density = -1.0;
-        c.gnss.rate_hz = 0.0;
-        c.baro.drift_tau_s = f64::NAN;
-        let p = c.validate();
-        let paths: Vec<&str> = p.iter().map(|(f, _)| f.as_str()).collect();
-        assert_eq!(
-            paths,
-            [
+        test_support::assert_problems_located(
+            SensorsConfig::validate,
+            |c| {
+                c.gyro.noise_density = -1.0;
+                c.gnss.rate_hz = 0.0;
+                c.baro.drift_tau_s = f64::NAN;
+            },
+            &[
                 "sensors.gyro.noise_density",
                 "sensors.baro.drift_tau_s",
-                "sensors.gnss.rate_hz"
-            ]
+                "sensors.gnss.rate_hz",
+            ],
         );
     }
 
