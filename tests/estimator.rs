@@ -189,7 +189,7 @@ fn run(traj: fn(f64) -> Truth, r: &Run) -> Errors {
         let dp = (x.p_ned - tr.p_ned).norm();
         pos2 += dp * dp;
         e.pos_max_m = e.pos_max_m.max(dp);
-        e.alt_max_m = e.alt_max_m.max((x.altitude_m + tr.p_ned.z).abs());
+        e.alt_max_m = e.alt_max_m.max((x.altitude_m() + tr.p_ned.z).abs());
         vel2 += (x.v_ned - tr.v_ned()).norm_squared();
         if x.airspeed_valid {
             let da = x.airspeed_m_s - tr.v_air_body.norm();

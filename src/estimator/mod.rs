@@ -174,10 +174,6 @@ pub struct Estimate {
     pub w_body: Vector3<f64>,
     pub p_ned: Vector3<f64>,
     pub v_ned: Vector3<f64>,
-    /// Altitude above the pad (m) = −p_ned.z.
-    pub altitude_m: f64,
-    /// Vertical speed, NED down positive (m/s) = v_ned.z.
-    pub vz_ned_m_s: f64,
     pub airspeed_m_s: f64,
     /// The pitot is read (true) or the still-air fallback is used (false).
     pub airspeed_valid: bool,
@@ -190,6 +186,11 @@ pub struct Estimate {
 }
 
 impl Estimate {
+    /// Altitude above the pad (m) = −p_ned.z.
+    pub fn altitude_m(&self) -> f64 {
+        -self.p_ned.z
+    }
+
     /// Velocity in body axes of the estimated attitude (m/s).
     pub fn v_body(&self) -> Vector3<f64> {
         self.q.inverse_transform_vector(&self.v_ned)
@@ -226,8 +227,6 @@ impl Estimator {
             w_body: Vector3::zeros(),
             p_ned: init.p_ned,
             v_ned: init.v_ned,
-            altitude_m: -init.p_ned.z,
-            vz_ned_m_s: init.v_ned.z,
             airspeed_m_s: 0.0,
             airspeed_valid: false,
             f_body: Vector3::zeros(),
@@ -347,8 +346,6 @@ impl Estimator {
             w_body: w_mean,
             p_ned: self.nav.p_ned,
             v_ned: self.nav.v_ned,
-            altitude_m: -self.nav.p_ned.z,
-            vz_ned_m_s: self.nav.v_ned.z,
             airspeed_m_s,
             airspeed_valid,
             f_body: f_mean.unwrap_or(self.est.f_body),
