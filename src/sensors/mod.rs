@@ -152,6 +152,13 @@ pub(crate) fn check_non_negative(out: &mut Vec<Problem>, path: &str, v: f64) {
     }
 }
 
+/// Pushes a problem unless `v` is finite.
+pub(crate) fn check_finite(out: &mut Vec<Problem>, path: &str, v: f64) {
+    if !v.is_finite() {
+        out.push((path.to_string(), "must be finite".into()));
+    }
+}
+
 /// Pushes a problem unless every component is finite.
 pub(crate) fn check_finite3(out: &mut Vec<Problem>, path: &str, v: &[f64; 3]) {
     if !v.iter().all(|x| x.is_finite()) {
@@ -284,6 +291,49 @@ impl Schedule {
     }
 }
 
+/// A sensor sampled at its own fixed rate: it measures once per
+/// [`Schedule`] instant and has nothing to deliver in between.
+#[derive(Debug, Clone)]
+pub struct Periodic<M> {
+    schedule: Schedule,
+    model: M,
+}
+
+/// What a [`Periodic`] sensor measures when a sample is due.
+pub trait Measure {
+    type Sample;
+    /// The sample of `truth`, taken at `truth.t_s`.
+    fn measure(&mut self, truth: &Truth) -> Self::Sample;
+}
+
+impl<M: Measure> Periodic<M> {
+    /// `model` sampled at `rate_hz`, the first sample at t = 0.
+    pub fn at_rate(rate_hz: f64, model: M) -> Self {
+        Self {
+            schedule: Schedule::new(rate_hz),
+            model,
+        }
+    }
+
+    /// The sample period (s).
+    pub fn period_s(&self) -> f64 {
+        self.schedule.period_s()
+    }
+
+    /// The next sample instant (s).
+    pub fn next_due_s(&self) -> f64 {
+        self.schedule.next_time()
+    }
+
+    /// The sample due at `truth.t_s`, if one is.
+    pub fn sample(&mut self, truth: &Truth) -> Option<M::Sample> {
+        if !self.schedule.take(truth.t_s) {
+            return None;
+        }
+        Some(self.model.measure(truth))
+    }
+}
+
 /// What the sensors delivered since the estimator last consumed them:
 /// every IMU sample in order, and the latest of each aiding sensor.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -411,6 +461,26 @@ impl SensorSuite {
 }
 
 #[cfg(test)]
+pub(crate) mod test_support {
+    use super::Problem;
+
+    /// `P::default()` validates, and with `break_it` applied the problems
+    /// are at `paths`, in that order.
+    pub(crate) fn assert_problems_located<P: Default>(
+        validate: impl Fn(&P) -> Vec<Problem>,
+        break_it: impl FnOnce(&mut P),
+        paths: &[&str],
+    ) {
+        assert!(validate(&P::default()).is_empty());
+        let mut p = P::default();
+        break_it(&mut p);
+        let problems = validate(&p);
+        let at: Vec<&str> = problems.iter().map(|(f, _)| f.as_str()).collect();
+        assert_eq!(at, paths);
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
@@ -426,20 +496,18 @@ mod tests {
 
     #[test]
     fn defaults_are_valid_and_bad_values_are_located() {
-        assert!(SensorsConfig::default().validate().is_empty());
-        let mut c = SensorsConfig::default();
-        c.gyro.noise_density = -1.0;
-        c.gnss.rate_hz = 0.0;
-        c.baro.drift_tau_s = f64::NAN;
-        let p = c.validate();
-        let paths: Vec<&str> = p.iter().map(|(f, _)| f.as_str()).collect();
-        assert_eq!(
-            paths,
-            [
+        test_support::assert_problems_located(
+            SensorsConfig::validate,
+            |c| {
+                c.gyro.noise_density = -1.0;
+                c.gnss.rate_hz = 0.0;
+                c.baro.drift_tau_s = f64::NAN;
+            },
+            &[
                 "sensors.gyro.noise_density",
                 "sensors.baro.drift_tau_s",
-                "sensors.gnss.rate_hz"
-            ]
+                "sensors.gnss.rate_hz",
+            ],
         );
     }
 
