@@ -101,17 +101,18 @@ impl AeroCoeffs {
     /// C_L from the angle `m` ∈ [0, π/2] between the air velocity and the
     /// chord line (either direction) and its complement `w` = π/2 − m,
     /// negated when `negative`.
+    ///
+    /// The sign goes on the factor that is ready first (C_Lmax, w²)
+    /// rather than on the product: −(a b) = (−a) b bit for bit, as IEEE
+    /// rounding is symmetric in sign, and this keeps the negation off the
+    /// dependency chain.
     #[inline(always)]
     fn signed_cl(&self, (m, w): (f64, f64), negative: bool) -> f64 {
-        let magnitude = if m <= self.alpha_stall {
-            self.cl_max * sin_quadrant(self.k * m)
+        let sign = |x: f64| if negative { -x } else { x };
+        if m <= self.alpha_stall {
+            sign(self.cl_max) * sin_quadrant(self.k * m)
         } else {
-            (w * w) * (self.c2 + self.c3 * w)
-        };
-        if negative {
-            -magnitude
-        } else {
-            magnitude
+            sign(w * w) * (self.c2 + self.c3 * w)
         }
     }
 

@@ -18,11 +18,19 @@ pub fn atan_octant(num: f64, den: f64) -> f64 {
     // only picks one.
     let direct = num / den;
     let shifted = (num - den) / (num + den);
-    let (base, arg) = if num > 0.66 * den {
-        (FRAC_PI_4, shifted)
+    if num > 0.66 * den {
+        FRAC_PI_4 + atan_reduced(shifted)
     } else {
-        (0.0, direct)
-    };
+        // Cephes adds a base of 0 here: `0.0 + t` is `t` bit for bit,
+        // as t ≥ +0 (arg ≥ +0, |arg y p/q| < arg), so the addition is
+        // left off the aerodynamics' dependency chain.
+        atan_reduced(direct)
+    }
+}
+
+/// Cephes' rational approximation of atan(arg), |arg| ≤ 0.66.
+#[inline(always)]
+fn atan_reduced(arg: f64) -> f64 {
     let y = arg * arg;
     let y2 = y * y;
     let y4 = y2 * y2;
@@ -32,7 +40,7 @@ pub fn atan_octant(num: f64, den: f64) -> f64 {
     let q = (1.945_506_571_482_614e2 + 4.853_903_996_359_137e2 * y)
         + y2 * (4.328_810_604_912_903e2 + 1.650_270_098_316_988_6e2 * y)
         + y4 * (2.485_846_490_142_306_4e1 + y);
-    base + (arg + (arg * y) * (p / q))
+    arg + (arg * y) * (p / q)
 }
 
 /// The angle in [0, π/2] of the vector (|x|, |y|): atan2(|y|, |x|).
