@@ -33,7 +33,7 @@ pub fn main(mission: Option<&Path>, repeat: u32) -> Result<i32> {
         sim_s / best,
         best / steps * 1e9
     );
-    outln!("RK4 step alone (no controller), best of {repeat}:");
+    outln!("RK4 step alone (no controller), thread CPU time, best of {repeat}:");
     for f in kernel_figures(&m.airframe, m.timing.physics_dt_s, 200_000, repeat) {
         outln!("  {:<26} {:6.1} ns", f.condition, f.ns_per_step);
     }
@@ -180,12 +180,35 @@ fn print_turbulence_cost(m: &Mission, repeat: u32) -> Result<()> {
     Ok(())
 }
 
-/// CPU time of the calling thread (s), from `/proc/thread-self/schedstat`
-/// (Linux; `None` elsewhere).
+/// CPU time of the calling thread (s): `clock_gettime(CLOCK_THREAD_CPUTIME_ID)`
+/// on 64-bit Linux (`None` elsewhere). Not `/proc/thread-self/schedstat`:
+/// that only advances at scheduler ticks (steps of up to 4 ms on a VM),
+/// which is ±15-25 % of a 15-35 ms flight; this clock is exact to ~1 µs.
+#[cfg(all(target_os = "linux", target_pointer_width = "64"))]
 fn thread_cpu_s() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
+    /// `struct timespec` on 64-bit Linux (glibc and musl).
+    #[repr(C)]
+    struct Timespec {
+        tv_sec: i64,
+        tv_nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut ts = Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable `struct timespec`, and the clock id
+    // is Linux's (include/uapi/linux/time.h).
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+}
+
+#[cfg(not(all(target_os = "linux", target_pointer_width = "64")))]
+fn thread_cpu_s() -> Option<f64> {
+    None
 }
 
 /// Flies `m` headless `repeat` times: (best wall s, simulated s). With
@@ -238,7 +261,7 @@ pub struct KernelFigure {
 /// in its flight regime for the whole measurement.
 const RESTART_EVERY: u32 = 500;
 
-/// Times `steps` RK4 steps of `dt` (best of `repeat`) in still air at:
+/// Times `steps` RK4 steps of `dt` (thread CPU time, best of `repeat`) in still air at:
 /// hover drifting sideways (post-stall α, the cubic branch), hover climbing
 /// (air from behind the nose-down wing, α ≈ 180°: the mirrored sine branch),
 /// wing-borne cruise (pre-stall α, the sine branch) and at rest (no air
@@ -267,12 +290,19 @@ pub fn kernel_figures(af: &Airframe, dt: f64, steps: u32, repeat: u32) -> Vec<Ke
             let mut best = f64::INFINITY;
             for _ in 0..repeat.max(1) {
                 let t0 = std::time::Instant::now();
+                let c0 = thread_cpu_s();
                 for _ in 0..steps / RESTART_EVERY {
                     let (x, n) =
                         model.steps_above_ground(std::hint::black_box(&x0), dt, RESTART_EVERY);
                     std::hint::black_box((x, n));
                 }
-                best = best.min(t0.elapsed().as_secs_f64());
+                let wall = t0.elapsed().as_secs_f64();
+                // Thread CPU time where there is one: waiting for a core on
+                // a shared machine does not count.
+                best = best.min(match (c0, thread_cpu_s()) {
+                    (Some(a), Some(b)) if b > a => b - a,
+                    _ => wall,
+                });
             }
             KernelFigure {
                 condition,
