@@ -298,11 +298,17 @@ impl FlightModel {
         let k1 = self.derivative_of::<true>(x);
         let k2 = self.derivative(&stage(&k1, 0.5 * dt));
         let k3 = self.derivative(&stage(&k2, 0.5 * dt));
+        // k1 + 2 (k2 + k3) before the last stage, so k1..k3 are not kept
+        // through it (the same sums in the same order).
+        let mut sum = [0.0; 13];
+        for i in 0..13 {
+            sum[i] = k1[i] + 2.0 * (k2[i] + k3[i]);
+        }
         let k4 = self.derivative(&stage(&k3, dt));
         let mut next = *x;
         let h6 = dt / 6.0;
         for i in 0..13 {
-            next[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            next[i] += h6 * (sum[i] + k4[i]);
         }
         // Renormalise. Within 1e-8 of 1 (RK4 drifts by far less in a step)
         // one Newton step for 1/√n², (3 − n²)/2, is exact to rounding (its
