@@ -181,32 +181,21 @@ fn print_turbulence_cost(m: &Mission, repeat: u32) -> Result<()> {
 }
 
 /// CPU time of the calling thread (s): `clock_gettime(CLOCK_THREAD_CPUTIME_ID)`
-/// on 64-bit Linux (`None` elsewhere). Not `/proc/thread-self/schedstat`:
-/// that only advances at scheduler ticks (steps of up to 4 ms on a VM),
-/// which is ±15-25 % of a 15-35 ms flight; this clock is exact to ~1 µs.
-#[cfg(all(target_os = "linux", target_pointer_width = "64"))]
+/// on Linux (`None` elsewhere). Not `/proc/thread-self/schedstat`: that
+/// only advances at scheduler ticks (steps of up to 4 ms on a VM), which
+/// is ±15-25 % of a 15-35 ms flight; this clock is exact to ~1 µs.
+#[cfg(target_os = "linux")]
 fn thread_cpu_s() -> Option<f64> {
-    /// `struct timespec` on 64-bit Linux (glibc and musl).
-    #[repr(C)]
-    struct Timespec {
-        tv_sec: i64,
-        tv_nsec: i64,
-    }
-    extern "C" {
-        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
-    }
-    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
-    let mut ts = Timespec {
+    let mut ts = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
-    // SAFETY: `ts` is a valid, writable `struct timespec`, and the clock id
-    // is Linux's (include/uapi/linux/time.h).
-    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    // SAFETY: `ts` is a valid, writable `timespec` for the call to fill.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     (rc == 0).then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
 }
 
-#[cfg(not(all(target_os = "linux", target_pointer_width = "64")))]
+#[cfg(not(target_os = "linux"))]
 fn thread_cpu_s() -> Option<f64> {
     None
 }
