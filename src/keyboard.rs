@@ -188,11 +188,13 @@ pub enum ScriptError {
     Parse(#[source] toml::de::Error),
     #[error("writing the script")]
     Write(#[from] toml::ser::Error),
+    #[error("the seed {0} does not fit a TOML integer (at most 2^63 - 1)")]
+    Seed(u64),
 }
 
 /// The mission that reproduces a session: the original text re-serialised
 /// with the settings the run actually used (duration, gain set, airframe
-/// as changed by `--airframe`/`--gains`/`--duration`) and the session's
+/// and seed as changed by `--airframe`/`--gains`/`--duration`/`--seed`) and the session's
 /// setpoint changes as `[[inputs]]`.
 pub fn script_toml(
     mission_text: &str,
@@ -226,6 +228,13 @@ pub fn script_toml(
         table.insert("airframe".into(), toml::Value::Table(diff));
     }
     table.remove("inputs");
+    // The seed flown (the mission's or `--seed`'s): the same air and sensor noise.
+    table.insert(
+        "seed".into(),
+        toml::Value::Integer(
+            i64::try_from(mission.seed).map_err(|_| ScriptError::Seed(mission.seed))?,
+        ),
+    );
     let source = mission.source.as_str();
     let description = table
         .get("description")

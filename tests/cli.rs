@@ -80,6 +80,51 @@ fn same_mission_same_output() {
     assert_eq!(run("a.csv"), run("b.csv"));
 }
 
+/// `--seed` replaces the mission's seed: the same seed flies the same
+/// flight byte for byte, the mission's own seed given on the command line
+/// flies the mission as it is, and another seed other sensor noise.
+#[test]
+fn seed_flag_chooses_the_flight() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, seed: Option<&str>| {
+        let (csv, report) = (
+            dir.path().join(name),
+            dir.path().join(format!("{name}.json")),
+        );
+        let mut cmd = bin();
+        cmd.arg(mission_path("paper-sensors.toml"))
+            .args(["--quiet", "--duration", "8", "--csv"])
+            .arg(&csv)
+            .arg("--report")
+            .arg(&report);
+        if let Some(s) = seed {
+            cmd.args(["--seed", s]);
+        }
+        run_ok(&mut cmd);
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+        (std::fs::read(csv).unwrap(), report["seed"].as_u64())
+    };
+    let (own, own_seed) = run("own.csv", None);
+    let (one, one_seed) = run("one.csv", Some("1"));
+    let (seven, seven_seed) = run("seven.csv", Some("7"));
+    let (seven_again, _) = run("seven-again.csv", Some("7"));
+    assert_eq!(
+        (own_seed, one_seed, seven_seed),
+        (Some(1), Some(1), Some(7))
+    );
+    assert_eq!(own, one, "--seed 1 is the mission's own seed");
+    assert_eq!(seven, seven_again, "same seed, same flight");
+    assert_ne!(seven, one, "another seed, other sensor noise");
+    let bad = bin()
+        .arg(mission_path("paper-sensors.toml"))
+        .args(["--quiet", "--seed=-3", "--report", "/dev/null"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(stderr(&bad).contains("--seed"), "{}", stderr(&bad));
+}
+
 #[test]
 fn open_loop_run_follows_the_table_with_no_controller() {
     use vskye_viz::dynamics::Plant;

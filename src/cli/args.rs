@@ -71,6 +71,10 @@ pub struct FlyArgs {
     /// Gain set: `tuned` or `published` (overrides the mission).
     #[arg(long)]
     pub gains: Option<String>,
+    /// Seed of the flight's random processes (turbulence, sensors), instead
+    /// of the mission's `seed`: the same seed flies the same flight.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(..=i64::MAX as u64))]
+    pub seed: Option<u64>,
     /// Don't print events and the summary.
     #[arg(long, short)]
     pub quiet: bool,

@@ -46,6 +46,9 @@ pub fn fly(args: FlyArgs) -> Result<i32> {
         }
         mission.duration_s = Some(mission.duration_s.map_or(d, |m| m.min(d)));
     }
+    if let Some(seed) = args.seed {
+        mission.seed = seed;
+    }
     if let Some(x) = args.speed {
         if !(x.is_finite() && x > 0.0) {
             bail!("--speed must be a positive factor, got {x}");
