@@ -243,3 +243,36 @@ fn the_plan_lists_phases_legs_and_a_rough_duration() {
         "{stdout}"
     );
 }
+
+/// The built-in default: the paper's flight to the end of its circuit bit
+/// for bit (the shipped `paper.toml`, kept by tests/golden), then the
+/// back-transition, the descent and one soft touch-down on the spot.
+#[test]
+fn the_complete_paper_mission_is_the_paper_flight_then_lands() {
+    use vskye_viz::sim::Outcome;
+    let paper = common::flight::fly_file("paper.toml");
+    let complete = common::flight::fly_file("paper-complete.toml");
+    let r = &complete.report;
+    assert_eq!(r.outcome, Outcome::Completed, "{}", r.summary());
+    let n = paper.samples.len() - 1;
+    assert_eq!(
+        common::flight::trajectory_bits(&paper.samples[..n]),
+        common::flight::trajectory_bits(&complete.samples[..n]),
+        "the circuit flies as in paper.toml"
+    );
+    assert_eq!(r.transitions.len(), 2, "transition and back-transition");
+    let back = &r.transitions[1];
+    assert_eq!(back.strategy, "back_transition");
+    assert!(back.duration_s.is_some_and(|d| d < 10.0), "{back:?}");
+    assert!(back.altitude_loss_m < 2.0, "{back:?}");
+    assert!(r.waypoints.iter().all(|w| w.reached_s.is_some()));
+    assert_eq!(r.touchdowns.len(), 1, "{:?}", r.touchdowns);
+    assert!(r.touchdowns[0] < 1.0, "{:?}", r.touchdowns);
+    let last = complete.samples.last().unwrap();
+    let spot = nalgebra::Vector3::new(150.0, 50.0, 0.0);
+    assert!(
+        last.on_ground && (last.state.p_ned - spot).norm() < 0.5,
+        "landed at {:?}",
+        last.state.p_ned
+    );
+}

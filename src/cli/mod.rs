@@ -43,8 +43,8 @@ use vskye_viz::mission::{GainSet, LoadOptions, Mission};
 use vskye_viz::sim::Simulation;
 
 /// The paper's complete flight, flown when no mission is given.
-const DEFAULT_MISSION: &str = include_str!("../../missions/paper.toml");
-const DEFAULT_MISSION_NAME: &str = "built-in:missions/paper.toml";
+const DEFAULT_MISSION: &str = include_str!("../../missions/paper-complete.toml");
+const DEFAULT_MISSION_NAME: &str = "built-in:missions/paper-complete.toml";
 
 /// Runs the command; the exit status.
 pub fn main(cli: Cli) -> Result<i32> {
