@@ -2,7 +2,11 @@
 //! (issue 10): attitude (`attitude`: the paper's complementary filter or
 //! the GNSS-aided Mahony filter), position / velocity / altitude (`nav`:
 //! accelerometer dead-reckoning corrected by GNSS and barometer) and
-//! airspeed (`airspeed`: nose pitot with a validity flag).
+//! airspeed (`airspeed`: nose pitot with a validity flag); the
+//! air-relative angle of attack (`flow`: synthetic α from the normal
+//! specific force, the pitot and the airframe model, built by the
+//! simulation's sensing beside the estimator because it needs the
+//! actuator command).
 //!
 //! Use: feed every IMU sample as it comes (`push_imu`) — raw, or the
 //! per-period mean the IMU delivers with `[sensors] imu_average` — then
@@ -40,7 +44,9 @@
 //!   `e.airspeed_m_s` (check `e.airspeed_valid`: false in hover and at
 //!   high flow angle, the value is then the ground velocity along the
 //!   nose; transition completion and the fixed-wing airspeed loop should
-//!   require it valid); `alpha_rad`, `sideslip_rad` from `e.v_body()`
+//!   require it valid); `alpha_rad` from `flow::FlowFilter::update`
+//!   (synthetic, air-relative, where wing-borne on a valid pitot; else
+//!   from `e.v_body()`), `sideslip_rad` from `e.v_body()`
 //!   (ground-relative: no wind estimate); `on_ground` stays the plant's
 //!   contact flag (a weight-on-wheels switch) or becomes altitude ≲ 0.1 m
 //!   and |vz| small.
@@ -57,10 +63,12 @@
 
 pub mod airspeed;
 pub mod attitude;
+pub mod flow;
 pub mod nav;
 
 pub use airspeed::AirspeedParams;
 pub use attitude::{AidedParams, AttitudeFilter, AttitudeFilterKind, PaperParams};
+pub use flow::{FlowFilter, FlowParams};
 pub use nav::{NavFilter, NavParams};
 
 use crate::sensors::{
@@ -81,6 +89,9 @@ pub struct EstimatorParams {
     pub aided: AidedParams,
     pub nav: NavParams,
     pub airspeed: AirspeedParams,
+    /// The air-relative angle of attack (`flow`: synthetic α from the
+    /// normal specific force and the pitot).
+    pub flow: FlowParams,
     /// Reference Earth field, NED (µT) — the autopilot's WMM value; only
     /// its horizontal direction (declination) is used.
     pub mag_field_ned_ut: [f64; 3],
@@ -94,6 +105,7 @@ impl Default for EstimatorParams {
             aided: AidedParams::default(),
             nav: NavParams::default(),
             airspeed: AirspeedParams::default(),
+            flow: FlowParams::default(),
             mag_field_ned_ut: crate::sensors::MagParams::default().field_ned_ut,
         }
     }
@@ -107,6 +119,7 @@ impl EstimatorParams {
         self.aided.validate("estimator.aided", &mut out);
         self.nav.validate("estimator.nav", &mut out);
         self.airspeed.validate("estimator.airspeed", &mut out);
+        self.flow.validate("estimator.flow", &mut out);
         let f = self.mag_field_ned_ut;
         if !(f.iter().all(|x| x.is_finite()) && f[0].hypot(f[1]) > 1e-3) {
             out.push((
@@ -133,10 +146,19 @@ impl EstimatorParams {
                 self.aided.gravity_gate
             ),
         };
+        let flow = if self.flow.synthetic_alpha {
+            format!(
+                "synthetic α from the normal specific force with a valid pitot ≥ {} m/s (smoothed τ {} s), else from the ground velocity",
+                self.flow.min_airspeed_m_s, self.flow.tau_s
+            )
+        } else {
+            "α and sideslip from the ground velocity (no wind estimate)".to_string()
+        };
         format!(
             "  estimator: attitude {att}\n\
              \x20   nav: GNSS τ {} s (+ velocity gain {} /s), baro τ {} s, assumed GNSS delay {} s\n\
-             \x20   airspeed: pitot valid ≥ {} m/s and flow angle ≤ {}°, else ground speed along the nose\n",
+             \x20   airspeed: pitot valid ≥ {} m/s and flow angle ≤ {}°, else ground speed along the nose\n\
+             \x20   flow: {flow}\n",
             self.nav.horizontal_tau_s,
             self.nav.gnss_vel_gain,
             self.nav.vertical_tau_s,
@@ -441,8 +463,15 @@ mod tests {
             |p| {
                 p.aided.k_p = -1.0;
                 p.nav.vertical_tau_s = 0.0;
+                p.flow.tau_s = -0.1;
+                p.flow.min_airspeed_m_s = f64::NAN;
             },
-            &["estimator.aided.k_p", "estimator.nav.vertical_tau_s"],
+            &[
+                "estimator.aided.k_p",
+                "estimator.nav.vertical_tau_s",
+                "estimator.flow.min_airspeed_m_s",
+                "estimator.flow.tau_s",
+            ],
         );
     }
 

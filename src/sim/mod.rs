@@ -402,6 +402,9 @@ impl Simulation {
             self.control(t, &truth, &est, &mut refs_out, &mut flying)
         };
         let cmd = cmd.clamped(&self.plant.af);
+        if let Some(sn) = self.sensing.as_mut() {
+            sn.commanded(&cmd);
+        }
         let actual = self.plant.actuators.actual;
         let rotor = self.plant.rotor_loads();
         let (thrust_r_body, thrust_l_body) = (rotor.thrust_r_body, rotor.thrust_l_body);

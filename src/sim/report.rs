@@ -203,11 +203,15 @@ pub fn estimation_table(rows: &[EstimationErrors]) -> String {
     use std::fmt::Write;
     let mut s = String::from(
         "  estimation error (estimate − truth), RMS / worst:\n    \
-         mode              steps   attitude °      horizontal m    altitude m      velocity m/s    airspeed m/s (valid %)\n",
+         mode              steps   attitude °      horizontal m    altitude m      velocity m/s    airspeed m/s (valid %)   α ° (valid)\n",
     );
     for r in rows {
         let air = match r.airspeed_m_s {
             Some(a) => format!("{:.3} / {:.3}", a.rms, a.max),
+            None => "—".into(),
+        };
+        let alpha = match r.alpha_deg {
+            Some(a) => format!("{:.2} / {:.2}", a.rms, a.max),
             None => "—".into(),
         };
         let stats: String = r
@@ -217,7 +221,7 @@ pub fn estimation_table(rows: &[EstimationErrors]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "    {:<16} {:>6}   {stats}{air} ({:.0} %)",
+            "    {:<16} {:>6}   {stats}{air} ({:.0} %)   {alpha}",
             r.mode.name(),
             r.steps,
             100.0 * r.airspeed_valid_fraction,

@@ -6,7 +6,8 @@
 //! against it is accumulated per flight mode for the report.
 
 use super::*;
-use crate::estimator::{self, Estimator, Init};
+use crate::estimator::flow::Flow;
+use crate::estimator::{self, Estimator, FlowFilter, Init};
 use crate::metrics::RmsMax;
 use crate::sensors::{Readings, SensorSuite, Truth};
 use crate::telemetry::Sensed;
@@ -24,6 +25,12 @@ pub(super) struct Sensing {
     /// plant integrates each period in one piece.
     per_period: bool,
     airspeed_rho: f64,
+    /// The air-relative angle of attack (synthetic α) beside the
+    /// estimator: it needs the airframe model and the command.
+    flow: FlowFilter,
+    /// The actuator command flown since the last control step (what the
+    /// autopilot sent: `commanded`).
+    cmd: Actuators,
     /// What the controllers read (valid once `sensed.valid`).
     pub(super) ctl: Estimate,
     pub(super) sensed: Sensed,
@@ -78,20 +85,11 @@ fn period_truth(plant: &Plant, t_s: f64, last: Option<Instant>) -> Truth {
     truth
 }
 
-/// The controllers' view from the estimator's output; `on_ground` is the
-/// contact switch (weight on the landing feet).
-fn control_estimate(e: &estimator::Estimate, on_ground: bool) -> Estimate {
+/// The controllers' view from the estimator's output and the flow
+/// angles (`estimator::flow`); `on_ground` is the contact switch (weight
+/// on the landing feet).
+fn control_estimate(e: &estimator::Estimate, flow: &Flow, on_ground: bool) -> Estimate {
     let v_body = e.v_body();
-    let speed = v_body.norm();
-    // Flow angles from the ground velocity: there is no wind estimate.
-    let (alpha_rad, sideslip_rad) = if speed > 0.1 {
-        (
-            v_body.z.atan2(v_body.x),
-            (v_body.y / speed).clamp(-1.0, 1.0).asin(),
-        )
-    } else {
-        (0.0, 0.0)
-    };
     Estimate {
         q: e.q,
         euler: euler_from_quat(&e.q),
@@ -101,8 +99,8 @@ fn control_estimate(e: &estimator::Estimate, on_ground: bool) -> Estimate {
         v_body,
         w_body: e.w_body,
         airspeed_m_s: e.airspeed_m_s,
-        alpha_rad,
-        sideslip_rad,
+        alpha_rad: flow.alpha_rad,
+        sideslip_rad: flow.sideslip_rad,
         airspeed_valid: e.airspeed_valid,
         on_ground,
     }
@@ -132,6 +130,8 @@ impl Sensing {
             last: None,
             per_period,
             airspeed_rho: mission.estimator.airspeed.rho_kg_m3,
+            flow: FlowFilter::new(&mission.estimator.flow, &plant.af),
+            cmd: plant.actuators.actual,
             ctl: truth,
             sensed: sensed_of(&e, raw_of(&Readings::default(), 1.0)),
             fly_on: true,
@@ -189,7 +189,8 @@ impl Sensing {
         self.readings.clear();
         self.sensed = sensed_of(&e, raw);
         if e.valid {
-            self.ctl = control_estimate(&e, plant.on_ground);
+            let flow = self.flow.update(ts, &e, plant.on_ground, &self.cmd);
+            self.ctl = control_estimate(&e, &flow, plant.on_ground);
             let i = match self.errors.iter().position(|(m, _)| *m == mode) {
                 Some(i) => i,
                 None => {
@@ -199,6 +200,11 @@ impl Sensing {
             };
             self.errors[i].1.add(&self.ctl, truth);
         }
+    }
+
+    /// The actuator command just sent, flown until the next control step.
+    pub(super) fn commanded(&mut self, cmd: &Actuators) {
+        self.cmd = *cmd;
     }
 
     /// The estimation errors so far, per flight mode in flight order.
@@ -264,6 +270,7 @@ struct ErrorSums {
     velocity: ErrorAcc,
     n_air: u64,
     airspeed: ErrorAcc,
+    alpha: ErrorAcc,
 }
 
 /// One error's sum of squares and largest magnitude, as it accumulates.
@@ -302,6 +309,7 @@ impl ErrorSums {
         if est.airspeed_valid {
             self.n_air += 1;
             self.airspeed.add(est.airspeed_m_s - truth.airspeed_m_s);
+            self.alpha.add(wrap_pi(est.alpha_rad - truth.alpha_rad));
         }
     }
 
@@ -319,6 +327,13 @@ impl ErrorSums {
             velocity_m_s: self.velocity.over(self.n),
             airspeed_valid_fraction: self.n_air as f64 / self.n.max(1) as f64,
             airspeed_m_s: (self.n_air > 0).then(|| self.airspeed.over(self.n_air)),
+            alpha_deg: (self.n_air > 0).then(|| {
+                let a = self.alpha.over(self.n_air);
+                RmsMax {
+                    rms: a.rms.to_degrees(),
+                    max: a.max.to_degrees(),
+                }
+            }),
         }
     }
 }
@@ -326,7 +341,8 @@ impl ErrorSums {
 /// Estimate − truth over one flight mode (control steps with an aligned
 /// estimator): attitude as the rotation angle between the two attitudes,
 /// position as horizontal distance and altitude, velocity as the norm of
-/// the NED difference, airspeed over the steps the pitot was valid.
+/// the NED difference, airspeed and angle of attack over the steps the
+/// pitot was valid.
 /// Serialized flat: `attitude_rms_deg`, `attitude_max_deg`, … (see
 /// [`EstimationErrors::stats`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -341,6 +357,8 @@ pub struct EstimationErrors {
     pub airspeed_valid_fraction: f64,
     /// Over the steps on a valid pitot reading; `None` without any.
     pub airspeed_m_s: Option<RmsMax>,
+    /// The controllers' α − the true α (°), over the same steps.
+    pub alpha_deg: Option<RmsMax>,
 }
 
 impl EstimationErrors {
@@ -359,7 +377,7 @@ impl EstimationErrors {
 impl Serialize for EstimationErrors {
     fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeStruct;
-        let mut s = ser.serialize_struct("EstimationErrors", 13)?;
+        let mut s = ser.serialize_struct("EstimationErrors", 15)?;
         s.serialize_field("mode", &self.mode)?;
         s.serialize_field("steps", &self.steps)?;
         for (rms_key, max_key, e) in self.stats() {
@@ -369,6 +387,8 @@ impl Serialize for EstimationErrors {
         s.serialize_field("airspeed_valid_fraction", &self.airspeed_valid_fraction)?;
         s.serialize_field("airspeed_rms_m_s", &self.airspeed_m_s.map(|e| e.rms))?;
         s.serialize_field("airspeed_max_m_s", &self.airspeed_m_s.map(|e| e.max))?;
+        s.serialize_field("alpha_rms_deg", &self.alpha_deg.map(|e| e.rms))?;
+        s.serialize_field("alpha_max_deg", &self.alpha_deg.map(|e| e.max))?;
         s.end()
     }
 }
