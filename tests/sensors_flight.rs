@@ -325,9 +325,9 @@ fn bad_sensor_keys_and_values_are_located() {
 /// the calm-air bound (2.5°) in every mode flown, 3.5° in the take-off's
 /// first 10 m, for seeds 1-3 whatever the outcome. In light turbulence the
 /// whole mission completes on estimates for seeds 1-3, touching down under
-/// 1.5 m/s. (In moderate
-/// turbulence the fixed-wing loops on estimates can dive: README, "Flying
-/// on sensors in turbulence".)
+/// 1.5 m/s. (In moderate turbulence the fixed-wing loops on the ground
+/// velocity's α dived: `the_fixed_wing_flies_the_air_relative_alpha_on_sensors`
+/// and README, "Flying on sensors in turbulence".)
 #[test]
 fn paper_mission_on_sensors_in_turbulence() {
     use vskye_viz::atmosphere::TurbulenceLevel;
@@ -391,6 +391,75 @@ fn paper_mission_on_sensors_in_turbulence() {
                 *touchdown < 1.5,
                 "light seed {seed}: touchdown {touchdown} m/s"
             );
+        }
+    }
+}
+
+/// The angle of attack the fixed-wing loops fly on (the stall guard's air
+/// path), on sensors: the synthetic α of `estimator::flow` (normal specific
+/// force and pitot against the airframe model) against the true α, in the
+/// fixed-wing mode, in calm air (`paper-sensors.toml`) and in moderate
+/// turbulence (`paper-sensors-turbulent.toml`), and against the flow angle
+/// of the ground velocity it replaced (`synthetic_alpha = false`). With
+/// the ground α, a downdraft lowered the stall guard's pitch cap into a
+/// dive: moderate seeds 1, 2 and 4 crashed from the circuit; with the
+/// synthetic α none of seeds 1-5 crashes and every one flies its circuit
+/// to the back-transition (which may still time out: README, "Flying on
+/// sensors in turbulence").
+#[test]
+fn the_fixed_wing_flies_the_air_relative_alpha_on_sensors() {
+    let turbulent = common::mission_text("paper-sensors-turbulent.toml");
+    let moderate = |seed: u64, synthetic: bool| {
+        let mut m = common::mission_str(&edit(
+            &turbulent,
+            &[("seed = 1\n", &format!("seed = {seed}\n"))],
+        ));
+        m.estimator.flow.synthetic_alpha = synthetic;
+        m
+    };
+    let calm = |synthetic: bool| {
+        let mut m = paper_sensors(1, "aided");
+        m.estimator.flow.synthetic_alpha = synthetic;
+        m
+    };
+    let runs: Vec<(String, u64, bool, Report)> = std::thread::scope(|sc| {
+        let mut hs = vec![
+            sc.spawn(move || ("calm".to_string(), 1, true, report_of(calm(true)))),
+            sc.spawn(move || ("calm".to_string(), 1, false, report_of(calm(false)))),
+        ];
+        for (seed, synthetic) in (1..=5)
+            .map(|s| (s, true))
+            .chain([1, 2, 4].map(|s| (s, false)))
+        {
+            hs.push(sc.spawn(move || {
+                let r = report_of(moderate(seed, synthetic));
+                ("moderate".to_string(), seed, synthetic, r)
+            }));
+        }
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (air, seed, synthetic, r) in &runs {
+        let what = format!("{air} seed {seed}, synthetic α {synthetic}");
+        let fw = r
+            .estimation
+            .as_ref()
+            .and_then(|e| e.iter().find(|e| e.mode == Mode::FixedWing))
+            .expect("a fixed-wing phase on sensors");
+        let a = fw.alpha_deg.expect("a valid pitot in fixed wing");
+        println!("{what}: {:?}, fixed-wing α error {a:?}°", r.outcome);
+        match (air.as_str(), *synthetic) {
+            ("calm", true) => assert!(a.rms < 0.1 && a.max < 0.5, "{what}: {a:?}"),
+            // The ground α is the air α less the estimated-velocity error.
+            ("calm", false) => assert!(a.rms > 0.15, "{what}: {a:?}"),
+            (_, true) => {
+                assert!(a.rms < 0.7 && a.max < 3.0, "{what}: {a:?}");
+                assert_ne!(r.outcome, Outcome::Crashed, "{what}: {:?}", r.crash);
+                assert_eq!(r.transitions.len(), 2, "{what}: the circuit is flown");
+            }
+            (_, false) => {
+                assert!(a.rms > 3.0, "{what}: {a:?}");
+                assert_eq!(r.outcome, Outcome::Crashed, "{what}");
+            }
         }
     }
 }

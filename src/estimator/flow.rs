@@ -28,9 +28,12 @@
 //! velocity (no wind: today's behaviour): pitot not valid or below
 //! `min_airspeed_m_s` (hover, the transition's start, slow flight — the
 //! lift is then too small to invert), and past the stall, where the lift
-//! falls again and the same force has two angles: the estimate is clamped
-//! at ±α_s (it reads "at the stall", the safe side for a stall guard) but
-//! cannot tell how far beyond. The sideslip stays the ground-velocity one
+//! falls again and the same force has two angles: a force beyond the
+//! model's pre-stall range reads "at or past the stall", and the estimate
+//! is then the larger of α_s and the ground velocity's α (the high-α
+//! pitch-over of the transition and back-transition, where that is right
+//! in still air; in a gust it is not). A post-stall α whose force is
+//! within the pre-stall range is read as the pre-stall root: wrong. The sideslip stays the ground-velocity one
 //! (the side force, drag only, is too weak to invert).
 
 use crate::aerodynamics::AeroCoeffs;
@@ -39,6 +42,7 @@ use crate::rotors::{Actuators, RotorLoads};
 use crate::sensors::{check_non_negative, Problem};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
 
 /// `[estimator.flow]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -180,7 +184,17 @@ impl FlowFilter {
                 air_relative: false,
             };
         }
-        let a = self.synthetic_alpha(&e.f_body, e.airspeed_m_s, cmd);
+        let mut a = self.synthetic_alpha(&e.f_body, e.airspeed_m_s, cmd);
+        // Saturated: at or past the stall, where the force cannot say how
+        // far. The ground velocity's α if it is further (the transition's
+        // and back-transition's high-α flight), else the stall angle.
+        let s = self.alpha_stall_rad;
+        let beyond = alpha_ground.clamp(-FRAC_PI_2, FRAC_PI_2);
+        if a >= s {
+            a = a.max(beyond);
+        } else if a <= -s {
+            a = a.min(beyond);
+        }
         let alpha = match self.alpha {
             Some(prev) if self.p.tau_s > 0.0 => prev + (a - prev) * (dt_s / (self.p.tau_s + dt_s)),
             _ => a,
@@ -280,5 +294,40 @@ mod tests {
         };
         let mut f = FlowFilter::new(&off, &af);
         assert!(!f.update(0.02, &e, false, &cmd).air_relative);
+    }
+
+    #[test]
+    fn past_the_stall_it_reads_at_least_the_stall_angle() {
+        // A normal force the wing cannot give pre-stall at this airspeed:
+        // the larger of α_s and the ground velocity's α, with no smoothing.
+        let af = Airframe::default();
+        let p = FlowParams {
+            tau_s: 0.0,
+            ..FlowParams::default()
+        };
+        let s = af.alpha_stall_deg.to_radians();
+        let e_at = |alpha_ground_deg: f64| {
+            let a = f64::to_radians(alpha_ground_deg);
+            super::super::Estimate {
+                t_s: 0.0,
+                valid: true,
+                q: nalgebra::UnitQuaternion::identity(),
+                w_body: Vector3::zeros(),
+                p_ned: Vector3::zeros(),
+                v_ned: 12.0 * Vector3::new(a.cos(), 0.0, a.sin()),
+                airspeed_m_s: 12.0,
+                airspeed_valid: true,
+                f_body: Vector3::new(0.0, 0.0, -60.0),
+                gyro_bias_body: Vector3::zeros(),
+                accel_bias_ned: Vector3::zeros(),
+                gnss_aided: false,
+            }
+        };
+        let cmd = Actuators::default();
+        let mut f = FlowFilter::new(&p, &af);
+        let low = f.update(0.02, &e_at(2.0), false, &cmd);
+        assert!(low.air_relative && (low.alpha_rad - s).abs() < 1e-12);
+        let high = f.update(0.02, &e_at(25.0), false, &cmd);
+        assert!((high.alpha_rad - 25f64.to_radians()).abs() < 1e-9);
     }
 }
