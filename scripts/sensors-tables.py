@@ -6,6 +6,13 @@ seeds 1-3 (and seed 1 with the paper's filter), through the built binary
 with --report, and prints the three Markdown tables.
 
     cargo build && python3 scripts/sensors-tables.py [path/to/vskye-viz]
+
+With --turbulent first, the table of "Flying on sensors in turbulence"
+instead: missions/paper-sensors-turbulent.toml, light and moderate, seeds
+1-5, on the synthetic angle of attack and (the outcome before it) with
+`[estimator.flow] synthetic_alpha = false`.
+
+    python3 scripts/sensors-tables.py --turbulent [path/to/vskye-viz]
 """
 import json
 import math
@@ -75,7 +82,64 @@ def row(r):
     }
 
 
+def fly_turbulent(binary, seed, level, synthetic):
+    text = open(os.path.join(ROOT, "missions", "paper-sensors-turbulent.toml")).read()
+    text = re.sub(r"(?m)^seed\s*=.*$", f"seed = {seed}", text)
+    text = re.sub(r'(?m)^turbulence\s*=\s*"\w+"', f'turbulence = "{level}"', text, count=1)
+    flag = "true" if synthetic else "false"
+    text = text.replace("[estimator]\n", f"[estimator]\nflow.synthetic_alpha = {flag}\n", 1)
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "m.toml")
+        open(path, "w").write(text)
+        report = os.path.join(d, "r.json")
+        subprocess.run([binary, path, "--report", report, "-q"],
+                       check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        return json.load(open(report))
+
+
+def outcome(r):
+    words = {"completed": "completed", "crashed": "crashed", "timed_out": "timed out"}
+    return f"{words.get(r['outcome'], r['outcome'])} at {r['sim_time_s']:.0f} s"
+
+
+def fw_alpha(r):
+    e = next((x for x in r.get("estimation") or [] if x["mode"] == "fixed_wing"), None)
+    if not e or e.get("alpha_rms_deg") is None:
+        return "—"
+    return f"{e['alpha_rms_deg']:.2f}° / {e['alpha_max_deg']:.1f}°"
+
+
+def turbulent(binary):
+    print("| air | seed | outcome | transition: height lost, duration | first fixed-wing phase flown "
+          "| back-transition: height lost | touchdown | fixed-wing α error (RMS / worst) "
+          "| on the ground-velocity α (before): outcome, α error |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for level in ("light", "moderate"):
+        for seed in range(1, 6):
+            r = fly_turbulent(binary, seed, level, True)
+            old = fly_turbulent(binary, seed, level, False)
+            tr = transition(r, False)
+            bt = transition(r, True)
+            fw = next((p for p in r["phases"] if p["kind"] == "fixed_wing"), None)
+            cells = [
+                level, str(seed), outcome(r),
+                f"{tr['altitude_loss_m']:.2f} m, {tr['duration_s']:.2f} s" if tr and tr["duration_s"] else "—",
+                f"{fw['end_s'] - fw['start_s']:.0f} s" if fw else "—",
+                f"{bt['altitude_loss_m']:.2f} m" if bt else "—",
+                f"{r['touchdowns'][0]:.2f} m/s" if r["touchdowns"] else "—",
+                fw_alpha(r),
+                f"{outcome(old)}, {fw_alpha(old)}",
+            ]
+            print("| " + " | ".join(cells) + " |", flush=True)
+
+
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] == "--turbulent":
+        del sys.argv[1]
+        binary = sys.argv[1] if len(sys.argv) > 1 else os.path.join(
+            ROOT, "target", "debug", "vskye-viz")
+        turbulent(binary)
+        return
     binary = sys.argv[1] if len(sys.argv) > 1 else os.path.join(
         ROOT, "target", "debug", "vskye-viz")
     truth = row(fly(binary, 1, sensors=False))
@@ -121,19 +185,21 @@ def main():
           f"{seeds(lambda e: format(e['touchdown'], '.2f'))} m/s; {seeds(lambda e: format(e['land_x'], '.1f'))} m |")
     print()
 
-    print("| mode | steps | attitude ° | horizontal m | altitude m | velocity m/s | airspeed m/s (valid) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| mode | steps | attitude ° | horizontal m | altitude m | velocity m/s | airspeed m/s (valid) | α ° |")
+    print("|---|---|---|---|---|---|---|---|")
     for x in reports[0]["estimation"]:
         if x["mode"] not in MODES:
             continue
         air = ("—" if x["airspeed_rms_m_s"] is None
                else f"{x['airspeed_rms_m_s']:.3f} / {x['airspeed_max_m_s']:.2f}")
+        alpha = ("—" if x.get("alpha_rms_deg") is None
+                 else f"{x['alpha_rms_deg']:.2f} / {x['alpha_max_deg']:.2f}")
         print(f"| {MODE_NAMES[x['mode']]} | {x['steps']} | "
               f"{x['attitude_rms_deg']:.2f} / {x['attitude_max_deg']:.2f} | "
               f"{x['horizontal_rms_m']:.2f} / {x['horizontal_max_m']:.2f} | "
               f"{x['altitude_rms_m']:.2f} / {x['altitude_max_m']:.2f} | "
               f"{x['velocity_rms_m_s']:.2f} / {x['velocity_max_m_s']:.2f} | "
-              f"{air} ({100 * x['airspeed_valid_fraction']:.0f} %) |")
+              f"{air} ({100 * x['airspeed_valid_fraction']:.0f} %) | {alpha} |")
 
 
 if __name__ == "__main__":
