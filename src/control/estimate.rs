@@ -25,7 +25,10 @@ pub struct Estimate {
     pub v_body: Vector3<f64>,
     /// Body rates (rad/s, FRD), as a gyro measures them.
     pub w_body: Vector3<f64>,
-    /// Air data: airspeed (m/s), angle of attack and sideslip (rad).
+    /// Air data: airspeed (m/s), angle of attack and sideslip (rad). On
+    /// sensors: the pitot's airspeed, the synthetic α of
+    /// `estimator::flow` where wing-borne on a valid pitot (else, and the
+    /// sideslip always, the ground velocity's flow angles).
     pub airspeed_m_s: f64,
     pub alpha_rad: f64,
     pub sideslip_rad: f64,

@@ -410,7 +410,9 @@ impl FixedWingController {
 /// ground path is not the air path: capping the pitch at the ground path
 /// in a downdraft (worse in a headwind, at low ground speed) pitched the
 /// nose down after the sinking air into a dive. In still air (air and
-/// ground velocities within 5 cm/s) the ground velocity, as before.
+/// ground velocities within 5 cm/s) the ground velocity, as before. On
+/// sensors α is the synthetic, air-relative one wing-borne
+/// (`estimator::flow`) and the sideslip the ground velocity's.
 fn air_path_velocity(m: &Estimate) -> Vector3<f64> {
     let (sa, ca) = m.alpha_rad.sin_cos();
     let (sb, cb) = m.sideslip_rad.sin_cos();

@@ -1,7 +1,8 @@
 //! Flying on sensors (`[sensors] enabled = true`): the sensor suite sampled
 //! from the plant at its own instants between control steps, the estimator
 //! updated at each control step, and the `control::Estimate` every
-//! controller then reads built from it. The plant, the report's metrics
+//! controller then reads built from it (with the angle of attack of
+//! `estimator::flow`, which needs the command sent: `commanded`). The plant, the report's metrics
 //! and the samples' true state stay on the truth; the estimation error
 //! against it is accumulated per flight mode for the report.
 
