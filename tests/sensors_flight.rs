@@ -317,6 +317,16 @@ fn bad_sensor_keys_and_values_are_located() {
     assert!(e.contains("estimator.nav.vertical_tau_s"), "{e}");
     let e = load_err("[sensors]\nenabled = \"yes\"\n");
     assert!(e.contains("enabled"), "{e}");
+    let e = load_err("[estimator.flow]\ntau_s = -0.1\n");
+    assert!(
+        e.contains("estimator.flow.tau_s") && e.contains("≥ 0"),
+        "{e}"
+    );
+    let e = load_err("[estimator.flow]\nsynthetic_aoa = true\n");
+    assert!(
+        e.contains("synthetic_aoa") && e.contains("synthetic_alpha"),
+        "{e}"
+    );
 }
 
 /// `missions/paper-sensors-turbulent.toml`: the paper mission on sensors in
