@@ -106,6 +106,11 @@ pub fn ground_flow_angles(v_body: &Vector3<f64>) -> (f64, f64) {
     }
 }
 
+/// Iterations of the inversion at most (it converges in ~6-10).
+const MAX_ITERATIONS: usize = 60;
+/// The inversion stops when an iteration moves α by less than this (rad).
+const ALPHA_TOL_RAD: f64 = 1e-13;
+
 /// The synthetic-α estimator (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct FlowFilter {
@@ -136,21 +141,40 @@ impl FlowFilter {
         let z = |a: f64| self.aero.loads([u_m_s, 0.0, u_m_s * a.tan()]).force_body[2];
         // Z decreases with α (lift up, −Z_B, grows) below the stall.
         let (mut lo, mut hi) = (-self.alpha_stall_rad, self.alpha_stall_rad);
-        if z_aero_n >= z(lo) {
+        let (mut f_lo, mut f_hi) = (z(lo) - z_aero_n, z(hi) - z_aero_n);
+        if f_lo <= 0.0 {
             return lo;
         }
-        if z_aero_n <= z(hi) {
+        if f_hi >= 0.0 {
             return hi;
         }
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            if z(mid) > z_aero_n {
-                lo = mid;
+        // Regula falsi with the Illinois rule: the force is smooth and
+        // monotone over the bracket, so it converges in a handful of model
+        // evaluations where bisection to the same precision needs 40.
+        let mut kept = 0i8;
+        let mut prev = f64::NAN;
+        for _ in 0..MAX_ITERATIONS {
+            let a = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+            let f = z(a) - z_aero_n;
+            if f == 0.0 || (a - prev).abs() < ALPHA_TOL_RAD {
+                return a;
+            }
+            prev = a;
+            if f > 0.0 {
+                (lo, f_lo) = (a, f);
+                if kept == 1 {
+                    f_hi *= 0.5;
+                }
+                kept = 1;
             } else {
-                hi = mid;
+                (hi, f_hi) = (a, f);
+                if kept == -1 {
+                    f_lo *= 0.5;
+                }
+                kept = -1;
             }
         }
-        0.5 * (lo + hi)
+        prev
     }
 
     /// The synthetic α (rad) from the mean measured specific force
