@@ -473,3 +473,50 @@ fn the_fixed_wing_flies_the_air_relative_alpha_on_sensors() {
         }
     }
 }
+
+/// With the wind laws on (`[controller.wind] enabled`: the aero-force
+/// observer, the lean for the wind, the weathervane and the wind-aware
+/// back-transition), the paper mission on sensors completes in moderate
+/// turbulence, where the paper's loops alone time out after the circuit
+/// (seeds 1, 2 and 5; README, "Flying on sensors in turbulence"): every
+/// transition under 3 m of height lost, the first touch-down under
+/// 1.25 m/s, within the 20 minutes the mission plans for.
+#[test]
+fn with_the_wind_laws_the_paper_mission_on_sensors_completes_in_moderate_turbulence() {
+    let src = common::mission_text("paper-sensors-turbulent.toml");
+    let runs: Vec<(u64, Report)> = std::thread::scope(|sc| {
+        let hs: Vec<_> = [1, 2, 5]
+            .into_iter()
+            .map(|seed| {
+                let m = common::mission_str(&edit(
+                    &src,
+                    &[
+                        ("seed = 1\n", &format!("seed = {seed}\n")),
+                        (
+                            "(limit-cycles in θ_v)\n",
+                            "(limit-cycles in θ_v)\n\n[controller.wind]\nenabled = true\n",
+                        ),
+                    ],
+                ));
+                assert!(m.wind_control.enabled, "the wind laws are on");
+                sc.spawn(move || (seed, report_of(m)))
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (seed, r) in &runs {
+        assert_eq!(
+            r.outcome,
+            Outcome::Completed,
+            "seed {seed}: {}",
+            r.summary()
+        );
+        assert!(r.sim_time_s < 1200.0, "seed {seed}: {} s", r.sim_time_s);
+        assert_eq!(r.transitions.len(), 2, "seed {seed}");
+        for t in &r.transitions {
+            assert!(t.altitude_loss_m < 3.0, "seed {seed}: {t:?}");
+        }
+        let touchdown = r.touchdowns.first().expect("a touchdown");
+        assert!(*touchdown < 1.25, "seed {seed}: touchdown {touchdown} m/s");
+    }
+}
