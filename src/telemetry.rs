@@ -181,6 +181,9 @@ pub struct Sensed {
     /// Airspeed the controllers read (m/s), and whether the pitot gave it.
     pub airspeed_m_s: f64,
     pub airspeed_valid: bool,
+    /// Angle of attack the controllers read (rad): the synthetic α where
+    /// it is air-relative (`estimator::flow`), else the ground velocity's.
+    pub alpha_rad: f64,
     pub gyro_bias_body: Vector3<f64>,
     pub accel_bias_ned: Vector3<f64>,
     pub gnss_aided: bool,

@@ -125,6 +125,84 @@ fn seed_flag_chooses_the_flight() {
     assert!(stderr(&bad).contains("--seed"), "{}", stderr(&bad));
 }
 
+/// The estimate's CSV columns: on sensors they hold the estimate (close to
+/// the truth, not equal to it) once the estimator has aligned, the
+/// fixed-wing legs' `alpha_est` is the synthetic α; with sensors off they
+/// are empty.
+#[test]
+fn csv_estimate_columns_follow_the_truth_on_sensors_and_are_empty_without() {
+    let dir = tempfile::tempdir().unwrap();
+    let est = [
+        "q0_est",
+        "x_est",
+        "y_est",
+        "z_est",
+        "airspeed_est",
+        "alpha_est",
+        "vz_est",
+    ];
+    let mut cmd = bin();
+    cmd.arg(mission_path("paper-sensors.toml"))
+        .args(["--quiet", "--duration", "260"]);
+    let (_, csv) = with_csv(cmd, &dir.path().join("s.csv"));
+    let mode = csv.col("mode");
+    let num = csv.numeric();
+    let c = |n: &str| csv.col(n);
+    let aligned: Vec<&Vec<f64>> = num.iter().filter(|r| !r[c("q0_est")].is_nan()).collect();
+    assert!(
+        aligned.len() > num.len() * 9 / 10,
+        "{} of {}",
+        aligned.len(),
+        num.len()
+    );
+    for r in &aligned {
+        let dp = ((r[c("x_est")] - r[c("x")]).powi(2)
+            + (r[c("y_est")] - r[c("y")]).powi(2)
+            + (r[c("z_est")] - r[c("z")]).powi(2))
+        .sqrt();
+        assert!(
+            dp < 10.0,
+            "position estimate {dp} m off at t = {}",
+            r[c("t")]
+        );
+    }
+    // (airspeed estimate, airspeed, α estimate, α) of the fixed-wing rows.
+    let fw: Vec<[f64; 4]> = csv
+        .rows
+        .iter()
+        .zip(&num)
+        .filter(|(row, _)| row[mode] == "fixed_wing")
+        .map(|(_, r)| {
+            [
+                r[c("airspeed_est")],
+                r[c("airspeed")],
+                r[c("alpha_est")],
+                r[c("alpha")],
+            ]
+        })
+        .collect();
+    assert!(fw.len() > 1000, "{} fixed-wing rows", fw.len());
+    let rms = |est: usize, truth: usize| {
+        (fw.iter().map(|r| (r[est] - r[truth]).powi(2)).sum::<f64>() / fw.len() as f64).sqrt()
+    };
+    let airspeed = rms(0, 1);
+    let alpha_deg = rms(2, 3).to_degrees();
+    assert!(
+        airspeed < 0.3 && airspeed > 0.0,
+        "airspeed RMS {airspeed} m/s"
+    );
+    assert!(alpha_deg < 0.5 && alpha_deg > 0.0, "alpha RMS {alpha_deg}°");
+
+    let mut cmd = bin();
+    cmd.arg(mission_path("takeoff.toml"))
+        .args(["--quiet", "--duration", "5"]);
+    let (_, off) = with_csv(cmd, &dir.path().join("off.csv"));
+    for n in est {
+        let i = off.col(n);
+        assert!(off.rows.iter().all(|r| r[i].is_empty()), "{n} not empty");
+    }
+}
+
 #[test]
 fn open_loop_run_follows_the_table_with_no_controller() {
     use vskye_viz::dynamics::Plant;

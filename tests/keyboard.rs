@@ -310,6 +310,15 @@ fn started_session(d: &Path, name: &str, extra: &str) -> Option<Tmux> {
     Some(tmux)
 }
 
+/// The simulated time on the status line (`… t   1.23 s …`).
+fn status_time_s(screen: &str) -> Option<f64> {
+    let words: Vec<&str> = screen.split_whitespace().collect();
+    words
+        .windows(3)
+        .find(|w| w[0] == "t" && w[2] == "s")
+        .and_then(|w| w[1].parse().ok())
+}
+
 /// The session's program exited with status 0 and left the terminal cooked.
 fn assert_ended_cleanly(d: &Path, tmux: &Tmux) {
     assert_eq!(
@@ -434,6 +443,11 @@ fn ctrl_c_in_raw_mode_quits_cleanly_and_restores_the_terminal() {
     };
     tmux.send(&["Left"]);
     tmux.wait_for("the nudge", |s| s.contains("set N 0.0 E -1.0"));
+    // Flown a while (the status line's `t`), so the CSV has rows to check
+    // however fast the nudge showed.
+    tmux.wait_for("t ≥ 0.5 s", |s| {
+        status_time_s(s).is_some_and(|t| t >= 0.5)
+    });
     tmux.send(&["C-c"]);
     assert_ended_cleanly(d, &tmux);
     // The CSV was finished: every row complete.

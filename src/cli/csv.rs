@@ -67,6 +67,7 @@ pub const COLUMNS: &[&str] = &[
     "y_est",
     "z_est",
     "airspeed_est",
+    "alpha_est",
     "vz_est",
     "airspeed_valid",
     "gyro_bias_x",
@@ -78,13 +79,13 @@ pub const COLUMNS: &[&str] = &[
 ];
 
 /// Empty estimate columns (sensors off, or not yet aligned).
-const NO_ESTIMATE: &str = ",,,,,,,,,,,,,,,";
+const NO_ESTIMATE: &str = ",,,,,,,,,,,,,,,,";
 
 /// The estimate columns of a sample (with their leading commas).
 fn estimate_columns(s: &Sample) -> String {
     match &s.sensed {
         Some(e) if e.valid => format!(
-            ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             e.q.w,
             e.q.i,
             e.q.j,
@@ -93,6 +94,7 @@ fn estimate_columns(s: &Sample) -> String {
             e.p_ned.y,
             e.p_ned.z,
             e.airspeed_m_s,
+            e.alpha_rad,
             e.v_ned.z,
             u8::from(e.airspeed_valid),
             e.gyro_bias_body.x,

@@ -192,6 +192,7 @@ impl Sensing {
         if e.valid {
             let flow = self.flow.update(ts, &e, plant.on_ground, &self.cmd);
             self.ctl = control_estimate(&e, &flow, plant.on_ground);
+            self.sensed.alpha_rad = self.ctl.alpha_rad;
             let i = match self.errors.iter().position(|(m, _)| *m == mode) {
                 Some(i) => i,
                 None => {
@@ -248,6 +249,7 @@ fn sensed_of(e: &estimator::Estimate, r: Raw) -> Sensed {
         v_ned: e.v_ned,
         airspeed_m_s: e.airspeed_m_s,
         airspeed_valid: e.airspeed_valid,
+        alpha_rad: 0.0,
         gyro_bias_body: e.gyro_bias_body,
         accel_bias_ned: e.accel_bias_ned,
         gnss_aided: e.gnss_aided,
