@@ -229,11 +229,6 @@ impl LandingController {
         &self.cascade
     }
 
-    /// Landed, and why.
-    pub fn landed(&self) -> Option<LandReason> {
-        self.landed
-    }
-
     /// One control step on the cascade's references `r`: the virtual
     /// inputs (collective limited near the ground), landed or not, and
     /// the log.
