@@ -4,8 +4,8 @@
 //! Prints the wall time of three computations and the corridor's size.
 
 use std::time::Instant;
-use vskye_viz::params::Airframe;
-use vskye_viz::trim::default_corridor;
+use vskye_core::params::Airframe;
+use vskye_core::trim::default_corridor;
 
 fn main() {
     let af = Airframe::default();

@@ -5,9 +5,9 @@
 //! -- [SPEEDS] [DIRECTIONS] [EXTRA.toml]` (speeds comma-separated, m/s;
 //! directions: how many, evenly spaced, the wind blowing *from* them).
 
-use vskye_viz::mission::Mission;
-use vskye_viz::sim::{Outcome, Simulation};
-use vskye_viz::telemetry::EventKind;
+use vskye_core::mission::Mission;
+use vskye_core::sim::{Outcome, Simulation};
+use vskye_core::telemetry::EventKind;
 
 fn cycle(from_deg: f64, speed: f64, extra: &str) -> String {
     let (s, c) = from_deg.to_radians().sin_cos();

@@ -5,9 +5,9 @@
 //! `cargo run --no-default-features --example wind_dryden -- SPEED LEVEL
 //! SEEDS` (LEVEL light, moderate or severe).
 
-use vskye_viz::atmosphere::{Atmosphere, TurbulenceLevel, WindSpec};
-use vskye_viz::mission::Mission;
-use vskye_viz::sim::{Outcome, Simulation};
+use vskye_core::atmosphere::{Atmosphere, TurbulenceLevel, WindSpec};
+use vskye_core::mission::Mission;
+use vskye_core::sim::{Outcome, Simulation};
 
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();

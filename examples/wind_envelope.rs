@@ -13,8 +13,8 @@
 //!   completes, then lands softly;
 //! - landing: from rest at 20 m, touches down softly within 3 m.
 
-use vskye_viz::mission::Mission;
-use vskye_viz::sim::{Outcome, Simulation};
+use vskye_core::mission::Mission;
+use vskye_core::sim::{Outcome, Simulation};
 
 const MANOEUVRES: [&str; 4] = ["hover", "transition", "back-transition", "landing"];
 

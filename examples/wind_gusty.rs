@@ -7,8 +7,8 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use vskye_viz::mission::Mission;
-use vskye_viz::sim::{Outcome, Simulation};
+use vskye_core::mission::Mission;
+use vskye_core::sim::{Outcome, Simulation};
 
 fn main() {
     let a: Vec<f64> = std::env::args()
@@ -42,7 +42,7 @@ fn main() {
                 let v = out.sample.vertical;
                 if out.sample.state.p_ned.z > -5.0
                     && !out.sample.on_ground
-                    && out.sample.mode == vskye_viz::telemetry::Mode::Landing
+                    && out.sample.mode == vskye_core::telemetry::Mode::Landing
                 {
                     max_lean = max_lean.max(v.theta_v.hypot(v.psi_v));
                 }

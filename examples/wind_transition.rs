@@ -2,8 +2,8 @@
 //! directions: `cargo run --no-default-features --example wind_transition
 //! -- [SPEEDS] [DIRECTIONS]`.
 
-use vskye_viz::mission::Mission;
-use vskye_viz::sim::Simulation;
+use vskye_core::mission::Mission;
+use vskye_core::sim::Simulation;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -9,10 +9,10 @@ use common::cli::{bin, with_csv};
 use common::flight::{fly_text, trajectory_bits as bits};
 use common::text::{assert_refused, hold, hover_at};
 use nalgebra::Vector3;
-use vskye_viz::atmosphere::{Atmosphere, GustSpec, WindSpec};
-use vskye_viz::dynamics::State;
-use vskye_viz::mission::Mission;
-use vskye_viz::telemetry::Sample;
+use vskye_core::atmosphere::{Atmosphere, GustSpec, WindSpec};
+use vskye_core::dynamics::State;
+use vskye_core::mission::Mission;
+use vskye_core::telemetry::Sample;
 
 /// Hover at 100 m, holding the point, for `duration` s; `wind` is the
 /// `[wind]` table's body (with its sub-tables).
@@ -221,7 +221,7 @@ fn csv_wind_is_mean_plus_turbulence_plus_gust_and_shows_the_one_minus_cosine() {
     let c = |n: &str| h.iter().position(|x| x == n).unwrap();
     let spec = WindSpec {
         velocity_ned: [0.5, 1.0, 0.0],
-        turbulence: Some(vskye_viz::atmosphere::TurbulenceLevel::Light),
+        turbulence: Some(vskye_core::atmosphere::TurbulenceLevel::Light),
         gusts: vec![GustSpec {
             t_s: 4.0,
             duration_s: 2.0,

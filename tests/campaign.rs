@@ -8,9 +8,9 @@ use common::cli::{bin, ok, BIN};
 use common::text::{hover_at, step_to};
 use std::path::Path;
 use std::process::Command;
-use vskye_viz::campaign::optimize::{self, Study};
-use vskye_viz::campaign::{
-    fly_run, quantile, sweep, wilson, Campaign, Columns, RunsTable, Summary,
+use vskye_core::campaign::optimize::{self, Study};
+use vskye_core::campaign::{
+    fly_run, quantile, sweep, wilson, Campaign, Columns, NoProgress, RunsTable, Summary,
 };
 
 /// A short flight with a touchdown: take off to 5 m, 3 m north, land (≈ 16 s).
@@ -58,8 +58,8 @@ fn runs_csv_is_the_same_for_any_job_count_and_run_i_is_row_i() {
     let dir = tempfile::tempdir().unwrap();
     let c = Campaign::load(&setup(dir.path(), DISPERSED)).unwrap();
     assert_eq!(c.total_runs(), 12);
-    let one = sweep(&c, 1, None, false).unwrap();
-    let two = sweep(&c, 2, None, false).unwrap();
+    let one = sweep(&c, 1, None, &NoProgress).unwrap();
+    let two = sweep(&c, 2, None, &NoProgress).unwrap();
     let csv = one.table.to_csv();
     assert_eq!(csv, two.table.to_csv());
     assert_eq!(one.summary.to_json(), two.summary.to_json());
@@ -385,7 +385,7 @@ budget = 24
         study.parameters[0].start, 1.5,
         "starts from the mission's value"
     );
-    let r = optimize::run(&c, &study, 1, false).unwrap();
+    let r = optimize::run(&c, &study, 1, &NoProgress).unwrap();
     assert!(r.history.len() <= 24);
     let (first, best) = (&r.history[0], &r.history[r.best]);
     assert_eq!(first.params, vec![1.5]);
@@ -409,8 +409,8 @@ budget = 24
     );
     let best_toml = std::fs::read_to_string(out.join("best.toml")).unwrap();
     assert!(best_toml.contains(&format!("# phases[0].steps[0].position_ned[0] = {x}")));
-    let bm = vskye_viz::mission::Mission::load(&out.join("best-mission.toml")).unwrap();
-    let vskye_viz::mission::Phase::Setpoints { steps, .. } = &bm.phases[0].phase else {
+    let bm = vskye_core::mission::Mission::load(&out.join("best-mission.toml")).unwrap();
+    let vskye_core::mission::Phase::Setpoints { steps, .. } = &bm.phases[0].phase else {
         panic!("a setpoints phase")
     };
     assert_eq!(steps[0].position_ned.unwrap()[0], x);
@@ -520,7 +520,7 @@ fn a_campaign_recording_holds_every_run_the_histograms_and_the_scatter_plots() {
         .unwrap());
     // Recording changes nothing in the table.
     let c = Campaign::load(&cfile).unwrap();
-    let plain = sweep(&c, 1, None, false).unwrap();
+    let plain = sweep(&c, 1, None, &NoProgress).unwrap();
     assert_eq!(
         std::fs::read_to_string(out.join("runs.csv")).unwrap(),
         plain.table.to_csv()
@@ -581,7 +581,7 @@ duration = 20.0
     )
     .unwrap();
     let c = Campaign::load(&p).unwrap();
-    let s = sweep(&c, 2, None, false).unwrap();
+    let s = sweep(&c, 2, None, &NoProgress).unwrap();
     // Columns: airframe.x_ac_m, phases[0].airspeed_m_s.
     let mut seen = std::collections::BTreeSet::new();
     for r in &s.rows {

@@ -205,13 +205,13 @@ fn csv_estimate_columns_follow_the_truth_on_sensors_and_are_empty_without() {
 
 #[test]
 fn open_loop_run_follows_the_table_with_no_controller() {
-    use vskye_viz::dynamics::Plant;
+    use vskye_core::dynamics::Plant;
     let m = common::mission_file("open-loop.toml");
     let samples = common::flight::fly(m.clone()).samples;
     assert_eq!(samples.len(), 201);
     assert!(samples
         .iter()
-        .all(|s| s.mode == vskye_viz::telemetry::Mode::OpenLoop));
+        .all(|s| s.mode == vskye_core::telemetry::Mode::OpenLoop));
     // Bit-for-bit the plant driven directly by the table.
     let ic = &m.initial;
     let mut plant = Plant::new(m.airframe.clone(), ic.state, ic.on_ground, ic.actuators);

@@ -4,8 +4,8 @@
 mod common;
 
 use common::cli::{bin, run_ok};
-use vskye_viz::params::Airframe;
-use vskye_viz::trim::{default_corridor, Branch};
+use vskye_core::params::Airframe;
+use vskye_core::trim::{default_corridor, Branch};
 
 /// (α = θ deg, λ rad, δ) of the level-flight trim `vskye-viz trim --airspeed V` prints.
 fn cli_level_trim(v: f64) -> (f64, f64, f64) {
@@ -43,7 +43,7 @@ fn the_corridor_trim_line_is_the_trim_solvers_at_the_same_airspeed() {
             .iter()
             .filter(|c| c.branch == Branch::Pushing)
             .min_by(|a, b| {
-                let d = |c: &&vskye_viz::trim::CorridorCell| {
+                let d = |c: &&vskye_core::trim::CorridorCell| {
                     (c.pitch_rad.to_degrees() - alpha_deg).abs()
                 };
                 d(a).total_cmp(&d(b))

@@ -3,7 +3,7 @@
 
 mod common;
 
-use vskye_viz::mission::PhaseKind;
+use vskye_core::mission::PhaseKind;
 
 #[test]
 fn the_paper_mission_reports_its_envelope_per_phase() {

@@ -7,9 +7,9 @@
 //! singularity). Run with `--nocapture` to see the measured figures.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use vskye_viz::estimator::{AttitudeFilterKind, Estimator, EstimatorParams, Init};
-use vskye_viz::frames::q_nose_down;
-use vskye_viz::sensors::{Readings, SensorSuite, SensorsConfig, Truth, GRAVITY_M_S2};
+use vskye_core::estimator::{AttitudeFilterKind, Estimator, EstimatorParams, Init};
+use vskye_core::frames::q_nose_down;
+use vskye_core::sensors::{Readings, SensorSuite, SensorsConfig, Truth, GRAVITY_M_S2};
 
 const PHYSICS_DT: f64 = 1e-3;
 const SUBSTEPS: u64 = 20;

@@ -4,14 +4,14 @@ mod common;
 
 use common::flight::{fly, fly_text, Flight};
 use common::mission_file;
-use vskye_viz::frames::wrap_pi;
-use vskye_viz::mission::{Phase, TransitionStrategy};
-use vskye_viz::sim::{Outcome, Report};
-use vskye_viz::telemetry::{Mode, Sample};
+use vskye_core::frames::wrap_pi;
+use vskye_core::mission::{Phase, TransitionStrategy};
+use vskye_core::sim::{Outcome, Report};
+use vskye_core::telemetry::{Mode, Sample};
 
 #[test]
 fn trim_at_15_m_s_matches_section_3() {
-    let t = vskye_viz::trim::level_trim(&vskye_viz::params::Airframe::default(), 15.0).unwrap();
+    let t = vskye_core::trim::level_trim(&vskye_core::params::Airframe::default(), 15.0).unwrap();
     // §3 quotes α 2.67°, λ −0.150 rad, δ 0.0749: within half a unit of the
     // last quoted digit.
     assert!(
@@ -223,8 +223,8 @@ waypoints = [
 fn the_committed_tuned_gains_are_what_the_design_gives() {
     // `vskye-viz tune > assets/controller-tuned.toml` regenerates the file;
     // this fails when the design changed and the file was not regenerated.
-    let af = vskye_viz::params::Airframe::default();
-    let fresh: toml::Table = vskye_viz::sim::tuned_controller_toml(&af)
+    let af = vskye_core::params::Airframe::default();
+    let fresh: toml::Table = vskye_core::sim::tuned_controller_toml(&af)
         .unwrap()
         .parse()
         .unwrap();
@@ -256,9 +256,9 @@ fn the_committed_tuned_gains_are_what_the_design_gives() {
     // Pasted into a mission, the file flies exactly the default flight.
     let mut pinned = mission_file("paper.toml");
     let c = committed["controller"].as_table().unwrap();
-    pinned.gains = vskye_viz::mission::Gains::resolve(
+    pinned.gains = vskye_core::mission::Gains::resolve(
         &pinned.airframe,
-        vskye_viz::mission::GainSet::Tuned,
+        vskye_core::mission::GainSet::Tuned,
         c["vtol"].as_table(),
         c["fixed_wing"].as_table(),
     )
@@ -413,7 +413,7 @@ steps = [ {{ t_s = 0.0, position_ned = [{}, {}, {}] }} ]
 "#,
             target.x, target.y, target.z
         );
-        vskye_viz::mission::Mission::from_toml(&src, "headwind.toml", None)
+        vskye_core::mission::Mission::from_toml(&src, "headwind.toml", None)
             .unwrap_or_else(|e| panic!("{e}"))
     };
     let Flight { report: narrow, .. } = fly(mission(""));
@@ -434,15 +434,16 @@ steps = [ {{ t_s = 0.0, position_ned = [{}, {}, {}] }} ]
     // The last 5 s of the hold: steady, leaning into the wind, on the
     // reference although the lean is far more than the P action within
     // 0.25 m gives.
-    let k_x = vskye_viz::vtol::VtolGains::tuned(&vskye_viz::params::Airframe::default())
-        .x
-        .kc
-        .abs();
+    let k_x =
+        vskye_core::autopilot::vtol::VtolGains::tuned(&vskye_core::params::Airframe::default())
+            .x
+            .kc
+            .abs();
     let end = samples.last().unwrap().t;
     let tail: Vec<&Sample> = samples.iter().filter(|s| s.t >= end - 5.0).collect();
     assert!(tail.len() > 200 && tail.iter().all(|s| s.mode == Mode::Vtol));
     for s in &tail {
-        let lean = vskye_viz::frames::vertical_from_quat(&s.state.attitude()).theta_v;
+        let lean = vskye_core::frames::vertical_from_quat(&s.state.attitude()).theta_v;
         let off = (target - s.state.p_ned).norm();
         assert!(
             (15f64.to_radians()..30f64.to_radians()).contains(&lean.abs()),

@@ -5,13 +5,13 @@
 mod common;
 
 use nalgebra::{Complex, Vector3};
-use vskye_viz::control::design::{place_pid, PlacedPid};
-use vskye_viz::control::{mix, Allocator, Estimate, Virtual};
-use vskye_viz::dynamics::{Plant, State};
-use vskye_viz::fixed_wing::*;
-use vskye_viz::frames::{euler_from_quat, quat_from_euler, wrap_pi};
-use vskye_viz::params::Airframe;
-use vskye_viz::trim::{level_trim, TransferFunction, TrimPoint};
+use vskye_core::autopilot::fixed_wing::*;
+use vskye_core::control::design::{place_pid, PlacedPid};
+use vskye_core::control::{mix, Allocator, Estimate, Virtual};
+use vskye_core::dynamics::{Plant, State};
+use vskye_core::frames::{euler_from_quat, quat_from_euler, wrap_pi};
+use vskye_core::params::Airframe;
+use vskye_core::trim::{level_trim, TransferFunction, TrimPoint};
 
 /// Physics step and control period of every closed-loop test: 1 ms RK4,
 /// control at 50 Hz, actuators held in between.
@@ -130,7 +130,7 @@ fn allocation_inverts_the_rotor_moments_at_cruise_and_in_hover() {
     let af = Airframe::default();
     let alloc = Allocator::new(&af);
     let trim = level_trim(&af, 15.0).unwrap();
-    let h = vskye_viz::trim::hover_trim(&af).unwrap();
+    let h = vskye_core::trim::hover_trim(&af).unwrap();
     for (u0, a_des) in [
         (trim.virtual_inputs(), Vector3::new(2.0, 5.0, -3.0)),
         (h.virtual_inputs(), Vector3::new(10.0, -20.0, 15.0)),
@@ -221,7 +221,8 @@ fn pole_placement_matches_the_double_integrator_formula() {
         zeros: vec![],
     };
     let PlacedPid { kc, ti, td, poles } = place_pid(&tf, 8.0, 0.7, 3.0).unwrap();
-    let (kc2, ti2, td2) = vskye_viz::vtol::pid_for_double_integrator(61.3, 8.0, 0.7, 3.0);
+    let (kc2, ti2, td2) =
+        vskye_core::autopilot::vtol::pid_for_double_integrator(61.3, 8.0, 0.7, 3.0);
     // Both solve the same 3×3 system exactly: round-off only.
     assert!((kc - kc2).abs() < 1e-9 && (ti - ti2).abs() < 1e-9 && (td - td2).abs() < 1e-9);
     assert_eq!(poles.len(), 3);
@@ -697,7 +698,7 @@ fn a_45_degree_bank_upset_is_recovered() {
 /// 199.8 m, ≤ 16.7 m/s, α ≤ 5.1°.
 #[test]
 fn the_reported_waypoint_mission_completes() {
-    use vskye_viz::sim::Outcome;
+    use vskye_core::sim::Outcome;
     let src = r#"
 name = "lc"
 duration = 300.0

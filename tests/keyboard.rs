@@ -5,27 +5,22 @@ mod common;
 
 use common::cli::{bin, run_ok, stderr, with_csv, BIN};
 use common::csv::Csv;
-use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use std::path::Path;
 use std::process::Command;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use vskye_viz::keyboard::{action_for, recorded_inputs, script_toml, Action};
-use vskye_viz::mission::Mission;
-use vskye_viz::run::{run, Control, Pacing, RunOptions, Sink, SinkError};
-use vskye_viz::sim::{Report, SetpointCommand, Simulation, StepOutput};
-use vskye_viz::telemetry::{Mode, Sample};
-
-fn key(code: KeyCode) -> KeyEvent {
-    KeyEvent::new(code, KeyModifiers::NONE)
-}
+use vskye_core::keyboard::{action_for, recorded_inputs, script_toml, Action, Key};
+use vskye_core::mission::Mission;
+use vskye_core::run::{run, Control, Pacing, RunOptions, Sink, SinkError};
+use vskye_core::sim::{Report, SetpointCommand, Simulation, StepOutput};
+use vskye_core::telemetry::{Mode, Sample};
 
 #[test]
 fn keys_nudge_the_setpoint_of_the_mode_flown() {
     use SetpointCommand as C;
     let v = Mode::Vtol;
     assert_eq!(
-        action_for(&key(KeyCode::Up), v),
+        action_for(Key::Up, v),
         Action::Command(C::Move {
             north_m: 1.0,
             east_m: 0.0,
@@ -33,7 +28,7 @@ fn keys_nudge_the_setpoint_of_the_mode_flown() {
         })
     );
     assert_eq!(
-        action_for(&key(KeyCode::Char('a')), v),
+        action_for(Key::Char('a'), v),
         Action::Command(C::Move {
             north_m: 0.0,
             east_m: -1.0,
@@ -41,7 +36,7 @@ fn keys_nudge_the_setpoint_of_the_mode_flown() {
         })
     );
     assert_eq!(
-        action_for(&key(KeyCode::PageUp), v),
+        action_for(Key::PageUp, v),
         Action::Command(C::Move {
             north_m: 0.0,
             east_m: 0.0,
@@ -49,39 +44,36 @@ fn keys_nudge_the_setpoint_of_the_mode_flown() {
         })
     );
     assert_eq!(
-        action_for(&key(KeyCode::Char('.')), v),
+        action_for(Key::Char('.'), v),
         Action::Command(C::Turn { delta_deg: 10.0 })
     );
     assert_eq!(
-        action_for(&key(KeyCode::Char('t')), v),
+        action_for(Key::Char('t'), v),
         Action::Command(C::Transition)
     );
     let fw = Mode::FixedWing;
     assert_eq!(
-        action_for(&key(KeyCode::Up), fw),
+        action_for(Key::Up, fw),
         Action::Command(C::Airspeed { delta_m_s: 1.0 })
     );
     assert_eq!(
-        action_for(&key(KeyCode::Left), fw),
+        action_for(Key::Left, fw),
         Action::Command(C::Turn { delta_deg: -10.0 })
     );
     assert_eq!(
-        action_for(&key(KeyCode::Char('f')), fw),
+        action_for(Key::Char('f'), fw),
         Action::Command(C::Altitude { delta_m: -5.0 })
     );
     assert_eq!(
-        action_for(&key(KeyCode::Char('b')), fw),
+        action_for(Key::Char('b'), fw),
         Action::Command(C::BackTransition)
     );
-    assert_eq!(action_for(&key(KeyCode::Char(' ')), v), Action::TogglePause);
-    assert_eq!(action_for(&key(KeyCode::Char(']')), v), Action::Faster);
-    assert_eq!(action_for(&key(KeyCode::Char('[')), v), Action::Slower);
-    assert_eq!(action_for(&key(KeyCode::Char('?')), v), Action::Help);
-    assert_eq!(action_for(&key(KeyCode::Char('q')), v), Action::Quit);
-    assert_eq!(
-        action_for(&KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL), v),
-        Action::Quit
-    );
+    assert_eq!(action_for(Key::Char(' '), v), Action::TogglePause);
+    assert_eq!(action_for(Key::Char(']'), v), Action::Faster);
+    assert_eq!(action_for(Key::Char('['), v), Action::Slower);
+    assert_eq!(action_for(Key::Char('?'), v), Action::Help);
+    assert_eq!(action_for(Key::Char('q'), v), Action::Quit);
+    assert_eq!(action_for(Key::Ctrl('c'), v), Action::Quit);
 }
 
 /// Keeps every sample a run produced.

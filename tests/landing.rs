@@ -7,9 +7,9 @@ mod common;
 
 use common::flight::{fly_text, Flight};
 use common::text::{hold, hover_at};
-use vskye_viz::rotors::Actuators;
-use vskye_viz::sim::Outcome;
-use vskye_viz::telemetry::{EventKind, Mode, Sample};
+use vskye_core::rotors::Actuators;
+use vskye_core::sim::Outcome;
+use vskye_core::telemetry::{EventKind, Mode, Sample};
 
 /// Times (s) of the events `f` picks.
 fn times(f: &Flight, pick: impl Fn(&EventKind) -> bool) -> Vec<f64> {

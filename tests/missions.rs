@@ -5,7 +5,7 @@ mod common;
 use common::cli::{bin, stderr, stdout};
 use common::flight::fly;
 use common::text::{assert_refused, hover_at};
-use vskye_viz::mission::Mission;
+use vskye_core::mission::Mission;
 
 /// (what, mission text, "line:col", substrings the message must contain)
 fn malformed() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
@@ -111,7 +111,7 @@ fn mission_files() -> Vec<std::path::PathBuf> {
 
 #[test]
 fn every_shipped_mission_checks_and_the_flyable_ones_fly() {
-    use vskye_viz::sim::Simulation;
+    use vskye_core::sim::Simulation;
     let files = mission_files();
     for name in [
         "paper",
@@ -157,7 +157,7 @@ fn every_shipped_mission_checks_and_the_flyable_ones_fly() {
 
 #[test]
 fn the_vtol_box_flies_to_the_end_and_lands_softly() {
-    use vskye_viz::sim::Outcome;
+    use vskye_core::sim::Outcome;
     let common::flight::Flight { samples, report: r } = common::flight::fly_file("vtol-box.toml");
     assert_eq!(r.outcome, Outcome::Completed, "{}", r.summary());
     assert!(r.waypoints.iter().all(|w| w.reached_s.is_some()));
@@ -172,7 +172,7 @@ fn the_vtol_box_flies_to_the_end_and_lands_softly() {
 
 #[test]
 fn the_windy_schedule_holds_every_step_against_the_wind() {
-    use vskye_viz::sim::Outcome;
+    use vskye_core::sim::Outcome;
     let m = common::mission_file("vtol-steps-windy.toml");
     assert!(m.wind_ned.norm() > 1.9);
     let f = fly(m);
@@ -187,7 +187,7 @@ fn the_windy_schedule_holds_every_step_against_the_wind() {
 
 #[test]
 fn the_plan_lists_phases_legs_and_a_rough_duration() {
-    use vskye_viz::plan::Plan;
+    use vskye_core::plan::Plan;
     let m = common::mission_file("paper.toml");
     let plan = Plan::of(&m);
     let kinds: Vec<_> = plan.phases.iter().map(|p| p.kind).collect();
@@ -220,7 +220,7 @@ fn the_plan_lists_phases_legs_and_a_rough_duration() {
         "{}",
         plan.duration_s
     );
-    let text = vskye_viz::plan::describe(&m);
+    let text = vskye_core::plan::describe(&m);
     for needle in [
         "mission `paper`",
         "takeoff",
@@ -249,7 +249,7 @@ fn the_plan_lists_phases_legs_and_a_rough_duration() {
 /// back-transition, the descent and one soft touch-down on the spot.
 #[test]
 fn the_complete_paper_mission_is_the_paper_flight_then_lands() {
-    use vskye_viz::sim::Outcome;
+    use vskye_core::sim::Outcome;
     let paper = common::flight::fly_file("paper.toml");
     let complete = common::flight::fly_file("paper-complete.toml");
     let r = &complete.report;

@@ -2,11 +2,11 @@
 //! responses of the 6-DoF model.
 
 use nalgebra::{Matrix3, Vector3};
-use vskye_viz::control::{mix, Virtual};
-use vskye_viz::dynamics::{derivative, inertia, loads, rk4_step, State};
-use vskye_viz::frames::{q_nose_down, quat_from_vertical, VerticalEuler};
-use vskye_viz::params::Airframe;
-use vskye_viz::rotors::Actuators;
+use vskye_core::control::{mix, Virtual};
+use vskye_core::dynamics::{derivative, inertia, loads, rk4_step, State};
+use vskye_core::frames::{q_nose_down, quat_from_vertical, VerticalEuler};
+use vskye_core::params::Airframe;
+use vskye_core::rotors::Actuators;
 
 fn deriv(af: &Airframe, s: &State, act: &Actuators) -> State {
     derivative(af, s, act, &Vector3::zeros())
@@ -190,7 +190,7 @@ fn control_effectiveness_in_hover_matches_section_3() {
 
 #[test]
 fn ground_holds_the_aircraft_until_thrust_exceeds_weight() {
-    use vskye_viz::dynamics::{GroundEvent, Plant};
+    use vskye_core::dynamics::{GroundEvent, Plant};
     let af = Airframe::default();
     let s = State {
         p_ned: Vector3::zeros(),
@@ -252,7 +252,7 @@ fn ground_holds_the_aircraft_until_thrust_exceeds_weight() {
 
 #[test]
 fn a_fast_impact_is_a_crash() {
-    use vskye_viz::dynamics::{GroundEvent, Plant};
+    use vskye_core::dynamics::{GroundEvent, Plant};
     let af = Airframe::default();
     let s = State {
         p_ned: Vector3::new(0.0, 0.0, -20.0),

@@ -9,7 +9,7 @@
 mod common;
 
 use std::process::Command;
-use vskye_viz::mission::Mission;
+use vskye_core::mission::Mission;
 
 /// The Python model's CSV: header, then t,x,y,z,u,v,w,q0..q3,p,q,r rows.
 fn python_run(mission: &std::path::Path) -> Option<Vec<[f64; 14]>> {

@@ -657,7 +657,7 @@ waypoints = [{ position_ned = [600.0, 0.0, -100.0] }]
     let s = summary(&rrd);
     assert_complete(&s);
     let modes = mode_intervals(&s);
-    for p in vskye_viz::logger::ROTOR_BORNE_ESTIMATE_PLOTS {
+    for p in vskye_logger::ROTOR_BORNE_ESTIMATE_PLOTS {
         let p = format!("/{p}");
         // Every hover row but the first, before the estimator has aligned.
         let (hover, hover_values) = rows_in_mode(&s, &p, &modes, "vtol");
@@ -724,7 +724,7 @@ fn the_default_mission_plots_each_loop_in_its_mode_and_records_the_corridor() {
     // The VTOL cascade's plots (vertical Euler angles, position, heading):
     // values all through the hover, none in fixed-wing flight (at most the
     // one empty row that breaks the line).
-    for p in vskye_viz::logger::ROTOR_BORNE_PLOTS {
+    for p in vskye_logger::ROTOR_BORNE_PLOTS {
         let p = format!("/{p}");
         let (hover, hover_values) = rows_in_mode(&s, &p, &modes, "vtol");
         assert!(
@@ -736,7 +736,7 @@ fn the_default_mission_plots_each_loop_in_its_mode_and_records_the_corridor() {
         assert!(fw <= 1, "{p}: {fw} rows in fixed-wing flight");
     }
     // The fixed-wing attitude plots: the other way round.
-    for p in vskye_viz::logger::WING_BORNE_PLOTS {
+    for p in vskye_logger::WING_BORNE_PLOTS {
         let p = format!("/{p}");
         let (hover, hover_values) = rows_in_mode(&s, &p, &modes, "vtol");
         assert_eq!(hover_values, 0, "{p}: {hover_values} values in hover");
@@ -771,11 +771,11 @@ fn the_default_mission_plots_each_loop_in_its_mode_and_records_the_corridor() {
     assert!(count("/plots/transition/trim", "strips") > 20, "{c}");
     assert_eq!(count("/plots/transition/stall", "strips"), 3, "{c}");
     // Its trim points are the library's corridor, in chart coordinates.
-    let cols = vskye_viz::trim::default_corridor(&vskye_viz::params::Airframe::default());
+    let cols = vskye_core::trim::default_corridor(&vskye_core::params::Airframe::default());
     let lib: Vec<[f32; 2]> = cols
         .iter()
         .flat_map(|col| &col.trims)
-        .map(|t| vskye_viz::logger::chart_xy(t.airspeed_m_s, t.pitch_rad))
+        .map(|t| vskye_logger::chart_xy(t.airspeed_m_s, t.pitch_rad))
         .collect();
     let rec: Vec<[f64; 2]> = c["trim_points"]
         .as_array()

@@ -5,9 +5,9 @@
 //! of the estimator used (stated at each test).
 
 use nalgebra::{UnitQuaternion, Vector3};
-use vskye_viz::frames::q_nose_down;
-use vskye_viz::sensors::baro::isa_altitude_m;
-use vskye_viz::sensors::{
+use vskye_core::frames::q_nose_down;
+use vskye_core::sensors::baro::isa_altitude_m;
+use vskye_core::sensors::{
     Barometer, Gnss, Imu, Magnetometer, Pitot, Readings, SensorSuite, SensorsConfig, Truth,
     GRAVITY_M_S2,
 };

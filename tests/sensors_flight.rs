@@ -11,11 +11,11 @@ mod common;
 
 use common::flight::{fly, report_of};
 use common::text::edit;
-use vskye_viz::metrics::RmsMax;
-use vskye_viz::mission::Mission;
-use vskye_viz::sensors::GnssParams;
-use vskye_viz::sim::{Outcome, Report, Simulation};
-use vskye_viz::telemetry::{EventKind, Mode};
+use vskye_core::metrics::RmsMax;
+use vskye_core::mission::Mission;
+use vskye_core::sensors::GnssParams;
+use vskye_core::sim::{Outcome, Report, Simulation};
+use vskye_core::telemetry::{EventKind, Mode};
 
 fn paper_sensors(seed: u64, attitude: &str) -> Mission {
     let src = edit(
@@ -340,7 +340,7 @@ fn bad_sensor_keys_and_values_are_located() {
 /// and README, "Flying on sensors in turbulence".)
 #[test]
 fn paper_mission_on_sensors_in_turbulence() {
-    use vskye_viz::atmosphere::TurbulenceLevel;
+    use vskye_core::atmosphere::TurbulenceLevel;
     let src = common::mission_text("paper-sensors-turbulent.toml");
     let shipped = common::mission_str(&src);
     assert!(shipped.sensors.enabled);

@@ -31,7 +31,9 @@ fn every_source_file_has_a_row_in_the_readme_layout() {
         .and_then(|s| s.split("\n## ").next())
         .expect("README has a ## Layout section");
     let mut files = Vec::new();
-    rust_files(&common::repo().join("src"), &mut files);
+    for dir in SOURCE_DIRS {
+        rust_files(&common::repo().join(dir), &mut files);
+    }
     assert!(files.len() > 50, "found {} files", files.len());
     let missing: Vec<_> = files
         .iter()
@@ -43,11 +45,28 @@ fn every_source_file_has_a_row_in_the_readme_layout() {
     assert!(missing.is_empty(), "not in the README Layout: {missing:?}");
 }
 
-/// Runs one of the structure scripts; None when python3 is absent locally.
+/// The source trees: the binary's and the two library crates'.
+const SOURCE_DIRS: [&str; 3] = ["src", "crates/core/src", "crates/logger/src"];
+
+/// Runs one of the structure scripts on each source tree (in turn, until
+/// one fails); None when python3 is absent locally.
 fn script(name: &str) -> Option<std::process::Output> {
+    let mut last = None;
+    for dir in SOURCE_DIRS {
+        let out = script_on(name, dir)?;
+        let failed = !out.status.success();
+        last = Some(out);
+        if failed {
+            break;
+        }
+    }
+    last
+}
+
+fn script_on(name: &str, dir: &str) -> Option<std::process::Output> {
     let out = Command::new("python3")
         .arg(common::repo().join("scripts").join(name))
-        .arg(common::repo().join("src"))
+        .arg(common::repo().join(dir))
         .current_dir(common::repo())
         .output();
     match out {

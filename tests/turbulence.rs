@@ -21,7 +21,7 @@
 
 use nalgebra::Vector3;
 use std::f64::consts::PI;
-use vskye_viz::atmosphere::{Atmosphere, TurbulenceLevel, WindSpec};
+use vskye_core::atmosphere::{Atmosphere, TurbulenceLevel, WindSpec};
 
 /// The control step (s): the spectrum check's sample interval.
 const DT: f64 = 0.02;

@@ -5,10 +5,10 @@ mod common;
 use common::flight::{fly, fly_file, Flight};
 use common::text::{hold, hover_at};
 use common::{mission_file, mission_str};
-use vskye_viz::frames::{quat_from_vertical, VerticalEuler};
-use vskye_viz::mission::{GainSet, Gains};
-use vskye_viz::sim::Outcome;
-use vskye_viz::telemetry::{Mode, Sample};
+use vskye_core::frames::{quat_from_vertical, VerticalEuler};
+use vskye_core::mission::{GainSet, Gains};
+use vskye_core::sim::Outcome;
+use vskye_core::telemetry::{Mode, Sample};
 
 /// Hover at 200 m for 60 s, holding the point, after a kick of the attitude.
 fn fly_kicked(gains: GainSet, kick: VerticalEuler) -> Vec<Sample> {
@@ -146,7 +146,7 @@ fn tuned_set_tracks_the_step_schedule_and_beats_the_published_ise() {
     m.gains = Gains::named(&m.airframe, GainSet::Published).unwrap();
     let published = fly(m).report;
     for name in ["x", "y", "altitude", "theta_v", "psi_v"] {
-        let get = |r: &vskye_viz::sim::Report| {
+        let get = |r: &vskye_core::sim::Report| {
             r.phases[0]
                 .variables
                 .iter()
@@ -249,8 +249,8 @@ fn takes_off_from_the_ground_without_going_below_it() {
 
 #[test]
 fn tuned_set_is_stable_with_gain_and_phase_margin() {
-    use vskye_viz::params::Airframe;
-    use vskye_viz::vtol::VtolGains;
+    use vskye_core::autopilot::vtol::VtolGains;
+    use vskye_core::params::Airframe;
     // Gains designed for the nominal airframe, flown on airframes whose
     // control effectiveness is halved or doubled (inertias ×2 / ×0.5: gain
     // margin ≥ 2 in every attitude loop) and with 30 ms first-order servo and

@@ -9,9 +9,9 @@ mod common;
 
 use common::flight::{fly as fly_to_end, Flight};
 use common::text::edit;
-use vskye_viz::frames::{vertical_from_quat, wrap_pi};
-use vskye_viz::mission::Mission;
-use vskye_viz::sim::{Outcome, Simulation};
+use vskye_core::frames::{vertical_from_quat, wrap_pi};
+use vskye_core::mission::Mission;
+use vskye_core::sim::{Outcome, Simulation};
 
 /// The shipped windy cycle with the wind `speed` m/s blowing from
 /// `from_deg`, and the wind laws on or off, in steady air.

@@ -7,13 +7,13 @@
 use anyhow::Result;
 use nalgebra::{UnitQuaternion, Vector3};
 use std::path::Path;
-use vskye_viz::atmosphere::{TurbulenceLevel, WindSpec};
-use vskye_viz::dynamics::{FlatState, FlightModel};
-use vskye_viz::frames::{q_nose_down, quat_from_euler, Euler};
-use vskye_viz::mission::Mission;
-use vskye_viz::params::Airframe;
-use vskye_viz::rotors::Actuators;
-use vskye_viz::sim::Simulation;
+use vskye_core::atmosphere::{TurbulenceLevel, WindSpec};
+use vskye_core::dynamics::{FlatState, FlightModel};
+use vskye_core::frames::{q_nose_down, quat_from_euler, Euler};
+use vskye_core::mission::Mission;
+use vskye_core::params::Airframe;
+use vskye_core::rotors::Actuators;
+use vskye_core::sim::Simulation;
 
 /// What `bench` flies by default: the authors' step schedule.
 const BENCH_MISSION: &str = include_str!("../../missions/vtol-steps.toml");
@@ -119,7 +119,7 @@ fn print_sensing_cost(m: &Mission, repeat: u32) -> Result<()> {
     }
     outln!(
         "  sensors + estimator alone: {:.0} ns per control period",
-        vskye_viz::estimator::control_period_cost_ns(
+        vskye_core::estimator::control_period_cost_ns(
             &on.sensors,
             &on.estimator,
             m.timing.physics_dt_s,
@@ -150,7 +150,7 @@ fn in_moving_air(m: &Mission) -> Option<Mission> {
 
 /// `bench`: what turbulence costs, per control step and on the flight.
 fn print_turbulence_cost(m: &Mission, repeat: u32) -> Result<()> {
-    let ns = vskye_viz::atmosphere::wind_ned_ns_per_call(100_000, repeat);
+    let ns = vskye_core::atmosphere::wind_ned_ns_per_call(100_000, repeat);
     outln!("atmosphere (moderate turbulence, shear, 2 gusts): {ns:.1} ns per wind_ned call, once per control step");
     // Thread CPU time, like the sensing figures: a busy shared machine
     // then slows both flights alike.

@@ -1,14 +1,14 @@
 //! `vskye-viz sweep` and `vskye-viz optimize`: the arguments and what they
-//! do with the library's campaigns (`vskye_viz::campaign`).
+//! do with the library's campaigns (`vskye_core::campaign`).
 
 use super::csv::CsvWriter;
 use anyhow::{anyhow, bail, Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use vskye_viz::campaign::runner::{fly_run, job_count, Columns};
-use vskye_viz::campaign::spec::{load_table, Campaign};
-use vskye_viz::campaign::{optimize, output};
+use vskye_core::campaign::runner::{fly_run, job_count, Columns};
+use vskye_core::campaign::spec::{load_table, Campaign};
+use vskye_core::campaign::{optimize, output};
 
 /// Fly a campaign: Monte-Carlo dispersions and grids over one mission.
 #[derive(clap::Args, Debug)]
@@ -119,7 +119,7 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
     let shard = a
         .shard
         .as_deref()
-        .map(vskye_viz::campaign::parse_shard)
+        .map(vskye_core::campaign::parse_shard)
         .transpose()
         .map_err(|e| anyhow!("--shard: {e}"))?;
     #[cfg(not(feature = "viz"))]
@@ -130,15 +130,21 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
     let every = a
         .save
         .is_some()
-        .then_some(vskye_viz::campaign::record::TRACK_EVERY);
+        .then_some(vskye_logger::campaign::TRACK_EVERY);
     #[cfg(not(feature = "viz"))]
     let every = None;
-    let (s, _tracks) = vskye_viz::campaign::sweep_tracked(&c, a.jobs, shard, !a.quiet, every)?;
+    let (s, _tracks) = vskye_core::campaign::sweep_tracked(
+        &c,
+        a.jobs,
+        shard,
+        &super::progress::Bar::new(!a.quiet),
+        every,
+    )?;
     let summary = output::write_dir(out, &c.name, &s.table, c.total_runs(), shard)?;
     report_invalid(&s.rows);
     #[cfg(feature = "viz")]
     if let Some(p) = &a.save {
-        vskye_viz::campaign::record::save_campaign(p, &c, &s, &_tracks)?;
+        vskye_logger::campaign::save_campaign(p, &c, &s, &_tracks)?;
     }
     if !a.quiet {
         stdout(&summary.table());
@@ -154,7 +160,7 @@ pub fn sweep_main(a: SweepArgs) -> Result<i32> {
 }
 
 /// The first few loader rejections, on stderr (the table says `invalid`).
-fn report_invalid(rows: &[vskye_viz::campaign::RunRow]) {
+fn report_invalid(rows: &[vskye_core::campaign::RunRow]) {
     let bad: Vec<_> = rows.iter().filter(|r| r.error.is_some()).collect();
     for r in bad.iter().take(3) {
         eprintln!(
@@ -192,7 +198,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     #[cfg(feature = "viz")]
     let mut rec = match &a.save {
         Some(p) => {
-            use vskye_viz::logger::{open, RerunConfig};
+            use vskye_logger::{open, RerunConfig};
             let (t, _) = c.mission_table(i, &[]).map_err(|e| anyhow!(e))?;
             let m = load_table(&t, &c.mission_file()).map_err(|e| anyhow!(e))?;
             let cfg = RerunConfig {
@@ -200,6 +206,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
                 live: Vec::new(),
                 log_rate_hz: 1.0 / m.timing.control_period_s,
                 quiet: a.quiet,
+                notice: |line| eprintln!("{line}"),
                 live_plot_window_s: None,
             };
             Some(open(&cfg, &m).map_err(super::fly::viewer_error)?.sink)
@@ -212,7 +219,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     }
     let mut write_err = None;
     #[cfg(feature = "viz")]
-    let mut rec_err: Option<vskye_viz::run::SinkError> = None;
+    let mut rec_err: Option<vskye_core::run::SinkError> = None;
     let (row, flight) = fly_run(c, &cols, i, &[], |out| {
         if let Some(w) = &mut csv {
             if let Err(e) = w.write(&out.sample) {
@@ -221,7 +228,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
         }
         #[cfg(feature = "viz")]
         if let Some(r) = &mut rec {
-            use vskye_viz::run::Sink;
+            use vskye_core::run::Sink;
             if let Err(e) = r.sample(out) {
                 rec_err.get_or_insert(e);
             }
@@ -240,7 +247,7 @@ fn reproduce(c: &Campaign, i: u64, a: &SweepArgs) -> Result<i32> {
     let flight = flight.expect("a flown run has its flight");
     #[cfg(feature = "viz")]
     if let Some(mut r) = rec {
-        use vskye_viz::run::Sink;
+        use vskye_core::run::Sink;
         if let Some(e) = rec_err {
             return Err(anyhow!(e).context("recording the run"));
         }
@@ -285,7 +292,7 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
         let (t0, c0) = (Instant::now(), process_cpu_s());
         sim_s = 0.0;
         for m in &missions {
-            let mut sim = vskye_viz::sim::Simulation::new(m.clone())?;
+            let mut sim = vskye_core::sim::Simulation::new(m.clone())?;
             while !sim.finished() {
                 std::hint::black_box(sim.step());
             }
@@ -301,7 +308,7 @@ fn bench(c: &Campaign, jobs: usize) -> Result<i32> {
         let mut best = (f64::INFINITY, None);
         for _ in 0..REPEAT {
             let (t0, c0) = (Instant::now(), process_cpu_s());
-            vskye_viz::campaign::fly_all(c, &cols, &runs, &[], j)?;
+            vskye_core::campaign::fly_all(c, &cols, &runs, &[], j)?;
             let wall = t0.elapsed().as_secs_f64();
             if wall < best.0 {
                 best = (wall, process_cpu_s().zip(c0).map(|(a, b)| a - b));
@@ -374,11 +381,11 @@ pub fn optimize_main(a: OptimizeArgs) -> Result<i32> {
     if a.save.is_some() {
         bail!("--save: this build has no Rerun support (the `viz` feature is off)");
     }
-    let result = optimize::run(&c, &study, a.jobs, !a.quiet)?;
+    let result = optimize::run(&c, &study, a.jobs, &super::progress::Bar::new(!a.quiet))?;
     optimize::write_dir(&a.out, &c, &study, &result)?;
     #[cfg(feature = "viz")]
     if let Some(p) = &a.save {
-        vskye_viz::campaign::record::save_convergence(p, &study, &result)?;
+        vskye_logger::campaign::save_convergence(p, &study, &result)?;
     }
     stdout(&result.describe(&study));
     if !a.quiet {

@@ -5,7 +5,7 @@
 //! a plain buffered writer is enough (no CSV crate).
 
 use std::io::{self, Write};
-use vskye_viz::telemetry::Sample;
+use vskye_core::telemetry::Sample;
 
 /// Column names, in order.
 pub const COLUMNS: &[&str] = &[

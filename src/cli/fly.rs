@@ -8,9 +8,9 @@ use super::{load_mission, DEFAULT_MISSION};
 use anyhow::{bail, Context, Result};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use vskye_viz::mission::Mission;
-use vskye_viz::run::{run, Pacing, RunOptions, RunResult, Sink};
-use vskye_viz::sim::Simulation;
+use vskye_core::mission::Mission;
+use vskye_core::run::{run, Pacing, RunOptions, RunResult, Sink};
+use vskye_core::sim::Simulation;
 
 /// Where the flight goes, as decided from the flags.
 struct Outputs {
@@ -25,8 +25,8 @@ struct Outputs {
 /// to keep up after the flight.
 #[cfg(feature = "viz")]
 type Opened = (
-    Option<vskye_viz::logger::RerunSink>,
-    Option<vskye_viz::logger::Serving>,
+    Option<vskye_logger::RerunSink>,
+    Option<vskye_logger::Serving>,
 );
 /// Without the `viz` feature there is nothing to open.
 #[cfg(not(feature = "viz"))]
@@ -137,7 +137,7 @@ fn choose_outputs(args: &FlyArgs) -> Result<Outputs> {
 /// Opens the recording file and the live viewers, printing their banner.
 #[cfg(feature = "viz")]
 fn open_rerun(args: &FlyArgs, outputs: &Outputs, mission: &Mission) -> Result<Opened> {
-    use vskye_viz::logger::{open, LiveTarget, RerunConfig};
+    use vskye_logger::{open, LiveTarget, RerunConfig};
     if args.save.is_none() && !outputs.live_viewer {
         return Ok((None, None));
     }
@@ -164,6 +164,7 @@ fn open_rerun(args: &FlyArgs, outputs: &Outputs, mission: &Mission) -> Result<Op
             .log_rate
             .unwrap_or(1.0 / mission.timing.control_period_s),
         quiet: args.quiet,
+        notice: |line| eprintln!("{line}"),
         // Flown in real time (or a multiple): the viewers' plots scroll over the last minute.
         live_plot_window_s: (!args.fast
             && (args.speed.is_some() || args.keys || outputs.live_viewer))
@@ -225,7 +226,7 @@ fn finish(args: &FlyArgs, result: &RunResult, opened: Opened, stop: &AtomicBool)
     }
     #[cfg(feature = "viz")]
     if let (_, Some(s)) = opened {
-        if result.report.outcome != vskye_viz::sim::Outcome::Stopped {
+        if result.report.outcome != vskye_core::sim::Outcome::Stopped {
             eprintln!(
                 "the flight is over; still serving {} (Ctrl-C to stop)",
                 s.viewer_url
@@ -244,8 +245,8 @@ fn finish(args: &FlyArgs, result: &RunResult, opened: Opened, stop: &AtomicBool)
 /// A logger error with the flag that asked for that destination and what
 /// to do instead (the library's messages name no flag).
 #[cfg(feature = "viz")]
-pub fn viewer_error(e: vskye_viz::logger::Error) -> anyhow::Error {
-    use vskye_viz::logger::{Error as E, Port, INSTALL_HINT};
+pub fn viewer_error(e: vskye_logger::Error) -> anyhow::Error {
+    use vskye_logger::{Error as E, Port, INSTALL_HINT};
     let (flag, hint) = match &e {
         E::LogRate { .. } => ("--log-rate", String::new()),
         E::FileIsDirectory(_) | E::NoDirectory(_) | E::Create { .. } => ("--save", String::new()),
@@ -291,7 +292,7 @@ pub fn viewer_error(e: vskye_viz::logger::Error) -> anyhow::Error {
 
 #[cfg(feature = "viz")]
 fn rerun_on_path() -> bool {
-    vskye_viz::logger::rerun_on_path()
+    vskye_logger::rerun_on_path()
 }
 
 #[cfg(not(feature = "viz"))]

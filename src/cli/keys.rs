@@ -1,7 +1,7 @@
 //! Flying live from the keyboard (`vskye-viz --keys`): the terminal
-//! session. What a key means is the library's ([`vskye_viz::keyboard`]).
+//! session. What a key means is the library's ([`vskye_core::keyboard`]).
 //!
-//! The simulation runs on its own thread through [`vskye_viz::run::run`],
+//! The simulation runs on its own thread through [`vskye_core::run::run`],
 //! paced in real time (or `--speed`), with the usual sinks (CSV, report,
 //! the Rerun recording). This thread owns the terminal: it reads keys in
 //! raw mode, turns them into `SetpointCommand`s sent down the same
@@ -14,20 +14,20 @@
 
 use anyhow::{bail, Context, Result};
 use crossbeam_channel::{bounded, unbounded, Receiver, Sender};
-use crossterm::event::{self, Event as TermEvent, KeyEventKind};
+use crossterm::event::{self, Event as TermEvent, KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 use crossterm::{cursor, queue, style, terminal};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
-use vskye_viz::keyboard::{
-    action_for, fixed_wing_keys, recorded_inputs, script_toml, Action, KEY_MAP, MAX_SPEED,
+use vskye_core::keyboard::{
+    action_for, fixed_wing_keys, recorded_inputs, script_toml, Action, Key, KEY_MAP, MAX_SPEED,
     MIN_SPEED,
 };
-use vskye_viz::mission::Mission;
-use vskye_viz::run::{run, Control, Pacing, RunOptions, RunResult, Sink, SinkError};
-use vskye_viz::sim::{Outcome, Report, Simulation, StepOutput};
-use vskye_viz::telemetry::{Event, Mode, References, Sample};
+use vskye_core::mission::Mission;
+use vskye_core::run::{run, Control, Pacing, RunOptions, RunResult, Sink, SinkError};
+use vskye_core::sim::{Outcome, Report, Simulation, StepOutput};
+use vskye_core::telemetry::{Event, Mode, References, Sample};
 
 /// Options of a keyboard session besides the run's.
 pub struct KeysOptions {
@@ -318,7 +318,7 @@ fn ui_loop(
             if let TermEvent::Key(key) = event::read().context("reading the terminal")? {
                 if matches!(key.kind, KeyEventKind::Press | KeyEventKind::Repeat) && !quitting {
                     let mode = last.sample.as_ref().map_or(Mode::Vtol, |s| s.mode);
-                    match action_for(&key, mode) {
+                    match action_for(library_key(&key), mode) {
                         Action::Command(c) => {
                             let _ = ctl.send(Control::Apply(c));
                         }
@@ -383,5 +383,22 @@ impl Latest {
             self.refs = s.refs;
         }
         self.sample = Some(s);
+    }
+}
+
+/// The terminal's key event as the library's [`Key`].
+fn library_key(key: &KeyEvent) -> Key {
+    match key.code {
+        KeyCode::Char(c) if key.modifiers.contains(KeyModifiers::CONTROL) => Key::Ctrl(c),
+        _ if key.modifiers.contains(KeyModifiers::CONTROL) => Key::Other,
+        KeyCode::Char(c) => Key::Char(c),
+        KeyCode::Up => Key::Up,
+        KeyCode::Down => Key::Down,
+        KeyCode::Left => Key::Left,
+        KeyCode::Right => Key::Right,
+        KeyCode::PageUp => Key::PageUp,
+        KeyCode::PageDown => Key::PageDown,
+        KeyCode::Esc => Key::Esc,
+        _ => Key::Other,
     }
 }

@@ -32,6 +32,7 @@ mod campaign;
 mod csv;
 mod fly;
 mod keys;
+mod progress;
 mod sinks;
 
 pub use args::Cli;
@@ -39,8 +40,8 @@ use args::Command;
 
 use anyhow::{bail, Context, Result};
 use std::path::Path;
-use vskye_viz::mission::{GainSet, LoadOptions, Mission};
-use vskye_viz::sim::Simulation;
+use vskye_core::mission::{GainSet, LoadOptions, Mission};
+use vskye_core::sim::Simulation;
 
 /// The paper's complete flight, flown when no mission is given.
 const DEFAULT_MISSION: &str = include_str!("../../missions/paper-complete.toml");
@@ -57,7 +58,7 @@ pub fn main(cli: Cli) -> Result<i32> {
             // line, column, field, reason) exits with status 2.
             let m = load_mission(Some(&mission), None, None)?;
             outln!("{}: ok", mission.display());
-            out!("{}", vskye_viz::plan::describe(&m));
+            out!("{}", vskye_core::plan::describe(&m));
             if let Err(e) = Simulation::new(m) {
                 outln!("  note: valid, but this build cannot fly it yet: {e}");
             }
@@ -68,7 +69,7 @@ pub fn main(cli: Cli) -> Result<i32> {
             if !(airspeed.is_finite() && airspeed > 0.0) {
                 bail!("--airspeed must be a positive speed in m/s, got {airspeed}");
             }
-            let text = vskye_viz::trim::trim_report(&af, airspeed)
+            let text = vskye_core::trim::trim_report(&af, airspeed)
                 .map_err(|e| anyhow::anyhow!("trim at {airspeed} m/s: {e}"))?;
             out!("{text}");
             Ok(0)
@@ -77,7 +78,7 @@ pub fn main(cli: Cli) -> Result<i32> {
             let af = load_airframe(airframe.as_deref())?;
             out!(
                 "{}",
-                vskye_viz::sim::tuned_controller_toml(&af).map_err(|e| anyhow::anyhow!(e))?
+                vskye_core::sim::tuned_controller_toml(&af).map_err(|e| anyhow::anyhow!(e))?
             );
             Ok(0)
         }
@@ -86,11 +87,11 @@ pub fn main(cli: Cli) -> Result<i32> {
 }
 
 /// `--airframe FILE.toml` over the default airframe.
-fn load_airframe(path: Option<&Path>) -> Result<vskye_viz::params::Airframe> {
+fn load_airframe(path: Option<&Path>) -> Result<vskye_core::params::Airframe> {
     match path {
-        Some(p) => vskye_viz::mission::merge_airframe(Some(&read_table(p)?), None)
+        Some(p) => vskye_core::mission::merge_airframe(Some(&read_table(p)?), None)
             .map_err(|e| anyhow::anyhow!("{}: {e}", p.display())),
-        None => Ok(vskye_viz::params::Airframe::default()),
+        None => Ok(vskye_core::params::Airframe::default()),
     }
 }
 
@@ -100,7 +101,7 @@ fn read_table(path: &Path) -> Result<toml::Table> {
     text.parse::<toml::Table>().map_err(|e| {
         let loc = e
             .span()
-            .map(|s| vskye_viz::mission::line_col(&text, s.start));
+            .map(|s| vskye_core::mission::line_col(&text, s.start));
         match loc {
             Some((l, c)) => anyhow::anyhow!("{}:{l}:{c}: {}", path.display(), e.message().trim()),
             None => anyhow::anyhow!("{}: {}", path.display(), e.message().trim()),

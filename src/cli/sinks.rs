@@ -4,9 +4,9 @@
 use super::csv::CsvWriter;
 use anyhow::{anyhow, bail, Context, Result};
 use std::path::{Path, PathBuf};
-use vskye_viz::run::{Sink, SinkError};
-use vskye_viz::sim::{Report, StepOutput};
-use vskye_viz::telemetry::EventKind;
+use vskye_core::run::{Sink, SinkError};
+use vskye_core::sim::{Report, StepOutput};
+use vskye_core::telemetry::EventKind;
 
 /// `--csv`: one row per control step.
 pub struct CsvSink {

@@ -1,9 +1,9 @@
 //! Closed-loop flights: a mission loaded (by file name or text), flown to
 //! its end in the library, its samples and its report.
 
-use vskye_viz::mission::Mission;
-use vskye_viz::sim::{Report, Simulation};
-use vskye_viz::telemetry::Sample;
+use vskye_core::mission::Mission;
+use vskye_core::sim::{Report, Simulation};
+use vskye_core::telemetry::Sample;
 
 /// A mission flown to the end: every control step's sample, and the report.
 pub struct Flight {

@@ -12,7 +12,7 @@ pub mod rrd;
 pub mod text;
 
 use std::path::PathBuf;
-use vskye_viz::mission::Mission;
+use vskye_core::mission::Mission;
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -1,7 +1,7 @@
 //! Mission text: the pieces tests build missions from, edits of shipped
 //! missions, and the located error a bad one must give.
 
-use vskye_viz::mission::Mission;
+use vskye_core::mission::Mission;
 
 /// `[initial]`: hovering at `z` m (NED, negative up) over the origin.
 pub fn hover_at(z: f64) -> String {

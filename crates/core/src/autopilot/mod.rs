@@ -1,0 +1,142 @@
+//! The flight controllers behind one interface: each reads the references
+//! guidance gives and the [`Estimate`] (never the plant's state) and
+//! returns a [`ControlStep`]: the virtual inputs for the mixer, whether
+//! its manoeuvre is complete (the simulation then hands over), and what
+//! it did, for the sample and the metrics.
+//!
+//! | controller | flies | done when |
+//! |---|---|---|
+//! | [`VtolController`] | hover, take-off, waypoints | never: guidance moves on |
+//! | [`TransitionController`] | VTOL → wing-borne | level flight held (its module doc) |
+//! | [`FixedWingController`] | wing-borne flight | never |
+//! | [`BackTransitionController`] | wing-borne → hover | hover held (its module doc) |
+//! | [`LandingController`] | the descent and touch-down (the VTOL cascade taken over, lift held to the weight near the ground) | landed: contact switch, or at rest near the ground for a dwell (its module doc) |
+
+pub mod back_transition;
+pub mod fixed_wing;
+pub mod gains;
+pub mod landing;
+pub mod transition;
+pub mod vtol;
+pub mod wind_laws;
+
+use crate::autopilot::back_transition::{
+    BackTransitionController, BackTransitionLog, BackTransitionPhase, BackTransitionRefs,
+};
+use crate::autopilot::fixed_wing::{FixedWingController, FwOutput, FwRefs};
+use crate::autopilot::landing::{LandingController, LandingLog};
+use crate::autopilot::transition::{TransitionController, TransitionLog, TransitionPhase};
+use crate::autopilot::vtol::{VtolController, VtolOutput, VtolRefs};
+use crate::control::{Estimate, Virtual};
+use crate::telemetry::Flying;
+
+/// The references of one control step: guidance keeps both sets, each
+/// controller reads the one it flies by.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Refs {
+    pub vtol: VtolRefs,
+    pub fw: FwRefs,
+}
+
+/// What a controller did at one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControlLog {
+    Vtol(VtolOutput),
+    FixedWing(FwOutput),
+    Transition(TransitionLog),
+    BackTransition(BackTransitionLog),
+    Landing(LandingLog),
+}
+
+impl ControlLog {
+    /// The VTOL cascade's step, when the cascade flew (hover or landing).
+    pub fn vtol(&self) -> Option<&VtolOutput> {
+        match self {
+            ControlLog::Vtol(out) | ControlLog::Landing(LandingLog { vtol: out, .. }) => Some(out),
+            _ => None,
+        }
+    }
+
+    /// Which controller flew, and on the rotors or on the wing. A landing
+    /// is [`Flying::Vtol`]: the VTOL cascade flies the descent, and the
+    /// recordings gate the VTOL loops' plots on it; a `Flying` of its own
+    /// would move them (and the calm missions' landings in them).
+    pub fn flying(&self) -> Flying {
+        match self {
+            ControlLog::Vtol(_) | ControlLog::Landing(_) => Flying::Vtol,
+            ControlLog::FixedWing(_) => Flying::FixedWing,
+            ControlLog::Transition(log) => match log.phase {
+                TransitionPhase::Rotate => Flying::TransitionRotorBorne,
+                _ => Flying::TransitionWingBorne,
+            },
+            ControlLog::BackTransition(log) => match log.phase {
+                BackTransitionPhase::Reverse | BackTransitionPhase::Decelerate => {
+                    Flying::BackTransitionWingBorne
+                }
+                BackTransitionPhase::Brake | BackTransitionPhase::Done => {
+                    Flying::BackTransitionRotorBorne
+                }
+            },
+        }
+    }
+}
+
+/// One control step's output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlStep {
+    /// Virtual inputs for the mixer.
+    pub u: Virtual,
+    /// The manoeuvre is complete: hand over to the next controller.
+    pub done: bool,
+    pub log: ControlLog,
+}
+
+impl ControlStep {
+    pub fn new(u: Virtual, done: bool, log: ControlLog) -> Self {
+        Self { u, done, log }
+    }
+}
+
+/// A flight controller: loop memories in, one step per control period.
+pub trait Controller {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep;
+}
+
+impl Controller for VtolController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let out = VtolController::update(self, &refs.vtol, est);
+        ControlStep::new(out.u, false, ControlLog::Vtol(out))
+    }
+}
+
+impl Controller for FixedWingController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let out = FixedWingController::update(self, &refs.fw, est);
+        ControlStep::new(out.u, false, ControlLog::FixedWing(out))
+    }
+}
+
+impl Controller for TransitionController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let (u, done, log) = TransitionController::update(self, &refs.fw, est);
+        ControlStep::new(u, done, ControlLog::Transition(log))
+    }
+}
+
+impl Controller for BackTransitionController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let r = BackTransitionRefs {
+            altitude_m: refs.fw.altitude_m,
+            bearing_rad: refs.fw.bearing_rad,
+        };
+        let (u, done, log) = BackTransitionController::update(self, &r, est);
+        ControlStep::new(u, done, ControlLog::BackTransition(log))
+    }
+}
+
+impl Controller for LandingController {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let (u, done, log) = LandingController::update(self, &refs.vtol, est);
+        ControlStep::new(u, done, ControlLog::Landing(log))
+    }
+}

@@ -1,0 +1,691 @@
+//! VTOL → fixed-wing transition from nose-down hover (paper §4.2, §6.2).
+//!
+//! Two strategies:
+//!
+//! - [`Strategy::Paper`]: what the paper does — switch straight to the
+//!   fixed-wing loops with the collective throttle held at its fixed-wing
+//!   trim value. The thrust reverses at once (pushing, 1.5 N against a
+//!   7.3 N weight) and the aircraft dives nose first until the wing pulls it
+//!   out. Measured here: 24.8 m lost (26.6 m with a 0.3 s reversal time),
+//!   then, throttle still held, it cannot regain 13 m/s while climbing back
+//!   and mushes at the fixed-wing stall guard's α ≈ 8°; without that guard
+//!   it ends in the stable deep stall of the reference study (α ≈ 100°).
+//! - [`Strategy::PitchUp`] (default): keep the thrust reversed (pulling,
+//!   δ < 0, so the tilt and differential-tilt authority is large) and
+//!   rotate the nose up toward level along a fast pitch ramp, with a
+//!   quaternion attitude error (regular at θ = −90°), while the collective
+//!   holds the altitude. Reverse the thrust (δ sign change to pushing) once
+//!   the pitch passes `reverse_at_pitch_deg` (−10°), accelerate at high
+//!   throttle with the nose 15° up, and hand over to the
+//!   [`FixedWingController`] at the hand-over airspeed. Pulling thrust
+//!   tilts backwards as the nose comes up (and the collective saturates
+//!   near −20°), so the rotation is fast (240°/s) and the aircraft drifts
+//!   only a little tail-first. The ramp slows down on the last few degrees
+//!   so that, if the reversal takes time (no thrust and no tilt authority
+//!   meanwhile), the nose does not coast far past level. Measured: 0.72 m
+//!   lost and level at 2.2 s; 1.83 m and 3.0 s with a 0.3 s reversal time.
+//!
+//! Completion (both strategies), checked every control step: the
+//! transition is **done** once |θ| < `max_pitch_deg` (15°), |φ| <
+//! `max_pitch_deg`, |γ| < `max_gamma_deg` (5°, flight-path angle
+//! asin(−v_down/|v|)) and airspeed ≥ `handover_airspeed_m_s` (13 m/s) have
+//! held continuously for `hold_s` (0.5 s) — with PitchUp, while the
+//! fixed-wing controller is flying. "Level flight" is reached at the start
+//! of that window.
+
+use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwOutput, FwRefs};
+use crate::control::shaping::{Dwell, PitchRamp};
+use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
+use crate::frames::{quat_from_euler, Euler};
+use crate::params::{require_non_negative, require_positive, Airframe};
+use serde::{Deserialize, Serialize};
+
+/// How the transition is flown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Strategy {
+    /// Fixed-wing loops at once, throttle at its fixed-wing trim value.
+    Paper,
+    /// Rotate with the thrust reversed, reverse near level, then fixed wing.
+    #[default]
+    PitchUp,
+}
+
+/// The pitches (deg) the thrust may be reversed at: from well into the
+/// rotation to just past level.
+pub const REVERSE_AT_PITCH_RANGE_DEG: std::ops::RangeInclusive<f64> = -80.0..=10.0;
+
+/// Parameters of the transition (defaults designed for the V-Skye).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TransitionParams {
+    pub strategy: Strategy,
+    /// PitchUp: reverse the thrust once the pitch passes this (deg).
+    pub reverse_at_pitch_deg: f64,
+    /// PitchUp: top rate of the pitch reference from hover (deg/s).
+    pub pitch_rate_deg_s: f64,
+    /// PitchUp: the rotation aims this far past the reversal pitch (deg),
+    /// approaching it at `pitch_approach_per_s` × the remaining angle, so the
+    /// nose arrives at the reversal with a small rate: during a reversal
+    /// gap (no thrust, no tilt authority) it would otherwise coast on.
+    pub rotate_past_reversal_deg: f64,
+    pub pitch_approach_per_s: f64,
+    /// PitchUp: reverse anyway after rotating this long (s), in case the
+    /// nose stalls short of the reversal pitch.
+    pub max_rotate_s: f64,
+    /// PitchUp: pitch reference while accelerating after the reversal (deg).
+    pub accelerate_pitch_deg: f64,
+    /// PitchUp: collective throttle while accelerating (pushing).
+    pub accelerate_throttle: f64,
+    /// Attitude loops of the rotation and acceleration (per body axis, on
+    /// the allocated plant θ̈ = a): closed-loop ω (rad/s) and ζ.
+    pub attitude_omega_rad_s: f64,
+    pub attitude_zeta: f64,
+    /// Altitude hold by the collective while rotating: ω (rad/s), ζ.
+    pub altitude_omega_rad_s: f64,
+    pub altitude_zeta: f64,
+    /// Hand-over and completion criterion (see the module doc).
+    pub handover_airspeed_m_s: f64,
+    pub max_pitch_deg: f64,
+    pub max_gamma_deg: f64,
+    pub hold_s: f64,
+}
+
+impl Default for TransitionParams {
+    fn default() -> Self {
+        Self {
+            strategy: Strategy::PitchUp,
+            reverse_at_pitch_deg: -10.0,
+            pitch_rate_deg_s: 240.0,
+            rotate_past_reversal_deg: 5.0,
+            pitch_approach_per_s: 8.0,
+            max_rotate_s: 1.5,
+            accelerate_pitch_deg: 15.0,
+            accelerate_throttle: 0.95,
+            attitude_omega_rad_s: 10.0,
+            attitude_zeta: 0.8,
+            altitude_omega_rad_s: 2.0,
+            altitude_zeta: 0.9,
+            handover_airspeed_m_s: 13.0,
+            max_pitch_deg: 15.0,
+            max_gamma_deg: 5.0,
+            hold_s: 0.5,
+        }
+    }
+}
+
+impl TransitionParams {
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("pitch_rate_deg_s", self.pitch_rate_deg_s),
+            ("rotate_past_reversal_deg", self.rotate_past_reversal_deg),
+            ("pitch_approach_per_s", self.pitch_approach_per_s),
+            ("max_rotate_s", self.max_rotate_s),
+            ("attitude_omega_rad_s", self.attitude_omega_rad_s),
+            ("attitude_zeta", self.attitude_zeta),
+            ("altitude_omega_rad_s", self.altitude_omega_rad_s),
+            ("altitude_zeta", self.altitude_zeta),
+            ("handover_airspeed_m_s", self.handover_airspeed_m_s),
+            ("max_pitch_deg", self.max_pitch_deg),
+            ("max_gamma_deg", self.max_gamma_deg),
+        ];
+        require_positive("transition", &positive)?;
+        require_non_negative("transition", &[("hold_s", self.hold_s)])?;
+        if !REVERSE_AT_PITCH_RANGE_DEG.contains(&self.reverse_at_pitch_deg) {
+            return Err(format!(
+                "transition.reverse_at_pitch_deg must be in [-80, 10], got {}",
+                self.reverse_at_pitch_deg
+            ));
+        }
+        if !(self.accelerate_throttle > 0.0 && self.accelerate_throttle <= 1.0) {
+            return Err(format!(
+                "transition.accelerate_throttle must be in (0, 1], got {}",
+                self.accelerate_throttle
+            ));
+        }
+        if !(self.accelerate_pitch_deg.is_finite() && self.accelerate_pitch_deg.abs() < 30.0) {
+            return Err(format!(
+                "transition.accelerate_pitch_deg must be within ±30, got {}",
+                self.accelerate_pitch_deg
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Where the transition is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TransitionPhase {
+    /// PitchUp: nose coming up, thrust still reversed (pulling).
+    Rotate,
+    /// PitchUp: thrust reversed to pushing, building airspeed.
+    Accelerate,
+    /// The fixed-wing loops fly (Paper from the start).
+    FixedWing,
+    /// The completion criterion has held: hand over.
+    Done,
+}
+
+/// References of the transition: the fixed-wing ones it ends in.
+pub type TransitionRefs = FwRefs;
+
+/// What the transition commanded, for logging.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransitionLog {
+    pub phase: TransitionPhase,
+    pub attitude: AttitudeLoops,
+    /// Flight-path angle (rad) and whether the completion criterion holds now.
+    pub gamma: f64,
+    pub level: bool,
+    /// Time since the start (s).
+    pub t: f64,
+}
+
+/// The transition controller.
+#[derive(Debug, Clone)]
+pub struct TransitionController {
+    params: TransitionParams,
+    fw: FixedWingController,
+    ts: f64,
+    hold: RotorHold,
+    phase: TransitionPhase,
+    t: f64,
+    pitch: PitchRamp,
+    level: Dwell,
+    u_prev: Virtual,
+}
+
+impl TransitionController {
+    /// `fw_gains` are the gains the fixed-wing loops use during and after
+    /// the transition; `ts` the control period.
+    pub fn new(
+        af: &Airframe,
+        params: &TransitionParams,
+        fw_gains: &FixedWingGains,
+        ts: f64,
+    ) -> Self {
+        let mut fw = FixedWingController::new(af, fw_gains, ts);
+        if params.strategy == Strategy::Paper {
+            fw.set_throttle_override(Some(fw_gains.airspeed.offset));
+        }
+        Self {
+            params: params.clone(),
+            fw,
+            ts,
+            hold: RotorHold::new(
+                af,
+                (params.attitude_omega_rad_s, params.attitude_zeta),
+                (params.altitude_omega_rad_s, params.altitude_zeta),
+                ts,
+            ),
+            phase: match params.strategy {
+                Strategy::Paper => TransitionPhase::FixedWing,
+                Strategy::PitchUp => TransitionPhase::Rotate,
+            },
+            t: 0.0,
+            pitch: PitchRamp::default(),
+            level: Dwell::default(),
+            u_prev: Virtual::default(),
+        }
+    }
+
+    pub fn phase(&self) -> TransitionPhase {
+        self.phase
+    }
+
+    /// The fixed-wing controller to continue with after `done` (its loop
+    /// memories carry on, so the hand-over is bumpless; once done, the
+    /// Paper strategy's held throttle is released to the airspeed loop).
+    pub fn fixed_wing(&self) -> &FixedWingController {
+        &self.fw
+    }
+
+    pub fn into_fixed_wing(self) -> FixedWingController {
+        self.fw
+    }
+
+    /// Starts the transition from the measured state with the virtual
+    /// inputs currently applied (e.g. the hover trim). Call it once before
+    /// the first [`TransitionController::update`].
+    pub fn start(&mut self, u_now: &Virtual, m: &Estimate) {
+        self.u_prev = *u_now;
+        self.t = 0.0;
+        self.level.reset();
+        self.pitch.reset();
+        self.hold.reset();
+        match self.params.strategy {
+            Strategy::Paper => {
+                self.phase = TransitionPhase::FixedWing;
+                // Integrators of the fixed-wing loops as the paper's: the
+                // altitude/pitch ones at the measured attitude, the throttle held.
+                self.fw.preload(u_now, m);
+                self.fw
+                    .set_throttle_override(Some(self.fw.gains().airspeed.offset));
+            }
+            Strategy::PitchUp => self.phase = TransitionPhase::Rotate,
+        }
+    }
+
+    /// One control step. Returns the virtual inputs, whether the transition
+    /// is complete (hand over to [`TransitionController::fixed_wing`]) and
+    /// what it did.
+    pub fn update(&mut self, r: &TransitionRefs, m: &Estimate) -> (Virtual, bool, TransitionLog) {
+        let q = m.q;
+        let e = m.euler;
+        let v_ned = m.v_ned;
+        let speed = v_ned.norm();
+        let gamma = if speed > 0.1 {
+            (-v_ned.z / speed).clamp(-1.0, 1.0).asin()
+        } else {
+            0.0
+        };
+        let h = m.altitude_m();
+        let p = self.params.clone();
+
+        let mut log = TransitionLog {
+            phase: self.phase,
+            attitude: AttitudeLoops {
+                yaw_ref: r.bearing_rad,
+                ..Default::default()
+            },
+            gamma,
+            level: false,
+            t: self.t,
+        };
+
+        let u = match self.phase {
+            TransitionPhase::Rotate | TransitionPhase::Accelerate => {
+                let rev = p.reverse_at_pitch_deg.to_radians();
+                if self.phase == TransitionPhase::Rotate
+                    && (e.pitch >= rev || self.t >= p.max_rotate_s)
+                {
+                    self.phase = TransitionPhase::Accelerate;
+                }
+                let u4 = if self.phase == TransitionPhase::Rotate {
+                    // Collective holds the altitude with pulling thrust; with
+                    // the nose at or above the horizon that would push down,
+                    // so it pulls as little as allowed.
+                    match self
+                        .hold
+                        .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, 0.0)
+                    {
+                        Some(pull) => -pull.clamp(0.05, 1.0),
+                        None => -0.05,
+                    }
+                } else {
+                    p.accelerate_throttle
+                };
+                let target = if self.phase == TransitionPhase::Rotate {
+                    rev + p.rotate_past_reversal_deg.to_radians()
+                } else {
+                    p.accelerate_pitch_deg.to_radians()
+                };
+                let pitch_ref = self.pitch.step(
+                    e.pitch,
+                    target,
+                    p.pitch_rate_deg_s,
+                    p.pitch_approach_per_s,
+                    self.ts,
+                );
+                let euler_ref = Euler {
+                    roll: 0.0,
+                    pitch: pitch_ref,
+                    yaw: r.bearing_rad,
+                };
+                let (u, loops) = self.hold.attitude(
+                    &q,
+                    &quat_from_euler(euler_ref),
+                    euler_ref,
+                    u4,
+                    &self.u_prev,
+                );
+                log.attitude = loops;
+                if self.phase == TransitionPhase::Accelerate
+                    && m.airspeed_valid
+                    && m.airspeed_m_s >= p.handover_airspeed_m_s
+                {
+                    // Hand over: the fixed-wing loops start from what is
+                    // applied now, the throttle integral at its trim value
+                    // (not at the acceleration throttle, which would wind
+                    // the airspeed loop up).
+                    self.fw.preload(
+                        &Virtual {
+                            u4: self.fw.gains().airspeed.offset,
+                            ..u
+                        },
+                        m,
+                    );
+                    self.phase = TransitionPhase::FixedWing;
+                }
+                u
+            }
+            TransitionPhase::FixedWing | TransitionPhase::Done => {
+                let out: FwOutput = self.fw.update(r, m);
+                log.attitude = out.attitude;
+                out.u
+            }
+        };
+
+        let max_att = p.max_pitch_deg.to_radians();
+        let level = e.pitch.abs() < max_att
+            && e.roll.abs() < max_att
+            && gamma.abs() < p.max_gamma_deg.to_radians()
+            && m.airspeed_valid
+            && m.airspeed_m_s >= p.handover_airspeed_m_s
+            && matches!(
+                self.phase,
+                TransitionPhase::FixedWing | TransitionPhase::Done
+            );
+        // Once done the window is kept: it dates the level flight.
+        if self.phase != TransitionPhase::Done && self.level.held(level, self.t, p.hold_s) {
+            self.phase = TransitionPhase::Done;
+            self.fw.set_throttle_override(None);
+        }
+        log.level = level;
+        log.phase = self.phase;
+        self.u_prev = u;
+        self.t += self.ts;
+        (u, self.phase == TransitionPhase::Done, log)
+    }
+
+    /// Time (s from the start) at which level flight was reached, once the
+    /// transition is done.
+    pub fn level_at_s(&self) -> Option<f64> {
+        if self.phase == TransitionPhase::Done {
+            self.level.since()
+        } else {
+            None
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::autopilot::fixed_wing::tests::{fly_period, periods};
+    use crate::control::unmix;
+    use crate::dynamics::{Plant, State};
+    use crate::frames::{euler_from_quat, quat_from_vertical, VerticalEuler};
+    use crate::rotors::Actuators;
+    use nalgebra::Vector3;
+
+    /// What a transition run measured.
+    #[derive(Debug)]
+    struct Outcome {
+        done_at: Option<f64>,
+        level_at: Option<f64>,
+        /// Largest altitude below the start (m), over the whole run.
+        alt_loss: f64,
+        /// Largest distance from the start's bearing line (m).
+        lateral: f64,
+        /// Largest |α| after completion (rad).
+        max_alpha_after: f64,
+        max_pitch: f64,
+        /// Pitch (rad) at the first pushing throttle command.
+        pitch_at_reversal: Option<f64>,
+        /// Whether the throttle command was pulling (< 0) before that.
+        pulling_before: bool,
+        final_alt: f64,
+        final_v: f64,
+        final_alpha: f64,
+        /// Time of the lowest altitude (s).
+        lowest_at: f64,
+        /// Vertical speed at the end (m/s, down +).
+        final_sink: f64,
+    }
+
+    /// Nose-down hover at 200 m with heading `heading` (vertical φ_v),
+    /// transition toward that bearing, `duration` s on the real Plant
+    /// (1 ms RK4, 50 Hz control, actuators held in between).
+    fn run(
+        af: &Airframe,
+        params: &TransitionParams,
+        duration: f64,
+        heading: f64,
+        kick: bool,
+    ) -> Outcome {
+        run_with(
+            af,
+            params,
+            &FixedWingGains::tuned(af).unwrap(),
+            duration,
+            heading,
+            kick,
+        )
+    }
+
+    fn run_with(
+        af: &Airframe,
+        params: &TransitionParams,
+        gains: &FixedWingGains,
+        duration: f64,
+        heading: f64,
+        kick: bool,
+    ) -> Outcome {
+        let hover = Actuators::hover(af);
+        let q0 = quat_from_vertical(VerticalEuler {
+            phi_v: heading,
+            ..Default::default()
+        });
+        let mut state = State {
+            p_ned: Vector3::new(0.0, 0.0, -200.0),
+            v_body: Vector3::zeros(),
+            q: q0.into_inner(),
+            w_body: Vector3::zeros(),
+        };
+        if kick {
+            // Sideways drift and heading/sideways rates: 0.3 m/s along the
+            // wing, 0.2 rad/s about the (vertical) nose and belly axes.
+            state.v_body.y = 0.3;
+            state.w_body = Vector3::new(0.2, 0.0, 0.2);
+        }
+        let mut plant = Plant::new(af.clone(), state, false, hover);
+        let mut tc = TransitionController::new(af, params, gains, 0.02);
+        tc.start(&unmix(&hover), &Estimate::of_plant(&plant));
+        let refs = FwRefs {
+            altitude_m: 200.0,
+            airspeed_m_s: 15.0,
+            bearing_rad: heading,
+        };
+        let across = Vector3::new(-heading.sin(), heading.cos(), 0.0);
+        let mut o = Outcome {
+            done_at: None,
+            level_at: None,
+            alt_loss: 0.0,
+            lateral: 0.0,
+            max_alpha_after: 0.0,
+            max_pitch: f64::NEG_INFINITY,
+            pitch_at_reversal: None,
+            pulling_before: true,
+            final_alt: 0.0,
+            final_v: 0.0,
+            final_alpha: 0.0,
+            lowest_at: 0.0,
+            final_sink: 0.0,
+        };
+        let steps = periods(duration);
+        for k in 0..steps {
+            let t = k as f64 * 0.02;
+            let m = Estimate::of_plant(&plant);
+            let (u, done, _log) = tc.update(&refs, &m);
+            let e = euler_from_quat(&plant.state.attitude());
+            if done && o.done_at.is_none() {
+                o.done_at = Some(t);
+                o.level_at = tc.level_at_s();
+            }
+            if o.pitch_at_reversal.is_none() {
+                if u.u4 > 0.0 {
+                    o.pitch_at_reversal = Some(e.pitch);
+                } else {
+                    o.pulling_before &= u.u4 < 0.0;
+                }
+            }
+            let a = plant.loads().aero;
+            let loss = 200.0 + plant.state.p_ned.z;
+            if loss > o.alt_loss {
+                o.alt_loss = loss;
+                o.lowest_at = t;
+            }
+            o.lateral = o.lateral.max(plant.state.p_ned.dot(&across).abs());
+            o.max_pitch = o.max_pitch.max(e.pitch);
+            if o.done_at.is_some() {
+                o.max_alpha_after = o.max_alpha_after.max(a.alpha.abs());
+            }
+            o.final_alpha = a.alpha;
+            fly_period(&mut plant, &u, t);
+        }
+        o.final_alt = -plant.state.p_ned.z;
+        o.final_v = Estimate::of_plant(&plant).airspeed_m_s;
+        o.final_sink = plant.state.v_ned().z;
+        o
+    }
+
+    /// The PitchUp design targets: altitude loss ≤ 5 m, level flight within
+    /// 4 s, lateral deviation ≤ 1 m (with a sideways kick), thrust reversed
+    /// only once the pitch passes the reversal pitch, then steady fixed-wing
+    /// flight (15 s after the start: altitude within 1 m, airspeed within
+    /// 0.5 m/s of the references, never near stall after completion).
+    fn assert_pitch_up_targets(o: &Outcome) {
+        assert!(o.alt_loss <= 5.0, "{o:?}");
+        assert!(o.level_at.is_some_and(|t| t <= 4.0), "{o:?}");
+        assert!(o.lateral <= 1.0, "{o:?}");
+        assert!(o.pulling_before, "{o:?}");
+        // The switch happens on the first control step past −10°: at the
+        // ramp's end rate (≤ 2.5° per step) it is before −5°.
+        let rev = o.pitch_at_reversal.expect("thrust reversed").to_degrees();
+        assert!((-10.0..-5.0).contains(&rev), "{rev}");
+        assert!(
+            (o.final_alt - 200.0).abs() < 1.0 && (o.final_v - 15.0).abs() < 0.5,
+            "{o:?}"
+        );
+        assert!(o.max_alpha_after < 10f64.to_radians(), "{o:?}");
+    }
+
+    /// Measured: 0.72 m lost (lowest at 1.06 s), level at 2.22 s, done
+    /// (criterion held 0.5 s) at 2.72 s; 0.52 m sideways with the kick;
+    /// reversal at θ = −7.5°; peak pitch 17.5°.
+    #[test]
+    fn pitch_up_meets_the_targets_without_reversal_time() {
+        let af = Airframe::default();
+        let o = run(&af, &TransitionParams::default(), 15.0, 0.0, true);
+        assert_pitch_up_targets(&o);
+        assert!(o
+            .done_at
+            .is_some_and(|t| (t - o.level_at.unwrap() - 0.5).abs() < 1e-9));
+    }
+
+    /// Measured with a 0.3 s thrust-reversal gap: 1.83 m lost (lowest at
+    /// 1.46 s), level at 3.00 s, done at 3.50 s; 0.49 m sideways with the
+    /// kick; peak pitch 26.9° (the nose coasts while there is no thrust).
+    #[test]
+    fn pitch_up_meets_the_targets_with_a_0_3_s_reversal_time() {
+        let af = Airframe {
+            reversal_time_s: 0.3,
+            ..Airframe::default()
+        };
+        let o = run(&af, &TransitionParams::default(), 15.0, 0.0, true);
+        assert_pitch_up_targets(&o);
+        // The gap costs altitude: more than without it.
+        let no_gap = run(
+            &Airframe::default(),
+            &TransitionParams::default(),
+            15.0,
+            0.0,
+            true,
+        );
+        assert!(
+            o.alt_loss > no_gap.alt_loss + 0.5,
+            "{} vs {}",
+            o.alt_loss,
+            no_gap.alt_loss
+        );
+    }
+
+    /// Physics and controller are invariant under a rotation about the
+    /// vertical: the transition toward east or any bearing is the same
+    /// manoeuvre (to integration round-off, 1e-6 m).
+    #[test]
+    fn pitch_up_is_the_same_manoeuvre_toward_any_bearing() {
+        let af = Airframe::default();
+        let north = run(&af, &TransitionParams::default(), 6.0, 0.0, true);
+        for heading in [std::f64::consts::FRAC_PI_2, -2.0] {
+            let o = run(&af, &TransitionParams::default(), 6.0, heading, true);
+            assert!(
+                (o.alt_loss - north.alt_loss).abs() < 1e-6
+                    && (o.lateral - north.lateral).abs() < 1e-6,
+                "{o:?}"
+            );
+            assert_eq!(o.level_at, north.level_at);
+        }
+    }
+
+    /// The paper's recipe, as measured here (the bounds bracket the
+    /// measurement by about ±20 %, enough to flag a change of outcome class:
+    /// a PitchUp-like pull-out loses < 2 m, the deep stall below keeps
+    /// sinking): the throttle reverses to its 15 m/s trim at once, the
+    /// aircraft dives nose first and pulls out after 24.8 m (26.6 m with
+    /// the 0.3 s gap), lowest at 3.3 s; with the throttle held it then
+    /// cannot climb back at 15 m/s, mushes at the stall guard's α ≈ 8° at
+    /// 9.7 m/s, and never meets the completion criterion.
+    #[test]
+    fn paper_strategy_runs_and_loses_about_25_m() {
+        let paper = TransitionParams {
+            strategy: Strategy::Paper,
+            ..Default::default()
+        };
+        for (rev, loss) in [(0.0, 24.84), (0.3, 26.56)] {
+            let af = Airframe {
+                reversal_time_s: rev,
+                ..Airframe::default()
+            };
+            let o = run(&af, &paper, 30.0, 0.0, false);
+            assert!((o.alt_loss - loss).abs() < 0.2 * loss, "{o:?}");
+            assert!((2.6..4.0).contains(&o.lowest_at), "{o:?}");
+            assert!(o.done_at.is_none(), "{o:?}");
+            assert!(
+                o.final_v < 13.0 && o.final_alpha.abs() < 10f64.to_radians(),
+                "{o:?}"
+            );
+            // Pushing from the first step, in nose-down hover (θ = −90° to
+            // the round-off of the Euler extraction).
+            assert!(
+                o.pitch_at_reversal
+                    .is_some_and(|p| (p + std::f64::consts::FRAC_PI_2).abs() < 1e-9),
+                "{o:?}"
+            );
+        }
+    }
+
+    /// Without the fixed-wing stall guard the same recipe ends as the
+    /// reference study found (vskye-model.md §4: a stable deep stall at
+    /// α ≈ 97°, sinking 5.7 m/s). Measured: α 100.1°, sinking 5.62 m/s,
+    /// 166 m lost in 40 s; bounds ±10° and ±1 m/s bracket the study's figures.
+    #[test]
+    fn paper_strategy_without_the_stall_guard_ends_in_a_deep_stall() {
+        let af = Airframe::default();
+        let mut gains = FixedWingGains::tuned(&af).unwrap();
+        gains.alpha_guard_rad = std::f64::consts::PI;
+        let paper = TransitionParams {
+            strategy: Strategy::Paper,
+            ..Default::default()
+        };
+        let o = run_with(&af, &paper, &gains, 40.0, 0.0, false);
+        assert!((o.final_alpha.to_degrees() - 97.0).abs() < 10.0, "{o:?}");
+        assert!((o.final_sink - 5.7).abs() < 1.0, "{o:?}");
+        assert!(o.alt_loss > 100.0 && o.done_at.is_none(), "{o:?}");
+    }
+
+    #[test]
+    fn params_round_trip_validate_and_reject_unknown_keys() {
+        crate::params::test_support::assert_table_round_trips(TransitionParams::validate);
+        let partial: TransitionParams =
+            toml::from_str("strategy = \"paper\"\nreverse_at_pitch_deg = -20.0").unwrap();
+        assert_eq!(partial.strategy, Strategy::Paper);
+        assert_eq!(partial.reverse_at_pitch_deg, -20.0);
+        let bad = TransitionParams {
+            accelerate_throttle: 1.5,
+            ..Default::default()
+        };
+        assert!(bad.validate().is_err());
+    }
+}

@@ -1,0 +1,78 @@
+//! What can go wrong flying, merging and writing a campaign or a study
+//! (the file's own problems are [`CampaignError`]s, located in it).
+
+use super::spec::CampaignError;
+use crate::sim::SimError;
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The campaign or study file, at its line and field.
+    #[error(transparent)]
+    File(#[from] CampaignError),
+    /// The nominal flight, which gives every run's columns, does not load
+    /// or cannot be flown.
+    #[error("the nominal flight: {0}")]
+    Nominal(String),
+    /// A mission that loads but cannot be flown.
+    #[error(transparent)]
+    NotFlyable(#[from] SimError),
+    #[error("starting the thread pool")]
+    ThreadPool(#[from] rayon::ThreadPoolBuildError),
+    /// Creating, reading or writing a file or directory.
+    #[error("{action} {}", path.display())]
+    Io {
+        action: &'static str,
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A shard's `runs.csv` or `summary.json` that cannot be merged.
+    #[error("{}: {reason}", path.display())]
+    Output { path: PathBuf, reason: String },
+    #[error("no shard directories to merge")]
+    NoShards,
+    #[error("run {0} is in more than one shard")]
+    DuplicateRun(u64),
+    #[error("run {run} is missing: is a shard missing? ({planned} runs planned)")]
+    MissingRun { run: u64, planned: u64 },
+    #[error("{found} of {planned} runs: is a shard missing?")]
+    RunCount { found: u64, planned: u64 },
+    /// A study's edit of the mission table that does not apply.
+    #[error("editing the mission: {0}")]
+    Edit(String),
+    #[error("writing TOML")]
+    Toml(#[from] toml::ser::Error),
+    /// The Nelder-Mead solver (argmin) failed.
+    #[error("the optimiser: {0}")]
+    Optimizer(String),
+    #[error("the study flew no evaluation")]
+    NoEvaluation,
+    /// A campaign or convergence recording (written by the logger).
+    #[error("recording {}", path.display())]
+    Recording {
+        path: PathBuf,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+}
+
+impl Error {
+    /// An I/O error on `path`; `action` is "creating", "reading", "writing".
+    pub fn io(
+        action: &'static str,
+        path: impl Into<PathBuf>,
+    ) -> impl FnOnce(std::io::Error) -> Self {
+        let path = path.into();
+        move |source| Error::Io {
+            action,
+            path,
+            source,
+        }
+    }
+}
+
+/// A `K/N` shard that is not one (1 ≤ K ≤ N).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("expected K/N with 1 ≤ K ≤ N (e.g. 2/8), got `{0}`")]
+pub struct ShardError(pub String);

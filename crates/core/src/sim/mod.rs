@@ -1,0 +1,552 @@
+//! The simulation: plant and controllers stepped together, the flight-mode
+//! state machine and the performance bookkeeping; phase guidance is in
+//! `guidance`, the run report in `report`.
+//!
+//! `Simulation::step` advances one control period (the PIDs run at Ts, the
+//! plant integrates `Ts / dt` RK4 steps with the command held) and returns
+//! the sample taken at the start of the period with the events of the
+//! period. It does no I/O: threads and sinks live in the binary.
+
+use crate::aerodynamics::AeroState;
+use crate::autopilot::back_transition::BackTransitionController;
+use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
+use crate::autopilot::landing::LandingController;
+use crate::autopilot::transition::{Strategy, TransitionController, TransitionParams};
+use crate::autopilot::vtol::{VtolController, VtolRefs};
+use crate::autopilot::{ControlLog, Controller, Refs};
+use crate::control::Estimate;
+use crate::control::{mix, unmix};
+use crate::dynamics::{GroundEvent, Plant};
+use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
+use crate::metrics::{Tracker, VariableMetrics};
+use crate::mission::{Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy};
+use crate::rotors::Actuators;
+use crate::telemetry::{Event, EventKind, Flying, Level, Mode, References, Sample};
+use nalgebra::Vector3;
+use serde::Serialize;
+
+mod active;
+mod air;
+mod commands;
+mod envelope;
+pub mod guidance;
+mod handover;
+mod phases;
+mod report;
+mod sensing;
+mod tracking;
+mod transition_record;
+
+pub use crate::autopilot::gains::tuned_controller_toml;
+pub use crate::mission::FW_MIN_ALTITUDE_M;
+pub use crate::setpoint::SetpointCommand;
+pub use envelope::Envelope;
+use guidance::Guidance;
+pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
+pub use report::{PhaseReport, Report, WaypointReport};
+pub use sensing::EstimationErrors;
+use tracking::Var;
+use transition_record::TransitionRecorder;
+pub use transition_record::TransitionReport;
+
+/// Flight-time cap (s) when a mission gives no `duration`.
+pub const DEFAULT_CAP_S: f64 = 3600.0;
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Every phase done (every waypoint reached).
+    Completed,
+    Crashed,
+    /// The duration cap or a phase timeout was reached first.
+    TimedOut,
+    /// Stopped by the user (Ctrl-C, quit key) before the end.
+    Stopped,
+}
+
+impl Outcome {
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Crashed => "crashed",
+            Outcome::TimedOut => "timed_out",
+            Outcome::Stopped => "stopped",
+        }
+    }
+}
+
+/// Highest fixed-wing airspeed setpoint (m/s).
+pub const FW_MAX_AIRSPEED_M_S: f64 = 25.0;
+
+/// Course within this of the new leg (deg) completes a fixed-wing turn.
+pub const TURN_DONE_DEG: f64 = 5.0;
+
+use active::Active;
+
+/// The simulation of one mission.
+pub struct Simulation {
+    pub mission: Mission,
+    /// The mission's phases, which the simulation reads only from here:
+    /// shared, so that guidance can hold one while it updates the
+    /// simulation (no per-step copy).
+    phases: std::sync::Arc<[PlannedPhase]>,
+    pub plant: Plant,
+    /// Envelope figures of the phase being flown.
+    envelope: Envelope,
+    air: air::Air,
+    vtol: VtolController,
+    substeps: u32,
+    ts: f64,
+    dt: f64,
+    step: u64,
+    mode: Mode,
+    phase: usize,
+    phase_start_s: f64,
+    guidance: Guidance,
+    refs: VtolRefs,
+    pending: Vec<Event>,
+    events: Vec<Event>,
+    trackers: Vec<Tracker>,
+    phase_reports: Vec<PhaseReport>,
+    waypoints: Vec<WaypointReport>,
+    touchdowns: Vec<f64>,
+    crash: Option<String>,
+    outcome: Option<Outcome>,
+    cap_s: f64,
+    /// The user holds the setpoint; phase guidance is suspended.
+    manual: bool,
+    /// Landing on the user's command.
+    landing: bool,
+    /// Commands applied so far, with the control step they took effect at.
+    applied: Vec<(u64, SetpointCommand)>,
+    /// The last sample emitted shows the final state.
+    final_emitted: bool,
+    last_sample_t: f64,
+    /// Scripted commands still to apply: (step, command).
+    scripted: std::collections::VecDeque<(u64, SetpointCommand)>,
+    active: Active,
+    last_cmd: Actuators,
+    /// The fixed-wing design, or why it failed for this airframe (only an
+    /// error when fixed-wing flight is asked for).
+    fw_gains: Result<FixedWingGains, String>,
+    fw_refs: FwRefs,
+    var_trackers: Vec<Var>,
+    transition: Option<TransitionRecorder>,
+    transitions: Vec<TransitionReport>,
+    /// Fixed-wing leg start (m, NED) and the turn being timed: (start t, leg bearing, waypoint report index).
+    turn: Option<(f64, f64, usize)>,
+    /// Sensors and estimator, when the mission flies on them.
+    sensing: Option<Box<sensing::Sensing>>,
+    /// Wind laws: the hover is turning to this transition bearing (rad)
+    /// before the transition starts.
+    aligning: Option<f64>,
+}
+
+/// One step's output.
+#[derive(Debug, Clone)]
+pub struct StepOutput {
+    pub sample: Sample,
+    pub events: Vec<Event>,
+}
+
+/// Why a checked mission cannot be flown by this build.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// `[timing]` gives no whole number of physics steps per control period.
+    #[error("{0}")]
+    Timing(String),
+    /// A fixed-wing phase or a level start, and no fixed-wing gains (their
+    /// design failed for this airframe).
+    #[error("fixed-wing gains: {0}")]
+    FixedWingGains(String),
+}
+
+impl Simulation {
+    pub fn new(mission: Mission) -> Result<Self, SimError> {
+        let substeps = mission.timing.substeps().map_err(SimError::Timing)?;
+        let ts = mission.timing.control_period_s;
+        let dt = ts / substeps as f64;
+        let gains = mission.gains.vtol.clone();
+        let ic = mission.initial.clone();
+        let fw_gains = mission.gains.fixed_wing.clone();
+        let needs_fw = mission.initial.kind_level
+            || mission
+                .phases
+                .iter()
+                .any(|p| matches!(p.kind, PhaseKind::Transition | PhaseKind::FixedWing));
+        if needs_fw {
+            if let Err(e) = &fw_gains {
+                return Err(SimError::FixedWingGains(e.clone()));
+            }
+        }
+        let level_start = mission.initial.kind_level;
+        let mut plant = Plant::new(
+            mission.airframe.clone(),
+            ic.state,
+            ic.on_ground,
+            ic.actuators,
+        );
+        plant.wind_ned = mission.wind_ned;
+        let mode = if !mission.open_loop.is_empty() {
+            Mode::OpenLoop
+        } else if level_start {
+            Mode::FixedWing
+        } else if ic.on_ground {
+            Mode::Ground
+        } else {
+            Mode::Vtol
+        };
+        let mut vtol =
+            VtolController::new(&gains, ts).with_wind(&mission.wind_control, &mission.airframe);
+        vtol.preload_collective(0.5 * (ic.actuators.delta_r + ic.actuators.delta_l));
+        let heading = vertical_from_quat(&plant.state.attitude()).phi_v;
+        let cap_s = mission.duration_s.unwrap_or(DEFAULT_CAP_S);
+        let mut sim = Self {
+            phases: mission.phases.clone().into(),
+            air: air::Air::new(&mission),
+            plant,
+            vtol,
+            substeps,
+            ts,
+            dt,
+            step: 0,
+            mode,
+            phase: 0,
+            phase_start_s: 0.0,
+            guidance: Guidance::default(),
+            refs: VtolRefs {
+                p_ned: ic.state.p_ned,
+                vz_ff: 0.0,
+                v_ff_ned: Vector3::zeros(),
+                heading,
+                weathervane: false,
+            },
+            pending: Vec::new(),
+            events: Vec::new(),
+            trackers: Vec::new(),
+            phase_reports: Vec::new(),
+            waypoints: Vec::new(),
+            touchdowns: Vec::new(),
+            crash: None,
+            outcome: None,
+            cap_s,
+            manual: false,
+            landing: false,
+            active: Active::Vtol,
+            last_cmd: ic.actuators,
+            fw_refs: FwRefs {
+                altitude_m: -ic.state.p_ned.z,
+                airspeed_m_s: crate::mission::CRUISE_M_S,
+                bearing_rad: euler_from_quat(&ic.state.attitude()).yaw,
+            },
+            fw_gains,
+            var_trackers: Vec::new(),
+            transition: None,
+            transitions: Vec::new(),
+            envelope: Envelope::default(),
+            turn: None,
+            aligning: None,
+            final_emitted: false,
+            last_sample_t: 0.0,
+            applied: Vec::new(),
+            scripted: Default::default(),
+            sensing: None,
+            mission,
+        };
+        if sim.mission.sensors.enabled && sim.mode != Mode::OpenLoop {
+            sim.sensing = Some(Box::new(sensing::Sensing::new(&sim.mission, &sim.plant)));
+        }
+        for inp in &sim.mission.inputs {
+            let step = (inp.t / ts).round() as u64;
+            sim.scripted.push_back((step, inp.command));
+        }
+        if level_start {
+            let aero = sim.plant.loads().aero;
+            sim.fw_refs.airspeed_m_s = aero.airspeed;
+            let gains = sim.fw_gains.clone().map_err(SimError::FixedWingGains)?;
+            let mut fw = FixedWingController::new(&sim.mission.airframe, &gains, ts);
+            let m = sim.estimate(&sim.truth(&aero));
+            fw.preload(&unmix(&ic.actuators), &m);
+            sim.active = Active::FixedWing(Box::new(fw));
+        }
+        for (pi, p) in sim.phases.iter().enumerate() {
+            if let Phase::Vtol { waypoints, .. } | Phase::FixedWing { waypoints, .. } = &p.phase {
+                for (i, w) in waypoints.iter().enumerate() {
+                    sim.waypoints.push(WaypointReport {
+                        phase: pi,
+                        index: i,
+                        position_ned: [w.p_ned.x, w.p_ned.y, w.p_ned.z],
+                        reached_s: None,
+                        miss_distance_m: f64::INFINITY,
+                        turn_s: None,
+                    });
+                }
+            }
+        }
+        sim.guidance.heading = heading;
+        if sim.mode != Mode::OpenLoop {
+            sim.start_phase(0);
+        }
+        Ok(sim)
+    }
+
+    /// Simulated time of the current step, counted in steps (not summed):
+    /// `step / rate` when the control rate is a whole number of hertz, so
+    /// times print as exact decimals.
+    pub fn time(&self) -> f64 {
+        let rate = 1.0 / self.ts;
+        if (rate - rate.round()).abs() < 1e-9 {
+            self.step as f64 / rate.round()
+        } else {
+            self.step as f64 * self.ts
+        }
+    }
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+    pub fn outcome(&self) -> Option<Outcome> {
+        self.outcome
+    }
+    /// The run is over and its last sample (e.g. the crash) was emitted.
+    pub fn finished(&self) -> bool {
+        self.final_emitted
+    }
+    pub fn control_period(&self) -> f64 {
+        self.ts
+    }
+    /// The true state as perfect sensors would give it (with its air data
+    /// `air`): what samples, metrics and the report use.
+    fn truth(&self, air: &AeroState) -> Estimate {
+        Estimate::from_truth(&self.plant.state, air, self.plant.on_ground)
+    }
+
+    /// What the controllers see: the one place an estimator stands in for
+    /// the truth (sensors issue); without sensors, the truth itself.
+    fn estimate(&self, truth: &Estimate) -> Estimate {
+        self.flying_on().map_or(*truth, |s| s.ctl)
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    fn emit(&mut self, kind: EventKind) {
+        let level = kind.default_level();
+        self.emit_at(level, kind);
+    }
+
+    fn emit_at(&mut self, level: Level, kind: EventKind) {
+        let e = Event {
+            t: self.time(),
+            level,
+            kind,
+        };
+        self.pending.push(e.clone());
+        self.events.push(e);
+    }
+
+    fn set_mode(&mut self, to: Mode, reason: &str) {
+        if to != self.mode {
+            let from = self.mode;
+            self.mode = to;
+            self.emit(EventKind::ModeChange {
+                from,
+                to,
+                reason: reason.to_string(),
+            });
+        }
+    }
+
+    /// Advances one control period.
+    pub fn step(&mut self) -> StepOutput {
+        while self.scripted.front().is_some_and(|(k, _)| *k <= self.step) {
+            let (_, c) = self.scripted.pop_front().expect("checked");
+            self.apply(c);
+        }
+        let t = self.time();
+        let wind = self.air.update(t, self.ts, &mut self.plant);
+        let s = self.plant.state;
+        let mut refs_out = References::default();
+        let mut flying = Flying::Nothing;
+        // The loads now (state and actuators as the step begins): logged
+        // with the sample, and the air data the fixed-wing loops measure.
+        let loads = self.plant.loads();
+        let truth = self.truth(&loads.aero);
+        let (q, vertical, euler, v_ned) = (truth.q, truth.vertical, truth.euler, truth.v_ned);
+        let live = self.outcome.is_none() && !self.plant.crashed;
+        if let (Some(sn), true) = (self.sensing.as_mut(), live) {
+            sn.update(t, self.ts, &self.plant, &truth, self.mode);
+        }
+        // Not armed until the estimator has aligned (a ground start's
+        // first levelling period).
+        let aligned = self.flying_on().is_none_or(|s| s.sensed.valid);
+        let cmd = if !live || !aligned {
+            Actuators::default()
+        } else if self.mode == Mode::OpenLoop {
+            let entry = self
+                .mission
+                .open_loop
+                .iter()
+                .rev()
+                .find(|e| e.t <= t + 1e-9);
+            entry.map_or(Actuators::default(), |e| Actuators {
+                delta_r: e.delta_r,
+                delta_l: e.delta_l,
+                lambda_r: e.lambda_r,
+                lambda_l: e.lambda_l,
+            })
+        } else {
+            let est = self.estimate(&truth);
+            self.guide(t, &est);
+            self.control(t, &truth, &est, &mut refs_out, &mut flying)
+        };
+        let cmd = cmd.clamped(&self.plant.af);
+        if let Some(sn) = self.sensing.as_mut() {
+            sn.commanded(&cmd);
+        }
+        let actual = self.plant.actuators.actual;
+        let rotor = self.plant.rotor_loads();
+        let (thrust_r_body, thrust_l_body) = (rotor.thrust_r_body, rotor.thrust_l_body);
+        let weight = self.plant.af.mass_kg * self.plant.af.gravity_m_s2;
+        let sample = Sample {
+            step: self.step,
+            t,
+            state: s,
+            v_ned,
+            euler,
+            vertical,
+            airspeed: loads.aero.airspeed,
+            alpha: loads.aero.alpha,
+            beta: loads.aero.beta,
+            lift_n: loads.aero.lift_n,
+            drag_n: loads.aero.drag_n,
+            cmd,
+            actual,
+            thrust_r_body,
+            thrust_l_body,
+            thrust_axial_n: rotor.thrust_axial_n,
+            refs: refs_out,
+            mode: self.mode,
+            flying,
+            phase: self.phase,
+            on_ground: self.plant.on_ground,
+            load_factor: (loads.force_body
+                - q.inverse_transform_vector(&Vector3::new(0.0, 0.0, weight)))
+            .norm()
+                / weight,
+            sensed: self.sensing.as_ref().map(|s| Box::new(s.sensed)),
+            wind,
+        };
+        if self.outcome.is_none() && t >= self.cap_s - 1e-9 {
+            if self.mode == Mode::OpenLoop {
+                self.outcome = Some(Outcome::Completed);
+            } else {
+                self.close_phase(false);
+                self.outcome = Some(Outcome::TimedOut);
+                self.emit_at(
+                    Level::Warning,
+                    EventKind::Info {
+                        message: format!("duration cap of {} s reached", self.cap_s),
+                    },
+                );
+            }
+        }
+        self.last_sample_t = t;
+        self.record_transition(&sample);
+        self.envelope.add(&sample, self.plant.af.stall_speed_m_s());
+        if self.outcome.is_some() {
+            self.final_emitted = true;
+        } else {
+            self.integrate(&cmd);
+        }
+        self.step += 1;
+        StepOutput {
+            sample,
+            events: std::mem::take(&mut self.pending),
+        }
+    }
+
+    fn integrate(&mut self, cmd: &Actuators) {
+        let mut left = self.substeps;
+        let t0 = self.time();
+        while left > 0 {
+            let (done, ev) = if self.sensing.is_some() {
+                self.step_sensed(cmd, t0, left)
+            } else {
+                self.plant.step_many(cmd, self.dt, left)
+            };
+            left -= done;
+            match ev {
+                Some(GroundEvent::LiftOff) => {
+                    self.emit(EventKind::LiftOff);
+                    if self.mode == Mode::Ground {
+                        self.set_mode(Mode::Takeoff, "thrust exceeds weight");
+                    }
+                }
+                Some(GroundEvent::Touchdown {
+                    speed_m_s,
+                    tilt_rad,
+                }) => {
+                    self.touchdowns.push(speed_m_s);
+                    self.emit(EventKind::Touchdown {
+                        speed_m_s,
+                        tilt_deg: tilt_rad.to_degrees(),
+                    });
+                    // A landing's own detector says when it has landed.
+                    let landing = matches!(self.active, Active::Landing(_));
+                    if self.mode != Mode::OpenLoop && !landing {
+                        self.set_mode(Mode::Ground, "touchdown");
+                    }
+                }
+                Some(GroundEvent::Crash {
+                    speed_m_s,
+                    tilt_rad,
+                }) => {
+                    let reason = format!(
+                        "ground contact at {speed_m_s:.2} m/s down, nose {:.1}° from vertical (limits {} m/s, {}°)",
+                        tilt_rad.to_degrees(),
+                        self.plant.af.crash_speed_m_s,
+                        self.plant.af.crash_tilt_deg
+                    );
+                    self.crash(reason);
+                    return;
+                }
+                None => {}
+            }
+            if !self.plant.state.is_finite() {
+                self.crash("the state became non-finite (numerical blow-up)".into());
+                return;
+            }
+        }
+    }
+
+    fn crash(&mut self, reason: String) {
+        self.plant.crashed = true;
+        self.crash = Some(reason.clone());
+        self.emit(EventKind::Crash { reason });
+        self.set_mode(Mode::Crashed, "crash");
+        self.close_phase(false);
+        self.outcome = Some(Outcome::Crashed);
+    }
+
+    /// Ends the run early (user stop), closing the phase being flown.
+    pub fn stop(&mut self) {
+        if self.outcome.is_none() {
+            self.close_phase(false);
+            self.outcome = Some(Outcome::Stopped);
+            self.emit(EventKind::Info {
+                message: "stopped by the user".into(),
+            });
+        }
+    }
+
+    /// Runs to the end with no sink; returns every sample (for tests).
+    pub fn run_collect(&mut self) -> Vec<Sample> {
+        let mut out = Vec::new();
+        while !self.finished() {
+            out.push(self.step().sample);
+        }
+        out
+    }
+}

@@ -1,0 +1,162 @@
+//! Flying on sensors in the recording: the estimated pose as a second,
+//! translucent aircraft with its axes (`world/estimate`), GNSS fixes as
+//! points where and when they were measured (`world/sensors/gnss`), and the
+//! true-vs-estimated and raw-sensor plots (`plots/estimate/*`,
+//! `plots/sensors/*`, defined in `plots::PLOTS`). Nothing is logged with
+//! sensors off.
+
+use super::*;
+
+/// Estimated-pose entity paths.
+pub(super) const ESTIMATE: &str = "world/estimate";
+pub(super) const ESTIMATE_MODEL: &str = "world/estimate/model";
+pub(super) const ESTIMATE_AXES: &str = "world/estimate/axes";
+pub(super) const GNSS: &str = "world/sensors/gnss";
+
+/// The true-vs-estimated plots (`plots/estimate/*`, tab "estimate vs truth").
+pub(super) const ESTIMATE_PLOTS: [usize; 6] = [
+    ix::EST_ATT_V,
+    ix::EST_ATT_E,
+    ix::EST_ATT_ERR,
+    ix::EST_ALT,
+    ix::EST_POS,
+    ix::EST_AIRSPEED,
+];
+/// The raw sensors and the bias estimate (tab "sensors").
+pub(super) const SENSOR_PLOTS: [usize; 3] = [ix::SENS_GYRO, ix::SENS_ACCEL, ix::EST_BIAS];
+
+/// GNSS fixes per point batch: each batch entity holds its fixes so far,
+/// logged again at every fix (at its time of validity), so the 3D view
+/// shows every fix up to the time cursor without re-sending the flight.
+const GNSS_BATCH: usize = 50;
+
+/// The estimated aircraft: the V-Skye model, translucent, and its axes.
+pub(super) fn log_static_estimate(rec: &RecordingStream) -> Result<()> {
+    rec.log_static(
+        ESTIMATE_MODEL,
+        &Asset3D::from_file_contents(model::VSKYE_GLB.to_vec(), Some(rerun::MediaType::glb()))
+            .with_albedo_factor(Color::from_unmultiplied_rgba(120, 230, 255, 70).0),
+    )?;
+    rec.log_static(
+        ESTIMATE_AXES,
+        &Arrows3D::from_vectors([[0.5_f32, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]])
+            .with_colors([rgb(230, 70, 70), rgb(70, 210, 90), rgb(80, 130, 255)])
+            .with_labels(["x̂_B", "ŷ_B", "ẑ_B"])
+            .with_radii([0.006_f32]),
+    )?;
+    Ok(())
+}
+
+/// The estimate's pose rows and the GNSS fixes of one flush.
+#[derive(Default)]
+pub(super) struct SensedRows {
+    t: Vec<f64>,
+    pos: Vec<[f32; 3]>,
+    quat: Vec<Quaternion>,
+    /// Fixes not yet sent: (time of validity, position).
+    gnss_new: Vec<(f64, [f32; 3])>,
+    /// The batch being filled, and its index.
+    gnss: Vec<[f32; 3]>,
+    gnss_batch: usize,
+}
+
+impl SensedRows {
+    pub(super) fn push(&mut self, s: &Sample) {
+        let Some(e) = s.sensed.as_deref().filter(|e| e.valid) else {
+            return;
+        };
+        self.t.push(s.t);
+        self.pos.push(f3(&e.p_ned));
+        let q = e.q.quaternion();
+        self.quat.push(Quaternion::from_xyzw([
+            q.i as f32, q.j as f32, q.k as f32, q.w as f32,
+        ]));
+        if let (Some(p), Some(t)) = (e.gnss_p_ned, e.gnss_t_meas_s) {
+            self.gnss_new.push((t.max(0.0), f3(&p)));
+        }
+    }
+
+    pub(super) fn send(&mut self, rec: &RecordingStream) -> Result<()> {
+        if !self.t.is_empty() {
+            rec.send_columns(
+                ESTIMATE,
+                [TimeColumn::new_duration_secs(TIMELINE, self.t.drain(..))],
+                Transform3D::update_fields()
+                    .with_many_translation(self.pos.drain(..))
+                    .with_many_quaternion(self.quat.drain(..))
+                    .columns_of_unit_batches()?,
+            )?;
+        }
+        for (t, p) in self.gnss_new.drain(..) {
+            if self.gnss.len() >= GNSS_BATCH {
+                self.gnss.clear();
+                self.gnss_batch += 1;
+            }
+            self.gnss.push(p);
+            rec.set_duration_secs(TIMELINE, t);
+            rec.log(
+                format!("{GNSS}/{}", self.gnss_batch),
+                &Points3D::new(self.gnss.iter().copied())
+                    .with_radii([0.15_f32])
+                    .with_colors([rgb(255, 220, 60)]),
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// The estimate and raw-sensor plot rows of a sample (nothing with
+/// sensors off: zero-length rows). Missing values (a sensor with no
+/// reading this period) are NaN so every series keeps its index.
+pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], s: &Sample) {
+    use ix::*;
+    let Some(e) = s.sensed.as_deref().filter(|e| e.valid) else {
+        for i in ESTIMATE_PLOTS.into_iter().chain(SENSOR_PLOTS) {
+            bufs[i].push(&[]);
+        }
+        return;
+    };
+    let deg = f64::to_degrees;
+    let nan = f64::NAN;
+    // True then estimated angles, in degrees.
+    let pair = |t: [f64; 3], e: [f64; 3]| [t[0], t[1], t[2], e[0], e[1], e[2]].map(deg);
+    let vertical = |v: vskye_core::frames::VerticalEuler| [v.theta_v, v.psi_v, v.phi_v];
+    let euler = |a: vskye_core::frames::Euler| [a.roll, a.pitch, a.yaw];
+    bufs[EST_ATT_V].push(&pair(
+        vertical(s.vertical),
+        vertical(vskye_core::frames::vertical_from_quat(&e.q)),
+    ));
+    bufs[EST_ATT_E].push(&pair(
+        euler(s.euler),
+        euler(vskye_core::frames::euler_from_quat(&e.q)),
+    ));
+    bufs[EST_ATT_ERR].push(&[deg(e.q.angle_to(&s.state.attitude()))]);
+    bufs[EST_ALT].push(&[
+        -s.state.p_ned.z,
+        -e.p_ned.z,
+        e.baro_altitude_m.unwrap_or(nan),
+    ]);
+    let g = e.gnss_p_ned;
+    bufs[EST_POS].push(&[
+        s.state.p_ned.x,
+        s.state.p_ned.y,
+        e.p_ned.x,
+        e.p_ned.y,
+        g.map_or(nan, |p| p.x),
+        g.map_or(nan, |p| p.y),
+    ]);
+    bufs[EST_AIRSPEED].push(&[
+        s.airspeed,
+        e.airspeed_m_s,
+        e.pitot_airspeed_m_s.unwrap_or(nan),
+        if e.airspeed_valid { 1.0 } else { 0.0 },
+    ]);
+    let gy = e
+        .gyro_rad_s
+        .map_or([nan; 3], |w| [deg(w.x), deg(w.y), deg(w.z)]);
+    bufs[SENS_GYRO].push(&gy);
+    let ac = e.accel_m_s2.map_or([nan; 3], |f| [f.x, f.y, f.z]);
+    bufs[SENS_ACCEL].push(&ac);
+    let b = e.gyro_bias_body;
+    bufs[EST_BIAS].push(&[deg(b.x), deg(b.y), deg(b.z)]);
+}
