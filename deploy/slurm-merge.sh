@@ -1,5 +1,6 @@
 #!/bin/bash
-# The merge step after slurm-sweep.sh's array:
+# The merge step after slurm-sweep.sh's array, submitted like it from the
+# project root (OUT_DIR is relative to where sbatch runs; one CPU):
 #
 #   jid=$(sbatch --parsable deploy/slurm-sweep.sh CAMPAIGN.toml OUT_DIR)
 #   sbatch --dependency=afterok:$jid deploy/slurm-merge.sh OUT_DIR

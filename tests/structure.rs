@@ -1,7 +1,7 @@
 //! The shape issue 13 set for the source tree, kept from coming back:
-//! every source file has a row in the README's Layout table, no file holds
-//! more than 600 lines of non-test code nor any fn more than 150 lines,
-//! and the top-level modules import each other without a cycle. The two
+//! every source file has a row in the Layout table of docs/architecture.md,
+//! no file holds more than 600 lines of non-test code nor any fn more than
+//! 150 lines, and the top-level modules import each other without a cycle. The two
 //! size and cycle checks are the scripts a developer runs by hand
 //! (`scripts/code-sizes.py`, `scripts/import-cycles.py`).
 
@@ -23,13 +23,13 @@ fn rust_files(dir: &Path, out: &mut Vec<String>) {
 }
 
 #[test]
-fn every_source_file_has_a_row_in_the_readme_layout() {
-    let readme = std::fs::read_to_string(common::repo().join("README.md")).unwrap();
-    let layout = readme
+fn every_source_file_has_a_row_in_the_layout() {
+    let doc = std::fs::read_to_string(common::repo().join("docs/architecture.md")).unwrap();
+    let layout = doc
         .split("\n## Layout\n")
         .nth(1)
         .and_then(|s| s.split("\n## ").next())
-        .expect("README has a ## Layout section");
+        .expect("docs/architecture.md has a ## Layout section");
     let mut files = Vec::new();
     for dir in SOURCE_DIRS {
         rust_files(&common::repo().join(dir), &mut files);
@@ -42,7 +42,7 @@ fn every_source_file_has_a_row_in_the_readme_layout() {
             !layout.contains(&format!("`{f}`")) && !layout.contains(&dir)
         })
         .collect();
-    assert!(missing.is_empty(), "not in the README Layout: {missing:?}");
+    assert!(missing.is_empty(), "not in the Layout of docs/architecture.md: {missing:?}");
 }
 
 /// The source trees: the binary's and the two library crates'.
