@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Regenerates the README's "Flying on sensors" tables.
+"""Regenerates the "Flying on sensors" tables of docs/sensors.md.
 
 Flies missions/paper-sensors.toml on the true state and on estimates for
 seeds 1-3 (and seed 1 with the paper's filter), through the built binary

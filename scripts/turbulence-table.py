@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Flies missions in light / moderate / severe Dryden turbulence against calm
-and prints the README's turbulence tables (markdown rows).
+and prints the turbulence tables of docs/atmosphere.md (markdown rows).
 
     python3 scripts/turbulence-table.py [BINARY] [--seeds N]
 

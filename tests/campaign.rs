@@ -189,6 +189,43 @@ fn three_shards_merged_are_the_unsharded_sweep_byte_for_byte() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("run 1 is missing"));
 }
 
+/// The Slurm array asks for one CPU per task (a larger default pends
+/// forever on a smaller node without an error from sbatch), maps an array
+/// that does not start at 0 onto shard indices from 0, and refuses to run
+/// anywhere but from the project root, where it finds run-shard.sh.
+#[test]
+fn the_slurm_script_fits_any_node_and_runs_from_the_project_root() {
+    let script = common::repo().join("deploy/slurm-sweep.sh");
+    let text = std::fs::read_to_string(&script).unwrap();
+    assert!(text.contains("\n#SBATCH --cpus-per-task=1\n"), "{text}");
+    let dir = tempfile::tempdir().unwrap();
+    let cfile = setup(dir.path(), DISPERSED);
+    let task = |submit_dir: &Path| {
+        Command::new("bash")
+            .arg(&script)
+            .arg(&cfile)
+            .arg(dir.path())
+            .env("SLURM_SUBMIT_DIR", submit_dir)
+            .env("SLURM_ARRAY_TASK_ID", "5")
+            .env("SLURM_ARRAY_TASK_MIN", "4")
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env_remove("SLURM_CPUS_PER_TASK")
+            .env("VSKYE_VIZ", BIN)
+            .output()
+            .unwrap()
+    };
+    let elsewhere = task(dir.path());
+    assert_eq!(elsewhere.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&elsewhere.stderr).contains("from the project root"));
+    ok(&task(&common::repo()));
+    let t = RunsTable::parse(
+        &std::fs::read_to_string(dir.path().join("shard-1/runs.csv")).unwrap(),
+    )
+    .unwrap();
+    assert!(t.run_indices().unwrap().iter().all(|i| i % 3 == 1));
+    assert_eq!(t.rows.len(), 4);
+}
+
 /// Mean and standard deviation.
 fn moments(x: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
@@ -558,7 +595,7 @@ fn runs_that_cannot_be_flown_are_counted_not_hidden() {
     // Choices whose first values are fine (the campaign loads: grid values
     // and typical draws are checked before flying), with a second value the
     // loader rejects (below the stall speed: `invalid`) or for which the
-    // fixed-wing design fails (`not_flyable`, see the README's example).
+    // fixed-wing design fails (`not_flyable`, see the example in docs/campaigns.md).
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(
         common::repo().join("campaigns/transition-mission.toml"),

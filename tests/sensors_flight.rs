@@ -262,7 +262,7 @@ fn deterministic_per_seed() {
 
 /// The paper's complementary filter takes the accelerometer for gravity:
 /// measured against the aided filter on the same flight (the figures are
-/// in the README). It flies the take-off and the VTOL legs with a much
+/// in docs/sensors.md). It flies the take-off and the VTOL legs with a much
 /// larger attitude error; the test states that ordering.
 #[test]
 fn paper_filter_against_aided_filter() {
@@ -337,7 +337,7 @@ fn bad_sensor_keys_and_values_are_located() {
 /// whole mission completes on estimates for seeds 1-3, touching down under
 /// 1.5 m/s. (In moderate turbulence the fixed-wing loops on the ground
 /// velocity's α dived: `the_fixed_wing_flies_the_air_relative_alpha_on_sensors`
-/// and README, "Flying on sensors in turbulence".)
+/// and docs/sensors.md, "Flying on sensors in turbulence".)
 #[test]
 fn paper_mission_on_sensors_in_turbulence() {
     use vskye_core::atmosphere::TurbulenceLevel;
@@ -414,8 +414,8 @@ fn paper_mission_on_sensors_in_turbulence() {
 /// the ground α, a downdraft lowered the stall guard's pitch cap into a
 /// dive: moderate seeds 1, 2 and 4 crashed from the circuit; with the
 /// synthetic α none of seeds 1-5 crashes and every one flies its circuit
-/// to the back-transition (which may still time out: README, "Flying on
-/// sensors in turbulence").
+/// to the back-transition (which may still time out: docs/sensors.md,
+/// "Flying on sensors in turbulence").
 #[test]
 fn the_fixed_wing_flies_the_air_relative_alpha_on_sensors() {
     let turbulent = common::mission_text("paper-sensors-turbulent.toml");
@@ -478,7 +478,7 @@ fn the_fixed_wing_flies_the_air_relative_alpha_on_sensors() {
 /// observer, the lean for the wind, the weathervane and the wind-aware
 /// back-transition), the paper mission on sensors completes in moderate
 /// turbulence, where the paper's loops alone time out after the circuit
-/// (seeds 1, 2 and 5; README, "Flying on sensors in turbulence"): every
+/// (seeds 1, 2 and 5; docs/sensors.md, "Flying on sensors in turbulence"): every
 /// transition under 3 m of height lost, the first touch-down under
 /// 1.25 m/s, within the 20 minutes the mission plans for.
 #[test]
