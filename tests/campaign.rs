@@ -218,10 +218,9 @@ fn the_slurm_script_fits_any_node_and_runs_from_the_project_root() {
     assert_eq!(elsewhere.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&elsewhere.stderr).contains("from the project root"));
     ok(&task(&common::repo()));
-    let t = RunsTable::parse(
-        &std::fs::read_to_string(dir.path().join("shard-1/runs.csv")).unwrap(),
-    )
-    .unwrap();
+    let t =
+        RunsTable::parse(&std::fs::read_to_string(dir.path().join("shard-1/runs.csv")).unwrap())
+            .unwrap();
     assert!(t.run_indices().unwrap().iter().all(|i| i % 3 == 1));
     assert_eq!(t.rows.len(), 4);
 }

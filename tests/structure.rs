@@ -42,7 +42,10 @@ fn every_source_file_has_a_row_in_the_layout() {
             !layout.contains(&format!("`{f}`")) && !layout.contains(&dir)
         })
         .collect();
-    assert!(missing.is_empty(), "not in the Layout of docs/architecture.md: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "not in the Layout of docs/architecture.md: {missing:?}"
+    );
 }
 
 /// The source trees: the binary's and the two library crates'.
