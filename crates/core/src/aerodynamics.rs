@@ -12,7 +12,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Below this airspeed (m/s) the aerodynamic force is taken as zero.
-pub const MIN_AIRSPEED_M_S: f64 = 0.1;
+pub(crate) const MIN_AIRSPEED_M_S: f64 = 0.1;
 
 /// Lift coefficient over α ∈ (-π, π] (rad).
 pub fn lift_coefficient(af: &Airframe, alpha: f64) -> f64 {
@@ -30,7 +30,7 @@ pub fn drag_coefficient(af: &Airframe, alpha: f64) -> f64 {
 /// radians, the sine's frequency, ½ρS), so the integrator's four
 /// evaluations per step do no unit conversions.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AeroCoeffs {
+pub(crate) struct AeroCoeffs {
     /// Stall angle α_s (rad).
     alpha_stall: f64,
     /// π/2 / α_s: C_L = C_Lmax sin(k α) reaches its peak at α_s.
@@ -51,9 +51,12 @@ pub struct AeroCoeffs {
 
 /// Air data and loads of one evaluation (hot path; see `AeroState`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct AeroPoint {
+pub(crate) struct AeroPoint {
+    /// Airspeed (m/s).
     pub airspeed: f64,
+    /// Lift (N).
     pub lift_n: f64,
+    /// Drag (N).
     pub drag_n: f64,
     /// Force in body axes (N).
     pub force_body: [f64; 3],
@@ -62,6 +65,7 @@ pub struct AeroPoint {
 }
 
 impl AeroCoeffs {
+    /// The coefficients of `af`, folded once.
     pub fn new(af: &Airframe) -> Self {
         let alpha_stall = af.alpha_stall_deg.to_radians();
         let cl_max = af.cl_max();
@@ -211,7 +215,7 @@ pub struct AeroState {
 
 /// Aerodynamic force and moment for body velocity `v_body`, attitude
 /// `q_body_to_ned` and wind `wind_ned` (m/s, NED), with the air data.
-pub fn aero_loads(
+pub(crate) fn aero_loads(
     af: &Airframe,
     v_body: &Vector3<f64>,
     q_body_to_ned: &UnitQuaternion<f64>,
@@ -227,7 +231,7 @@ pub fn aero_loads(
 
 /// Loads from the air-relative velocity in body axes (sideslip β is left
 /// at 0 here).
-pub fn aero_from_air_velocity(af: &Airframe, v_air_body: &Vector3<f64>) -> AeroState {
+pub(crate) fn aero_from_air_velocity(af: &Airframe, v_air_body: &Vector3<f64>) -> AeroState {
     let p = AeroCoeffs::new(af).loads([v_air_body.x, v_air_body.y, v_air_body.z]);
     AeroState {
         v_air_body: *v_air_body,

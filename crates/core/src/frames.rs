@@ -16,8 +16,11 @@ use std::f64::consts::FRAC_PI_4;
 /// 3-2-1 Euler angles (rad): roll φ about X, pitch θ about Y, yaw ψ about Z.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Euler {
+    /// Roll φ about X (rad).
     pub roll: f64,
+    /// Pitch θ about Y (rad).
     pub pitch: f64,
+    /// Yaw ψ about Z (rad).
     pub yaw: f64,
 }
 
@@ -28,8 +31,11 @@ pub struct Euler {
 /// -x (north of the heading frame), `+psi_v` toward -y.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct VerticalEuler {
+    /// Heading while hovering (rad).
     pub phi_v: f64,
+    /// Tilt of the thrust toward -x of the heading frame (rad).
     pub theta_v: f64,
+    /// Tilt of the thrust toward -y of the heading frame (rad).
     pub psi_v: f64,
 }
 
@@ -144,21 +150,18 @@ pub fn wrap_pi(a: f64) -> f64 {
 
 /// Angle (rad) between the nose axis X_B and straight down: 0 when hovering
 /// nose down, π/2 in level flight.
-pub fn nose_tilt_from_down(q: &UnitQuaternion<f64>) -> f64 {
+pub(crate) fn nose_tilt_from_down(q: &UnitQuaternion<f64>) -> f64 {
     let nose_ned = q * Vector3::x();
     nose_ned.z.clamp(-1.0, 1.0).acos()
-}
-
-/// Yaw-like heading of the nose projected on the ground (rad), usable in any
-/// attitude except nose exactly vertical: atan2(nose_y, nose_x).
-pub fn course_of(v_ned: &Vector3<f64>) -> f64 {
-    v_ned.y.atan2(v_ned.x)
 }
 
 /// Rotation vector (rad, body axes) that takes attitude `q` to `q_ref`:
 /// the small-angle attitude error, non-singular everywhere (it takes the
 /// shorter way round).
-pub fn attitude_error_body(q: &UnitQuaternion<f64>, q_ref: &UnitQuaternion<f64>) -> Vector3<f64> {
+pub(crate) fn attitude_error_body(
+    q: &UnitQuaternion<f64>,
+    q_ref: &UnitQuaternion<f64>,
+) -> Vector3<f64> {
     let mut qe = q.inverse() * q_ref;
     if qe.w < 0.0 {
         qe = UnitQuaternion::new_unchecked(-qe.into_inner());

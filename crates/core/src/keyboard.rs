@@ -16,15 +16,16 @@ use crate::sim::Report;
 use crate::telemetry::Mode;
 
 /// VTOL position nudge per key press (m).
-pub const MOVE_STEP_M: f64 = 1.0;
+pub(crate) const MOVE_STEP_M: f64 = 1.0;
 /// Heading / bearing nudge per key press (deg).
-pub const TURN_STEP_DEG: f64 = 10.0;
+pub(crate) const TURN_STEP_DEG: f64 = 10.0;
 /// Fixed-wing altitude nudge per key press (m).
-pub const ALTITUDE_STEP_M: f64 = 5.0;
+pub(crate) const ALTITUDE_STEP_M: f64 = 5.0;
 /// Fixed-wing airspeed nudge per key press (m/s).
-pub const AIRSPEED_STEP_M_S: f64 = 1.0;
-/// Speed-factor range of `[` / `]`.
+pub(crate) const AIRSPEED_STEP_M_S: f64 = 1.0;
+/// The slowest speed factor of `[` (×1/16).
 pub const MIN_SPEED: f64 = 1.0 / 16.0;
+/// The fastest speed factor of `]` (×64).
 pub const MAX_SPEED: f64 = 64.0;
 
 /// The key map, as `?` prints it.
@@ -52,12 +53,19 @@ pub const KEY_MAP: &[&str] = &[
 /// What a key does.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Action {
+    /// Send this setpoint command to the simulation.
     Command(SetpointCommand),
+    /// Pause or resume the simulated clock.
     TogglePause,
+    /// Double the speed factor.
     Faster,
+    /// Halve the speed factor.
     Slower,
+    /// Print the key map.
     Help,
+    /// End the session (the recording is finished).
     Quit,
+    /// The key means nothing here.
     None,
 }
 
@@ -74,12 +82,19 @@ pub enum Key {
     Char(char),
     /// A character with Ctrl held.
     Ctrl(char),
+    /// The up arrow.
     Up,
+    /// The down arrow.
     Down,
+    /// The left arrow.
     Left,
+    /// The right arrow.
     Right,
+    /// Page Up.
     PageUp,
+    /// Page Down.
     PageDown,
+    /// Escape.
     Esc,
     /// Anything else.
     Other,
@@ -202,10 +217,13 @@ fn input_fields(t: f64, c: &SetpointCommand) -> Vec<(String, toml::Value)> {
 /// Why a session's script could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum ScriptError {
+    /// The mission's own text did not parse again.
     #[error("re-reading the mission")]
     Parse(#[source] toml::de::Error),
+    /// The edited mission did not serialise to TOML.
     #[error("writing the script")]
     Write(#[from] toml::ser::Error),
+    /// The run's seed is above TOML's integer range.
     #[error("the seed {0} does not fit a TOML integer (at most 2^63 - 1)")]
     Seed(u64),
 }

@@ -9,6 +9,8 @@
 //! `vskye-logger` crate, the command line (flags, terminal, progress bars,
 //! exit status) the `vskye-viz` binary.
 
+#![warn(missing_docs)]
+
 pub mod aerodynamics;
 pub mod atmosphere;
 pub mod autopilot;

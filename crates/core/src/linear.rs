@@ -18,7 +18,9 @@ pub struct TransferFunction {
     pub num: Vec<f64>,
     /// Denominator coefficients, highest power first (monic).
     pub den: Vec<f64>,
+    /// Roots of the denominator.
     pub poles: Vec<Complex<f64>>,
+    /// Roots of the numerator.
     pub zeros: Vec<Complex<f64>>,
 }
 
@@ -34,7 +36,7 @@ pub(crate) const CANCEL_TOL: f64 = 1e-4;
 
 impl TransferFunction {
     /// Minimal realisation of (A, b, c) and its transfer function.
-    pub fn from_state_space<const N: usize>(
+    pub(crate) fn from_state_space<const N: usize>(
         name: &str,
         label: &str,
         a: &SMatrix<f64, N, N>,
@@ -237,7 +239,7 @@ pub(crate) fn poly_from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
 }
 
 /// Roots of a real polynomial (descending) from its companion matrix.
-pub fn poly_roots(p: &[f64]) -> Vec<Complex<f64>> {
+pub(crate) fn poly_roots(p: &[f64]) -> Vec<Complex<f64>> {
     let n = p.len() - 1;
     if n == 0 {
         return vec![];
@@ -253,12 +255,12 @@ pub fn poly_roots(p: &[f64]) -> Vec<Complex<f64>> {
 }
 
 /// Horner evaluation of a real polynomial (descending) at complex `s`.
-pub fn poly_eval(p: &[f64], s: Complex<f64>) -> Complex<f64> {
+pub(crate) fn poly_eval(p: &[f64], s: Complex<f64>) -> Complex<f64> {
     p.iter().fold(Complex::new(0.0, 0.0), |acc, c| acc * s + c)
 }
 
 /// A number with 4 significant figures, trailing zeros removed.
-pub fn sig4(x: f64) -> String {
+pub(crate) fn sig4(x: f64) -> String {
     if x == 0.0 {
         return "0".into();
     }

@@ -21,12 +21,16 @@ use serde::Serialize;
 /// How a variable is measured, for its settling band.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Quantity {
+    /// A position or altitude (m).
     Position,
+    /// A speed (m/s).
     Speed,
+    /// An angle (rad).
     Angle,
 }
 
 impl Quantity {
+    /// The settling band's floor: 0.05 m, 0.1 m/s or 0.5° (in rad).
     pub fn floor(self) -> f64 {
         match self {
             Quantity::Position => 0.05,
@@ -39,21 +43,28 @@ impl Quantity {
 /// The RMS and the largest magnitude of an error over some steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RmsMax {
+    /// Root mean square.
     pub rms: f64,
+    /// Largest magnitude.
     pub max: f64,
 }
 
 /// The figures of one variable over one phase.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct VariableMetrics {
+    /// The variable (`x`, `theta_v`, `airspeed`, …).
     pub name: String,
     /// Unit of `max_abs_error` (`m`, `m/s`, `rad`); ISE is in unit²·s.
     pub unit: &'static str,
+    /// Integral of the squared error, ∫e² dt.
     pub ise: f64,
+    /// Worst settling time over the phase's steps (s); `None`: never settled.
     pub settling_time_s: Option<f64>,
+    /// Largest |reference − value| over the phase.
     pub max_abs_error: f64,
     /// Percent of the largest step; 0 when the phase has no step.
     pub overshoot: f64,
+    /// Reference steps detected in the phase (0: measured as regulation).
     pub steps: usize,
 }
 
@@ -69,7 +80,9 @@ struct StepTrack {
 /// Accumulates one variable's error over a phase.
 #[derive(Debug, Clone)]
 pub struct Tracker {
+    /// The variable, as in [`VariableMetrics::name`].
     pub name: String,
+    /// What it measures, for its settling band.
     pub quantity: Quantity,
     dt: f64,
     ise: f64,
@@ -86,6 +99,7 @@ pub struct Tracker {
 }
 
 impl Tracker {
+    /// A tracker sampled every `dt` seconds (the control period).
     pub fn new(name: &str, quantity: Quantity, dt: f64) -> Self {
         Self {
             name: name.to_string(),
@@ -106,7 +120,7 @@ impl Tracker {
     }
 
     /// A step tracker with its own band floor (e.g. metres for fixed wing).
-    pub fn with_floor(name: &str, quantity: Quantity, dt: f64, floor: f64) -> Self {
+    pub(crate) fn with_floor(name: &str, quantity: Quantity, dt: f64, floor: f64) -> Self {
         Self {
             floor: Some(floor),
             ..Self::new(name, quantity, dt)
@@ -114,7 +128,7 @@ impl Tracker {
     }
 
     /// A tracker for a variable with a continuously moving reference.
-    pub fn regulation(name: &str, quantity: Quantity, dt: f64) -> Self {
+    pub(crate) fn regulation(name: &str, quantity: Quantity, dt: f64) -> Self {
         Self {
             regulation: true,
             ..Self::new(name, quantity, dt)
@@ -187,6 +201,8 @@ impl Tracker {
         }
     }
 
+    /// Closes the last step and computes the phase's figures; `unit` is
+    /// the error's unit for the report.
     pub fn finish(mut self, unit: &'static str) -> VariableMetrics {
         self.close_step();
         let settling_time_s = if self.regulation || self.settled.is_empty() {

@@ -43,6 +43,8 @@ fn quarter(x: &mut [u32; 16], a: usize, b: usize, c: usize, d: usize) {
 }
 
 impl StreamRng {
+    /// Stream `stream` of the generator seeded with `seed`: streams of one
+    /// seed are independent, so a consumer's draws never shift another's.
     pub fn new(seed: u64, stream: u64) -> Self {
         let seed = ChaCha8Rng::seed_from_u64(seed).get_seed();
         let mut key = [0u32; 8];

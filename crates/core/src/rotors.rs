@@ -35,7 +35,7 @@ impl Actuators {
     }
 
     /// Clamps to the physical ranges: |δ| ≤ 1, |λ| ≤ the servo limit.
-    pub fn clamped(&self, af: &Airframe) -> Self {
+    pub(crate) fn clamped(&self, af: &Airframe) -> Self {
         let l = af.tilt_limit_rad;
         Self {
             delta_r: self.delta_r.clamp(-1.0, 1.0),
@@ -45,6 +45,7 @@ impl Actuators {
         }
     }
 
+    /// No position is NaN or infinite (a controller's blow-up check).
     pub fn is_finite(&self) -> bool {
         self.delta_r.is_finite()
             && self.delta_l.is_finite()
@@ -69,7 +70,7 @@ pub fn rotor_positions_body(af: &Airframe) -> (Vector3<f64>, Vector3<f64>) {
 /// Total rotor force and moment about the CG in body axes: thrust, thrust
 /// moments and the counter-rotating reaction torques
 /// (`τ_R = +k_τ δ_R a_R`, `τ_L = -k_τ δ_L a_L`).
-pub fn rotor_loads(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vector3<f64>) {
+pub(crate) fn rotor_loads(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vector3<f64>) {
     let r = RotorLoads::new(af, act);
     (r.force_body, r.moment_body)
 }
@@ -79,15 +80,18 @@ pub fn rotor_loads(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vector3<f64
 pub struct RotorLoads {
     /// Thrust vectors (N): right, left.
     pub thrust_r_body: Vector3<f64>,
+    /// Left rotor's thrust vector (N).
     pub thrust_l_body: Vector3<f64>,
     /// Signed thrust along each rotor axis (N, `k_T δ`, < 0 toward the tail): right, left.
     pub thrust_axial_n: [f64; 2],
     /// Total force (N) and moment about the CG (N·m), as `rotor_loads`.
     pub force_body: Vector3<f64>,
+    /// Total moment about the CG (N·m): thrust moments and reaction torques.
     pub moment_body: Vector3<f64>,
 }
 
 impl RotorLoads {
+    /// The rotors' loads with the actuators at `act`.
     pub fn new(af: &Airframe, act: &Actuators) -> Self {
         let (a_r, a_l) = (rotor_axis_body(act.lambda_r), rotor_axis_body(act.lambda_l));
         let (t_r, t_l) = (
@@ -121,6 +125,7 @@ pub struct ActuatorDynamics {
 }
 
 impl ActuatorDynamics {
+    /// Actuators at rest at `initial`, each motor spun up in its sense.
     pub fn new(initial: Actuators) -> Self {
         Self {
             actual: initial,

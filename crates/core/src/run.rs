@@ -18,7 +18,9 @@ pub type SinkError = Box<dyn std::error::Error + Send + Sync>;
 
 /// Where samples go. Implementations do I/O; errors stop that sink only.
 pub trait Sink: Send {
+    /// The sink's name, in its error messages.
     fn name(&self) -> &str;
+    /// Takes one control step's output.
     fn sample(&mut self, out: &StepOutput) -> Result<(), SinkError>;
     /// Called once at the end with the final report and the drop count.
     fn finish(&mut self, report: &Report, dropped: u64) -> Result<(), SinkError>;
@@ -47,18 +49,25 @@ pub enum Pacing {
 
 /// Commands into the simulation thread (keyboard, tests).
 pub enum Control {
+    /// Apply a setpoint command at the next control step.
     Apply(crate::setpoint::SetpointCommand),
+    /// Pause (true) or resume (false) the simulated clock.
     Pause(bool),
+    /// Pace at this many simulated seconds per wall second.
     SetSpeed(f64),
+    /// End the run (as the stop flag does).
     Stop,
 }
 
 /// Options of a run.
 pub struct RunOptions {
+    /// How fast the simulated clock runs against the wall clock.
     pub pacing: Pacing,
     /// Every sample must reach the sinks (a file is written).
     pub lossless: bool,
+    /// Set from anywhere (Ctrl-C, a UI) to end the run at the next step.
     pub stop: Arc<AtomicBool>,
+    /// Commands into the simulation thread, if anything sends them.
     pub controls: Option<Receiver<Control>>,
     /// Status updates (every control step) for a UI, lossy.
     pub status: Option<Sender<crate::telemetry::Sample>>,
@@ -66,8 +75,11 @@ pub struct RunOptions {
 
 /// What a run produced.
 pub struct RunResult {
+    /// The simulation's final report.
     pub report: Report,
+    /// Samples dropped on a full channel (lossy runs only).
     pub dropped: u64,
+    /// One line per sink that failed: `name: error: cause`.
     pub sink_errors: Vec<String>,
 }
 
@@ -76,40 +88,48 @@ enum Msg {
     End(Box<Report>, u64),
 }
 
-/// Runs `sim` to its end (or until `stop`) with `sinks`, returning the report.
-pub fn run(mut sim: Simulation, mut sinks: Vec<Box<dyn Sink>>, opts: RunOptions) -> RunResult {
-    let (tx, rx) = bounded::<Msg>(4096);
-    let consumer = std::thread::Builder::new()
-        .name("sinks".into())
-        .spawn(move || {
-            let mut errors = Vec::new();
-            let mut alive: Vec<bool> = vec![true; sinks.len()];
-            let mut result = None;
-            for msg in rx {
-                match msg {
-                    Msg::Step(out) => {
-                        for (i, s) in sinks.iter_mut().enumerate() {
-                            if alive[i] {
-                                if let Err(e) = s.sample(&out) {
-                                    errors.push(format!("{}: {}", s.name(), one_line(&*e)));
-                                    alive[i] = false;
-                                }
-                            }
+/// The sink thread: feeds each message to the sinks that have not failed,
+/// and at the end finishes them all; returns the final report and drop
+/// count, and the sinks' errors.
+fn consume(
+    rx: Receiver<Msg>,
+    mut sinks: Vec<Box<dyn Sink>>,
+) -> (Option<(Report, u64)>, Vec<String>) {
+    let mut errors = Vec::new();
+    let mut alive: Vec<bool> = vec![true; sinks.len()];
+    let mut result = None;
+    for msg in rx {
+        match msg {
+            Msg::Step(out) => {
+                for (i, s) in sinks.iter_mut().enumerate() {
+                    if alive[i] {
+                        if let Err(e) = s.sample(&out) {
+                            errors.push(format!("{}: {}", s.name(), one_line(&*e)));
+                            alive[i] = false;
                         }
-                    }
-                    Msg::End(report, dropped) => {
-                        for s in sinks.iter_mut() {
-                            if let Err(e) = s.finish(&report, dropped) {
-                                errors.push(format!("{}: {}", s.name(), one_line(&*e)));
-                            }
-                        }
-                        result = Some((*report, dropped));
-                        break;
                     }
                 }
             }
-            (result, errors)
-        })
+            Msg::End(report, dropped) => {
+                for s in sinks.iter_mut() {
+                    if let Err(e) = s.finish(&report, dropped) {
+                        errors.push(format!("{}: {}", s.name(), one_line(&*e)));
+                    }
+                }
+                result = Some((*report, dropped));
+                break;
+            }
+        }
+    }
+    (result, errors)
+}
+
+/// Runs `sim` to its end (or until `stop`) with `sinks`, returning the report.
+pub fn run(mut sim: Simulation, sinks: Vec<Box<dyn Sink>>, opts: RunOptions) -> RunResult {
+    let (tx, rx) = bounded::<Msg>(4096);
+    let consumer = std::thread::Builder::new()
+        .name("sinks".into())
+        .spawn(move || consume(rx, sinks))
         .expect("spawning the sink thread");
 
     let started = Instant::now();

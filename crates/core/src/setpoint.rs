@@ -15,25 +15,31 @@ use serde::{Deserialize, Serialize};
 pub enum SetpointCommand {
     /// Move the VTOL position setpoint (m).
     Move {
+        /// North (m; negative: south).
         #[serde(default)]
         north_m: f64,
+        /// East (m; negative: west).
         #[serde(default)]
         east_m: f64,
+        /// Up (m; negative: down).
         #[serde(default)]
         up_m: f64,
     },
     /// Turn the hover heading (deg), or the bearing in fixed wing.
     Turn {
+        /// Clockwise seen from above (deg).
         #[serde(default)]
         delta_deg: f64,
     },
     /// Change the fixed-wing altitude setpoint (m).
     Altitude {
+        /// Up (m).
         #[serde(default)]
         delta_m: f64,
     },
     /// Change the fixed-wing airspeed setpoint (m/s).
     Airspeed {
+        /// Faster (m/s).
         #[serde(default)]
         delta_m_s: f64,
     },
@@ -46,6 +52,7 @@ pub enum SetpointCommand {
 }
 
 impl SetpointCommand {
+    /// The command in words, for the event log and the status line.
     pub fn describe(&self) -> String {
         match self {
             SetpointCommand::Move {
@@ -64,7 +71,7 @@ impl SetpointCommand {
 
     /// The command as a TOML table: `command` and every field, as serde
     /// writes it.
-    pub fn to_table(&self) -> toml::Table {
+    pub(crate) fn to_table(&self) -> toml::Table {
         toml::Table::try_from(self).expect("a setpoint command is a flat table of numbers")
     }
 

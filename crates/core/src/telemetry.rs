@@ -15,14 +15,21 @@ use std::fmt;
 pub enum Mode {
     /// Resting on the ground before take-off or after landing.
     Ground,
+    /// Climbing vertically on the rotors to the take-off height.
     Takeoff,
+    /// Rotor-borne flight: hover and waypoints on the VTOL cascade.
     Vtol,
+    /// Rotating nose-up and accelerating from the hover onto the wing.
     Transition,
+    /// Wing-borne flight on the fixed-wing loops.
     FixedWing,
+    /// Slowing from the wing back to a rotor-borne hover.
     BackTransition,
+    /// Descending vertically on the rotors to touchdown.
     Landing,
     /// Open-loop actuator run: no controller.
     OpenLoop,
+    /// The flight is lost; the simulation stops stepping the controller.
     Crashed,
 }
 
@@ -42,6 +49,7 @@ impl Mode {
         }
     }
 
+    /// Every mode, in declaration order (sinks iterate it for legends and counts).
     pub const ALL: [Mode; 9] = [
         Mode::Ground,
         Mode::Takeoff,
@@ -76,6 +84,7 @@ pub enum Flying {
     TransitionRotorBorne,
     /// The transition once the rotors push, and its fixed-wing loops.
     TransitionWingBorne,
+    /// The fixed-wing loops (cruise, waypoints, turns).
     FixedWing,
     /// The back-transition's reversal and deceleration on the wing.
     BackTransitionWingBorne,
@@ -112,15 +121,21 @@ pub struct References {
     pub vz: Option<f64>,
     /// Hover heading φ_v reference (rad).
     pub heading: Option<f64>,
+    /// Vertical Euler θ_v reference (rad): thrust tilt toward -x of the heading frame.
     pub theta_v: Option<f64>,
+    /// Vertical Euler ψ_v reference (rad): thrust tilt toward -y of the heading frame.
     pub psi_v: Option<f64>,
     /// Heading-rate reference p (rad/s).
     pub rate_p: Option<f64>,
+    /// 3-2-1 roll reference φ (rad), fixed wing.
     pub roll: Option<f64>,
+    /// 3-2-1 pitch reference θ (rad), fixed wing.
     pub pitch: Option<f64>,
+    /// 3-2-1 yaw reference ψ (rad), fixed wing.
     pub yaw: Option<f64>,
     /// Bearing to the target (rad), fixed wing.
     pub bearing: Option<f64>,
+    /// Airspeed reference (m/s), fixed wing.
     pub airspeed: Option<f64>,
 }
 
@@ -132,14 +147,23 @@ pub struct Sample {
     pub step: u64,
     /// Simulated time (s).
     pub t: f64,
+    /// The true plant state (position, velocity, attitude, body rates).
     pub state: State,
+    /// True velocity over the ground (m/s, NED).
     pub v_ned: Vector3<f64>,
+    /// True attitude as 3-2-1 Euler angles (rad).
     pub euler: Euler,
+    /// True attitude as the paper's vertical Euler angles (rad).
     pub vertical: VerticalEuler,
+    /// True airspeed (m/s), relative to the air at the aircraft.
     pub airspeed: f64,
+    /// True angle of attack (rad).
     pub alpha: f64,
+    /// True sideslip angle (rad).
     pub beta: f64,
+    /// Wing lift (N).
     pub lift_n: f64,
+    /// Wing drag (N).
     pub drag_n: f64,
     /// Actuator command from the controller (or open-loop table).
     pub cmd: Actuators,
@@ -147,15 +171,19 @@ pub struct Sample {
     pub actual: Actuators,
     /// Rotor thrust vectors (N, body axes): right, left.
     pub thrust_r_body: Vector3<f64>,
+    /// Left rotor's thrust vector (N, body axes).
     pub thrust_l_body: Vector3<f64>,
     /// Signed thrust along each rotor axis (N, < 0 toward the tail): right, left.
     pub thrust_axial_n: [f64; 2],
+    /// The references the active controller flies to this step.
     pub refs: References,
+    /// The state machine's flight mode.
     pub mode: Mode,
     /// Which controller flies this step.
     pub flying: Flying,
     /// Index of the mission phase being flown.
     pub phase: usize,
+    /// The landing gear touches the ground.
     pub on_ground: bool,
     /// Load factor: aerodynamic + rotor force over weight.
     pub load_factor: f64,
@@ -176,39 +204,50 @@ pub struct Sensed {
     pub valid: bool,
     /// Estimated attitude, body → NED.
     pub q: nalgebra::UnitQuaternion<f64>,
+    /// Estimated position (m, NED).
     pub p_ned: Vector3<f64>,
+    /// Estimated velocity over the ground (m/s, NED).
     pub v_ned: Vector3<f64>,
     /// Airspeed the controllers read (m/s), and whether the pitot gave it.
     pub airspeed_m_s: f64,
+    /// The pitot gave that airspeed (false: it is a fallback, not a reading).
     pub airspeed_valid: bool,
     /// Angle of attack the controllers read (rad): the synthetic α where
     /// it is air-relative (`estimator::flow`), else the ground velocity's.
     pub alpha_rad: f64,
+    /// Estimated gyro bias (rad/s, body).
     pub gyro_bias_body: Vector3<f64>,
+    /// Estimated accelerometer bias (m/s², NED).
     pub accel_bias_ned: Vector3<f64>,
+    /// GNSS fixes correct the navigation filter (false: dead reckoning).
     pub gnss_aided: bool,
     /// Mean gyro and accelerometer readings of the period (body; `None`:
     /// no IMU sample delivered in it).
     pub gyro_rad_s: Option<Vector3<f64>>,
+    /// Mean accelerometer specific force of the period (m/s², body).
     pub accel_m_s2: Option<Vector3<f64>>,
     /// Barometric altitude (m), the latest of the period.
     pub baro_altitude_m: Option<f64>,
     /// A GNSS fix delivered in the period: position (NED, m) and the time
     /// it was measured (s; delivered `latency` later).
     pub gnss_p_ned: Option<Vector3<f64>>,
+    /// When that fix was measured (s).
     pub gnss_t_meas_s: Option<f64>,
     /// Pitot: dynamic pressure (Pa) and the airspeed it gives (m/s).
     pub pitot_dp_pa: Option<f64>,
+    /// The airspeed the pitot's dynamic pressure gives (m/s).
     pub pitot_airspeed_m_s: Option<f64>,
 }
 
 /// Something that happened, with the simulated time it happened at.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Event {
+    /// Simulated time it happened at (s).
     pub t: f64,
     /// How much it matters (the event log's colour and filter).
     pub level: Level,
     #[serde(flatten)]
+    /// What happened.
     pub kind: EventKind,
 }
 
@@ -218,6 +257,7 @@ pub struct Event {
 pub enum Level {
     /// Routine detail (setpoint changes).
     Debug,
+    /// A notable step of the flight (mode and phase changes, waypoints).
     Info,
     /// Something did not go as planned: a time-out, the duration cap, an
     /// ignored command, a manoeuvre that cannot be flown.
@@ -228,7 +268,7 @@ pub enum Level {
 
 impl EventKind {
     /// The level of this kind of event when nothing says otherwise.
-    pub fn default_level(&self) -> Level {
+    pub(crate) fn default_level(&self) -> Level {
         match self {
             EventKind::Crash { .. } => Level::Critical,
             EventKind::SetpointChange { .. } => Level::Debug,
@@ -239,33 +279,55 @@ impl EventKind {
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
+/// What an [`Event`] reports; serialised with an `event` tag for the JSON log.
 pub enum EventKind {
+    /// The state machine changed flight mode.
     ModeChange {
+        /// Mode left.
         from: Mode,
+        /// Mode entered.
         to: Mode,
+        /// Why (the condition that fired).
         reason: String,
     },
+    /// A mission phase started.
     PhaseStart {
+        /// Index of the phase in the mission.
         index: usize,
+        /// The phase's name.
         name: String,
     },
+    /// A waypoint of a phase was reached.
     WaypointReached {
+        /// Index of the phase.
         phase: usize,
+        /// Index of the waypoint within the phase.
         index: usize,
+        /// Distance from the waypoint when it counted as reached (m).
         miss_distance_m: f64,
     },
+    /// A setpoint changed (keyboard or mission).
     SetpointChange {
+        /// What changed, in words.
         description: String,
     },
+    /// The aircraft left the ground.
     LiftOff,
+    /// The aircraft touched the ground.
     Touchdown {
+        /// Speed at contact (m/s).
         speed_m_s: f64,
+        /// Angle between the nose and straight down at contact (°; 0 nose down).
         tilt_deg: f64,
     },
+    /// The flight is lost.
     Crash {
+        /// Why (a hard landing, a ground strike, a numerical blow-up).
         reason: String,
     },
+    /// A free-form notice.
     Info {
+        /// The notice.
         message: String,
     },
 }

@@ -58,11 +58,17 @@ const POE_W20_KT: [f64; 3] = [15.0, 30.0, 45.0];
 /// Intensities (m/s) and scale lengths (m) at one height.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DrydenScales {
+    /// Longitudinal intensity σ_u (m/s).
     pub sigma_u: f64,
+    /// Lateral intensity σ_v (m/s).
     pub sigma_v: f64,
+    /// Vertical intensity σ_w (m/s).
     pub sigma_w: f64,
+    /// Longitudinal scale length L_u (m).
     pub l_u: f64,
+    /// Lateral scale length L_v (m).
     pub l_v: f64,
+    /// Vertical scale length L_w (m).
     pub l_w: f64,
 }
 

@@ -24,29 +24,29 @@
 //! north), v horizontal to its right, w down. See [`Atmosphere::wind_ned`]
 //! for the hover rule.
 
-pub mod dryden;
-pub mod gust;
-pub mod shear;
+pub(crate) mod dryden;
+pub(crate) mod gust;
+pub(crate) mod shear;
 pub mod spec;
 
-pub use dryden::{dryden_scales, DrydenFilter, DrydenScales};
-pub use shear::Shear;
+pub(crate) use dryden::{dryden_scales, DrydenFilter};
+pub(crate) use shear::Shear;
 pub use spec::{GustSpec, ShearLaw, ShearSpec, TurbulenceLevel, WindSpec};
 
 use crate::rng::StreamRng;
 use nalgebra::Vector3;
 
 /// The ChaCha stream id of the turbulence ("ATMO").
-pub const ATMOSPHERE_STREAM: u64 = 0x4154_4d4f;
+pub(crate) const ATMOSPHERE_STREAM: u64 = 0x4154_4d4f;
 /// Below this horizontal speed relative to the mean wind (m/s) the u axis
 /// is not taken from the velocity (its direction is noise): it is held.
-pub const AXIS_MIN_SPEED_M_S: f64 = 0.5;
+pub(crate) const AXIS_MIN_SPEED_M_S: f64 = 0.5;
 /// Fastest turn of the u axis (rad/s). When the aircraft sets off in a new
 /// direction after hovering, the axes swing round at this rate instead of
 /// jumping, which would rotate the turbulence vector in one step (a
 /// several-m/s step gust that the standard does not contain). Well above
 /// the fixed-wing turn rates (≈ 0.35 rad/s), so turns are followed.
-pub const AXIS_MAX_RATE_RAD_S: f64 = 1.0;
+pub(crate) const AXIS_MAX_RATE_RAD_S: f64 = 1.0;
 
 /// The air at the aircraft, split for plots (m/s, NED).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -128,7 +128,7 @@ impl Atmosphere {
     }
 
     /// The mean wind (m/s, NED) at `h_agl_m`, shear applied.
-    pub fn mean_wind_ned(&self, h_agl_m: f64) -> Vector3<f64> {
+    pub(crate) fn mean_wind_ned(&self, h_agl_m: f64) -> Vector3<f64> {
         shear::mean_wind_ned(&self.mean_ref_ned, self.shear.as_ref(), h_agl_m)
     }
 

@@ -9,12 +9,16 @@ use nalgebra::Vector3;
 pub enum Shear {
     /// W(h) = W_ref (h/h_ref)^exponent, zero at and below the ground.
     Power {
+        /// The power law's exponent.
         exponent: f64,
+        /// Height the mean wind is given at (m AGL).
         reference_height_m: f64,
     },
     /// W(h) = W_ref ln(h/z0)/ln(h_ref/z0), zero at and below z0.
     Log {
+        /// Surface roughness length z0 (m).
         roughness_length_m: f64,
+        /// Height the mean wind is given at (m AGL).
         reference_height_m: f64,
     },
 }

@@ -17,6 +17,7 @@ pub struct Allocator {
 }
 
 impl Allocator {
+    /// The allocator of `af` (its inertia inverted once).
     pub fn new(af: &Airframe) -> Self {
         let j_inv = inertia(af)
             .try_inverse()
@@ -293,6 +294,7 @@ struct Limits {
 /// What [`Allocator::allocate_prioritised`] commanded and achieved.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Allocation {
+    /// The virtual inputs commanded.
     pub u: Virtual,
     /// Rotor angular acceleration the linearised map predicts for `u`.
     pub predicted: Vector3<f64>,

@@ -12,12 +12,15 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// (fixed wing, transition and back-transition alike).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeLoops {
-    /// 3-2-1 attitude references (rad).
+    /// Roll reference φ (rad), 3-2-1.
     pub roll_ref: f64,
+    /// Pitch reference θ (rad).
     pub pitch_ref: f64,
+    /// Yaw reference ψ (rad).
     pub yaw_ref: f64,
-    /// Body-axis attitude error (rad) and angular-acceleration demand (rad/s²).
+    /// Body-axis attitude error (rad).
     pub attitude_error: Vector3<f64>,
+    /// Angular-acceleration demand of the loops (rad/s², body axes).
     pub accel_demand: Vector3<f64>,
 }
 
@@ -25,16 +28,19 @@ pub struct AttitudeLoops {
 /// angular-acceleration demand (rad/s²).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AttitudePids {
+    /// The loops of body x, y and z.
     pub axes: [Pid; 3],
 }
 
 impl AttitudePids {
+    /// Three loops with these gains, sampled every `ts` seconds.
     pub fn new([x, y, z]: [PidGains; 3], ts: f64) -> Self {
         Self {
             axes: [Pid::new(x, ts), Pid::new(y, ts), Pid::new(z, ts)],
         }
     }
 
+    /// Forgets every loop's memory.
     pub fn reset(&mut self) {
         self.axes.iter_mut().for_each(Pid::reset);
     }

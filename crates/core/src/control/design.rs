@@ -68,14 +68,23 @@ pub fn place_pid(
 /// and all closed-loop poles of the continuous-time loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlacedPid {
+    /// Proportional gain K_c.
     pub kc: f64,
+    /// Integral time T_i (s; ∞: no integral).
     pub ti: f64,
+    /// Derivative time T_d (s).
     pub td: f64,
+    /// Closed-loop poles of the continuous-time loop.
     pub poles: Vec<Complex<f64>>,
 }
 
 /// Roots of `s·den + (kd s² + kp s + ki)·num`.
-pub fn closed_loop_poles(tf: &TransferFunction, kp: f64, ki: f64, kd: f64) -> Vec<Complex<f64>> {
+pub(crate) fn closed_loop_poles(
+    tf: &TransferFunction,
+    kp: f64,
+    ki: f64,
+    kd: f64,
+) -> Vec<Complex<f64>> {
     let mut sd = tf.den.clone();
     sd.push(0.0);
     let c = [kd, kp, ki];

@@ -32,7 +32,7 @@ pub fn mix(u: &Virtual) -> Actuators {
 }
 
 /// Actuators → virtual inputs.
-pub fn unmix(a: &Actuators) -> Virtual {
+pub(crate) fn unmix(a: &Actuators) -> Virtual {
     Virtual {
         u1: 0.5 * (a.delta_l - a.delta_r),
         u2: -(a.lambda_r + a.lambda_l),

@@ -6,18 +6,19 @@
 //! transitions, and the [`Estimate`] every controller reads. The flight controllers (`vtol`, `fixed_wing`,
 //! `transition`, `back_transition`) are built from these.
 
-pub mod allocator;
+pub(crate) mod allocator;
 pub mod attitude;
 pub mod design;
 pub mod estimate;
-pub mod mixer;
+pub(crate) mod mixer;
 pub mod pid;
-pub mod rotor_hold;
-pub mod shaping;
+pub(crate) mod rotor_hold;
+pub(crate) mod shaping;
 
 pub use allocator::{Allocation, Allocator};
 pub use attitude::{AttitudeLoops, AttitudePids};
 pub use estimate::Estimate;
-pub use mixer::{mix, unmix, Virtual};
+pub(crate) use mixer::unmix;
+pub use mixer::{mix, Virtual};
 pub use pid::{Pid, PidGains};
-pub use rotor_hold::RotorHold;
+pub(crate) use rotor_hold::RotorHold;

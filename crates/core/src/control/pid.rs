@@ -50,6 +50,8 @@ pub struct PidGains {
 }
 
 impl PidGains {
+    /// ISA gains K_c, T_i (s), T_d (s) and the output range, with no
+    /// offset, derivative on the error and integration everywhere.
     pub const fn new(kc: f64, ti: f64, td: f64, min: f64, max: f64) -> Self {
         Self {
             kc,
@@ -64,22 +66,28 @@ impl PidGains {
         }
     }
 
-    pub const fn with_integral_zone(mut self, zone: f64) -> Self {
+    /// Integrates only while |error| is within `zone`.
+    pub(crate) const fn with_integral_zone(mut self, zone: f64) -> Self {
         self.integral_zone = zone;
         self
     }
 
-    pub const fn with_integration_at_rest(mut self, rate: f64) -> Self {
+    /// Integrates outside the zone too while the measurement's rate is
+    /// below `rate` (see `integrate_at_rest_below`).
+    pub(crate) const fn with_integration_at_rest(mut self, rate: f64) -> Self {
         self.integrate_at_rest_below = rate;
         self
     }
 
-    pub const fn with_offset(mut self, offset: f64) -> Self {
+    /// Adds `offset` to the output (a feed-forward trim).
+    pub(crate) const fn with_offset(mut self, offset: f64) -> Self {
         self.offset = offset;
         self
     }
 
-    pub const fn d_on_measurement(mut self) -> Self {
+    /// Differentiates the measurement, not the error (no kick on a
+    /// reference step).
+    pub(crate) const fn d_on_measurement(mut self) -> Self {
         self.d_on_measurement = true;
         self
     }
@@ -120,6 +128,7 @@ impl PidGains {
 /// One PID loop with its memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pid {
+    /// The loop's gains.
     pub gains: PidGains,
     /// Sample period Ts (s).
     pub ts: f64,
@@ -130,6 +139,7 @@ pub struct Pid {
 }
 
 impl Pid {
+    /// A loop at rest with these gains, sampled every `ts` seconds.
     pub fn new(gains: PidGains, ts: f64) -> Self {
         Self {
             gains,
@@ -147,12 +157,13 @@ impl Pid {
         self.saturated = false;
     }
 
+    /// The integral term's current value (output units).
     pub fn integral(&self) -> f64 {
         self.integral
     }
 
     /// Sets the integral (e.g. to turn a lean held in a rotating frame).
-    pub fn set_integral(&mut self, i: f64) {
+    pub(crate) fn set_integral(&mut self, i: f64) {
         self.integral = i;
     }
 
@@ -180,14 +191,14 @@ impl Pid {
     /// derivative memory is updated, unlike a preload): an outer limit or
     /// a short actuator clips what this loop asks for, so winding on would
     /// only store error to unwind later.
-    pub fn update_holding(&mut self, r: f64, y: f64, hold: bool) -> f64 {
+    pub(crate) fn update_holding(&mut self, r: f64, y: f64, hold: bool) -> f64 {
         self.update_inner(r, y, None, !hold)
     }
 
     /// One sample where the measurement's rate `y_rate` is known (e.g. a
     /// velocity): with `d_on_measurement` the derivative term is then
     /// `−Kc·Td·y_rate` instead of a finite difference.
-    pub fn update_with_rate(&mut self, r: f64, y: f64, y_rate: f64) -> f64 {
+    pub(crate) fn update_with_rate(&mut self, r: f64, y: f64, y_rate: f64) -> f64 {
         self.update_inner(r, y, Some(y_rate), true)
     }
 

@@ -108,6 +108,7 @@ impl Dwell {
         self.since
     }
 
+    /// Forgets the condition's start.
     pub fn reset(&mut self) {
         self.since = None;
     }

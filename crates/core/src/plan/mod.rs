@@ -8,9 +8,10 @@
 
 use crate::frames::vertical_from_quat;
 use crate::mission::{Mission, Phase, PlannedPhase, SetpointStep, TransitionStrategy, Waypoint};
-use crate::sim::DEFAULT_CAP_S;
 use nalgebra::Vector3;
-use std::fmt::Write;
+
+mod describe;
+pub use describe::describe;
 
 /// Allowance for the aircraft to settle at a VTOL waypoint or altitude (s).
 pub const SETTLE_S: f64 = 2.0;
@@ -258,6 +259,35 @@ fn transition_leg(
     )
 }
 
+/// A fixed-wing phase's legs, flown at each waypoint's airspeed or the
+/// phase's; the heading ends along the last leg. Returns the legs and the
+/// phase's summary and rough duration.
+fn fixed_wing_legs(
+    waypoints: &[Waypoint],
+    airspeed_m_s: f64,
+    pos: &mut Vector3<f64>,
+    heading: &mut f64,
+) -> (Vec<Leg>, (String, f64)) {
+    let legs = legs_through(
+        pos,
+        waypoints,
+        |w| w.airspeed_m_s.unwrap_or(airspeed_m_s),
+        0.0,
+    );
+    if let Some(l) = legs.last() {
+        let d = l.to_ned - l.from_ned;
+        if d.xy().norm() > 1e-9 {
+            *heading = d.y.atan2(d.x);
+        }
+    }
+    let t = legs.iter().map(|l| l.duration_s).sum();
+    let summary = (
+        format!("{} waypoint(s) at {airspeed_m_s} m/s", waypoints.len()),
+        t,
+    );
+    (legs, summary)
+}
+
 fn plan_phase(
     index: usize,
     p: &PlannedPhase,
@@ -334,23 +364,9 @@ fn plan_phase(
             waypoints,
             airspeed_m_s,
         } => {
-            legs = legs_through(
-                pos,
-                waypoints,
-                |w| w.airspeed_m_s.unwrap_or(*airspeed_m_s),
-                0.0,
-            );
-            if let Some(l) = legs.last() {
-                let d = l.to_ned - l.from_ned;
-                if d.xy().norm() > 1e-9 {
-                    *heading = d.y.atan2(d.x);
-                }
-            }
-            let t = legs.iter().map(|l| l.duration_s).sum();
-            (
-                format!("{} waypoint(s) at {airspeed_m_s} m/s", waypoints.len()),
-                t,
-            )
+            let (fw_legs, summary) = fixed_wing_legs(waypoints, *airspeed_m_s, pos, heading);
+            legs = fw_legs;
+            summary
         }
         Phase::BackTransition => ("back to hover".to_string(), TRANSITION_S),
         Phase::Land { climb_rate_m_s } => {
@@ -381,187 +397,4 @@ fn plan_phase(
         duration_s,
         distance_m,
     }
-}
-
-/// The plan as `check` prints it.
-pub fn describe(m: &Mission) -> String {
-    let plan = Plan::of(m);
-    let mut s = String::new();
-    let name = if m.name.is_empty() {
-        "(unnamed)"
-    } else {
-        &m.name
-    };
-    let _ = writeln!(s, "mission `{name}`");
-    for line in m.description.trim().lines() {
-        let _ = writeln!(s, "  | {}", line.trim_end());
-    }
-    describe_setup(&mut s, m);
-    let _ = writeln!(s, "  phases:");
-    for p in &plan.phases {
-        describe_phase(&mut s, m, p);
-    }
-    if !m.inputs.is_empty() {
-        let first = m.inputs.first().map_or(0.0, |i| i.t);
-        let last = m.inputs.last().map_or(0.0, |i| i.t);
-        let _ = writeln!(
-            s,
-            "  inputs: {} scripted setpoint change(s) from t = {first} s to {last} s",
-            m.inputs.len()
-        );
-    }
-    let _ = writeln!(
-        s,
-        "  total: ≈ {}, {} flown",
-        fmt_s(plan.duration_s),
-        fmt_m(plan.distance_m)
-    );
-    if let Some(cap) = m.duration_s {
-        if m.open_loop.is_empty() && cap < plan.duration_s {
-            let _ = writeln!(
-                s,
-                "  note: the duration cap ({}) ends the flight before the plan does",
-                fmt_s(cap)
-            );
-        }
-    }
-    s
-}
-
-/// Where and how the flight starts, the air, the gains (and what
-/// overrides them), the timing and the sensors.
-fn describe_setup(s: &mut String, m: &Mission) {
-    let ic = &m.initial;
-    let st = &ic.state;
-    let start = if !m.open_loop.is_empty() {
-        format!("at {}, open loop", fmt_ned(&st.p_ned))
-    } else if ic.on_ground {
-        format!("on the ground at {}", fmt_ned(&st.p_ned))
-    } else if st.v_body.norm() > 1.0 {
-        format!(
-            "flying at {} ({} m/s)",
-            fmt_ned(&st.p_ned),
-            num(st.v_body.norm())
-        )
-    } else {
-        format!(
-            "in hover at {} (altitude {} m)",
-            fmt_ned(&st.p_ned),
-            num(-st.p_ned.z)
-        )
-    };
-    let heading = start_heading(m);
-    let _ = writeln!(s, "  start: {start}, heading {}", deg(heading));
-    let w = m.wind_ned;
-    if w.norm() == 0.0 {
-        let _ = writeln!(s, "  wind: calm");
-    } else {
-        let from = (-w.y).atan2(-w.x);
-        let _ = writeln!(
-            s,
-            "  wind: {} m/s from {} (velocity_ned {})",
-            num(w.norm()),
-            deg(from),
-            fmt_ned(&w)
-        );
-    }
-    let _ = writeln!(s, "  air: {}", m.wind.describe());
-    let mut overrides = Vec::new();
-    match crate::autopilot::gains::Gains::named(&m.airframe, m.gains.set) {
-        Ok(named) => {
-            let vtol = changed_loops(&named.vtol, &m.gains.vtol);
-            if !vtol.is_empty() {
-                overrides.push(format!("controller.vtol ({})", vtol.join(", ")));
-            }
-            if let (Ok(a), Ok(b)) = (&named.fixed_wing, &m.gains.fixed_wing) {
-                let fw = changed_loops(a, b);
-                if !fw.is_empty() {
-                    overrides.push(format!("controller.fixed_wing ({})", fw.join(", ")));
-                }
-            }
-        }
-        Err(e) => overrides.push(format!(
-            "controller.vtol (the {} set alone is invalid for this airframe: {e})",
-            m.gains.set.name()
-        )),
-    }
-    if m.airframe != crate::params::Airframe::default() {
-        overrides.push("airframe".into());
-    }
-    let _ = writeln!(
-        s,
-        "  gains: {}{}",
-        m.gains.set.name(),
-        if overrides.is_empty() {
-            String::new()
-        } else {
-            format!("; overrides: {}", overrides.join(", "))
-        }
-    );
-    let _ = writeln!(
-        s,
-        "  timing: control {} Hz, physics step {} ms; seed {}; duration cap {}",
-        num(1.0 / m.timing.control_period_s),
-        m.timing.physics_dt_s * 1e3,
-        m.seed,
-        m.duration_s
-            .map_or(format!("none (default {})", fmt_s(DEFAULT_CAP_S)), fmt_s)
-    );
-    s.push_str(&m.sensors.describe());
-    if m.sensors.enabled {
-        s.push_str(&m.estimator.describe());
-    }
-}
-
-/// A phase's line, then one per leg (with a waypoint's radius, hold,
-/// heading and airspeed) and its details.
-fn describe_phase(s: &mut String, m: &Mission, p: &PlanPhase) {
-    let _ = writeln!(
-        s,
-        "  {:>3}. {} `{}`: {}  [≈ {}]",
-        p.index,
-        p.kind,
-        p.name,
-        p.summary,
-        fmt_s(p.duration_s)
-    );
-    for (j, l) in p.legs.iter().enumerate() {
-        let extra = match m.phases.get(p.index).map(|x| &x.phase) {
-            Some(Phase::Vtol { waypoints, .. }) | Some(Phase::FixedWing { waypoints, .. }) => {
-                let w = &waypoints[j];
-                let mut e = format!(", within {} m", num(w.acceptance_radius_m));
-                if w.hold_s > 0.0 {
-                    let _ = write!(e, ", hold {}", fmt_s(w.hold_s));
-                }
-                if let Some(h) = w.heading {
-                    let _ = write!(e, ", heading {}", deg(h));
-                }
-                if let Some(v) = w.airspeed_m_s {
-                    let _ = write!(e, ", {v} m/s");
-                }
-                format!("waypoint {j} {}{e}", fmt_ned(&l.to_ned))
-            }
-            _ => format!("{} → {}", fmt_ned(&l.from_ned), fmt_ned(&l.to_ned)),
-        };
-        let _ = writeln!(
-            s,
-            "         {extra}: leg {}, ≈ {}",
-            fmt_m(l.distance_m),
-            fmt_s(l.duration_s)
-        );
-    }
-    for d in &p.details {
-        let _ = writeln!(s, "         {d}");
-    }
-}
-
-/// The loops (top-level entries) in which two gain sets differ.
-fn changed_loops<G: serde::Serialize>(base: &G, flown: &G) -> Vec<String> {
-    let (Ok(a), Ok(b)) = (toml::Table::try_from(base), toml::Table::try_from(flown)) else {
-        return Vec::new();
-    };
-    b.into_iter()
-        .filter(|(k, v)| a.get(k) != Some(v))
-        .map(|(k, _)| k)
-        .collect()
 }
