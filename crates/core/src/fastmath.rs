@@ -13,7 +13,7 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 /// reduction (ratios above 0.66 shifted by π/4) and rational approximation
 /// of degree 4/5.
 #[inline(always)]
-pub fn atan_octant(num: f64, den: f64) -> f64 {
+pub(crate) fn atan_octant(num: f64, den: f64) -> f64 {
     // Both reduced arguments are divided for in parallel; the comparison
     // only picks one.
     let direct = num / den;
@@ -46,14 +46,14 @@ fn atan_reduced(arg: f64) -> f64 {
 /// The angle in [0, π/2] of the vector (|x|, |y|): atan2(|y|, |x|).
 /// `(0, 0)` gives 0. Non-finite input gives NaN.
 #[inline(always)]
-pub fn atan2_quadrant(y: f64, x: f64) -> f64 {
+pub(crate) fn atan2_quadrant(y: f64, x: f64) -> f64 {
     atan2_quadrant_pair(y, x).0
 }
 
 /// `atan2_quadrant` and its complement π/2 − it, each computed directly
 /// from the octant's atan (no subtraction chained after the other).
 #[inline(always)]
-pub fn atan2_quadrant_pair(y: f64, x: f64) -> (f64, f64) {
+pub(crate) fn atan2_quadrant_pair(y: f64, x: f64) -> (f64, f64) {
     let (ax, ay) = (x.abs(), y.abs());
     if ay > ax {
         let r = atan_octant(ax, ay);
@@ -72,7 +72,7 @@ pub fn atan2_quadrant_pair(y: f64, x: f64) -> (f64, f64) {
 /// atan2 over all four quadrants (relative error ~1e-16, like libm's).
 /// Signed zeros and infinities go to libm.
 #[inline(always)]
-pub fn fast_atan2(y: f64, x: f64) -> f64 {
+pub(crate) fn fast_atan2(y: f64, x: f64) -> f64 {
     if !(x.is_finite() && y.is_finite()) || (x == 0.0 && y == 0.0) {
         return y.atan2(x);
     }
@@ -84,7 +84,7 @@ pub fn fast_atan2(y: f64, x: f64) -> f64 {
 /// sin x for x ∈ [0, π/2]: fdlibm's kernels (sine below π/4, cosine of
 /// the complement above), accurate to < 1 ulp there.
 #[inline(always)]
-pub fn sin_quadrant(x: f64) -> f64 {
+pub(crate) fn sin_quadrant(x: f64) -> f64 {
     if x <= FRAC_PI_4 {
         kernel_sin(x)
     } else {

@@ -150,7 +150,7 @@ pub fn wrap_pi(a: f64) -> f64 {
 
 /// Angle (rad) between the nose axis X_B and straight down: 0 when hovering
 /// nose down, π/2 in level flight.
-pub(crate) fn nose_tilt_from_down(q: &UnitQuaternion<f64>) -> f64 {
+pub fn nose_tilt_from_down(q: &UnitQuaternion<f64>) -> f64 {
     let nose_ned = q * Vector3::x();
     nose_ned.z.clamp(-1.0, 1.0).acos()
 }
@@ -158,10 +158,7 @@ pub(crate) fn nose_tilt_from_down(q: &UnitQuaternion<f64>) -> f64 {
 /// Rotation vector (rad, body axes) that takes attitude `q` to `q_ref`:
 /// the small-angle attitude error, non-singular everywhere (it takes the
 /// shorter way round).
-pub(crate) fn attitude_error_body(
-    q: &UnitQuaternion<f64>,
-    q_ref: &UnitQuaternion<f64>,
-) -> Vector3<f64> {
+pub fn attitude_error_body(q: &UnitQuaternion<f64>, q_ref: &UnitQuaternion<f64>) -> Vector3<f64> {
     let mut qe = q.inverse() * q_ref;
     if qe.w < 0.0 {
         qe = UnitQuaternion::new_unchecked(-qe.into_inner());

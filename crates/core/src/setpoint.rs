@@ -71,7 +71,7 @@ impl SetpointCommand {
 
     /// The command as a TOML table: `command` and every field, as serde
     /// writes it.
-    pub(crate) fn to_table(&self) -> toml::Table {
+    pub(crate) fn to_table(self) -> toml::Table {
         toml::Table::try_from(self).expect("a setpoint command is a flat table of numbers")
     }
 

@@ -29,7 +29,7 @@ pub enum Mode {
     Landing,
     /// Open-loop actuator run: no controller.
     OpenLoop,
-    /// The flight is lost; the simulation stops stepping the controller.
+    /// The flight is lost (a crash ends the run).
     Crashed,
 }
 
@@ -303,7 +303,7 @@ pub enum EventKind {
         phase: usize,
         /// Index of the waypoint within the phase.
         index: usize,
-        /// Distance from the waypoint when it counted as reached (m).
+        /// Closest approach to the waypoint on the way to it (m).
         miss_distance_m: f64,
     },
     /// A setpoint changed (keyboard or mission).

@@ -37,16 +37,16 @@ use crate::rng::StreamRng;
 use nalgebra::Vector3;
 
 /// The ChaCha stream id of the turbulence ("ATMO").
-pub(crate) const ATMOSPHERE_STREAM: u64 = 0x4154_4d4f;
+pub const ATMOSPHERE_STREAM: u64 = 0x4154_4d4f;
 /// Below this horizontal speed relative to the mean wind (m/s) the u axis
 /// is not taken from the velocity (its direction is noise): it is held.
-pub(crate) const AXIS_MIN_SPEED_M_S: f64 = 0.5;
+pub const AXIS_MIN_SPEED_M_S: f64 = 0.5;
 /// Fastest turn of the u axis (rad/s). When the aircraft sets off in a new
 /// direction after hovering, the axes swing round at this rate instead of
 /// jumping, which would rotate the turbulence vector in one step (a
 /// several-m/s step gust that the standard does not contain). Well above
 /// the fixed-wing turn rates (≈ 0.35 rad/s), so turns are followed.
-pub(crate) const AXIS_MAX_RATE_RAD_S: f64 = 1.0;
+pub const AXIS_MAX_RATE_RAD_S: f64 = 1.0;
 
 /// The air at the aircraft, split for plots (m/s, NED).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

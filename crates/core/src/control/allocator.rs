@@ -307,7 +307,7 @@ pub struct Allocation {
 pub(crate) const SHORT_TOL: f64 = 1e-6;
 
 impl Allocation {
-    /// Whether every axis got what it asked for (to [`SHORT_TOL`]).
+    /// Whether every axis got what it asked for (to 1e-6 rad/s²).
     pub fn is_met(&self) -> bool {
         self.shortfall.amax() <= SHORT_TOL
     }

@@ -13,7 +13,7 @@ pub mod estimate;
 pub(crate) mod mixer;
 pub mod pid;
 pub(crate) mod rotor_hold;
-pub(crate) mod shaping;
+pub mod shaping;
 
 pub use allocator::{Allocation, Allocator};
 pub use attitude::{AttitudeLoops, AttitudePids};

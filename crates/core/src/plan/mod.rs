@@ -21,8 +21,11 @@ pub const TRANSITION_S: f64 = 5.0;
 /// One straight leg of the plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Leg {
+    /// Where the leg starts (m, NED).
     pub from_ned: Vector3<f64>,
+    /// Where it ends (m, NED).
     pub to_ned: Vector3<f64>,
+    /// Its straight-line length (m).
     pub distance_m: f64,
     /// Rough time to fly it (s), holds included.
     pub duration_s: f64,
@@ -31,24 +34,32 @@ pub struct Leg {
 /// One phase of the plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanPhase {
+    /// Index of the phase in the mission.
     pub index: usize,
+    /// The phase's name.
     pub name: String,
+    /// The phase's kind as the mission file spells it (`takeoff`, `vtol`, …).
     pub kind: &'static str,
     /// What it does, in one line.
     pub summary: String,
+    /// The straight legs flown, in order.
     pub legs: Vec<Leg>,
     /// Extra lines (setpoint steps, notes).
     pub details: Vec<String>,
+    /// Rough time the phase takes (s).
     pub duration_s: f64,
+    /// Distance flown in it (m): its legs and its setpoint steps.
     pub distance_m: f64,
 }
 
 /// The whole plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
+    /// The phases, in mission order (one for an open-loop run).
     pub phases: Vec<PlanPhase>,
     /// Rough total (s); for open-loop runs, the run's duration.
     pub duration_s: f64,
+    /// Total distance flown (m).
     pub distance_m: f64,
 }
 
