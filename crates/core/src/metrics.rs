@@ -79,7 +79,7 @@ struct StepTrack {
 
 /// Accumulates one variable's error over a phase.
 #[derive(Debug, Clone)]
-pub struct Tracker {
+pub(crate) struct Tracker {
     /// The variable, as in [`VariableMetrics::name`].
     pub name: String,
     /// What it measures, for its settling band.

@@ -77,7 +77,7 @@ pub(crate) fn rotor_loads(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vect
 
 /// Everything the rotors do at one actuator position (body axes).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct RotorLoads {
+pub(crate) struct RotorLoads {
     /// Thrust vectors (N): right, left.
     pub thrust_r_body: Vector3<f64>,
     /// Left rotor's thrust vector (N).
