@@ -24,13 +24,13 @@
 //! north), v horizontal to its right, w down. See [`Atmosphere::wind_ned`]
 //! for the hover rule.
 
-pub mod dryden;
-pub mod gust;
-pub mod shear;
+pub(crate) mod dryden;
+pub(crate) mod gust;
+pub(crate) mod shear;
 pub mod spec;
 
-pub use dryden::{dryden_scales, DrydenFilter, DrydenScales};
-pub use shear::Shear;
+pub(crate) use dryden::{dryden_scales, DrydenFilter};
+pub(crate) use shear::Shear;
 pub use spec::{GustSpec, ShearLaw, ShearSpec, TurbulenceLevel, WindSpec};
 
 use crate::rng::StreamRng;
@@ -128,7 +128,7 @@ impl Atmosphere {
     }
 
     /// The mean wind (m/s, NED) at `h_agl_m`, shear applied.
-    pub fn mean_wind_ned(&self, h_agl_m: f64) -> Vector3<f64> {
+    pub(crate) fn mean_wind_ned(&self, h_agl_m: f64) -> Vector3<f64> {
         shear::mean_wind_ned(&self.mean_ref_ned, self.shear.as_ref(), h_agl_m)
     }
 

@@ -17,6 +17,7 @@ pub struct Allocator {
 }
 
 impl Allocator {
+    /// The allocator of `af` (its inertia inverted once).
     pub fn new(af: &Airframe) -> Self {
         let j_inv = inertia(af)
             .try_inverse()
@@ -293,6 +294,7 @@ struct Limits {
 /// What [`Allocator::allocate_prioritised`] commanded and achieved.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Allocation {
+    /// The virtual inputs commanded.
     pub u: Virtual,
     /// Rotor angular acceleration the linearised map predicts for `u`.
     pub predicted: Vector3<f64>,
@@ -305,7 +307,7 @@ pub struct Allocation {
 pub(crate) const SHORT_TOL: f64 = 1e-6;
 
 impl Allocation {
-    /// Whether every axis got what it asked for (to [`SHORT_TOL`]).
+    /// Whether every axis got what it asked for (to 1e-6 rad/s²).
     pub fn is_met(&self) -> bool {
         self.shortfall.amax() <= SHORT_TOL
     }
