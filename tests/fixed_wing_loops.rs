@@ -239,7 +239,7 @@ fn design_places_the_requested_poles_and_every_loop_is_stable() {
     let af = Airframe::default();
     let spec = FwDesignSpec::default();
     let (g, r) = FixedWingGains::design(&af, &spec).unwrap();
-    g.validate().unwrap();
+    vskye_core::problem::Validate::check(&g, "fixed_wing").unwrap();
     // The allocated plants start like 1/s²: unit high-frequency gain,
     // cos α for the sideslip (β̇ = p sin α − r cos α + …); the
     // finite-difference noise is ~1e-9, so 1e-6 is generous.

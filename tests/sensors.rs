@@ -557,11 +557,11 @@ fn config_parses_and_bad_keys_and_values_are_located() {
     let e = toml::from_str::<SensorsConfig>("[gyro]\nnoise = 1\n").unwrap_err();
     assert!(e.to_string().contains("noise"), "{e}");
     let c: SensorsConfig = toml::from_str("[pitot]\nnoise_pa = -1\n[mag]\nrate_hz = 0\n").unwrap();
-    let p = c.validate();
+    let p = vskye_core::problem::Validate::problems(&c, "sensors");
     assert_eq!(p.len(), 2);
-    assert_eq!(p[0].0, "sensors.mag.rate_hz");
-    assert_eq!(p[1].0, "sensors.pitot.noise_pa");
-    assert!(p[1].1.contains("-1"));
+    assert_eq!(p[0].path, "sensors.mag.rate_hz");
+    assert_eq!(p[1].path, "sensors.pitot.noise_pa");
+    assert!(p[1].message.contains("-1"));
     let text = SensorsConfig { enabled: true, ..c }.describe();
     assert!(text.contains("gnss 5 Hz, latency 0.12 s"), "{text}");
     assert!(SensorsConfig::default().describe().contains("off"));

@@ -9,6 +9,8 @@
 //! `vskye-logger` crate, the command line (flags, terminal, progress bars,
 //! exit status) the `vskye-viz` binary.
 
+#![warn(missing_docs)]
+
 pub mod aerodynamics;
 pub mod atmosphere;
 pub mod autopilot;
@@ -24,6 +26,7 @@ pub mod metrics;
 pub mod mission;
 pub mod params;
 pub mod plan;
+pub mod problem;
 pub mod rng;
 pub mod rotors;
 pub mod run;

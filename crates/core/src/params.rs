@@ -4,6 +4,7 @@
 //! overridden from TOML (`--airframe FILE` or an `[airframe]` table in a
 //! mission). Values the paper does not publish are marked *estimate*.
 
+use crate::problem::{Problem, Problems, Validate};
 use serde::{Deserialize, Serialize};
 
 /// Physical parameters of the airframe, its rotors and its actuators.
@@ -130,60 +131,43 @@ impl Airframe {
             / (self.air_density * self.wing_area_m2 * self.cl_max()))
         .sqrt()
     }
+}
 
+impl Validate for Airframe {
     /// Checks that the values describe a flyable rigid body.
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            ("mass_kg", self.mass_kg),
-            ("gravity_m_s2", self.gravity_m_s2),
-            ("ixx", self.ixx),
-            ("iyy", self.iyy),
-            ("izz", self.izz),
-            ("k_thrust_n", self.k_thrust_n),
-            ("air_density", self.air_density),
-            ("wing_area_m2", self.wing_area_m2),
-            ("span_m", self.span_m),
-            ("chord_m", self.chord_m),
-            ("alpha_stall_deg", self.alpha_stall_deg),
-            ("tilt_limit_rad", self.tilt_limit_rad),
-            ("crash_speed_m_s", self.crash_speed_m_s),
-            ("crash_tilt_deg", self.crash_tilt_deg),
-        ];
-        let non_negative = [
-            ("ixz", self.ixz.abs()),
-            ("rotor_x_m", self.rotor_x_m),
-            ("rotor_y_m", self.rotor_y_m),
-            ("k_torque_nm", self.k_torque_nm),
-            ("cl_alpha_per_rad", self.cl_alpha_per_rad),
-            ("cd0", self.cd0),
-            ("k_induced", self.k_induced),
-            ("cd90", self.cd90),
-            ("servo_tau_s", self.servo_tau_s),
-            ("servo_rate_rad_s", self.servo_rate_rad_s),
-            ("motor_tau_s", self.motor_tau_s),
-            ("reversal_time_s", self.reversal_time_s),
-        ];
-        require_positive("airframe", &positive)?;
-        require_non_negative("airframe", &non_negative)?;
-        if !self.x_ac_m.is_finite() {
-            return Err(format!(
-                "airframe.x_ac_m must be finite, got {}",
-                self.x_ac_m
-            ));
-        }
-        if self.alpha_stall_deg >= 90.0 {
-            return Err(format!(
-                "airframe.alpha_stall_deg must be below 90, got {}",
-                self.alpha_stall_deg
-            ));
-        }
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            positive[mass_kg, gravity_m_s2, ixx, iyy, izz, k_thrust_n, air_density,
+                wing_area_m2, span_m, chord_m, alpha_stall_deg, tilt_limit_rad,
+                crash_speed_m_s, crash_tilt_deg],
+        );
+        // The product of inertia may have either sign.
+        crate::require!(
+            out,
+            path,
+            self.ixz,
+            |v| v.is_finite(),
+            "must be a finite number, got {v}"
+        );
+        crate::check_fields!(out, path, self;
+            non_negative[rotor_x_m, rotor_y_m, k_torque_nm, cl_alpha_per_rad, cd0, k_induced,
+                cd90, servo_tau_s, servo_rate_rad_s, motor_tau_s, reversal_time_s],
+            finite[x_ac_m],
+        );
+        crate::require!(
+            out,
+            path,
+            self.alpha_stall_deg,
+            |v| v < 90.0,
+            "must be below 90, got {v}"
+        );
         // The inertia tensor must be positive definite.
         if self.ixx * self.izz <= self.ixz * self.ixz {
-            return Err(
-                "airframe: ixx·izz must exceed ixz² (inertia not positive definite)".into(),
+            out.push(
+                path,
+                "ixx·izz must exceed ixz² (inertia not positive definite)",
             );
         }
-        Ok(())
     }
 }
 
@@ -209,45 +193,28 @@ impl Default for Timing {
 impl Timing {
     /// Physics steps per control step; the control period must be a whole
     /// multiple of the physics step so time can be counted exactly.
-    pub fn substeps(&self) -> Result<u32, String> {
-        require_positive(
-            "timing",
-            &[
-                ("physics_dt_s", self.physics_dt_s),
-                ("control_period_s", self.control_period_s),
-            ],
-        )?;
+    pub fn substeps(&self) -> Result<u32, Problem> {
+        let mut out = Problems::new();
+        self.validate("timing", &mut out);
+        out.into_result()?;
         let n = self.control_period_s / self.physics_dt_s;
         let r = n.round();
         if r < 1.0 || (n - r).abs() > 1e-9 * n.max(1.0) {
-            return Err(format!(
-                "timing.control_period_s ({}) must be a whole multiple of physics_dt_s ({})",
-                self.control_period_s, self.physics_dt_s
+            return Err(Problem::new(
+                "timing.control_period_s",
+                format!(
+                    "({}) must be a whole multiple of physics_dt_s ({})",
+                    self.control_period_s, self.physics_dt_s
+                ),
             ));
         }
         Ok(r as u32)
     }
 }
 
-/// Checks that every named value is a finite number > 0; the error names
-/// the first that is not as `table.name`.
-pub fn require_positive(table: &str, values: &[(&str, f64)]) -> Result<(), String> {
-    match values.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
-        Some((name, v)) => Err(format!(
-            "{table}.{name} must be a finite number > 0, got {v}"
-        )),
-        None => Ok(()),
-    }
-}
-
-/// Checks that every named value is a finite number ≥ 0 (see
-/// `require_positive`).
-pub fn require_non_negative(table: &str, values: &[(&str, f64)]) -> Result<(), String> {
-    match values.iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
-        Some((name, v)) => Err(format!(
-            "{table}.{name} must be a finite number ≥ 0, got {v}"
-        )),
-        None => Ok(()),
+impl Validate for Timing {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; positive[physics_dt_s, control_period_s]);
     }
 }
 
@@ -266,12 +233,17 @@ pub fn suggest(word: &str, known: &[&str]) -> String {
 pub(crate) mod test_support {
     /// The table's defaults pass `validate`, survive a TOML round trip and
     /// an unknown key is refused; returns the defaults.
-    pub(crate) fn assert_table_round_trips<P>(validate: impl Fn(&P) -> Result<(), String>) -> P
+    pub(crate) fn assert_table_round_trips<P>() -> P
     where
-        P: Default + PartialEq + std::fmt::Debug + serde::Serialize + serde::de::DeserializeOwned,
+        P: crate::problem::Validate
+            + Default
+            + PartialEq
+            + std::fmt::Debug
+            + serde::Serialize
+            + serde::de::DeserializeOwned,
     {
         let p = P::default();
-        validate(&p).unwrap();
+        p.check("").unwrap();
         let text = toml::to_string(&p).unwrap();
         assert_eq!(toml::from_str::<P>(&text).unwrap(), p);
         assert!(toml::from_str::<P>("bogus = 1").is_err());

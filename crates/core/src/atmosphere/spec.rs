@@ -6,6 +6,7 @@
 //! its dotted path relative to `wind` (`gusts[1].duration_s`), so the
 //! mission loader can locate them in the file.
 
+use crate::problem::{join, Problems, Validate};
 use serde::{Deserialize, Serialize};
 
 /// Knots to m/s (exact by definition of the knot).
@@ -151,9 +152,6 @@ fn default_reference_height() -> f64 {
     DEFAULT_REFERENCE_HEIGHT_M
 }
 
-/// One problem of a `[wind]` table: dotted path relative to `wind`, message.
-pub type SpecProblem = (String, String);
-
 impl WindSpec {
     /// W20 (m/s) of the turbulence, `None` when there is none.
     pub fn w20(&self) -> Option<f64> {
@@ -170,10 +168,79 @@ impl WindSpec {
         self.w20().is_none() && self.gusts.is_empty() && self.shear.is_none()
     }
 
+    /// One paragraph on the air, for `vskye-viz check` and the recording's
+    /// mission text.
+    pub fn describe(&self) -> String {
+        let [n, e, d] = self.velocity_ned;
+        let horizontal = n.hypot(e);
+        let mut s = if horizontal == 0.0 && d == 0.0 {
+            "Calm mean air".to_string()
+        } else {
+            // Meteorological convention: the direction the wind comes from.
+            let from_deg = (e.atan2(n).to_degrees() + 180.0).rem_euclid(360.0);
+            let mut s = format!(
+                "Mean wind {horizontal:.1} m/s from {from_deg:.0}° (NED [{n}, {e}, {d}] m/s)"
+            );
+            if let Some(sh) = &self.shear {
+                s.push_str(&format!(" at {} m AGL", sh.reference_height_m));
+            }
+            s
+        };
+        match &self.shear {
+            None => s.push_str(", the same at every height"),
+            Some(sh) => match sh.law {
+                ShearLaw::Power => s.push_str(&format!(
+                    ", sheared by the power law (h/{} m)^{:.3}",
+                    sh.reference_height_m,
+                    sh.exponent.unwrap_or(DEFAULT_SHEAR_EXPONENT)
+                )),
+                ShearLaw::Log => s.push_str(&format!(
+                    ", sheared by the log profile ln(h/z0)/ln({} m/z0), z0 = {} m",
+                    sh.reference_height_m,
+                    sh.roughness_length_m.unwrap_or(DEFAULT_ROUGHNESS_LENGTH_M)
+                )),
+            },
+        }
+        s.push_str(". ");
+        match self.w20() {
+            None => s.push_str("No turbulence"),
+            Some(w20) => {
+                let name = self
+                    .turbulence
+                    .map(|l| format!("{} ", l.name()))
+                    .unwrap_or_default();
+                s.push_str(&format!(
+                    "{name}Dryden turbulence (MIL-F-8785C), W20 = {w20:.1} m/s ({:.0} kt): \
+                     σ_w = {:.2} m/s below 1000 ft, frozen-field speed ≥ {} m/s",
+                    w20 / KT_TO_M_S,
+                    0.1 * w20,
+                    self.turbulence_speed_floor_m_s
+                ));
+            }
+        }
+        s.push_str(". ");
+        if self.gusts.is_empty() {
+            s.push_str("No gusts.");
+        } else {
+            s.push_str(&format!("{} 1-cosine gust(s):", self.gusts.len()));
+            for g in &self.gusts {
+                let [gn, ge, gd] = g.velocity_ned;
+                s.push_str(&format!(
+                    " [{gn}, {ge}, {gd}] m/s peak from t = {} s for {} s;",
+                    g.t_s, g.duration_s
+                ));
+            }
+            s.pop();
+            s.push('.');
+        }
+        s
+    }
+}
+
+impl Validate for WindSpec {
     /// Every problem, in file order; empty when the spec is usable.
-    pub fn validate(&self) -> Vec<SpecProblem> {
-        let mut out: Vec<SpecProblem> = Vec::new();
-        let mut bad = |path: String, msg: &str| out.push((path, msg.to_string()));
+    fn validate(&self, path: &str, out: &mut Problems) {
+        let mut bad = |at: String, msg: &str| out.push(join(path, &at), msg);
         if self.velocity_ned.iter().any(|c| !c.is_finite()) {
             bad(
                 "velocity_ned".into(),
@@ -265,75 +332,6 @@ impl WindSpec {
                 );
             }
         }
-        out
-    }
-
-    /// One paragraph on the air, for `vskye-viz check` and the recording's
-    /// mission text.
-    pub fn describe(&self) -> String {
-        let [n, e, d] = self.velocity_ned;
-        let horizontal = n.hypot(e);
-        let mut s = if horizontal == 0.0 && d == 0.0 {
-            "Calm mean air".to_string()
-        } else {
-            // Meteorological convention: the direction the wind comes from.
-            let from_deg = (e.atan2(n).to_degrees() + 180.0).rem_euclid(360.0);
-            let mut s = format!(
-                "Mean wind {horizontal:.1} m/s from {from_deg:.0}° (NED [{n}, {e}, {d}] m/s)"
-            );
-            if let Some(sh) = &self.shear {
-                s.push_str(&format!(" at {} m AGL", sh.reference_height_m));
-            }
-            s
-        };
-        match &self.shear {
-            None => s.push_str(", the same at every height"),
-            Some(sh) => match sh.law {
-                ShearLaw::Power => s.push_str(&format!(
-                    ", sheared by the power law (h/{} m)^{:.3}",
-                    sh.reference_height_m,
-                    sh.exponent.unwrap_or(DEFAULT_SHEAR_EXPONENT)
-                )),
-                ShearLaw::Log => s.push_str(&format!(
-                    ", sheared by the log profile ln(h/z0)/ln({} m/z0), z0 = {} m",
-                    sh.reference_height_m,
-                    sh.roughness_length_m.unwrap_or(DEFAULT_ROUGHNESS_LENGTH_M)
-                )),
-            },
-        }
-        s.push_str(". ");
-        match self.w20() {
-            None => s.push_str("No turbulence"),
-            Some(w20) => {
-                let name = self
-                    .turbulence
-                    .map(|l| format!("{} ", l.name()))
-                    .unwrap_or_default();
-                s.push_str(&format!(
-                    "{name}Dryden turbulence (MIL-F-8785C), W20 = {w20:.1} m/s ({:.0} kt): \
-                     σ_w = {:.2} m/s below 1000 ft, frozen-field speed ≥ {} m/s",
-                    w20 / KT_TO_M_S,
-                    0.1 * w20,
-                    self.turbulence_speed_floor_m_s
-                ));
-            }
-        }
-        s.push_str(". ");
-        if self.gusts.is_empty() {
-            s.push_str("No gusts.");
-        } else {
-            s.push_str(&format!("{} 1-cosine gust(s):", self.gusts.len()));
-            for g in &self.gusts {
-                let [gn, ge, gd] = g.velocity_ned;
-                s.push_str(&format!(
-                    " [{gn}, {ge}, {gd}] m/s peak from t = {} s for {} s;",
-                    g.t_s, g.duration_s
-                ));
-            }
-            s.pop();
-            s.push('.');
-        }
-        s
     }
 }
 
@@ -350,7 +348,7 @@ mod tests {
         let w = parse("velocity_ned = [0.8, 1.8, 0.0]").unwrap();
         assert_eq!(w.velocity_ned, [0.8, 1.8, 0.0]);
         assert!(w.is_steady());
-        assert!(w.validate().is_empty());
+        assert!(w.problems("").is_empty());
         assert_eq!(parse("").unwrap(), WindSpec::default());
         assert!(WindSpec::default().is_steady());
     }
@@ -373,7 +371,7 @@ mod tests {
         assert!((w.w20().unwrap() - 15.433).abs() < 1e-3);
         assert_eq!(w.gusts.len(), 1);
         assert_eq!(w.shear.as_ref().unwrap().exponent, Some(0.2));
-        assert!(w.validate().is_empty(), "{:?}", w.validate());
+        assert!(w.problems("").is_empty(), "{:?}", w.problems(""));
         assert!(!w.is_steady());
         let text = w.describe();
         for word in [
@@ -431,7 +429,7 @@ mod tests {
                 reference_height_m: 0.0,
             }),
         };
-        let paths: Vec<String> = w.validate().into_iter().map(|(p, _)| p).collect();
+        let paths: Vec<String> = w.problems("").into_iter().map(|p| p.path).collect();
         assert_eq!(
             paths,
             [
@@ -457,7 +455,7 @@ mod tests {
             }),
             ..WindSpec::default()
         };
-        let paths: Vec<String> = log.validate().into_iter().map(|(p, _)| p).collect();
+        let paths: Vec<String> = log.problems("").into_iter().map(|p| p.path).collect();
         assert_eq!(paths, ["shear.exponent", "shear.reference_height_m"]);
         let neg_z0 = WindSpec {
             shear: Some(ShearSpec {
@@ -468,13 +466,13 @@ mod tests {
             }),
             ..WindSpec::default()
         };
-        assert_eq!(neg_z0.validate()[0].0, "shear.roughness_length_m");
+        assert_eq!(neg_z0.problems("")[0].path, "shear.roughness_length_m");
     }
 
     #[test]
     fn w20_zero_means_no_turbulence() {
         let w = parse("w20_m_s = 0.0").unwrap();
-        assert!(w.validate().is_empty());
+        assert!(w.problems("").is_empty());
         assert_eq!(w.w20(), None);
         assert!(w.is_steady());
     }

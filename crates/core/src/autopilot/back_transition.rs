@@ -74,7 +74,8 @@ use crate::autopilot::wind_laws::WindParams;
 use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, Pid, PidGains, RotorHold, Virtual};
 use crate::frames::{euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler};
-use crate::params::{require_non_negative, require_positive, Airframe};
+use crate::params::Airframe;
+use crate::problem::{Problems, Validate};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
@@ -159,77 +160,67 @@ impl Default for BackTransitionParams {
     }
 }
 
-impl BackTransitionParams {
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            ("decelerate_to_stall_ratio", self.decelerate_to_stall_ratio),
-            ("brake_at_stall_ratio", self.brake_at_stall_ratio),
-            ("max_decelerate_s", self.max_decelerate_s),
-            ("pitch_rate_deg_s", self.pitch_rate_deg_s),
-            ("pitch_approach_per_s", self.pitch_approach_per_s),
-            ("velocity_gain_rad_per_m_s", self.velocity_gain_rad_per_m_s),
-            ("max_brake_tilt_deg", self.max_brake_tilt_deg),
-            ("attitude_omega_rad_s", self.attitude_omega_rad_s),
-            ("attitude_zeta", self.attitude_zeta),
-            ("altitude_omega_rad_s", self.altitude_omega_rad_s),
-            ("altitude_zeta", self.altitude_zeta),
-            ("max_tilt_deg", self.max_tilt_deg),
-            ("max_ground_speed_m_s", self.max_ground_speed_m_s),
-            ("max_vertical_speed_m_s", self.max_vertical_speed_m_s),
-            ("max_rate_rad_s", self.max_rate_rad_s),
-        ];
-        require_positive("back_transition", &positive)?;
-        let non_negative = [
-            ("reverse_settle_s", self.reverse_settle_s),
-            ("velocity_ti_s", self.velocity_ti_s),
-            ("hold_s", self.hold_s),
-        ];
-        require_non_negative("back_transition", &non_negative)?;
-        if !(self.decelerate_pull_throttle.is_finite()
-            && (0.0..=1.0).contains(&self.decelerate_pull_throttle))
-        {
-            return Err(format!(
-                "back_transition.decelerate_pull_throttle must be in [0, 1], got {}",
-                self.decelerate_pull_throttle
-            ));
-        }
-        if self.decelerate_to_stall_ratio < 1.0 {
-            return Err(format!(
-                "back_transition.decelerate_to_stall_ratio must be ≥ 1 (no stalled flight), got {}",
-                self.decelerate_to_stall_ratio
-            ));
-        }
-        if self.brake_at_stall_ratio < self.decelerate_to_stall_ratio {
-            return Err(format!(
-                "back_transition.brake_at_stall_ratio ({}) must be ≥ decelerate_to_stall_ratio ({})",
-                self.brake_at_stall_ratio, self.decelerate_to_stall_ratio
-            ));
-        }
-        if self.max_brake_tilt_deg >= 60.0 {
-            return Err(format!(
-                "back_transition.max_brake_tilt_deg must be < 60, got {}",
-                self.max_brake_tilt_deg
-            ));
-        }
-        if self.max_tilt_deg >= 45.0 {
-            return Err(format!(
-                "back_transition.max_tilt_deg must be < 45, got {}",
-                self.max_tilt_deg
-            ));
-        }
-        if !(self.min_pull_throttle > 0.0 && self.min_pull_throttle < self.max_pull_throttle) {
-            return Err(format!(
-                "back_transition.min_pull_throttle must be in (0, max_pull_throttle = {}), got {}",
-                self.max_pull_throttle, self.min_pull_throttle
-            ));
-        }
-        if self.max_pull_throttle > 1.0 {
-            return Err(format!(
-                "back_transition.max_pull_throttle must be ≤ 1, got {}",
-                self.max_pull_throttle
-            ));
-        }
-        Ok(())
+impl Validate for BackTransitionParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            positive[decelerate_to_stall_ratio, brake_at_stall_ratio, max_decelerate_s,
+                pitch_rate_deg_s, pitch_approach_per_s, velocity_gain_rad_per_m_s,
+                max_brake_tilt_deg, attitude_omega_rad_s, attitude_zeta, altitude_omega_rad_s,
+                altitude_zeta, max_tilt_deg, max_ground_speed_m_s, max_vertical_speed_m_s,
+                max_rate_rad_s],
+            non_negative[reverse_settle_s, velocity_ti_s, hold_s],
+        );
+        crate::require!(
+            out,
+            path,
+            self.decelerate_pull_throttle,
+            |v| v.is_finite() && (0.0..=1.0).contains(&v),
+            "must be in [0, 1], got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.decelerate_to_stall_ratio,
+            |v| v >= 1.0,
+            "must be ≥ 1 (no stalled flight), got {v}"
+        );
+        let decelerate = self.decelerate_to_stall_ratio;
+        crate::require!(
+            out,
+            path,
+            self.brake_at_stall_ratio,
+            |v| v >= decelerate,
+            "({v}) must be ≥ decelerate_to_stall_ratio ({decelerate})"
+        );
+        crate::require!(
+            out,
+            path,
+            self.max_brake_tilt_deg,
+            |v| v < 60.0,
+            "must be < 60, got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.max_tilt_deg,
+            |v| v < 45.0,
+            "must be < 45, got {v}"
+        );
+        let max = self.max_pull_throttle;
+        crate::require!(
+            out,
+            path,
+            self.min_pull_throttle,
+            |v| v > 0.0 && v < max,
+            "must be in (0, max_pull_throttle = {max}), got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.max_pull_throttle,
+            |v| v <= 1.0,
+            "must be ≤ 1, got {v}"
+        );
     }
 }
 
@@ -891,8 +882,7 @@ mod tests {
 
     #[test]
     fn params_round_trip_validate_and_reject_unknown_keys() {
-        let p =
-            crate::params::test_support::assert_table_round_trips(BackTransitionParams::validate);
+        let p = crate::params::test_support::assert_table_round_trips::<BackTransitionParams>();
         let partial: BackTransitionParams =
             toml::from_str("decelerate_pull_throttle = 0.0\nmax_tilt_deg = 12.0").unwrap();
         assert_eq!(partial.decelerate_pull_throttle, 0.0);
@@ -916,7 +906,7 @@ mod tests {
                 ..Default::default()
             },
         ] {
-            assert!(bad.validate().is_err(), "{bad:?}");
+            assert!(bad.check("back_transition").is_err(), "{bad:?}");
         }
     }
 }

@@ -2,9 +2,10 @@
 //! with the mission's `[controller.*]` overrides laid over them. Resolved
 //! once, when the mission is loaded; the simulation only reads them.
 
-use crate::autopilot::fixed_wing::FixedWingGains;
+use crate::autopilot::fixed_wing::{FixedWingGains, FwDesignError};
 use crate::autopilot::vtol::VtolGains;
 use crate::params::Airframe;
+use crate::problem::{Problem, Validate};
 use serde::{Deserialize, Serialize};
 
 /// Which VTOL gain set to fly with.
@@ -19,6 +20,7 @@ pub enum GainSet {
 }
 
 impl GainSet {
+    /// The set's name in a mission file.
     pub fn name(self) -> &'static str {
         match self {
             GainSet::Tuned => "tuned",
@@ -27,22 +29,43 @@ impl GainSet {
     }
 }
 
+/// Why a mission's gains do not resolve.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GainsError {
+    /// A gain out of range, or an override that does not fit the gains,
+    /// at its `controller.vtol…` / `controller.fixed_wing…` path.
+    #[error(transparent)]
+    Invalid(#[from] Problem),
+    /// The fixed-wing design cannot run on this airframe.
+    #[error("the fixed-wing design: {0}")]
+    Design(#[from] FwDesignError),
+    /// The gains do not convert to or from a TOML table.
+    #[error("the gains as TOML: {0}")]
+    Toml(String),
+}
+
+/// The path of the VTOL gains in a mission (and in `tuned_controller_toml`).
+pub const VTOL_PATH: &str = "controller.vtol";
+/// The path of the fixed-wing gains in a mission.
+pub const FIXED_WING_PATH: &str = "controller.fixed_wing";
+
 /// The resolved gains of a mission.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gains {
     /// The named VTOL set the VTOL gains start from.
     pub set: GainSet,
+    /// The VTOL cascade's gains.
     pub vtol: VtolGains,
     /// The fixed-wing design with its overrides, or why it failed for this
     /// airframe (only an error when fixed-wing flight is asked for).
-    pub fixed_wing: Result<FixedWingGains, String>,
+    pub fixed_wing: Result<FixedWingGains, GainsError>,
 }
 
 impl Gains {
     /// The named VTOL set and the fixed-wing design of `af`, no overrides;
     /// an error when the set alone is invalid for this airframe (a
     /// mission's overrides may be what makes it fly).
-    pub fn named(af: &Airframe, set: GainSet) -> Result<Self, String> {
+    pub fn named(af: &Airframe, set: GainSet) -> Result<Self, GainsError> {
         Self::resolve(af, set, None, None)
     }
 
@@ -54,27 +77,61 @@ impl Gains {
         set: GainSet,
         vtol_over: Option<&toml::Table>,
         fixed_wing_over: Option<&toml::Table>,
-    ) -> Result<Self, String> {
-        Ok(Self {
+    ) -> Result<Self, GainsError> {
+        Self::designed(af, set).overlaid(vtol_over, fixed_wing_over)
+    }
+
+    /// The named VTOL set and the fixed-wing design of `af`, unchecked and
+    /// without overrides: the designs run here once, and a mission reads
+    /// the loop names its overrides may use from the result before
+    /// [`Gains::overlaid`] lays them on.
+    pub fn designed(af: &Airframe, set: GainSet) -> Self {
+        let vtol = match set {
+            GainSet::Tuned => VtolGains::tuned(af),
+            GainSet::Published => VtolGains::published(af),
+        };
+        Self {
             set,
-            vtol: vtol_gains(af, set, vtol_over)?,
-            fixed_wing: fixed_wing_gains(af, fixed_wing_over),
+            vtol,
+            fixed_wing: FixedWingGains::tuned(af).map_err(GainsError::from),
+        }
+    }
+
+    /// These gains with the overrides laid over and checked; an error is a
+    /// VTOL one, a fixed-wing one is kept in `fixed_wing`.
+    pub fn overlaid(
+        self,
+        vtol_over: Option<&toml::Table>,
+        fixed_wing_over: Option<&toml::Table>,
+    ) -> Result<Self, GainsError> {
+        let vtol = with_overrides(self.vtol, vtol_over, VTOL_PATH)?;
+        vtol.check(VTOL_PATH)?;
+        let fixed_wing = self.fixed_wing.and_then(|g| {
+            let g = with_overrides(g, fixed_wing_over, FIXED_WING_PATH)?;
+            g.check(FIXED_WING_PATH)?;
+            Ok(g)
+        });
+        Ok(Self {
+            set: self.set,
+            vtol,
+            fixed_wing,
         })
     }
 }
 
 /// The tuned VTOL and fixed-wing gains of `af` as a mission `[controller]`
 /// table (`vskye-viz tune`; committed as `assets/controller-tuned.toml`).
-pub fn tuned_controller_toml(af: &Airframe) -> Result<String, String> {
+pub fn tuned_controller_toml(af: &Airframe) -> Result<String, GainsError> {
+    let toml_err = |e: toml::ser::Error| GainsError::Toml(e.to_string());
     let mut controller = toml::Table::new();
     controller.insert("gains".into(), toml::Value::String("tuned".into()));
-    let vtol = toml::Table::try_from(VtolGains::tuned(af)).map_err(|e| e.to_string())?;
-    let fw = toml::Table::try_from(FixedWingGains::tuned(af)?).map_err(|e| e.to_string())?;
+    let vtol = toml::Table::try_from(VtolGains::tuned(af)).map_err(toml_err)?;
+    let fw = toml::Table::try_from(FixedWingGains::tuned(af)?).map_err(toml_err)?;
     controller.insert("vtol".into(), toml::Value::Table(vtol));
     controller.insert("fixed_wing".into(), toml::Value::Table(fw));
     let mut root = toml::Table::new();
     root.insert("controller".into(), toml::Value::Table(controller));
-    let body = toml::to_string(&root).map_err(|e| e.to_string())?;
+    let body = toml::to_string(&root).map_err(toml_err)?;
     Ok(format!(
         "# Tuned gains, regenerated by `vskye-viz tune` from the airframe:\n\
          # VTOL by pole placement on the linearised hover model (src/vtol.rs),\n\
@@ -84,28 +141,20 @@ pub fn tuned_controller_toml(af: &Airframe) -> Result<String, String> {
     ))
 }
 
-/// The fixed-wing gains: the tuned design, then overrides.
-fn fixed_wing_gains(af: &Airframe, over: Option<&toml::Table>) -> Result<FixedWingGains, String> {
-    let base = FixedWingGains::tuned(af)?;
-    let gains = with_overrides(base, over, "controller.fixed_wing")?;
-    gains.validate()?;
-    Ok(gains)
-}
-
 /// `base` with a mission's `[controller.*]` table overlaid (`merge_tables`).
 /// Loop tables are located and checked field by field at mission check
 /// time (mission/overrides.rs); here they are only overlaid.
-fn with_overrides<G>(base: G, over: Option<&toml::Table>, path: &str) -> Result<G, String>
+fn with_overrides<G>(base: G, over: Option<&toml::Table>, path: &str) -> Result<G, GainsError>
 where
     G: Serialize + serde::de::DeserializeOwned,
 {
     let Some(over) = over else {
         return Ok(base);
     };
-    let table = toml::Table::try_from(&base).map_err(|e| e.to_string())?;
+    let table = toml::Table::try_from(&base).map_err(|e| GainsError::Toml(e.to_string()))?;
     toml::Value::Table(merge_tables(table, over, path)?)
         .try_into::<G>()
-        .map_err(|e| format!("{path}: {}", e.message().trim()))
+        .map_err(|e| Problem::new(path, e.message().trim()).into())
 }
 
 /// Overlays `over` on `base` one level deep (tables of loop gains), turning
@@ -114,7 +163,7 @@ fn merge_tables(
     mut base: toml::Table,
     over: &toml::Table,
     what: &str,
-) -> Result<toml::Table, String> {
+) -> Result<toml::Table, Problem> {
     let known: Vec<String> = base.keys().cloned().collect();
     for (k, v) in over {
         let v = match v {
@@ -134,27 +183,12 @@ fn merge_tables(
             (Some(dst), v) => *dst = v,
             (None, _) => {
                 let names: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
-                return Err(format!(
-                    "{what}: unknown entry `{k}`{}",
-                    crate::params::suggest(k, &names)
+                return Err(Problem::new(
+                    what,
+                    format!("unknown entry `{k}`{}", crate::params::suggest(k, &names)),
                 ));
             }
         }
     }
     Ok(base)
-}
-
-/// The VTOL gains: the named set, then overrides.
-fn vtol_gains(
-    af: &Airframe,
-    set: GainSet,
-    over: Option<&toml::Table>,
-) -> Result<VtolGains, String> {
-    let base = match set {
-        GainSet::Tuned => VtolGains::tuned(af),
-        GainSet::Published => VtolGains::published(af),
-    };
-    let gains = with_overrides(base, over, "controller.vtol")?;
-    gains.validate()?;
-    Ok(gains)
 }

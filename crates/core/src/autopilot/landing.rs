@@ -68,7 +68,8 @@
 use crate::autopilot::vtol::{VtolController, VtolOutput};
 use crate::control::shaping::Dwell;
 use crate::control::{mix, Estimate, Virtual};
-use crate::params::{require_non_negative, require_positive, Airframe};
+use crate::params::Airframe;
+use crate::problem::{Problems, Validate};
 use crate::rotors::rotor_axis_body;
 use serde::{Deserialize, Serialize};
 
@@ -114,31 +115,19 @@ impl Default for LandingParams {
     }
 }
 
-impl LandingParams {
-    pub fn validate(&self) -> Result<(), String> {
-        require_positive(
-            "landing",
-            &[
-                ("near_ground_m", self.near_ground_m),
-                ("sink_excess_m_s", self.sink_excess_m_s),
-                ("max_vertical_speed_m_s", self.max_vertical_speed_m_s),
-                ("max_collective_ratio", self.max_collective_ratio),
-            ],
-        )?;
-        require_non_negative(
-            "landing",
-            &[
-                ("tilt_margin_deg", self.tilt_margin_deg),
-                ("hold_s", self.hold_s),
-            ],
-        )?;
-        if self.max_collective_ratio >= 1.0 {
-            return Err(format!(
-                "landing.max_collective_ratio must be < 1 (a hover is not a landing), got {}",
-                self.max_collective_ratio
-            ));
-        }
-        Ok(())
+impl Validate for LandingParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            positive[near_ground_m, sink_excess_m_s, max_vertical_speed_m_s, max_collective_ratio],
+            non_negative[tilt_margin_deg, hold_s],
+        );
+        crate::require!(
+            out,
+            path,
+            self.max_collective_ratio,
+            |v| v < 1.0,
+            "must be < 1 (a hover is not a landing), got {v}"
+        );
     }
 }
 
@@ -452,14 +441,14 @@ mod tests {
 
     #[test]
     fn defaults_validate_and_bad_values_are_named() {
-        assert_eq!(LandingParams::default().validate(), Ok(()));
+        assert_eq!(LandingParams::default().check("landing"), Ok(()));
         let bad = LandingParams {
             max_collective_ratio: 1.2,
             ..Default::default()
         };
-        assert!(bad
-            .validate()
-            .unwrap_err()
-            .starts_with("landing.max_collective_ratio"));
+        assert_eq!(
+            bad.check("landing").unwrap_err().path,
+            "landing.max_collective_ratio"
+        );
     }
 }

@@ -37,7 +37,8 @@ use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwOutput
 use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
 use crate::frames::{quat_from_euler, Euler};
-use crate::params::{require_non_negative, require_positive, Airframe};
+use crate::params::Airframe;
+use crate::problem::{Problems, Validate};
 use serde::{Deserialize, Serialize};
 
 /// How the transition is flown.
@@ -114,42 +115,35 @@ impl Default for TransitionParams {
     }
 }
 
-impl TransitionParams {
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            ("pitch_rate_deg_s", self.pitch_rate_deg_s),
-            ("rotate_past_reversal_deg", self.rotate_past_reversal_deg),
-            ("pitch_approach_per_s", self.pitch_approach_per_s),
-            ("max_rotate_s", self.max_rotate_s),
-            ("attitude_omega_rad_s", self.attitude_omega_rad_s),
-            ("attitude_zeta", self.attitude_zeta),
-            ("altitude_omega_rad_s", self.altitude_omega_rad_s),
-            ("altitude_zeta", self.altitude_zeta),
-            ("handover_airspeed_m_s", self.handover_airspeed_m_s),
-            ("max_pitch_deg", self.max_pitch_deg),
-            ("max_gamma_deg", self.max_gamma_deg),
-        ];
-        require_positive("transition", &positive)?;
-        require_non_negative("transition", &[("hold_s", self.hold_s)])?;
-        if !REVERSE_AT_PITCH_RANGE_DEG.contains(&self.reverse_at_pitch_deg) {
-            return Err(format!(
-                "transition.reverse_at_pitch_deg must be in [-80, 10], got {}",
-                self.reverse_at_pitch_deg
-            ));
-        }
-        if !(self.accelerate_throttle > 0.0 && self.accelerate_throttle <= 1.0) {
-            return Err(format!(
-                "transition.accelerate_throttle must be in (0, 1], got {}",
-                self.accelerate_throttle
-            ));
-        }
-        if !(self.accelerate_pitch_deg.is_finite() && self.accelerate_pitch_deg.abs() < 30.0) {
-            return Err(format!(
-                "transition.accelerate_pitch_deg must be within ±30, got {}",
-                self.accelerate_pitch_deg
-            ));
-        }
-        Ok(())
+impl Validate for TransitionParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            positive[pitch_rate_deg_s, rotate_past_reversal_deg, pitch_approach_per_s,
+                max_rotate_s, attitude_omega_rad_s, attitude_zeta, altitude_omega_rad_s,
+                altitude_zeta, handover_airspeed_m_s, max_pitch_deg, max_gamma_deg],
+            non_negative[hold_s],
+        );
+        crate::require!(
+            out,
+            path,
+            self.reverse_at_pitch_deg,
+            |v| REVERSE_AT_PITCH_RANGE_DEG.contains(&v),
+            "must be in [-80, 10], got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.accelerate_throttle,
+            |v| v > 0.0 && v <= 1.0,
+            "must be in (0, 1], got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.accelerate_pitch_deg,
+            |v| v.is_finite() && v.abs() < 30.0,
+            "must be within ±30, got {v}"
+        );
     }
 }
 
@@ -677,7 +671,7 @@ mod tests {
 
     #[test]
     fn params_round_trip_validate_and_reject_unknown_keys() {
-        crate::params::test_support::assert_table_round_trips(TransitionParams::validate);
+        crate::params::test_support::assert_table_round_trips::<TransitionParams>();
         let partial: TransitionParams =
             toml::from_str("strategy = \"paper\"\nreverse_at_pitch_deg = -20.0").unwrap();
         assert_eq!(partial.strategy, Strategy::Paper);
@@ -686,6 +680,6 @@ mod tests {
             accelerate_throttle: 1.5,
             ..Default::default()
         };
-        assert!(bad.validate().is_err());
+        assert!(bad.check("transition").is_err());
     }
 }

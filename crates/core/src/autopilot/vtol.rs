@@ -12,6 +12,7 @@ pub use crate::control::design::{pi_for_integrator, pid_for_double_integrator};
 use crate::control::{Estimate, Pid, PidGains, Virtual};
 use crate::frames::wrap_pi;
 use crate::params::Airframe;
+use crate::problem::{join, Problems, Validate};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -131,19 +132,14 @@ impl VtolGains {
             heading: Some(PidGains::new(2.0, 0.0, 0.0, -1.0, 1.0)),
         }
     }
+}
 
-    pub fn validate(&self) -> Result<(), String> {
-        self.theta_v.validate("vtol.theta_v")?;
-        self.rate_p.validate("vtol.rate_p")?;
-        self.psi_v.validate("vtol.psi_v")?;
-        self.vz.validate("vtol.vz")?;
-        self.x.validate("vtol.x")?;
-        self.y.validate("vtol.y")?;
-        self.z.validate("vtol.z")?;
+impl Validate for VtolGains {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; table[theta_v, rate_p, psi_v, vz, x, y, z]);
         if let Some(h) = &self.heading {
-            h.validate("vtol.heading")?;
+            out.table(&join(path, "heading"), h);
         }
-        Ok(())
     }
 }
 

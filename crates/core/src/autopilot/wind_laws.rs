@@ -22,7 +22,8 @@
 //!   the belly side and the side force leans the aircraft back toward it.
 
 use crate::control::{mix, Virtual};
-use crate::params::{require_non_negative, require_positive, Airframe};
+use crate::params::Airframe;
+use crate::problem::{Problems, Validate};
 use crate::rotors::RotorLoads;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -82,52 +83,32 @@ impl Default for WindParams {
     }
 }
 
-impl WindParams {
-    pub fn validate(&self) -> Result<(), String> {
-        require_positive(
-            "wind",
-            &[
-                ("observer_tau_s", self.observer_tau_s),
-                (
-                    "weathervane_max_rate_deg_s",
-                    self.weathervane_max_rate_deg_s,
-                ),
-                ("max_lean_deg", self.max_lean_deg),
-                ("thrust_margin", self.thrust_margin),
-                (
-                    "back_transition_max_brake_s",
-                    self.back_transition_max_brake_s,
-                ),
-                (
-                    "back_transition_backstop_speed_m_s",
-                    self.back_transition_backstop_speed_m_s,
-                ),
-            ],
-        )?;
-        require_non_negative(
-            "wind",
-            &[
-                ("weathervane_gain_per_s", self.weathervane_gain_per_s),
-                ("weathervane_dead_zone_deg", self.weathervane_dead_zone_deg),
-                ("weathervane_min_height_m", self.weathervane_min_height_m),
-                ("touchdown_height_m", self.touchdown_height_m),
-            ],
-        )?;
-        if self.max_lean_deg >= 80.0 {
-            return Err(format!(
-                "wind.max_lean_deg must be < 80 (the vertical Euler angles are singular at 90), got {}",
-                self.max_lean_deg
-            ));
-        }
-        if self.thrust_margin > 1.0 {
-            return Err(format!(
-                "wind.thrust_margin must be ≤ 1, got {}",
-                self.thrust_margin
-            ));
-        }
-        Ok(())
+impl Validate for WindParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            positive[observer_tau_s, weathervane_max_rate_deg_s, max_lean_deg, thrust_margin,
+                back_transition_max_brake_s, back_transition_backstop_speed_m_s],
+            non_negative[weathervane_gain_per_s, weathervane_dead_zone_deg,
+                weathervane_min_height_m, touchdown_height_m],
+        );
+        crate::require!(
+            out,
+            path,
+            self.max_lean_deg,
+            |v| v < 80.0,
+            "must be < 80 (the vertical Euler angles are singular at 90), got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.thrust_margin,
+            |v| v <= 1.0,
+            "must be ≤ 1, got {v}"
+        );
     }
+}
 
+impl WindParams {
     /// The largest lean (rad): `max_lean_deg`, or less if the rotors'
     /// `thrust_margin` share of full thrust cannot hold the weight there
     /// (cos ε ≥ m g / (margin · 2 k_T)).
@@ -341,13 +322,13 @@ mod tests {
             thrust_margin: 1.5,
             ..p.clone()
         }
-        .validate()
+        .check("wind")
         .is_err());
         assert!(WindParams {
             max_lean_deg: 85.0,
             ..p
         }
-        .validate()
+        .check("wind")
         .is_err());
     }
 }

@@ -21,6 +21,29 @@ pub fn pi_for_integrator(b: f64, omega: f64, zeta: f64) -> (f64, f64) {
     (bkc / b, bkc / (omega * omega))
 }
 
+/// Why [`place_pid`] found no PID.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlacementError {
+    /// The three placement equations have no unique solution.
+    #[error("{plant}: pole placement is singular")]
+    Singular {
+        /// The plant's name.
+        plant: String,
+    },
+    /// The solution is not an ISA PID (a negative gain).
+    #[error("{plant}: placement needs non-ISA gains kp {kp}, ki {ki}, kd {kd}")]
+    NonIsa {
+        /// The plant's name.
+        plant: String,
+        /// Proportional gain found.
+        kp: f64,
+        /// Integral gain found.
+        ki: f64,
+        /// Derivative gain found.
+        kd: f64,
+    },
+}
+
 /// PID (Kc, Ti, Td) for plant `tf` in `u = C(s)(r − y)` that puts a
 /// closed-loop pair at ω, ζ and a real pole at −a: three linear equations
 /// in (Kc, Kc/Ti, Kc·Td) from `s·den(s) + (kd s² + kp s + ki)·num(s) = 0`.
@@ -30,7 +53,7 @@ pub fn place_pid(
     omega: f64,
     zeta: f64,
     a: f64,
-) -> Result<PlacedPid, String> {
+) -> Result<PlacedPid, PlacementError> {
     let s1 = Complex::new(-zeta * omega, omega * (1.0 - zeta * zeta).max(0.0).sqrt());
     let s2 = Complex::new(-a, 0.0);
     let row = |s: Complex<f64>| {
@@ -44,16 +67,17 @@ pub fn place_pid(
         r1[1].re, r1[2].re, r1[0].re, r1[1].im, r1[2].im, r1[0].im, r2[1].re, r2[2].re, r2[0].re,
     );
     let rhs = Vector3::new(q1.re, q1.im, q2.re);
-    let x = m
-        .lu()
-        .solve(&rhs)
-        .ok_or_else(|| format!("{}: pole placement is singular", tf.name))?;
+    let x = m.lu().solve(&rhs).ok_or_else(|| PlacementError::Singular {
+        plant: tf.name.clone(),
+    })?;
     let (kp, ki, kd) = (x[0], x[1], x[2]);
     if kp <= 0.0 || ki < 0.0 || kd < 0.0 {
-        return Err(format!(
-            "{}: placement needs non-ISA gains kp {kp}, ki {ki}, kd {kd}",
-            tf.name
-        ));
+        return Err(PlacementError::NonIsa {
+            plant: tf.name.clone(),
+            kp,
+            ki,
+            kd,
+        });
     }
     let poles = closed_loop_poles(tf, kp, ki, kd);
     Ok(PlacedPid {

@@ -10,6 +10,7 @@
 //! output computed with the new increment would saturate, the increment is
 //! dropped for that sample.
 
+use crate::problem::{Problems, Validate};
 use serde::{Deserialize, Serialize};
 
 /// Gains and limits of one loop.
@@ -83,37 +84,36 @@ impl PidGains {
         self.d_on_measurement = true;
         self
     }
+}
 
-    pub fn validate(&self, name: &str) -> Result<(), String> {
-        for (f, v) in [
-            ("kc", self.kc),
-            ("ti", self.ti),
-            ("td", self.td),
-            ("min", self.min),
-            ("max", self.max),
-            ("offset", self.offset),
-            ("integral_zone", self.integral_zone),
-            ("integrate_at_rest_below", self.integrate_at_rest_below),
-        ] {
-            if v.is_nan() || (v.is_infinite() && f != "ti") {
-                return Err(format!("{name}.{f} must be a finite number, got {v}"));
-            }
-        }
+impl Validate for PidGains {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            finite_number[kc, td, min, max, offset, integral_zone, integrate_at_rest_below]);
+        // An infinite integral time means no integral (a negative one is
+        // refused below).
+        crate::require!(
+            out,
+            path,
+            self.ti,
+            |v| !v.is_nan(),
+            "must be a finite number, got {v}"
+        );
         if self.ti < 0.0 || self.td < 0.0 {
-            return Err(format!("{name}: ti and td must be ≥ 0"));
+            out.push(path, "ti and td must be ≥ 0");
         }
         if self.integral_zone < 0.0 || self.integrate_at_rest_below < 0.0 {
-            return Err(format!(
-                "{name}: integral_zone and integrate_at_rest_below must be ≥ 0"
-            ));
+            out.push(
+                path,
+                "integral_zone and integrate_at_rest_below must be ≥ 0",
+            );
         }
         if self.min > self.max {
-            return Err(format!(
-                "{name}: min ({}) must not exceed max ({})",
-                self.min, self.max
-            ));
+            out.push(
+                path,
+                format!("min ({}) must not exceed max ({})", self.min, self.max),
+            );
         }
-        Ok(())
     }
 }
 

@@ -11,7 +11,8 @@
 //! and `valid` is false. Controllers that need airspeed (fixed wing,
 //! transition completion) must check the flag.
 
-use crate::sensors::{check_non_negative, check_positive, PitotSample, Problem};
+use crate::problem::{Problems, Validate};
+use crate::sensors::PitotSample;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -39,15 +40,9 @@ impl Default for AirspeedParams {
     }
 }
 
-impl AirspeedParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_non_negative(out, &format!("{path}.min_valid_m_s"), self.min_valid_m_s);
-        check_positive(
-            out,
-            &format!("{path}.max_flow_angle_deg"),
-            self.max_flow_angle_deg,
-        );
-        check_positive(out, &format!("{path}.rho_kg_m3"), self.rho_kg_m3);
+impl Validate for AirspeedParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; non_negative[min_valid_m_s], positive[max_flow_angle_deg, rho_kg_m3]);
     }
 }
 

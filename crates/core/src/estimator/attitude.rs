@@ -16,7 +16,8 @@
 //!   gated off when |f| departs from g. Magnetometer: heading only (its
 //!   error projected on NED z, as PX4 attitude_estimator_q) in both.
 
-use crate::sensors::{check_non_negative, check_positive, Problem, GRAVITY_M_S2};
+use crate::problem::{Problems, Validate};
+use crate::sensors::GRAVITY_M_S2;
 use nalgebra::{Quaternion, UnitQuaternion, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -93,32 +94,15 @@ impl Default for AidedParams {
     }
 }
 
-impl PaperParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_non_negative(out, &format!("{path}.k_acc"), self.k_acc);
-        check_non_negative(out, &format!("{path}.k_mag"), self.k_mag);
+impl Validate for PaperParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; non_negative[k_acc, k_mag]);
     }
 }
 
-impl AidedParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_non_negative(out, &format!("{path}.k_p"), self.k_p);
-        check_non_negative(out, &format!("{path}.k_i"), self.k_i);
-        check_non_negative(out, &format!("{path}.k_mag"), self.k_mag);
-        check_positive(out, &format!("{path}.gnss_window_s"), self.gnss_window_s);
-        check_positive(out, &format!("{path}.gnss_timeout_s"), self.gnss_timeout_s);
-        check_positive(out, &format!("{path}.gravity_gate"), self.gravity_gate);
-        check_non_negative(out, &format!("{path}.bias_max_rad_s"), self.bias_max_rad_s);
-        check_non_negative(
-            out,
-            &format!("{path}.bias_learn_max_rate_rad_s"),
-            self.bias_learn_max_rate_rad_s,
-        );
-        check_positive(
-            out,
-            &format!("{path}.bias_learn_max_error_rad"),
-            self.bias_learn_max_error_rad,
-        );
+impl Validate for AidedParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; non_negative[k_p, k_i, k_mag], positive[gnss_window_s, gnss_timeout_s, gravity_gate], non_negative[bias_max_rad_s, bias_learn_max_rate_rad_s], positive[bias_learn_max_error_rad]);
     }
 }
 

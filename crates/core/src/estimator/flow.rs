@@ -38,8 +38,9 @@
 
 use crate::aerodynamics::AeroCoeffs;
 use crate::params::Airframe;
+use crate::problem::{Problems, Validate};
 use crate::rotors::{Actuators, RotorLoads};
-use crate::sensors::{check_non_negative, Problem};
+
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
@@ -71,14 +72,9 @@ impl Default for FlowParams {
     }
 }
 
-impl FlowParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_non_negative(
-            out,
-            &format!("{path}.min_airspeed_m_s"),
-            self.min_airspeed_m_s,
-        );
-        check_non_negative(out, &format!("{path}.tau_s"), self.tau_s);
+impl Validate for FlowParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; non_negative[min_airspeed_m_s, tau_s]);
     }
 }
 

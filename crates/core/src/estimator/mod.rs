@@ -17,7 +17,7 @@
 //!
 //! - Build `SensorSuite::new(&mission.sensors, mission.seed)` and
 //!   `Estimator::new(&mission.estimator, &Init { .. })` (after both
-//!   `validate()`s are empty). `Init::attitude`: `None` starting on the
+//!   `validate`s find no problem). `Init::attitude`: `None` starting on the
 //!   ground (levelling + magnetic heading from the first period), the
 //!   true start attitude for starts in the air (an autopilot that has
 //!   been running); `p_ned`, `v_ned`: the mission's start.
@@ -71,9 +71,10 @@ pub use attitude::{AidedParams, AttitudeFilter, AttitudeFilterKind, PaperParams}
 pub use flow::{FlowFilter, FlowParams};
 pub use nav::{NavFilter, NavParams};
 
+use crate::problem::{Problems, Validate};
 use crate::sensors::{
-    BaroSample, GnssFix, ImuSample, MagSample, PitotSample, Problem, Readings, SensorSuite,
-    SensorsConfig, Truth, GRAVITY_M_S2,
+    BaroSample, GnssFix, ImuSample, MagSample, PitotSample, Readings, SensorSuite, SensorsConfig,
+    Truth, GRAVITY_M_S2,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -112,24 +113,6 @@ impl Default for EstimatorParams {
 }
 
 impl EstimatorParams {
-    /// Every bad value as (dotted path, message).
-    pub fn validate(&self) -> Vec<Problem> {
-        let mut out = Vec::new();
-        self.paper.validate("estimator.paper", &mut out);
-        self.aided.validate("estimator.aided", &mut out);
-        self.nav.validate("estimator.nav", &mut out);
-        self.airspeed.validate("estimator.airspeed", &mut out);
-        self.flow.validate("estimator.flow", &mut out);
-        let f = self.mag_field_ned_ut;
-        if !(f.iter().all(|x| x.is_finite()) && f[0].hypot(f[1]) > 1e-3) {
-            out.push((
-                "estimator.mag_field_ned_ut".into(),
-                format!("must be finite with a horizontal component, got {f:?}"),
-            ));
-        }
-        out
-    }
-
     /// The estimator for `vskye-viz check`.
     pub fn describe(&self) -> String {
         let att = match self.attitude {
@@ -166,6 +149,20 @@ impl EstimatorParams {
             self.airspeed.min_valid_m_s,
             self.airspeed.max_flow_angle_deg,
         )
+    }
+}
+
+impl Validate for EstimatorParams {
+    /// Every bad value as (dotted path, message).
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; table[paper, aided, nav, airspeed, flow]);
+        crate::require!(
+            out,
+            path,
+            self.mag_field_ned_ut,
+            |f| f.iter().all(|x| x.is_finite()) && f[0].hypot(f[1]) > 1e-3,
+            "must be finite with a horizontal component, got {f:?}"
+        );
     }
 }
 
@@ -459,7 +456,7 @@ mod tests {
     #[test]
     fn defaults_validate_and_bad_values_are_located() {
         crate::sensors::test_support::assert_problems_located(
-            EstimatorParams::validate,
+            |p: &EstimatorParams| p.problems("estimator"),
             |p| {
                 p.aided.k_p = -1.0;
                 p.nav.vertical_tau_s = 0.0;

@@ -12,7 +12,8 @@
 //! kept history (AP_InertialNav's and PX4 EKF2's delayed-horizon idea),
 //! so 0.12 s at 15 m/s costs no 1.8 m of along-track error.
 
-use crate::sensors::{check_non_negative, check_positive, Problem};
+use crate::problem::{Problems, Validate};
+
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -51,21 +52,9 @@ impl Default for NavParams {
     }
 }
 
-impl NavParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_positive(
-            out,
-            &format!("{path}.horizontal_tau_s"),
-            self.horizontal_tau_s,
-        );
-        check_positive(out, &format!("{path}.vertical_tau_s"), self.vertical_tau_s);
-        check_non_negative(out, &format!("{path}.gnss_vel_gain"), self.gnss_vel_gain);
-        check_non_negative(
-            out,
-            &format!("{path}.gnss_vel_bias_gain"),
-            self.gnss_vel_bias_gain,
-        );
-        check_non_negative(out, &format!("{path}.gnss_delay_s"), self.gnss_delay_s);
+impl Validate for NavParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; positive[horizontal_tau_s, vertical_tau_s], non_negative[gnss_vel_gain, gnss_vel_bias_gain, gnss_delay_s]);
     }
 }
 

@@ -117,7 +117,7 @@ fn level_start(
     }
     let (alpha, actuators) = crate::trim::level_trim(af, v)
         .map(|t| (t.alpha_rad, t.actuators))
-        .map_err(|m| ctx.err("initial.airspeed_m_s", m))?;
+        .map_err(|e| ctx.err("initial.airspeed_m_s", e.to_string()))?;
     let q = quat_from_euler(Euler {
         roll: 0.0,
         pitch: alpha,

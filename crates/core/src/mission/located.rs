@@ -23,25 +23,9 @@ impl Ctx<'_> {
         }
     }
 
-    /// An error from a validator whose message starts with the dotted path
-    /// of the field (`airframe.mass_kg must be …`): located at that field
-    /// when it is under `table`, else at `table`.
-    pub(super) fn err_at_path(&self, table: &str, message: String) -> MissionError {
-        let (head, rest) = message.split_once(' ').unwrap_or((&message, ""));
-        let head = head.trim_end_matches(':');
-        let is_path = head.starts_with(&format!("{table}."))
-            && head
-                .chars()
-                .all(|c| c.is_alphanumeric() || c == '_' || c == '.');
-        if is_path && !rest.is_empty() {
-            self.err(head, rest.trim_start())
-        } else {
-            let stripped = message
-                .strip_prefix(&format!("{table}: "))
-                .unwrap_or(&message)
-                .to_string();
-            self.err(table, stripped)
-        }
+    /// A parameter problem, located at its field.
+    pub(super) fn problem(&self, p: crate::problem::Problem) -> MissionError {
+        self.err(p.path, p.message)
     }
 }
 

@@ -10,10 +10,12 @@
 //! inputs in `inputs`.
 
 use crate::autopilot::back_transition::BackTransitionParams;
+use crate::autopilot::gains::{GainsError, FIXED_WING_PATH, VTOL_PATH};
 use crate::autopilot::transition::TransitionParams;
 use crate::dynamics::State;
 use crate::frames::{q_nose_down, quat_from_euler, quat_from_vertical, Euler, VerticalEuler};
 use crate::params::{Airframe, Timing};
+use crate::problem::Validate;
 use crate::rotors::Actuators;
 use crate::setpoint::SetpointCommand;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -288,13 +290,9 @@ impl Mission {
             check_airframe_keys(ctx, over)?;
         }
         let airframe = merge_airframe(opts.airframe_base, spec.airframe.as_ref())
-            .map_err(|m| ctx.err_at_path("airframe", m))?;
-        airframe
-            .validate()
-            .map_err(|m| ctx.err_at_path("airframe", m))?;
-        spec.timing
-            .substeps()
-            .map_err(|m| ctx.err_at_path("timing", m))?;
+            .map_err(|p| ctx.problem(p))?;
+        airframe.check("airframe").map_err(|p| ctx.problem(p))?;
+        spec.timing.substeps().map_err(|p| ctx.problem(p))?;
         let duration_s = match spec.duration {
             Some(d) => Some(positive(ctx, "duration", d)?),
             None => None,
@@ -330,7 +328,7 @@ impl Mission {
         }
         // A phase's reversal pitch defaults to `[controller.transition]`'s.
         let transition = match &spec.controller.transition {
-            Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
+            Some(over) => manoeuvre_params(over).map_err(|p| ctx.problem(p))?,
             None => TransitionParams::default(),
         };
         let phases = check_phases(
@@ -345,11 +343,11 @@ impl Mission {
             check_controller(ctx, &spec.controller, &airframe, opts.gains)?;
         check_sensing(ctx, &spec.sensors, &spec.estimator)?;
         let wind_control = match &spec.controller.wind {
-            Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
+            Some(over) => manoeuvre_params(over).map_err(|p| ctx.problem(p))?,
             None => Default::default(),
         };
         let landing = match &spec.controller.landing {
-            Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
+            Some(over) => manoeuvre_params(over).map_err(|p| ctx.problem(p))?,
             None => Default::default(),
         };
         Ok(Mission {
@@ -384,38 +382,27 @@ fn check_controller(
     airframe: &Airframe,
     gain_set: Option<GainSet>,
 ) -> Result<(Gains, BackTransitionParams), MissionError> {
+    // The designs run once: their loop names check the overrides, then
+    // the overrides are laid over them.
+    let designed = Gains::designed(airframe, gain_set.unwrap_or(spec.gains));
     if let Some(over) = &spec.vtol {
-        check_gain_overrides(
-            ctx,
-            "controller.vtol",
-            over,
-            Some(&vtol_loop_names(airframe)),
-        )?;
+        let names = vtol_loop_names(&designed.vtol);
+        check_gain_overrides(ctx, VTOL_PATH, over, Some(&names))?;
     }
     if let Some(over) = &spec.fixed_wing {
-        check_gain_overrides(
-            ctx,
-            "controller.fixed_wing",
-            over,
-            fixed_wing_names(airframe).as_ref(),
-        )?;
+        let names = fixed_wing_names(designed.fixed_wing.as_ref().ok());
+        check_gain_overrides(ctx, FIXED_WING_PATH, over, names.as_ref())?;
     }
     let back_transition = match &spec.back_transition {
-        Some(over) => manoeuvre_params(over).map_err(|(field, m)| ctx.err(field, m))?,
+        Some(over) => manoeuvre_params(over).map_err(|p| ctx.problem(p))?,
         None => Default::default(),
     };
-    let gains = Gains::resolve(
-        airframe,
-        gain_set.unwrap_or(spec.gains),
-        spec.vtol.as_ref(),
-        spec.fixed_wing.as_ref(),
-    )
-    .map_err(|m| {
-        ctx.err_at_path(
-            "controller.vtol",
-            m.replacen("vtol.", "controller.vtol.", 1),
-        )
-    })?;
+    let gains = designed
+        .overlaid(spec.vtol.as_ref(), spec.fixed_wing.as_ref())
+        .map_err(|e| match e {
+            GainsError::Invalid(p) => ctx.problem(p),
+            other => ctx.err(VTOL_PATH, other.to_string()),
+        })?;
     Ok((gains, back_transition))
 }
 

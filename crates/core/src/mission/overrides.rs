@@ -2,17 +2,18 @@
 //! the loops that exist, with suggestions, and merged onto the defaults.
 
 use super::*;
+use crate::problem::{Problem, Validate};
 
 /// Manoeuvre parameters (the transitions') that a `[controller.SECTION]`
-/// table may override: serde gives their names and types, `validate` their
-/// ranges, and `reserved` names keys set elsewhere.
-pub trait ManoeuvreParams: Default + serde::Serialize + serde::de::DeserializeOwned {
-    /// The table's name under `[controller]`, and the prefix `validate`
-    /// puts on its messages.
+/// table may override: serde gives their names and types, [`Validate`]
+/// their ranges, and `RESERVED` names keys set elsewhere.
+pub trait ManoeuvreParams:
+    Validate + Default + serde::Serialize + serde::de::DeserializeOwned
+{
+    /// The table's name under `[controller]`.
     const SECTION: &'static str;
     /// Keys that may not be set in the table, with the reason.
     const RESERVED: &'static [(&'static str, &'static str)] = &[];
-    fn validate(&self) -> Result<(), String>;
 }
 
 impl ManoeuvreParams for crate::autopilot::transition::TransitionParams {
@@ -22,47 +23,35 @@ impl ManoeuvreParams for crate::autopilot::transition::TransitionParams {
         "strategy",
         "set `strategy` on the `transition` phase, not in [controller.transition]",
     )];
-    fn validate(&self) -> Result<(), String> {
-        crate::autopilot::transition::TransitionParams::validate(self)
-    }
 }
 
 impl ManoeuvreParams for crate::autopilot::back_transition::BackTransitionParams {
     const SECTION: &'static str = "back_transition";
-    fn validate(&self) -> Result<(), String> {
-        crate::autopilot::back_transition::BackTransitionParams::validate(self)
-    }
 }
 
 impl ManoeuvreParams for crate::autopilot::landing::LandingParams {
     const SECTION: &'static str = "landing";
-    fn validate(&self) -> Result<(), String> {
-        crate::autopilot::landing::LandingParams::validate(self)
-    }
 }
 
 impl ManoeuvreParams for crate::autopilot::wind_laws::WindParams {
     const SECTION: &'static str = "wind";
-    fn validate(&self) -> Result<(), String> {
-        crate::autopilot::wind_laws::WindParams::validate(self)
-    }
 }
 
 /// `P`'s defaults with a `[controller.SECTION]` table applied; an error
 /// names the field (dotted path) and the reason.
-pub fn manoeuvre_params<P: ManoeuvreParams>(over: &toml::Table) -> Result<P, (String, String)> {
+pub fn manoeuvre_params<P: ManoeuvreParams>(over: &toml::Table) -> Result<P, Problem> {
     let section = format!("controller.{}", P::SECTION);
     let at = |k: &str| format!("{section}.{k}");
     let mut table =
-        toml::Table::try_from(P::default()).map_err(|e| (section.clone(), e.to_string()))?;
+        toml::Table::try_from(P::default()).map_err(|e| Problem::new(&section, e.to_string()))?;
     let known: Vec<String> = table.keys().cloned().collect();
     let known: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
     for (k, v) in over {
         if let Some((_, why)) = P::RESERVED.iter().find(|(name, _)| name == k) {
-            return Err((at(k), why.to_string()));
+            return Err(Problem::new(at(k), *why));
         }
         if !table.contains_key(k) {
-            return Err((
+            return Err(Problem::new(
                 at(k),
                 format!(
                     "unknown {} parameter `{k}`{}",
@@ -73,7 +62,10 @@ pub fn manoeuvre_params<P: ManoeuvreParams>(over: &toml::Table) -> Result<P, (St
         }
         if let toml::Value::Float(x) = v {
             if !x.is_finite() {
-                return Err((at(k), format!("must be a finite number, got {x}")));
+                return Err(Problem::new(
+                    at(k),
+                    format!("must be a finite number, got {x}"),
+                ));
             }
         }
         // Whole numbers are welcome where a float is meant (`hold_s = 1`).
@@ -86,21 +78,13 @@ pub fn manoeuvre_params<P: ManoeuvreParams>(over: &toml::Table) -> Result<P, (St
         one.insert(k.clone(), v.clone());
         toml::Value::Table(one)
             .try_into::<P>()
-            .map_err(|e| (at(k), explain_serde(e.message())))?;
+            .map_err(|e| Problem::new(at(k), explain_serde(e.message())))?;
         table.insert(k.clone(), v);
     }
     let params: P = toml::Value::Table(table)
         .try_into()
-        .map_err(|e| (section.clone(), explain_serde(e.message())))?;
-    params.validate().map_err(|m| {
-        let m = m.replacen(&format!("{}.", P::SECTION), &format!("{section}."), 1);
-        match m.split_once(' ') {
-            Some((field, rest)) if field.starts_with(&format!("{section}.")) => {
-                (field.to_string(), rest.to_string())
-            }
-            _ => (section.clone(), m),
-        }
-    })?;
+        .map_err(|e| Problem::new(&section, explain_serde(e.message())))?;
+    params.check(&section)?;
     Ok(params)
 }
 
@@ -123,8 +107,9 @@ pub(super) fn pid_keys() -> Vec<String> {
     t.keys().cloned().collect()
 }
 
-pub(super) fn vtol_loop_names(af: &Airframe) -> GainNames {
-    let mut names = toml::Table::try_from(crate::autopilot::vtol::VtolGains::tuned(af))
+/// The VTOL loop names of `gains` (a heading loop may always be added).
+pub(super) fn vtol_loop_names(gains: &crate::autopilot::vtol::VtolGains) -> GainNames {
+    let mut names = toml::Table::try_from(gains)
         .map(|t| names_of(&t))
         .unwrap_or_default();
     if !names.iter().any(|(k, _)| k == "heading") {
@@ -133,11 +118,12 @@ pub(super) fn vtol_loop_names(af: &Airframe) -> GainNames {
     names
 }
 
-/// The fixed-wing gain names, or `None` (names not checked) when the
-/// design cannot run on this airframe.
-pub(super) fn fixed_wing_names(af: &Airframe) -> Option<GainNames> {
-    crate::autopilot::fixed_wing::FixedWingGains::tuned(af)
-        .ok()
+/// The fixed-wing gain names of the design, or `None` (names not
+/// checked) when the design cannot run on this airframe.
+pub(super) fn fixed_wing_names(
+    design: Option<&crate::autopilot::fixed_wing::FixedWingGains>,
+) -> Option<GainNames> {
+    design
         .and_then(|g| toml::Table::try_from(g).ok())
         .map(|t| names_of(&t))
 }
@@ -228,16 +214,17 @@ pub(super) fn gain_value(
 pub fn merge_airframe(
     base: Option<&toml::Table>,
     overrides: Option<&toml::Table>,
-) -> Result<Airframe, String> {
-    let mut table = toml::Table::try_from(Airframe::default()).map_err(|e| e.to_string())?;
+) -> Result<Airframe, Problem> {
+    let at = |m: String| Problem::new("airframe", m);
+    let mut table = toml::Table::try_from(Airframe::default()).map_err(|e| at(e.to_string()))?;
     for layer in [base, overrides].into_iter().flatten() {
         for (k, v) in layer {
             if !table.contains_key(k) {
                 let known: Vec<&str> = table.keys().map(|s| s.as_str()).collect();
-                return Err(format!(
+                return Err(at(format!(
                     "unknown airframe parameter `{k}`{}",
                     suggest(k, &known)
-                ));
+                )));
             }
             let v = match v {
                 toml::Value::Integer(i) => toml::Value::Float(*i as f64),
@@ -248,5 +235,5 @@ pub fn merge_airframe(
     }
     toml::Value::Table(table)
         .try_into::<Airframe>()
-        .map_err(|e| e.message().trim().to_string())
+        .map_err(|e| at(e.message().trim().to_string()))
 }

@@ -1,7 +1,8 @@
 //! `[sensors]` and `[estimator]` checked: each table validates itself
-//! into (dotted path, message); the first problem becomes a located error.
+//! into located problems; the first problem becomes a located error.
 
 use super::*;
+use crate::problem::Validate;
 
 /// The first bad sensor or estimator value, located at its key.
 pub(super) fn check_sensing(
@@ -10,12 +11,12 @@ pub(super) fn check_sensing(
     estimator: &crate::estimator::EstimatorParams,
 ) -> Result<(), MissionError> {
     let first = sensors
-        .validate()
+        .problems("sensors")
         .into_iter()
-        .chain(estimator.validate())
+        .chain(estimator.problems("estimator"))
         .next();
     match first {
-        Some((field, message)) => Err(ctx.err(field, message)),
+        Some(p) => Err(ctx.err(p.path, p.message)),
         None => Ok(()),
     }
 }

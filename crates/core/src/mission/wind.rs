@@ -3,11 +3,12 @@
 
 use super::located::Ctx;
 use super::{MissionError, WindSpec};
+use crate::problem::Validate;
 
 /// The first problem of `[wind]`, in file order, as a located error.
 pub(super) fn check(ctx: &Ctx, wind: &WindSpec) -> Result<(), MissionError> {
-    match wind.validate().into_iter().next() {
-        Some((path, message)) => Err(ctx.err(format!("wind.{path}"), message)),
+    match wind.problems("wind").into_iter().next() {
+        Some(p) => Err(ctx.err(p.path, p.message)),
         None => Ok(()),
     }
 }

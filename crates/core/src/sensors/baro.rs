@@ -2,9 +2,10 @@
 //! offset, a slow first-order Gauss-Markov drift and white noise. The pad
 //! (NED origin) is at `ground_pressure_pa`.
 
-use super::{check_finite, check_non_negative, check_positive, normal, sensor_rng, Problem};
+use super::{normal, sensor_rng};
 use super::{Measure, Periodic, Truth};
 use super::{GRAVITY_M_S2, STREAM_BARO};
+use crate::problem::{Problems, Validate};
 use crate::rng::StreamRng;
 use serde::{Deserialize, Serialize};
 
@@ -65,18 +66,9 @@ impl Default for BaroParams {
     }
 }
 
-impl BaroParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_positive(out, &format!("{path}.rate_hz"), self.rate_hz);
-        check_non_negative(out, &format!("{path}.noise_pa"), self.noise_pa);
-        check_non_negative(out, &format!("{path}.drift_sigma_pa"), self.drift_sigma_pa);
-        check_positive(out, &format!("{path}.drift_tau_s"), self.drift_tau_s);
-        check_finite(out, &format!("{path}.offset_pa"), self.offset_pa);
-        check_positive(
-            out,
-            &format!("{path}.ground_pressure_pa"),
-            self.ground_pressure_pa,
-        );
+impl Validate for BaroParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; positive[rate_hz], non_negative[noise_pa, drift_sigma_pa], positive[drift_tau_s], finite[offset_pa], positive[ground_pressure_pa]);
     }
 }
 

@@ -3,8 +3,9 @@
 //! Position error = per-axis first-order Gauss-Markov (the slow wander of
 //! a real fix) + white noise; velocity error = white noise.
 
-use super::{check_non_negative, check_positive, normal, sensor_rng, Problem, Schedule, Truth};
+use super::{normal, sensor_rng, Schedule, Truth};
 use super::{STREAM_GNSS, TIME_EPS_S};
+use crate::problem::{Problems, Validate};
 use crate::rng::StreamRng;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -54,28 +55,9 @@ impl Default for GnssParams {
     }
 }
 
-impl GnssParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_positive(out, &format!("{path}.rate_hz"), self.rate_hz);
-        check_non_negative(out, &format!("{path}.latency_s"), self.latency_s);
-        check_non_negative(out, &format!("{path}.pos_noise_m"), self.pos_noise_m);
-        check_non_negative(out, &format!("{path}.pos_markov_h_m"), self.pos_markov_h_m);
-        check_non_negative(out, &format!("{path}.pos_markov_v_m"), self.pos_markov_v_m);
-        check_positive(
-            out,
-            &format!("{path}.pos_markov_tau_s"),
-            self.pos_markov_tau_s,
-        );
-        check_non_negative(
-            out,
-            &format!("{path}.vel_noise_h_m_s"),
-            self.vel_noise_h_m_s,
-        );
-        check_non_negative(
-            out,
-            &format!("{path}.vel_noise_v_m_s"),
-            self.vel_noise_v_m_s,
-        );
+impl Validate for GnssParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; positive[rate_hz], non_negative[latency_s, pos_noise_m, pos_markov_h_m, pos_markov_v_m], positive[pos_markov_tau_s], non_negative[vel_noise_h_m_s, vel_noise_v_m_s]);
     }
 }
 

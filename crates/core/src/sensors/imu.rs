@@ -4,10 +4,8 @@
 //! noise of one-sided density D (σ = D √(f_s/2) per sample) and
 //! saturation at the chip's full scale.
 
-use super::{
-    check_non_negative, check_positive, normal3, sensor_rng, Problem, Schedule, Truth,
-    STREAM_ACCEL, STREAM_GYRO,
-};
+use super::{normal3, sensor_rng, Schedule, Truth, STREAM_ACCEL, STREAM_GYRO};
+use crate::problem::{Problems, Validate};
 use crate::rng::StreamRng;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -89,17 +87,13 @@ impl<S: TriadDefaults> TriadParams<S> {
             sensor: PhantomData,
         }
     }
+}
 
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        for (key, v) in [
-            ("noise_density", self.noise_density),
-            ("bias_sigma", self.bias_sigma),
-            ("bias_random_walk", self.bias_random_walk),
-            ("scale_sigma", self.scale_sigma),
-        ] {
-            check_non_negative(out, &format!("{path}.{key}"), v);
-        }
-        check_positive(out, &format!("{path}.range"), self.range);
+impl<S: TriadDefaults> Validate for TriadParams<S> {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            non_negative[noise_density, bias_sigma, bias_random_walk, scale_sigma],
+            positive[range]);
     }
 }
 

@@ -2,8 +2,9 @@
 //! hard-iron offset and white noise. (Soft iron and motor-current fields,
 //! which dominate on real airframes, are not modelled.)
 
-use super::{check_finite3, check_non_negative, check_positive, normal3, sensor_rng, Problem};
+use super::{normal3, sensor_rng};
 use super::{Measure, Periodic, Truth, STREAM_MAG};
+use crate::problem::{Problems, Validate};
 use crate::rng::StreamRng;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -36,20 +37,17 @@ impl Default for MagParams {
     }
 }
 
-impl MagParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_positive(out, &format!("{path}.rate_hz"), self.rate_hz);
-        check_finite3(out, &format!("{path}.field_ned_ut"), &self.field_ned_ut);
-        if self.field_ned_ut.iter().all(|x| x.is_finite())
-            && self.field_ned_ut[0].hypot(self.field_ned_ut[1]) < 1e-3
-        {
-            out.push((
-                format!("{path}.field_ned_ut"),
-                "needs a horizontal component (heading is unobservable otherwise)".into(),
-            ));
-        }
-        check_non_negative(out, &format!("{path}.noise_ut"), self.noise_ut);
-        check_finite3(out, &format!("{path}.hard_iron_ut"), &self.hard_iron_ut);
+impl Validate for MagParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; positive[rate_hz], finite3[field_ned_ut]);
+        crate::require!(
+            out,
+            path,
+            self.field_ned_ut,
+            |f| !f.iter().all(|x| x.is_finite()) || f[0].hypot(f[1]) >= 1e-3,
+            "needs a horizontal component (heading is unobservable otherwise)"
+        );
+        crate::check_fields!(out, path, self; non_negative[noise_ut], finite3[hard_iron_ut]);
     }
 }
 

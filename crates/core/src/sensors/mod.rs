@@ -21,6 +21,7 @@ pub use mag::{MagParams, MagSample, Magnetometer};
 pub use pitot::{Pitot, PitotParams, PitotSample};
 
 use crate::dynamics::State;
+use crate::problem::{Problems, Validate};
 use crate::rng::StreamRng;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand_distr::StandardNormal;
@@ -129,61 +130,7 @@ impl Default for SensorsConfig {
     }
 }
 
-/// A bad parameter: (dotted field path, message).
-pub type Problem = (String, String);
-
-/// Pushes a problem unless `v` is finite and > 0.
-pub(crate) fn check_positive(out: &mut Vec<Problem>, path: &str, v: f64) {
-    if !(v.is_finite() && v > 0.0) {
-        out.push((
-            path.to_string(),
-            format!("must be a finite number > 0, got {v}"),
-        ));
-    }
-}
-
-/// Pushes a problem unless `v` is finite and ≥ 0.
-pub(crate) fn check_non_negative(out: &mut Vec<Problem>, path: &str, v: f64) {
-    if !(v.is_finite() && v >= 0.0) {
-        out.push((
-            path.to_string(),
-            format!("must be a finite number ≥ 0, got {v}"),
-        ));
-    }
-}
-
-/// Pushes a problem unless `v` is finite.
-pub(crate) fn check_finite(out: &mut Vec<Problem>, path: &str, v: f64) {
-    if !v.is_finite() {
-        out.push((path.to_string(), "must be finite".into()));
-    }
-}
-
-/// Pushes a problem unless every component is finite.
-pub(crate) fn check_finite3(out: &mut Vec<Problem>, path: &str, v: &[f64; 3]) {
-    if !v.iter().all(|x| x.is_finite()) {
-        out.push((path.to_string(), format!("must be finite, got {v:?}")));
-    }
-}
-
 impl SensorsConfig {
-    /// Every bad value, as (dotted path such as `sensors.gyro.noise_density`,
-    /// message). Empty when the set is usable.
-    pub fn validate(&self) -> Vec<Problem> {
-        let mut out = Vec::new();
-        check_positive(&mut out, "sensors.imu_rate_hz", self.imu_rate_hz);
-        if self.imu_average == 0 {
-            out.push(("sensors.imu_average".into(), "must be ≥ 1".into()));
-        }
-        self.gyro.validate("sensors.gyro", &mut out);
-        self.accel.validate("sensors.accel", &mut out);
-        self.mag.validate("sensors.mag", &mut out);
-        self.baro.validate("sensors.baro", &mut out);
-        self.gnss.validate("sensors.gnss", &mut out);
-        self.pitot.validate("sensors.pitot", &mut out);
-        out
-    }
-
     /// The sensor set for `vskye-viz check`.
     pub fn describe(&self) -> String {
         if !self.enabled {
@@ -234,6 +181,16 @@ impl SensorsConfig {
             self.pitot.noise_pa,
             self.pitot.offset_pa,
         )
+    }
+}
+
+impl Validate for SensorsConfig {
+    /// Every bad value, as (dotted path such as `sensors.gyro.noise_density`,
+    /// message). Empty when the set is usable.
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; positive[imu_rate_hz]);
+        crate::require!(out, path, self.imu_average, |n| n >= 1, "must be ≥ 1");
+        crate::check_fields!(out, path, self; table[gyro, accel, mag, baro, gnss, pitot]);
     }
 }
 
@@ -366,7 +323,7 @@ pub struct SensorSuite {
 }
 
 impl SensorSuite {
-    /// The suite of `cfg` (call `cfg.validate()` first), seeded by the
+    /// The suite of `cfg` (check `cfg` first), seeded by the
     /// mission `seed`.
     pub fn new(cfg: &SensorsConfig, seed: u64) -> Self {
         Self {
@@ -462,12 +419,12 @@ impl SensorSuite {
 
 #[cfg(test)]
 pub(crate) mod test_support {
-    use super::Problem;
+    use crate::problem::Problems;
 
     /// `P::default()` validates, and with `break_it` applied the problems
     /// are at `paths`, in that order.
     pub(crate) fn assert_problems_located<P: Default>(
-        validate: impl Fn(&P) -> Vec<Problem>,
+        validate: impl Fn(&P) -> Problems,
         break_it: impl FnOnce(&mut P),
         paths: &[&str],
     ) {
@@ -475,7 +432,7 @@ pub(crate) mod test_support {
         let mut p = P::default();
         break_it(&mut p);
         let problems = validate(&p);
-        let at: Vec<&str> = problems.iter().map(|(f, _)| f.as_str()).collect();
+        let at: Vec<&str> = problems.iter().map(|p| p.path.as_str()).collect();
         assert_eq!(at, paths);
     }
 }
@@ -497,7 +454,7 @@ mod tests {
     #[test]
     fn defaults_are_valid_and_bad_values_are_located() {
         test_support::assert_problems_located(
-            SensorsConfig::validate,
+            |c: &SensorsConfig| c.problems("sensors"),
             |c| {
                 c.gyro.noise_density = -1.0;
                 c.gnss.rate_hz = 0.0;

@@ -12,8 +12,9 @@
 //! flags airspeed invalid there. The rotor slipstream is not modelled.
 
 use super::STREAM_PITOT;
-use super::{check_finite, check_non_negative, check_positive, normal, sensor_rng, Problem};
+use super::{normal, sensor_rng};
 use super::{Measure, Periodic, Truth};
+use crate::problem::{Problems, Validate};
 use crate::rng::StreamRng;
 use serde::{Deserialize, Serialize};
 
@@ -45,12 +46,9 @@ impl Default for PitotParams {
     }
 }
 
-impl PitotParams {
-    pub fn validate(&self, path: &str, out: &mut Vec<Problem>) {
-        check_positive(out, &format!("{path}.rate_hz"), self.rate_hz);
-        check_non_negative(out, &format!("{path}.noise_pa"), self.noise_pa);
-        check_finite(out, &format!("{path}.offset_pa"), self.offset_pa);
-        check_positive(out, &format!("{path}.rho_kg_m3"), self.rho_kg_m3);
+impl Validate for PitotParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self; positive[rate_hz], non_negative[noise_pa], finite[offset_pa], positive[rho_kg_m3]);
     }
 }
 

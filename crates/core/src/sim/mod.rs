@@ -129,7 +129,7 @@ pub struct Simulation {
     last_cmd: Actuators,
     /// The fixed-wing design, or why it failed for this airframe (only an
     /// error when fixed-wing flight is asked for).
-    fw_gains: Result<FixedWingGains, String>,
+    fw_gains: Result<FixedWingGains, crate::autopilot::gains::GainsError>,
     fw_refs: FwRefs,
     var_trackers: Vec<Var>,
     transition: Option<TransitionRecorder>,
@@ -155,11 +155,11 @@ pub struct StepOutput {
 pub enum SimError {
     /// `[timing]` gives no whole number of physics steps per control period.
     #[error("{0}")]
-    Timing(String),
+    Timing(crate::problem::Problem),
     /// A fixed-wing phase or a level start, and no fixed-wing gains (their
     /// design failed for this airframe).
     #[error("fixed-wing gains: {0}")]
-    FixedWingGains(String),
+    FixedWingGains(crate::autopilot::gains::GainsError),
 }
 
 impl Simulation {

@@ -126,8 +126,58 @@ fn full_residual(af: &Airframe, s: &State, act: &Actuators) -> f64 {
     d.v_body.amax().max(d.w_body.amax())
 }
 
+/// Why no trim was found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TrimError {
+    /// Newton's Jacobian has no inverse (a degenerate airframe).
+    #[error("trim at {airspeed_m_s} m/s: singular trim Jacobian")]
+    SingularJacobian {
+        /// The airspeed trimmed for (m/s).
+        airspeed_m_s: f64,
+    },
+    /// Newton stopped with a residual left.
+    #[error("trim at {airspeed_m_s} m/s did not converge (residual {residual:.3e})")]
+    NoConvergence {
+        /// The airspeed trimmed for (m/s).
+        airspeed_m_s: f64,
+        /// The largest acceleration residual left.
+        residual: f64,
+    },
+    /// The trim needs more tilt or throttle than the actuators have.
+    #[error(
+        "trim at {airspeed_m_s} m/s needs λ = {lambda_rad:.3} rad, δ = {delta:.3}: outside the actuator range"
+    )]
+    OutOfRange {
+        /// The airspeed trimmed for (m/s).
+        airspeed_m_s: f64,
+        /// The tilt found (rad).
+        lambda_rad: f64,
+        /// The throttle found.
+        delta: f64,
+    },
+    /// Level flight below the stall speed has no trim.
+    #[error(
+        "level trim needs an airspeed above the stall speed {stall_m_s:.2} m/s, got {airspeed_m_s}"
+    )]
+    BelowStall {
+        /// The airspeed asked for (m/s).
+        airspeed_m_s: f64,
+        /// The airframe's stall speed (m/s).
+        stall_m_s: f64,
+    },
+    /// The level trim found needs pulling rotors, which the fixed-wing
+    /// controller does not fly.
+    #[error("level trim at {airspeed_m_s} m/s needs a pulling throttle {delta:.4}")]
+    Pulling {
+        /// The airspeed trimmed for (m/s).
+        airspeed_m_s: f64,
+        /// The throttle found.
+        delta: f64,
+    },
+}
+
 /// Newton iteration with a central-difference Jacobian and step halving.
-fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimPoint, String> {
+fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimPoint, TrimError> {
     let f = |x: &Vector3<f64>| trim_residual(af, airspeed, x);
     let mut x = guess;
     let mut r = f(&x);
@@ -144,7 +194,9 @@ fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimP
             xm[k] -= h;
             jac.set_column(k, &((f(&xp) - f(&xm)) / (2.0 * h)));
         }
-        let step = jac.lu().solve(&(-r)).ok_or("singular trim Jacobian")?;
+        let step = jac.lu().solve(&(-r)).ok_or(TrimError::SingularJacobian {
+            airspeed_m_s: airspeed,
+        })?;
         let mut t = 1.0;
         loop {
             let xn = x + step * t;
@@ -158,17 +210,18 @@ fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimP
         }
     }
     if r.amax().is_nan() || r.amax() >= 1e-10 {
-        return Err(format!(
-            "trim at {airspeed} m/s did not converge (residual {:.3e})",
-            r.amax()
-        ));
+        return Err(TrimError::NoConvergence {
+            airspeed_m_s: airspeed,
+            residual: r.amax(),
+        });
     }
     let (state, actuators) = trim_condition(airspeed, &x);
     if actuators.lambda_r.abs() > af.tilt_limit_rad || actuators.delta_r.abs() > 1.0 {
-        return Err(format!(
-            "trim at {airspeed} m/s needs λ = {:.3} rad, δ = {:.3}: outside the actuator range",
-            x[1], x[2]
-        ));
+        return Err(TrimError::OutOfRange {
+            airspeed_m_s: airspeed,
+            lambda_rad: x[1],
+            delta: x[2],
+        });
     }
     Ok(TrimPoint {
         airspeed_m_s: airspeed,
@@ -185,7 +238,7 @@ fn solve_trim(af: &Airframe, airspeed: f64, guess: Vector3<f64>) -> Result<TrimP
 
 /// Nose-down hover, heading north (φ_v = 0), at rest: θ = −90°, λ = 0,
 /// δ = −m g / 2 k_T (pulling).
-pub fn hover_trim(af: &Airframe) -> Result<TrimPoint, String> {
+pub fn hover_trim(af: &Airframe) -> Result<TrimPoint, TrimError> {
     let guess = Vector3::new(
         -std::f64::consts::FRAC_PI_2 + 0.01,
         0.01,
@@ -199,12 +252,12 @@ pub fn hover_trim(af: &Airframe) -> Result<TrimPoint, String> {
 /// Wings-level flight north at `airspeed_m_s` (no wind, γ = 0): solves for
 /// α (= θ), the collective tilt λ and the throttle δ > 0 (pushing) that zero
 /// u̇, ẇ and q̇ of the full model.
-pub fn level_trim(af: &Airframe, airspeed_m_s: f64) -> Result<TrimPoint, String> {
+pub fn level_trim(af: &Airframe, airspeed_m_s: f64) -> Result<TrimPoint, TrimError> {
     if !(airspeed_m_s.is_finite() && airspeed_m_s > af.stall_speed_m_s()) {
-        return Err(format!(
-            "level trim needs an airspeed above the stall speed {:.2} m/s, got {airspeed_m_s}",
-            af.stall_speed_m_s()
-        ));
+        return Err(TrimError::BelowStall {
+            airspeed_m_s,
+            stall_m_s: af.stall_speed_m_s(),
+        });
     }
     // Small-angle guesses: lift = weight, thrust = drag, rotor moment = x_AC·L.
     let w = af.mass_kg * af.gravity_m_s2;
@@ -216,10 +269,10 @@ pub fn level_trim(af: &Airframe, airspeed_m_s: f64) -> Result<TrimPoint, String>
     let lambda = (-(af.x_ac_m * w) / (2.0 * af.rotor_x_m * af.k_thrust_n * delta)).clamp(-0.6, 0.6);
     let t = solve_trim(af, airspeed_m_s, Vector3::new(alpha, lambda, delta))?;
     if t.delta <= 0.0 {
-        return Err(format!(
-            "level trim at {airspeed_m_s} m/s needs a pulling throttle {:.4}",
-            t.delta
-        ));
+        return Err(TrimError::Pulling {
+            airspeed_m_s,
+            delta: t.delta,
+        });
     }
     Ok(t)
 }
@@ -228,7 +281,7 @@ pub fn level_trim(af: &Airframe, airspeed_m_s: f64) -> Result<TrimPoint, String>
 // The paper's SISO models
 
 /// Hover models (paper eqs. 84-87): θ_v/u2, ψ_v/u1, p/u3, φ_v/u3, V_z/u4.
-pub fn vtol_models(af: &Airframe) -> Result<Vec<TransferFunction>, String> {
+pub fn vtol_models(af: &Airframe) -> Result<Vec<TransferFunction>, TrimError> {
     let loops = [
         (Output::ThetaV, 2),
         (Output::PsiV, 1),
@@ -243,7 +296,7 @@ pub fn vtol_models(af: &Airframe) -> Result<Vec<TransferFunction>, String> {
 pub fn fixed_wing_models(
     af: &Airframe,
     airspeed_m_s: f64,
-) -> Result<Vec<TransferFunction>, String> {
+) -> Result<Vec<TransferFunction>, TrimError> {
     let loops = [
         (Output::Pitch, 2),
         (Output::Yaw, 1),
@@ -264,7 +317,7 @@ fn siso_models(af: &Airframe, t: &TrimPoint, loops: &[(Output, usize)]) -> Vec<T
 }
 
 /// Both trim points and the SISO models, as text (`vskye-viz trim`).
-pub fn trim_report(af: &Airframe, airspeed_m_s: f64) -> Result<String, String> {
+pub fn trim_report(af: &Airframe, airspeed_m_s: f64) -> Result<String, TrimError> {
     use std::fmt::Write;
     let mut s = String::new();
     let hover = hover_trim(af)?;

@@ -2,8 +2,10 @@
 //! linearised level-flight models (see `FixedWingGains::design`).
 
 use super::*;
-use crate::control::design::place_pid;
+use crate::control::design::{place_pid, PlacementError};
 use crate::control::Allocator;
+use crate::problem::{Problems, Validate};
+use crate::trim::TrimError;
 
 /// Gains of the fixed-wing cascade. Angles in rad, accelerations in rad/s².
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -166,18 +168,32 @@ pub struct FwDesignReport {
     pub yaw_poles: Vec<Complex<f64>>,
 }
 
+/// Why the fixed-wing design cannot run on an airframe.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FwDesignError {
+    /// No level trim at the design airspeed.
+    #[error(transparent)]
+    Trim(#[from] TrimError),
+    /// The rotors cannot produce every body acceleration at the trim.
+    #[error("rotor moment map is singular at the trim")]
+    SingularAllocation,
+    /// An attitude loop's pole placement failed.
+    #[error(transparent)]
+    Placement(#[from] PlacementError),
+}
+
 /// The input column of the linear model for a unit angular-acceleration
 /// demand about body axis `k`, through the allocation at the trim.
 fn allocated_column(
     lin: &Linearisation,
     alloc: &Allocator,
     k: usize,
-) -> Result<SVector<f64, NX>, String> {
+) -> Result<SVector<f64, NX>, FwDesignError> {
     let u0 = lin.trim.virtual_inputs();
     let b_inv = alloc
         .effectiveness(&u0)
         .try_inverse()
-        .ok_or("rotor moment map is singular at the trim")?;
+        .ok_or(FwDesignError::SingularAllocation)?;
     let du = b_inv.column(k).into_owned();
     let b3 = lin.b.fixed_columns::<3>(0);
     Ok(b3 * du)
@@ -186,7 +202,7 @@ fn allocated_column(
 impl FixedWingGains {
     /// This project's default: [`FixedWingGains::design`] with
     /// [`FwDesignSpec::default`] (15 m/s trim).
-    pub fn tuned(af: &Airframe) -> Result<Self, String> {
+    pub fn tuned(af: &Airframe) -> Result<Self, FwDesignError> {
         Self::design(af, &FwDesignSpec::default()).map(|(g, _)| g)
     }
 
@@ -204,14 +220,18 @@ impl FixedWingGains {
     /// 4. altitude: PI on ḣ = V·θ (the pitch loop fast against it), same
     ///    polynomial;
     /// 5. course: P on χ̇ = (g/V)·φ, pole at −bearing_pole.
-    pub fn design(af: &Airframe, spec: &FwDesignSpec) -> Result<(Self, FwDesignReport), String> {
+    pub fn design(
+        af: &Airframe,
+        spec: &FwDesignSpec,
+    ) -> Result<(Self, FwDesignReport), FwDesignError> {
         let trim = level_trim(af, spec.airspeed_m_s)?;
         let lin = linearise(af, &trim);
         let alloc = Allocator::new(af);
-        let plant = |out: Output, k: usize, label: &str| -> Result<TransferFunction, String> {
-            let col = allocated_column(&lin, &alloc, k)?;
-            Ok(lin.siso_with_input(af, out, &col, label))
-        };
+        let plant =
+            |out: Output, k: usize, label: &str| -> Result<TransferFunction, FwDesignError> {
+                let col = allocated_column(&lin, &alloc, k)?;
+                Ok(lin.siso_with_input(af, out, &col, label))
+            };
         let pitch_plant = plant(Output::Pitch, 1, "a_q")?;
         let roll_plant = plant(Output::Roll, 0, "a_p")?;
         let mut yaw_plant = plant(Output::Sideslip, 2, "a_r")?;
@@ -296,57 +316,47 @@ impl FixedWingGains {
         };
         Ok((gains, report))
     }
+}
 
-    pub fn validate(&self) -> Result<(), String> {
-        self.roll.validate("fixed_wing.roll")?;
-        self.pitch.validate("fixed_wing.pitch")?;
-        self.yaw.validate("fixed_wing.yaw")?;
-        self.airspeed.validate("fixed_wing.airspeed")?;
-        self.altitude.validate("fixed_wing.altitude")?;
-        self.bearing.validate("fixed_wing.bearing")?;
-        let positive = [
-            ("trim_airspeed_m_s", self.trim_airspeed_m_s),
-            ("roll_ref_rate_rad_s", self.roll_ref_rate_rad_s),
-            ("pitch_ref_rate_rad_s", self.pitch_ref_rate_rad_s),
-            ("boost_release_s", self.boost_release_s),
-            ("max_tracking_error_rad", self.max_tracking_error_rad),
-            ("speed_band_m_s", self.speed_band_m_s),
-            ("ref_omega_rad_s", self.ref_omega_rad_s),
-            ("roll_ref_accel_rad_s2", self.roll_ref_accel_rad_s2),
-        ];
-        require_positive("fixed_wing", &positive)?;
-        if !(self.motor_floor.is_finite() && (0.0..0.5).contains(&self.motor_floor)) {
-            return Err(format!(
-                "fixed_wing.motor_floor must be in [0, 0.5), got {}",
-                self.motor_floor
-            ));
-        }
-        if !(self.max_boost_throttle.is_finite() && (0.0..=1.0).contains(&self.max_boost_throttle))
-        {
-            return Err(format!(
-                "fixed_wing.max_boost_throttle must be in [0, 1], got {}",
-                self.max_boost_throttle
-            ));
-        }
-        if !(self.speed_margin_m_s.is_finite() && self.speed_margin_m_s >= 0.0) {
-            return Err(format!(
-                "fixed_wing.speed_margin_m_s must be ≥ 0, got {}",
-                self.speed_margin_m_s
-            ));
-        }
-        if !(self.alpha_guard_rad.is_finite() && self.alpha_guard_rad > 0.0) {
-            return Err(format!(
-                "fixed_wing.alpha_guard_rad must be > 0, got {}",
-                self.alpha_guard_rad
-            ));
-        }
-        if !(self.trim_alpha_rad.is_finite()
-            && self.trim_pitch_accel_rad_s2.is_finite()
-            && self.sideslip_min_airspeed_m_s.is_finite()
-            && self.sideslip_min_airspeed_m_s >= 0.0)
-        {
-            return Err("fixed_wing.trim_alpha_rad and sideslip_min_airspeed_m_s must be finite (the latter ≥ 0)".into());
-        }
-        Ok(())
+impl Validate for FixedWingGains {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            table[roll, pitch, yaw, airspeed, altitude, bearing],
+            positive[trim_airspeed_m_s, roll_ref_rate_rad_s, pitch_ref_rate_rad_s,
+                boost_release_s, max_tracking_error_rad, speed_band_m_s, ref_omega_rad_s,
+                roll_ref_accel_rad_s2],
+        );
+        crate::require!(
+            out,
+            path,
+            self.motor_floor,
+            |v| v.is_finite() && (0.0..0.5).contains(&v),
+            "must be in [0, 0.5), got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.max_boost_throttle,
+            |v| v.is_finite() && (0.0..=1.0).contains(&v),
+            "must be in [0, 1], got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.speed_margin_m_s,
+            |v| v.is_finite() && v >= 0.0,
+            "must be ≥ 0, got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.alpha_guard_rad,
+            |v| v.is_finite() && v > 0.0,
+            "must be > 0, got {v}"
+        );
+        crate::check_fields!(out, path, self;
+            finite_number[trim_alpha_rad, trim_pitch_accel_rad_s2],
+            non_negative[sideslip_min_airspeed_m_s],
+        );
     }
 }

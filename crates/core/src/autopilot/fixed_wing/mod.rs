@@ -69,14 +69,14 @@ use crate::control::shaping::{fraction, shape, slew};
 use crate::control::PidGains;
 use crate::control::{Allocation, Allocator, AttitudeLoops, AttitudePids, Estimate, Pid, Virtual};
 use crate::frames::{attitude_error_body, quat_from_euler, wrap_pi, Euler};
-use crate::params::{require_positive, Airframe};
+use crate::params::Airframe;
 use crate::trim::{level_trim, linearise, Linearisation, Output, TransferFunction, NX};
 use nalgebra::{Complex, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
 mod design;
 
-pub use design::{FixedWingGains, FwDesignReport, FwDesignSpec};
+pub use design::{FixedWingGains, FwDesignError, FwDesignReport, FwDesignSpec};
 
 // ---------------------------------------------------------------------------
 // The controller
