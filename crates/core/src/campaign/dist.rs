@@ -48,16 +48,99 @@ pub struct Vary {
     pub truncate: Option<(f64, f64)>,
 }
 
+/// The keys a `[vary]` entry may have.
+const KEYS: [&str; 4] = ["normal", "uniform", "choice", "truncate"];
+
+/// What is wrong with a `[vary]` entry.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VaryError {
+    /// The entry is not a table.
+    #[error(
+        "expected a distribution like {{ normal = [mean, sd] }}, {{ uniform = [lo, hi] }} \
+         or {{ choice = [...] }}, got a {found}"
+    )]
+    NotATable {
+        /// The TOML type given.
+        found: &'static str,
+    },
+    /// A negative standard deviation.
+    #[error("normal: the sd must be ≥ 0, got {sd}")]
+    NegativeSd {
+        /// The sd given.
+        sd: f64,
+    },
+    /// A range with lo ≥ hi.
+    #[error("{what}: needs lo < hi, got [{lo}, {hi}]")]
+    EmptyRange {
+        /// `uniform` or `truncate`.
+        what: &'static str,
+        /// Lower end.
+        lo: f64,
+        /// Upper end.
+        hi: f64,
+    },
+    /// A choice among nothing.
+    #[error("choice: expected a non-empty array of values")]
+    EmptyChoice,
+    /// A key that is not a distribution or `truncate`.
+    #[error(
+        "unknown key `{key}`{suggestion} (valid keys: `normal`, `uniform`, `choice`, `truncate`)"
+    )]
+    UnknownKey {
+        /// The key given.
+        key: String,
+        /// ", did you mean …?" or nothing.
+        suggestion: String,
+    },
+    /// More than one distribution.
+    #[error("give one distribution: `normal`, `uniform` or `choice`")]
+    SeveralDistributions,
+    /// Only `truncate`.
+    #[error("no distribution: give `normal`, `uniform` or `choice`")]
+    NoDistribution,
+    /// A truncation that keeps almost nothing of a normal.
+    #[error(
+        "truncate [{lo}, {hi}] keeps almost none of normal({mean}, {sd}): it must overlap mean ± 3 sd"
+    )]
+    TruncateOutsideNormal {
+        /// Truncation's lower end.
+        lo: f64,
+        /// Truncation's upper end.
+        hi: f64,
+        /// The normal's mean.
+        mean: f64,
+        /// The normal's sd.
+        sd: f64,
+    },
+    /// A truncation disjoint from a uniform.
+    #[error("truncate [{lo}, {hi}] does not overlap uniform [{a}, {b}]")]
+    TruncateOutsideUniform {
+        /// Truncation's lower end.
+        lo: f64,
+        /// Truncation's upper end.
+        hi: f64,
+        /// The uniform's lower end.
+        a: f64,
+        /// The uniform's upper end.
+        b: f64,
+    },
+    /// `truncate` on a `choice`.
+    #[error("truncate applies to `normal` and `uniform` only")]
+    TruncatedChoice,
+    /// Not two finite numbers.
+    #[error("{key}: expected two finite numbers [a, b]")]
+    NotAPair {
+        /// The key whose value it is.
+        key: String,
+    },
+}
+
 impl Vary {
     /// Reads `{ normal = [m, sd] }` and the like; the message says what is
     /// wrong with the entry.
-    pub fn from_toml(v: &toml::Value) -> Result<Vary, String> {
-        let t = v.as_table().ok_or_else(|| {
-            format!(
-                "expected a distribution like {{ normal = [mean, sd] }}, {{ uniform = [lo, hi] }} \
-                 or {{ choice = [...] }}, got a {}",
-                v.type_str()
-            )
+    pub fn from_toml(v: &toml::Value) -> Result<Vary, VaryError> {
+        let t = v.as_table().ok_or(VaryError::NotATable {
+            found: v.type_str(),
         })?;
         let mut dist = None;
         let mut truncate = None;
@@ -66,14 +149,18 @@ impl Vary {
                 "normal" => {
                     let [mean, sd] = pair(k, v)?;
                     if sd < 0.0 {
-                        return Err(format!("normal: the sd must be ≥ 0, got {sd}"));
+                        return Err(VaryError::NegativeSd { sd });
                     }
                     dist = Some(Dist::Normal { mean, sd });
                 }
                 "uniform" => {
                     let [lo, hi] = pair(k, v)?;
                     if lo >= hi {
-                        return Err(format!("uniform: needs lo < hi, got [{lo}, {hi}]"));
+                        return Err(VaryError::EmptyRange {
+                            what: "uniform",
+                            lo,
+                            hi,
+                        });
                     }
                     dist = Some(Dist::Uniform { lo, hi });
                 }
@@ -81,21 +168,25 @@ impl Vary {
                     let a = v
                         .as_array()
                         .filter(|a| !a.is_empty())
-                        .ok_or("choice: expected a non-empty array of values")?;
+                        .ok_or(VaryError::EmptyChoice)?;
                     dist = Some(Dist::Choice(a.clone()));
                 }
                 "truncate" => {
                     let [lo, hi] = pair(k, v)?;
                     if lo >= hi {
-                        return Err(format!("truncate: needs lo < hi, got [{lo}, {hi}]"));
+                        return Err(VaryError::EmptyRange {
+                            what: "truncate",
+                            lo,
+                            hi,
+                        });
                     }
                     truncate = Some((lo, hi));
                 }
                 other => {
-                    return Err(format!(
-                        "unknown key `{other}`{} (valid keys: `normal`, `uniform`, `choice`, `truncate`)",
-                        crate::mission::suggest(other, &["normal", "uniform", "choice", "truncate"])
-                    ))
+                    return Err(VaryError::UnknownKey {
+                        key: other.to_string(),
+                        suggestion: crate::mission::suggest(other, &KEYS),
+                    })
                 }
             }
         }
@@ -104,29 +195,32 @@ impl Vary {
             .count()
             > 1
         {
-            return Err("give one distribution: `normal`, `uniform` or `choice`".into());
+            return Err(VaryError::SeveralDistributions);
         }
-        let dist = dist.ok_or("no distribution: give `normal`, `uniform` or `choice`")?;
+        let dist = dist.ok_or(VaryError::NoDistribution)?;
         if let Some((lo, hi)) = truncate {
             match &dist {
                 Dist::Normal { mean, sd } => {
                     if hi < mean - 3.0 * sd || lo > mean + 3.0 * sd {
-                        return Err(format!(
-                            "truncate [{lo}, {hi}] keeps almost none of normal({mean}, {sd}): \
-                             it must overlap mean ± 3 sd"
-                        ));
+                        return Err(VaryError::TruncateOutsideNormal {
+                            lo,
+                            hi,
+                            mean: *mean,
+                            sd: *sd,
+                        });
                     }
                 }
                 Dist::Uniform { lo: a, hi: b } => {
                     if hi <= *a || lo >= *b {
-                        return Err(format!(
-                            "truncate [{lo}, {hi}] does not overlap uniform [{a}, {b}]"
-                        ));
+                        return Err(VaryError::TruncateOutsideUniform {
+                            lo,
+                            hi,
+                            a: *a,
+                            b: *b,
+                        });
                     }
                 }
-                Dist::Choice(_) => {
-                    return Err("truncate applies to `normal` and `uniform` only".into())
-                }
+                Dist::Choice(_) => return Err(VaryError::TruncatedChoice),
             }
         }
         Ok(Vary { dist, truncate })
@@ -170,7 +264,7 @@ impl Vary {
     }
 }
 
-fn pair(key: &str, v: &toml::Value) -> Result<[f64; 2], String> {
+fn pair(key: &str, v: &toml::Value) -> Result<[f64; 2], VaryError> {
     let a = v.as_array().filter(|a| a.len() == 2);
     let nums: Option<Vec<f64>> = a.map(|a| {
         a.iter()
@@ -179,7 +273,9 @@ fn pair(key: &str, v: &toml::Value) -> Result<[f64; 2], String> {
     });
     match nums {
         Some(n) if n.len() == 2 && n.iter().all(|x| x.is_finite()) => Ok([n[0], n[1]]),
-        _ => Err(format!("{key}: expected two finite numbers [a, b]")),
+        _ => Err(VaryError::NotAPair {
+            key: key.to_string(),
+        }),
     }
 }
 
@@ -187,7 +283,7 @@ fn pair(key: &str, v: &toml::Value) -> Result<[f64; 2], String> {
 mod tests {
     use super::*;
 
-    fn vary(src: &str) -> Result<Vary, String> {
+    fn vary(src: &str) -> Result<Vary, VaryError> {
         let t: toml::Table = format!("v = {src}").parse().unwrap();
         Vary::from_toml(&t["v"])
     }
@@ -216,7 +312,7 @@ mod tests {
             ("{ normal = [0, 1], truncate = [5, 6] }", "mean ± 3 sd"),
             ("3", "expected a distribution"),
         ] {
-            let e = vary(src).unwrap_err();
+            let e = vary(src).unwrap_err().to_string();
             assert!(e.contains(why), "{src}: {e}");
         }
         assert!(vary("{ choice = [1, 2], truncate = [0, 1] }").is_err());

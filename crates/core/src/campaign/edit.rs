@@ -5,17 +5,71 @@
 
 use std::fmt;
 
+/// Why a key path does not parse or does not apply to a mission table.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum EditError {
+    /// Not `name(.name)*` with optional `[i]`s.
+    #[error(
+        "`{text}` is not a dotted key path (like `airframe.mass_kg` or `phases[3].airspeed_m_s`)"
+    )]
+    NotAPath {
+        /// The text given.
+        text: String,
+    },
+    /// An index that is not `[n]`.
+    #[error("`{text}`: array indices are written `[0]`, `[1]`, …")]
+    BadIndex {
+        /// The text given.
+        text: String,
+    },
+    /// An element of an array the mission does not have.
+    #[error(
+        "`{array}` is not in the mission, so `{path}` has no element to change: \
+         give the whole array in [set] (e.g. \"{array}\" = [0.0, 0.0, 0.0])"
+    )]
+    NoArray {
+        /// The missing array's path.
+        array: String,
+        /// The whole path edited.
+        path: String,
+    },
+    /// An index past the end of an array.
+    #[error("`{array}` has {len} element(s): there is no `{array}[{index}]`")]
+    OutOfRange {
+        /// The array's path.
+        array: String,
+        /// Its length.
+        len: usize,
+        /// The index asked for.
+        index: usize,
+    },
+    /// A step through a value that is not a table or an array.
+    #[error("`{path}` is {found}, not {wanted}")]
+    WrongType {
+        /// The value's path.
+        path: String,
+        /// What it is ("a float").
+        found: String,
+        /// "a table" or "an array".
+        wanted: &'static str,
+    },
+}
+
 /// One step of a dotted path.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Seg {
+    /// A table key.
     Key(String),
+    /// An array index.
     Index(usize),
 }
 
 /// A parsed key path, e.g. `phases[3].airspeed_m_s`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct KeyPath {
+    /// The path as written.
     pub text: String,
+    /// Its steps.
     pub segs: Vec<Seg>,
 }
 
@@ -27,7 +81,7 @@ impl fmt::Display for KeyPath {
 
 impl KeyPath {
     /// Parses `name(.name)*` where each name may be followed by `[i]`s.
-    pub fn parse(text: &str) -> Result<KeyPath, String> {
+    pub fn parse(text: &str) -> Result<KeyPath, EditError> {
         let mut segs = Vec::new();
         for part in text.split('.') {
             let (name, mut rest) = match part.find('[') {
@@ -39,18 +93,18 @@ impl KeyPath {
                     .chars()
                     .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
             {
-                return Err(format!(
-                    "`{text}` is not a dotted key path (like `airframe.mass_kg` or `phases[3].airspeed_m_s`)"
-                ));
+                return Err(EditError::NotAPath {
+                    text: text.to_string(),
+                });
             }
             segs.push(Seg::Key(name.to_string()));
             while !rest.is_empty() {
                 let close = rest.find(']').filter(|_| rest.starts_with('['));
                 let idx = close.and_then(|c| rest[1..c].parse::<usize>().ok().map(|i| (i, c)));
                 let Some((i, c)) = idx else {
-                    return Err(format!(
-                        "`{text}`: array indices are written `[0]`, `[1]`, …"
-                    ));
+                    return Err(EditError::BadIndex {
+                        text: text.to_string(),
+                    });
                 };
                 segs.push(Seg::Index(i));
                 rest = &rest[c + 1..];
@@ -65,7 +119,7 @@ impl KeyPath {
     /// Sets the value at this path: missing tables are created (an
     /// override table such as `[controller.vtol.x]` need not exist), but
     /// an array element must exist (nothing can guess the other elements).
-    pub fn set(&self, table: &mut toml::Table, value: toml::Value) -> Result<(), String> {
+    pub fn set(&self, table: &mut toml::Table, value: toml::Value) -> Result<(), EditError> {
         let (last, init) = self.segs.split_last().expect("a path has a segment");
         let mut cur = Slot::Table(table);
         let mut done = String::new();
@@ -118,17 +172,15 @@ impl<'a> Slot<'a> {
         want_array: bool,
         done: &str,
         full: &str,
-    ) -> Result<Slot<'a>, String> {
+    ) -> Result<Slot<'a>, EditError> {
         let mut here = done.to_string();
         push_seg(&mut here, seg);
         let v: &'a mut toml::Value = match (self, seg) {
             (Slot::Table(t), Seg::Key(k)) => {
                 if want_array {
-                    t.get_mut(k).ok_or_else(|| {
-                        format!(
-                            "`{here}` is not in the mission, so `{full}` has no element to change: \
-                             give the whole array in [set] (e.g. \"{here}\" = [0.0, 0.0, 0.0])"
-                        )
+                    t.get_mut(k).ok_or_else(|| EditError::NoArray {
+                        array: here.clone(),
+                        path: full.to_string(),
                     })?
                 } else {
                     t.entry(k.clone())
@@ -147,12 +199,11 @@ impl<'a> Slot<'a> {
             (toml::Value::Table(_), false) | (toml::Value::Array(_), true)
         );
         if !fits {
-            return Err(format!(
-                "`{here}` is {} {}, not {}",
-                article(v.type_str()),
-                v.type_str(),
-                if want_array { "an array" } else { "a table" }
-            ));
+            return Err(EditError::WrongType {
+                path: here,
+                found: format!("{} {}", article(v.type_str()), v.type_str()),
+                wanted: if want_array { "an array" } else { "a table" },
+            });
         }
         match v {
             toml::Value::Table(t) => Ok(Slot::Table(t)),
@@ -182,8 +233,12 @@ fn push_seg(s: &mut String, seg: &Seg) {
     }
 }
 
-fn out_of_range(array: &str, len: usize, i: usize) -> String {
-    format!("`{array}` has {len} element(s): there is no `{array}[{i}]`")
+fn out_of_range(array: &str, len: usize, index: usize) -> EditError {
+    EditError::OutOfRange {
+        array: array.to_string(),
+        len,
+        index,
+    }
 }
 
 #[cfg(test)]
@@ -240,6 +295,7 @@ mod tests {
             KeyPath::parse(k)
                 .and_then(|p| p.set(&mut t.clone(), toml::Value::Float(1.0)))
                 .unwrap_err()
+                .to_string()
         };
         assert!(err("phases[3].altitude_m").contains("`phases` has 1 element(s)"));
         assert!(err("wind.velocity_ned[1]").contains("`wind.velocity_ned` is not in the mission"));

@@ -1,7 +1,9 @@
 //! What can go wrong flying, merging and writing a campaign or a study
 //! (the file's own problems are [`CampaignError`]s, located in it).
 
-use super::spec::CampaignError;
+use super::edit::EditError;
+use super::output::OutputError;
+use super::spec::{CampaignError, MissionTableError};
 use crate::sim::SimError;
 use std::path::PathBuf;
 
@@ -13,7 +15,7 @@ pub enum Error {
     /// The nominal flight, which gives every run's columns, does not load
     /// or cannot be flown.
     #[error("the nominal flight: {0}")]
-    Nominal(String),
+    Nominal(MissionTableError),
     /// A mission that loads but cannot be flown.
     #[error(transparent)]
     NotFlyable(#[from] SimError),
@@ -29,7 +31,12 @@ pub enum Error {
     },
     /// A shard's `runs.csv` or `summary.json` that cannot be merged.
     #[error("{}: {reason}", path.display())]
-    Output { path: PathBuf, reason: String },
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong in it.
+        reason: OutputError,
+    },
     #[error("no shard directories to merge")]
     NoShards,
     #[error("run {0} is in more than one shard")]
@@ -40,7 +47,7 @@ pub enum Error {
     RunCount { found: u64, planned: u64 },
     /// A study's edit of the mission table that does not apply.
     #[error("editing the mission: {0}")]
-    Edit(String),
+    Edit(#[from] EditError),
     #[error("writing TOML")]
     Toml(#[from] toml::ser::Error),
     /// The Nelder-Mead solver (argmin) failed.

@@ -25,9 +25,9 @@ pub mod output;
 pub mod runner;
 pub mod spec;
 
-pub use edit::KeyPath;
+pub use edit::{EditError, KeyPath};
 pub use error::{Error, ShardError};
-pub use output::{merge, quantile, wilson, RunsTable, Stats, Summary};
+pub use output::{merge, quantile, wilson, OutputError, RunsTable, Stats, Summary};
 pub use runner::{fly_all, fly_run, parse_shard, shard_runs, Columns, RunRow, Track};
 pub use spec::{Campaign, CampaignError};
 

@@ -123,7 +123,8 @@ impl Study {
             .get("statistic")
             .and_then(|v| v.as_str())
             .unwrap_or("mean");
-        let objective = quantity(&columns, metric, stat).map_err(|m| e("objective", m))?;
+        let objective =
+            quantity(&columns, metric, stat).map_err(|m| e("objective", m.to_string()))?;
         let mut constraints = Vec::new();
         if let Some(v) = t.get("constraints") {
             let a = v
@@ -136,7 +137,8 @@ impl Study {
                         "expected strings like \"success_rate >= 0.99\"".into(),
                     )
                 })?;
-                constraints.push(constraint(&columns, s).map_err(|m| e("constraints", m))?);
+                constraints
+                    .push(constraint(&columns, s).map_err(|m| e("constraints", m.to_string()))?);
             }
         }
         let budget = match t.get("budget") {
@@ -158,7 +160,7 @@ impl Study {
         let mut parameters = Vec::new();
         for (k, v) in keys {
             let pe = |m: String| c.err(&["optimize", "parameters", k], m);
-            let key = KeyPath::parse(k).map_err(pe)?;
+            let key = KeyPath::parse(k).map_err(|e| pe(e.to_string()))?;
             let b: Option<Vec<f64>> = v.as_array().map(|a| {
                 a.iter()
                     .filter_map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
@@ -176,7 +178,8 @@ impl Study {
                 .unwrap_or(0.5 * (lo + hi));
             for x in [lo, start, hi] {
                 let mut t = c.base.clone();
-                key.set(&mut t, toml::Value::Float(x)).map_err(pe)?;
+                key.set(&mut t, toml::Value::Float(x))
+                    .map_err(|e| pe(e.to_string()))?;
                 c.check_table(&t)
                     .map_err(|m| pe(format!("the mission loader rejects `{k}` = {x}: {m}")))?;
             }
@@ -200,24 +203,49 @@ impl Study {
     }
 }
 
-fn quantity(cols: &Columns, metric: &str, stat: &str) -> Result<Quantity, String> {
+/// What is wrong with a study's objective or constraint.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+enum QuantityError {
+    #[error("unknown statistic `{stat}` (valid: {})", STATS.join(", "))]
+    UnknownStat { stat: String },
+    #[error("unknown metric `{metric}`{suggestion} (this campaign's: {known})")]
+    UnknownMetric {
+        metric: String,
+        suggestion: String,
+        known: String,
+    },
+    #[error(
+        "`{text}`: expected `QUANTITY >= VALUE` or `<=`, QUANTITY being `success_rate` or `METRIC.STAT` (e.g. `transition.duration_s.p95`)"
+    )]
+    NoComparison { text: String },
+    #[error("`{text}`: `{value}` is not a number")]
+    NotANumber { text: String, value: String },
+    #[error("`{text}`: `{quantity}` is not `success_rate` or `METRIC.STAT`")]
+    NotAQuantity { text: String, quantity: String },
+    #[error("`{text}`: {source}")]
+    InConstraint {
+        text: String,
+        source: Box<QuantityError>,
+    },
+}
+
+fn quantity(cols: &Columns, metric: &str, stat: &str) -> Result<Quantity, QuantityError> {
     if metric == "success_rate" {
         return Ok(Quantity::SuccessRate);
     }
     if !STATS.contains(&stat) {
-        return Err(format!(
-            "unknown statistic `{stat}` (valid: {})",
-            STATS.join(", ")
-        ));
+        return Err(QuantityError::UnknownStat {
+            stat: stat.to_string(),
+        });
     }
     let mut known: Vec<&str> = vec!["sim_time_s"];
     known.extend(cols.metrics.iter().map(String::as_str));
     if !known.contains(&metric) {
-        return Err(format!(
-            "unknown metric `{metric}`{} (this campaign's: {})",
-            crate::mission::suggest(metric, &known),
-            known.join(", ")
-        ));
+        return Err(QuantityError::UnknownMetric {
+            metric: metric.to_string(),
+            suggestion: crate::mission::suggest(metric, &known),
+            known: known.join(", "),
+        });
     }
     Ok(Quantity::Stat {
         metric: metric.into(),
@@ -225,28 +253,34 @@ fn quantity(cols: &Columns, metric: &str, stat: &str) -> Result<Quantity, String
     })
 }
 
-fn constraint(cols: &Columns, s: &str) -> Result<Constraint, String> {
+fn constraint(cols: &Columns, s: &str) -> Result<Constraint, QuantityError> {
     let (lhs, cmp, rhs) = if let Some((l, r)) = s.split_once(">=") {
         (l, Cmp::Ge, r)
     } else if let Some((l, r)) = s.split_once("<=") {
         (l, Cmp::Le, r)
     } else {
-        return Err(format!(
-            "`{s}`: expected `QUANTITY >= VALUE` or `<=`, QUANTITY being `success_rate` or `METRIC.STAT` (e.g. `transition.duration_s.p95`)"
-        ));
+        return Err(QuantityError::NoComparison {
+            text: s.to_string(),
+        });
     };
-    let rhs: f64 = rhs
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}`: `{}` is not a number", rhs.trim()))?;
+    let rhs: f64 = rhs.trim().parse().map_err(|_| QuantityError::NotANumber {
+        text: s.to_string(),
+        value: rhs.trim().to_string(),
+    })?;
     let lhs = lhs.trim();
     let q = if lhs == "success_rate" {
         Quantity::SuccessRate
     } else {
         let (m, st) = lhs
             .rsplit_once('.')
-            .ok_or_else(|| format!("`{s}`: `{lhs}` is not `success_rate` or `METRIC.STAT`"))?;
-        quantity(cols, m, st).map_err(|e| format!("`{s}`: {e}"))?
+            .ok_or_else(|| QuantityError::NotAQuantity {
+                text: s.to_string(),
+                quantity: lhs.to_string(),
+            })?;
+        quantity(cols, m, st).map_err(|e| QuantityError::InConstraint {
+            text: s.to_string(),
+            source: Box::new(e),
+        })?
     };
     Ok(Constraint {
         text: s.trim().into(),

@@ -72,23 +72,22 @@ impl RunsTable {
     }
 
     /// Reads a `runs.csv` back (as `to_csv` writes it).
-    pub fn parse(text: &str) -> Result<RunsTable, String> {
+    pub fn parse(text: &str) -> Result<RunsTable, OutputError> {
         let mut lines = text.lines().filter(|l| !l.is_empty()).map(split_csv);
-        let header = lines.next().ok_or("empty file")??;
+        let header = lines.next().ok_or(OutputError::Empty)??;
         if header.first().map(String::as_str) != Some("run") || !header.contains(&"outcome".into())
         {
-            return Err("not a campaign table (no `run` and `outcome` columns)".into());
+            return Err(OutputError::NotARunsTable);
         }
         let mut rows = Vec::new();
         for (i, l) in lines.enumerate() {
             let l = l?;
             if l.len() != header.len() {
-                return Err(format!(
-                    "line {}: {} cells, the header has {}",
-                    i + 2,
-                    l.len(),
-                    header.len()
-                ));
+                return Err(OutputError::CellCount {
+                    line: i + 2,
+                    cells: l.len(),
+                    header: header.len(),
+                });
             }
             rows.push(l);
         }
@@ -96,18 +95,18 @@ impl RunsTable {
     }
 
     /// The run index of each row.
-    pub fn run_indices(&self) -> Result<Vec<u64>, String> {
+    pub fn run_indices(&self) -> Result<Vec<u64>, OutputError> {
         self.rows
             .iter()
             .map(|r| {
                 r[0].parse()
-                    .map_err(|_| format!("bad run index `{}`", r[0]))
+                    .map_err(|_| OutputError::RunIndex(r[0].clone()))
             })
             .collect()
     }
 }
 
-fn split_csv(line: &str) -> Result<Vec<String>, String> {
+fn split_csv(line: &str) -> Result<Vec<String>, OutputError> {
     let mut out = Vec::new();
     let mut cur = String::new();
     let mut quoted = false;
@@ -122,10 +121,46 @@ fn split_csv(line: &str) -> Result<Vec<String>, String> {
         }
     }
     if quoted {
-        return Err(format!("unterminated quote in `{line}`"));
+        return Err(OutputError::UnterminatedQuote(line.to_string()));
     }
     out.push(cur);
     Ok(out)
+}
+
+/// Why a shard's `runs.csv` or `summary.json` does not read back.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum OutputError {
+    /// No header line.
+    #[error("empty file")]
+    Empty,
+    /// The header lacks `run` first or `outcome`.
+    #[error("not a campaign table (no `run` and `outcome` columns)")]
+    NotARunsTable,
+    /// A row with another number of cells than the header.
+    #[error("line {line}: {cells} cells, the header has {header}")]
+    CellCount {
+        /// 1-based line number.
+        line: usize,
+        /// Cells on the line.
+        cells: usize,
+        /// Cells in the header.
+        header: usize,
+    },
+    /// A `run` cell that is not a whole number.
+    #[error("bad run index `{0}`")]
+    RunIndex(String),
+    /// A line whose quotes do not pair up.
+    #[error("unterminated quote in `{0}`")]
+    UnterminatedQuote(String),
+    /// `summary.json` is not JSON (serde_json's message).
+    #[error("{0}")]
+    Json(String),
+    /// `summary.json` has no run count.
+    #[error("no `planned_runs`")]
+    NoPlannedRuns,
+    /// A shard whose columns or run count differ from the first shard's.
+    #[error("not a shard of the same campaign (other columns or run count)")]
+    OtherCampaign,
 }
 
 /// mean, p5, p50, p95, max of one metric over the runs that have it.
@@ -290,9 +325,12 @@ impl Summary {
     }
 
     /// Reads the fields `merge` needs back from `summary.json`.
-    pub fn planned_from_json(text: &str) -> Result<(String, u64), String> {
-        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
-        let planned = v["planned_runs"].as_u64().ok_or("no `planned_runs`")?;
+    pub fn planned_from_json(text: &str) -> Result<(String, u64), OutputError> {
+        let v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| OutputError::Json(e.to_string()))?;
+        let planned = v["planned_runs"]
+            .as_u64()
+            .ok_or(OutputError::NoPlannedRuns)?;
         let name = v["campaign"].as_str().unwrap_or("campaign").to_string();
         Ok((name, planned))
     }
@@ -415,8 +453,7 @@ pub fn merge(dirs: &[&Path]) -> Result<(String, RunsTable, u64), Error> {
                 if acc.header != t.header || *p != planned {
                     return Err(Error::Output {
                         path: d.to_path_buf(),
-                        reason: "not a shard of the same campaign (other columns or run count)"
-                            .into(),
+                        reason: OutputError::OtherCampaign,
                     });
                 }
                 acc.rows.extend(t.rows);

@@ -48,10 +48,10 @@ impl Columns {
                 super::spec::Source::Grid(v) => v[0].clone(),
                 super::spec::Source::Vary(d) => d.representative(),
             };
-            w.key.set(&mut t, v).map_err(Error::Nominal)?;
+            w.key.set(&mut t, v).map_err(|e| Error::Nominal(e.into()))?;
         }
         let m = load_table(&t, &c.mission_file()).map_err(Error::Nominal)?;
-        let flight = fly(m, |_| {}).map_err(|e| Error::Nominal(e.to_string()))?;
+        let flight = fly(m, |_| {}).map_err(|e| Error::Nominal(e.into()))?;
         let mut metrics: Vec<String> = FIXED_METRICS.iter().map(|s| s.to_string()).collect();
         for (i, p) in flight.report.phases.iter().enumerate() {
             for v in &p.variables {
@@ -166,11 +166,11 @@ pub fn fly_run(
     };
     let (table, values) = match c.mission_table(run, extra) {
         Ok(x) => x,
-        Err(e) => return (invalid(c.values(run), INVALID, e), None),
+        Err(e) => return (invalid(c.values(run), INVALID, e.to_string()), None),
     };
     let mission = match load_table(&table, &c.mission_file()) {
         Ok(m) => m,
-        Err(e) => return (invalid(values, INVALID, e), None),
+        Err(e) => return (invalid(values, INVALID, e.to_string()), None),
     };
     match fly(mission, observe) {
         Ok(f) => {

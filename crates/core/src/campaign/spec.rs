@@ -4,7 +4,7 @@
 //! varied key the mission loader rejects.
 
 use super::dist::{run_rng, run_seed, Vary};
-use super::edit::KeyPath;
+use super::edit::{EditError, KeyPath};
 use crate::mission::{line_col, Mission};
 use std::path::{Path, PathBuf};
 
@@ -111,8 +111,8 @@ impl Campaign {
         for (k, v) in &set {
             let key = ctx.key("set", k)?;
             key.set(&mut base, v.clone())
-                .map_err(|m| ctx.err(&["set", k], m))?;
-            check_mission(&base, &mission_file).map_err(|m| ctx.err(&["set", k], m))?;
+                .map_err(|m| ctx.err(&["set", k], m.to_string()))?;
+            check_mission(&base, &mission_file).map_err(|m| ctx.err(&["set", k], m.to_string()))?;
         }
         let mut varied = Vec::new();
         for (k, v) in ctx.section(&root, "grid")? {
@@ -137,7 +137,7 @@ impl Campaign {
             if varied.iter().any(|w| w.key == key) {
                 return Err(ctx.err(&["vary", &k], "is already a [grid] key"));
             }
-            let vary = Vary::from_toml(&v).map_err(|m| ctx.err(&["vary", &k], m))?;
+            let vary = Vary::from_toml(&v).map_err(|m| ctx.err(&["vary", &k], m.to_string()))?;
             varied.push(Varied {
                 key,
                 source: Source::Vary(vary),
@@ -208,7 +208,7 @@ impl Campaign {
         &self,
         run: u64,
         extra: &[(KeyPath, toml::Value)],
-    ) -> Result<(toml::Table, Vec<toml::Value>), String> {
+    ) -> Result<(toml::Table, Vec<toml::Value>), MissionTableError> {
         let mut t = self.base.clone();
         for (k, v) in extra {
             k.set(&mut t, v.clone())?;
@@ -235,7 +235,7 @@ impl Campaign {
     }
 
     /// Whether the mission table `t` loads and can be flown.
-    pub fn check_table(&self, t: &toml::Table) -> Result<(), String> {
+    pub fn check_table(&self, t: &toml::Table) -> Result<(), MissionTableError> {
         check_mission(t, &self.mission_file())
     }
 
@@ -247,23 +247,48 @@ impl Campaign {
 
 /// Loads a mission table through the mission loader (its text form), so
 /// an edited mission is checked exactly like a file.
-pub fn load_table(t: &toml::Table, file: &str) -> Result<Mission, String> {
-    let text = toml::to_string(t).map_err(|e| e.to_string())?;
-    Mission::from_toml(&text, file, None).map_err(|e| {
-        // The location is in the regenerated text, not the file: give the
-        // field and the reason.
-        match e.field {
-            Some(f) => format!("`{f}`: {}", e.message),
-            None => e.message,
-        }
+pub fn load_table(t: &toml::Table, file: &str) -> Result<Mission, MissionTableError> {
+    let text = toml::to_string(t).map_err(|e| MissionTableError::Toml(e.to_string()))?;
+    Mission::from_toml(&text, file, None).map_err(|e| MissionTableError::Refused {
+        field: e.field,
+        message: e.message,
     })
 }
 
-fn check_mission(t: &toml::Table, file: &str) -> Result<(), String> {
+fn check_mission(t: &toml::Table, file: &str) -> Result<(), MissionTableError> {
     let m = load_table(t, file)?;
-    crate::sim::Simulation::new(m)
-        .map(|_| ())
-        .map_err(|e| e.to_string())
+    crate::sim::Simulation::new(m)?;
+    Ok(())
+}
+
+/// Why an edited mission table is refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MissionTableError {
+    /// A campaign's edit does not apply to the table.
+    #[error(transparent)]
+    Edit(#[from] EditError),
+    /// The table does not print as TOML.
+    #[error("the mission as TOML: {0}")]
+    Toml(String),
+    /// The mission loader refuses it. The location would be in the
+    /// regenerated text, not the file: only the field and the reason.
+    #[error("{}", refused(.field.as_deref(), .message))]
+    Refused {
+        /// The dotted field, when the loader names one.
+        field: Option<String>,
+        /// The loader's reason.
+        message: String,
+    },
+    /// It loads but this build cannot fly it.
+    #[error(transparent)]
+    NotFlyable(#[from] crate::sim::SimError),
+}
+
+fn refused(field: Option<&str>, message: &str) -> String {
+    match field {
+        Some(f) => format!("`{f}`: {message}"),
+        None => message.to_string(),
+    }
 }
 
 struct Ctx<'a> {
@@ -333,7 +358,7 @@ impl Ctx<'_> {
 
     /// The key `k` of section `sec`, parsed; never the mission seed.
     fn key(&self, sec: &str, k: &str) -> Result<KeyPath, CampaignError> {
-        let key = KeyPath::parse(k).map_err(|m| self.err(&[sec, k], m))?;
+        let key = KeyPath::parse(k).map_err(|m| self.err(&[sec, k], m.to_string()))?;
         if k == "seed" {
             return Err(self.err(
                 &[sec, k],
@@ -364,7 +389,7 @@ impl Ctx<'_> {
                 let mut t = base.clone();
                 w.key
                     .set(&mut t, v.clone())
-                    .map_err(|m| self.err(&[sec, &w.key.text], m))?;
+                    .map_err(|m| self.err(&[sec, &w.key.text], m.to_string()))?;
                 check_mission(&t, mission_file).map_err(|m| {
                     self.err(
                         &[sec, &w.key.text],
