@@ -240,54 +240,54 @@ impl WindSpec {
 impl Validate for WindSpec {
     /// Every problem, in file order; empty when the spec is usable.
     fn validate(&self, path: &str, out: &mut Problems) {
-        let mut bad = |at: String, msg: &str| out.push(join(path, &at), msg);
-        if self.velocity_ned.iter().any(|c| !c.is_finite()) {
-            bad(
-                "velocity_ned".into(),
-                "must be three finite numbers (m/s, NED)",
-            );
-        }
+        crate::require!(
+            out,
+            path,
+            self.velocity_ned,
+            |v| v.iter().all(|c| c.is_finite()),
+            "must be three finite numbers (m/s, NED)"
+        );
         if let Some(w) = self.w20_m_s {
+            let at = join(path, "w20_m_s");
             if self.turbulence.is_some() {
-                bad(
-                    "w20_m_s".into(),
+                out.push(
+                    &at,
                     "give either `turbulence` (a level) or `w20_m_s`, not both",
                 );
             }
             if !w.is_finite() || w < 0.0 {
-                bad(
-                    "w20_m_s".into(),
-                    &format!("must be a finite speed ≥ 0 m/s, got {w}"),
-                );
+                out.push(at, format!("must be a finite speed ≥ 0 m/s, got {w}"));
             }
         }
-        let floor = self.turbulence_speed_floor_m_s;
-        if !floor.is_finite() || floor < 0.0 {
-            bad(
-                "turbulence_speed_floor_m_s".into(),
-                &format!("must be a finite speed ≥ 0 m/s, got {floor}"),
-            );
-        }
+        crate::require!(
+            out,
+            path,
+            self.turbulence_speed_floor_m_s,
+            |v| v.is_finite() && v >= 0.0,
+            "must be a finite speed ≥ 0 m/s, got {v}"
+        );
         if let Some(s) = &self.shear {
             let href = s.reference_height_m;
-            if !href.is_finite() || href <= 0.0 {
-                bad(
-                    "shear.reference_height_m".into(),
-                    &format!("must be a finite height > 0 m, got {href}"),
-                );
-            }
+            crate::require!(
+                out,
+                &join(path, "shear"),
+                s.reference_height_m,
+                |v| v.is_finite() && v > 0.0,
+                "must be a finite height > 0 m, got {v}"
+            );
+            let mut bad = |at: &str, msg: &str| out.push(join(path, at), msg);
             match s.law {
                 ShearLaw::Power => {
                     if s.roughness_length_m.is_some() {
                         bad(
-                            "shear.roughness_length_m".into(),
+                            "shear.roughness_length_m",
                             "belongs to law = \"log\"; the power law takes `exponent`",
                         );
                     }
                     if let Some(e) = s.exponent {
                         if !e.is_finite() || !(0.0..=1.0).contains(&e) {
                             bad(
-                                "shear.exponent".into(),
+                                "shear.exponent",
                                 &format!("must be between 0 and 1, got {e}"),
                             );
                         }
@@ -296,19 +296,19 @@ impl Validate for WindSpec {
                 ShearLaw::Log => {
                     if s.exponent.is_some() {
                         bad(
-                            "shear.exponent".into(),
+                            "shear.exponent",
                             "belongs to law = \"power\"; the log law takes `roughness_length_m`",
                         );
                     }
                     let z0 = s.roughness_length_m.unwrap_or(DEFAULT_ROUGHNESS_LENGTH_M);
                     if !z0.is_finite() || z0 <= 0.0 {
                         bad(
-                            "shear.roughness_length_m".into(),
+                            "shear.roughness_length_m",
                             &format!("must be a finite length > 0 m, got {z0}"),
                         );
                     } else if href.is_finite() && href <= z0 {
                         bad(
-                            "shear.reference_height_m".into(),
+                            "shear.reference_height_m",
                             &format!("must be above the roughness length {z0} m, got {href}"),
                         );
                     }
@@ -316,21 +316,28 @@ impl Validate for WindSpec {
             }
         }
         for (i, g) in self.gusts.iter().enumerate() {
-            if !g.t_s.is_finite() {
-                bad(format!("gusts[{i}].t_s"), "must be a finite time (s)");
-            }
-            if !g.duration_s.is_finite() || g.duration_s <= 0.0 {
-                bad(
-                    format!("gusts[{i}].duration_s"),
-                    &format!("must be a finite duration > 0 s, got {}", g.duration_s),
-                );
-            }
-            if g.velocity_ned.iter().any(|c| !c.is_finite()) {
-                bad(
-                    format!("gusts[{i}].velocity_ned"),
-                    "must be three finite numbers (m/s, NED)",
-                );
-            }
+            let at = join(path, &format!("gusts[{i}]"));
+            crate::require!(
+                out,
+                &at,
+                g.t_s,
+                |v| v.is_finite(),
+                "must be a finite time (s)"
+            );
+            crate::require!(
+                out,
+                &at,
+                g.duration_s,
+                |v| v.is_finite() && v > 0.0,
+                "must be a finite duration > 0 s, got {v}"
+            );
+            crate::require!(
+                out,
+                &at,
+                g.velocity_ned,
+                |v| v.iter().all(|c| c.is_finite()),
+                "must be three finite numbers (m/s, NED)"
+            );
         }
     }
 }
