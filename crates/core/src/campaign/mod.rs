@@ -22,6 +22,7 @@ pub mod edit;
 mod error;
 pub mod optimize;
 pub mod output;
+mod quantity;
 pub mod runner;
 pub mod spec;
 
