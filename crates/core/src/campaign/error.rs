@@ -7,6 +7,7 @@ use super::spec::{CampaignError, MissionTableError};
 use crate::sim::SimError;
 use std::path::PathBuf;
 
+/// Why a campaign or a study stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The campaign or study file, at its line and field.
@@ -19,13 +20,17 @@ pub enum Error {
     /// A mission that loads but cannot be flown.
     #[error(transparent)]
     NotFlyable(#[from] SimError),
+    /// The rayon pool would not start.
     #[error("starting the thread pool")]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),
     /// Creating, reading or writing a file or directory.
     #[error("{action} {}", path.display())]
     Io {
+        /// "creating", "reading" or "writing".
         action: &'static str,
+        /// The file or directory.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
@@ -37,28 +42,46 @@ pub enum Error {
         /// What is wrong in it.
         reason: OutputError,
     },
+    /// `merge` given no directory.
     #[error("no shard directories to merge")]
     NoShards,
+    /// The same run in two shards.
     #[error("run {0} is in more than one shard")]
     DuplicateRun(u64),
+    /// A run no shard has.
     #[error("run {run} is missing: is a shard missing? ({planned} runs planned)")]
-    MissingRun { run: u64, planned: u64 },
+    MissingRun {
+        /// The first run index missing.
+        run: u64,
+        /// Runs the campaign planned.
+        planned: u64,
+    },
+    /// Fewer runs than planned.
     #[error("{found} of {planned} runs: is a shard missing?")]
-    RunCount { found: u64, planned: u64 },
+    RunCount {
+        /// Runs the shards hold.
+        found: u64,
+        /// Runs the campaign planned.
+        planned: u64,
+    },
     /// A study's edit of the mission table that does not apply.
     #[error("editing the mission: {0}")]
     Edit(#[from] EditError),
+    /// A table that does not print as TOML.
     #[error("writing TOML")]
     Toml(#[from] toml::ser::Error),
     /// The Nelder-Mead solver (argmin) failed.
     #[error("the optimiser: {0}")]
     Optimizer(String),
+    /// A study whose budget allowed no flight.
     #[error("the study flew no evaluation")]
     NoEvaluation,
     /// A campaign or convergence recording (written by the logger).
     #[error("recording {}", path.display())]
     Recording {
+        /// The recording's file.
         path: PathBuf,
+        /// The logger's error.
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },

@@ -92,9 +92,13 @@ pub fn place_pid(
 /// and all closed-loop poles of the continuous-time loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlacedPid {
+    /// Proportional gain Kc.
     pub kc: f64,
+    /// Integral time Ti (s).
     pub ti: f64,
+    /// Derivative time Td (s).
     pub td: f64,
+    /// Every closed-loop pole.
     pub poles: Vec<Complex<f64>>,
 }
 

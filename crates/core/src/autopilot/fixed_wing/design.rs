@@ -27,6 +27,7 @@ pub struct FixedWingGains {
     pub bearing: PidGains,
     /// Trim used for the feed-forwards and the design (m/s, rad).
     pub trim_airspeed_m_s: f64,
+    /// Angle of attack at that trim (rad).
     pub trim_alpha_rad: f64,
     /// Rotor pitch acceleration (rad/s²) that balances the wing's pitching
     /// moment in level flight (≈ x_AC·m g / I_yy, the same at any speed
@@ -38,6 +39,7 @@ pub struct FixedWingGains {
     /// Rate limits of the roll and pitch references (rad/s), so a bearing
     /// or altitude step does not kick the D terms.
     pub roll_ref_rate_rad_s: f64,
+    /// Rate limit of the pitch reference (rad/s).
     pub pitch_ref_rate_rad_s: f64,
     /// Below this airspeed (m/s) the yaw reference holds the bearing
     /// instead of following the (meaningless) sideslip; full sideslip
@@ -67,6 +69,7 @@ pub struct FixedWingGains {
     /// margin the climb shrinks likewise.
     #[serde(default = "defaults::speed_margin_m_s")]
     pub speed_margin_m_s: f64,
+    /// Width of the band (m/s) over which that climb limit fades in.
     #[serde(default = "defaults::speed_band_m_s")]
     pub speed_band_m_s: f64,
     /// Reference model of the roll reference: critically damped at this
@@ -78,6 +81,7 @@ pub struct FixedWingGains {
     /// out of the nose-down dive along it.
     #[serde(default = "defaults::ref_omega_rad_s")]
     pub ref_omega_rad_s: f64,
+    /// Acceleration limit of the roll reference (rad/s²), see above.
     #[serde(default = "defaults::roll_ref_accel_rad_s2")]
     pub roll_ref_accel_rad_s2: f64,
 }
@@ -115,7 +119,9 @@ pub struct FwDesignSpec {
     pub airspeed_m_s: f64,
     /// Attitude loops: dominant pair (ω rad/s, ζ) and the third real pole (rad/s).
     pub roll: (f64, f64, f64),
+    /// Pitch loop: (ω, ζ, real pole).
     pub pitch: (f64, f64, f64),
+    /// Sideslip (yaw) loop: (ω, ζ, real pole).
     pub yaw: (f64, f64, f64),
     /// Airspeed PI: (ω, ζ) on the first-order speed model.
     pub airspeed: (f64, f64),
@@ -125,9 +131,11 @@ pub struct FwDesignSpec {
     pub bearing_pole: f64,
     /// Bank limit (rad), pitch-reference band about the feed-forward (rad).
     pub max_bank_rad: f64,
+    /// Pitch-reference band about the feed-forward (rad).
     pub max_pitch_offset_rad: f64,
     /// Throttle floor per motor and overall ceiling of u4.
     pub motor_floor: f64,
+    /// Ceiling of u4.
     pub max_throttle: f64,
     /// Lowest collective the airspeed loop may command: above the motor
     /// floor, so differential throttle (yaw) keeps some authority.
@@ -158,13 +166,17 @@ impl Default for FwDesignSpec {
 pub struct FwDesignReport {
     /// θ/a_q, φ/a_p, −β/a_r: attitude plants seen through the allocation.
     pub pitch_plant: TransferFunction,
+    /// φ/a_p.
     pub roll_plant: TransferFunction,
+    /// −β/a_r.
     pub yaw_plant: TransferFunction,
     /// Speed model V̇ = b·u4 − a·(V − V₀): (b, a).
     pub speed_model: (f64, f64),
     /// All closed-loop poles of each attitude loop (continuous time).
     pub pitch_poles: Vec<Complex<f64>>,
+    /// The roll loop's poles.
     pub roll_poles: Vec<Complex<f64>>,
+    /// The yaw loop's poles.
     pub yaw_poles: Vec<Complex<f64>>,
 }
 
