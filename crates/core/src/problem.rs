@@ -209,7 +209,9 @@ macro_rules! check_fields {
 macro_rules! require {
     ($out:expr, $path:expr, $s:ident . $field:ident, |$v:ident| $ok:expr, $($msg:tt)+) => {{
         let $v = $s.$field;
-        if !($ok) {
+        // NaN fails every comparison, so it fails the check.
+        let ok: bool = $ok;
+        if !ok {
             $out.push($crate::problem::join($path, stringify!($field)), format!($($msg)+));
         }
     }};
