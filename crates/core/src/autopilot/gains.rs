@@ -45,9 +45,9 @@ pub enum GainsError {
 }
 
 /// The path of the VTOL gains in a mission (and in `tuned_controller_toml`).
-pub const VTOL_PATH: &str = "controller.vtol";
+pub(crate) const VTOL_PATH: &str = "controller.vtol";
 /// The path of the fixed-wing gains in a mission.
-pub const FIXED_WING_PATH: &str = "controller.fixed_wing";
+pub(crate) const FIXED_WING_PATH: &str = "controller.fixed_wing";
 
 /// The resolved gains of a mission.
 #[derive(Debug, Clone, PartialEq)]
