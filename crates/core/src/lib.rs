@@ -26,6 +26,7 @@ pub mod metrics;
 pub mod mission;
 pub mod params;
 pub mod plan;
+pub mod problem;
 pub mod rng;
 pub mod rotors;
 pub mod run;

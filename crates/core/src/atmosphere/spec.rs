@@ -6,6 +6,7 @@
 //! its dotted path relative to `wind` (`gusts[1].duration_s`), so the
 //! mission loader can locate them in the file.
 
+use crate::problem::{join, Problems, Validate};
 use serde::{Deserialize, Serialize};
 
 /// Knots to m/s (exact by definition of the knot).
@@ -151,9 +152,6 @@ fn default_reference_height() -> f64 {
     DEFAULT_REFERENCE_HEIGHT_M
 }
 
-/// One problem of a `[wind]` table: dotted path relative to `wind`, message.
-pub type SpecProblem = (String, String);
-
 impl WindSpec {
     /// W20 (m/s) of the turbulence, `None` when there is none.
     pub fn w20(&self) -> Option<f64> {
@@ -168,104 +166,6 @@ impl WindSpec {
     /// zero), no turbulence, no gusts, no shear.
     pub fn is_steady(&self) -> bool {
         self.w20().is_none() && self.gusts.is_empty() && self.shear.is_none()
-    }
-
-    /// Every problem, in file order; empty when the spec is usable.
-    pub fn validate(&self) -> Vec<SpecProblem> {
-        let mut out: Vec<SpecProblem> = Vec::new();
-        let mut bad = |path: String, msg: &str| out.push((path, msg.to_string()));
-        if self.velocity_ned.iter().any(|c| !c.is_finite()) {
-            bad(
-                "velocity_ned".into(),
-                "must be three finite numbers (m/s, NED)",
-            );
-        }
-        if let Some(w) = self.w20_m_s {
-            if self.turbulence.is_some() {
-                bad(
-                    "w20_m_s".into(),
-                    "give either `turbulence` (a level) or `w20_m_s`, not both",
-                );
-            }
-            if !w.is_finite() || w < 0.0 {
-                bad(
-                    "w20_m_s".into(),
-                    &format!("must be a finite speed ≥ 0 m/s, got {w}"),
-                );
-            }
-        }
-        let floor = self.turbulence_speed_floor_m_s;
-        if !floor.is_finite() || floor < 0.0 {
-            bad(
-                "turbulence_speed_floor_m_s".into(),
-                &format!("must be a finite speed ≥ 0 m/s, got {floor}"),
-            );
-        }
-        if let Some(s) = &self.shear {
-            let href = s.reference_height_m;
-            if !href.is_finite() || href <= 0.0 {
-                bad(
-                    "shear.reference_height_m".into(),
-                    &format!("must be a finite height > 0 m, got {href}"),
-                );
-            }
-            match s.law {
-                ShearLaw::Power => {
-                    if s.roughness_length_m.is_some() {
-                        bad(
-                            "shear.roughness_length_m".into(),
-                            "belongs to law = \"log\"; the power law takes `exponent`",
-                        );
-                    }
-                    if let Some(e) = s.exponent {
-                        if !e.is_finite() || !(0.0..=1.0).contains(&e) {
-                            bad(
-                                "shear.exponent".into(),
-                                &format!("must be between 0 and 1, got {e}"),
-                            );
-                        }
-                    }
-                }
-                ShearLaw::Log => {
-                    if s.exponent.is_some() {
-                        bad(
-                            "shear.exponent".into(),
-                            "belongs to law = \"power\"; the log law takes `roughness_length_m`",
-                        );
-                    }
-                    let z0 = s.roughness_length_m.unwrap_or(DEFAULT_ROUGHNESS_LENGTH_M);
-                    if !z0.is_finite() || z0 <= 0.0 {
-                        bad(
-                            "shear.roughness_length_m".into(),
-                            &format!("must be a finite length > 0 m, got {z0}"),
-                        );
-                    } else if href.is_finite() && href <= z0 {
-                        bad(
-                            "shear.reference_height_m".into(),
-                            &format!("must be above the roughness length {z0} m, got {href}"),
-                        );
-                    }
-                }
-            }
-        }
-        for (i, g) in self.gusts.iter().enumerate() {
-            if !g.t_s.is_finite() {
-                bad(format!("gusts[{i}].t_s"), "must be a finite time (s)");
-            }
-            if !g.duration_s.is_finite() || g.duration_s <= 0.0 {
-                bad(
-                    format!("gusts[{i}].duration_s"),
-                    &format!("must be a finite duration > 0 s, got {}", g.duration_s),
-                );
-            }
-            if g.velocity_ned.iter().any(|c| !c.is_finite()) {
-                bad(
-                    format!("gusts[{i}].velocity_ned"),
-                    "must be three finite numbers (m/s, NED)",
-                );
-            }
-        }
-        out
     }
 
     /// One paragraph on the air, for `vskye-viz check` and the recording's
@@ -337,6 +237,111 @@ impl WindSpec {
     }
 }
 
+impl Validate for WindSpec {
+    /// Every problem, in file order; empty when the spec is usable.
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::require!(
+            out,
+            path,
+            self.velocity_ned,
+            |v| v.iter().all(|c| c.is_finite()),
+            "must be three finite numbers (m/s, NED)"
+        );
+        if let Some(w) = self.w20_m_s {
+            let at = join(path, "w20_m_s");
+            if self.turbulence.is_some() {
+                out.push(
+                    &at,
+                    "give either `turbulence` (a level) or `w20_m_s`, not both",
+                );
+            }
+            if !w.is_finite() || w < 0.0 {
+                out.push(at, format!("must be a finite speed ≥ 0 m/s, got {w}"));
+            }
+        }
+        crate::require!(
+            out,
+            path,
+            self.turbulence_speed_floor_m_s,
+            |v| v.is_finite() && v >= 0.0,
+            "must be a finite speed ≥ 0 m/s, got {v}"
+        );
+        if let Some(s) = &self.shear {
+            let href = s.reference_height_m;
+            crate::require!(
+                out,
+                &join(path, "shear"),
+                s.reference_height_m,
+                |v| v.is_finite() && v > 0.0,
+                "must be a finite height > 0 m, got {v}"
+            );
+            let mut bad = |at: &str, msg: &str| out.push(join(path, at), msg);
+            match s.law {
+                ShearLaw::Power => {
+                    if s.roughness_length_m.is_some() {
+                        bad(
+                            "shear.roughness_length_m",
+                            "belongs to law = \"log\"; the power law takes `exponent`",
+                        );
+                    }
+                    if let Some(e) = s.exponent {
+                        if !e.is_finite() || !(0.0..=1.0).contains(&e) {
+                            bad(
+                                "shear.exponent",
+                                &format!("must be between 0 and 1, got {e}"),
+                            );
+                        }
+                    }
+                }
+                ShearLaw::Log => {
+                    if s.exponent.is_some() {
+                        bad(
+                            "shear.exponent",
+                            "belongs to law = \"power\"; the log law takes `roughness_length_m`",
+                        );
+                    }
+                    let z0 = s.roughness_length_m.unwrap_or(DEFAULT_ROUGHNESS_LENGTH_M);
+                    if !z0.is_finite() || z0 <= 0.0 {
+                        bad(
+                            "shear.roughness_length_m",
+                            &format!("must be a finite length > 0 m, got {z0}"),
+                        );
+                    } else if href.is_finite() && href <= z0 {
+                        bad(
+                            "shear.reference_height_m",
+                            &format!("must be above the roughness length {z0} m, got {href}"),
+                        );
+                    }
+                }
+            }
+        }
+        for (i, g) in self.gusts.iter().enumerate() {
+            let at = join(path, &format!("gusts[{i}]"));
+            crate::require!(
+                out,
+                &at,
+                g.t_s,
+                |v| v.is_finite(),
+                "must be a finite time (s)"
+            );
+            crate::require!(
+                out,
+                &at,
+                g.duration_s,
+                |v| v.is_finite() && v > 0.0,
+                "must be a finite duration > 0 s, got {v}"
+            );
+            crate::require!(
+                out,
+                &at,
+                g.velocity_ned,
+                |v| v.iter().all(|c| c.is_finite()),
+                "must be three finite numbers (m/s, NED)"
+            );
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -350,7 +355,7 @@ mod tests {
         let w = parse("velocity_ned = [0.8, 1.8, 0.0]").unwrap();
         assert_eq!(w.velocity_ned, [0.8, 1.8, 0.0]);
         assert!(w.is_steady());
-        assert!(w.validate().is_empty());
+        assert!(w.problems("").is_empty());
         assert_eq!(parse("").unwrap(), WindSpec::default());
         assert!(WindSpec::default().is_steady());
     }
@@ -373,7 +378,7 @@ mod tests {
         assert!((w.w20().unwrap() - 15.433).abs() < 1e-3);
         assert_eq!(w.gusts.len(), 1);
         assert_eq!(w.shear.as_ref().unwrap().exponent, Some(0.2));
-        assert!(w.validate().is_empty(), "{:?}", w.validate());
+        assert!(w.problems("").is_empty(), "{:?}", w.problems(""));
         assert!(!w.is_steady());
         let text = w.describe();
         for word in [
@@ -431,7 +436,7 @@ mod tests {
                 reference_height_m: 0.0,
             }),
         };
-        let paths: Vec<String> = w.validate().into_iter().map(|(p, _)| p).collect();
+        let paths: Vec<String> = w.problems("").into_iter().map(|p| p.path).collect();
         assert_eq!(
             paths,
             [
@@ -457,7 +462,7 @@ mod tests {
             }),
             ..WindSpec::default()
         };
-        let paths: Vec<String> = log.validate().into_iter().map(|(p, _)| p).collect();
+        let paths: Vec<String> = log.problems("").into_iter().map(|p| p.path).collect();
         assert_eq!(paths, ["shear.exponent", "shear.reference_height_m"]);
         let neg_z0 = WindSpec {
             shear: Some(ShearSpec {
@@ -468,13 +473,13 @@ mod tests {
             }),
             ..WindSpec::default()
         };
-        assert_eq!(neg_z0.validate()[0].0, "shear.roughness_length_m");
+        assert_eq!(neg_z0.problems("")[0].path, "shear.roughness_length_m");
     }
 
     #[test]
     fn w20_zero_means_no_turbulence() {
         let w = parse("w20_m_s = 0.0").unwrap();
-        assert!(w.validate().is_empty());
+        assert!(w.problems("").is_empty());
         assert_eq!(w.w20(), None);
         assert!(w.is_steady());
     }

@@ -6,7 +6,9 @@
 //! and masses and the objective is a deterministic function of them.
 
 use super::edit::KeyPath;
-use super::output::{RunsTable, Summary, STATS};
+use super::output::{RunsTable, Summary};
+use super::quantity::{constraint, quantity};
+pub use super::quantity::{Cmp, Constraint, Quantity};
 use super::runner::{fly_all, Columns};
 use super::spec::{Campaign, CampaignError};
 use argmin::core::{CostFunction, Error, Executor};
@@ -20,39 +22,6 @@ use std::sync::Mutex;
 const INFEASIBLE: f64 = 1e9;
 /// Cost added per unit (of the normalised range) outside the bounds.
 const OUT_OF_BOUNDS: f64 = 1e3;
-
-/// A comparison of a constraint.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Cmp {
-    Le,
-    Ge,
-}
-
-/// `success_rate >= 0.99` or `transition.duration_s.p95 <= 6`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Constraint {
-    pub text: String,
-    /// `success_rate`, or a metric and a statistic.
-    pub lhs: Quantity,
-    pub cmp: Cmp,
-    pub rhs: f64,
-}
-
-/// A number a summary gives.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Quantity {
-    SuccessRate,
-    Stat { metric: String, stat: String },
-}
-
-impl Quantity {
-    pub fn of(&self, s: &Summary) -> Option<f64> {
-        match self {
-            Quantity::SuccessRate => Some(s.success_rate),
-            Quantity::Stat { metric, stat } => s.value(metric, stat).filter(|x| x.is_finite()),
-        }
-    }
-}
 
 /// One parameter: its key and bounds.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,7 +92,8 @@ impl Study {
             .get("statistic")
             .and_then(|v| v.as_str())
             .unwrap_or("mean");
-        let objective = quantity(&columns, metric, stat).map_err(|m| e("objective", m))?;
+        let objective =
+            quantity(&columns, metric, stat).map_err(|m| e("objective", m.to_string()))?;
         let mut constraints = Vec::new();
         if let Some(v) = t.get("constraints") {
             let a = v
@@ -136,7 +106,8 @@ impl Study {
                         "expected strings like \"success_rate >= 0.99\"".into(),
                     )
                 })?;
-                constraints.push(constraint(&columns, s).map_err(|m| e("constraints", m))?);
+                constraints
+                    .push(constraint(&columns, s).map_err(|m| e("constraints", m.to_string()))?);
             }
         }
         let budget = match t.get("budget") {
@@ -158,7 +129,7 @@ impl Study {
         let mut parameters = Vec::new();
         for (k, v) in keys {
             let pe = |m: String| c.err(&["optimize", "parameters", k], m);
-            let key = KeyPath::parse(k).map_err(pe)?;
+            let key = KeyPath::parse(k).map_err(|e| pe(e.to_string()))?;
             let b: Option<Vec<f64>> = v.as_array().map(|a| {
                 a.iter()
                     .filter_map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
@@ -176,7 +147,8 @@ impl Study {
                 .unwrap_or(0.5 * (lo + hi));
             for x in [lo, start, hi] {
                 let mut t = c.base.clone();
-                key.set(&mut t, toml::Value::Float(x)).map_err(pe)?;
+                key.set(&mut t, toml::Value::Float(x))
+                    .map_err(|e| pe(e.to_string()))?;
                 c.check_table(&t)
                     .map_err(|m| pe(format!("the mission loader rejects `{k}` = {x}: {m}")))?;
             }
@@ -198,62 +170,6 @@ impl Study {
             .map(|(p, v)| (p.key.clone(), toml::Value::Float(*v)))
             .collect()
     }
-}
-
-fn quantity(cols: &Columns, metric: &str, stat: &str) -> Result<Quantity, String> {
-    if metric == "success_rate" {
-        return Ok(Quantity::SuccessRate);
-    }
-    if !STATS.contains(&stat) {
-        return Err(format!(
-            "unknown statistic `{stat}` (valid: {})",
-            STATS.join(", ")
-        ));
-    }
-    let mut known: Vec<&str> = vec!["sim_time_s"];
-    known.extend(cols.metrics.iter().map(String::as_str));
-    if !known.contains(&metric) {
-        return Err(format!(
-            "unknown metric `{metric}`{} (this campaign's: {})",
-            crate::mission::suggest(metric, &known),
-            known.join(", ")
-        ));
-    }
-    Ok(Quantity::Stat {
-        metric: metric.into(),
-        stat: stat.into(),
-    })
-}
-
-fn constraint(cols: &Columns, s: &str) -> Result<Constraint, String> {
-    let (lhs, cmp, rhs) = if let Some((l, r)) = s.split_once(">=") {
-        (l, Cmp::Ge, r)
-    } else if let Some((l, r)) = s.split_once("<=") {
-        (l, Cmp::Le, r)
-    } else {
-        return Err(format!(
-            "`{s}`: expected `QUANTITY >= VALUE` or `<=`, QUANTITY being `success_rate` or `METRIC.STAT` (e.g. `transition.duration_s.p95`)"
-        ));
-    };
-    let rhs: f64 = rhs
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}`: `{}` is not a number", rhs.trim()))?;
-    let lhs = lhs.trim();
-    let q = if lhs == "success_rate" {
-        Quantity::SuccessRate
-    } else {
-        let (m, st) = lhs
-            .rsplit_once('.')
-            .ok_or_else(|| format!("`{s}`: `{lhs}` is not `success_rate` or `METRIC.STAT`"))?;
-        quantity(cols, m, st).map_err(|e| format!("`{s}`: {e}"))?
-    };
-    Ok(Constraint {
-        text: s.trim().into(),
-        lhs: q,
-        cmp,
-        rhs,
-    })
 }
 
 /// One campaign flown at one parameter set.

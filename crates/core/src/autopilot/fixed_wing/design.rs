@@ -2,8 +2,10 @@
 //! linearised level-flight models (see `FixedWingGains::design`).
 
 use super::*;
-use crate::control::design::place_pid;
+use crate::control::design::{place_pid, PlacementError};
 use crate::control::Allocator;
+use crate::problem::{Problems, Validate};
+use crate::trim::TrimError;
 
 /// Gains of the fixed-wing cascade. Angles in rad, accelerations in rad/s².
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -25,6 +27,7 @@ pub struct FixedWingGains {
     pub bearing: PidGains,
     /// Trim used for the feed-forwards and the design (m/s, rad).
     pub trim_airspeed_m_s: f64,
+    /// Angle of attack at that trim (rad).
     pub trim_alpha_rad: f64,
     /// Rotor pitch acceleration (rad/s²) that balances the wing's pitching
     /// moment in level flight (≈ x_AC·m g / I_yy, the same at any speed
@@ -36,6 +39,7 @@ pub struct FixedWingGains {
     /// Rate limits of the roll and pitch references (rad/s), so a bearing
     /// or altitude step does not kick the D terms.
     pub roll_ref_rate_rad_s: f64,
+    /// Rate limit of the pitch reference (rad/s).
     pub pitch_ref_rate_rad_s: f64,
     /// Below this airspeed (m/s) the yaw reference holds the bearing
     /// instead of following the (meaningless) sideslip; full sideslip
@@ -65,6 +69,7 @@ pub struct FixedWingGains {
     /// margin the climb shrinks likewise.
     #[serde(default = "defaults::speed_margin_m_s")]
     pub speed_margin_m_s: f64,
+    /// Width of the band (m/s) over which that climb limit fades in.
     #[serde(default = "defaults::speed_band_m_s")]
     pub speed_band_m_s: f64,
     /// Reference model of the roll reference: critically damped at this
@@ -76,6 +81,7 @@ pub struct FixedWingGains {
     /// out of the nose-down dive along it.
     #[serde(default = "defaults::ref_omega_rad_s")]
     pub ref_omega_rad_s: f64,
+    /// Acceleration limit of the roll reference (rad/s²), see above.
     #[serde(default = "defaults::roll_ref_accel_rad_s2")]
     pub roll_ref_accel_rad_s2: f64,
 }
@@ -113,7 +119,9 @@ pub struct FwDesignSpec {
     pub airspeed_m_s: f64,
     /// Attitude loops: dominant pair (ω rad/s, ζ) and the third real pole (rad/s).
     pub roll: (f64, f64, f64),
+    /// Pitch loop: (ω, ζ, real pole).
     pub pitch: (f64, f64, f64),
+    /// Sideslip (yaw) loop: (ω, ζ, real pole).
     pub yaw: (f64, f64, f64),
     /// Airspeed PI: (ω, ζ) on the first-order speed model.
     pub airspeed: (f64, f64),
@@ -123,9 +131,11 @@ pub struct FwDesignSpec {
     pub bearing_pole: f64,
     /// Bank limit (rad), pitch-reference band about the feed-forward (rad).
     pub max_bank_rad: f64,
+    /// Pitch-reference band about the feed-forward (rad).
     pub max_pitch_offset_rad: f64,
     /// Throttle floor per motor and overall ceiling of u4.
     pub motor_floor: f64,
+    /// Ceiling of u4.
     pub max_throttle: f64,
     /// Lowest collective the airspeed loop may command: above the motor
     /// floor, so differential throttle (yaw) keeps some authority.
@@ -156,14 +166,32 @@ impl Default for FwDesignSpec {
 pub struct FwDesignReport {
     /// θ/a_q, φ/a_p, −β/a_r: attitude plants seen through the allocation.
     pub pitch_plant: TransferFunction,
+    /// φ/a_p.
     pub roll_plant: TransferFunction,
+    /// −β/a_r.
     pub yaw_plant: TransferFunction,
     /// Speed model V̇ = b·u4 − a·(V − V₀): (b, a).
     pub speed_model: (f64, f64),
     /// All closed-loop poles of each attitude loop (continuous time).
     pub pitch_poles: Vec<Complex<f64>>,
+    /// The roll loop's poles.
     pub roll_poles: Vec<Complex<f64>>,
+    /// The yaw loop's poles.
     pub yaw_poles: Vec<Complex<f64>>,
+}
+
+/// Why the fixed-wing design cannot run on an airframe.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FwDesignError {
+    /// No level trim at the design airspeed.
+    #[error(transparent)]
+    Trim(#[from] TrimError),
+    /// The rotors cannot produce every body acceleration at the trim.
+    #[error("rotor moment map is singular at the trim")]
+    SingularAllocation,
+    /// An attitude loop's pole placement failed.
+    #[error(transparent)]
+    Placement(#[from] PlacementError),
 }
 
 /// The input column of the linear model for a unit angular-acceleration
@@ -172,12 +200,12 @@ fn allocated_column(
     lin: &Linearisation,
     alloc: &Allocator,
     k: usize,
-) -> Result<SVector<f64, NX>, String> {
+) -> Result<SVector<f64, NX>, FwDesignError> {
     let u0 = lin.trim.virtual_inputs();
     let b_inv = alloc
         .effectiveness(&u0)
         .try_inverse()
-        .ok_or("rotor moment map is singular at the trim")?;
+        .ok_or(FwDesignError::SingularAllocation)?;
     let du = b_inv.column(k).into_owned();
     let b3 = lin.b.fixed_columns::<3>(0);
     Ok(b3 * du)
@@ -186,7 +214,7 @@ fn allocated_column(
 impl FixedWingGains {
     /// This project's default: [`FixedWingGains::design`] with
     /// [`FwDesignSpec::default`] (15 m/s trim).
-    pub fn tuned(af: &Airframe) -> Result<Self, String> {
+    pub fn tuned(af: &Airframe) -> Result<Self, FwDesignError> {
         Self::design(af, &FwDesignSpec::default()).map(|(g, _)| g)
     }
 
@@ -204,14 +232,18 @@ impl FixedWingGains {
     /// 4. altitude: PI on ḣ = V·θ (the pitch loop fast against it), same
     ///    polynomial;
     /// 5. course: P on χ̇ = (g/V)·φ, pole at −bearing_pole.
-    pub fn design(af: &Airframe, spec: &FwDesignSpec) -> Result<(Self, FwDesignReport), String> {
+    pub fn design(
+        af: &Airframe,
+        spec: &FwDesignSpec,
+    ) -> Result<(Self, FwDesignReport), FwDesignError> {
         let trim = level_trim(af, spec.airspeed_m_s)?;
         let lin = linearise(af, &trim);
         let alloc = Allocator::new(af);
-        let plant = |out: Output, k: usize, label: &str| -> Result<TransferFunction, String> {
-            let col = allocated_column(&lin, &alloc, k)?;
-            Ok(lin.siso_with_input(af, out, &col, label))
-        };
+        let plant =
+            |out: Output, k: usize, label: &str| -> Result<TransferFunction, FwDesignError> {
+                let col = allocated_column(&lin, &alloc, k)?;
+                Ok(lin.siso_with_input(af, out, &col, label))
+            };
         let pitch_plant = plant(Output::Pitch, 1, "a_q")?;
         let roll_plant = plant(Output::Roll, 0, "a_p")?;
         let mut yaw_plant = plant(Output::Sideslip, 2, "a_r")?;
@@ -296,57 +328,47 @@ impl FixedWingGains {
         };
         Ok((gains, report))
     }
+}
 
-    pub fn validate(&self) -> Result<(), String> {
-        self.roll.validate("fixed_wing.roll")?;
-        self.pitch.validate("fixed_wing.pitch")?;
-        self.yaw.validate("fixed_wing.yaw")?;
-        self.airspeed.validate("fixed_wing.airspeed")?;
-        self.altitude.validate("fixed_wing.altitude")?;
-        self.bearing.validate("fixed_wing.bearing")?;
-        let positive = [
-            ("trim_airspeed_m_s", self.trim_airspeed_m_s),
-            ("roll_ref_rate_rad_s", self.roll_ref_rate_rad_s),
-            ("pitch_ref_rate_rad_s", self.pitch_ref_rate_rad_s),
-            ("boost_release_s", self.boost_release_s),
-            ("max_tracking_error_rad", self.max_tracking_error_rad),
-            ("speed_band_m_s", self.speed_band_m_s),
-            ("ref_omega_rad_s", self.ref_omega_rad_s),
-            ("roll_ref_accel_rad_s2", self.roll_ref_accel_rad_s2),
-        ];
-        require_positive("fixed_wing", &positive)?;
-        if !(self.motor_floor.is_finite() && (0.0..0.5).contains(&self.motor_floor)) {
-            return Err(format!(
-                "fixed_wing.motor_floor must be in [0, 0.5), got {}",
-                self.motor_floor
-            ));
-        }
-        if !(self.max_boost_throttle.is_finite() && (0.0..=1.0).contains(&self.max_boost_throttle))
-        {
-            return Err(format!(
-                "fixed_wing.max_boost_throttle must be in [0, 1], got {}",
-                self.max_boost_throttle
-            ));
-        }
-        if !(self.speed_margin_m_s.is_finite() && self.speed_margin_m_s >= 0.0) {
-            return Err(format!(
-                "fixed_wing.speed_margin_m_s must be ≥ 0, got {}",
-                self.speed_margin_m_s
-            ));
-        }
-        if !(self.alpha_guard_rad.is_finite() && self.alpha_guard_rad > 0.0) {
-            return Err(format!(
-                "fixed_wing.alpha_guard_rad must be > 0, got {}",
-                self.alpha_guard_rad
-            ));
-        }
-        if !(self.trim_alpha_rad.is_finite()
-            && self.trim_pitch_accel_rad_s2.is_finite()
-            && self.sideslip_min_airspeed_m_s.is_finite()
-            && self.sideslip_min_airspeed_m_s >= 0.0)
-        {
-            return Err("fixed_wing.trim_alpha_rad and sideslip_min_airspeed_m_s must be finite (the latter ≥ 0)".into());
-        }
-        Ok(())
+impl Validate for FixedWingGains {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            table[roll, pitch, yaw, airspeed, altitude, bearing],
+            positive[trim_airspeed_m_s, roll_ref_rate_rad_s, pitch_ref_rate_rad_s,
+                boost_release_s, max_tracking_error_rad, speed_band_m_s, ref_omega_rad_s,
+                roll_ref_accel_rad_s2],
+        );
+        crate::require!(
+            out,
+            path,
+            self.motor_floor,
+            |v| v.is_finite() && (0.0..0.5).contains(&v),
+            "must be in [0, 0.5), got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.max_boost_throttle,
+            |v| v.is_finite() && (0.0..=1.0).contains(&v),
+            "must be in [0, 1], got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.speed_margin_m_s,
+            |v| v.is_finite() && v >= 0.0,
+            "must be ≥ 0, got {v}"
+        );
+        crate::require!(
+            out,
+            path,
+            self.alpha_guard_rad,
+            |v| v.is_finite() && v > 0.0,
+            "must be > 0, got {v}"
+        );
+        crate::check_fields!(out, path, self;
+            finite_number[trim_alpha_rad, trim_pitch_accel_rad_s2],
+            non_negative[sideslip_min_airspeed_m_s],
+        );
     }
 }
