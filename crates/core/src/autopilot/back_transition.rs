@@ -69,6 +69,7 @@
 //! ±0.7 rad a 4 m/s headwind works (`tests/fixed_wing.rs`).
 
 use crate::aerodynamics::aero_loads;
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::autopilot::wind_laws::WindParams;
 use crate::control::shaping::{Dwell, PitchRamp};
@@ -249,16 +250,6 @@ pub enum BackTransitionPhase {
     Done,
 }
 
-/// References of the back-transition.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct BackTransitionRefs {
-    /// Altitude to hold (m, = −z).
-    pub altitude_m: f64,
-    /// Bearing flown (rad from north): the course while decelerating and
-    /// the hover heading φ_v at the end.
-    pub bearing_rad: f64,
-}
-
 /// What the back-transition commanded, for logging.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BackTransitionLog {
@@ -371,27 +362,6 @@ impl BackTransitionController {
         self.brake_at
     }
 
-    /// Starts the back-transition from the measured state with the virtual
-    /// inputs currently applied (e.g. the fixed-wing controller's last
-    /// output). Call it once before the first
-    /// [`BackTransitionController::update`].
-    pub fn start(&mut self, u_now: &Virtual, m: &Estimate) {
-        self.u_prev = *u_now;
-        self.t = 0.0;
-        self.brake_at = None;
-        self.pitch.reset();
-        self.settled.reset();
-        self.hold.reset();
-        self.vel.iter_mut().for_each(Pid::reset);
-        self.q_hold = m.q;
-        let pull = self.params.decelerate_pull_throttle;
-        if pull > 0.0 && self.af.reversal_time_s > 0.0 && u_now.u4 > 0.0 {
-            self.phase = BackTransitionPhase::Reverse;
-        } else {
-            self.begin_decelerate(u_now, m);
-        }
-    }
-
     fn begin_decelerate(&mut self, u: &Virtual, m: &Estimate) {
         self.phase = BackTransitionPhase::Decelerate;
         self.fw.preload(u, m);
@@ -413,15 +383,36 @@ impl BackTransitionController {
         log.attitude = loops;
         u
     }
+}
+
+impl Controller for BackTransitionController {
+
+    /// Starts the back-transition from the measured state with the virtual
+    /// inputs currently applied (e.g. the fixed-wing controller's last
+    /// output). Call it once before the first
+    /// [`BackTransitionController::update`].
+    fn start(&mut self, u_now: &Virtual, m: &Estimate) {
+        self.u_prev = *u_now;
+        self.t = 0.0;
+        self.brake_at = None;
+        self.pitch.reset();
+        self.settled.reset();
+        self.hold.reset();
+        self.vel.iter_mut().for_each(Pid::reset);
+        self.q_hold = m.q;
+        let pull = self.params.decelerate_pull_throttle;
+        if pull > 0.0 && self.af.reversal_time_s > 0.0 && u_now.u4 > 0.0 {
+            self.phase = BackTransitionPhase::Reverse;
+        } else {
+            self.begin_decelerate(u_now, m);
+        }
+    }
 
     /// One control step. Returns the virtual inputs, whether the
     /// back-transition is complete (hand over to the VTOL cascade) and what
     /// it did. After completion it keeps hovering with the braking loops.
-    pub fn update(
-        &mut self,
-        r: &BackTransitionRefs,
-        m: &Estimate,
-    ) -> (Virtual, bool, BackTransitionLog) {
+    fn update(&mut self, refs: &Refs, m: &Estimate) -> ControlStep {
+        let r = &refs.fw;
         let p = self.params.clone();
         let q = m.q;
         let v_ned = m.v_ned;
@@ -465,16 +456,19 @@ impl BackTransitionController {
                 self.attitude(&q, &q_hold, -p.decelerate_pull_throttle, &mut log)
             }
             BackTransitionPhase::Decelerate => {
-                let out = self.fw.update(
-                    &FwRefs {
+                let decelerate = Refs {
+                    fw: FwRefs {
                         altitude_m: r.altitude_m,
                         airspeed_m_s: p.decelerate_to_stall_ratio * self.stall_m_s,
                         bearing_rad: r.bearing_rad,
                     },
-                    m,
-                );
-                log.attitude = out.attitude;
-                out.u
+                    ..*refs
+                };
+                let step = self.fw.update(&decelerate, m);
+                if let Some(out) = step.log.fixed_wing() {
+                    log.attitude = out.attitude;
+                }
+                step.u
             }
             BackTransitionPhase::Brake | BackTransitionPhase::Done => {
                 // Thrust tilt from the ground velocity in the heading frame:
@@ -558,7 +552,7 @@ impl BackTransitionController {
         log.phase = self.phase;
         self.u_prev = u;
         self.t += self.ts;
-        (u, self.phase == BackTransitionPhase::Done, log)
+        ControlStep::new(u, self.phase == BackTransitionPhase::Done, ControlLog::BackTransition(log))
     }
 }
 

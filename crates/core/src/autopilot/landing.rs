@@ -65,9 +65,10 @@
 //!   the VTOL loops on it, as before landings were a controller of their
 //!   own.
 
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::autopilot::vtol::{VtolController, VtolOutput};
 use crate::control::shaping::Dwell;
-use crate::control::{mix, Estimate, Virtual};
+use crate::control::{mix, Estimate};
 use crate::params::{require_non_negative, require_positive, Airframe};
 use crate::rotors::rotor_axis_body;
 use serde::{Deserialize, Serialize};
@@ -228,17 +229,19 @@ impl LandingController {
     pub fn cascade(&self) -> &VtolController {
         &self.cascade
     }
+}
+
+impl Controller for LandingController {
 
     /// One control step on the cascade's references `r`: the virtual
     /// inputs (collective limited near the ground), landed or not, and
     /// the log.
-    pub fn update(
-        &mut self,
-        r: &crate::autopilot::vtol::VtolRefs,
-        est: &Estimate,
-    ) -> (Virtual, bool, LandingLog) {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let r = &refs.vtol;
         let p = &self.params;
-        let out = self.cascade.update(r, est);
+        let ControlLog::Vtol(out) = self.cascade.update(refs, est).log else {
+            unreachable!("the VTOL cascade logs VTOL steps")
+        };
         let mut u = out.u;
         let height = est.altitude_m();
         let near_ground = height <= p.near_ground_m;
@@ -289,7 +292,7 @@ impl LandingController {
             collective_ratio,
             landed: self.landed,
         };
-        (u, self.landed.is_some(), log)
+        ControlStep::new(u, self.landed.is_some(), ControlLog::Landing(log))
     }
 }
 

@@ -16,17 +16,16 @@ pub mod back_transition;
 pub mod fixed_wing;
 pub mod gains;
 pub mod landing;
+pub mod supervisor;
 pub mod transition;
 pub mod vtol;
 pub mod wind_laws;
 
-use crate::autopilot::back_transition::{
-    BackTransitionController, BackTransitionLog, BackTransitionPhase, BackTransitionRefs,
-};
-use crate::autopilot::fixed_wing::{FixedWingController, FwOutput, FwRefs};
-use crate::autopilot::landing::{LandingController, LandingLog};
-use crate::autopilot::transition::{TransitionController, TransitionLog, TransitionPhase};
-use crate::autopilot::vtol::{VtolController, VtolOutput, VtolRefs};
+use crate::autopilot::back_transition::{BackTransitionLog, BackTransitionPhase};
+use crate::autopilot::fixed_wing::{FwOutput, FwRefs};
+use crate::autopilot::landing::LandingLog;
+use crate::autopilot::transition::{TransitionLog, TransitionPhase};
+use crate::autopilot::vtol::{VtolOutput, VtolRefs};
 use crate::control::{Estimate, Virtual};
 use crate::telemetry::Flying;
 
@@ -53,6 +52,14 @@ impl ControlLog {
     pub fn vtol(&self) -> Option<&VtolOutput> {
         match self {
             ControlLog::Vtol(out) | ControlLog::Landing(LandingLog { vtol: out, .. }) => Some(out),
+            _ => None,
+        }
+    }
+
+    /// The fixed-wing loops' step, when they flew alone.
+    pub fn fixed_wing(&self) -> Option<&FwOutput> {
+        match self {
+            ControlLog::FixedWing(out) => Some(out),
             _ => None,
         }
     }
@@ -98,45 +105,17 @@ impl ControlStep {
 }
 
 /// A flight controller: loop memories in, one step per control period.
+///
+/// The supervisor (`supervisor`) drives every controller through this
+/// trait alone: `start` when it takes over, `update` each period.
 pub trait Controller {
+    /// Takes over from `u_now`, the virtual inputs applied now, at the
+    /// estimate `est`, so that the hand-over is bumpless. Default: nothing
+    /// to start (the VTOL cascade, preloaded by the supervisor, and the
+    /// landing, which flies on the cascade's memories).
+    fn start(&mut self, _u_now: &Virtual, _est: &Estimate) {}
+
+    /// One control step on the references `refs` (each controller reads
+    /// the set it flies by) and the estimate `est`.
     fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep;
-}
-
-impl Controller for VtolController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let out = VtolController::update(self, &refs.vtol, est);
-        ControlStep::new(out.u, false, ControlLog::Vtol(out))
-    }
-}
-
-impl Controller for FixedWingController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let out = FixedWingController::update(self, &refs.fw, est);
-        ControlStep::new(out.u, false, ControlLog::FixedWing(out))
-    }
-}
-
-impl Controller for TransitionController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let (u, done, log) = TransitionController::update(self, &refs.fw, est);
-        ControlStep::new(u, done, ControlLog::Transition(log))
-    }
-}
-
-impl Controller for BackTransitionController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let r = BackTransitionRefs {
-            altitude_m: refs.fw.altitude_m,
-            bearing_rad: refs.fw.bearing_rad,
-        };
-        let (u, done, log) = BackTransitionController::update(self, &r, est);
-        ControlStep::new(u, done, ControlLog::BackTransition(log))
-    }
-}
-
-impl Controller for LandingController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let (u, done, log) = LandingController::update(self, &refs.vtol, est);
-        ControlStep::new(u, done, ControlLog::Landing(log))
-    }
 }

@@ -33,7 +33,8 @@
 //! fixed-wing controller is flying. "Level flight" is reached at the start
 //! of that window.
 
-use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwOutput, FwRefs};
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
+use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
 use crate::frames::{quat_from_euler, Euler};
@@ -244,10 +245,23 @@ impl TransitionController {
         self.fw
     }
 
+    /// Time (s from the start) at which level flight was reached, once the
+    /// transition is done.
+    pub fn level_at_s(&self) -> Option<f64> {
+        if self.phase == TransitionPhase::Done {
+            self.level.since()
+        } else {
+            None
+        }
+    }
+}
+
+impl Controller for TransitionController {
+
     /// Starts the transition from the measured state with the virtual
     /// inputs currently applied (e.g. the hover trim). Call it once before
     /// the first [`TransitionController::update`].
-    pub fn start(&mut self, u_now: &Virtual, m: &Estimate) {
+    fn start(&mut self, u_now: &Virtual, m: &Estimate) {
         self.u_prev = *u_now;
         self.t = 0.0;
         self.level.reset();
@@ -269,7 +283,8 @@ impl TransitionController {
     /// One control step. Returns the virtual inputs, whether the transition
     /// is complete (hand over to [`TransitionController::fixed_wing`]) and
     /// what it did.
-    pub fn update(&mut self, r: &TransitionRefs, m: &Estimate) -> (Virtual, bool, TransitionLog) {
+    fn update(&mut self, refs: &Refs, m: &Estimate) -> ControlStep {
+        let r = &refs.fw;
         let q = m.q;
         let e = m.euler;
         let v_ned = m.v_ned;
@@ -360,9 +375,11 @@ impl TransitionController {
                 u
             }
             TransitionPhase::FixedWing | TransitionPhase::Done => {
-                let out: FwOutput = self.fw.update(r, m);
-                log.attitude = out.attitude;
-                out.u
+                let step = self.fw.update(refs, m);
+                if let Some(out) = step.log.fixed_wing() {
+                    log.attitude = out.attitude;
+                }
+                step.u
             }
         };
 
@@ -385,17 +402,7 @@ impl TransitionController {
         log.phase = self.phase;
         self.u_prev = u;
         self.t += self.ts;
-        (u, self.phase == TransitionPhase::Done, log)
-    }
-
-    /// Time (s from the start) at which level flight was reached, once the
-    /// transition is done.
-    pub fn level_at_s(&self) -> Option<f64> {
-        if self.phase == TransitionPhase::Done {
-            self.level.since()
-        } else {
-            None
-        }
+        ControlStep::new(u, self.phase == TransitionPhase::Done, ControlLog::Transition(log))
     }
 }
 

@@ -7,6 +7,7 @@
 //! working when the heading is not north), altitude → vertical-speed
 //! reference, and, in the tuned set, heading φ_v → p reference.
 
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::autopilot::wind_laws::{weathervane_rate, WindHover, WindParams};
 pub use crate::control::design::{pi_for_integrator, pid_for_double_integrator};
 use crate::control::{Estimate, Pid, PidGains, Virtual};
@@ -276,10 +277,8 @@ impl VtolController {
         self.vz.preload(u4);
     }
 
-    pub fn update(&mut self, r: &VtolRefs, m: &Estimate) -> VtolOutput {
-        if self.wind.is_some() {
-            return self.update_in_wind(r, m);
-        }
+    /// The calm-air cascade (the paper's): position → attitude → rates.
+    fn update_calm(&mut self, r: &VtolRefs, m: &Estimate) -> VtolOutput {
         let h = m.vertical.phi_v;
         let (s, c) = h.sin_cos();
         // Errors and velocities in the heading frame (x_h along the heading).
@@ -395,6 +394,18 @@ impl VtolController {
             p_ref,
             heading_ref,
         }
+    }
+}
+
+impl Controller for VtolController {
+    /// One step of the calm-air cascade, or of the wind laws' when on.
+    fn update(&mut self, refs: &Refs, m: &Estimate) -> ControlStep {
+        let out = if self.wind.is_some() {
+            self.update_in_wind(&refs.vtol, m)
+        } else {
+            self.update_calm(&refs.vtol, m)
+        };
+        ControlStep::new(out.u, false, ControlLog::Vtol(out))
     }
 }
 

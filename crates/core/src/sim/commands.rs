@@ -16,14 +16,11 @@ impl Simulation {
                 message: "user control: mission guidance suspended".into(),
             });
         }
-        let vtol = matches!(self.active, Active::Vtol | Active::Landing(_));
+        let vtol = self.supervisor.rotor_borne();
         // The user takes a land phase over: the VTOL cascade holds the
         // setpoint (a land command's descent goes on, moved by the user).
-        if matches!(self.active, Active::Landing(_))
-            && !self.landing
-            && cmd != SetpointCommand::Land
-        {
-            self.take_cascade_back();
+        if self.supervisor.landing() && !self.landing && cmd != SetpointCommand::Land {
+            self.supervisor.take_cascade_back();
             self.set_mode(Mode::Vtol, "user control: landing abandoned");
         }
         let stall = self.plant.af.stall_speed_m_s();
@@ -59,7 +56,9 @@ impl Simulation {
                     (self.fw_refs.airspeed_m_s + delta_m_s).clamp(1.1 * stall, FW_MAX_AIRSPEED_M_S);
             }
             SetpointCommand::Transition
-                if vtol && !self.plant.on_ground && -self.seen_p_ned().z >= FW_MIN_ALTITUDE_M =>
+                if vtol
+                    && !self.estimate_now().on_ground
+                    && -self.seen_p_ned().z >= FW_MIN_ALTITUDE_M =>
             {
                 let phase = self.phase;
                 self.begin_transition(
@@ -70,7 +69,7 @@ impl Simulation {
                     self.mission.transition.reverse_at_pitch_deg,
                 );
             }
-            SetpointCommand::BackTransition if matches!(self.active, Active::FixedWing(_)) => {
+            SetpointCommand::BackTransition if self.supervisor.fixed_wing() => {
                 let phase = self.phase;
                 self.begin_back_transition(phase);
             }

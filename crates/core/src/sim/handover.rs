@@ -1,48 +1,105 @@
-//! Handovers between controllers: the start of a transition or
-//! back-transition (the new controller preloaded from what is applied and
-//! estimated now) and their ends (the next controller takes over
-//! bumplessly), with their mode changes and transition records.
+//! The simulation's side of the supervisor (`autopilot::supervisor`):
+//! each control step flown through it (the references shown, the metrics
+//! fed on the truth), and the mission's side of its hand-overs (modes,
+//! events, transition records, the next phase).
 
-use super::*;
+use super::transition_record::TransitionRecorder;
+use super::{tracking, Outcome, Simulation};
+use crate::autopilot::landing::LandReason;
+use crate::autopilot::transition::{Strategy, TransitionParams};
+use crate::autopilot::vtol::VtolRefs;
+use crate::autopilot::{ControlLog, Refs};
+use crate::control::Estimate;
+use crate::mission::{PhaseKind, TransitionStrategy};
+use crate::rotors::Actuators;
+use crate::telemetry::{EventKind, Flying, Level, Mode, References};
+use nalgebra::Vector3;
 
 impl Simulation {
-    /// The fixed-wing gains a wing-borne manoeuvre flies with, or an event
-    /// saying why `what` cannot start.
-    fn wing_gains(&mut self, what: &str) -> Option<FixedWingGains> {
-        match &self.fw_gains {
-            Ok(g) => Some(g.clone()),
-            Err(e) => {
-                let message = format!("no {what}: fixed-wing gains unavailable ({e})");
-                self.emit_at(Level::Warning, EventKind::Info { message });
-                None
+    /// The supervised step: the command, the references shown with the
+    /// sample, the metrics fed (on the true state `truth`) and the
+    /// hand-over once a manoeuvre is done.
+    pub(super) fn control(
+        &mut self,
+        t: f64,
+        truth: &Estimate,
+        est: &Estimate,
+        refs_out: &mut References,
+        flying: &mut Flying,
+    ) -> Actuators {
+        let mut refs = Refs {
+            vtol: self.refs,
+            fw: self.fw_refs,
+        };
+        // Idle on the ground unless a take-off phase spools up.
+        let hold_on_ground = self.mode == Mode::Ground
+            && self.phases.get(self.phase).map(|p| p.kind) != Some(PhaseKind::Takeoff);
+        let flown = self.supervisor.step(&refs, est, hold_on_ground);
+        let step = flown.step;
+        // The weathervane's heading is the phase's from now on.
+        if let Some(heading) = self.supervisor.weathervane_heading(&step) {
+            self.refs.heading = heading;
+            self.guidance.heading = heading;
+            refs.vtol.heading = heading;
+        }
+        let values = tracking::step_values(&step.log, &refs, truth, refs_out);
+        *flying = step.log.flying();
+        // Landed: the motors are cut and the landing is over before the
+        // step is tracked (the next phase's trackers, if any, take it).
+        if let Some(reason) = flown.landed {
+            self.finish_landing(reason);
+        }
+        for (tr, var) in self.trackers.iter_mut().zip(&self.var_trackers) {
+            if let Some((r, y)) = values.get(*var) {
+                tr.add(t, r, y);
             }
         }
+        if step.done {
+            match step.log {
+                ControlLog::Transition(_) => self.finish_transition(t),
+                ControlLog::BackTransition(_) => self.finish_back_transition(t, step.u.u4, est),
+                _ => {}
+            }
+        }
+        self.supervisor.applied(flown.cmd);
+        flown.cmd
+    }
+
+    /// The estimate of the aircraft now (between the steps' estimates: a
+    /// hand-over's start).
+    pub(super) fn estimate_now(&self) -> Estimate {
+        self.estimate(&self.truth(&self.plant.loads().aero))
+    }
+
+    /// The supervisor could not start `what`: the warning says why.
+    fn no_wing_gains(&mut self, what: &str, why: &str) {
+        let message = format!("no {what}: fixed-wing gains unavailable ({why})");
+        self.emit_at(Level::Warning, EventKind::Info { message });
     }
 
     pub(super) fn begin_back_transition(&mut self, index: usize) {
-        let Some(gains) = self.wing_gains("back-transition") else {
-            return;
-        };
         let t = self.time();
-        let m = self.estimate(&self.truth(&self.plant.loads().aero));
+        let m = self.estimate_now();
+        let started = self.supervisor.begin_back_transition(
+            &self.plant.af,
+            &self.mission.back_transition,
+            &self.mission.wind_control,
+            self.ts,
+            &m,
+        );
+        if let Err(e) = started {
+            self.no_wing_gains("back-transition", &e);
+            return;
+        }
         let (pos, v) = (m.p_ned, m.v_ned);
         let bearing = if v.xy().norm() > 1.0 {
             v.y.atan2(v.x)
         } else {
             self.fw_refs.bearing_rad
         };
-        let mut bt = BackTransitionController::new(
-            &self.plant.af,
-            &self.mission.back_transition,
-            &gains,
-            self.ts,
-        )
-        .with_wind(&self.mission.wind_control);
-        bt.start(&unmix(&self.last_cmd), &m);
         self.fw_refs.altitude_m = -pos.z;
         self.fw_refs.bearing_rad = bearing;
         self.refs.p_ned = pos;
-        self.active = Active::BackTransition(Box::new(bt));
         self.set_mode(
             Mode::BackTransition,
             &format!("back-transition on bearing {:.0}°", bearing.to_degrees()),
@@ -57,22 +114,11 @@ impl Simulation {
         ));
     }
 
-    /// Hover reached: the VTOL cascade takes over where the aircraft is,
-    /// its collective integrator preloaded with the last throttle.
-    pub(super) fn finish_back_transition(&mut self, t: f64, u4: f64) {
-        self.active = Active::Vtol;
-        self.vtol.reset();
-        self.vtol.preload_collective(u4);
-        // Wind laws: the lean the brake ended with is the wind's push, so
-        // the lean feed-forward starts there (bumpless in a leaned hover).
-        let v = self
-            .estimate(&self.truth(&self.plant.loads().aero))
-            .vertical;
-        let w = self.plant.af.mass_kg * self.plant.af.gravity_m_s2;
-        let (fx, fy) = (w * v.theta_v.tan(), w * v.psi_v.tan());
-        let (s, c) = v.phi_v.sin_cos();
-        self.vtol
-            .preload_wind_force(Vector3::new(c * fx - s * fy, s * fx + c * fy, 0.0));
+    /// Hover reached (at the estimate `est`): the VTOL cascade takes over
+    /// where the aircraft is, and the mission moves on.
+    fn finish_back_transition(&mut self, t: f64, u4: f64, est: &Estimate) {
+        let weight = self.plant.af.mass_kg * self.plant.af.gravity_m_s2;
+        self.supervisor.finish_back_transition(u4, est, weight);
         let pos = self.seen_p_ned();
         let true_pos = self.plant.state.p_ned;
         self.refs = VtolRefs {
@@ -84,18 +130,25 @@ impl Simulation {
         };
         self.guidance.heading = self.fw_refs.bearing_rad;
         self.guidance.carrot = pos;
-        if let Some(rec) = &mut self.transition {
-            rec.report.completed_s = Some(t);
-            rec.report.duration_s = Some(t - rec.report.start_s);
-        }
         let d = self
             .transition
             .as_ref()
             .map_or(0.0, |r| (true_pos - r.start_p).xy().norm());
-        self.set_mode(
+        self.end_manoeuvre(
+            t,
             Mode::Vtol,
             &format!("hovering {d:.1} m from where the back-transition began"),
         );
+    }
+
+    /// A manoeuvre done at `t`: its record completed, the mode `to`, and
+    /// the next phase (or, under user control, the record filed).
+    fn end_manoeuvre(&mut self, t: f64, to: Mode, reason: &str) {
+        if let Some(rec) = &mut self.transition {
+            rec.report.completed_s = Some(t);
+            rec.report.duration_s = Some(t - rec.report.start_s);
+        }
+        self.set_mode(to, reason);
         if self.manual {
             if let Some(rec) = self.transition.take() {
                 self.transitions.push(rec.report);
@@ -105,37 +158,17 @@ impl Simulation {
         }
     }
 
-    /// A land phase or command: the landing controller takes over the
-    /// VTOL cascade, loop memories and all (no bump); already landing, it
-    /// flies on.
+    /// A land phase or command: the landing takes the VTOL cascade over
+    /// (already landing, it flies on).
     pub(super) fn begin_landing(&mut self, reason: &str) {
-        if matches!(self.active, Active::Vtol) {
-            let lc = LandingController::take_over(
-                self.vtol.clone(),
-                &self.mission.landing,
-                &self.plant.af,
-                self.ts,
-            );
-            self.active = Active::Landing(Box::new(lc));
-        }
+        self.supervisor
+            .begin_landing(&self.mission.landing, &self.plant.af, self.ts);
         self.set_mode(Mode::Landing, reason);
     }
 
-    /// The landing's cascade back to the VTOL controller (the landing
-    /// ended or was abandoned); nothing to do when no landing flies.
-    pub(super) fn take_cascade_back(&mut self) {
-        if !matches!(self.active, Active::Landing(_)) {
-            return;
-        }
-        if let Active::Landing(lc) = std::mem::replace(&mut self.active, Active::Vtol) {
-            self.vtol = lc.into_cascade();
-        }
-    }
-
     /// The land detector fired: on the ground with the motors cut (the
-    /// caller idles them), the land command or phase complete.
-    pub(super) fn finish_landing(&mut self, reason: crate::autopilot::landing::LandReason) {
-        self.take_cascade_back();
+    /// supervisor idles them), the land command or phase complete.
+    fn finish_landing(&mut self, reason: LandReason) {
         self.set_mode(Mode::Ground, "landed");
         self.emit(EventKind::Info {
             message: format!("landed: {reason}"),
@@ -167,20 +200,21 @@ impl Simulation {
             reverse_at_pitch_deg,
             ..base
         };
-        let Some(gains) = self.wing_gains("transition") else {
+        let m = self.estimate_now();
+        let started = self
+            .supervisor
+            .begin_transition(&self.plant.af, &params, self.ts, &m);
+        if let Err(e) = started {
+            self.no_wing_gains("transition", &e);
             return;
-        };
+        }
         // A landing (command) given up for the transition.
-        self.take_cascade_back();
         self.landing = false;
-        let mut tc = TransitionController::new(&self.plant.af, &params, &gains, self.ts);
-        let m = self.estimate(&self.truth(&self.plant.loads().aero));
-        tc.start(&unmix(&self.last_cmd), &m);
         let heading = m.vertical.phi_v;
         let bearing = toward
             .filter(|p| (p - pos).xy().norm() > 1.0)
             .map_or(heading, |p| (p.y - pos.y).atan2(p.x - pos.x));
-        self.fw_refs = FwRefs {
+        self.fw_refs = crate::autopilot::fixed_wing::FwRefs {
             altitude_m: -pos.z,
             airspeed_m_s: airspeed,
             bearing_rad: bearing,
@@ -188,7 +222,6 @@ impl Simulation {
         self.refs.p_ned =
             toward.unwrap_or(pos + Vector3::new(bearing.cos(), bearing.sin(), 0.0) * 150.0);
         self.refs.p_ned.z = pos.z;
-        self.active = Active::Transition(Box::new(tc));
         let name = if strategy == TransitionStrategy::Paper {
             "paper"
         } else {
@@ -211,28 +244,17 @@ impl Simulation {
         ));
     }
 
-    pub(super) fn finish_transition(&mut self, t: f64) {
-        let Active::Transition(tc) = std::mem::replace(&mut self.active, Active::Vtol) else {
+    fn finish_transition(&mut self, t: f64) {
+        if !self.supervisor.finish_transition() {
             return;
-        };
-        self.active = Active::FixedWing(Box::new(tc.into_fixed_wing()));
-        let airspeed = self.plant.loads().aero.airspeed;
-        if let Some(rec) = &mut self.transition {
-            rec.report.completed_s = Some(t);
-            rec.report.duration_s = Some(t - rec.report.start_s);
         }
-        self.set_mode(
+        let airspeed = self.plant.loads().aero.airspeed;
+        self.turn = None;
+        self.guidance.leg_start = self.seen_p_ned();
+        self.end_manoeuvre(
+            t,
             Mode::FixedWing,
             &format!("level flight at {airspeed:.1} m/s"),
         );
-        self.turn = None;
-        self.guidance.leg_start = self.seen_p_ned();
-        if self.manual {
-            if let Some(rec) = self.transition.take() {
-                self.transitions.push(rec.report);
-            }
-        } else {
-            self.start_phase(self.phase + 1);
-        }
     }
 }

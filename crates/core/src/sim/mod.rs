@@ -8,14 +8,10 @@
 //! period. It does no I/O: threads and sinks live in the binary.
 
 use crate::aerodynamics::AeroState;
-use crate::autopilot::back_transition::BackTransitionController;
-use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
-use crate::autopilot::landing::LandingController;
-use crate::autopilot::transition::{Strategy, TransitionController, TransitionParams};
+use crate::autopilot::fixed_wing::FwRefs;
+use crate::autopilot::supervisor::Supervisor;
 use crate::autopilot::vtol::{VtolController, VtolRefs};
-use crate::autopilot::{ControlLog, Controller, Refs};
 use crate::control::Estimate;
-use crate::control::{mix, unmix};
 use crate::dynamics::{GroundEvent, Plant};
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
 use crate::metrics::{Tracker, VariableMetrics};
@@ -25,7 +21,6 @@ use crate::telemetry::{Event, EventKind, Flying, Level, Mode, References, Sample
 use nalgebra::Vector3;
 use serde::Serialize;
 
-mod active;
 mod air;
 mod commands;
 mod envelope;
@@ -82,8 +77,6 @@ pub const FW_MAX_AIRSPEED_M_S: f64 = 25.0;
 /// Course within this of the new leg (deg) completes a fixed-wing turn.
 pub const TURN_DONE_DEG: f64 = 5.0;
 
-use active::Active;
-
 /// The simulation of one mission.
 pub struct Simulation {
     pub mission: Mission,
@@ -95,7 +88,8 @@ pub struct Simulation {
     /// Envelope figures of the phase being flown.
     envelope: Envelope,
     air: air::Air,
-    vtol: VtolController,
+    /// The active controller, its hand-overs and the decisions on the estimate.
+    supervisor: Supervisor,
     substeps: u32,
     ts: f64,
     dt: f64,
@@ -125,11 +119,6 @@ pub struct Simulation {
     last_sample_t: f64,
     /// Scripted commands still to apply: (step, command).
     scripted: std::collections::VecDeque<(u64, SetpointCommand)>,
-    active: Active,
-    last_cmd: Actuators,
-    /// The fixed-wing design, or why it failed for this airframe (only an
-    /// error when fixed-wing flight is asked for).
-    fw_gains: Result<FixedWingGains, String>,
     fw_refs: FwRefs,
     var_trackers: Vec<Var>,
     transition: Option<TransitionRecorder>,
@@ -197,16 +186,16 @@ impl Simulation {
         } else {
             Mode::Vtol
         };
-        let mut vtol =
+        let vtol =
             VtolController::new(&gains, ts).with_wind(&mission.wind_control, &mission.airframe);
-        vtol.preload_collective(0.5 * (ic.actuators.delta_r + ic.actuators.delta_l));
+        let supervisor = Supervisor::new(vtol, fw_gains, ic.actuators);
         let heading = vertical_from_quat(&plant.state.attitude()).phi_v;
         let cap_s = mission.duration_s.unwrap_or(DEFAULT_CAP_S);
         let mut sim = Self {
             phases: mission.phases.clone().into(),
             air: air::Air::new(&mission),
             plant,
-            vtol,
+            supervisor,
             substeps,
             ts,
             dt,
@@ -233,14 +222,11 @@ impl Simulation {
             cap_s,
             manual: false,
             landing: false,
-            active: Active::Vtol,
-            last_cmd: ic.actuators,
             fw_refs: FwRefs {
                 altitude_m: -ic.state.p_ned.z,
                 airspeed_m_s: crate::mission::CRUISE_M_S,
                 bearing_rad: euler_from_quat(&ic.state.attitude()).yaw,
             },
-            fw_gains,
             var_trackers: Vec::new(),
             transition: None,
             transitions: Vec::new(),
@@ -264,11 +250,10 @@ impl Simulation {
         if level_start {
             let aero = sim.plant.loads().aero;
             sim.fw_refs.airspeed_m_s = aero.airspeed;
-            let gains = sim.fw_gains.clone().map_err(SimError::FixedWingGains)?;
-            let mut fw = FixedWingController::new(&sim.mission.airframe, &gains, ts);
             let m = sim.estimate(&sim.truth(&aero));
-            fw.preload(&unmix(&ic.actuators), &m);
-            sim.active = Active::FixedWing(Box::new(fw));
+            sim.supervisor
+                .start_level(&sim.mission.airframe, ts, &m)
+                .map_err(SimError::FixedWingGains)?;
         }
         for (pi, p) in sim.phases.iter().enumerate() {
             if let Phase::Vtol { waypoints, .. } | Phase::FixedWing { waypoints, .. } = &p.phase {
@@ -494,8 +479,7 @@ impl Simulation {
                         tilt_deg: tilt_rad.to_degrees(),
                     });
                     // A landing's own detector says when it has landed.
-                    let landing = matches!(self.active, Active::Landing(_));
-                    if self.mode != Mode::OpenLoop && !landing {
+                    if self.mode != Mode::OpenLoop && !self.supervisor.landing() {
                         self.set_mode(Mode::Ground, "touchdown");
                     }
                 }

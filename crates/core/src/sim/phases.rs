@@ -4,6 +4,7 @@
 
 use super::guidance::{GuidanceStep, GuidanceView, PhaseEnd};
 use super::*;
+use crate::autopilot::Refs;
 
 /// Heading within this of the transition bearing (rad) starts it (wind laws).
 const ALIGNED_RAD: f64 = 0.05;
@@ -37,8 +38,8 @@ impl Simulation {
             p_ned: est.p_ned,
             v_ned: est.v_ned,
             on_ground: est.on_ground,
-            wing_borne: !matches!(self.active, Active::Vtol | Active::Landing(_)),
-            landing: matches!(self.active, Active::Landing(_)),
+            wing_borne: !self.supervisor.rotor_borne(),
+            landing: self.supervisor.landing(),
             phase_index: self.phase,
             phase_start_s: self.phase_start_s,
             ts: self.ts,
@@ -223,10 +224,12 @@ impl Simulation {
         if kind == PhaseKind::BackTransition {
             self.begin_back_transition(index);
         }
-        if kind == PhaseKind::Land && !self.plant.on_ground {
+        // On the estimated contact (the contact switch on sensors).
+        let on_ground = self.estimate_now().on_ground;
+        if kind == PhaseKind::Land && !on_ground {
             self.begin_landing("land phase: descending");
         }
-        if !self.plant.on_ground
+        if !on_ground
             && matches!(self.mode, Mode::Ground | Mode::Takeoff)
             && kind != PhaseKind::Takeoff
         {

@@ -64,6 +64,7 @@
 //! time (pole placement on the linearised level-flight models of
 //! `trim`); see [`FixedWingGains::design`] for the method.
 
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::allocator::SHORT_TOL;
 use crate::control::shaping::{fraction, shape, slew};
 use crate::control::PidGains;
@@ -321,8 +322,40 @@ impl FixedWingController {
         let v = airspeed.max(0.5 * g.trim_airspeed_m_s);
         (g.trim_alpha_rad * (g.trim_airspeed_m_s / v).powi(2)).min(4.0 * g.trim_alpha_rad.abs())
     }
+}
 
-    pub fn update(&mut self, r: &FwRefs, m: &Estimate) -> FwOutput {
+/// The velocity (m/s, NED) whose flight path the stall guard limits α
+/// against: the air-relative one from the air data. In a vertical gust the
+/// ground path is not the air path: capping the pitch at the ground path
+/// in a downdraft (worse in a headwind, at low ground speed) pitched the
+/// nose down after the sinking air into a dive. In still air (air and
+/// ground velocities within 5 cm/s) the ground velocity, as before. On
+/// sensors α is the synthetic, air-relative one wing-borne
+/// (`estimator::flow`) and the sideslip the ground velocity's.
+fn air_path_velocity(m: &Estimate) -> Vector3<f64> {
+    let (sa, ca) = m.alpha_rad.sin_cos();
+    let (sb, cb) = m.sideslip_rad.sin_cos();
+    let v_air = m.q * (m.airspeed_m_s * Vector3::new(ca * cb, sb, sa * cb));
+    if (v_air - m.v_ned).norm() > STILL_AIR_M_S {
+        v_air
+    } else {
+        m.v_ned
+    }
+}
+
+/// Air and ground velocity closer than this (m/s): still air.
+const STILL_AIR_M_S: f64 = 0.05;
+
+impl Controller for FixedWingController {
+    /// A level start or a hand-over: the integrators preloaded
+    /// ([`FixedWingController::preload`]).
+    fn start(&mut self, u_now: &Virtual, m: &Estimate) {
+        self.preload(u_now, m);
+    }
+
+
+    fn update(&mut self, refs: &Refs, m: &Estimate) -> ControlStep {
+        let r = &refs.fw;
         let g = self.gains.clone();
         let q = m.q;
         let e = m.euler;
@@ -390,7 +423,7 @@ impl FixedWingController {
         self.shortfall = a.shortfall;
         let u = a.u;
         self.u_prev = u;
-        FwOutput {
+        let out = FwOutput {
             u,
             attitude: AttitudeLoops {
                 roll_ref,
@@ -401,31 +434,10 @@ impl FixedWingController {
             },
             course,
             bearing_error,
-        }
+        };
+        ControlStep::new(out.u, false, ControlLog::FixedWing(out))
     }
 }
-
-/// The velocity (m/s, NED) whose flight path the stall guard limits α
-/// against: the air-relative one from the air data. In a vertical gust the
-/// ground path is not the air path: capping the pitch at the ground path
-/// in a downdraft (worse in a headwind, at low ground speed) pitched the
-/// nose down after the sinking air into a dive. In still air (air and
-/// ground velocities within 5 cm/s) the ground velocity, as before. On
-/// sensors α is the synthetic, air-relative one wing-borne
-/// (`estimator::flow`) and the sideslip the ground velocity's.
-fn air_path_velocity(m: &Estimate) -> Vector3<f64> {
-    let (sa, ca) = m.alpha_rad.sin_cos();
-    let (sb, cb) = m.sideslip_rad.sin_cos();
-    let v_air = m.q * (m.airspeed_m_s * Vector3::new(ca * cb, sb, sa * cb));
-    if (v_air - m.v_ned).norm() > STILL_AIR_M_S {
-        v_air
-    } else {
-        m.v_ned
-    }
-}
-
-/// Air and ground velocity closer than this (m/s): still air.
-const STILL_AIR_M_S: f64 = 0.05;
 
 #[cfg(test)]
 pub(crate) mod tests {
