@@ -6,6 +6,7 @@ mod common;
 
 use nalgebra::{Complex, Vector3};
 use vskye_core::autopilot::fixed_wing::*;
+use vskye_core::autopilot::{Controller, Refs};
 use vskye_core::control::design::{place_pid, PlacedPid};
 use vskye_core::control::{mix, Allocator, Estimate, Virtual};
 use vskye_core::dynamics::{Plant, State};
@@ -50,7 +51,14 @@ fn fly(
     for k in 0..steps {
         let t = k as f64 * DT * SUBSTEPS as f64;
         let m = Estimate::of_plant(plant);
-        let out = ctl.update(&refs(t), &m);
+        let step = ctl.update(
+            &Refs {
+                fw: refs(t),
+                ..Default::default()
+            },
+            &m,
+        );
+        let out = *step.log.fixed_wing().expect("the fixed-wing loops flew");
         let a = plant.loads().aero;
         log.push(Sample {
             t,

@@ -69,9 +69,9 @@
 //! ±0.7 rad a 4 m/s headwind works (`tests/fixed_wing.rs`).
 
 use crate::aerodynamics::aero_loads;
-use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::autopilot::wind_laws::WindParams;
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, Pid, PidGains, RotorHold, Virtual};
 use crate::frames::{euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler};
@@ -386,7 +386,6 @@ impl BackTransitionController {
 }
 
 impl Controller for BackTransitionController {
-
     /// Starts the back-transition from the measured state with the virtual
     /// inputs currently applied (e.g. the fixed-wing controller's last
     /// output). Call it once before the first
@@ -552,7 +551,11 @@ impl Controller for BackTransitionController {
         log.phase = self.phase;
         self.u_prev = u;
         self.t += self.ts;
-        ControlStep::new(u, self.phase == BackTransitionPhase::Done, ControlLog::BackTransition(log))
+        ControlStep::new(
+            u,
+            self.phase == BackTransitionPhase::Done,
+            ControlLog::BackTransition(log),
+        )
     }
 }
 
@@ -654,9 +657,13 @@ mod tests {
         let gains = FixedWingGains::tuned(af).unwrap();
         let mut bt = BackTransitionController::new(af, &c.params, &gains, 0.02);
         bt.start(&u0, &Estimate::of_plant(&plant));
-        let refs = BackTransitionRefs {
-            altitude_m: 200.0,
-            bearing_rad: c.bearing,
+        let refs = Refs {
+            fw: FwRefs {
+                altitude_m: 200.0,
+                bearing_rad: c.bearing,
+                airspeed_m_s: 0.0,
+            },
+            ..Default::default()
         };
         let across = Vector3::new(-c.bearing.sin(), c.bearing.cos(), 0.0);
         let mut o = Outcome {
@@ -669,7 +676,11 @@ mod tests {
         for k in 0..steps {
             let t = k as f64 * PERIOD_S;
             let m = Estimate::of_plant(&plant);
-            let (u, done, log) = bt.update(&refs, &m);
+            let step = bt.update(&refs, &m);
+            let (u, done) = (step.u, step.done);
+            let ControlLog::BackTransition(log) = step.log else {
+                panic!("a back-transition logs a back-transition step")
+            };
             let s = plant.state;
             let h = -s.p_ned.z;
             o.alt_dev = o.alt_dev.max((h - 200.0).abs());
@@ -710,11 +721,15 @@ mod tests {
             heading: c.bearing,
             weathervane: false,
         };
+        let hold = Refs {
+            vtol: vrefs,
+            ..Default::default()
+        };
         let steps = periods(c.hold_s);
         for k in 0..steps {
             let s = plant.state;
             let vertical = vertical_from_quat(&s.attitude());
-            let out = vtol.update(&vrefs, &Estimate::of_plant(&plant));
+            let out = vtol.update(&hold, &Estimate::of_plant(&plant));
             if k == 0 {
                 o.hold_u4_step = (out.u.u4 - u_end.u4).abs();
             }

@@ -65,8 +65,8 @@
 //!   the VTOL loops on it, as before landings were a controller of their
 //!   own.
 
-use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::autopilot::vtol::{VtolController, VtolOutput};
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::Dwell;
 use crate::control::{mix, Estimate};
 use crate::params::{require_non_negative, require_positive, Airframe};
@@ -232,7 +232,6 @@ impl LandingController {
 }
 
 impl Controller for LandingController {
-
     /// One control step on the cascade's references `r`: the virtual
     /// inputs (collective limited near the ground), landed or not, and
     /// the log.
@@ -301,6 +300,7 @@ mod tests {
     use super::*;
     use crate::aerodynamics::AeroState;
     use crate::autopilot::vtol::{VtolGains, VtolRefs};
+    use crate::control::Virtual;
     use crate::dynamics::State;
     use crate::frames::q_nose_down;
     use nalgebra::Vector3;
@@ -342,9 +342,22 @@ mod tests {
         steps: usize,
     ) -> Option<(usize, LandReason)> {
         (0..steps).find_map(|k| {
-            let (_, done, log) = c.update(r, e);
+            let (_, done, log) = step(c, r, e);
             done.then(|| (k, log.landed.expect("done says why")))
         })
+    }
+
+    /// One step through the trait, as the supervisor flies it.
+    fn step(c: &mut LandingController, r: &VtolRefs, e: &Estimate) -> (Virtual, bool, LandingLog) {
+        let refs = Refs {
+            vtol: *r,
+            ..Default::default()
+        };
+        let s = c.update(&refs, e);
+        let ControlLog::Landing(log) = s.log else {
+            panic!("a landing logs a landing step")
+        };
+        (s.u, s.done, log)
     }
 
     fn hold_at(h: f64) -> VtolRefs {
@@ -371,7 +384,7 @@ mod tests {
             fly(&mut c, &hold_at(1.0), &estimate(1.0, 0.0, false), 500),
             None
         );
-        let (u, _, log) = c.update(&hold_at(1.0), &estimate(1.0, 0.0, false));
+        let (u, _, log) = step(&mut c, &hold_at(1.0), &estimate(1.0, 0.0, false));
         assert!(log.near_ground && !log.collective_limited);
         assert!((log.collective_ratio - 1.0).abs() < 0.01, "{log:?}");
         assert!((u.u4 + Airframe::default().hover_throttle()).abs() < 0.01);
@@ -385,7 +398,7 @@ mod tests {
         assert_eq!(fly(&mut c, &descending(), &e, 200), None);
         // Faster than the descent rate + 0.3 m/s: the sink is arrested,
         // lift above the weight allowed.
-        let (_, done, log) = c.update(&hold_at(0.3), &e);
+        let (_, done, log) = step(&mut c, &hold_at(0.3), &e);
         assert!(!done && !log.collective_limited, "{log:?}");
         assert!(log.collective_ratio > 1.0, "{log:?}");
     }
@@ -400,7 +413,7 @@ mod tests {
             vz_ff: 0.8,
             ..Default::default()
         };
-        let (u, done, log) = c.update(&r, &estimate(0.3, 1.05, false));
+        let (u, done, log) = step(&mut c, &r, &estimate(0.3, 1.05, false));
         assert!(!done && log.collective_limited, "{log:?}");
         assert!(log.vtol.u.u4 < u.u4, "{log:?}");
         // Nose down, rotors near straight: |u4| is the hover throttle.
@@ -412,7 +425,7 @@ mod tests {
             p_ned: Vector3::new(0.0, 0.0, -2.1),
             ..r
         };
-        let (u, _, log) = c.update(&r, &estimate(2.1, 1.05, false));
+        let (u, _, log) = step(&mut c, &r, &estimate(2.1, 1.05, false));
         assert!(!log.near_ground && !log.collective_limited && log.collective_ratio > 1.0);
         assert_eq!(u, log.vtol.u);
     }
@@ -436,13 +449,13 @@ mod tests {
         };
         assert!(collective_ratio <= 0.5 && height_m == 0.0, "{why}");
         // Done stays done.
-        assert!(c.update(&descending(), &e).1);
+        assert!(step(&mut c, &descending(), &e).1);
     }
 
     #[test]
     fn the_contact_switch_lands_at_once() {
         let mut c = controller(true);
-        let (_, done, log) = c.update(&descending(), &estimate(0.0, 0.0, true));
+        let (_, done, log) = step(&mut c, &descending(), &estimate(0.0, 0.0, true));
         assert!(done);
         assert_eq!(log.landed, Some(LandReason::ContactSwitch));
         // In the air the switch reads nothing.

@@ -33,8 +33,8 @@
 //! fixed-wing controller is flying. "Level flight" is reached at the start
 //! of that window.
 
-use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
 use crate::frames::{quat_from_euler, Euler};
@@ -257,7 +257,6 @@ impl TransitionController {
 }
 
 impl Controller for TransitionController {
-
     /// Starts the transition from the measured state with the virtual
     /// inputs currently applied (e.g. the hover trim). Call it once before
     /// the first [`TransitionController::update`].
@@ -402,7 +401,11 @@ impl Controller for TransitionController {
         log.phase = self.phase;
         self.u_prev = u;
         self.t += self.ts;
-        ControlStep::new(u, self.phase == TransitionPhase::Done, ControlLog::Transition(log))
+        ControlStep::new(
+            u,
+            self.phase == TransitionPhase::Done,
+            ControlLog::Transition(log),
+        )
     }
 }
 
@@ -489,10 +492,13 @@ mod tests {
         let mut plant = Plant::new(af.clone(), state, false, hover);
         let mut tc = TransitionController::new(af, params, gains, 0.02);
         tc.start(&unmix(&hover), &Estimate::of_plant(&plant));
-        let refs = FwRefs {
-            altitude_m: 200.0,
-            airspeed_m_s: 15.0,
-            bearing_rad: heading,
+        let refs = Refs {
+            fw: FwRefs {
+                altitude_m: 200.0,
+                airspeed_m_s: 15.0,
+                bearing_rad: heading,
+            },
+            ..Default::default()
         };
         let across = Vector3::new(-heading.sin(), heading.cos(), 0.0);
         let mut o = Outcome {
@@ -514,7 +520,8 @@ mod tests {
         for k in 0..steps {
             let t = k as f64 * 0.02;
             let m = Estimate::of_plant(&plant);
-            let (u, done, _log) = tc.update(&refs, &m);
+            let step = tc.update(&refs, &m);
+            let (u, done) = (step.u, step.done);
             let e = euler_from_quat(&plant.state.attitude());
             if done && o.done_at.is_none() {
                 o.done_at = Some(t);

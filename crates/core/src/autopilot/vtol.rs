@@ -7,8 +7,8 @@
 //! working when the heading is not north), altitude → vertical-speed
 //! reference, and, in the tuned set, heading φ_v → p reference.
 
-use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::autopilot::wind_laws::{weathervane_rate, WindHover, WindParams};
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 pub use crate::control::design::{pi_for_integrator, pid_for_double_integrator};
 use crate::control::{Estimate, Pid, PidGains, Virtual};
 use crate::frames::wrap_pi;

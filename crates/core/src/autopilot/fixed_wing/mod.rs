@@ -353,7 +353,6 @@ impl Controller for FixedWingController {
         self.preload(u_now, m);
     }
 
-
     fn update(&mut self, refs: &Refs, m: &Estimate) -> ControlStep {
         let r = &refs.fw;
         let g = self.gains.clone();
