@@ -383,6 +383,67 @@ impl BackTransitionController {
         log.attitude = loops;
         u
     }
+
+    /// The brake (and the hover once done): the pulling thrust tilted
+    /// from the ground velocity, its collective holding the altitude.
+    fn brake(
+        &mut self,
+        r: &FwRefs,
+        m: &Estimate,
+        p: &BackTransitionParams,
+        log: &mut BackTransitionLog,
+    ) -> Virtual {
+        let (q, v_ned, h) = (m.q, m.v_ned, m.altitude_m());
+        // Thrust tilt from the ground velocity in the heading frame:
+        // +θ_v tilts the pulling thrust backwards, +ψ_v to the left,
+        // so positive velocities ask for positive tilts.
+        let (sb, cb) = r.bearing_rad.sin_cos();
+        let v_fwd = cb * v_ned.x + sb * v_ned.y;
+        let v_lat = -sb * v_ned.x + cb * v_ned.y;
+        let theta_v_cmd = self.vel[0].update(v_fwd, 0.0);
+        // The pitch (3-2-1) reference slews from the measured pitch
+        // toward −90° + θ_v: fast, but slowing on the last degrees.
+        let target = theta_v_cmd - FRAC_PI_2;
+        let pitch_ref = self.pitch.step(
+            target,
+            target,
+            p.pitch_rate_deg_s,
+            p.pitch_approach_per_s,
+            self.ts,
+        );
+        let theta_v_ref = pitch_ref + FRAC_PI_2;
+        // Sideways tilt only once the nose is well down: near level
+        // flight ψ_v is a yaw, i.e. sideslip.
+        let w_lat = ((FRAC_PI_2 - theta_v_ref.abs()) / (FRAC_PI_2 / 2.0)).clamp(0.0, 1.0);
+        let psi_v_ref = w_lat * self.vel[1].update(v_lat, 0.0);
+        // φ_v = bearing: qz(bearing)·qy(pitch_ref)·qz(ψ_v), regular
+        // everywhere, so one reference covers level to nose-down.
+        let q_ref = quat_from_vertical(VerticalEuler {
+            phi_v: r.bearing_rad,
+            theta_v: theta_v_ref,
+            psi_v: psi_v_ref,
+        });
+
+        // Collective: the pulling thrust (along −X_B, tilted by λ)
+        // supplies what the wing does not of m(g + a_up). The wing's
+        // share is the model's, from the inertial velocity (no wind
+        // estimate: in wind the altitude loop takes up the error).
+        // With the nose at or above the horizon the thrust cannot
+        // lift, so it brakes as hard as allowed.
+        let aero = aero_loads(&self.af, &m.v_body, &q, &Vector3::zeros());
+        let aero_up = -(q * aero.force_body).z;
+        let pull = match self
+            .hold
+            .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, aero_up)
+        {
+            Some(pull) => pull.clamp(p.min_pull_throttle, p.max_pull_throttle),
+            None => p.max_pull_throttle,
+        };
+        log.theta_v_ref = theta_v_ref;
+        log.psi_v_ref = psi_v_ref;
+        self.nose_ref = Some(q_ref * Vector3::x());
+        self.attitude(&q, &q_ref, -pull, log)
+    }
 }
 
 impl Controller for BackTransitionController {
@@ -415,7 +476,6 @@ impl Controller for BackTransitionController {
         let p = self.params.clone();
         let q = m.q;
         let v_ned = m.v_ned;
-        let h = m.altitude_m();
 
         if self.phase == BackTransitionPhase::Reverse
             && self.t >= self.af.reversal_time_s + p.reverse_settle_s - 1e-9
@@ -470,56 +530,7 @@ impl Controller for BackTransitionController {
                 step.u
             }
             BackTransitionPhase::Brake | BackTransitionPhase::Done => {
-                // Thrust tilt from the ground velocity in the heading frame:
-                // +θ_v tilts the pulling thrust backwards, +ψ_v to the left,
-                // so positive velocities ask for positive tilts.
-                let (sb, cb) = r.bearing_rad.sin_cos();
-                let v_fwd = cb * v_ned.x + sb * v_ned.y;
-                let v_lat = -sb * v_ned.x + cb * v_ned.y;
-                let theta_v_cmd = self.vel[0].update(v_fwd, 0.0);
-                // The pitch (3-2-1) reference slews from the measured pitch
-                // toward −90° + θ_v: fast, but slowing on the last degrees.
-                let target = theta_v_cmd - FRAC_PI_2;
-                let pitch_ref = self.pitch.step(
-                    target,
-                    target,
-                    p.pitch_rate_deg_s,
-                    p.pitch_approach_per_s,
-                    self.ts,
-                );
-                let theta_v_ref = pitch_ref + FRAC_PI_2;
-                // Sideways tilt only once the nose is well down: near level
-                // flight ψ_v is a yaw, i.e. sideslip.
-                let w_lat = ((FRAC_PI_2 - theta_v_ref.abs()) / (FRAC_PI_2 / 2.0)).clamp(0.0, 1.0);
-                let psi_v_ref = w_lat * self.vel[1].update(v_lat, 0.0);
-                // φ_v = bearing: qz(bearing)·qy(pitch_ref)·qz(ψ_v), regular
-                // everywhere, so one reference covers level to nose-down.
-                let q_ref = quat_from_vertical(VerticalEuler {
-                    phi_v: r.bearing_rad,
-                    theta_v: theta_v_ref,
-                    psi_v: psi_v_ref,
-                });
-
-                // Collective: the pulling thrust (along −X_B, tilted by λ)
-                // supplies what the wing does not of m(g + a_up). The wing's
-                // share is the model's, from the inertial velocity (no wind
-                // estimate: in wind the altitude loop takes up the error).
-                // With the nose at or above the horizon the thrust cannot
-                // lift, so it brakes as hard as allowed.
-                let aero = aero_loads(&self.af, &m.v_body, &q, &Vector3::zeros());
-                let aero_up = -(q * aero.force_body).z;
-                let pull =
-                    match self
-                        .hold
-                        .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, aero_up)
-                    {
-                        Some(pull) => pull.clamp(p.min_pull_throttle, p.max_pull_throttle),
-                        None => p.max_pull_throttle,
-                    };
-                log.theta_v_ref = theta_v_ref;
-                log.psi_v_ref = psi_v_ref;
-                self.nose_ref = Some(q_ref * Vector3::x());
-                self.attitude(&q, &q_ref, -pull, &mut log)
+                self.brake(r, m, &p, &mut log)
             }
         };
 

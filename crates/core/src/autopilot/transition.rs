@@ -254,6 +254,75 @@ impl TransitionController {
             None
         }
     }
+
+    /// The rotor-borne phases (rotate, accelerate): the pitch slewed up
+    /// on the rotors, then the hand-over to the fixed-wing loops.
+    fn rotor_borne(
+        &mut self,
+        r: &FwRefs,
+        m: &Estimate,
+        p: &TransitionParams,
+        log: &mut TransitionLog,
+    ) -> Virtual {
+        let (q, e, h) = (m.q, m.euler, m.altitude_m());
+        let rev = p.reverse_at_pitch_deg.to_radians();
+        if self.phase == TransitionPhase::Rotate && (e.pitch >= rev || self.t >= p.max_rotate_s) {
+            self.phase = TransitionPhase::Accelerate;
+        }
+        let u4 = if self.phase == TransitionPhase::Rotate {
+            // Collective holds the altitude with pulling thrust; with
+            // the nose at or above the horizon that would push down,
+            // so it pulls as little as allowed.
+            match self
+                .hold
+                .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, 0.0)
+            {
+                Some(pull) => -pull.clamp(0.05, 1.0),
+                None => -0.05,
+            }
+        } else {
+            p.accelerate_throttle
+        };
+        let target = if self.phase == TransitionPhase::Rotate {
+            rev + p.rotate_past_reversal_deg.to_radians()
+        } else {
+            p.accelerate_pitch_deg.to_radians()
+        };
+        let pitch_ref = self.pitch.step(
+            e.pitch,
+            target,
+            p.pitch_rate_deg_s,
+            p.pitch_approach_per_s,
+            self.ts,
+        );
+        let euler_ref = Euler {
+            roll: 0.0,
+            pitch: pitch_ref,
+            yaw: r.bearing_rad,
+        };
+        let (u, loops) =
+            self.hold
+                .attitude(&q, &quat_from_euler(euler_ref), euler_ref, u4, &self.u_prev);
+        log.attitude = loops;
+        if self.phase == TransitionPhase::Accelerate
+            && m.airspeed_valid
+            && m.airspeed_m_s >= p.handover_airspeed_m_s
+        {
+            // Hand over: the fixed-wing loops start from what is
+            // applied now, the throttle integral at its trim value
+            // (not at the acceleration throttle, which would wind
+            // the airspeed loop up).
+            self.fw.preload(
+                &Virtual {
+                    u4: self.fw.gains().airspeed.offset,
+                    ..u
+                },
+                m,
+            );
+            self.phase = TransitionPhase::FixedWing;
+        }
+        u
+    }
 }
 
 impl Controller for TransitionController {
@@ -284,7 +353,6 @@ impl Controller for TransitionController {
     /// what it did.
     fn update(&mut self, refs: &Refs, m: &Estimate) -> ControlStep {
         let r = &refs.fw;
-        let q = m.q;
         let e = m.euler;
         let v_ned = m.v_ned;
         let speed = v_ned.norm();
@@ -293,7 +361,6 @@ impl Controller for TransitionController {
         } else {
             0.0
         };
-        let h = m.altitude_m();
         let p = self.params.clone();
 
         let mut log = TransitionLog {
@@ -309,69 +376,7 @@ impl Controller for TransitionController {
 
         let u = match self.phase {
             TransitionPhase::Rotate | TransitionPhase::Accelerate => {
-                let rev = p.reverse_at_pitch_deg.to_radians();
-                if self.phase == TransitionPhase::Rotate
-                    && (e.pitch >= rev || self.t >= p.max_rotate_s)
-                {
-                    self.phase = TransitionPhase::Accelerate;
-                }
-                let u4 = if self.phase == TransitionPhase::Rotate {
-                    // Collective holds the altitude with pulling thrust; with
-                    // the nose at or above the horizon that would push down,
-                    // so it pulls as little as allowed.
-                    match self
-                        .hold
-                        .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, 0.0)
-                    {
-                        Some(pull) => -pull.clamp(0.05, 1.0),
-                        None => -0.05,
-                    }
-                } else {
-                    p.accelerate_throttle
-                };
-                let target = if self.phase == TransitionPhase::Rotate {
-                    rev + p.rotate_past_reversal_deg.to_radians()
-                } else {
-                    p.accelerate_pitch_deg.to_radians()
-                };
-                let pitch_ref = self.pitch.step(
-                    e.pitch,
-                    target,
-                    p.pitch_rate_deg_s,
-                    p.pitch_approach_per_s,
-                    self.ts,
-                );
-                let euler_ref = Euler {
-                    roll: 0.0,
-                    pitch: pitch_ref,
-                    yaw: r.bearing_rad,
-                };
-                let (u, loops) = self.hold.attitude(
-                    &q,
-                    &quat_from_euler(euler_ref),
-                    euler_ref,
-                    u4,
-                    &self.u_prev,
-                );
-                log.attitude = loops;
-                if self.phase == TransitionPhase::Accelerate
-                    && m.airspeed_valid
-                    && m.airspeed_m_s >= p.handover_airspeed_m_s
-                {
-                    // Hand over: the fixed-wing loops start from what is
-                    // applied now, the throttle integral at its trim value
-                    // (not at the acceleration throttle, which would wind
-                    // the airspeed loop up).
-                    self.fw.preload(
-                        &Virtual {
-                            u4: self.fw.gains().airspeed.offset,
-                            ..u
-                        },
-                        m,
-                    );
-                    self.phase = TransitionPhase::FixedWing;
-                }
-                u
+                self.rotor_borne(r, m, &p, &mut log)
             }
             TransitionPhase::FixedWing | TransitionPhase::Done => {
                 let step = self.fw.update(refs, m);

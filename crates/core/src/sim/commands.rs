@@ -1,8 +1,12 @@
 //! Live setpoint commands (keyboard, a script's `[[inputs]]`): applied at
 //! a control-step boundary, they hand the aircraft to the user.
 
-use super::*;
-
+use super::{Simulation, FW_MAX_AIRSPEED_M_S, FW_MIN_ALTITUDE_M};
+use crate::frames::wrap_pi;
+use crate::mission::TransitionStrategy;
+use crate::setpoint::SetpointCommand;
+use crate::telemetry::{EventKind, Level, Mode};
+use nalgebra::Vector3;
 impl Simulation {
     /// Applies a live setpoint change from the next control step on.
     pub fn apply(&mut self, cmd: SetpointCommand) {

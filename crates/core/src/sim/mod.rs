@@ -13,13 +13,12 @@ use crate::autopilot::supervisor::Supervisor;
 use crate::autopilot::vtol::{VtolController, VtolRefs};
 use crate::control::Estimate;
 use crate::dynamics::{GroundEvent, Plant};
-use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
-use crate::metrics::{Tracker, VariableMetrics};
-use crate::mission::{Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy};
+use crate::frames::{euler_from_quat, vertical_from_quat};
+use crate::metrics::Tracker;
+use crate::mission::{Mission, PhaseKind, PlannedPhase};
 use crate::rotors::Actuators;
 use crate::telemetry::{Event, EventKind, Flying, Level, Mode, References, Sample};
 use nalgebra::Vector3;
-use serde::Serialize;
 
 mod air;
 mod commands;
@@ -38,7 +37,7 @@ pub use crate::setpoint::SetpointCommand;
 pub use envelope::Envelope;
 use guidance::Guidance;
 pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
-pub use report::{PhaseReport, Report, WaypointReport};
+pub use report::{Outcome, PhaseReport, Report, WaypointReport};
 pub use sensing::EstimationErrors;
 use tracking::Var;
 use transition_record::TransitionRecorder;
@@ -46,30 +45,6 @@ pub use transition_record::TransitionReport;
 
 /// Flight-time cap (s) when a mission gives no `duration`.
 pub const DEFAULT_CAP_S: f64 = 3600.0;
-
-/// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// Every phase done (every waypoint reached).
-    Completed,
-    Crashed,
-    /// The duration cap or a phase timeout was reached first.
-    TimedOut,
-    /// Stopped by the user (Ctrl-C, quit key) before the end.
-    Stopped,
-}
-
-impl Outcome {
-    pub fn name(self) -> &'static str {
-        match self {
-            Outcome::Completed => "completed",
-            Outcome::Crashed => "crashed",
-            Outcome::TimedOut => "timed_out",
-            Outcome::Stopped => "stopped",
-        }
-    }
-}
 
 /// Highest fixed-wing airspeed setpoint (m/s).
 pub const FW_MAX_AIRSPEED_M_S: f64 = 25.0;
@@ -255,20 +230,7 @@ impl Simulation {
                 .start_level(&sim.mission.airframe, ts, &m)
                 .map_err(SimError::FixedWingGains)?;
         }
-        for (pi, p) in sim.phases.iter().enumerate() {
-            if let Phase::Vtol { waypoints, .. } | Phase::FixedWing { waypoints, .. } = &p.phase {
-                for (i, w) in waypoints.iter().enumerate() {
-                    sim.waypoints.push(WaypointReport {
-                        phase: pi,
-                        index: i,
-                        position_ned: [w.p_ned.x, w.p_ned.y, w.p_ned.z],
-                        reached_s: None,
-                        miss_distance_m: f64::INFINITY,
-                        turn_s: None,
-                    });
-                }
-            }
-        }
+        sim.waypoints = WaypointReport::planned(&sim.phases);
         sim.guidance.heading = heading;
         if sim.mode != Mode::OpenLoop {
             sim.start_phase(0);

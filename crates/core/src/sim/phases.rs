@@ -2,9 +2,14 @@
 //! step (its references, waypoint reports and events, phase ends), and
 //! the opening and closing of a phase (trackers, handovers, reports).
 
-use super::guidance::{GuidanceStep, GuidanceView, PhaseEnd};
-use super::*;
+use super::guidance::{Guidance, GuidanceStep, GuidanceView, PhaseEnd};
+use super::{tracking, Envelope, Outcome, PhaseReport, Simulation, TURN_DONE_DEG};
 use crate::autopilot::Refs;
+use crate::control::Estimate;
+use crate::frames::wrap_pi;
+use crate::mission::{Phase, PhaseKind, PlannedPhase, TransitionStrategy};
+use crate::telemetry::{EventKind, Level, Mode};
+use nalgebra::Vector3;
 
 /// Heading within this of the transition bearing (rad) starts it (wind laws).
 const ALIGNED_RAD: f64 = 0.05;

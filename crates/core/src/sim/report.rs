@@ -1,7 +1,11 @@
 //! The run's report (`--report` JSON) and its human-readable summary.
 
-use super::*;
-
+use super::{Envelope, EstimationErrors, Simulation, TransitionReport};
+use crate::metrics::VariableMetrics;
+use crate::mission::{Phase, PhaseKind, PlannedPhase};
+use crate::setpoint::SetpointCommand;
+use crate::telemetry::Event;
+use serde::Serialize;
 /// Figures of one flown phase.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PhaseReport {
@@ -13,6 +17,30 @@ pub struct PhaseReport {
     pub variables: Vec<VariableMetrics>,
     /// Peak α, peak load factor and stall margin over the phase.
     pub envelope: Envelope,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Every phase done (every waypoint reached).
+    Completed,
+    Crashed,
+    /// The duration cap or a phase timeout was reached first.
+    TimedOut,
+    /// Stopped by the user (Ctrl-C, quit key) before the end.
+    Stopped,
+}
+
+impl Outcome {
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Crashed => "crashed",
+            Outcome::TimedOut => "timed_out",
+            Outcome::Stopped => "stopped",
+        }
+    }
 }
 
 /// One waypoint's result.
@@ -28,6 +56,28 @@ pub struct WaypointReport {
     /// Fixed wing: time from the previous waypoint (or the transition's end)
     /// until the course is within 5° of this leg's bearing (s).
     pub turn_s: Option<f64>,
+}
+
+impl WaypointReport {
+    /// The waypoints of `phases`, none reached yet.
+    pub(super) fn planned(phases: &[PlannedPhase]) -> Vec<Self> {
+        let mut out = Vec::new();
+        for (pi, p) in phases.iter().enumerate() {
+            if let Phase::Vtol { waypoints, .. } | Phase::FixedWing { waypoints, .. } = &p.phase {
+                for (i, w) in waypoints.iter().enumerate() {
+                    out.push(WaypointReport {
+                        phase: pi,
+                        index: i,
+                        position_ned: [w.p_ned.x, w.p_ned.y, w.p_ned.z],
+                        reached_s: None,
+                        miss_distance_m: f64::INFINITY,
+                        turn_s: None,
+                    });
+                }
+            }
+        }
+        out
+    }
 }
 
 /// The run's report (`--report`).

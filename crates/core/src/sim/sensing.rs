@@ -6,13 +6,21 @@
 //! and the samples' true state stay on the truth; the estimation error
 //! against it is accumulated per flight mode for the report.
 
-use super::*;
+use super::Simulation;
+use crate::control::Estimate;
+use crate::dynamics::{GroundEvent, Plant};
 use crate::estimator::flow::Flow;
 use crate::estimator::{self, Estimator, FlowFilter, Init};
+use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
 use crate::metrics::RmsMax;
+use crate::mission::Mission;
+use crate::rotors::Actuators;
 use crate::sensors::{Readings, SensorSuite, Truth};
+use crate::telemetry::Mode;
 use crate::telemetry::Sensed;
 use nalgebra::UnitQuaternion;
+use nalgebra::Vector3;
+use serde::Serialize;
 
 /// The sensors, the estimator and what they gave this step.
 pub(super) struct Sensing {
