@@ -253,6 +253,7 @@ pub enum BackTransitionPhase {
 /// What the back-transition commanded, for logging.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BackTransitionLog {
+    /// Where the back-transition is now.
     pub phase: BackTransitionPhase,
     /// Near nose-down the 3-2-1 references trade roll against yaw (gimbal
     /// lock); the vertical references below are regular there.
@@ -260,9 +261,11 @@ pub struct BackTransitionLog {
     /// Braking: thrust-tilt references (vertical Euler θ_v, ψ_v, rad; the
     /// heading reference φ_v is the bearing).
     pub theta_v_ref: f64,
+    /// The sideways tilt reference ψ_v (rad).
     pub psi_v_ref: f64,
     /// Measured airspeed (m/s) and whether the completion criterion holds now.
     pub airspeed_m_s: f64,
+    /// The hover criterion holds now.
     pub settled: bool,
     /// Time since the start (s).
     pub t: f64,
@@ -353,6 +356,7 @@ impl BackTransitionController {
         self
     }
 
+    /// Where the back-transition is.
     pub fn phase(&self) -> BackTransitionPhase {
         self.phase
     }

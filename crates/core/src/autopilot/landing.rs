@@ -150,9 +150,13 @@ pub enum LandReason {
     ContactSwitch,
     /// At rest near the ground for `hold_s`: the estimate when it fired.
     AtRest {
+        /// The dwell held (s).
         hold_s: f64,
+        /// Height above the ground (m).
         height_m: f64,
+        /// Vertical speed (m/s, down positive).
         vertical_speed_m_s: f64,
+        /// Lift over weight of the collective.
         collective_ratio: f64,
     },
 }
@@ -226,6 +230,7 @@ impl LandingController {
         self.cascade
     }
 
+    /// The cascade flying the descent (its wind laws' state).
     pub fn cascade(&self) -> &VtolController {
         &self.cascade
     }

@@ -33,17 +33,24 @@ use crate::telemetry::Flying;
 /// controller reads the one it flies by.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Refs {
+    /// The VTOL cascade's references (hover, landing, the rotor-borne brake).
     pub vtol: VtolRefs,
+    /// The wing-borne references (transition, fixed wing, back-transition).
     pub fw: FwRefs,
 }
 
 /// What a controller did at one control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ControlLog {
+    /// The VTOL cascade.
     Vtol(VtolOutput),
+    /// The fixed-wing loops.
     FixedWing(FwOutput),
+    /// The transition.
     Transition(TransitionLog),
+    /// The back-transition.
     BackTransition(BackTransitionLog),
+    /// The landing (on the VTOL cascade).
     Landing(LandingLog),
 }
 
@@ -95,10 +102,12 @@ pub struct ControlStep {
     pub u: Virtual,
     /// The manoeuvre is complete: hand over to the next controller.
     pub done: bool,
+    /// What the controller did (sample, metrics, hand-over).
     pub log: ControlLog,
 }
 
 impl ControlStep {
+    /// A step of virtual inputs `u`, manoeuvre `done`, and its `log`.
     pub fn new(u: Virtual, done: bool, log: ControlLog) -> Self {
         Self { u, done, log }
     }

@@ -173,10 +173,13 @@ pub type TransitionRefs = FwRefs;
 /// What the transition commanded, for logging.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TransitionLog {
+    /// Where the transition is now.
     pub phase: TransitionPhase,
+    /// The attitude loops' references and demands.
     pub attitude: AttitudeLoops,
     /// Flight-path angle (rad) and whether the completion criterion holds now.
     pub gamma: f64,
+    /// The level-flight criterion holds now.
     pub level: bool,
     /// Time since the start (s).
     pub t: f64,
@@ -230,6 +233,7 @@ impl TransitionController {
         }
     }
 
+    /// Where the transition is.
     pub fn phase(&self) -> TransitionPhase {
         self.phase
     }
@@ -241,6 +245,7 @@ impl TransitionController {
         &self.fw
     }
 
+    /// The fixed-wing loops, to fly on after `done` (bumpless).
     pub fn into_fixed_wing(self) -> FixedWingController {
         self.fw
     }

@@ -55,6 +55,7 @@ pub struct HoverEffectiveness {
 }
 
 impl HoverEffectiveness {
+    /// The effectiveness of airframe `af` in hover.
     pub fn of(af: &Airframe) -> Self {
         let d = af.hover_throttle();
         Self {
@@ -170,10 +171,15 @@ pub struct VtolRefs {
 /// What the cascade measured and commanded, for plots and metrics.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct VtolOutput {
+    /// Virtual inputs for the mixer.
     pub u: Virtual,
+    /// The references the outer loops gave the attitude loops (rad).
     pub theta_v_ref: f64,
+    /// The sideways tilt reference ψ_v (rad).
     pub psi_v_ref: f64,
+    /// The vertical speed reference (m/s, down positive).
     pub vz_ref: f64,
+    /// The roll-rate reference (rad/s): the heading loop's output.
     pub p_ref: f64,
     /// Heading reference flown (rad): the refs' one, or the weathervane's.
     pub heading_ref: f64,
@@ -181,11 +187,14 @@ pub struct VtolOutput {
 
 /// Outer-loop design targets (see `VtolGains::tuned`).
 pub const XY_OMEGA: f64 = 2.2;
+/// Damping ratio of the x/y position loops.
 pub const XY_ZETA: f64 = 0.8;
+/// Proportional gain of the altitude loop ((m/s)/m).
 pub const ALT_KP: f64 = 1.2;
 /// Slow x/y integral (s), active within XY_ZONE (m) of the reference: it
 /// trims out the steady lean against a wind without step overshoot.
 pub const XY_TI: f64 = 6.0;
+/// The zone (m) of XY_TI.
 pub const XY_ZONE: f64 = 0.25;
 /// ... and also beyond it once the aircraft has stopped short (m/s): a wind
 /// needing more lean than 0.25 m of P error gives would otherwise leave a
@@ -210,6 +219,7 @@ pub struct VtolController {
 }
 
 impl VtolController {
+    /// The cascade of gains `g` at control period `ts` (calm-air laws).
     pub fn new(g: &VtolGains, ts: f64) -> Self {
         Self {
             theta_v: Pid::new(g.theta_v, ts),

@@ -152,6 +152,7 @@ pub struct AeroForceObserver {
 }
 
 impl AeroForceObserver {
+    /// An observer for airframe `af`, time constant `tau` (s), control period `ts` (s).
     pub fn new(af: &Airframe, tau: f64, ts: f64) -> Self {
         Self {
             af: af.clone(),
@@ -173,6 +174,7 @@ impl AeroForceObserver {
         self.estimate = f_ned;
     }
 
+    /// The aerodynamic force estimate (N, NED).
     pub fn estimate(&self) -> Vector3<f64> {
         self.estimate
     }
@@ -230,16 +232,21 @@ pub fn weathervane_rate(p: &WindParams, theta_v: f64, psi_v: f64) -> f64 {
 /// The wind-aware part of the VTOL cascade's memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WindHover {
+    /// The wind laws' settings.
     pub params: WindParams,
     af: Airframe,
+    /// The aerodynamic force observer.
     pub observer: AeroForceObserver,
     /// Weathervaning now (per phase), and the heading reference it holds.
     pub weathervane: bool,
+    /// The weathervane's heading reference (rad), once it holds one.
     pub heading_ref: Option<f64>,
+    /// Largest lean the rotors can hold (rad).
     pub lean_limit: f64,
 }
 
 impl WindHover {
+    /// The wind laws `params` for airframe `af` at control period `ts`.
     pub fn new(params: &WindParams, af: &Airframe, ts: f64) -> Self {
         Self {
             params: params.clone(),

@@ -17,9 +17,11 @@ pub struct Estimate {
     /// `q` as 3-2-1 Euler angles and as the paper's vertical Euler angles
     /// (each singular where the other is not).
     pub euler: Euler,
+    /// The paper's vertical Euler angles of `q`.
     pub vertical: VerticalEuler,
     /// Position and velocity (m, m/s, NED; origin the take-off point).
     pub p_ned: Vector3<f64>,
+    /// Velocity (m/s, NED).
     pub v_ned: Vector3<f64>,
     /// The velocity in body axes (m/s, FRD): `q⁻¹ v_ned`.
     pub v_body: Vector3<f64>,
@@ -30,7 +32,9 @@ pub struct Estimate {
     /// `estimator::flow` where wing-borne on a valid pitot (else, and the
     /// sideslip always, the ground velocity's flow angles).
     pub airspeed_m_s: f64,
+    /// Angle of attack (rad).
     pub alpha_rad: f64,
+    /// Sideslip (rad).
     pub sideslip_rad: f64,
     /// The airspeed is measured (a valid pitot reading, or the truth);
     /// false when it is the still-air fallback of a tail-sitter in hover

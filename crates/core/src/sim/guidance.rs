@@ -29,7 +29,9 @@ pub struct GuidanceView {
     pub refs: Refs,
     /// Estimated position and velocity (m, m/s, NED) and ground contact.
     pub p_ned: Vector3<f64>,
+    /// Estimated velocity (m/s, NED).
     pub v_ned: Vector3<f64>,
+    /// Estimated ground contact.
     pub on_ground: bool,
     /// A wing-borne controller flies (transition, fixed wing, back-transition).
     pub wing_borne: bool,
@@ -38,7 +40,9 @@ pub struct GuidanceView {
     /// Index of the phase flown, when it started (s) and the control
     /// period (s).
     pub phase_index: usize,
+    /// When the phase started (s).
     pub phase_start_s: f64,
+    /// Control period (s).
     pub ts: f64,
 }
 
@@ -67,14 +71,17 @@ pub struct LegProgress {
 /// One guidance step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GuidanceStep {
+    /// The references for this step.
     pub refs: Refs,
     /// Events to report (waypoints reached).
     pub events: Vec<EventKind>,
+    /// The waypoint leg's progress, when a leg is flown.
     pub progress: Option<LegProgress>,
     /// The waypoint reached this step (index in the phase).
     pub reached: Option<usize>,
     /// The take-off is complete (the mode changes to VTOL).
     pub airborne: bool,
+    /// The phase ends this step, and how.
     pub next_phase: Option<PhaseEnd>,
 }
 
@@ -96,10 +103,15 @@ impl GuidanceStep {
 pub struct Guidance {
     /// Moving reference (m, NED).
     pub carrot: Vector3<f64>,
+    /// Index of the waypoint flown to.
     pub waypoint: usize,
+    /// Time inside the waypoint's acceptance radius.
     pub inside: Dwell,
+    /// Closest approach to the waypoint so far (m).
     pub closest: f64,
+    /// Heading held (rad).
     pub heading: f64,
+    /// Speed of the moving reference (m/s).
     pub carrot_speed: f64,
     /// The phase weathervanes (wind laws) where it sets no heading: a
     /// waypoint's `heading_deg` wins on its leg.

@@ -54,11 +54,13 @@ pub const TURN_DONE_DEG: f64 = 5.0;
 
 /// The simulation of one mission.
 pub struct Simulation {
+    /// The mission flown.
     pub mission: Mission,
     /// The mission's phases, which the simulation reads only from here:
     /// shared, so that guidance can hold one while it updates the
     /// simulation (no per-step copy).
     phases: std::sync::Arc<[PlannedPhase]>,
+    /// The plant: the true aircraft.
     pub plant: Plant,
     /// Envelope figures of the phase being flown.
     envelope: Envelope,
@@ -110,7 +112,9 @@ pub struct Simulation {
 /// One step's output.
 #[derive(Debug, Clone)]
 pub struct StepOutput {
+    /// The sample at the start of the period.
     pub sample: Sample,
+    /// The events of the period.
     pub events: Vec<Event>,
 }
 
@@ -127,6 +131,7 @@ pub enum SimError {
 }
 
 impl Simulation {
+    /// A simulation of `mission`, checked to be flyable by this build.
     pub fn new(mission: Mission) -> Result<Self, SimError> {
         let substeps = mission.timing.substeps().map_err(SimError::Timing)?;
         let ts = mission.timing.control_period_s;
@@ -249,9 +254,11 @@ impl Simulation {
             self.step as f64 * self.ts
         }
     }
+    /// The flight mode now.
     pub fn mode(&self) -> Mode {
         self.mode
     }
+    /// How the run ended, once it has.
     pub fn outcome(&self) -> Option<Outcome> {
         self.outcome
     }
@@ -259,6 +266,7 @@ impl Simulation {
     pub fn finished(&self) -> bool {
         self.final_emitted
     }
+    /// The control period (s).
     pub fn control_period(&self) -> f64 {
         self.ts
     }
@@ -274,6 +282,7 @@ impl Simulation {
         self.flying_on().map_or(*truth, |s| s.ctl)
     }
 
+    /// Control steps flown.
     pub fn steps(&self) -> u64 {
         self.step
     }

@@ -9,11 +9,17 @@ use serde::Serialize;
 /// Figures of one flown phase.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PhaseReport {
+    /// Phase name.
     pub name: String,
+    /// Phase kind.
     pub kind: PhaseKind,
+    /// When it started (s).
     pub start_s: f64,
+    /// When it ended (s).
     pub end_s: f64,
+    /// It completed (not timed out, crashed or stopped).
     pub completed: bool,
+    /// The metrics of its tracked variables.
     pub variables: Vec<VariableMetrics>,
     /// Peak α, peak load factor and stall margin over the phase.
     pub envelope: Envelope,
@@ -25,6 +31,7 @@ pub struct PhaseReport {
 pub enum Outcome {
     /// Every phase done (every waypoint reached).
     Completed,
+    /// Crashed (ground contact too hard, or a numerical blow-up).
     Crashed,
     /// The duration cap or a phase timeout was reached first.
     TimedOut,
@@ -33,6 +40,7 @@ pub enum Outcome {
 }
 
 impl Outcome {
+    /// The outcome's name in the report.
     pub fn name(self) -> &'static str {
         match self {
             Outcome::Completed => "completed",
@@ -46,8 +54,11 @@ impl Outcome {
 /// One waypoint's result.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WaypointReport {
+    /// Index of the phase.
     pub phase: usize,
+    /// Index of the waypoint in its phase.
     pub index: usize,
+    /// Position (m, NED).
     pub position_ned: [f64; 3],
     /// When it was reached (s), `None` if never.
     pub reached_s: Option<f64>,
@@ -83,19 +94,33 @@ impl WaypointReport {
 /// The run's report (`--report`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// Mission name.
     pub mission: String,
+    /// Where the mission was read from.
     pub source: String,
+    /// Which gain set flew (`tuned`, `published`).
     pub gains: &'static str,
+    /// The seed of the seeded models.
     pub seed: u64,
+    /// How the run ended.
     pub outcome: Outcome,
+    /// Simulated time (s).
     pub sim_time_s: f64,
+    /// Wall-clock time (s).
     pub wall_time_s: f64,
+    /// Control steps flown.
     pub control_steps: u64,
+    /// Per phase.
     pub phases: Vec<PhaseReport>,
+    /// Per waypoint.
     pub waypoints: Vec<WaypointReport>,
+    /// Vertical speed at each touch-down (m/s).
     pub touchdowns: Vec<f64>,
+    /// Per transition and back-transition.
     pub transitions: Vec<TransitionReport>,
+    /// Why it crashed.
     pub crash: Option<String>,
+    /// Every event.
     pub events: Vec<Event>,
     /// Every setpoint change applied (live or scripted, ignored ones too),
     /// with the time it took effect (s): what `--record-script` replays.

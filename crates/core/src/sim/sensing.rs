@@ -358,11 +358,17 @@ impl ErrorSums {
 /// [`EstimationErrors::stats`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct EstimationErrors {
+    /// The flight mode the errors were taken in.
     pub mode: Mode,
+    /// Control steps counted.
     pub steps: u64,
+    /// Attitude error (deg).
     pub attitude_deg: RmsMax,
+    /// Horizontal position error (m).
     pub horizontal_m: RmsMax,
+    /// Altitude error (m).
     pub altitude_m: RmsMax,
+    /// Velocity error (m/s).
     pub velocity_m_s: RmsMax,
     /// Share of the steps on a valid pitot reading.
     pub airspeed_valid_fraction: f64,

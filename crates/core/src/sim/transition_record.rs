@@ -9,20 +9,28 @@ use serde::Serialize;
 /// The figures of one transition (`--report`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TransitionReport {
+    /// Index of the phase.
     pub phase: usize,
+    /// Strategy (`paper`, `pitch_up`, `back_transition`).
     pub strategy: &'static str,
+    /// The airframe's rotor reversal time (s).
     pub reversal_time_s: f64,
+    /// When it started (s).
     pub start_s: f64,
     /// When the completion criterion was met (s), `None` if never.
     pub completed_s: Option<f64>,
+    /// From start to completion (s).
     pub duration_s: Option<f64>,
     /// Start altitude minus the lowest altitude during the transition (m).
     pub altitude_loss_m: f64,
     /// Largest horizontal distance from the line through the start point
     /// along the transition bearing (m).
     pub lateral_deviation_m: f64,
+    /// Largest angle of attack (deg).
     pub peak_alpha_deg: f64,
+    /// Largest load factor.
     pub peak_load_factor: f64,
+    /// Airspeed at the end (m/s).
     pub end_airspeed_m_s: f64,
 }
 

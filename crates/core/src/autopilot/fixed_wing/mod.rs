@@ -87,6 +87,7 @@ pub use design::{FixedWingGains, FwDesignReport, FwDesignSpec};
 pub struct FwRefs {
     /// Altitude above the ground plane (m, = −z).
     pub altitude_m: f64,
+    /// Airspeed to hold (m/s).
     pub airspeed_m_s: f64,
     /// Desired course over the ground (rad from north, clockwise).
     pub bearing_rad: f64,
@@ -95,10 +96,13 @@ pub struct FwRefs {
 /// What the cascade commanded, for logging and metrics.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FwOutput {
+    /// Virtual inputs for the mixer.
     pub u: Virtual,
+    /// The attitude loops' references and demands.
     pub attitude: AttitudeLoops,
     /// Measured course (rad) and its error to the bearing (rad).
     pub course: f64,
+    /// The course error to the bearing (rad).
     pub bearing_error: f64,
 }
 
@@ -153,6 +157,7 @@ impl FixedWingController {
         c
     }
 
+    /// The gains the loops fly with.
     pub fn gains(&self) -> &FixedWingGains {
         &self.gains
     }
