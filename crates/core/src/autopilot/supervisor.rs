@@ -162,12 +162,6 @@ impl Supervisor {
         matches!(self.active, Active::FixedWing(_))
     }
 
-    /// The fixed-wing gains a wing-borne manoeuvre flies with, or why
-    /// there are none.
-    pub fn wing_gains(&self) -> Result<&FixedWingGains, &str> {
-        self.fw_gains.as_ref().map_err(String::as_str)
-    }
-
     /// The landing takes the VTOL cascade over, loop memories and all (no
     /// bump); already landing, it flies on.
     pub fn begin_landing(&mut self, p: &LandingParams, af: &Airframe, ts: f64) {

@@ -23,7 +23,7 @@ use nalgebra::Vector3;
 mod air;
 mod commands;
 mod envelope;
-pub mod guidance;
+mod guidance;
 mod handover;
 mod phases;
 mod report;
