@@ -34,30 +34,30 @@ impl Simulation {
                 east_m,
                 up_m,
             } if vtol => {
-                self.refs.p_ned += Vector3::new(north_m, east_m, -up_m);
-                self.refs.p_ned.z = self.refs.p_ned.z.min(0.0);
+                self.refs.vtol.p_ned += Vector3::new(north_m, east_m, -up_m);
+                self.refs.vtol.p_ned.z = self.refs.vtol.p_ned.z.min(0.0);
             }
             SetpointCommand::Move { up_m, .. } => {
-                self.fw_refs.altitude_m = (self.fw_refs.altitude_m + up_m).max(FW_MIN_ALTITUDE_M);
+                self.refs.fw.altitude_m = (self.refs.fw.altitude_m + up_m).max(FW_MIN_ALTITUDE_M);
             }
             SetpointCommand::Turn { delta_deg } if vtol => {
-                self.refs.heading = wrap_pi(self.refs.heading + delta_deg.to_radians());
-                self.guidance.heading = self.refs.heading;
+                self.refs.vtol.heading = wrap_pi(self.refs.vtol.heading + delta_deg.to_radians());
+                self.guidance.heading = self.refs.vtol.heading;
             }
             SetpointCommand::Turn { delta_deg } => {
-                self.fw_refs.bearing_rad =
-                    wrap_pi(self.fw_refs.bearing_rad + delta_deg.to_radians());
+                self.refs.fw.bearing_rad =
+                    wrap_pi(self.refs.fw.bearing_rad + delta_deg.to_radians());
             }
             SetpointCommand::Altitude { delta_m } if vtol => {
-                self.refs.p_ned.z = (self.refs.p_ned.z - delta_m).min(0.0);
+                self.refs.vtol.p_ned.z = (self.refs.vtol.p_ned.z - delta_m).min(0.0);
             }
             SetpointCommand::Altitude { delta_m } => {
-                self.fw_refs.altitude_m =
-                    (self.fw_refs.altitude_m + delta_m).max(FW_MIN_ALTITUDE_M);
+                self.refs.fw.altitude_m =
+                    (self.refs.fw.altitude_m + delta_m).max(FW_MIN_ALTITUDE_M);
             }
             SetpointCommand::Airspeed { delta_m_s } if !vtol => {
-                self.fw_refs.airspeed_m_s =
-                    (self.fw_refs.airspeed_m_s + delta_m_s).clamp(1.1 * stall, FW_MAX_AIRSPEED_M_S);
+                self.refs.fw.airspeed_m_s =
+                    (self.refs.fw.airspeed_m_s + delta_m_s).clamp(1.1 * stall, FW_MAX_AIRSPEED_M_S);
             }
             SetpointCommand::Transition
                 if vtol
@@ -78,7 +78,7 @@ impl Simulation {
                 self.begin_back_transition(phase);
             }
             SetpointCommand::Land if vtol => {
-                self.guidance.carrot = self.refs.p_ned;
+                self.guidance.carrot = self.refs.vtol.p_ned;
                 self.phase_start_s = self.time();
                 self.manual = false;
                 self.landing = true;

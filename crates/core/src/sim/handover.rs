@@ -3,12 +3,12 @@
 //! fed on the truth), and the mission's side of its hand-overs (modes,
 //! events, transition records, the next phase).
 
-use super::transition_record::TransitionRecorder;
+use super::report::TransitionRecorder;
 use super::{tracking, Outcome, Simulation};
 use crate::autopilot::landing::LandReason;
 use crate::autopilot::transition::{Strategy, TransitionParams};
 use crate::autopilot::vtol::VtolRefs;
-use crate::autopilot::{ControlLog, Refs};
+use crate::autopilot::ControlLog;
 use crate::control::Estimate;
 use crate::mission::{PhaseKind, TransitionStrategy};
 use crate::rotors::Actuators;
@@ -27,10 +27,7 @@ impl Simulation {
         refs_out: &mut References,
         flying: &mut Flying,
     ) -> Actuators {
-        let mut refs = Refs {
-            vtol: self.refs,
-            fw: self.fw_refs,
-        };
+        let mut refs = self.refs;
         // Idle on the ground unless a take-off phase spools up.
         let hold_on_ground = self.mode == Mode::Ground
             && self.phases.get(self.phase).map(|p| p.kind) != Some(PhaseKind::Takeoff);
@@ -38,7 +35,7 @@ impl Simulation {
         let step = flown.step;
         // The weathervane's heading is the phase's from now on.
         if let Some(heading) = self.supervisor.weathervane_heading(&step) {
-            self.refs.heading = heading;
+            self.refs.vtol.heading = heading;
             self.guidance.heading = heading;
             refs.vtol.heading = heading;
         }
@@ -95,11 +92,11 @@ impl Simulation {
         let bearing = if v.xy().norm() > 1.0 {
             v.y.atan2(v.x)
         } else {
-            self.fw_refs.bearing_rad
+            self.refs.fw.bearing_rad
         };
-        self.fw_refs.altitude_m = -pos.z;
-        self.fw_refs.bearing_rad = bearing;
-        self.refs.p_ned = pos;
+        self.refs.fw.altitude_m = -pos.z;
+        self.refs.fw.bearing_rad = bearing;
+        self.refs.vtol.p_ned = pos;
         self.set_mode(
             Mode::BackTransition,
             &format!("back-transition on bearing {:.0}°", bearing.to_degrees()),
@@ -121,14 +118,14 @@ impl Simulation {
         self.supervisor.finish_back_transition(u4, est, weight);
         let pos = self.seen_p_ned();
         let true_pos = self.plant.state.p_ned;
-        self.refs = VtolRefs {
+        self.refs.vtol = VtolRefs {
             p_ned: pos,
             vz_ff: 0.0,
             v_ff_ned: Vector3::zeros(),
-            heading: self.fw_refs.bearing_rad,
+            heading: self.refs.fw.bearing_rad,
             weathervane: false,
         };
-        self.guidance.heading = self.fw_refs.bearing_rad;
+        self.guidance.heading = self.refs.fw.bearing_rad;
         self.guidance.carrot = pos;
         let d = self
             .transition
@@ -214,14 +211,14 @@ impl Simulation {
         let bearing = toward
             .filter(|p| (p - pos).xy().norm() > 1.0)
             .map_or(heading, |p| (p.y - pos.y).atan2(p.x - pos.x));
-        self.fw_refs = crate::autopilot::fixed_wing::FwRefs {
+        self.refs.fw = crate::autopilot::fixed_wing::FwRefs {
             altitude_m: -pos.z,
             airspeed_m_s: airspeed,
             bearing_rad: bearing,
         };
-        self.refs.p_ned =
+        self.refs.vtol.p_ned =
             toward.unwrap_or(pos + Vector3::new(bearing.cos(), bearing.sin(), 0.0) * 150.0);
-        self.refs.p_ned.z = pos.z;
+        self.refs.vtol.p_ned.z = pos.z;
         let name = if strategy == TransitionStrategy::Paper {
             "paper"
         } else {

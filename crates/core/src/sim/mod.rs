@@ -11,6 +11,7 @@ use crate::aerodynamics::AeroState;
 use crate::autopilot::fixed_wing::FwRefs;
 use crate::autopilot::supervisor::Supervisor;
 use crate::autopilot::vtol::{VtolController, VtolRefs};
+use crate::autopilot::Refs;
 use crate::control::Estimate;
 use crate::dynamics::{GroundEvent, Plant};
 use crate::frames::{euler_from_quat, vertical_from_quat};
@@ -22,26 +23,24 @@ use nalgebra::Vector3;
 
 mod air;
 mod commands;
-mod envelope;
 mod guidance;
 mod handover;
 mod phases;
 mod report;
 mod sensing;
 mod tracking;
-mod transition_record;
 
 pub use crate::autopilot::gains::tuned_controller_toml;
 pub use crate::mission::FW_MIN_ALTITUDE_M;
 pub use crate::setpoint::SetpointCommand;
-pub use envelope::Envelope;
 use guidance::Guidance;
 pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
+pub use report::Envelope;
+use report::TransitionRecorder;
+pub use report::TransitionReport;
 pub use report::{Outcome, PhaseReport, Report, WaypointReport};
 pub use sensing::EstimationErrors;
 use tracking::Var;
-use transition_record::TransitionRecorder;
-pub use transition_record::TransitionReport;
 
 /// Flight-time cap (s) when a mission gives no `duration`.
 pub const DEFAULT_CAP_S: f64 = 3600.0;
@@ -75,7 +74,8 @@ pub struct Simulation {
     phase: usize,
     phase_start_s: f64,
     guidance: Guidance,
-    refs: VtolRefs,
+    /// The references held: guidance's, or the user's setpoint.
+    refs: Refs,
     pending: Vec<Event>,
     events: Vec<Event>,
     trackers: Vec<Tracker>,
@@ -96,7 +96,6 @@ pub struct Simulation {
     last_sample_t: f64,
     /// Scripted commands still to apply: (step, command).
     scripted: std::collections::VecDeque<(u64, SetpointCommand)>,
-    fw_refs: FwRefs,
     var_trackers: Vec<Var>,
     transition: Option<TransitionRecorder>,
     transitions: Vec<TransitionReport>,
@@ -184,12 +183,19 @@ impl Simulation {
             phase: 0,
             phase_start_s: 0.0,
             guidance: Guidance::default(),
-            refs: VtolRefs {
-                p_ned: ic.state.p_ned,
-                vz_ff: 0.0,
-                v_ff_ned: Vector3::zeros(),
-                heading,
-                weathervane: false,
+            refs: Refs {
+                vtol: VtolRefs {
+                    p_ned: ic.state.p_ned,
+                    vz_ff: 0.0,
+                    v_ff_ned: Vector3::zeros(),
+                    heading,
+                    weathervane: false,
+                },
+                fw: FwRefs {
+                    altitude_m: -ic.state.p_ned.z,
+                    airspeed_m_s: crate::mission::CRUISE_M_S,
+                    bearing_rad: euler_from_quat(&ic.state.attitude()).yaw,
+                },
             },
             pending: Vec::new(),
             events: Vec::new(),
@@ -202,11 +208,6 @@ impl Simulation {
             cap_s,
             manual: false,
             landing: false,
-            fw_refs: FwRefs {
-                altitude_m: -ic.state.p_ned.z,
-                airspeed_m_s: crate::mission::CRUISE_M_S,
-                bearing_rad: euler_from_quat(&ic.state.attitude()).yaw,
-            },
             var_trackers: Vec::new(),
             transition: None,
             transitions: Vec::new(),
@@ -229,7 +230,7 @@ impl Simulation {
         }
         if level_start {
             let aero = sim.plant.loads().aero;
-            sim.fw_refs.airspeed_m_s = aero.airspeed;
+            sim.refs.fw.airspeed_m_s = aero.airspeed;
             let m = sim.estimate(&sim.truth(&aero));
             sim.supervisor
                 .start_level(&sim.mission.airframe, ts, &m)

@@ -4,7 +4,6 @@
 
 use super::guidance::{Guidance, GuidanceStep, GuidanceView, PhaseEnd};
 use super::{tracking, Envelope, Outcome, PhaseReport, Simulation, TURN_DONE_DEG};
-use crate::autopilot::Refs;
 use crate::control::Estimate;
 use crate::frames::wrap_pi;
 use crate::mission::{Phase, PhaseKind, PlannedPhase, TransitionStrategy};
@@ -22,13 +21,13 @@ impl Simulation {
         if self.landing {
             let tp = t - self.phase_start_s;
             let rate = crate::mission::LAND_RATE_M_S;
-            self.refs.vz_ff = rate;
-            self.refs.p_ned.z = (self.guidance.carrot.z + rate * tp).min(1.0);
+            self.refs.vtol.vz_ff = rate;
+            self.refs.vtol.p_ned.z = (self.guidance.carrot.z + rate * tp).min(1.0);
             return;
         }
         if self.manual {
-            self.refs.vz_ff = 0.0;
-            self.refs.v_ff_ned = Vector3::zeros();
+            self.refs.vtol.vz_ff = 0.0;
+            self.refs.vtol.v_ff_ned = Vector3::zeros();
             return;
         }
         let phases = std::sync::Arc::clone(&self.phases);
@@ -36,10 +35,7 @@ impl Simulation {
             return;
         };
         let view = GuidanceView {
-            refs: Refs {
-                vtol: self.refs,
-                fw: self.fw_refs,
-            },
+            refs: self.refs,
             p_ned: est.p_ned,
             v_ned: est.v_ned,
             on_ground: est.on_ground,
@@ -87,8 +83,7 @@ impl Simulation {
     /// report (miss distance, reached time, the fixed-wing turn timing on
     /// the true velocity), events and the phase change.
     fn apply_guidance(&mut self, t: f64, p: &PlannedPhase, step: GuidanceStep) {
-        self.refs = step.refs.vtol;
-        self.fw_refs = step.refs.fw;
+        self.refs = step.refs;
         let phase = self.phase;
         if let Some(leg) = step.progress {
             let report = self
@@ -179,7 +174,7 @@ impl Simulation {
         let weathervane_key = p.weathervane;
         self.emit(EventKind::PhaseStart { index, name });
         let pos = self.seen_p_ned();
-        self.guidance = Guidance::for_phase(self.refs.p_ned, pos, self.guidance.heading);
+        self.guidance = Guidance::for_phase(self.refs.vtol.p_ned, pos, self.guidance.heading);
         if kind == PhaseKind::Takeoff {
             self.guidance.carrot = pos;
         }
@@ -195,7 +190,7 @@ impl Simulation {
             _ => false,
         });
         self.guidance.weathervane = weathervane;
-        self.refs.weathervane = weathervane;
+        self.refs.vtol.weathervane = weathervane;
         if let Phase::Transition { toward_ned, .. } = &phase_spec {
             if self.mission.wind_control.enabled {
                 // Wind laws: turn to the transition's bearing in hover first
@@ -203,9 +198,9 @@ impl Simulation {
                 // side-in hover during the pitch-up loses control in wind.
                 let bearing = toward_ned
                     .filter(|q| (q - pos).xy().norm() > 1.0)
-                    .map_or(self.refs.heading, |q| (q.y - pos.y).atan2(q.x - pos.x));
+                    .map_or(self.refs.vtol.heading, |q| (q.y - pos.y).atan2(q.x - pos.x));
                 self.aligning = Some(bearing);
-                self.refs.heading = bearing;
+                self.refs.vtol.heading = bearing;
                 self.guidance.heading = bearing;
             }
         }

@@ -1,10 +1,17 @@
-//! The run's report (`--report` JSON) and its human-readable summary.
+//! The run's report (`--report` JSON) and its human-readable summary,
+//! with the figures it gathers while the mission flies: each phase's
+//! flight envelope (how close the flight came to the edges a
+//! flight-control engineer watches: angle of attack, load factor, the
+//! airspeed margin over the stall) and each transition's and
+//! back-transition's figures, recorded from the true state of every
+//! sample while one is flown.
 
-use super::{Envelope, EstimationErrors, Simulation, TransitionReport};
+use super::{EstimationErrors, Simulation};
 use crate::metrics::VariableMetrics;
 use crate::mission::{Phase, PhaseKind, PlannedPhase};
 use crate::setpoint::SetpointCommand;
-use crate::telemetry::Event;
+use crate::telemetry::{Event, Mode, Sample};
+use nalgebra::Vector3;
 use serde::Serialize;
 /// Figures of one flown phase.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -303,4 +310,153 @@ pub fn estimation_table(rows: &[EstimationErrors]) -> String {
         );
     }
     s
+}
+
+/// Below this airspeed (m/s) α means little (hovering it is just the
+/// direction of the drift), so it is not counted; the transition report
+/// uses the same rule.
+pub const ALPHA_MIN_AIRSPEED_M_S: f64 = 3.0;
+
+/// The envelope figures of one phase.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Envelope {
+    /// Largest |α| (deg) at ≥ 3 m/s of airspeed; 0 if never that fast.
+    pub peak_alpha_deg: f64,
+    /// Largest non-gravity force over the weight.
+    pub peak_load_factor: f64,
+    /// Smallest V − V_stall·√n (m/s) in wing-borne (fixed-wing) flight,
+    /// the stall speed raised by the load factor; `None` when the phase
+    /// flew no sample on the wing.
+    pub min_stall_margin_m_s: Option<f64>,
+}
+
+impl Default for Envelope {
+    fn default() -> Self {
+        Self {
+            peak_alpha_deg: 0.0,
+            peak_load_factor: 0.0,
+            min_stall_margin_m_s: None,
+        }
+    }
+}
+
+impl Envelope {
+    /// Folds one sample in; `stall_speed_m_s` is the 1 g stall speed.
+    pub fn add(&mut self, s: &Sample, stall_speed_m_s: f64) {
+        if s.airspeed >= ALPHA_MIN_AIRSPEED_M_S {
+            self.peak_alpha_deg = self.peak_alpha_deg.max(s.alpha.abs().to_degrees());
+        }
+        self.peak_load_factor = self.peak_load_factor.max(s.load_factor);
+        if s.mode == Mode::FixedWing {
+            let margin = s.airspeed - stall_speed_m_s * s.load_factor.max(0.0).sqrt();
+            self.min_stall_margin_m_s =
+                Some(self.min_stall_margin_m_s.map_or(margin, |m| m.min(margin)));
+        }
+    }
+
+    /// One line for the printed summary.
+    pub fn describe(&self) -> String {
+        let margin = self
+            .min_stall_margin_m_s
+            .map_or(String::new(), |m| format!(", stall margin ≥ {m:.2} m/s"));
+        format!(
+            "envelope: peak α {:.1}°, peak load factor {:.2}{margin}",
+            self.peak_alpha_deg, self.peak_load_factor
+        )
+    }
+}
+
+/// The figures of one transition (`--report`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TransitionReport {
+    /// Index of the phase.
+    pub phase: usize,
+    /// Strategy (`paper`, `pitch_up`, `back_transition`).
+    pub strategy: &'static str,
+    /// The airframe's rotor reversal time (s).
+    pub reversal_time_s: f64,
+    /// When it started (s).
+    pub start_s: f64,
+    /// When the completion criterion was met (s), `None` if never.
+    pub completed_s: Option<f64>,
+    /// From start to completion (s).
+    pub duration_s: Option<f64>,
+    /// Start altitude minus the lowest altitude during the transition (m).
+    pub altitude_loss_m: f64,
+    /// Largest horizontal distance from the line through the start point
+    /// along the transition bearing (m).
+    pub lateral_deviation_m: f64,
+    /// Largest angle of attack (deg).
+    pub peak_alpha_deg: f64,
+    /// Largest load factor.
+    pub peak_load_factor: f64,
+    /// Airspeed at the end (m/s).
+    pub end_airspeed_m_s: f64,
+}
+
+pub(super) struct TransitionRecorder {
+    pub(super) report: TransitionReport,
+    pub(super) start_p: Vector3<f64>,
+    bearing: f64,
+}
+
+impl TransitionRecorder {
+    pub(super) fn new(
+        phase: usize,
+        strategy: &'static str,
+        reversal_time_s: f64,
+        start_s: f64,
+        start_p: Vector3<f64>,
+        bearing: f64,
+    ) -> Self {
+        let report = TransitionReport {
+            phase,
+            strategy,
+            reversal_time_s,
+            start_s,
+            completed_s: None,
+            duration_s: None,
+            altitude_loss_m: 0.0,
+            lateral_deviation_m: 0.0,
+            peak_alpha_deg: 0.0,
+            peak_load_factor: 0.0,
+            end_airspeed_m_s: 0.0,
+        };
+        Self {
+            report,
+            start_p,
+            bearing,
+        }
+    }
+}
+
+impl Simulation {
+    /// Transition figures from each sample while a transition is flown.
+    pub(super) fn record_transition(&mut self, s: &Sample) {
+        let Some(rec) = &mut self.transition else {
+            return;
+        };
+        if rec.report.completed_s.is_some() {
+            return;
+        }
+        let r = &mut rec.report;
+        r.altitude_loss_m = r.altitude_loss_m.max(s.state.p_ned.z - rec.start_p.z);
+        let d = s.state.p_ned - rec.start_p;
+        let lateral = (-rec.bearing.sin() * d.x + rec.bearing.cos() * d.y).abs();
+        r.lateral_deviation_m = r.lateral_deviation_m.max(lateral);
+        // α means little at walking speed (hovering it is just the fall direction).
+        if s.airspeed >= 3.0 {
+            r.peak_alpha_deg = r.peak_alpha_deg.max(s.alpha.abs().to_degrees());
+        }
+        r.peak_load_factor = r.peak_load_factor.max(s.load_factor);
+        r.end_airspeed_m_s = s.airspeed;
+    }
+
+    pub(super) fn all_transitions(&self) -> Vec<TransitionReport> {
+        let mut v = self.transitions.clone();
+        if let Some(rec) = &self.transition {
+            v.push(rec.report.clone());
+        }
+        v
+    }
 }
