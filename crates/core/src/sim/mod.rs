@@ -477,26 +477,6 @@ impl Simulation {
         }
     }
 
-    fn crash(&mut self, reason: String) {
-        self.plant.crashed = true;
-        self.crash = Some(reason.clone());
-        self.emit(EventKind::Crash { reason });
-        self.set_mode(Mode::Crashed, "crash");
-        self.close_phase(false);
-        self.outcome = Some(Outcome::Crashed);
-    }
-
-    /// Ends the run early (user stop), closing the phase being flown.
-    pub fn stop(&mut self) {
-        if self.outcome.is_none() {
-            self.close_phase(false);
-            self.outcome = Some(Outcome::Stopped);
-            self.emit(EventKind::Info {
-                message: "stopped by the user".into(),
-            });
-        }
-    }
-
     /// Runs to the end with no sink; returns every sample (for tests).
     pub fn run_collect(&mut self) -> Vec<Sample> {
         let mut out = Vec::new();

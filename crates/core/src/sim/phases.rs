@@ -1,6 +1,7 @@
 //! The flow through the mission's phases: phase guidance applied each
 //! step (its references, waypoint reports and events, phase ends), and
-//! the opening and closing of a phase (trackers, handovers, reports).
+//! the opening and closing of a phase (trackers, handovers, reports),
+//! and the run's early ends (crash, user stop, time-out).
 
 use super::guidance::{Guidance, GuidanceStep, GuidanceView, PhaseEnd};
 use super::{tracking, Envelope, Outcome, PhaseReport, Simulation, TURN_DONE_DEG};
@@ -130,6 +131,27 @@ impl Simulation {
                 };
                 self.time_out(message);
             }
+        }
+    }
+
+    /// A crash: the run ends with its reason.
+    pub(super) fn crash(&mut self, reason: String) {
+        self.plant.crashed = true;
+        self.crash = Some(reason.clone());
+        self.emit(EventKind::Crash { reason });
+        self.set_mode(Mode::Crashed, "crash");
+        self.close_phase(false);
+        self.outcome = Some(Outcome::Crashed);
+    }
+
+    /// Ends the run early (user stop), closing the phase being flown.
+    pub fn stop(&mut self) {
+        if self.outcome.is_none() {
+            self.close_phase(false);
+            self.outcome = Some(Outcome::Stopped);
+            self.emit(EventKind::Info {
+                message: "stopped by the user".into(),
+            });
         }
     }
 
