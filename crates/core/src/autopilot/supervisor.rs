@@ -203,11 +203,16 @@ impl Supervisor {
     /// Level flight reached: the transition's fixed-wing loops fly on
     /// (their memories carry over). False when no transition flew.
     pub fn finish_transition(&mut self) -> bool {
-        let Active::Transition(tc) = std::mem::replace(&mut self.active, Active::Vtol) else {
-            return false;
-        };
-        self.active = Active::FixedWing(Box::new(tc.into_fixed_wing()));
-        true
+        match std::mem::replace(&mut self.active, Active::Vtol) {
+            Active::Transition(tc) => {
+                self.active = Active::FixedWing(Box::new(tc.into_fixed_wing()));
+                true
+            }
+            other => {
+                self.active = other;
+                false
+            }
+        }
     }
 
     /// The back-transition takes over, started at the applied command and
@@ -241,5 +246,115 @@ impl Supervisor {
         let (s, c) = v.phi_v.sin_cos();
         self.vtol
             .preload_wind_force(Vector3::new(c * fx - s * fy, s * fx + c * fy, 0.0));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aerodynamics::AeroState;
+    use crate::autopilot::vtol::{VtolGains, VtolRefs};
+    use crate::dynamics::State;
+    use crate::frames::q_nose_down;
+
+    const TS: f64 = 0.02;
+
+    fn supervisor(fw_gains: Result<FixedWingGains, String>) -> Supervisor {
+        let vtol = VtolController::new(&VtolGains::tuned(&Airframe::default()), TS);
+        Supervisor::new(vtol, fw_gains, Actuators::default())
+    }
+
+    fn tuned_wing() -> Result<FixedWingGains, String> {
+        FixedWingGains::tuned(&Airframe::default()).map_err(|e| e.to_string())
+    }
+
+    /// The estimate of a nose-down (hovering) aircraft at rest at height
+    /// `h` (m), on the ground or not.
+    fn at_rest(h: f64, on_ground: bool) -> Estimate {
+        let s = State {
+            p_ned: Vector3::new(0.0, 0.0, -h),
+            v_body: Vector3::zeros(),
+            q: *q_nose_down().quaternion(),
+            w_body: Vector3::zeros(),
+        };
+        Estimate::from_truth(&s, &AeroState::default(), on_ground)
+    }
+
+    /// References 5 m up: the cascade asks for thrust.
+    fn climb() -> Refs {
+        Refs {
+            vtol: VtolRefs {
+                p_ned: Vector3::new(0.0, 0.0, -5.0),
+                ..Default::default()
+            },
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn on_the_estimated_ground_the_motors_idle_until_a_take_off() {
+        let mut s = supervisor(Err("none".into()));
+        let held = s.step(&climb(), &at_rest(0.0, true), true);
+        assert_eq!(held.cmd, Actuators::default());
+        assert_eq!(held.landed, None);
+        // The same step with a take-off asked for, or off the ground.
+        let mut s = supervisor(Err("none".into()));
+        assert_ne!(
+            s.step(&climb(), &at_rest(0.0, true), false).cmd,
+            Actuators::default()
+        );
+        let mut s = supervisor(Err("none".into()));
+        assert_ne!(
+            s.step(&climb(), &at_rest(2.0, false), true).cmd,
+            Actuators::default()
+        );
+    }
+
+    #[test]
+    fn the_land_detector_cuts_the_motors_and_hands_the_cascade_back() {
+        let mut s = supervisor(Err("none".into()));
+        let p = LandingParams {
+            contact_switch: true,
+            ..Default::default()
+        };
+        s.begin_landing(&p, &Airframe::default(), TS);
+        assert!(s.landing() && s.rotor_borne());
+        let flown = s.step(&climb(), &at_rest(0.0, true), false);
+        assert_eq!(flown.landed, Some(LandReason::ContactSwitch));
+        assert_eq!(flown.cmd, Actuators::default());
+        assert!(!s.landing() && s.rotor_borne());
+    }
+
+    #[test]
+    fn without_wing_gains_no_manoeuvre_starts() {
+        let mut s = supervisor(Err("design failed".into()));
+        let af = Airframe::default();
+        let e = at_rest(30.0, false);
+        let tp = TransitionParams::default();
+        assert_eq!(
+            s.begin_transition(&af, &tp, TS, &e),
+            Err("design failed".to_string())
+        );
+        let (bp, wind) = (BackTransitionParams::default(), WindParams::default());
+        assert!(s.begin_back_transition(&af, &bp, &wind, TS, &e).is_err());
+        assert!(s.rotor_borne() && !s.fixed_wing());
+    }
+
+    #[test]
+    fn a_transition_gives_up_the_landing_and_hands_over_to_the_wing() {
+        let mut s = supervisor(tuned_wing());
+        let af = Airframe::default();
+        s.begin_landing(&LandingParams::default(), &af, TS);
+        let e = at_rest(30.0, false);
+        s.begin_transition(&af, &TransitionParams::default(), TS, &e)
+            .expect("tuned wing gains");
+        assert!(!s.rotor_borne() && !s.landing());
+        assert!(s.finish_transition());
+        assert!(s.fixed_wing());
+        // Only a transition finishes: the wing-borne loops fly on.
+        assert!(!s.finish_transition());
+        assert!(s.fixed_wing());
+        s.finish_back_transition(-0.3, &e, 10.0);
+        assert!(s.rotor_borne() && !s.landing());
     }
 }
