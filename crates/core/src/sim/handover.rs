@@ -46,7 +46,12 @@ impl Simulation {
         if let Some(reason) = flown.landed {
             self.finish_landing(reason);
         }
-        for (tr, var) in self.trackers.iter_mut().zip(&self.var_trackers) {
+        for (tr, var) in self
+            .records
+            .trackers
+            .iter_mut()
+            .zip(&self.records.var_trackers)
+        {
             if let Some((r, y)) = values.get(*var) {
                 tr.add(t, r, y);
             }
@@ -101,7 +106,7 @@ impl Simulation {
             Mode::BackTransition,
             &format!("back-transition on bearing {:.0}°", bearing.to_degrees()),
         );
-        self.transition = Some(TransitionRecorder::new(
+        self.records.transition = Some(TransitionRecorder::new(
             index,
             "back_transition",
             self.plant.af.reversal_time_s,
@@ -128,6 +133,7 @@ impl Simulation {
         self.guidance.heading = self.refs.fw.bearing_rad;
         self.guidance.carrot = pos;
         let d = self
+            .records
             .transition
             .as_ref()
             .map_or(0.0, |r| (true_pos - r.start_p).xy().norm());
@@ -141,14 +147,14 @@ impl Simulation {
     /// A manoeuvre done at `t`: its record completed, the mode `to`, and
     /// the next phase (or, under user control, the record filed).
     fn end_manoeuvre(&mut self, t: f64, to: Mode, reason: &str) {
-        if let Some(rec) = &mut self.transition {
+        if let Some(rec) = &mut self.records.transition {
             rec.report.completed_s = Some(t);
             rec.report.duration_s = Some(t - rec.report.start_s);
         }
         self.set_mode(to, reason);
         if self.manual {
-            if let Some(rec) = self.transition.take() {
-                self.transitions.push(rec.report);
+            if let Some(rec) = self.records.transition.take() {
+                self.records.transitions.push(rec.report);
             }
         } else {
             self.start_phase(self.phase + 1);
@@ -231,7 +237,7 @@ impl Simulation {
                 bearing.to_degrees()
             ),
         );
-        self.transition = Some(TransitionRecorder::new(
+        self.records.transition = Some(TransitionRecorder::new(
             index,
             name,
             self.plant.af.reversal_time_s,
@@ -246,7 +252,7 @@ impl Simulation {
             return;
         }
         let airspeed = self.plant.loads().aero.airspeed;
-        self.turn = None;
+        self.records.turn = None;
         self.guidance.leg_start = self.seen_p_ned();
         self.end_manoeuvre(
             t,

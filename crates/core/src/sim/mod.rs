@@ -15,7 +15,6 @@ use crate::autopilot::Refs;
 use crate::control::Estimate;
 use crate::dynamics::{GroundEvent, Plant};
 use crate::frames::{euler_from_quat, vertical_from_quat};
-use crate::metrics::Tracker;
 use crate::mission::{Mission, PhaseKind, PlannedPhase};
 use crate::rotors::Actuators;
 use crate::telemetry::{Event, EventKind, Flying, Level, Mode, References, Sample};
@@ -36,11 +35,10 @@ pub use crate::setpoint::SetpointCommand;
 use guidance::Guidance;
 pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
 pub use report::Envelope;
-use report::TransitionRecorder;
+use report::Records;
 pub use report::TransitionReport;
 pub use report::{Outcome, PhaseReport, Report, WaypointReport};
 pub use sensing::EstimationErrors;
-use tracking::Var;
 
 /// Flight-time cap (s) when a mission gives no `duration`.
 pub const DEFAULT_CAP_S: f64 = 3600.0;
@@ -61,11 +59,11 @@ pub struct Simulation {
     phases: std::sync::Arc<[PlannedPhase]>,
     /// The plant: the true aircraft.
     pub plant: Plant,
-    /// Envelope figures of the phase being flown.
-    envelope: Envelope,
     air: air::Air,
     /// The active controller, its hand-overs and the decisions on the estimate.
     supervisor: Supervisor,
+    /// The report's figures, gathered while the mission flies.
+    records: Records,
     substeps: u32,
     ts: f64,
     dt: f64,
@@ -78,10 +76,6 @@ pub struct Simulation {
     refs: Refs,
     pending: Vec<Event>,
     events: Vec<Event>,
-    trackers: Vec<Tracker>,
-    phase_reports: Vec<PhaseReport>,
-    waypoints: Vec<WaypointReport>,
-    touchdowns: Vec<f64>,
     crash: Option<String>,
     outcome: Option<Outcome>,
     cap_s: f64,
@@ -96,11 +90,6 @@ pub struct Simulation {
     last_sample_t: f64,
     /// Scripted commands still to apply: (step, command).
     scripted: std::collections::VecDeque<(u64, SetpointCommand)>,
-    var_trackers: Vec<Var>,
-    transition: Option<TransitionRecorder>,
-    transitions: Vec<TransitionReport>,
-    /// Fixed-wing leg start (m, NED) and the turn being timed: (start t, leg bearing, waypoint report index).
-    turn: Option<(f64, f64, usize)>,
     /// Sensors and estimator, when the mission flies on them.
     sensing: Option<Box<sensing::Sensing>>,
     /// Wind laws: the hover is turning to this transition bearing (rad)
@@ -175,6 +164,7 @@ impl Simulation {
             air: air::Air::new(&mission),
             plant,
             supervisor,
+            records: Records::default(),
             substeps,
             ts,
             dt,
@@ -199,20 +189,11 @@ impl Simulation {
             },
             pending: Vec::new(),
             events: Vec::new(),
-            trackers: Vec::new(),
-            phase_reports: Vec::new(),
-            waypoints: Vec::new(),
-            touchdowns: Vec::new(),
             crash: None,
             outcome: None,
             cap_s,
             manual: false,
             landing: false,
-            var_trackers: Vec::new(),
-            transition: None,
-            transitions: Vec::new(),
-            envelope: Envelope::default(),
-            turn: None,
             aligning: None,
             final_emitted: false,
             last_sample_t: 0.0,
@@ -236,7 +217,7 @@ impl Simulation {
                 .start_level(&sim.mission.airframe, ts, &m)
                 .map_err(SimError::FixedWingGains)?;
         }
-        sim.waypoints = WaypointReport::planned(&sim.phases);
+        sim.records.waypoints = WaypointReport::planned(&sim.phases);
         sim.guidance.heading = heading;
         if sim.mode != Mode::OpenLoop {
             sim.start_phase(0);
@@ -411,7 +392,9 @@ impl Simulation {
         }
         self.last_sample_t = t;
         self.record_transition(&sample);
-        self.envelope.add(&sample, self.plant.af.stall_speed_m_s());
+        self.records
+            .envelope
+            .add(&sample, self.plant.af.stall_speed_m_s());
         if self.outcome.is_some() {
             self.final_emitted = true;
         } else {
@@ -445,7 +428,7 @@ impl Simulation {
                     speed_m_s,
                     tilt_rad,
                 }) => {
-                    self.touchdowns.push(speed_m_s);
+                    self.records.touchdowns.push(speed_m_s);
                     self.emit(EventKind::Touchdown {
                         speed_m_s,
                         tilt_deg: tilt_rad.to_degrees(),

@@ -88,6 +88,7 @@ impl Simulation {
         let phase = self.phase;
         if let Some(leg) = step.progress {
             let report = self
+                .records
                 .waypoints
                 .iter()
                 .position(|r| r.phase == phase && r.index == leg.index);
@@ -95,7 +96,7 @@ impl Simulation {
                 self.time_turn(t, b, report);
             }
             if let Some(i) = report {
-                let r = &mut self.waypoints[i];
+                let r = &mut self.records.waypoints[i];
                 r.miss_distance_m = r.miss_distance_m.min(leg.distance_m);
                 if step.reached.is_some() {
                     r.reached_s = Some(t);
@@ -117,6 +118,7 @@ impl Simulation {
             Some(PhaseEnd::Failed(limit)) => {
                 let message = if let Phase::Transition { strategy, .. } = &p.phase {
                     let lost = self
+                        .records
                         .transition
                         .as_ref()
                         .map_or(0.0, |r| r.report.altitude_loss_m);
@@ -164,19 +166,19 @@ impl Simulation {
     /// Fixed-wing turn timing (report `turn_s`): from the start of a leg
     /// until the true course is within TURN_DONE_DEG of the leg bearing.
     fn time_turn(&mut self, t: f64, leg_bearing: f64, report: Option<usize>) {
-        if self.turn.is_none_or(|(_, _, i)| Some(i) != report) {
+        if self.records.turn.is_none_or(|(_, _, i)| Some(i) != report) {
             if let Some(i) = report {
-                if self.waypoints[i].turn_s.is_none() {
-                    self.turn = Some((t, leg_bearing, i));
+                if self.records.waypoints[i].turn_s.is_none() {
+                    self.records.turn = Some((t, leg_bearing, i));
                 }
             }
         }
         let v = self.plant.state.v_ned();
-        if let Some((t0, b, i)) = self.turn {
-            if self.waypoints[i].turn_s.is_none()
+        if let Some((t0, b, i)) = self.records.turn {
+            if self.records.waypoints[i].turn_s.is_none()
                 && wrap_pi(v.y.atan2(v.x) - b).abs() < TURN_DONE_DEG.to_radians()
             {
-                self.waypoints[i].turn_s = Some(t - t0);
+                self.records.waypoints[i].turn_s = Some(t - t0);
             }
         }
     }
@@ -201,8 +203,8 @@ impl Simulation {
             self.guidance.carrot = pos;
         }
         let vars = tracking::phase_trackers(kind, self.ts);
-        (self.var_trackers, self.trackers) = vars.into_iter().unzip();
-        self.envelope = Envelope::default();
+        (self.records.var_trackers, self.records.trackers) = vars.into_iter().unzip();
+        self.records.envelope = Envelope::default();
         // Weathervane (wind laws) in rotor-borne phases that set no heading
         // themselves, unless the phase says otherwise; a waypoint's heading
         // wins on its leg (guidance).
@@ -260,29 +262,29 @@ impl Simulation {
     }
 
     pub(super) fn close_phase(&mut self, completed: bool) {
-        if self.trackers.is_empty() {
+        if self.records.trackers.is_empty() {
             return;
         }
         let Some(p) = self.phases.get(self.phase) else {
             return;
         };
-        let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
-        let variables = std::mem::take(&mut self.trackers)
+        let units: Vec<&'static str> = self.records.var_trackers.iter().map(|v| v.unit()).collect();
+        let variables = std::mem::take(&mut self.records.trackers)
             .into_iter()
             .zip(units)
             .map(|(t, u)| t.finish(u))
             .collect();
-        if let Some(rec) = self.transition.take() {
-            self.transitions.push(rec.report);
+        if let Some(rec) = self.records.transition.take() {
+            self.records.transitions.push(rec.report);
         }
-        self.phase_reports.push(PhaseReport {
+        self.records.phase_reports.push(PhaseReport {
             name: p.name.clone(),
             kind: p.kind,
             start_s: self.phase_start_s,
             end_s: self.time(),
             completed,
             variables,
-            envelope: std::mem::take(&mut self.envelope),
+            envelope: std::mem::take(&mut self.records.envelope),
         });
     }
 }

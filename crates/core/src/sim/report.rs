@@ -6,8 +6,9 @@
 //! back-transition's figures, recorded from the true state of every
 //! sample while one is flown.
 
+use super::tracking::Var;
 use super::{EstimationErrors, Simulation};
-use crate::metrics::VariableMetrics;
+use crate::metrics::{Tracker, VariableMetrics};
 use crate::mission::{Phase, PhaseKind, PlannedPhase};
 use crate::setpoint::SetpointCommand;
 use crate::telemetry::{Event, Mode, Sample};
@@ -98,6 +99,26 @@ impl WaypointReport {
     }
 }
 
+/// The report's figures, gathered while the mission flies.
+#[derive(Default)]
+pub(super) struct Records {
+    /// Envelope figures of the phase being flown.
+    pub(super) envelope: Envelope,
+    /// The metrics of the phase being flown, and the variables they track.
+    pub(super) trackers: Vec<Tracker>,
+    pub(super) var_trackers: Vec<Var>,
+    pub(super) phase_reports: Vec<PhaseReport>,
+    pub(super) waypoints: Vec<WaypointReport>,
+    /// Vertical speed at each touch-down (m/s).
+    pub(super) touchdowns: Vec<f64>,
+    /// The transition being flown, and those flown.
+    pub(super) transition: Option<TransitionRecorder>,
+    pub(super) transitions: Vec<TransitionReport>,
+    /// The fixed-wing turn being timed: (start t, leg bearing, waypoint
+    /// report index).
+    pub(super) turn: Option<(f64, f64, usize)>,
+}
+
 /// The run's report (`--report`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
@@ -140,11 +161,12 @@ pub struct Report {
 impl Simulation {
     /// The report so far.
     pub fn report(&self, wall_time_s: f64) -> Report {
-        let mut phases = self.phase_reports.clone();
+        let mut phases = self.records.phase_reports.clone();
         // A phase still being flown is reported as not completed.
-        if !self.trackers.is_empty() {
+        if !self.records.trackers.is_empty() {
             if let Some(p) = self.phases.get(self.phase) {
-                let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
+                let units: Vec<&'static str> =
+                    self.records.var_trackers.iter().map(|v| v.unit()).collect();
                 phases.push(PhaseReport {
                     name: p.name.clone(),
                     kind: p.kind,
@@ -152,18 +174,21 @@ impl Simulation {
                     end_s: self.time(),
                     completed: false,
                     variables: self
+                        .records
                         .trackers
                         .iter()
                         .cloned()
                         .zip(units)
                         .map(|(t, u)| t.finish(u))
                         .collect(),
-                    envelope: self.envelope,
+                    envelope: self.records.envelope,
                 });
             }
         }
         let mut outcome = self.outcome.unwrap_or(Outcome::Stopped);
-        if outcome == Outcome::Completed && self.waypoints.iter().any(|w| w.reached_s.is_none()) {
+        if outcome == Outcome::Completed
+            && self.records.waypoints.iter().any(|w| w.reached_s.is_none())
+        {
             outcome = Outcome::TimedOut;
         }
         Report {
@@ -176,8 +201,8 @@ impl Simulation {
             wall_time_s,
             control_steps: self.step,
             phases,
-            waypoints: self.waypoints.clone(),
-            touchdowns: self.touchdowns.clone(),
+            waypoints: self.records.waypoints.clone(),
+            touchdowns: self.records.touchdowns.clone(),
             transitions: self.all_transitions(),
             crash: self.crash.clone(),
             events: self.events.clone(),
@@ -433,7 +458,7 @@ impl TransitionRecorder {
 impl Simulation {
     /// Transition figures from each sample while a transition is flown.
     pub(super) fn record_transition(&mut self, s: &Sample) {
-        let Some(rec) = &mut self.transition else {
+        let Some(rec) = &mut self.records.transition else {
             return;
         };
         if rec.report.completed_s.is_some() {
@@ -453,8 +478,8 @@ impl Simulation {
     }
 
     pub(super) fn all_transitions(&self) -> Vec<TransitionReport> {
-        let mut v = self.transitions.clone();
-        if let Some(rec) = &self.transition {
+        let mut v = self.records.transitions.clone();
+        if let Some(rec) = &self.records.transition {
             v.push(rec.report.clone());
         }
         v
