@@ -1,7 +1,7 @@
 //! The flight controllers behind one interface: each reads the references
 //! guidance gives and the [`Estimate`] (never the plant's state) and
 //! returns a [`ControlStep`]: the virtual inputs for the mixer, whether
-//! its manoeuvre is complete (the simulation then hands over), and what
+//! its manoeuvre is complete (the supervisor, `supervisor`, then hands over), and what
 //! it did, for the sample and the metrics.
 //!
 //! | controller | flies | done when |
