@@ -71,6 +71,7 @@
 use crate::aerodynamics::aero_loads;
 use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::autopilot::wind_laws::WindParams;
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, Pid, PidGains, RotorHold, Virtual};
 use crate::frames::{euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler};
@@ -240,19 +241,10 @@ pub enum BackTransitionPhase {
     Done,
 }
 
-/// References of the back-transition.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct BackTransitionRefs {
-    /// Altitude to hold (m, = −z).
-    pub altitude_m: f64,
-    /// Bearing flown (rad from north): the course while decelerating and
-    /// the hover heading φ_v at the end.
-    pub bearing_rad: f64,
-}
-
 /// What the back-transition commanded, for logging.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BackTransitionLog {
+    /// Where the back-transition is now.
     pub phase: BackTransitionPhase,
     /// Near nose-down the 3-2-1 references trade roll against yaw (gimbal
     /// lock); the vertical references below are regular there.
@@ -260,9 +252,11 @@ pub struct BackTransitionLog {
     /// Braking: thrust-tilt references (vertical Euler θ_v, ψ_v, rad; the
     /// heading reference φ_v is the bearing).
     pub theta_v_ref: f64,
+    /// The sideways tilt reference ψ_v (rad).
     pub psi_v_ref: f64,
     /// Measured airspeed (m/s) and whether the completion criterion holds now.
     pub airspeed_m_s: f64,
+    /// The hover criterion holds now.
     pub settled: bool,
     /// Time since the start (s).
     pub t: f64,
@@ -353,6 +347,7 @@ impl BackTransitionController {
         self
     }
 
+    /// Where the back-transition is.
     pub fn phase(&self) -> BackTransitionPhase {
         self.phase
     }
@@ -360,27 +355,6 @@ impl BackTransitionController {
     /// Time (s from the start) at which the braking (pitch-down) began.
     pub fn brake_at_s(&self) -> Option<f64> {
         self.brake_at
-    }
-
-    /// Starts the back-transition from the measured state with the virtual
-    /// inputs currently applied (e.g. the fixed-wing controller's last
-    /// output). Call it once before the first
-    /// [`BackTransitionController::update`].
-    pub fn start(&mut self, u_now: &Virtual, m: &Estimate) {
-        self.u_prev = *u_now;
-        self.t = 0.0;
-        self.brake_at = None;
-        self.pitch.reset();
-        self.settled.reset();
-        self.hold.reset();
-        self.vel.iter_mut().for_each(Pid::reset);
-        self.q_hold = m.q;
-        let pull = self.params.decelerate_pull_throttle;
-        if pull > 0.0 && self.af.reversal_time_s > 0.0 && u_now.u4 > 0.0 {
-            self.phase = BackTransitionPhase::Reverse;
-        } else {
-            self.begin_decelerate(u_now, m);
-        }
     }
 
     fn begin_decelerate(&mut self, u: &Virtual, m: &Estimate) {
@@ -405,18 +379,98 @@ impl BackTransitionController {
         u
     }
 
+    /// The brake (and the hover once done): the pulling thrust tilted
+    /// from the ground velocity, its collective holding the altitude.
+    fn brake(
+        &mut self,
+        r: &FwRefs,
+        m: &Estimate,
+        p: &BackTransitionParams,
+        log: &mut BackTransitionLog,
+    ) -> Virtual {
+        let (q, v_ned, h) = (m.q, m.v_ned, m.altitude_m());
+        // Thrust tilt from the ground velocity in the heading frame:
+        // +θ_v tilts the pulling thrust backwards, +ψ_v to the left,
+        // so positive velocities ask for positive tilts.
+        let (sb, cb) = r.bearing_rad.sin_cos();
+        let v_fwd = cb * v_ned.x + sb * v_ned.y;
+        let v_lat = -sb * v_ned.x + cb * v_ned.y;
+        let theta_v_cmd = self.vel[0].update(v_fwd, 0.0);
+        // The pitch (3-2-1) reference slews from the measured pitch
+        // toward −90° + θ_v: fast, but slowing on the last degrees.
+        let target = theta_v_cmd - FRAC_PI_2;
+        let pitch_ref = self.pitch.step(
+            target,
+            target,
+            p.pitch_rate_deg_s,
+            p.pitch_approach_per_s,
+            self.ts,
+        );
+        let theta_v_ref = pitch_ref + FRAC_PI_2;
+        // Sideways tilt only once the nose is well down: near level
+        // flight ψ_v is a yaw, i.e. sideslip.
+        let w_lat = ((FRAC_PI_2 - theta_v_ref.abs()) / (FRAC_PI_2 / 2.0)).clamp(0.0, 1.0);
+        let psi_v_ref = w_lat * self.vel[1].update(v_lat, 0.0);
+        // φ_v = bearing: qz(bearing)·qy(pitch_ref)·qz(ψ_v), regular
+        // everywhere, so one reference covers level to nose-down.
+        let q_ref = quat_from_vertical(VerticalEuler {
+            phi_v: r.bearing_rad,
+            theta_v: theta_v_ref,
+            psi_v: psi_v_ref,
+        });
+
+        // Collective: the pulling thrust (along −X_B, tilted by λ)
+        // supplies what the wing does not of m(g + a_up). The wing's
+        // share is the model's, from the inertial velocity (no wind
+        // estimate: in wind the altitude loop takes up the error).
+        // With the nose at or above the horizon the thrust cannot
+        // lift, so it brakes as hard as allowed.
+        let aero = aero_loads(&self.af, &m.v_body, &q, &Vector3::zeros());
+        let aero_up = -(q * aero.force_body).z;
+        let pull = match self
+            .hold
+            .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, aero_up)
+        {
+            Some(pull) => pull.clamp(p.min_pull_throttle, p.max_pull_throttle),
+            None => p.max_pull_throttle,
+        };
+        log.theta_v_ref = theta_v_ref;
+        log.psi_v_ref = psi_v_ref;
+        self.nose_ref = Some(q_ref * Vector3::x());
+        self.attitude(&q, &q_ref, -pull, log)
+    }
+}
+
+impl Controller for BackTransitionController {
+    /// Starts the back-transition from the measured state with the virtual
+    /// inputs currently applied (e.g. the fixed-wing controller's last
+    /// output). Call it once before the first
+    /// [`BackTransitionController::update`].
+    fn start(&mut self, u_now: &Virtual, m: &Estimate) {
+        self.u_prev = *u_now;
+        self.t = 0.0;
+        self.brake_at = None;
+        self.pitch.reset();
+        self.settled.reset();
+        self.hold.reset();
+        self.vel.iter_mut().for_each(Pid::reset);
+        self.q_hold = m.q;
+        let pull = self.params.decelerate_pull_throttle;
+        if pull > 0.0 && self.af.reversal_time_s > 0.0 && u_now.u4 > 0.0 {
+            self.phase = BackTransitionPhase::Reverse;
+        } else {
+            self.begin_decelerate(u_now, m);
+        }
+    }
+
     /// One control step. Returns the virtual inputs, whether the
     /// back-transition is complete (hand over to the VTOL cascade) and what
     /// it did. After completion it keeps hovering with the braking loops.
-    pub fn update(
-        &mut self,
-        r: &BackTransitionRefs,
-        m: &Estimate,
-    ) -> (Virtual, bool, BackTransitionLog) {
+    fn update(&mut self, refs: &Refs, m: &Estimate) -> ControlStep {
+        let r = &refs.fw;
         let p = self.params.clone();
         let q = m.q;
         let v_ned = m.v_ned;
-        let h = m.altitude_m();
 
         if self.phase == BackTransitionPhase::Reverse
             && self.t >= self.af.reversal_time_s + p.reverse_settle_s - 1e-9
@@ -456,68 +510,22 @@ impl BackTransitionController {
                 self.attitude(&q, &q_hold, -p.decelerate_pull_throttle, &mut log)
             }
             BackTransitionPhase::Decelerate => {
-                let out = self.fw.update(
-                    &FwRefs {
+                let decelerate = Refs {
+                    fw: FwRefs {
                         altitude_m: r.altitude_m,
                         airspeed_m_s: p.decelerate_to_stall_ratio * self.stall_m_s,
                         bearing_rad: r.bearing_rad,
                     },
-                    m,
-                );
-                log.attitude = out.attitude;
-                out.u
+                    ..*refs
+                };
+                let step = self.fw.update(&decelerate, m);
+                if let Some(out) = step.log.fixed_wing() {
+                    log.attitude = out.attitude;
+                }
+                step.u
             }
             BackTransitionPhase::Brake | BackTransitionPhase::Done => {
-                // Thrust tilt from the ground velocity in the heading frame:
-                // +θ_v tilts the pulling thrust backwards, +ψ_v to the left,
-                // so positive velocities ask for positive tilts.
-                let (sb, cb) = r.bearing_rad.sin_cos();
-                let v_fwd = cb * v_ned.x + sb * v_ned.y;
-                let v_lat = -sb * v_ned.x + cb * v_ned.y;
-                let theta_v_cmd = self.vel[0].update(v_fwd, 0.0);
-                // The pitch (3-2-1) reference slews from the measured pitch
-                // toward −90° + θ_v: fast, but slowing on the last degrees.
-                let target = theta_v_cmd - FRAC_PI_2;
-                let pitch_ref = self.pitch.step(
-                    target,
-                    target,
-                    p.pitch_rate_deg_s,
-                    p.pitch_approach_per_s,
-                    self.ts,
-                );
-                let theta_v_ref = pitch_ref + FRAC_PI_2;
-                // Sideways tilt only once the nose is well down: near level
-                // flight ψ_v is a yaw, i.e. sideslip.
-                let w_lat = ((FRAC_PI_2 - theta_v_ref.abs()) / (FRAC_PI_2 / 2.0)).clamp(0.0, 1.0);
-                let psi_v_ref = w_lat * self.vel[1].update(v_lat, 0.0);
-                // φ_v = bearing: qz(bearing)·qy(pitch_ref)·qz(ψ_v), regular
-                // everywhere, so one reference covers level to nose-down.
-                let q_ref = quat_from_vertical(VerticalEuler {
-                    phi_v: r.bearing_rad,
-                    theta_v: theta_v_ref,
-                    psi_v: psi_v_ref,
-                });
-
-                // Collective: the pulling thrust (along −X_B, tilted by λ)
-                // supplies what the wing does not of m(g + a_up). The wing's
-                // share is the model's, from the inertial velocity (no wind
-                // estimate: in wind the altitude loop takes up the error).
-                // With the nose at or above the horizon the thrust cannot
-                // lift, so it brakes as hard as allowed.
-                let aero = aero_loads(&self.af, &m.v_body, &q, &Vector3::zeros());
-                let aero_up = -(q * aero.force_body).z;
-                let pull =
-                    match self
-                        .hold
-                        .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, aero_up)
-                    {
-                        Some(pull) => pull.clamp(p.min_pull_throttle, p.max_pull_throttle),
-                        None => p.max_pull_throttle,
-                    };
-                log.theta_v_ref = theta_v_ref;
-                log.psi_v_ref = psi_v_ref;
-                self.nose_ref = Some(q_ref * Vector3::x());
-                self.attitude(&q, &q_ref, -pull, &mut log)
+                self.brake(r, m, &p, &mut log)
             }
         };
 
@@ -549,7 +557,11 @@ impl BackTransitionController {
         log.phase = self.phase;
         self.u_prev = u;
         self.t += self.ts;
-        (u, self.phase == BackTransitionPhase::Done, log)
+        ControlStep::new(
+            u,
+            self.phase == BackTransitionPhase::Done,
+            ControlLog::BackTransition(log),
+        )
     }
 }
 
@@ -651,9 +663,13 @@ mod tests {
         let gains = FixedWingGains::tuned(af).unwrap();
         let mut bt = BackTransitionController::new(af, &c.params, &gains, 0.02);
         bt.start(&u0, &Estimate::of_plant(&plant));
-        let refs = BackTransitionRefs {
-            altitude_m: 200.0,
-            bearing_rad: c.bearing,
+        let refs = Refs {
+            fw: FwRefs {
+                altitude_m: 200.0,
+                bearing_rad: c.bearing,
+                airspeed_m_s: 0.0,
+            },
+            ..Default::default()
         };
         let across = Vector3::new(-c.bearing.sin(), c.bearing.cos(), 0.0);
         let mut o = Outcome {
@@ -666,7 +682,11 @@ mod tests {
         for k in 0..steps {
             let t = k as f64 * PERIOD_S;
             let m = Estimate::of_plant(&plant);
-            let (u, done, log) = bt.update(&refs, &m);
+            let step = bt.update(&refs, &m);
+            let (u, done) = (step.u, step.done);
+            let ControlLog::BackTransition(log) = step.log else {
+                panic!("a back-transition logs a back-transition step")
+            };
             let s = plant.state;
             let h = -s.p_ned.z;
             o.alt_dev = o.alt_dev.max((h - 200.0).abs());
@@ -707,11 +727,15 @@ mod tests {
             heading: c.bearing,
             weathervane: false,
         };
+        let hold = Refs {
+            vtol: vrefs,
+            ..Default::default()
+        };
         let steps = periods(c.hold_s);
         for k in 0..steps {
             let s = plant.state;
             let vertical = vertical_from_quat(&s.attitude());
-            let out = vtol.update(&vrefs, &Estimate::of_plant(&plant));
+            let out = vtol.update(&hold, &Estimate::of_plant(&plant));
             if k == 0 {
                 o.hold_u4_step = (out.u.u4 - u_end.u4).abs();
             }

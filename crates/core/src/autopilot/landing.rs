@@ -66,8 +66,9 @@
 //!   own.
 
 use crate::autopilot::vtol::{VtolController, VtolOutput};
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::Dwell;
-use crate::control::{mix, Estimate, Virtual};
+use crate::control::{mix, Estimate};
 use crate::params::Airframe;
 use crate::problem::{Problems, Validate};
 use crate::rotors::rotor_axis_body;
@@ -138,9 +139,13 @@ pub enum LandReason {
     ContactSwitch,
     /// At rest near the ground for `hold_s`: the estimate when it fired.
     AtRest {
+        /// The dwell held (s).
         hold_s: f64,
+        /// Height above the ground (m).
         height_m: f64,
+        /// Vertical speed (m/s, down positive).
         vertical_speed_m_s: f64,
+        /// Lift over weight of the collective.
         collective_ratio: f64,
     },
 }
@@ -214,20 +219,22 @@ impl LandingController {
         self.cascade
     }
 
+    /// The cascade flying the descent (its wind laws' state).
     pub fn cascade(&self) -> &VtolController {
         &self.cascade
     }
+}
 
+impl Controller for LandingController {
     /// One control step on the cascade's references `r`: the virtual
     /// inputs (collective limited near the ground), landed or not, and
     /// the log.
-    pub fn update(
-        &mut self,
-        r: &crate::autopilot::vtol::VtolRefs,
-        est: &Estimate,
-    ) -> (Virtual, bool, LandingLog) {
+    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
+        let r = &refs.vtol;
         let p = &self.params;
-        let out = self.cascade.update(r, est);
+        let ControlLog::Vtol(out) = self.cascade.update(refs, est).log else {
+            unreachable!("the VTOL cascade logs VTOL steps")
+        };
         let mut u = out.u;
         let height = est.altitude_m();
         let near_ground = height <= p.near_ground_m;
@@ -278,7 +285,7 @@ impl LandingController {
             collective_ratio,
             landed: self.landed,
         };
-        (u, self.landed.is_some(), log)
+        ControlStep::new(u, self.landed.is_some(), ControlLog::Landing(log))
     }
 }
 
@@ -287,6 +294,7 @@ mod tests {
     use super::*;
     use crate::aerodynamics::AeroState;
     use crate::autopilot::vtol::{VtolGains, VtolRefs};
+    use crate::control::Virtual;
     use crate::dynamics::State;
     use crate::frames::q_nose_down;
     use nalgebra::Vector3;
@@ -328,9 +336,22 @@ mod tests {
         steps: usize,
     ) -> Option<(usize, LandReason)> {
         (0..steps).find_map(|k| {
-            let (_, done, log) = c.update(r, e);
+            let (_, done, log) = step(c, r, e);
             done.then(|| (k, log.landed.expect("done says why")))
         })
+    }
+
+    /// One step through the trait, as the supervisor flies it.
+    fn step(c: &mut LandingController, r: &VtolRefs, e: &Estimate) -> (Virtual, bool, LandingLog) {
+        let refs = Refs {
+            vtol: *r,
+            ..Default::default()
+        };
+        let s = c.update(&refs, e);
+        let ControlLog::Landing(log) = s.log else {
+            panic!("a landing logs a landing step")
+        };
+        (s.u, s.done, log)
     }
 
     fn hold_at(h: f64) -> VtolRefs {
@@ -357,7 +378,7 @@ mod tests {
             fly(&mut c, &hold_at(1.0), &estimate(1.0, 0.0, false), 500),
             None
         );
-        let (u, _, log) = c.update(&hold_at(1.0), &estimate(1.0, 0.0, false));
+        let (u, _, log) = step(&mut c, &hold_at(1.0), &estimate(1.0, 0.0, false));
         assert!(log.near_ground && !log.collective_limited);
         assert!((log.collective_ratio - 1.0).abs() < 0.01, "{log:?}");
         assert!((u.u4 + Airframe::default().hover_throttle()).abs() < 0.01);
@@ -371,7 +392,7 @@ mod tests {
         assert_eq!(fly(&mut c, &descending(), &e, 200), None);
         // Faster than the descent rate + 0.3 m/s: the sink is arrested,
         // lift above the weight allowed.
-        let (_, done, log) = c.update(&hold_at(0.3), &e);
+        let (_, done, log) = step(&mut c, &hold_at(0.3), &e);
         assert!(!done && !log.collective_limited, "{log:?}");
         assert!(log.collective_ratio > 1.0, "{log:?}");
     }
@@ -386,7 +407,7 @@ mod tests {
             vz_ff: 0.8,
             ..Default::default()
         };
-        let (u, done, log) = c.update(&r, &estimate(0.3, 1.05, false));
+        let (u, done, log) = step(&mut c, &r, &estimate(0.3, 1.05, false));
         assert!(!done && log.collective_limited, "{log:?}");
         assert!(log.vtol.u.u4 < u.u4, "{log:?}");
         // Nose down, rotors near straight: |u4| is the hover throttle.
@@ -398,7 +419,7 @@ mod tests {
             p_ned: Vector3::new(0.0, 0.0, -2.1),
             ..r
         };
-        let (u, _, log) = c.update(&r, &estimate(2.1, 1.05, false));
+        let (u, _, log) = step(&mut c, &r, &estimate(2.1, 1.05, false));
         assert!(!log.near_ground && !log.collective_limited && log.collective_ratio > 1.0);
         assert_eq!(u, log.vtol.u);
     }
@@ -422,13 +443,13 @@ mod tests {
         };
         assert!(collective_ratio <= 0.5 && height_m == 0.0, "{why}");
         // Done stays done.
-        assert!(c.update(&descending(), &e).1);
+        assert!(step(&mut c, &descending(), &e).1);
     }
 
     #[test]
     fn the_contact_switch_lands_at_once() {
         let mut c = controller(true);
-        let (_, done, log) = c.update(&descending(), &estimate(0.0, 0.0, true));
+        let (_, done, log) = step(&mut c, &descending(), &estimate(0.0, 0.0, true));
         assert!(done);
         assert_eq!(log.landed, Some(LandReason::ContactSwitch));
         // In the air the switch reads nothing.

@@ -1,7 +1,7 @@
 //! The flight controllers behind one interface: each reads the references
 //! guidance gives and the [`Estimate`] (never the plant's state) and
 //! returns a [`ControlStep`]: the virtual inputs for the mixer, whether
-//! its manoeuvre is complete (the simulation then hands over), and what
+//! its manoeuvre is complete (the supervisor, `supervisor`, then hands over), and what
 //! it did, for the sample and the metrics.
 //!
 //! | controller | flies | done when |
@@ -16,17 +16,16 @@ pub mod back_transition;
 pub mod fixed_wing;
 pub mod gains;
 pub mod landing;
+pub(crate) mod supervisor;
 pub mod transition;
 pub mod vtol;
 pub mod wind_laws;
 
-use crate::autopilot::back_transition::{
-    BackTransitionController, BackTransitionLog, BackTransitionPhase, BackTransitionRefs,
-};
-use crate::autopilot::fixed_wing::{FixedWingController, FwOutput, FwRefs};
-use crate::autopilot::landing::{LandingController, LandingLog};
-use crate::autopilot::transition::{TransitionController, TransitionLog, TransitionPhase};
-use crate::autopilot::vtol::{VtolController, VtolOutput, VtolRefs};
+use crate::autopilot::back_transition::{BackTransitionLog, BackTransitionPhase};
+use crate::autopilot::fixed_wing::{FwOutput, FwRefs};
+use crate::autopilot::landing::LandingLog;
+use crate::autopilot::transition::{TransitionLog, TransitionPhase};
+use crate::autopilot::vtol::{VtolOutput, VtolRefs};
 use crate::control::{Estimate, Virtual};
 use crate::telemetry::Flying;
 
@@ -34,17 +33,24 @@ use crate::telemetry::Flying;
 /// controller reads the one it flies by.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Refs {
+    /// The VTOL cascade's references (hover, landing, the rotor-borne brake).
     pub vtol: VtolRefs,
+    /// The wing-borne references (transition, fixed wing, back-transition).
     pub fw: FwRefs,
 }
 
 /// What a controller did at one control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ControlLog {
+    /// The VTOL cascade.
     Vtol(VtolOutput),
+    /// The fixed-wing loops.
     FixedWing(FwOutput),
+    /// The transition.
     Transition(TransitionLog),
+    /// The back-transition.
     BackTransition(BackTransitionLog),
+    /// The landing (on the VTOL cascade).
     Landing(LandingLog),
 }
 
@@ -53,6 +59,14 @@ impl ControlLog {
     pub fn vtol(&self) -> Option<&VtolOutput> {
         match self {
             ControlLog::Vtol(out) | ControlLog::Landing(LandingLog { vtol: out, .. }) => Some(out),
+            _ => None,
+        }
+    }
+
+    /// The fixed-wing loops' step, when they flew alone.
+    pub fn fixed_wing(&self) -> Option<&FwOutput> {
+        match self {
+            ControlLog::FixedWing(out) => Some(out),
             _ => None,
         }
     }
@@ -88,55 +102,29 @@ pub struct ControlStep {
     pub u: Virtual,
     /// The manoeuvre is complete: hand over to the next controller.
     pub done: bool,
+    /// What the controller did (sample, metrics, hand-over).
     pub log: ControlLog,
 }
 
 impl ControlStep {
+    /// A step of virtual inputs `u`, manoeuvre `done`, and its `log`.
     pub fn new(u: Virtual, done: bool, log: ControlLog) -> Self {
         Self { u, done, log }
     }
 }
 
 /// A flight controller: loop memories in, one step per control period.
+///
+/// The supervisor (`supervisor`) drives every controller through this
+/// trait alone: `start` when it takes over, `update` each period.
 pub trait Controller {
+    /// Takes over from `u_now`, the virtual inputs applied now, at the
+    /// estimate `est`, so that the hand-over is bumpless. Default: nothing
+    /// to start (the VTOL cascade, preloaded by the supervisor, and the
+    /// landing, which flies on the cascade's memories).
+    fn start(&mut self, _u_now: &Virtual, _est: &Estimate) {}
+
+    /// One control step on the references `refs` (each controller reads
+    /// the set it flies by) and the estimate `est`.
     fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep;
-}
-
-impl Controller for VtolController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let out = VtolController::update(self, &refs.vtol, est);
-        ControlStep::new(out.u, false, ControlLog::Vtol(out))
-    }
-}
-
-impl Controller for FixedWingController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let out = FixedWingController::update(self, &refs.fw, est);
-        ControlStep::new(out.u, false, ControlLog::FixedWing(out))
-    }
-}
-
-impl Controller for TransitionController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let (u, done, log) = TransitionController::update(self, &refs.fw, est);
-        ControlStep::new(u, done, ControlLog::Transition(log))
-    }
-}
-
-impl Controller for BackTransitionController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let r = BackTransitionRefs {
-            altitude_m: refs.fw.altitude_m,
-            bearing_rad: refs.fw.bearing_rad,
-        };
-        let (u, done, log) = BackTransitionController::update(self, &r, est);
-        ControlStep::new(u, done, ControlLog::BackTransition(log))
-    }
-}
-
-impl Controller for LandingController {
-    fn update(&mut self, refs: &Refs, est: &Estimate) -> ControlStep {
-        let (u, done, log) = LandingController::update(self, &refs.vtol, est);
-        ControlStep::new(u, done, ControlLog::Landing(log))
-    }
 }

@@ -33,7 +33,8 @@
 //! fixed-wing controller is flying. "Level flight" is reached at the start
 //! of that window.
 
-use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwOutput, FwRefs};
+use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
+use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
 use crate::frames::{quat_from_euler, Euler};
@@ -166,10 +167,13 @@ pub type TransitionRefs = FwRefs;
 /// What the transition commanded, for logging.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TransitionLog {
+    /// Where the transition is now.
     pub phase: TransitionPhase,
+    /// The attitude loops' references and demands.
     pub attitude: AttitudeLoops,
     /// Flight-path angle (rad) and whether the completion criterion holds now.
     pub gamma: f64,
+    /// The level-flight criterion holds now.
     pub level: bool,
     /// Time since the start (s).
     pub t: f64,
@@ -223,6 +227,7 @@ impl TransitionController {
         }
     }
 
+    /// Where the transition is.
     pub fn phase(&self) -> TransitionPhase {
         self.phase
     }
@@ -234,14 +239,96 @@ impl TransitionController {
         &self.fw
     }
 
+    /// The fixed-wing loops, to fly on after `done` (bumpless).
     pub fn into_fixed_wing(self) -> FixedWingController {
         self.fw
     }
 
+    /// Time (s from the start) at which level flight was reached, once the
+    /// transition is done.
+    pub fn level_at_s(&self) -> Option<f64> {
+        if self.phase == TransitionPhase::Done {
+            self.level.since()
+        } else {
+            None
+        }
+    }
+
+    /// The rotor-borne phases (rotate, accelerate): the pitch slewed up
+    /// on the rotors, then the hand-over to the fixed-wing loops.
+    fn rotor_borne(
+        &mut self,
+        r: &FwRefs,
+        m: &Estimate,
+        p: &TransitionParams,
+        log: &mut TransitionLog,
+    ) -> Virtual {
+        let (q, e, h) = (m.q, m.euler, m.altitude_m());
+        let rev = p.reverse_at_pitch_deg.to_radians();
+        if self.phase == TransitionPhase::Rotate && (e.pitch >= rev || self.t >= p.max_rotate_s) {
+            self.phase = TransitionPhase::Accelerate;
+        }
+        let u4 = if self.phase == TransitionPhase::Rotate {
+            // Collective holds the altitude with pulling thrust; with
+            // the nose at or above the horizon that would push down,
+            // so it pulls as little as allowed.
+            match self
+                .hold
+                .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, 0.0)
+            {
+                Some(pull) => -pull.clamp(0.05, 1.0),
+                None => -0.05,
+            }
+        } else {
+            p.accelerate_throttle
+        };
+        let target = if self.phase == TransitionPhase::Rotate {
+            rev + p.rotate_past_reversal_deg.to_radians()
+        } else {
+            p.accelerate_pitch_deg.to_radians()
+        };
+        let pitch_ref = self.pitch.step(
+            e.pitch,
+            target,
+            p.pitch_rate_deg_s,
+            p.pitch_approach_per_s,
+            self.ts,
+        );
+        let euler_ref = Euler {
+            roll: 0.0,
+            pitch: pitch_ref,
+            yaw: r.bearing_rad,
+        };
+        let (u, loops) =
+            self.hold
+                .attitude(&q, &quat_from_euler(euler_ref), euler_ref, u4, &self.u_prev);
+        log.attitude = loops;
+        if self.phase == TransitionPhase::Accelerate
+            && m.airspeed_valid
+            && m.airspeed_m_s >= p.handover_airspeed_m_s
+        {
+            // Hand over: the fixed-wing loops start from what is
+            // applied now, the throttle integral at its trim value
+            // (not at the acceleration throttle, which would wind
+            // the airspeed loop up).
+            self.fw.preload(
+                &Virtual {
+                    u4: self.fw.gains().airspeed.offset,
+                    ..u
+                },
+                m,
+            );
+            self.phase = TransitionPhase::FixedWing;
+        }
+        u
+    }
+}
+
+impl Controller for TransitionController {
     /// Starts the transition from the measured state with the virtual
     /// inputs currently applied (e.g. the hover trim). Call it once before
     /// the first [`TransitionController::update`].
-    pub fn start(&mut self, u_now: &Virtual, m: &Estimate) {
+    fn start(&mut self, u_now: &Virtual, m: &Estimate) {
         self.u_prev = *u_now;
         self.t = 0.0;
         self.level.reset();
@@ -263,8 +350,8 @@ impl TransitionController {
     /// One control step. Returns the virtual inputs, whether the transition
     /// is complete (hand over to [`TransitionController::fixed_wing`]) and
     /// what it did.
-    pub fn update(&mut self, r: &TransitionRefs, m: &Estimate) -> (Virtual, bool, TransitionLog) {
-        let q = m.q;
+    fn update(&mut self, refs: &Refs, m: &Estimate) -> ControlStep {
+        let r = &refs.fw;
         let e = m.euler;
         let v_ned = m.v_ned;
         let speed = v_ned.norm();
@@ -273,7 +360,6 @@ impl TransitionController {
         } else {
             0.0
         };
-        let h = m.altitude_m();
         let p = self.params.clone();
 
         let mut log = TransitionLog {
@@ -289,74 +375,14 @@ impl TransitionController {
 
         let u = match self.phase {
             TransitionPhase::Rotate | TransitionPhase::Accelerate => {
-                let rev = p.reverse_at_pitch_deg.to_radians();
-                if self.phase == TransitionPhase::Rotate
-                    && (e.pitch >= rev || self.t >= p.max_rotate_s)
-                {
-                    self.phase = TransitionPhase::Accelerate;
-                }
-                let u4 = if self.phase == TransitionPhase::Rotate {
-                    // Collective holds the altitude with pulling thrust; with
-                    // the nose at or above the horizon that would push down,
-                    // so it pulls as little as allowed.
-                    match self
-                        .hold
-                        .pull_for_altitude(r.altitude_m, h, &q, &self.u_prev, 0.0)
-                    {
-                        Some(pull) => -pull.clamp(0.05, 1.0),
-                        None => -0.05,
-                    }
-                } else {
-                    p.accelerate_throttle
-                };
-                let target = if self.phase == TransitionPhase::Rotate {
-                    rev + p.rotate_past_reversal_deg.to_radians()
-                } else {
-                    p.accelerate_pitch_deg.to_radians()
-                };
-                let pitch_ref = self.pitch.step(
-                    e.pitch,
-                    target,
-                    p.pitch_rate_deg_s,
-                    p.pitch_approach_per_s,
-                    self.ts,
-                );
-                let euler_ref = Euler {
-                    roll: 0.0,
-                    pitch: pitch_ref,
-                    yaw: r.bearing_rad,
-                };
-                let (u, loops) = self.hold.attitude(
-                    &q,
-                    &quat_from_euler(euler_ref),
-                    euler_ref,
-                    u4,
-                    &self.u_prev,
-                );
-                log.attitude = loops;
-                if self.phase == TransitionPhase::Accelerate
-                    && m.airspeed_valid
-                    && m.airspeed_m_s >= p.handover_airspeed_m_s
-                {
-                    // Hand over: the fixed-wing loops start from what is
-                    // applied now, the throttle integral at its trim value
-                    // (not at the acceleration throttle, which would wind
-                    // the airspeed loop up).
-                    self.fw.preload(
-                        &Virtual {
-                            u4: self.fw.gains().airspeed.offset,
-                            ..u
-                        },
-                        m,
-                    );
-                    self.phase = TransitionPhase::FixedWing;
-                }
-                u
+                self.rotor_borne(r, m, &p, &mut log)
             }
             TransitionPhase::FixedWing | TransitionPhase::Done => {
-                let out: FwOutput = self.fw.update(r, m);
-                log.attitude = out.attitude;
-                out.u
+                let step = self.fw.update(refs, m);
+                if let Some(out) = step.log.fixed_wing() {
+                    log.attitude = out.attitude;
+                }
+                step.u
             }
         };
 
@@ -379,17 +405,11 @@ impl TransitionController {
         log.phase = self.phase;
         self.u_prev = u;
         self.t += self.ts;
-        (u, self.phase == TransitionPhase::Done, log)
-    }
-
-    /// Time (s from the start) at which level flight was reached, once the
-    /// transition is done.
-    pub fn level_at_s(&self) -> Option<f64> {
-        if self.phase == TransitionPhase::Done {
-            self.level.since()
-        } else {
-            None
-        }
+        ControlStep::new(
+            u,
+            self.phase == TransitionPhase::Done,
+            ControlLog::Transition(log),
+        )
     }
 }
 
@@ -476,10 +496,13 @@ mod tests {
         let mut plant = Plant::new(af.clone(), state, false, hover);
         let mut tc = TransitionController::new(af, params, gains, 0.02);
         tc.start(&unmix(&hover), &Estimate::of_plant(&plant));
-        let refs = FwRefs {
-            altitude_m: 200.0,
-            airspeed_m_s: 15.0,
-            bearing_rad: heading,
+        let refs = Refs {
+            fw: FwRefs {
+                altitude_m: 200.0,
+                airspeed_m_s: 15.0,
+                bearing_rad: heading,
+            },
+            ..Default::default()
         };
         let across = Vector3::new(-heading.sin(), heading.cos(), 0.0);
         let mut o = Outcome {
@@ -501,7 +524,8 @@ mod tests {
         for k in 0..steps {
             let t = k as f64 * 0.02;
             let m = Estimate::of_plant(&plant);
-            let (u, done, _log) = tc.update(&refs, &m);
+            let step = tc.update(&refs, &m);
+            let (u, done) = (step.u, step.done);
             let e = euler_from_quat(&plant.state.attitude());
             if done && o.done_at.is_none() {
                 o.done_at = Some(t);

@@ -1,8 +1,12 @@
 //! Live setpoint commands (keyboard, a script's `[[inputs]]`): applied at
 //! a control-step boundary, they hand the aircraft to the user.
 
-use super::*;
-
+use super::{Simulation, FW_MAX_AIRSPEED_M_S, FW_MIN_ALTITUDE_M};
+use crate::frames::wrap_pi;
+use crate::mission::TransitionStrategy;
+use crate::setpoint::SetpointCommand;
+use crate::telemetry::{EventKind, Level, Mode};
+use nalgebra::Vector3;
 impl Simulation {
     /// Applies a live setpoint change from the next control step on.
     pub fn apply(&mut self, cmd: SetpointCommand) {
@@ -16,14 +20,11 @@ impl Simulation {
                 message: "user control: mission guidance suspended".into(),
             });
         }
-        let vtol = matches!(self.active, Active::Vtol | Active::Landing(_));
+        let vtol = self.supervisor.rotor_borne();
         // The user takes a land phase over: the VTOL cascade holds the
         // setpoint (a land command's descent goes on, moved by the user).
-        if matches!(self.active, Active::Landing(_))
-            && !self.landing
-            && cmd != SetpointCommand::Land
-        {
-            self.take_cascade_back();
+        if self.supervisor.landing() && !self.landing && cmd != SetpointCommand::Land {
+            self.supervisor.take_cascade_back();
             self.set_mode(Mode::Vtol, "user control: landing abandoned");
         }
         let stall = self.plant.af.stall_speed_m_s();
@@ -33,33 +34,35 @@ impl Simulation {
                 east_m,
                 up_m,
             } if vtol => {
-                self.refs.p_ned += Vector3::new(north_m, east_m, -up_m);
-                self.refs.p_ned.z = self.refs.p_ned.z.min(0.0);
+                self.refs.vtol.p_ned += Vector3::new(north_m, east_m, -up_m);
+                self.refs.vtol.p_ned.z = self.refs.vtol.p_ned.z.min(0.0);
             }
             SetpointCommand::Move { up_m, .. } => {
-                self.fw_refs.altitude_m = (self.fw_refs.altitude_m + up_m).max(FW_MIN_ALTITUDE_M);
+                self.refs.fw.altitude_m = (self.refs.fw.altitude_m + up_m).max(FW_MIN_ALTITUDE_M);
             }
             SetpointCommand::Turn { delta_deg } if vtol => {
-                self.refs.heading = wrap_pi(self.refs.heading + delta_deg.to_radians());
-                self.guidance.heading = self.refs.heading;
+                self.refs.vtol.heading = wrap_pi(self.refs.vtol.heading + delta_deg.to_radians());
+                self.guidance.heading = self.refs.vtol.heading;
             }
             SetpointCommand::Turn { delta_deg } => {
-                self.fw_refs.bearing_rad =
-                    wrap_pi(self.fw_refs.bearing_rad + delta_deg.to_radians());
+                self.refs.fw.bearing_rad =
+                    wrap_pi(self.refs.fw.bearing_rad + delta_deg.to_radians());
             }
             SetpointCommand::Altitude { delta_m } if vtol => {
-                self.refs.p_ned.z = (self.refs.p_ned.z - delta_m).min(0.0);
+                self.refs.vtol.p_ned.z = (self.refs.vtol.p_ned.z - delta_m).min(0.0);
             }
             SetpointCommand::Altitude { delta_m } => {
-                self.fw_refs.altitude_m =
-                    (self.fw_refs.altitude_m + delta_m).max(FW_MIN_ALTITUDE_M);
+                self.refs.fw.altitude_m =
+                    (self.refs.fw.altitude_m + delta_m).max(FW_MIN_ALTITUDE_M);
             }
             SetpointCommand::Airspeed { delta_m_s } if !vtol => {
-                self.fw_refs.airspeed_m_s =
-                    (self.fw_refs.airspeed_m_s + delta_m_s).clamp(1.1 * stall, FW_MAX_AIRSPEED_M_S);
+                self.refs.fw.airspeed_m_s =
+                    (self.refs.fw.airspeed_m_s + delta_m_s).clamp(1.1 * stall, FW_MAX_AIRSPEED_M_S);
             }
             SetpointCommand::Transition
-                if vtol && !self.plant.on_ground && -self.seen_p_ned().z >= FW_MIN_ALTITUDE_M =>
+                if vtol
+                    && !self.estimate_now().on_ground
+                    && -self.seen_p_ned().z >= FW_MIN_ALTITUDE_M =>
             {
                 let phase = self.phase;
                 self.begin_transition(
@@ -70,12 +73,12 @@ impl Simulation {
                     self.mission.transition.reverse_at_pitch_deg,
                 );
             }
-            SetpointCommand::BackTransition if matches!(self.active, Active::FixedWing(_)) => {
+            SetpointCommand::BackTransition if self.supervisor.fixed_wing() => {
                 let phase = self.phase;
                 self.begin_back_transition(phase);
             }
             SetpointCommand::Land if vtol => {
-                self.guidance.carrot = self.refs.p_ned;
+                self.guidance.carrot = self.refs.vtol.p_ned;
                 self.phase_start_s = self.time();
                 self.manual = false;
                 self.landing = true;

@@ -8,73 +8,40 @@
 //! period. It does no I/O: threads and sinks live in the binary.
 
 use crate::aerodynamics::AeroState;
-use crate::autopilot::back_transition::BackTransitionController;
-use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
-use crate::autopilot::landing::LandingController;
-use crate::autopilot::transition::{Strategy, TransitionController, TransitionParams};
+use crate::autopilot::fixed_wing::FwRefs;
+use crate::autopilot::supervisor::Supervisor;
 use crate::autopilot::vtol::{VtolController, VtolRefs};
-use crate::autopilot::{ControlLog, Controller, Refs};
+use crate::autopilot::Refs;
 use crate::control::Estimate;
-use crate::control::{mix, unmix};
 use crate::dynamics::{GroundEvent, Plant};
-use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
-use crate::metrics::{Tracker, VariableMetrics};
-use crate::mission::{Mission, Phase, PhaseKind, PlannedPhase, TransitionStrategy};
+use crate::frames::{euler_from_quat, vertical_from_quat};
+use crate::mission::{Mission, PhaseKind, PlannedPhase};
 use crate::rotors::Actuators;
 use crate::telemetry::{Event, EventKind, Flying, Level, Mode, References, Sample};
 use nalgebra::Vector3;
-use serde::Serialize;
 
-mod active;
 mod air;
 mod commands;
-mod envelope;
-pub mod guidance;
+mod guidance;
 mod handover;
 mod phases;
 mod report;
 mod sensing;
 mod tracking;
-mod transition_record;
 
 pub use crate::autopilot::gains::tuned_controller_toml;
 pub use crate::mission::FW_MIN_ALTITUDE_M;
 pub use crate::setpoint::SetpointCommand;
-pub use envelope::Envelope;
 use guidance::Guidance;
 pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
-pub use report::{PhaseReport, Report, WaypointReport};
+pub use report::Envelope;
+use report::Records;
+pub use report::TransitionReport;
+pub use report::{Outcome, PhaseReport, Report, WaypointReport};
 pub use sensing::EstimationErrors;
-use tracking::Var;
-use transition_record::TransitionRecorder;
-pub use transition_record::TransitionReport;
 
 /// Flight-time cap (s) when a mission gives no `duration`.
 pub const DEFAULT_CAP_S: f64 = 3600.0;
-
-/// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// Every phase done (every waypoint reached).
-    Completed,
-    Crashed,
-    /// The duration cap or a phase timeout was reached first.
-    TimedOut,
-    /// Stopped by the user (Ctrl-C, quit key) before the end.
-    Stopped,
-}
-
-impl Outcome {
-    pub fn name(self) -> &'static str {
-        match self {
-            Outcome::Completed => "completed",
-            Outcome::Crashed => "crashed",
-            Outcome::TimedOut => "timed_out",
-            Outcome::Stopped => "stopped",
-        }
-    }
-}
 
 /// Highest fixed-wing airspeed setpoint (m/s).
 pub const FW_MAX_AIRSPEED_M_S: f64 = 25.0;
@@ -82,20 +49,21 @@ pub const FW_MAX_AIRSPEED_M_S: f64 = 25.0;
 /// Course within this of the new leg (deg) completes a fixed-wing turn.
 pub const TURN_DONE_DEG: f64 = 5.0;
 
-use active::Active;
-
 /// The simulation of one mission.
 pub struct Simulation {
+    /// The mission flown.
     pub mission: Mission,
     /// The mission's phases, which the simulation reads only from here:
     /// shared, so that guidance can hold one while it updates the
     /// simulation (no per-step copy).
     phases: std::sync::Arc<[PlannedPhase]>,
+    /// The plant: the true aircraft.
     pub plant: Plant,
-    /// Envelope figures of the phase being flown.
-    envelope: Envelope,
     air: air::Air,
-    vtol: VtolController,
+    /// The active controller, its hand-overs and the decisions on the estimate.
+    supervisor: Supervisor,
+    /// The report's figures, gathered while the mission flies.
+    records: Records,
     substeps: u32,
     ts: f64,
     dt: f64,
@@ -104,13 +72,10 @@ pub struct Simulation {
     phase: usize,
     phase_start_s: f64,
     guidance: Guidance,
-    refs: VtolRefs,
+    /// The references held: guidance's, or the user's setpoint.
+    refs: Refs,
     pending: Vec<Event>,
     events: Vec<Event>,
-    trackers: Vec<Tracker>,
-    phase_reports: Vec<PhaseReport>,
-    waypoints: Vec<WaypointReport>,
-    touchdowns: Vec<f64>,
     crash: Option<String>,
     outcome: Option<Outcome>,
     cap_s: f64,
@@ -125,17 +90,6 @@ pub struct Simulation {
     last_sample_t: f64,
     /// Scripted commands still to apply: (step, command).
     scripted: std::collections::VecDeque<(u64, SetpointCommand)>,
-    active: Active,
-    last_cmd: Actuators,
-    /// The fixed-wing design, or why it failed for this airframe (only an
-    /// error when fixed-wing flight is asked for).
-    fw_gains: Result<FixedWingGains, crate::autopilot::gains::GainsError>,
-    fw_refs: FwRefs,
-    var_trackers: Vec<Var>,
-    transition: Option<TransitionRecorder>,
-    transitions: Vec<TransitionReport>,
-    /// Fixed-wing leg start (m, NED) and the turn being timed: (start t, leg bearing, waypoint report index).
-    turn: Option<(f64, f64, usize)>,
     /// Sensors and estimator, when the mission flies on them.
     sensing: Option<Box<sensing::Sensing>>,
     /// Wind laws: the hover is turning to this transition bearing (rad)
@@ -146,7 +100,9 @@ pub struct Simulation {
 /// One step's output.
 #[derive(Debug, Clone)]
 pub struct StepOutput {
+    /// The sample at the start of the period.
     pub sample: Sample,
+    /// The events of the period.
     pub events: Vec<Event>,
 }
 
@@ -163,6 +119,7 @@ pub enum SimError {
 }
 
 impl Simulation {
+    /// A simulation of `mission`, checked to be flyable by this build.
     pub fn new(mission: Mission) -> Result<Self, SimError> {
         let substeps = mission.timing.substeps().map_err(SimError::Timing)?;
         let ts = mission.timing.control_period_s;
@@ -197,16 +154,17 @@ impl Simulation {
         } else {
             Mode::Vtol
         };
-        let mut vtol =
+        let vtol =
             VtolController::new(&gains, ts).with_wind(&mission.wind_control, &mission.airframe);
-        vtol.preload_collective(0.5 * (ic.actuators.delta_r + ic.actuators.delta_l));
+        let supervisor = Supervisor::new(vtol, fw_gains, ic.actuators);
         let heading = vertical_from_quat(&plant.state.attitude()).phi_v;
         let cap_s = mission.duration_s.unwrap_or(DEFAULT_CAP_S);
         let mut sim = Self {
             phases: mission.phases.clone().into(),
             air: air::Air::new(&mission),
             plant,
-            vtol,
+            supervisor,
+            records: Records::default(),
             substeps,
             ts,
             dt,
@@ -215,37 +173,27 @@ impl Simulation {
             phase: 0,
             phase_start_s: 0.0,
             guidance: Guidance::default(),
-            refs: VtolRefs {
-                p_ned: ic.state.p_ned,
-                vz_ff: 0.0,
-                v_ff_ned: Vector3::zeros(),
-                heading,
-                weathervane: false,
+            refs: Refs {
+                vtol: VtolRefs {
+                    p_ned: ic.state.p_ned,
+                    vz_ff: 0.0,
+                    v_ff_ned: Vector3::zeros(),
+                    heading,
+                    weathervane: false,
+                },
+                fw: FwRefs {
+                    altitude_m: -ic.state.p_ned.z,
+                    airspeed_m_s: crate::mission::CRUISE_M_S,
+                    bearing_rad: euler_from_quat(&ic.state.attitude()).yaw,
+                },
             },
             pending: Vec::new(),
             events: Vec::new(),
-            trackers: Vec::new(),
-            phase_reports: Vec::new(),
-            waypoints: Vec::new(),
-            touchdowns: Vec::new(),
             crash: None,
             outcome: None,
             cap_s,
             manual: false,
             landing: false,
-            active: Active::Vtol,
-            last_cmd: ic.actuators,
-            fw_refs: FwRefs {
-                altitude_m: -ic.state.p_ned.z,
-                airspeed_m_s: crate::mission::CRUISE_M_S,
-                bearing_rad: euler_from_quat(&ic.state.attitude()).yaw,
-            },
-            fw_gains,
-            var_trackers: Vec::new(),
-            transition: None,
-            transitions: Vec::new(),
-            envelope: Envelope::default(),
-            turn: None,
             aligning: None,
             final_emitted: false,
             last_sample_t: 0.0,
@@ -263,27 +211,13 @@ impl Simulation {
         }
         if level_start {
             let aero = sim.plant.loads().aero;
-            sim.fw_refs.airspeed_m_s = aero.airspeed;
-            let gains = sim.fw_gains.clone().map_err(SimError::FixedWingGains)?;
-            let mut fw = FixedWingController::new(&sim.mission.airframe, &gains, ts);
+            sim.refs.fw.airspeed_m_s = aero.airspeed;
             let m = sim.estimate(&sim.truth(&aero));
-            fw.preload(&unmix(&ic.actuators), &m);
-            sim.active = Active::FixedWing(Box::new(fw));
+            sim.supervisor
+                .start_level(&sim.mission.airframe, ts, &m)
+                .map_err(SimError::FixedWingGains)?;
         }
-        for (pi, p) in sim.phases.iter().enumerate() {
-            if let Phase::Vtol { waypoints, .. } | Phase::FixedWing { waypoints, .. } = &p.phase {
-                for (i, w) in waypoints.iter().enumerate() {
-                    sim.waypoints.push(WaypointReport {
-                        phase: pi,
-                        index: i,
-                        position_ned: [w.p_ned.x, w.p_ned.y, w.p_ned.z],
-                        reached_s: None,
-                        miss_distance_m: f64::INFINITY,
-                        turn_s: None,
-                    });
-                }
-            }
-        }
+        sim.records.waypoints = WaypointReport::planned(&sim.phases);
         sim.guidance.heading = heading;
         if sim.mode != Mode::OpenLoop {
             sim.start_phase(0);
@@ -302,9 +236,11 @@ impl Simulation {
             self.step as f64 * self.ts
         }
     }
+    /// The flight mode now.
     pub fn mode(&self) -> Mode {
         self.mode
     }
+    /// How the run ended, once it has.
     pub fn outcome(&self) -> Option<Outcome> {
         self.outcome
     }
@@ -312,6 +248,7 @@ impl Simulation {
     pub fn finished(&self) -> bool {
         self.final_emitted
     }
+    /// The control period (s).
     pub fn control_period(&self) -> f64 {
         self.ts
     }
@@ -327,6 +264,7 @@ impl Simulation {
         self.flying_on().map_or(*truth, |s| s.ctl)
     }
 
+    /// Control steps flown.
     pub fn steps(&self) -> u64 {
         self.step
     }
@@ -454,7 +392,9 @@ impl Simulation {
         }
         self.last_sample_t = t;
         self.record_transition(&sample);
-        self.envelope.add(&sample, self.plant.af.stall_speed_m_s());
+        self.records
+            .envelope
+            .add(&sample, self.plant.af.stall_speed_m_s());
         if self.outcome.is_some() {
             self.final_emitted = true;
         } else {
@@ -488,14 +428,13 @@ impl Simulation {
                     speed_m_s,
                     tilt_rad,
                 }) => {
-                    self.touchdowns.push(speed_m_s);
+                    self.records.touchdowns.push(speed_m_s);
                     self.emit(EventKind::Touchdown {
                         speed_m_s,
                         tilt_deg: tilt_rad.to_degrees(),
                     });
                     // A landing's own detector says when it has landed.
-                    let landing = matches!(self.active, Active::Landing(_));
-                    if self.mode != Mode::OpenLoop && !landing {
+                    if self.mode != Mode::OpenLoop && !self.supervisor.landing() {
                         self.set_mode(Mode::Ground, "touchdown");
                     }
                 }
@@ -518,26 +457,6 @@ impl Simulation {
                 self.crash("the state became non-finite (numerical blow-up)".into());
                 return;
             }
-        }
-    }
-
-    fn crash(&mut self, reason: String) {
-        self.plant.crashed = true;
-        self.crash = Some(reason.clone());
-        self.emit(EventKind::Crash { reason });
-        self.set_mode(Mode::Crashed, "crash");
-        self.close_phase(false);
-        self.outcome = Some(Outcome::Crashed);
-    }
-
-    /// Ends the run early (user stop), closing the phase being flown.
-    pub fn stop(&mut self) {
-        if self.outcome.is_none() {
-            self.close_phase(false);
-            self.outcome = Some(Outcome::Stopped);
-            self.emit(EventKind::Info {
-                message: "stopped by the user".into(),
-            });
         }
     }
 

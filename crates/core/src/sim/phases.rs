@@ -1,9 +1,15 @@
 //! The flow through the mission's phases: phase guidance applied each
 //! step (its references, waypoint reports and events, phase ends), and
-//! the opening and closing of a phase (trackers, handovers, reports).
+//! the opening and closing of a phase (trackers, handovers, reports),
+//! and the run's early ends (crash, user stop, time-out).
 
-use super::guidance::{GuidanceStep, GuidanceView, PhaseEnd};
-use super::*;
+use super::guidance::{Guidance, GuidanceStep, GuidanceView, PhaseEnd};
+use super::{tracking, Envelope, Outcome, PhaseReport, Simulation, TURN_DONE_DEG};
+use crate::control::Estimate;
+use crate::frames::wrap_pi;
+use crate::mission::{Phase, PhaseKind, PlannedPhase, TransitionStrategy};
+use crate::telemetry::{EventKind, Level, Mode};
+use nalgebra::Vector3;
 
 /// Heading within this of the transition bearing (rad) starts it (wind laws).
 const ALIGNED_RAD: f64 = 0.05;
@@ -16,13 +22,13 @@ impl Simulation {
         if self.landing {
             let tp = t - self.phase_start_s;
             let rate = crate::mission::LAND_RATE_M_S;
-            self.refs.vz_ff = rate;
-            self.refs.p_ned.z = (self.guidance.carrot.z + rate * tp).min(1.0);
+            self.refs.vtol.vz_ff = rate;
+            self.refs.vtol.p_ned.z = (self.guidance.carrot.z + rate * tp).min(1.0);
             return;
         }
         if self.manual {
-            self.refs.vz_ff = 0.0;
-            self.refs.v_ff_ned = Vector3::zeros();
+            self.refs.vtol.vz_ff = 0.0;
+            self.refs.vtol.v_ff_ned = Vector3::zeros();
             return;
         }
         let phases = std::sync::Arc::clone(&self.phases);
@@ -30,15 +36,12 @@ impl Simulation {
             return;
         };
         let view = GuidanceView {
-            refs: Refs {
-                vtol: self.refs,
-                fw: self.fw_refs,
-            },
+            refs: self.refs,
             p_ned: est.p_ned,
             v_ned: est.v_ned,
             on_ground: est.on_ground,
-            wing_borne: !matches!(self.active, Active::Vtol | Active::Landing(_)),
-            landing: matches!(self.active, Active::Landing(_)),
+            wing_borne: !self.supervisor.rotor_borne(),
+            landing: self.supervisor.landing(),
             phase_index: self.phase,
             phase_start_s: self.phase_start_s,
             ts: self.ts,
@@ -81,11 +84,11 @@ impl Simulation {
     /// report (miss distance, reached time, the fixed-wing turn timing on
     /// the true velocity), events and the phase change.
     fn apply_guidance(&mut self, t: f64, p: &PlannedPhase, step: GuidanceStep) {
-        self.refs = step.refs.vtol;
-        self.fw_refs = step.refs.fw;
+        self.refs = step.refs;
         let phase = self.phase;
         if let Some(leg) = step.progress {
             let report = self
+                .records
                 .waypoints
                 .iter()
                 .position(|r| r.phase == phase && r.index == leg.index);
@@ -93,7 +96,7 @@ impl Simulation {
                 self.time_turn(t, b, report);
             }
             if let Some(i) = report {
-                let r = &mut self.waypoints[i];
+                let r = &mut self.records.waypoints[i];
                 r.miss_distance_m = r.miss_distance_m.min(leg.distance_m);
                 if step.reached.is_some() {
                     r.reached_s = Some(t);
@@ -115,6 +118,7 @@ impl Simulation {
             Some(PhaseEnd::Failed(limit)) => {
                 let message = if let Phase::Transition { strategy, .. } = &p.phase {
                     let lost = self
+                        .records
                         .transition
                         .as_ref()
                         .map_or(0.0, |r| r.report.altitude_loss_m);
@@ -132,6 +136,27 @@ impl Simulation {
         }
     }
 
+    /// A crash: the run ends with its reason.
+    pub(super) fn crash(&mut self, reason: String) {
+        self.plant.crashed = true;
+        self.crash = Some(reason.clone());
+        self.emit(EventKind::Crash { reason });
+        self.set_mode(Mode::Crashed, "crash");
+        self.close_phase(false);
+        self.outcome = Some(Outcome::Crashed);
+    }
+
+    /// Ends the run early (user stop), closing the phase being flown.
+    pub fn stop(&mut self) {
+        if self.outcome.is_none() {
+            self.close_phase(false);
+            self.outcome = Some(Outcome::Stopped);
+            self.emit(EventKind::Info {
+                message: "stopped by the user".into(),
+            });
+        }
+    }
+
     fn time_out(&mut self, message: String) {
         self.emit_at(Level::Warning, EventKind::Info { message });
         self.close_phase(false);
@@ -141,19 +166,19 @@ impl Simulation {
     /// Fixed-wing turn timing (report `turn_s`): from the start of a leg
     /// until the true course is within TURN_DONE_DEG of the leg bearing.
     fn time_turn(&mut self, t: f64, leg_bearing: f64, report: Option<usize>) {
-        if self.turn.is_none_or(|(_, _, i)| Some(i) != report) {
+        if self.records.turn.is_none_or(|(_, _, i)| Some(i) != report) {
             if let Some(i) = report {
-                if self.waypoints[i].turn_s.is_none() {
-                    self.turn = Some((t, leg_bearing, i));
+                if self.records.waypoints[i].turn_s.is_none() {
+                    self.records.turn = Some((t, leg_bearing, i));
                 }
             }
         }
         let v = self.plant.state.v_ned();
-        if let Some((t0, b, i)) = self.turn {
-            if self.waypoints[i].turn_s.is_none()
+        if let Some((t0, b, i)) = self.records.turn {
+            if self.records.waypoints[i].turn_s.is_none()
                 && wrap_pi(v.y.atan2(v.x) - b).abs() < TURN_DONE_DEG.to_radians()
             {
-                self.waypoints[i].turn_s = Some(t - t0);
+                self.records.waypoints[i].turn_s = Some(t - t0);
             }
         }
     }
@@ -173,13 +198,13 @@ impl Simulation {
         let weathervane_key = p.weathervane;
         self.emit(EventKind::PhaseStart { index, name });
         let pos = self.seen_p_ned();
-        self.guidance = Guidance::for_phase(self.refs.p_ned, pos, self.guidance.heading);
+        self.guidance = Guidance::for_phase(self.refs.vtol.p_ned, pos, self.guidance.heading);
         if kind == PhaseKind::Takeoff {
             self.guidance.carrot = pos;
         }
         let vars = tracking::phase_trackers(kind, self.ts);
-        (self.var_trackers, self.trackers) = vars.into_iter().unzip();
-        self.envelope = Envelope::default();
+        (self.records.var_trackers, self.records.trackers) = vars.into_iter().unzip();
+        self.records.envelope = Envelope::default();
         // Weathervane (wind laws) in rotor-borne phases that set no heading
         // themselves, unless the phase says otherwise; a waypoint's heading
         // wins on its leg (guidance).
@@ -189,7 +214,7 @@ impl Simulation {
             _ => false,
         });
         self.guidance.weathervane = weathervane;
-        self.refs.weathervane = weathervane;
+        self.refs.vtol.weathervane = weathervane;
         if let Phase::Transition { toward_ned, .. } = &phase_spec {
             if self.mission.wind_control.enabled {
                 // Wind laws: turn to the transition's bearing in hover first
@@ -197,9 +222,9 @@ impl Simulation {
                 // side-in hover during the pitch-up loses control in wind.
                 let bearing = toward_ned
                     .filter(|q| (q - pos).xy().norm() > 1.0)
-                    .map_or(self.refs.heading, |q| (q.y - pos.y).atan2(q.x - pos.x));
+                    .map_or(self.refs.vtol.heading, |q| (q.y - pos.y).atan2(q.x - pos.x));
                 self.aligning = Some(bearing);
-                self.refs.heading = bearing;
+                self.refs.vtol.heading = bearing;
                 self.guidance.heading = bearing;
             }
         }
@@ -223,10 +248,12 @@ impl Simulation {
         if kind == PhaseKind::BackTransition {
             self.begin_back_transition(index);
         }
-        if kind == PhaseKind::Land && !self.plant.on_ground {
+        // On the estimated contact (the contact switch on sensors).
+        let on_ground = self.estimate_now().on_ground;
+        if kind == PhaseKind::Land && !on_ground {
             self.begin_landing("land phase: descending");
         }
-        if !self.plant.on_ground
+        if !on_ground
             && matches!(self.mode, Mode::Ground | Mode::Takeoff)
             && kind != PhaseKind::Takeoff
         {
@@ -235,29 +262,29 @@ impl Simulation {
     }
 
     pub(super) fn close_phase(&mut self, completed: bool) {
-        if self.trackers.is_empty() {
+        if self.records.trackers.is_empty() {
             return;
         }
         let Some(p) = self.phases.get(self.phase) else {
             return;
         };
-        let units: Vec<&'static str> = self.var_trackers.iter().map(|v| v.unit()).collect();
-        let variables = std::mem::take(&mut self.trackers)
+        let units: Vec<&'static str> = self.records.var_trackers.iter().map(|v| v.unit()).collect();
+        let variables = std::mem::take(&mut self.records.trackers)
             .into_iter()
             .zip(units)
             .map(|(t, u)| t.finish(u))
             .collect();
-        if let Some(rec) = self.transition.take() {
-            self.transitions.push(rec.report);
+        if let Some(rec) = self.records.transition.take() {
+            self.records.transitions.push(rec.report);
         }
-        self.phase_reports.push(PhaseReport {
+        self.records.phase_reports.push(PhaseReport {
             name: p.name.clone(),
             kind: p.kind,
             start_s: self.phase_start_s,
             end_s: self.time(),
             completed,
             variables,
-            envelope: std::mem::take(&mut self.envelope),
+            envelope: std::mem::take(&mut self.records.envelope),
         });
     }
 }

@@ -6,13 +6,21 @@
 //! and the samples' true state stay on the truth; the estimation error
 //! against it is accumulated per flight mode for the report.
 
-use super::*;
+use super::Simulation;
+use crate::control::Estimate;
+use crate::dynamics::{GroundEvent, Plant};
 use crate::estimator::flow::Flow;
 use crate::estimator::{self, Estimator, FlowFilter, Init};
+use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
 use crate::metrics::RmsMax;
+use crate::mission::Mission;
+use crate::rotors::Actuators;
 use crate::sensors::{Readings, SensorSuite, Truth};
+use crate::telemetry::Mode;
 use crate::telemetry::Sensed;
 use nalgebra::UnitQuaternion;
+use nalgebra::Vector3;
+use serde::Serialize;
 
 /// The sensors, the estimator and what they gave this step.
 pub(super) struct Sensing {
@@ -350,11 +358,17 @@ impl ErrorSums {
 /// [`EstimationErrors::stats`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct EstimationErrors {
+    /// The flight mode the errors were taken in.
     pub mode: Mode,
+    /// Control steps counted.
     pub steps: u64,
+    /// Attitude error (deg).
     pub attitude_deg: RmsMax,
+    /// Horizontal position error (m).
     pub horizontal_m: RmsMax,
+    /// Altitude error (m).
     pub altitude_m: RmsMax,
+    /// Velocity error (m/s).
     pub velocity_m_s: RmsMax,
     /// Share of the steps on a valid pitot reading.
     pub airspeed_valid_fraction: f64,
