@@ -91,7 +91,7 @@ pub struct Atmosphere {
 
 impl Atmosphere {
     /// `None` when the spec is steady air (today's constant-wind path);
-    /// the spec must have passed [`WindSpec::validate`].
+    /// the spec must have passed its validation ([`crate::problem::Validate`]).
     pub fn from_spec(spec: &WindSpec, seed: u64) -> Option<Self> {
         (!spec.is_steady()).then(|| Self::new(spec, seed))
     }

@@ -6,11 +6,11 @@
 //!
 //! | controller | flies | done when |
 //! |---|---|---|
-//! | [`VtolController`] | hover, take-off, waypoints | never: guidance moves on |
-//! | [`TransitionController`] | VTOL → wing-borne | level flight held (its module doc) |
-//! | [`FixedWingController`] | wing-borne flight | never |
-//! | [`BackTransitionController`] | wing-borne → hover | hover held (its module doc) |
-//! | [`LandingController`] | the descent and touch-down (the VTOL cascade taken over, lift held to the weight near the ground) | landed: contact switch, or at rest near the ground for a dwell (its module doc) |
+//! | [`VtolController`](vtol::VtolController) | hover, take-off, waypoints | never: guidance moves on |
+//! | [`TransitionController`](transition::TransitionController) | VTOL → wing-borne | level flight held (its module doc) |
+//! | [`FixedWingController`](fixed_wing::FixedWingController) | wing-borne flight | never |
+//! | [`BackTransitionController`](back_transition::BackTransitionController) | wing-borne → hover | hover held (its module doc) |
+//! | [`LandingController`](landing::LandingController) | the descent and touch-down (the VTOL cascade taken over, lift held to the weight near the ground) | landed: contact switch, or at rest near the ground for a dwell (its module doc) |
 
 pub mod back_transition;
 pub mod fixed_wing;
