@@ -70,8 +70,11 @@ impl Default for WindSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TurbulenceLevel {
+    /// W20 15 kt; 1e-2 exceedance above 2000 ft.
     Light,
+    /// W20 30 kt; 1e-3 exceedance above 2000 ft.
     Moderate,
+    /// W20 45 kt; 1e-5 exceedance above 2000 ft.
     Severe,
 }
 
@@ -86,6 +89,7 @@ impl TurbulenceLevel {
         kt * KT_TO_M_S
     }
 
+    /// The name in the mission file (`light`, `moderate`, `severe`).
     pub fn name(self) -> &'static str {
         match self {
             TurbulenceLevel::Light => "light",
@@ -126,6 +130,7 @@ pub enum ShearLaw {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShearSpec {
+    /// Which profile (`power` or `log`).
     pub law: ShearLaw,
     /// Power-law exponent (power law only): default 1/7, the classic
     /// neutral-stability value over open terrain.

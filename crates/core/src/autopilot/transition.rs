@@ -61,6 +61,7 @@ pub const REVERSE_AT_PITCH_RANGE_DEG: std::ops::RangeInclusive<f64> = -80.0..=10
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TransitionParams {
+    /// How to get from hover to wing-borne flight (see the module doc).
     pub strategy: Strategy,
     /// PitchUp: reverse the thrust once the pitch passes this (deg).
     pub reverse_at_pitch_deg: f64,
@@ -71,6 +72,8 @@ pub struct TransitionParams {
     /// nose arrives at the reversal with a small rate: during a reversal
     /// gap (no thrust, no tilt authority) it would otherwise coast on.
     pub rotate_past_reversal_deg: f64,
+    /// PitchUp: the pitch reference's approach rate (1/s × the remaining
+    /// angle).
     pub pitch_approach_per_s: f64,
     /// PitchUp: reverse anyway after rotating this long (s), in case the
     /// nose stalls short of the reversal pitch.
@@ -80,16 +83,23 @@ pub struct TransitionParams {
     /// PitchUp: collective throttle while accelerating (pushing).
     pub accelerate_throttle: f64,
     /// Attitude loops of the rotation and acceleration (per body axis, on
-    /// the allocated plant θ̈ = a): closed-loop ω (rad/s) and ζ.
+    /// the allocated plant θ̈ = a): closed-loop ω (rad/s).
     pub attitude_omega_rad_s: f64,
+    /// Damping ζ of the attitude loops.
     pub attitude_zeta: f64,
-    /// Altitude hold by the collective while rotating: ω (rad/s), ζ.
+    /// Altitude hold by the collective while rotating: ω (rad/s).
     pub altitude_omega_rad_s: f64,
+    /// Damping ζ of the altitude hold.
     pub altitude_zeta: f64,
-    /// Hand-over and completion criterion (see the module doc).
+    /// Airspeed (m/s, valid pitot) at which PitchUp hands over to the
+    /// fixed-wing loops; also part of the completion criterion (see the
+    /// module doc).
     pub handover_airspeed_m_s: f64,
+    /// Completion: |θ| and |φ| within this (deg).
     pub max_pitch_deg: f64,
+    /// Completion: |flight-path angle γ| within this (deg).
     pub max_gamma_deg: f64,
+    /// Completion: all of the criterion held this long (s).
     pub hold_s: f64,
 }
 

@@ -38,10 +38,11 @@ pub struct WindParams {
     pub weathervane: bool,
     /// Time constant of the aero-force observer's low-pass (s).
     pub observer_tau_s: f64,
-    /// Heading rate per radian of belly-direction lean (1/s), its cap
-    /// (deg/s) and the lean below which it does nothing (deg).
+    /// Heading rate per radian of belly-direction lean (1/s).
     pub weathervane_gain_per_s: f64,
+    /// Cap on the weathervane heading rate (deg/s).
     pub weathervane_max_rate_deg_s: f64,
+    /// Belly-direction lean below which the weathervane does nothing (deg).
     pub weathervane_dead_zone_deg: f64,
     /// No weathervaning below this height (m): on the ground the observer
     /// sees the ground's reaction, not the wind.
@@ -52,14 +53,17 @@ pub struct WindParams {
     /// Fraction of the full thrust the lean may use for the weight; the rest
     /// stays for the altitude and attitude loops (bounds `max_lean_deg`).
     pub thrust_margin: f64,
-    /// Below this height (m) the lean is capped at `touchdown_max_lean_deg`
-    /// (deg), inside the airframe's crash tilt: a touch-down in a gust then
+    /// Below this height (m) the lean is capped at `touchdown_max_lean_deg`,
+    /// inside the airframe's crash tilt: a touch-down in a gust then
     /// drifts rather than tips.
     pub touchdown_height_m: f64,
+    /// The lean cap near the ground (deg).
     pub touchdown_max_lean_deg: f64,
     /// Back-transition backstop: after braking this long (s) at no more
-    /// than this speed (m/s), hand over to the VTOL cascade anyway.
+    /// than `back_transition_backstop_speed_m_s`, hand over to the VTOL
+    /// cascade anyway.
     pub back_transition_max_brake_s: f64,
+    /// The backstop's ground-speed bound (m/s).
     pub back_transition_backstop_speed_m_s: f64,
 }
 

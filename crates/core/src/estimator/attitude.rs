@@ -26,7 +26,11 @@ use std::collections::VecDeque;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AttitudeFilterKind {
+    /// The paper's complementary filter (accelerometer tilt, magnetometer
+    /// heading, no bias estimate).
     Paper,
+    /// Mahony with a gyro bias estimate, its tilt reference from the GNSS
+    /// acceleration: right in turns and through the transition.
     Aided,
 }
 
@@ -196,6 +200,7 @@ fn interpolate(h: &VecDeque<Stamp>, t: f64) -> Option<Vector3<f64>> {
 /// The attitude filter's state.
 #[derive(Debug, Clone)]
 pub struct AttitudeFilter {
+    /// Which filter this is.
     pub kind: AttitudeFilterKind,
     paper: PaperParams,
     aided: AidedParams,
@@ -215,6 +220,9 @@ pub struct AttitudeFilter {
 }
 
 impl AttitudeFilter {
+    /// Starting at the attitude `q0`, zero bias; `field_ned` is the
+    /// reference Earth field, NED (µT), of which only the horizontal
+    /// direction is used.
     pub fn new(
         kind: AttitudeFilterKind,
         paper: &PaperParams,

@@ -81,7 +81,9 @@ impl Validate for FlowParams {
 /// The flow angles the controllers fly on (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Flow {
+    /// Angle of attack (rad).
     pub alpha_rad: f64,
+    /// Sideslip (rad), from the ground velocity (no wind estimate).
     pub sideslip_rad: f64,
     /// α is the synthetic, air-relative one (false: from the ground
     /// velocity).

@@ -86,9 +86,13 @@ pub struct EstimatorParams {
     /// `aided` (default: stays right in turns and through the transition)
     /// or `paper` (the paper's complementary filter, to reproduce it).
     pub attitude: AttitudeFilterKind,
+    /// `[estimator.paper]`: the paper's complementary filter.
     pub paper: PaperParams,
+    /// `[estimator.aided]`: the GNSS-aided Mahony filter.
     pub aided: AidedParams,
+    /// `[estimator.nav]`: position and velocity.
     pub nav: NavParams,
+    /// `[estimator.airspeed]`: the pitot airspeed and its validity.
     pub airspeed: AirspeedParams,
     /// The air-relative angle of attack (`flow`: synthetic α from the
     /// normal specific force and the pitot).
@@ -191,14 +195,19 @@ pub struct Estimate {
     pub q: UnitQuaternion<f64>,
     /// Bias-corrected mean gyro rate of the period, body (rad/s).
     pub w_body: Vector3<f64>,
+    /// Position, NED (m), from the navigation filter.
     pub p_ned: Vector3<f64>,
+    /// Velocity, NED (m/s), from the navigation filter.
     pub v_ned: Vector3<f64>,
+    /// Indicated airspeed from the pitot (m/s); see `airspeed_valid`.
     pub airspeed_m_s: f64,
     /// The pitot is read (true) or the still-air fallback is used (false).
     pub airspeed_valid: bool,
     /// Mean measured specific force of the period, body (m/s²).
     pub f_body: Vector3<f64>,
+    /// Estimated gyro bias, body axes (rad/s).
     pub gyro_bias_body: Vector3<f64>,
+    /// Estimated accelerometer bias, NED (m/s²).
     pub accel_bias_ned: Vector3<f64>,
     /// The aided filter used the GNSS tilt reference this step.
     pub gnss_aided: bool,
@@ -375,6 +384,7 @@ impl Estimator {
         &self.est
     }
 
+    /// The estimate of the last update.
     pub fn estimate(&self) -> &Estimate {
         &self.est
     }

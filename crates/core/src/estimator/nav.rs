@@ -69,7 +69,9 @@ struct Kept {
 #[derive(Debug, Clone)]
 pub struct NavFilter {
     p: NavParams,
+    /// Position estimate, NED (m).
     pub p_ned: Vector3<f64>,
+    /// Velocity estimate, NED (m/s).
     pub v_ned: Vector3<f64>,
     /// Accelerometer bias estimate, NED (m/s²).
     pub accel_bias_ned: Vector3<f64>,
@@ -87,6 +89,7 @@ pub struct NavFilter {
 }
 
 impl NavFilter {
+    /// Starting at `p_ned` (m), `v_ned` (m/s), no bias and no history.
     pub fn new(p: &NavParams, p_ned: Vector3<f64>, v_ned: Vector3<f64>) -> Self {
         Self {
             p: p.clone(),

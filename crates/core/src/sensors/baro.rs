@@ -75,6 +75,7 @@ impl Validate for BaroParams {
 /// One barometer sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BaroSample {
+    /// Sample time (s).
     pub t_s: f64,
     /// Static pressure (Pa).
     pub pressure_pa: f64,
@@ -98,6 +99,8 @@ pub struct BaroModel {
 }
 
 impl Barometer {
+    /// The barometer of `p`, its noise from the mission `seed`; the drift
+    /// starts in its stationary distribution.
     pub fn new(p: &BaroParams, seed: u64) -> Self {
         let mut rng = sensor_rng(seed, STREAM_BARO);
         let a = (-1.0 / (p.rate_hz * p.drift_tau_s)).exp();

@@ -68,13 +68,19 @@ pub struct GnssFix {
     pub t_s: f64,
     /// Time of validity (s): the instant the fix describes, t_s − latency.
     pub t_meas_s: f64,
+    /// Position, NED (m): the true one plus the Gauss-Markov error and
+    /// white noise.
     pub p_ned: Vector3<f64>,
+    /// Velocity, NED (m/s): the true one plus white noise.
     pub v_ned: Vector3<f64>,
-    /// Reported 1σ horizontal / vertical position accuracy (m).
+    /// Reported 1σ horizontal position accuracy (m).
     pub eph_m: f64,
+    /// Reported 1σ vertical position accuracy (m).
     pub epv_m: f64,
 }
 
+/// The GNSS receiver: fixes at `rate_hz`, each delivered `latency_s`
+/// after the instant it describes.
 #[derive(Debug, Clone)]
 pub struct Gnss {
     p: GnssParams,
@@ -87,6 +93,8 @@ pub struct Gnss {
 }
 
 impl Gnss {
+    /// The receiver of `p`, its noise from the mission `seed`; the position
+    /// error starts in its stationary distribution.
     pub fn new(p: &GnssParams, seed: u64) -> Self {
         let mut rng = sensor_rng(seed, STREAM_GNSS);
         let sigma = Vector3::new(p.pos_markov_h_m, p.pos_markov_h_m, p.pos_markov_v_m);

@@ -33,6 +33,7 @@ pub struct TriadParams<S: TriadDefaults> {
 
 /// The defaults of one inertial sensor's [`TriadParams`].
 pub trait TriadDefaults: Clone + std::fmt::Debug + PartialEq {
+    /// The datasheet figures this sensor defaults to.
     fn defaults() -> TriadParams<Self>;
 }
 
@@ -43,7 +44,9 @@ pub struct Gyro;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Accel;
 
+/// `[sensors.gyro]`: rad/s.
 pub type GyroParams = TriadParams<Gyro>;
+/// `[sensors.accel]`: m/s².
 pub type AccelParams = TriadParams<Accel>;
 
 impl TriadDefaults for Gyro {
@@ -175,6 +178,7 @@ pub struct ImuSample {
     pub t_s: f64,
     /// Interval this sample stands for (s): 1 / imu_rate_hz.
     pub dt_s: f64,
+    /// Angular rate (rad/s).
     pub gyro_rad_s: Vector3<f64>,
     /// Specific force (m/s²).
     pub accel_m_s2: Vector3<f64>,
@@ -186,7 +190,9 @@ pub struct ImuSample {
 /// still sampled at every instant, the noise is that of the mean.
 #[derive(Debug, Clone)]
 pub struct Imu {
+    /// The gyro's noise, bias and scale factor.
     pub gyro: Triad,
+    /// The accelerometer's noise, bias and scale factor.
     pub accel: Triad,
     schedule: Schedule,
     average: u32,
@@ -253,6 +259,8 @@ impl Imu {
         })
     }
 
+    /// The sample due at `truth.t_s`, if one is: raw, or with `average`
+    /// n > 1 the mean of the last n instants once the n-th is taken.
     pub fn sample(&mut self, truth: &Truth) -> Option<ImuSample> {
         if !self.schedule.take(truth.t_s) {
             return None;

@@ -54,6 +54,7 @@ impl Validate for MagParams {
 /// One magnetometer sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MagSample {
+    /// Sample time (s).
     pub t_s: f64,
     /// Field, body axes (µT).
     pub field_body_ut: Vector3<f64>,
@@ -72,6 +73,7 @@ pub struct MagModel {
 }
 
 impl Magnetometer {
+    /// The magnetometer of `p`, its noise from the mission `seed`.
     pub fn new(p: &MagParams, seed: u64) -> Self {
         let model = MagModel {
             field_ned: Vector3::from(p.field_ned_ut),

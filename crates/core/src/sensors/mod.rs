@@ -29,12 +29,12 @@ use serde::{Deserialize, Serialize};
 
 /// Stream ids ("SENS" + index): fixed, so each sensor's noise depends on
 /// the seed and on its own parameters only.
-pub const STREAM_GYRO: u64 = 0x5345_4E53_0001;
-pub const STREAM_ACCEL: u64 = 0x5345_4E53_0002;
-pub const STREAM_MAG: u64 = 0x5345_4E53_0003;
-pub const STREAM_BARO: u64 = 0x5345_4E53_0004;
-pub const STREAM_GNSS: u64 = 0x5345_4E53_0005;
-pub const STREAM_PITOT: u64 = 0x5345_4E53_0006;
+pub(crate) const STREAM_GYRO: u64 = 0x5345_4E53_0001;
+pub(crate) const STREAM_ACCEL: u64 = 0x5345_4E53_0002;
+pub(crate) const STREAM_MAG: u64 = 0x5345_4E53_0003;
+pub(crate) const STREAM_BARO: u64 = 0x5345_4E53_0004;
+pub(crate) const STREAM_GNSS: u64 = 0x5345_4E53_0005;
+pub(crate) const STREAM_PITOT: u64 = 0x5345_4E53_0006;
 
 /// Standard gravity used to express the specific force (m/s²).
 pub const GRAVITY_M_S2: f64 = 9.81;
@@ -96,6 +96,7 @@ impl Truth {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SensorsConfig {
+    /// Fly on the sensors and the estimator instead of the true state.
     pub enabled: bool,
     /// Gyro and accelerometer sample rate (Hz); one chip samples both.
     pub imu_rate_hz: f64,
@@ -104,11 +105,17 @@ pub struct SensorsConfig {
     /// autopilot driver averaging its FIFO hands on; a fifth of the noise
     /// draws (the bench budget).
     pub imu_average: u32,
+    /// `[sensors.gyro]`.
     pub gyro: GyroParams,
+    /// `[sensors.accel]`.
     pub accel: AccelParams,
+    /// `[sensors.mag]`.
     pub mag: MagParams,
+    /// `[sensors.baro]`.
     pub baro: BaroParams,
+    /// `[sensors.gnss]`.
     pub gnss: GnssParams,
+    /// `[sensors.pitot]`.
     pub pitot: PitotParams,
 }
 
@@ -217,12 +224,13 @@ pub(crate) fn normal3(rng: &mut StreamRng, sigma: f64) -> Vector3<f64> {
 /// at time t; `advance` moves to the next one. Counting instead of adding
 /// periods keeps the rate exact over hours.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Schedule {
+pub(crate) struct Schedule {
     period_s: f64,
     next: u64,
 }
 
 impl Schedule {
+    /// Samples at `rate_hz`, the first at t = 0.
     pub fn new(rate_hz: f64) -> Self {
         Self {
             period_s: 1.0 / rate_hz,
@@ -233,6 +241,7 @@ impl Schedule {
     pub fn next_time(&self) -> f64 {
         self.next as f64 * self.period_s
     }
+    /// The sample period (s).
     pub fn period_s(&self) -> f64 {
         self.period_s
     }
@@ -258,6 +267,7 @@ pub struct Periodic<M> {
 
 /// What a [`Periodic`] sensor measures when a sample is due.
 pub trait Measure {
+    /// One reading.
     type Sample;
     /// The sample of `truth`, taken at `truth.t_s`.
     fn measure(&mut self, truth: &Truth) -> Self::Sample;
@@ -295,14 +305,21 @@ impl<M: Measure> Periodic<M> {
 /// every IMU sample in order, and the latest of each aiding sensor.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Readings {
+    /// IMU samples, oldest first.
     pub imu: Vec<ImuSample>,
+    /// The latest magnetometer sample.
     pub mag: Option<MagSample>,
+    /// The latest barometer sample.
     pub baro: Option<BaroSample>,
+    /// The latest GNSS fix delivered (after its latency).
     pub gnss: Option<GnssFix>,
+    /// The latest pitot sample.
     pub pitot: Option<PitotSample>,
 }
 
 impl Readings {
+    /// Empty, once the estimator has consumed them (keeps the IMU buffer's
+    /// allocation).
     pub fn clear(&mut self) {
         self.imu.clear();
         self.mag = None;
@@ -315,10 +332,15 @@ impl Readings {
 /// All sensors, each at its own rate.
 #[derive(Debug, Clone)]
 pub struct SensorSuite {
+    /// Gyro and accelerometer.
     pub imu: Imu,
+    /// Magnetometer.
     pub mag: Magnetometer,
+    /// Barometer.
     pub baro: Barometer,
+    /// GNSS receiver.
     pub gnss: Gnss,
+    /// Pitot along the nose axis.
     pub pitot: Pitot,
 }
 

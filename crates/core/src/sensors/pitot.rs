@@ -55,6 +55,7 @@ impl Validate for PitotParams {
 /// One pitot sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PitotSample {
+    /// Sample time (s).
     pub t_s: f64,
     /// Differential pressure (Pa), signed: negative for flow from behind.
     pub dp_pa: f64,
@@ -79,6 +80,7 @@ pub struct PitotModel {
 }
 
 impl Pitot {
+    /// The pitot of `p`, its noise from the mission `seed`.
     pub fn new(p: &PitotParams, seed: u64) -> Self {
         let model = PitotModel {
             p: p.clone(),

@@ -31,6 +31,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// One (airspeed, pitch) point where the altitude and attitude can be held.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CorridorCell {
+    /// Airspeed of the level path (m/s).
     pub airspeed_m_s: f64,
     /// 3-2-1 pitch θ (rad), = α on the level path.
     pub pitch_rad: f64,
@@ -49,7 +50,9 @@ pub struct CorridorCell {
 /// the hover) and reverses onto the pushing one (fixed wing).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Branch {
+    /// Thrust toward the tail (δ < 0), as in the hover.
     Pulling,
+    /// Thrust toward the nose (δ > 0), as in fixed-wing flight.
     Pushing,
 }
 
@@ -65,6 +68,7 @@ impl Branch {
 /// The corridor at one airspeed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CorridorColumn {
+    /// Airspeed of the level path (m/s).
     pub airspeed_m_s: f64,
     /// The grid pitches inside the corridor, ascending.
     pub cells: Vec<CorridorCell>,

@@ -8,8 +8,11 @@ use super::*;
 /// Inputs: δu1..δu4 (mixer virtual inputs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Linearisation {
+    /// The trim point linearised about.
     pub trim: TrimPoint,
+    /// State matrix ∂ẋ/∂x (SI units, rad).
     pub a: SMatrix<f64, NX, NX>,
+    /// Input matrix ∂ẋ/∂u (per unit virtual input).
     pub b: SMatrix<f64, NX, NU>,
 }
 

@@ -1,9 +1,9 @@
 //! Trim points and linearised SISO models (paper §5.1, eqs. 84-91).
 //!
 //! Everything here is computed from the real non-linear model
-//! ([`dynamics::derivative`]) by Newton iteration and central finite
-//! differences, never from hand-simplified equations, so the numbers follow
-//! any airframe override.
+//! ([`dynamics::derivative`](crate::dynamics::derivative)) by Newton
+//! iteration and central finite differences, never from hand-simplified
+//! equations, so the numbers follow any airframe override.
 //!
 //! - [`hover_trim`] / [`level_trim`]: equilibria (nose-down hover; wings-level
 //!   flight heading north at a given airspeed, no wind).

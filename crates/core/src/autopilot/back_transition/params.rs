@@ -30,29 +30,41 @@ pub struct BackTransitionParams {
     /// Top rate of the pitch reference (deg/s) and its approach rate (1/s
     /// × the remaining angle), as in the forward transition.
     pub pitch_rate_deg_s: f64,
+    /// The pitch reference's approach rate (1/s × the remaining angle).
     pub pitch_approach_per_s: f64,
     /// Horizontal ground velocity → tilt of the thrust from straight up
     /// (vertical Euler θ_v along the bearing, ψ_v across it): a PI, gain
     /// (rad per m/s), integral time (s, 0 = none; it holds the tilt a steady
     /// wind needs) and limit (deg).
     pub velocity_gain_rad_per_m_s: f64,
+    /// Integral time of the velocity PI (s, 0 = none).
     pub velocity_ti_s: f64,
+    /// Limit of the velocity PI's tilt (deg).
     pub max_brake_tilt_deg: f64,
     /// Attitude loops while reversing and braking (per body axis, on the
-    /// allocated plant θ̈ = a): closed-loop ω (rad/s) and ζ.
+    /// allocated plant θ̈ = a): closed-loop ω (rad/s).
     pub attitude_omega_rad_s: f64,
+    /// Damping ζ of the attitude loops.
     pub attitude_zeta: f64,
-    /// Altitude hold by the collective while braking: ω (rad/s), ζ.
+    /// Altitude hold by the collective while braking: ω (rad/s).
     pub altitude_omega_rad_s: f64,
+    /// Damping ζ of the altitude hold.
     pub altitude_zeta: f64,
-    /// Range of the pulling collective |u4| while braking.
+    /// Least pulling collective |u4| while braking.
     pub min_pull_throttle: f64,
+    /// Most pulling collective |u4| while braking; also the pull with the
+    /// nose at or above the horizon.
     pub max_pull_throttle: f64,
-    /// Completion criterion (see the module doc).
+    /// Completion criterion (see the module doc): the nose within this of
+    /// straight down (deg).
     pub max_tilt_deg: f64,
+    /// Completion: horizontal ground speed at most this (m/s).
     pub max_ground_speed_m_s: f64,
+    /// Completion: |vertical speed| at most this (m/s).
     pub max_vertical_speed_m_s: f64,
+    /// Completion: |ω_B| at most this (rad/s).
     pub max_rate_rad_s: f64,
+    /// Completion: all of the criterion held this long (s).
     pub hold_s: f64,
 }
 
