@@ -3,7 +3,7 @@
 //! bad value under its dotted field path, so a mission can point at the key
 //! in the file and a caller without a file can still name the field.
 //!
-//! [`check_fields!`] declares each field's range once, the name taken from
+//! [`check_fields!`](crate::check_fields) declares each field's range once, the name taken from
 //! the field itself, so a renamed field cannot drift from its message.
 
 use std::fmt;

@@ -257,8 +257,8 @@ impl Schedule {
     }
 }
 
-/// A sensor sampled at its own fixed rate: it measures once per
-/// [`Schedule`] instant and has nothing to deliver in between.
+/// A sensor sampled at its own fixed rate: it measures once per sample
+/// instant (k / rate from t = 0) and has nothing to deliver in between.
 #[derive(Debug, Clone)]
 pub struct Periodic<M> {
     schedule: Schedule,
