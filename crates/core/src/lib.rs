@@ -8,7 +8,6 @@
 //! and controller; `run`'s threads only move data. The Rerun logger is the
 //! `vskye-logger` crate, the command line (flags, terminal, progress bars,
 //! exit status) the `vskye-viz` binary.
-#![warn(missing_docs)]
 
 #![warn(missing_docs)]
 
