@@ -34,9 +34,19 @@ pub fn run_rng(run_seed: u64) -> ChaCha8Rng {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Dist {
     /// `{ normal = [mean, sd] }`.
-    Normal { mean: f64, sd: f64 },
+    Normal {
+        /// Mean, in the field's unit.
+        mean: f64,
+        /// Standard deviation, in the field's unit.
+        sd: f64,
+    },
     /// `{ uniform = [lo, hi] }`.
-    Uniform { lo: f64, hi: f64 },
+    Uniform {
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
     /// `{ choice = [a, b, …] }`: one of the values, equally likely.
     Choice(Vec<toml::Value>),
 }
@@ -44,8 +54,10 @@ pub enum Dist {
 /// A distribution with its optional truncation `truncate = [lo, hi]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vary {
-    pub dist: Dist,
-    pub truncate: Option<(f64, f64)>,
+    /// The distribution drawn from.
+    pub(crate) dist: Dist,
+    /// `(lo, hi)`: draws outside are resampled.
+    pub(crate) truncate: Option<(f64, f64)>,
 }
 
 /// The keys a `[vary]` entry may have.

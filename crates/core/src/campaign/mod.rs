@@ -55,9 +55,13 @@ impl Progress for NoProgress {}
 
 /// A flown campaign (or shard).
 pub struct Sweep {
+    /// The varied fields and metrics, in column order.
     pub columns: Columns,
+    /// One row per run flown, in run order.
     pub rows: Vec<RunRow>,
+    /// The rows as the `runs.csv` table.
     pub table: RunsTable,
+    /// Success rate and metric statistics over the rows.
     pub summary: Summary,
     /// Wall time of the flying alone (s).
     pub wall_s: f64,

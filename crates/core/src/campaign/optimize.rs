@@ -26,9 +26,12 @@ const OUT_OF_BOUNDS: f64 = 1e3;
 /// One parameter: its key and bounds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Parameter {
+    /// The mission field it sets (dotted path).
     pub key: KeyPath,
-    pub lo: f64,
-    pub hi: f64,
+    /// Lower bound, in the field's unit.
+    pub(crate) lo: f64,
+    /// Upper bound, in the field's unit.
+    pub(crate) hi: f64,
     /// Where the search starts: the mission's value when inside the
     /// bounds, else the middle.
     pub start: f64,
@@ -37,11 +40,15 @@ pub struct Parameter {
 /// The `[optimize]` table of a study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Study {
+    /// What the search may change.
     pub parameters: Vec<Parameter>,
+    /// The summary statistic minimised.
     pub objective: Quantity,
+    /// Bounds on summary statistics a result must keep.
     pub constraints: Vec<Constraint>,
     /// Campaign evaluations at most.
     pub budget: u32,
+    /// The campaign's table columns (probed once, shared by every evaluation).
     pub columns: Columns,
 }
 
@@ -175,11 +182,15 @@ impl Study {
 /// One campaign flown at one parameter set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
+    /// The parameter values flown, in `Study::parameters` order.
     pub params: Vec<f64>,
+    /// The objective's value; `None` when no run has the metric.
     pub objective: Option<f64>,
+    /// Share of runs that completed.
     pub success_rate: f64,
     /// The left-hand side of each constraint.
     pub constraint_values: Vec<Option<f64>>,
+    /// Every constraint holds and the objective exists.
     pub feasible: bool,
     /// What the optimiser minimised.
     pub cost: f64,
@@ -188,7 +199,9 @@ pub struct Evaluation {
 /// Every evaluation, in order, and which was best.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptResult {
+    /// Every evaluation, in the order flown.
     pub history: Vec<Evaluation>,
+    /// Index in `history` of the lowest cost.
     pub best: usize,
 }
 

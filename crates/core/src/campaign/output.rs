@@ -15,7 +15,9 @@ const Z95: f64 = 1.959_963_984_540_054;
 /// needed quotes keeps them, so the text is written back unchanged.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunsTable {
+    /// Column names: `run`, `seed`, the varied keys, `outcome`, `sim_time_s`, the metrics.
     pub header: Vec<String>,
+    /// One row of cells per run, as many as the header.
     pub rows: Vec<Vec<String>>,
 }
 
@@ -42,6 +44,7 @@ fn quote(s: &str) -> String {
 }
 
 impl RunsTable {
+    /// The table of `rows` under the header of `cols`.
     pub fn new(cols: &Columns, rows: &[RunRow]) -> RunsTable {
         let mut header = vec!["run".to_string(), "seed".to_string()];
         header.extend(cols.keys.iter().cloned());
@@ -62,6 +65,7 @@ impl RunsTable {
         RunsTable { header, rows }
     }
 
+    /// The table as `runs.csv` text (one line per row, `parse` reads it back).
     pub fn to_csv(&self) -> String {
         let mut s = String::new();
         for line in std::iter::once(&self.header).chain(&self.rows) {
@@ -166,16 +170,23 @@ pub enum OutputError {
 /// mean, p5, p50, p95, max of one metric over the runs that have it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stats {
+    /// Runs that have the metric.
     pub count: usize,
+    /// Arithmetic mean.
     pub mean: f64,
+    /// 5th percentile (`quantile`).
     pub p5: f64,
+    /// Median.
     pub p50: f64,
+    /// 95th percentile.
     pub p95: f64,
+    /// Largest value.
     pub max: f64,
 }
 
 impl Stats {
-    pub fn of(values: &[f64]) -> Option<Stats> {
+    /// The statistics of `values`; `None` when there are none.
+    pub(crate) fn of(values: &[f64]) -> Option<Stats> {
         if values.is_empty() {
             return None;
         }
@@ -232,21 +243,29 @@ pub fn wilson(k: u64, n: u64) -> (f64, f64) {
 /// `summary.json`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
+    /// The campaign's name.
     pub name: String,
     /// Rows of this table.
     pub runs: u64,
     /// Runs of the whole campaign (all shards).
     pub planned_runs: u64,
+    /// Shard `(k, n)` (1-based `k` of `n`) this table holds, if sharded.
     pub shard: Option<(u64, u64)>,
+    /// Runs with outcome `completed`.
     pub completed: u64,
+    /// `completed / runs` (0 for no runs).
     pub success_rate: f64,
+    /// Wilson 95 % interval of the success rate.
     pub success_ci95: (f64, f64),
+    /// Run count of each outcome.
     pub outcomes: BTreeMap<String, u64>,
     /// Every column after `outcome`, in table order.
     pub metrics: Vec<(String, Option<Stats>)>,
 }
 
 impl Summary {
+    /// The summary of table `t`, from its text alone (so merged shards
+    /// give the unsharded summary).
     pub fn of(name: &str, t: &RunsTable, planned_runs: u64, shard: Option<(u64, u64)>) -> Summary {
         let oc = t
             .header
@@ -297,6 +316,7 @@ impl Summary {
             .and_then(|s| s.get(stat))
     }
 
+    /// The summary as `summary.json` text.
     pub fn to_json(&self) -> String {
         use serde_json::{json, Map, Value};
         let mut metrics = Map::new();

@@ -32,7 +32,9 @@ pub const NOT_FLYABLE: &str = "not_flyable";
 /// keys, then `outcome`, `sim_time_s` and the metrics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Columns {
+    /// The varied keys (dotted mission paths), in campaign order.
     pub keys: Vec<String>,
+    /// The metric names: the fixed ones, then `ise.<phase>.<variable>`.
     pub metrics: Vec<String>,
 }
 
@@ -67,6 +69,7 @@ impl Columns {
 
 /// A flight's report and what the runner measured besides.
 pub struct Flight {
+    /// The simulation's end-of-flight report.
     pub report: Report,
     /// Horizontal distance (m) from the last touchdown to the position
     /// reference the aircraft was landing on.
@@ -100,10 +103,15 @@ pub fn fly(mission: Mission, mut observe: impl FnMut(&StepOutput)) -> Result<Fli
 /// One row of `runs.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunRow {
+    /// Run index within the campaign (0-based).
     pub run: u64,
+    /// The run's mission seed (`run_seed`).
     pub seed: u64,
+    /// The drawn values, in `Columns::keys` order.
     pub values: Vec<toml::Value>,
+    /// The flight's outcome name (e.g. `completed`), or `invalid` / `not_flyable`.
     pub outcome: String,
+    /// Flight time flown (s); `None` when not flown.
     pub sim_time_s: Option<f64>,
     /// In `Columns::metrics` order.
     pub metrics: Vec<Option<f64>>,
@@ -112,6 +120,7 @@ pub struct RunRow {
 }
 
 impl RunRow {
+    /// The flight completed its mission (counts as a success).
     pub fn completed(&self) -> bool {
         self.outcome == "completed"
     }

@@ -21,14 +21,18 @@ const TOP_KEYS: &[&str] = &[
 /// A varied key: a distribution (`[vary]`) or a list of grid values.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Source {
+    /// Drawn per run from a distribution.
     Vary(Vary),
+    /// Each of these values in turn, `runs` samples at each.
     Grid(Vec<toml::Value>),
 }
 
 /// One column of `runs.csv` that a campaign varies.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Varied {
+    /// The mission field it sets (dotted path, as written).
     pub key: KeyPath,
+    /// Where its values come from.
     pub source: Source,
 }
 
@@ -36,15 +40,19 @@ pub struct Varied {
 /// each run changes in it.
 #[derive(Debug, Clone)]
 pub struct Campaign {
+    /// The campaign's `name`.
     pub name: String,
     /// The campaign file as given (for messages).
     pub file: String,
-    pub src: String,
+    /// The campaign file's text, to locate errors in it.
+    pub(crate) src: String,
+    /// The mission file (its `mission` key, resolved against the campaign file's directory).
     pub mission_path: PathBuf,
     /// The mission's table with `[set]` applied.
     pub base: toml::Table,
     /// Monte-Carlo samples per grid point.
     pub runs: u64,
+    /// The campaign seed every run's seed derives from (`run_seed`).
     pub seed: u64,
     /// Grid keys first (the last varies fastest), then the `[vary]` keys,
     /// each group in the file's (alphabetical) key order: the CSV columns.

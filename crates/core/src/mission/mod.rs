@@ -46,12 +46,15 @@ pub use spec::*;
 /// A mission error with its location.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MissionError {
+    /// The mission file's path, as given.
     pub file: String,
-    /// 1-based line and column, when the error can be located.
+    /// 1-based line, when the error can be located.
     pub line: Option<usize>,
+    /// 1-based column, when the error can be located.
     pub col: Option<usize>,
     /// Dotted path of the offending field, e.g. `phases[1].waypoints[0].hold_s`.
     pub field: Option<String>,
+    /// What is wrong, in words.
     pub message: String,
 }
 
@@ -105,48 +108,74 @@ pub use crate::atmosphere::WindSpec;
 /// A checked input.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimedInput {
+    /// Flight time at which it applies (s).
     pub t: f64,
+    /// The live setpoint change, as the keyboard would send it.
     pub command: SetpointCommand,
 }
 
 /// A VTOL waypoint, checked.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Waypoint {
+    /// Position (m, NED).
     pub p_ned: Vector3<f64>,
+    /// Reached when closer than this (m).
     pub acceptance_radius_m: f64,
+    /// Time to stay within the radius before moving on (s), VTOL.
     pub hold_s: f64,
-    /// rad.
+    /// Hover heading while flying to it (rad from north), VTOL.
     pub heading: Option<f64>,
+    /// Airspeed on the leg to it (m/s), fixed wing.
     pub airspeed_m_s: Option<f64>,
 }
 
 /// A checked phase.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Phase {
+    /// Vertical climb from the ground or hover.
     Takeoff {
+        /// Target altitude (m above ground).
         altitude_m: f64,
+        /// Vertical speed (m/s).
         climb_rate_m_s: f64,
     },
+    /// Timed setpoints for the active loops.
     Setpoints {
+        /// Phase length (s).
         duration_s: f64,
+        /// The setpoints, in time order.
         steps: Vec<SetpointStep>,
     },
+    /// Hover flight through waypoints.
     Vtol {
+        /// The waypoints, in order.
         waypoints: Vec<Waypoint>,
+        /// Speed of the moving reference along a leg (m/s).
         speed_m_s: f64,
     },
+    /// Hover to wing-borne flight.
     Transition {
+        /// How the nose comes up.
         strategy: TransitionStrategy,
+        /// Fly toward this point (m, NED); along the heading when `None`.
         toward_ned: Option<Vector3<f64>>,
+        /// Airspeed to reach (m/s).
         airspeed_m_s: f64,
+        /// Pitch at which thrust is reversed (deg, as written; `pitch_up`).
         reverse_at_pitch_deg: f64,
     },
+    /// Wing-borne flight through waypoints.
     FixedWing {
+        /// The waypoints, in order.
         waypoints: Vec<Waypoint>,
+        /// Cruise airspeed (m/s); a waypoint's own airspeed wins on its leg.
         airspeed_m_s: f64,
     },
+    /// Wing-borne back to hover (`BackTransitionParams`).
     BackTransition,
+    /// Vertical descent to touchdown.
     Land {
+        /// Descent speed (m/s).
         climb_rate_m_s: f64,
     },
 }
@@ -154,9 +183,13 @@ pub enum Phase {
 /// A checked phase with its display name and time limit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannedPhase {
+    /// Display name: the file's `name`, else the kind.
     pub name: String,
+    /// Its kind, for logs and reports.
     pub kind: PhaseKind,
+    /// The checked phase.
     pub phase: Phase,
+    /// Give up on this phase after this long (s).
     pub timeout_s: Option<f64>,
     /// The phase's `weathervane` key, if given.
     pub weathervane: Option<bool>,
@@ -165,7 +198,9 @@ pub struct PlannedPhase {
 /// The resolved initial condition.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InitialCondition {
+    /// The 6-DoF state at t = 0.
     pub state: State,
+    /// Starts resting on the ground (contact active).
     pub on_ground: bool,
     /// Actuator positions at t = 0 (hover or trim throttle).
     pub actuators: Actuators,
@@ -176,11 +211,17 @@ pub struct InitialCondition {
 /// A mission ready to fly.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mission {
+    /// The file's `name`.
     pub name: String,
+    /// The file's `description`.
     pub description: String,
+    /// Path of the mission file, for reports.
     pub source: String,
+    /// Flight time cap (s); `None` caps at `sim::DEFAULT_CAP_S`.
     pub duration_s: Option<f64>,
+    /// Seeds every random process: same mission, same seed, same flight.
     pub seed: u64,
+    /// The airframe with `[airframe]` applied.
     pub airframe: Airframe,
     /// The gain set with `[controller.vtol]` and `[controller.fixed_wing]`
     /// applied.
@@ -194,16 +235,23 @@ pub struct Mission {
     pub wind_control: crate::autopilot::wind_laws::WindParams,
     /// The landing parameters with `[controller.landing]` applied.
     pub landing: crate::autopilot::landing::LandingParams,
+    /// Physics and control periods (s).
     pub timing: Timing,
+    /// Mean wind (m/s, NED).
     pub wind_ned: Vector3<f64>,
     /// The whole `[wind]` (validated): turbulence, gusts, shear.
     pub wind: WindSpec,
+    /// The resolved initial condition.
     pub initial: InitialCondition,
+    /// Open-loop actuator schedule (`[[actuators]]`); empty for closed loop.
     pub open_loop: Vec<ActuatorEntry>,
+    /// Closed-loop phases, in order; empty for open loop.
     pub phases: Vec<PlannedPhase>,
+    /// Timed live setpoint changes, in time order.
     pub inputs: Vec<TimedInput>,
     /// The sensor set; the controllers fly on the estimator when enabled.
     pub sensors: crate::sensors::SensorsConfig,
+    /// The estimator's options (used when sensors are on).
     pub estimator: crate::estimator::EstimatorParams,
 }
 

@@ -10,6 +10,7 @@ use serde::Deserialize;
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
+    /// The base gain set the overrides apply to.
     #[serde(default)]
     pub gains: GainSet,
     /// Overrides of individual VTOL loops, e.g. `[controller.vtol.theta_v]`.
@@ -76,11 +77,13 @@ pub struct InitialSpec {
 pub struct ActuatorEntry {
     /// s.
     pub t: f64,
+    /// Right rotor throttle δ_R ∈ [-1, 1] (negative: reversed thrust).
     pub delta_r: f64,
+    /// Left rotor throttle δ_L ∈ [-1, 1].
     pub delta_l: f64,
-    /// rad.
+    /// Right rotor tilt λ_R (rad).
     pub lambda_r: f64,
-    /// rad.
+    /// Left rotor tilt λ_L (rad).
     pub lambda_l: f64,
 }
 
@@ -88,16 +91,24 @@ pub struct ActuatorEntry {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PhaseKind {
+    /// Vertical climb to an altitude.
     Takeoff,
+    /// Timed setpoints for the active loops.
     Setpoints,
+    /// Hover flight through waypoints.
     Vtol,
+    /// Hover to wing-borne flight.
     Transition,
+    /// Wing-borne flight through waypoints.
     FixedWing,
+    /// Wing-borne back to hover.
     BackTransition,
+    /// Vertical descent to touchdown.
     Land,
 }
 
 impl PhaseKind {
+    /// The `kind` as written in the file (snake case).
     pub fn name(self) -> &'static str {
         match self {
             PhaseKind::Takeoff => "takeoff",
@@ -161,7 +172,9 @@ pub struct WaypointSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhaseSpec {
+    /// What the phase does; decides which other keys apply.
     pub kind: PhaseKind,
+    /// Display name; defaults to the kind.
     pub name: Option<String>,
     /// takeoff: target altitude (m above ground).
     pub altitude_m: Option<f64>,
@@ -176,8 +189,10 @@ pub struct PhaseSpec {
     pub weathervane: Option<bool>,
     /// vtol: speed of the moving reference along a leg (m/s).
     pub speed_m_s: Option<f64>,
+    /// setpoints: the timed setpoints.
     #[serde(default)]
     pub steps: Vec<SetpointStep>,
+    /// vtol/fixed_wing: the waypoints, in order.
     #[serde(default)]
     pub waypoints: Vec<WaypointSpec>,
     /// transition: strategy.
@@ -194,8 +209,10 @@ pub struct PhaseSpec {
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MissionSpec {
+    /// Display name.
     #[serde(default)]
     pub name: String,
+    /// Free text, shown in reports.
     #[serde(default)]
     pub description: String,
     /// Flight time cap (s); required for open-loop runs.
@@ -204,18 +221,24 @@ pub struct MissionSpec {
     /// same seed, same flight.
     #[serde(default)]
     pub seed: u64,
+    /// `[initial]`: where and how the flight starts.
     #[serde(default)]
     pub initial: InitialSpec,
     /// Airframe overrides: any field of `params::Airframe`.
     pub airframe: Option<toml::Table>,
+    /// `[controller]`: gain set and overrides.
     #[serde(default)]
     pub controller: ControllerSpec,
+    /// `[timing]`: physics and control periods (s).
     #[serde(default)]
     pub timing: Timing,
+    /// `[wind]`: mean wind, shear, turbulence and gusts.
     #[serde(default)]
     pub wind: WindSpec,
+    /// `[[actuators]]`: an open-loop schedule (no controller).
     #[serde(default)]
     pub actuators: Vec<ActuatorEntry>,
+    /// `[[phases]]`: the closed-loop flight plan.
     #[serde(default)]
     pub phases: Vec<PhaseSpec>,
     /// Timed live setpoint changes (written by `--record-script`).
@@ -233,7 +256,9 @@ pub struct MissionSpec {
 /// other keys are the command (`SetpointCommand`, read in `check`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct InputSpec {
+    /// Flight time (s).
     pub t: f64,
+    /// The command's keys, unchecked.
     #[serde(flatten)]
     pub command: toml::Table,
 }
