@@ -183,7 +183,7 @@ pub enum Phase {
 /// A checked phase with its display name and time limit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannedPhase {
-    /// Display name: the file's `name`, else the kind.
+    /// Display name: the file's `name`, else the kind and the phase's index.
     pub name: String,
     /// Its kind, for logs and reports.
     pub kind: PhaseKind,

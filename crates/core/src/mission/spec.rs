@@ -174,7 +174,7 @@ pub struct WaypointSpec {
 pub struct PhaseSpec {
     /// What the phase does; decides which other keys apply.
     pub kind: PhaseKind,
-    /// Display name; defaults to the kind.
+    /// Display name; defaults to the kind and the phase's 0-based index (`vtol 2`).
     pub name: Option<String>,
     /// takeoff: target altitude (m above ground).
     pub altitude_m: Option<f64>,
