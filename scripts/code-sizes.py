@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Sizes the redesign issue bounds: lines of non-test code per file of
+"""Sizes the redesign issues' bounds (issue 18: 500 and 120): lines of non-test code per file of
 src/ (every line before the file's `#[cfg(test)]` module, comments and
 blank lines included, as issue 13 counted them) and lines per fn (from
 the `fn` line to its closing brace at the same indent).
@@ -8,8 +8,8 @@ import argparse, pathlib, re, sys
 
 ap = argparse.ArgumentParser()
 ap.add_argument("src", nargs="?", default="src")
-ap.add_argument("--file-max", type=int, default=600)
-ap.add_argument("--fn-max", type=int, default=150)
+ap.add_argument("--file-max", type=int, default=500)
+ap.add_argument("--fn-max", type=int, default=120)
 a = ap.parse_args()
 
 bad = 0

@@ -1,7 +1,10 @@
-//! The shape issue 13 set for the source tree, kept from coming back:
-//! every source file has a row in the Layout table of docs/architecture.md,
-//! no file holds more than 600 lines of non-test code nor any fn more than
-//! 150 lines, and the top-level modules import each other without a cycle. The two
+//! The shape issues 13 and 18 set for the source tree, kept from coming
+//! back: every source file has a row in the Layout table of
+//! docs/architecture.md, no file holds more than 500 lines of non-test code
+//! nor any fn more than 120 lines, the top-level modules of each crate
+//! import each other without a cycle (Cargo itself refuses a cycle between
+//! the crates), and the core crate depends on no viewer, terminal or
+//! command-line crate. The two
 //! size and cycle checks are the scripts a developer runs by hand
 //! (`scripts/code-sizes.py`, `scripts/import-cycles.py`).
 
@@ -86,7 +89,7 @@ fn script_on(name: &str, dir: &str) -> Option<std::process::Output> {
 }
 
 #[test]
-fn no_file_over_600_lines_nor_fn_over_150() {
+fn no_file_over_500_lines_nor_fn_over_120() {
     if let Some(out) = script("code-sizes.py") {
         assert!(
             out.status.success(),
@@ -104,6 +107,27 @@ fn no_import_cycle_between_top_level_modules() {
         assert!(
             out.status.success() && text.contains("no import cycle"),
             "{text}"
+        );
+    }
+}
+
+/// The core stays terminal- and viewer-free: its manifest names none of
+/// the front ends' crates (their absence from its build is what makes
+/// `cargo test -p vskye-core` a small fraction of the full build).
+#[test]
+fn the_core_crate_depends_on_no_front_end_crate() {
+    let manifest = std::fs::read_to_string(common::repo().join("crates/core/Cargo.toml")).unwrap();
+    let deps: toml::Table = toml::from_str(&manifest).unwrap();
+    let names: Vec<&String> = ["dependencies", "dev-dependencies"]
+        .iter()
+        .filter_map(|k| deps.get(*k).and_then(|d| d.as_table()))
+        .flat_map(|t| t.keys())
+        .collect();
+    assert!(names.len() > 5, "{names:?}");
+    for banned in ["rerun", "clap", "crossterm", "indicatif", "anyhow", "vskye-logger"] {
+        assert!(
+            !names.iter().any(|n| n.as_str() == banned),
+            "crates/core depends on {banned}"
         );
     }
 }

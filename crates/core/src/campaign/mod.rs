@@ -25,6 +25,7 @@ pub mod output;
 mod quantity;
 pub mod runner;
 pub mod spec;
+mod stats;
 
 pub use edit::{EditError, KeyPath};
 pub use error::{Error, ShardError};

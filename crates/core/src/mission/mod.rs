@@ -19,9 +19,9 @@ use crate::problem::Validate;
 use crate::rotors::Actuators;
 use crate::setpoint::SetpointCommand;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use std::fmt;
 use std::path::Path;
 
+mod error;
 mod initial;
 mod inputs;
 mod located;
@@ -33,6 +33,7 @@ mod wind;
 
 pub use crate::autopilot::gains::{GainSet, Gains};
 pub use crate::params::suggest;
+pub use error::MissionError;
 use initial::*;
 use inputs::*;
 use located::*;
@@ -42,65 +43,6 @@ pub use overrides::{manoeuvre_params, merge_airframe, ManoeuvreParams};
 use phases::*;
 use sensing::*;
 pub use spec::*;
-
-/// A mission error with its location.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MissionError {
-    /// The mission file's path, as given.
-    pub file: String,
-    /// 1-based line, when the error can be located.
-    pub line: Option<usize>,
-    /// 1-based column, when the error can be located.
-    pub col: Option<usize>,
-    /// Dotted path of the offending field, e.g. `phases[1].waypoints[0].hold_s`.
-    pub field: Option<String>,
-    /// What is wrong, in words.
-    pub message: String,
-}
-
-impl fmt::Display for MissionError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if let (Some(l), Some(c)) = (self.line, self.col) {
-            write!(f, ":{l}:{c}")?;
-        }
-        write!(f, ": ")?;
-        if let Some(field) = &self.field {
-            write!(f, "`{field}`: ")?;
-        }
-        f.write_str(&self.message)
-    }
-}
-
-impl std::error::Error for MissionError {}
-
-impl MissionError {
-    /// An error about the file as a whole (e.g. it cannot be read).
-    pub fn in_file(file: &str, message: impl Into<String>) -> Self {
-        Self {
-            file: file.into(),
-            line: None,
-            col: None,
-            field: None,
-            message: message.into(),
-        }
-    }
-
-    /// An error at byte `offset` of the text `src`, when the parser knows it.
-    pub fn at_offset(
-        file: &str,
-        src: &str,
-        offset: Option<usize>,
-        message: impl Into<String>,
-    ) -> Self {
-        let (line, col) = offset.map(|o| line_col(src, o)).unzip();
-        Self {
-            line,
-            col,
-            ..Self::in_file(file, message)
-        }
-    }
-}
 
 /// `[wind]`: mean wind, shear, turbulence and gusts (`atmosphere`).
 pub use crate::atmosphere::WindSpec;
