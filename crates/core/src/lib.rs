@@ -30,5 +30,6 @@ pub mod run;
 pub mod sensors;
 pub mod setpoint;
 pub mod sim;
+pub mod spectra;
 pub mod telemetry;
 pub mod trim;

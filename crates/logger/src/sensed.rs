@@ -108,7 +108,7 @@ impl SensedRows {
 /// The estimate and raw-sensor plot rows of a sample (nothing with
 /// sensors off: zero-length rows). Missing values (a sensor with no
 /// reading this period) are NaN so every series keeps its index.
-pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], s: &Sample) {
+pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], angles: &mut Angles, s: &Sample) {
     use ix::*;
     let Some(e) = s.sensed.as_deref().filter(|e| e.valid) else {
         for i in ESTIMATE_PLOTS.into_iter().chain(SENSOR_PLOTS) {
@@ -122,14 +122,24 @@ pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     let pair = |t: [f64; 3], e: [f64; 3]| [t[0], t[1], t[2], e[0], e[1], e[2]].map(deg);
     let vertical = |v: vskye_core::frames::VerticalEuler| [v.theta_v, v.psi_v, v.phi_v];
     let euler = |a: vskye_core::frames::Euler| [a.roll, a.pitch, a.yaw];
-    bufs[EST_ATT_V].push(&pair(
+    // The heading and the yaw unwrapped, their estimates on the same branch.
+    let on_branch = |mut v: [f64; 6], unwrap: &mut Unwrap| {
+        v[2] = unwrap.next(v[2]);
+        v[5] = angles::same_branch(v[2], v[5]);
+        v
+    };
+    let att_v = pair(
         vertical(s.vertical),
         vertical(vskye_core::frames::vertical_from_quat(&e.q)),
-    ));
-    bufs[EST_ATT_E].push(&pair(
+    );
+    // The φ_v plot beside it is the VTOL heading's (same gate, same branch).
+    let mut heading = angles.heading;
+    bufs[EST_ATT_V].push(&on_branch(att_v, &mut heading));
+    let att_e = pair(
         euler(s.euler),
         euler(vskye_core::frames::euler_from_quat(&e.q)),
-    ));
+    );
+    bufs[EST_ATT_E].push(&on_branch(att_e, &mut angles.est_yaw));
     bufs[EST_ATT_ERR].push(&[deg(e.q.angle_to(&s.state.attitude()))]);
     bufs[EST_ALT].push(&[
         -s.state.p_ned.z,
