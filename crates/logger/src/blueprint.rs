@@ -304,8 +304,9 @@ fn right_column(bp: &mut Bp, m: &Mission) -> Result<Node> {
         None
     };
     let corridor = corridor_view(bp)?;
+    let spectra = spectra_tab(bp, m)?;
     let open_tab = if flies_fixed_wing(m) { &fw } else { &vtol };
-    let mut tabs = vec![&vtol, &fw, &aero, &corridor];
+    let mut tabs = vec![&vtol, &fw, &aero, &corridor, &spectra];
     if let Some((est, raw)) = &sensing {
         tabs.extend([est, raw]);
     }
@@ -344,6 +345,36 @@ pub(super) fn flies_fixed_wing(m: &Mission) -> bool {
     m.phases
         .iter()
         .any(|p| matches!(p.phase, Phase::FixedWing { .. }))
+}
+
+/// The spectra: a tab per phase, a bar-chart view per signal group.
+fn spectra_tab(bp: &mut Bp, m: &Mission) -> Result<Node> {
+    let mut phases = Vec::new();
+    for (i, ph) in m.phases.iter().enumerate() {
+        let views = spectra::GROUPS
+            .iter()
+            .map(|g| {
+                let origin = format!("/{}", spectra::group_path(i, g.name));
+                bp.view("BarChart", g.title, &origin, &["$origin/**"])
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let refs: Vec<&Node> = views.iter().collect();
+        phases.push(bp.container(
+            bpc::ContainerKind::Vertical,
+            &format!("{i}: {}", ph.name),
+            &refs,
+            &[1.0, 1.0, 1.0],
+            None,
+        )?);
+    }
+    let refs: Vec<&Node> = phases.iter().collect();
+    bp.container(
+        bpc::ContainerKind::Tabs,
+        "spectra",
+        &refs,
+        &[],
+        refs.first().copied(),
+    )
 }
 
 /// The transition corridor: a 2D view framed on the chart.

@@ -197,6 +197,8 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
         quiet: cfg.quiet,
         notice: cfg.notice,
         flown: Flown::default(),
+        spectra: spectra::Collector::default(),
+        control_rate_hz: control_rate,
     };
     Ok(Opened {
         sink,

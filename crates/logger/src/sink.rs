@@ -42,6 +42,10 @@ pub struct RerunSink {
     pub(super) notice: fn(&str),
     /// The flown path on the transition corridor.
     pub(super) flown: Flown,
+    /// The current phase's rates and commands, for its spectra.
+    pub(super) spectra: spectra::Collector,
+    /// The control rate (Hz): every sample's rate.
+    pub(super) control_rate_hz: f64,
 }
 
 impl RerunSink {
@@ -94,6 +98,15 @@ impl RerunSink {
             _ => {}
         }
         Ok(())
+    }
+
+    fn log_spectra(&mut self, done: spectra::Finished) -> Result<()> {
+        self.each(done.t, |rec| {
+            for (path, chart) in &done.charts {
+                rec.log(path.as_str(), chart)?;
+            }
+            Ok(())
+        })
     }
 
     fn log_mode(&mut self, t: f64, mode: Mode) -> Result<()> {
@@ -265,6 +278,9 @@ impl Sink for RerunSink {
         for e in &out.events {
             self.log_event(e)?;
         }
+        if let Some(done) = self.spectra.push(s, self.control_rate_hz) {
+            self.log_spectra(done)?;
+        }
         if self.due(s) {
             self.log_row(s)?;
             self.unlogged = None;
@@ -279,6 +295,9 @@ impl Sink for RerunSink {
     fn finish(&mut self, report: &Report, dropped: u64) -> Result<(), SinkError> {
         if let Some(s) = self.unlogged.take() {
             self.log_row(&s)?;
+        }
+        if let Some(done) = self.spectra.finish(self.control_rate_hz) {
+            self.log_spectra(done)?;
         }
         let t = report.sim_time_s.max(self.last_t);
         let mut text = String::new();
