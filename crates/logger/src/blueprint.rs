@@ -164,9 +164,10 @@ impl Bp {
 
 /// Builds the default layout as blueprint messages; `window`: plots show
 /// that many seconds before the cursor instead of the whole flight.
-pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>> {
+pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Layout> {
+    let store = format!("{}-blueprint", new_recording_id());
     let (rec, storage) = RecordingStreamBuilder::new(APP_ID)
-        .recording_id(format!("{}-blueprint", new_recording_id()))
+        .recording_id(store.clone())
         .blueprint()
         .memory()?;
     rec.set_time_sequence("blueprint", 0);
@@ -185,7 +186,7 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
     };
 
     let left = left_column(&mut bp, m)?;
-    let right = right_column(&mut bp, m)?;
+    let (right, follow) = right_column(&mut bp, m, store)?;
     let root = bp.container(
         bpc::ContainerKind::Horizontal,
         "root",
@@ -221,46 +222,31 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Vec<LogMsg>>
         what: "building the layout".into(),
         source,
     })?;
-    Ok(storage.take())
+    Ok(Layout {
+        msgs: storage.take(),
+        follow,
+    })
 }
 
-/// The 3D view following the aircraft, the mode and phase lanes, and the
-/// tabs of the event log, the mission and the report.
-fn left_column(bp: &mut Bp, m: &Mission) -> Result<Node> {
-    let v3d = bp.view(
-        "3D",
-        "3D — NED world (trajectory colour = flight mode)",
-        "/world",
-        &["/world/**"],
-    )?;
-    let p0 = m.initial.state.p_ned;
-    let target = [p0.x as f32, p0.y as f32, p0.z as f32];
-    // The eye follows the aircraft: it tracks the centre of the bounding box of
-    // `camera_target` (invisible points around the CG), from the south-west, above.
-    bp.prop(
-        &v3d,
-        "EyeControls3D",
-        &bpa::EyeControls3D::new()
-            .with_kind(bpc::Eye3DKind::Orbital)
-            .with_position([target[0] - 3.5, target[1] - 3.0, target[2] - 1.8])
-            .with_look_target(target)
-            .with_eye_up([0.0_f32, 0.0, -1.0])
-            .with_tracking_entity(rerun::components::EntityPath(paths::CAMERA_TARGET.into())),
-    )?;
-    bp.prop(
-        &v3d,
-        "LineGrid3D",
-        &bpa::LineGrid3D::new()
-            .with_spacing(10.0_f32)
-            .with_color(Color::from_unmultiplied_rgba(200, 210, 200, 60)),
-    )?;
-    bp.hide(&v3d, paths::BODY_AXES)?;
-    bp.behave(
-        &v3d,
-        paths::CAMERA_TARGET,
-        bpa::EntityBehavior::new().with_interactive(rerun::components::Interactive(false.into())),
-    )?;
+/// The layout's messages, and how live viewers' tabs follow the flight.
+pub(super) struct Layout {
+    pub(super) msgs: Vec<LogMsg>,
+    pub(super) follow: Follow,
+}
 
+/// The two 3D views (the mission from above, the chase view following the
+/// aircraft), the mode and phase lanes, and the tabs of the event log, the
+/// mission and the report.
+fn left_column(bp: &mut Bp, m: &Mission) -> Result<Node> {
+    let overview = overview_view(bp, m)?;
+    let chase = chase_view(bp, m)?;
+    let views = bp.container(
+        bpc::ContainerKind::Horizontal,
+        "3D",
+        &[&overview, &chase],
+        &[1.0, 1.0],
+        None,
+    )?;
     let events = bp.view("TextLog", "events", "/events", &["$origin"])?;
     let modes = bp.view(
         "StateTimeline",
@@ -282,7 +268,7 @@ fn left_column(bp: &mut Bp, m: &Mission) -> Result<Node> {
     bp.container(
         bpc::ContainerKind::Vertical,
         "left",
-        &[&v3d, &modes, &logs],
+        &[&views, &modes, &logs],
         &[0.62, 0.14, 0.24],
         None,
     )
@@ -290,7 +276,7 @@ fn left_column(bp: &mut Bp, m: &Mission) -> Result<Node> {
 
 /// The loop tabs (VTOL, fixed wing, aerodynamics, corridor, and with
 /// sensors the estimate and the raw sensors) over the actuators.
-fn right_column(bp: &mut Bp, m: &Mission) -> Result<Node> {
+fn right_column(bp: &mut Bp, m: &Mission, store: String) -> Result<(Node, Follow)> {
     use ix::*;
     let vtol = bp.plots("VTOL loops", &[POS_NE, ALT, VZ, ATT_V, HEADING, RATE_P])?;
     let fw = bp.plots("fixed-wing loops", &[ROLL_PITCH, YAW, AIRSPEED, ALT])?;
@@ -329,13 +315,92 @@ fn right_column(bp: &mut Bp, m: &Mission) -> Result<Node> {
         &[1.0, 1.0, 1.0],
         None,
     )?;
-    bp.container(
+    let follow = Follow::new(store, &loops, &vtol, &fw, &corridor);
+    let right = bp.container(
         bpc::ContainerKind::Vertical,
         "right",
         &[&loops, &actuators],
         &[0.72, 0.28],
         None,
-    )
+    )?;
+    Ok((right, follow))
+}
+
+/// The 3D world with the whole mission in view: the eye frames the
+/// planned path from the south-west, above (a 4 km circuit fits).
+fn overview_view(bp: &mut Bp, m: &Mission) -> Result<Node> {
+    let v = bp.view(
+        "3D",
+        "3D — NED world (trajectory colour = flight mode)",
+        "/world",
+        &["/world/**"],
+    )?;
+    let path = plan(m).path;
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for p in &path {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let c: [f32; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+    let r = (0..3).map(|k| hi[k] - lo[k]).fold(0.0_f32, f32::max) * 0.6 + 8.0;
+    bp.prop(
+        &v,
+        "EyeControls3D",
+        &bpa::EyeControls3D::new()
+            .with_kind(bpc::Eye3DKind::Orbital)
+            .with_position([c[0] - r, c[1] - 0.8 * r, c[2] - 0.7 * r])
+            .with_look_target(c)
+            .with_eye_up([0.0_f32, 0.0, -1.0]),
+    )?;
+    bp.prop(
+        &v,
+        "LineGrid3D",
+        &bpa::LineGrid3D::new()
+            .with_spacing(10.0_f32)
+            .with_color(Color::from_unmultiplied_rgba(200, 210, 200, 60)),
+    )?;
+    bp.hide(&v, paths::BODY_AXES)?;
+    Ok(v)
+}
+
+/// The chase view: the eye follows the aircraft, tracking the centre of
+/// [`paths::CAMERA_TARGET`] (invisible points around the CG) from behind
+/// the start, south-west and above; drag to orbit around it.
+pub(super) fn chase_view(bp: &mut Bp, m: &Mission) -> Result<Node> {
+    let v = bp.view(
+        "3D",
+        "chase — the eye follows the aircraft",
+        "/world",
+        &["/world/**"],
+    )?;
+    let p0 = m.initial.state.p_ned;
+    let target = [p0.x as f32, p0.y as f32, p0.z as f32];
+    bp.prop(
+        &v,
+        "EyeControls3D",
+        &bpa::EyeControls3D::new()
+            .with_kind(bpc::Eye3DKind::Orbital)
+            .with_position([target[0] - 3.5, target[1] - 3.0, target[2] - 1.8])
+            .with_look_target(target)
+            .with_eye_up([0.0_f32, 0.0, -1.0])
+            .with_tracking_entity(rerun::components::EntityPath(paths::CAMERA_TARGET.into())),
+    )?;
+    bp.prop(
+        &v,
+        "LineGrid3D",
+        &bpa::LineGrid3D::new()
+            .with_spacing(10.0_f32)
+            .with_color(Color::from_unmultiplied_rgba(200, 210, 200, 60)),
+    )?;
+    bp.hide(&v, paths::BODY_AXES)?;
+    bp.behave(
+        &v,
+        paths::CAMERA_TARGET,
+        bpa::EntityBehavior::new().with_interactive(rerun::components::Interactive(false.into())),
+    )?;
+    Ok(v)
 }
 
 /// Whether the mission flies a fixed-wing phase: its circuit is then most

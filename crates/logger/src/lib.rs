@@ -96,6 +96,7 @@ mod blueprint;
 pub mod campaign;
 mod corridor;
 mod error;
+mod follow;
 mod live;
 mod modes;
 mod opening;
@@ -111,6 +112,7 @@ use angles::{Angles, Unwrap};
 use blueprint::*;
 pub use corridor::*;
 pub use error::{Error, Port};
+use follow::Follow;
 
 /// The logger's results: its own [`Error`] unless said otherwise.
 type Result<T, E = Error> = std::result::Result<T, E>;
@@ -229,7 +231,7 @@ mod tests {
         )
         .unwrap();
         for window in [None, Some(60.0)] {
-            let msgs = blueprint(&m, window).unwrap();
+            let msgs = blueprint(&m, window).unwrap().msgs;
             assert!(matches!(msgs.first(), Some(LogMsg::SetStoreInfo(_))));
             assert!(msgs.len() > 10);
         }

@@ -142,12 +142,14 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
         None => None,
     };
 
+    // The live viewers' tabs follow the flight mode.
+    let mut follow = None;
     // Computed once (≈0.6 s in a dev build), logged statically to each stream.
     let corridor = vskye_core::trim::default_corridor(&mission.airframe);
-    for (d, window) in file
+    for (d, window, is_live) in file
         .iter()
-        .map(|d| (d, None))
-        .chain(live.iter().map(|d| (d, cfg.live_plot_window_s)))
+        .map(|d| (d, None, false))
+        .chain(live.iter().map(|d| (d, cfg.live_plot_window_s, true)))
     {
         d.rec.set_log_tick_enabled(false);
         d.rec.set_log_time_enabled(false);
@@ -156,7 +158,11 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
             sensed::log_static_estimate(&d.rec)?;
         }
         log_corridor_columns(&d.rec, &mission.airframe, &corridor)?;
-        send_blueprint(&d.rec, &blueprint(mission, window)?);
+        let layout = blueprint(mission, window)?;
+        send_blueprint(&d.rec, &layout.msgs);
+        if is_live {
+            follow = Some(layout.follow);
+        }
     }
 
     let serving = serving_url.map(|url| Serving {
@@ -199,6 +205,7 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
         flown: Flown::default(),
         spectra: spectra::Collector::default(),
         control_rate_hz: control_rate,
+        follow,
     };
     Ok(Opened {
         sink,

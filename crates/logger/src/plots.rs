@@ -92,6 +92,7 @@ pub(super) mod ix {
     pub const SENS_ACCEL: usize = 21;
     pub const EST_BIAS: usize = 22;
     pub const WIND: usize = 23;
+    pub const EST_ALPHA: usize = 24;
 }
 
 /// True / estimated / raw colours of the sensor plots.
@@ -309,4 +310,12 @@ pub(super) const PLOTS: &[PlotDef] = &[
         ],
         hidden_from: 3,
     },
+    // Flying on sensors: the angle of attack the controllers read (the
+    // synthetic α of `estimator::flow` where it is air-relative) against
+    // the true one.
+    p(
+        "plots/estimate/alpha",
+        "angle of attack: true vs the controllers' estimate (deg)",
+        &[("α (deg)", TRUE_C), ("α^ (deg)", EST_C)],
+    ),
 ];

@@ -14,13 +14,14 @@ pub(super) const ESTIMATE_AXES: &str = "world/estimate/axes";
 pub(super) const GNSS: &str = "world/sensors/gnss";
 
 /// The true-vs-estimated plots (`plots/estimate/*`, tab "estimate vs truth").
-pub(super) const ESTIMATE_PLOTS: [usize; 6] = [
+pub(super) const ESTIMATE_PLOTS: [usize; 7] = [
     ix::EST_ATT_V,
     ix::EST_ATT_E,
     ix::EST_ATT_ERR,
     ix::EST_ALT,
     ix::EST_POS,
     ix::EST_AIRSPEED,
+    ix::EST_ALPHA,
 ];
 /// The raw sensors and the bias estimate (tab "sensors").
 pub(super) const SENSOR_PLOTS: [usize; 3] = [ix::SENS_GYRO, ix::SENS_ACCEL, ix::EST_BIAS];
@@ -161,6 +162,7 @@ pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], angles: &mut Angles, s: 
         e.pitot_airspeed_m_s.unwrap_or(nan),
         if e.airspeed_valid { 1.0 } else { 0.0 },
     ]);
+    bufs[EST_ALPHA].push(&[deg(s.alpha), deg(e.alpha_rad)]);
     let gy = e
         .gyro_rad_s
         .map_or([nan; 3], |w| [deg(w.x), deg(w.y), deg(w.z)]);

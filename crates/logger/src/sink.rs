@@ -46,6 +46,8 @@ pub struct RerunSink {
     pub(super) spectra: spectra::Collector,
     /// The control rate (Hz): every sample's rate.
     pub(super) control_rate_hz: f64,
+    /// The live viewers' tab switches (`None` without a live viewer).
+    pub(super) follow: Option<Follow>,
 }
 
 impl RerunSink {
@@ -115,6 +117,11 @@ impl RerunSink {
                 Ok(rec.log(paths::MODE, &StateChange::single(mode.name()))?)
             })?;
             self.mode = Some(mode);
+            if let (Some(f), Some(d)) = (&mut self.follow, &self.live) {
+                if let Some(msgs) = f.update(mode)? {
+                    follow::send_update(&d.rec, msgs);
+                }
+            }
         }
         Ok(())
     }

@@ -1,0 +1,42 @@
+#!/usr/bin/env python3
+"""Prints the rows of one plot (a `Scalars` entity) of a recording as JSON,
+read back with the real Rerun reader.
+
+    python3 tests/helpers/rrd_scalars.py FILE.rrd ENTITY
+
+Used by tests/rrd.rs; needs `pip install rerun-sdk==0.36.3`. Exit status 3:
+the reader is not installed. The output: [[t_ns, [value, ...]], ...] sorted
+by time, an empty list for a row that breaks the line.
+"""
+
+import json
+import sys
+import warnings
+
+warnings.simplefilter("ignore")
+
+
+def main():
+    try:
+        import pyarrow as pa
+        import rerun.experimental as rrx
+    except ImportError as e:
+        print(json.dumps({"error": f"rerun-sdk not installed: {e}"}))
+        sys.exit(3)
+    path, entity = sys.argv[1], sys.argv[2]
+    rows = []
+    for c in rrx.RrdReader(path).store().stream().to_chunks():
+        if c.entity_path != entity or c.is_static:
+            continue
+        rb = c.to_record_batch()
+        if "Scalars:scalars" not in rb.column_names:
+            continue
+        t = rb.column("sim_time").cast(pa.int64()).to_pylist()
+        for k, v in enumerate(rb.column("Scalars:scalars").to_pylist()):
+            rows.append([t[k], [x if x == x else None for x in (v or [])]])
+    rows.sort(key=lambda r: r[0])
+    print(json.dumps(rows))
+
+
+if __name__ == "__main__":
+    main()
