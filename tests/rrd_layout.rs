@@ -179,3 +179,99 @@ fn on_sensors_the_estimated_alpha_is_plotted_against_the_truth() {
         "the estimate is not the truth"
     );
 }
+
+/// A hop with a touch-down (take off to 5 m, 3 m north, land).
+const HOP: &str = r#"
+name = "hop"
+duration = 40.0
+[initial]
+kind = "ground"
+[[phases]]
+kind = "takeoff"
+altitude_m = 5.0
+[[phases]]
+kind = "vtol"
+speed_m_s = 2.0
+waypoints = [ { position_ned = [3.0, 0.0, -5.0], acceptance_radius_m = 0.5, hold_s = 1.0 } ]
+[[phases]]
+kind = "land"
+"#;
+
+/// The container entities named `name`.
+fn containers<'a>(bp: &'a Value, name: &str) -> Vec<&'a Value> {
+    bp["entities"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .filter(|(p, e)| {
+            p.starts_with("/container/")
+                && first(e, "ContainerBlueprint:display_name").and_then(Value::as_str) == Some(name)
+        })
+        .map(|(_, e)| e)
+        .collect()
+}
+
+#[test]
+fn a_campaign_recording_has_a_layout_made_for_it() {
+    if !reader_available("a_campaign_recording_has_a_layout_made_for_it") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("hop.toml"), HOP).unwrap();
+    let c = dir.path().join("c.toml");
+    std::fs::write(
+        &c,
+        "mission = \"hop.toml\"\nruns = 4\nseed = 3\n[vary]\n\"airframe.mass_kg\" = { uniform = [0.72, 0.78] }\n",
+    )
+    .unwrap();
+    let rrd = dir.path().join("c.rrd");
+    let out = bin()
+        .arg("sweep")
+        .arg(&c)
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .arg("--save")
+        .arg(&rrd)
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = common::rrd::summary(&rrd);
+    let entities = s["entities"].as_object().unwrap();
+    assert!(entities.contains_key("/outcomes/completed"), "{entities:?}");
+    assert!(entities.contains_key("/versus/touchdown.miss_m/airframe.mass_kg/axes/labels"));
+    let bps = helper("rrd_blueprint.py", &rrd, &[]);
+    let bp = &bps[0];
+    let world = views(bp, "every run");
+    assert_eq!(world.len(), 1, "the 3D overlay");
+    assert_eq!(views(bp, "outcomes").len(), 1);
+    // The headline histograms that exist (a hop has no transition), the
+    // scatter charts, the ISE histograms: a tab each.
+    for tab in ["headline", "versus", "ISE"] {
+        assert_eq!(containers(bp, tab).len(), 1, "{tab}");
+    }
+    let n = |tab: &str| {
+        containers(bp, tab)[0]["ContainerBlueprint:contents"][0]
+            .as_array()
+            .map_or(0, Vec::len)
+    };
+    assert_eq!(n("headline"), 2, "touch-down speed and miss");
+    assert!(n("ISE") >= 3);
+    let miss = views(bp, "touchdown.miss_m vs airframe.mass_kg");
+    assert_eq!(miss.len(), 1);
+    assert_eq!(
+        first(miss[0].1, "ViewBlueprint:space_origin").unwrap(),
+        "/versus/touchdown.miss_m/airframe.mass_kg"
+    );
+    // One chart per metric and key, and no other 2D view.
+    let charts = bp["entities"]
+        .as_object()
+        .unwrap()
+        .values()
+        .filter(|e| {
+            first(e, "ViewBlueprint:class_identifier").and_then(Value::as_str) == Some("2D")
+        })
+        .count();
+    assert_eq!(n("versus"), charts);
+    assert!(charts >= 2, "touch-down speed and miss against the mass");
+}

@@ -1,11 +1,14 @@
 //! Campaign recordings (`sweep --save`, `optimize --save`, feature `viz`):
 //! every run's trajectory overlaid in the 3D world coloured by outcome, a
 //! histogram of every metric, each headline metric against each varied
-//! key; and a study's convergence, evaluation by evaluation.
+//! key, the outcome counts, and a layout made for them
+//! ([`super::campaign_layout`]); and a study's convergence, evaluation by
+//! evaluation.
 
+use super::campaign_layout as layout;
 use rerun::{
-    BarChart, EntityPath, EntityPathPart, LineStrips3D, Points2D, RecordingStream,
-    RecordingStreamBuilder, Scalars, TextDocument, ViewCoordinates,
+    BarChart, EntityPath, EntityPathPart, LineStrips3D, RecordingStream, RecordingStreamBuilder,
+    Scalars, TextDocument, ViewCoordinates,
 };
 use std::path::Path;
 use vskye_core::campaign::optimize::{OptResult, Quantity, Study};
@@ -13,6 +16,8 @@ use vskye_core::campaign::runner::{Track, FIXED_METRICS};
 use vskye_core::campaign::spec::Campaign;
 use vskye_core::campaign::{Error, Sweep};
 
+/// Application id of campaign recordings (their layout matches it).
+pub const APP_ID: &str = "vskye-viz-campaign";
 /// Control steps between the kept positions of a run (2 Hz at 50 Hz).
 pub const TRACK_EVERY: u64 = 25;
 /// Bins of a histogram.
@@ -43,7 +48,7 @@ fn failed<E: std::error::Error + Send + Sync + 'static>(p: &Path) -> impl FnOnce
 }
 
 fn open(p: &Path, name: &str) -> Result<RecordingStream, Error> {
-    let rec = RecordingStreamBuilder::new("vskye-viz-campaign")
+    let rec = RecordingStreamBuilder::new(APP_ID)
         .recording_name(name)
         .save(p)
         .map_err(failed(p))?;
@@ -92,6 +97,20 @@ pub fn save_campaign(p: &Path, c: &Campaign, s: &Sweep, tracks: &[Track]) -> Res
                 .with_radii([0.3f32]),
         ))?;
     }
+    // The outcome counts: a bar per outcome, named (the chart's legend) and coloured.
+    for (i, (outcome, n)) in s.summary.outcomes.iter().enumerate() {
+        e(rec.log_static(
+            path(&["outcomes", outcome]),
+            &BarChart::new(vec![*n as f64])
+                .with_abscissa(vec![i as f64])
+                .with_color(outcome_color(outcome)),
+        ))?;
+    }
+    let mut contents = layout::Contents {
+        app_id: APP_ID,
+        histograms: Vec::new(),
+        versus: Vec::new(),
+    };
     let colors: Vec<[u8; 4]> = s.rows.iter().map(|r| outcome_color(&r.outcome)).collect();
     for (j, m) in s.columns.metrics.iter().enumerate() {
         let v: Vec<f64> = s
@@ -104,6 +123,9 @@ pub fn save_campaign(p: &Path, c: &Campaign, s: &Sweep, tracks: &[Track]) -> Res
             continue;
         }
         let (centres, counts, width) = histogram(&v);
+        contents
+            .histograms
+            .push((m.clone(), path(&["histograms", m])));
         e(rec.log_static(
             path(&["histograms", m]),
             &BarChart::new(counts)
@@ -115,7 +137,7 @@ pub fn save_campaign(p: &Path, c: &Campaign, s: &Sweep, tracks: &[Track]) -> Res
             continue;
         }
         for (k, key) in s.columns.keys.iter().enumerate() {
-            let pts: Vec<([f32; 2], [u8; 4])> = s
+            let pts: Vec<([f64; 2], [u8; 4])> = s
                 .rows
                 .iter()
                 .zip(&colors)
@@ -123,17 +145,16 @@ pub fn save_campaign(p: &Path, c: &Campaign, s: &Sweep, tracks: &[Track]) -> Res
                     let x = r.values[k]
                         .as_float()
                         .or(r.values[k].as_integer().map(|i| i as f64))?;
-                    Some(([x as f32, r.metrics[j]? as f32], *col))
+                    Some(([x, r.metrics[j]?], *col))
                 })
                 .collect();
             if pts.is_empty() {
                 continue;
             }
             let (xy, col): (Vec<_>, Vec<_>) = pts.into_iter().unzip();
-            e(rec.log_static(
-                path(&["versus", m, key]),
-                &Points2D::new(xy).with_colors(col),
-            ))?;
+            let at = path(&["versus", m, key]);
+            e(layout::log_versus(&rec, &at, (key, m), &xy, &col))?;
+            contents.versus.push((m.clone(), key.clone(), at));
         }
     }
     e(rec.log_static(
@@ -146,6 +167,7 @@ pub fn save_campaign(p: &Path, c: &Campaign, s: &Sweep, tracks: &[Track]) -> Res
             s.summary.table()
         )),
     ))?;
+    layout::send(&rec, &contents).map_err(failed(p))?;
     finish(rec, p)
 }
 

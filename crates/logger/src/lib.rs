@@ -94,6 +94,7 @@ const TRAJ_SEGMENT: usize = 25;
 mod angles;
 mod blueprint;
 pub mod campaign;
+pub mod campaign_layout;
 mod corridor;
 mod error;
 mod follow;
