@@ -44,6 +44,9 @@ pub enum Command {
     Sweep(super::campaign::SweepArgs),
     /// Optimise mission parameters over a campaign.
     Optimize(super::campaign::OptimizeArgs),
+    /// Fly missions (and values of `--vary` keys) in parallel and compare
+    /// them in one recording.
+    Compare(super::compare::CompareArgs),
 }
 
 #[derive(Args, Debug)]

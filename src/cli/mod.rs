@@ -29,6 +29,7 @@ macro_rules! out {
 mod args;
 mod bench;
 mod campaign;
+mod compare;
 mod csv;
 mod fly;
 mod keys;
@@ -53,6 +54,7 @@ pub fn main(cli: Cli) -> Result<i32> {
         None => fly::fly(cli.fly),
         Some(Command::Sweep(a)) => campaign::sweep_main(a),
         Some(Command::Optimize(a)) => campaign::optimize_main(a),
+        Some(Command::Compare(a)) => compare::main(a),
         Some(Command::Check { mission }) => {
             // Validates and plans without flying; the first error (file,
             // line, column, field, reason) exits with status 2.

@@ -95,6 +95,7 @@ mod angles;
 mod blueprint;
 pub mod campaign;
 pub mod campaign_layout;
+pub mod compare;
 mod corridor;
 mod error;
 mod follow;

@@ -155,6 +155,8 @@ pub(super) struct Rows {
     pub(super) sensed: super::sensed::SensedRows,
     pub(super) gates: Vec<Gate>,
     pub(super) angles: Angles,
+    /// Prefix of every entity path ("" for a single flight).
+    pub(super) prefix: String,
 }
 
 /// What changes rarely is logged only when it changes.
@@ -217,9 +219,12 @@ impl Rows {
         if self.t.is_empty() {
             return Ok(());
         }
+        // Entity paths under `prefix` (a compared flight's `flights/<label>/`).
+        let pre = self.prefix.clone();
+        let at = |path: &str| format!("{pre}{path}");
         let time = || TimeColumn::new_duration_secs(TIMELINE, self.t.iter().copied());
         rec.send_columns(
-            paths::WIND,
+            at(paths::WIND),
             [time()],
             Arrows3D::update_fields()
                 .with_origins(self.pos.iter().copied())
@@ -227,7 +232,7 @@ impl Rows {
                 .columns_of_unit_batches()?,
         )?;
         rec.send_columns(
-            paths::AIRCRAFT,
+            at(paths::AIRCRAFT),
             [time()],
             Transform3D::update_fields()
                 .with_many_translation(self.pos.drain(..))
@@ -236,14 +241,14 @@ impl Rows {
         )?;
         for (i, path) in [paths::ROTOR_R, paths::ROTOR_L].into_iter().enumerate() {
             rec.send_columns(
-                path,
+                at(path),
                 [time()],
                 Transform3D::update_fields()
                     .with_many_quaternion(self.rotor_q[i].drain(..))
                     .columns_of_unit_batches()?,
             )?;
             rec.send_columns(
-                format!("{path}/thrust"),
+                at(&format!("{path}/thrust")),
                 [time()],
                 Arrows3D::update_fields()
                     .with_vectors(self.thrust_vec[i].drain(..))
@@ -252,7 +257,7 @@ impl Rows {
         }
         if !self.setpoint_t.is_empty() {
             rec.send_columns(
-                paths::SETPOINT,
+                at(paths::SETPOINT),
                 [TimeColumn::new_duration_secs(
                     TIMELINE,
                     self.setpoint_t.drain(..),
@@ -267,13 +272,13 @@ impl Rows {
                 continue;
             }
             rec.send_columns(
-                def.path,
+                at(def.path),
                 [TimeColumn::new_duration_secs(TIMELINE, buf.t.drain(..))],
                 Scalars::new(buf.values.drain(..)).columns(std::mem::take(&mut buf.lengths))?,
             )?;
             buf.clear();
         }
-        self.sensed.send(rec)?;
+        self.sensed.send(rec, &pre)?;
         self.t.clear();
         Ok(())
     }

@@ -77,10 +77,10 @@ impl SensedRows {
         }
     }
 
-    pub(super) fn send(&mut self, rec: &RecordingStream) -> Result<()> {
+    pub(super) fn send(&mut self, rec: &RecordingStream, prefix: &str) -> Result<()> {
         if !self.t.is_empty() {
             rec.send_columns(
-                ESTIMATE,
+                format!("{prefix}{ESTIMATE}"),
                 [TimeColumn::new_duration_secs(TIMELINE, self.t.drain(..))],
                 Transform3D::update_fields()
                     .with_many_translation(self.pos.drain(..))
@@ -96,7 +96,7 @@ impl SensedRows {
             self.gnss.push(p);
             rec.set_duration_secs(TIMELINE, t);
             rec.log(
-                format!("{GNSS}/{}", self.gnss_batch),
+                format!("{prefix}{GNSS}/{}", self.gnss_batch),
                 &Points3D::new(self.gnss.iter().copied())
                     .with_radii([0.15_f32])
                     .with_colors([rgb(255, 220, 60)]),
