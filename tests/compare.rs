@@ -9,7 +9,6 @@ use common::cli::{bin, stderr, stdout};
 use common::mission_path as mission;
 use serde_json::Value;
 use std::path::Path;
-use std::process::Command;
 
 /// The varied comparison of the step schedule.
 const GAINS: &str = r#"controller.gains=["tuned","published"]"#;
@@ -95,6 +94,7 @@ fn vary_flies_each_value_and_the_report_names_the_key() {
 mod recording {
     use super::*;
     use common::rrd::{reader_available, summary};
+    use std::process::Command;
 
     /// The rows of one entity (tests/helpers/rrd_scalars.py).
     fn entity_rows(rrd: &Path, entity: &str) -> Vec<Value> {

@@ -56,6 +56,8 @@ struct Planned {
 /// A flown flight.
 struct Flown {
     planned: Planned,
+    /// Every control step, for the recording (unused without the logger).
+    #[cfg_attr(not(feature = "viz"), allow(dead_code))]
     samples: Vec<Sample>,
     report: Report,
     metrics: Vec<(String, Option<f64>)>,

@@ -90,7 +90,7 @@ pub fn welch(x: &[f64], fs_hz: f64, segment: usize) -> Option<Psd> {
         .map(|(k, a)| {
             // One-sided: the negative frequencies fold onto the positive
             // ones, except DC and (n even) the Nyquist bin, which have no twin.
-            let twin = k != 0 && !(n % 2 == 0 && k == n / 2);
+            let twin = k != 0 && !(n.is_multiple_of(2) && k == n / 2);
             a * scale * if twin { 2.0 } else { 1.0 }
         })
         .collect();

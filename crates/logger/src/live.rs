@@ -1,8 +1,10 @@
 //! Live destinations: a bounded, lossy queue and a forwarding thread per
 //! viewer, so a slow or vanished viewer never holds up the flight.
 
+use super::Error;
+#[cfg(feature = "serve")]
+use super::Port;
 use super::*;
-use super::{Error, Port};
 
 #[derive(Default)]
 pub(super) struct LiveStats {
