@@ -160,26 +160,14 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
         log_corridor_columns(&d.rec, &mission.airframe, &corridor)?;
         let layout = blueprint(mission, window)?;
         send_blueprint(&d.rec, &layout.msgs);
-        if is_live {
-            follow = Some(layout.follow);
-        }
+        follow = follow.or(is_live.then_some(layout.follow));
     }
 
     let serving = serving_url.map(|url| Serving {
         viewer_url: url,
         rec: live.as_ref().map(|d| d.rec.clone()),
     });
-    let live_names = cfg
-        .live
-        .iter()
-        .map(|t| match t {
-            LiveTarget::Spawn { port } => format!("spawned, port {port}"),
-            LiveTarget::Connect { url } => url.clone(),
-            LiveTarget::Serve {
-                bind, grpc_port, ..
-            } => format!("served on {bind}:{grpc_port}"),
-        })
-        .collect();
+    let live_names = cfg.live.iter().map(live_name).collect();
     let sink = RerunSink {
         file,
         live,
@@ -212,6 +200,17 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
         serving,
         banner,
     })
+}
+
+/// How a live destination is named in the notices.
+fn live_name(t: &LiveTarget) -> String {
+    match t {
+        LiveTarget::Spawn { port } => format!("spawned, port {port}"),
+        LiveTarget::Connect { url } => url.clone(),
+        LiveTarget::Serve {
+            bind, grpc_port, ..
+        } => format!("served on {bind}:{grpc_port}"),
+    }
 }
 
 fn check_writable(path: &Path) -> Result<(), Error> {
