@@ -142,12 +142,14 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
         None => None,
     };
 
+    // The live viewers' tabs follow the flight mode.
+    let mut follow = None;
     // Computed once (≈0.6 s in a dev build), logged statically to each stream.
     let corridor = vskye_core::trim::default_corridor(&mission.airframe);
-    for (d, window) in file
+    for (d, window, is_live) in file
         .iter()
-        .map(|d| (d, None))
-        .chain(live.iter().map(|d| (d, cfg.live_plot_window_s)))
+        .map(|d| (d, None, false))
+        .chain(live.iter().map(|d| (d, cfg.live_plot_window_s, true)))
     {
         d.rec.set_log_tick_enabled(false);
         d.rec.set_log_time_enabled(false);
@@ -156,24 +158,16 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
             sensed::log_static_estimate(&d.rec)?;
         }
         log_corridor_columns(&d.rec, &mission.airframe, &corridor)?;
-        send_blueprint(&d.rec, &blueprint(mission, window)?);
+        let layout = blueprint(mission, window)?;
+        send_blueprint(&d.rec, &layout.msgs);
+        follow = follow.or(is_live.then_some(layout.follow));
     }
 
     let serving = serving_url.map(|url| Serving {
         viewer_url: url,
         rec: live.as_ref().map(|d| d.rec.clone()),
     });
-    let live_names = cfg
-        .live
-        .iter()
-        .map(|t| match t {
-            LiveTarget::Spawn { port } => format!("spawned, port {port}"),
-            LiveTarget::Connect { url } => url.clone(),
-            LiveTarget::Serve {
-                bind, grpc_port, ..
-            } => format!("served on {bind}:{grpc_port}"),
-        })
-        .collect();
+    let live_names = cfg.live.iter().map(live_name).collect();
     let sink = RerunSink {
         file,
         live,
@@ -197,12 +191,26 @@ pub fn open(cfg: &RerunConfig, mission: &Mission) -> Result<Opened, Error> {
         quiet: cfg.quiet,
         notice: cfg.notice,
         flown: Flown::default(),
+        spectra: spectra::Collector::default(),
+        control_rate_hz: control_rate,
+        follow,
     };
     Ok(Opened {
         sink,
         serving,
         banner,
     })
+}
+
+/// How a live destination is named in the notices.
+fn live_name(t: &LiveTarget) -> String {
+    match t {
+        LiveTarget::Spawn { port } => format!("spawned, port {port}"),
+        LiveTarget::Connect { url } => url.clone(),
+        LiveTarget::Serve {
+            bind, grpc_port, ..
+        } => format!("served on {bind}:{grpc_port}"),
+    }
 }
 
 fn check_writable(path: &Path) -> Result<(), Error> {

@@ -14,13 +14,14 @@ pub(super) const ESTIMATE_AXES: &str = "world/estimate/axes";
 pub(super) const GNSS: &str = "world/sensors/gnss";
 
 /// The true-vs-estimated plots (`plots/estimate/*`, tab "estimate vs truth").
-pub(super) const ESTIMATE_PLOTS: [usize; 6] = [
+pub(super) const ESTIMATE_PLOTS: [usize; 7] = [
     ix::EST_ATT_V,
     ix::EST_ATT_E,
     ix::EST_ATT_ERR,
     ix::EST_ALT,
     ix::EST_POS,
     ix::EST_AIRSPEED,
+    ix::EST_ALPHA,
 ];
 /// The raw sensors and the bias estimate (tab "sensors").
 pub(super) const SENSOR_PLOTS: [usize; 3] = [ix::SENS_GYRO, ix::SENS_ACCEL, ix::EST_BIAS];
@@ -76,10 +77,10 @@ impl SensedRows {
         }
     }
 
-    pub(super) fn send(&mut self, rec: &RecordingStream) -> Result<()> {
+    pub(super) fn send(&mut self, rec: &RecordingStream, prefix: &str) -> Result<()> {
         if !self.t.is_empty() {
             rec.send_columns(
-                ESTIMATE,
+                format!("{prefix}{ESTIMATE}"),
                 [TimeColumn::new_duration_secs(TIMELINE, self.t.drain(..))],
                 Transform3D::update_fields()
                     .with_many_translation(self.pos.drain(..))
@@ -95,7 +96,7 @@ impl SensedRows {
             self.gnss.push(p);
             rec.set_duration_secs(TIMELINE, t);
             rec.log(
-                format!("{GNSS}/{}", self.gnss_batch),
+                format!("{prefix}{GNSS}/{}", self.gnss_batch),
                 &Points3D::new(self.gnss.iter().copied())
                     .with_radii([0.15_f32])
                     .with_colors([rgb(255, 220, 60)]),
@@ -108,7 +109,7 @@ impl SensedRows {
 /// The estimate and raw-sensor plot rows of a sample (nothing with
 /// sensors off: zero-length rows). Missing values (a sensor with no
 /// reading this period) are NaN so every series keeps its index.
-pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], s: &Sample) {
+pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], angles: &mut Angles, s: &Sample) {
     use ix::*;
     let Some(e) = s.sensed.as_deref().filter(|e| e.valid) else {
         for i in ESTIMATE_PLOTS.into_iter().chain(SENSOR_PLOTS) {
@@ -122,14 +123,24 @@ pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], s: &Sample) {
     let pair = |t: [f64; 3], e: [f64; 3]| [t[0], t[1], t[2], e[0], e[1], e[2]].map(deg);
     let vertical = |v: vskye_core::frames::VerticalEuler| [v.theta_v, v.psi_v, v.phi_v];
     let euler = |a: vskye_core::frames::Euler| [a.roll, a.pitch, a.yaw];
-    bufs[EST_ATT_V].push(&pair(
+    // The heading and the yaw unwrapped, their estimates on the same branch.
+    let on_branch = |mut v: [f64; 6], unwrap: &mut Unwrap| {
+        v[2] = unwrap.next(v[2]);
+        v[5] = angles::same_branch(v[2], v[5]);
+        v
+    };
+    let att_v = pair(
         vertical(s.vertical),
         vertical(vskye_core::frames::vertical_from_quat(&e.q)),
-    ));
-    bufs[EST_ATT_E].push(&pair(
+    );
+    // The φ_v plot beside it is the VTOL heading's (same gate, same branch).
+    let mut heading = angles.heading;
+    bufs[EST_ATT_V].push(&on_branch(att_v, &mut heading));
+    let att_e = pair(
         euler(s.euler),
         euler(vskye_core::frames::euler_from_quat(&e.q)),
-    ));
+    );
+    bufs[EST_ATT_E].push(&on_branch(att_e, &mut angles.est_yaw));
     bufs[EST_ATT_ERR].push(&[deg(e.q.angle_to(&s.state.attitude()))]);
     bufs[EST_ALT].push(&[
         -s.state.p_ned.z,
@@ -151,6 +162,7 @@ pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], s: &Sample) {
         e.pitot_airspeed_m_s.unwrap_or(nan),
         if e.airspeed_valid { 1.0 } else { 0.0 },
     ]);
+    bufs[EST_ALPHA].push(&[deg(s.alpha), deg(e.alpha_rad)]);
     let gy = e
         .gyro_rad_s
         .map_or([nan; 3], |w| [deg(w.x), deg(w.y), deg(w.z)]);
