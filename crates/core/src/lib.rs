@@ -9,7 +9,6 @@
 //! `vskye-logger` crate, the command line (flags, terminal, progress bars,
 //! exit status) the `vskye-viz` binary.
 #![warn(missing_docs)]
-
 #![warn(missing_docs)]
 
 pub mod aerodynamics;
@@ -20,6 +19,7 @@ pub mod control;
 pub mod dynamics;
 pub mod estimator;
 mod fastmath;
+pub mod faults;
 pub mod frames;
 pub mod keyboard;
 pub mod linear;

@@ -193,6 +193,9 @@ pub struct Sample {
     /// The air at the aircraft, held from `t` to `t + Ts` (m/s, NED): its
     /// total is what the air data above are computed with.
     pub wind: crate::atmosphere::WindSample,
+    /// The kinds of injected fault active this step (`[[faults]]`; empty
+    /// without any).
+    pub faults: crate::faults::FaultSet,
 }
 
 /// One control step of the sensors and the estimator: the estimate the
@@ -271,6 +274,7 @@ impl EventKind {
     pub(crate) fn default_level(&self) -> Level {
         match self {
             EventKind::Crash { .. } => Level::Critical,
+            EventKind::Fault { cleared: false, .. } => Level::Warning,
             EventKind::SetpointChange { .. } => Level::Debug,
             _ => Level::Info,
         }
@@ -325,6 +329,15 @@ pub enum EventKind {
         /// Why (a hard landing, a ground strike, a numerical blow-up).
         reason: String,
     },
+    /// An injected fault (`[[faults]]`) began or cleared: what the mission
+    /// did to the aircraft, not anything the autopilot noticed.
+    Fault {
+        /// The fault: kind, side or sensor and axis, value.
+        #[serde(flatten)]
+        fault: crate::faults::FaultInfo,
+        /// False when it begins, true when its `duration_s` is over.
+        cleared: bool,
+    },
     /// A free-form notice.
     Info {
         /// The notice.
@@ -359,6 +372,10 @@ impl fmt::Display for EventKind {
                 )
             }
             EventKind::Crash { reason } => write!(f, "CRASH: {reason}"),
+            EventKind::Fault { fault, cleared } => {
+                let what = if *cleared { "cleared" } else { "injected" };
+                write!(f, "fault {what}: {fault}")
+            }
             EventKind::Info { message } => f.write_str(message),
         }
     }

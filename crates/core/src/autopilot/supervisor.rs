@@ -14,9 +14,9 @@
 //! The mission side (modes, events, transition records, phase changes)
 //! stays with the simulation, which asks the supervisor to hand over.
 
-use crate::autopilot::gains::GainsError;
 use crate::autopilot::back_transition::{BackTransitionController, BackTransitionParams};
 use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains};
+use crate::autopilot::gains::GainsError;
 use crate::autopilot::landing::{LandReason, LandingController, LandingParams};
 use crate::autopilot::transition::{TransitionController, TransitionParams};
 use crate::autopilot::vtol::VtolController;
@@ -86,7 +86,12 @@ impl Supervisor {
 
     /// A level start: the fixed-wing loops fly from the first step,
     /// started at the applied command and the estimate `est`.
-    pub fn start_level(&mut self, af: &Airframe, ts: f64, est: &Estimate) -> Result<(), GainsError> {
+    pub fn start_level(
+        &mut self,
+        af: &Airframe,
+        ts: f64,
+        est: &Estimate,
+    ) -> Result<(), GainsError> {
         let gains = self.fw_gains.clone()?;
         let mut fw = FixedWingController::new(af, &gains, ts);
         fw.start(&unmix(&self.applied), est);
@@ -337,10 +342,7 @@ mod tests {
         let af = Airframe::default();
         let e = at_rest(30.0, false);
         let tp = TransitionParams::default();
-        assert_eq!(
-            s.begin_transition(&af, &tp, TS, &e),
-            Err(failed())
-        );
+        assert_eq!(s.begin_transition(&af, &tp, TS, &e), Err(failed()));
         let (bp, wind) = (BackTransitionParams::default(), WindParams::default());
         assert!(s.begin_back_transition(&af, &bp, &wind, TS, &e).is_err());
         assert!(s.rotor_borne() && !s.fixed_wing());

@@ -22,6 +22,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use std::fmt;
 use std::path::Path;
 
+mod faults;
 mod initial;
 mod inputs;
 mod located;
@@ -33,6 +34,7 @@ mod wind;
 
 pub use crate::autopilot::gains::{GainSet, Gains};
 pub use crate::params::suggest;
+pub use faults::FaultSpec;
 use initial::*;
 use inputs::*;
 use located::*;
@@ -205,6 +207,8 @@ pub struct Mission {
     /// The sensor set; the controllers fly on the estimator when enabled.
     pub sensors: crate::sensors::SensorsConfig,
     pub estimator: crate::estimator::EstimatorParams,
+    /// `[[faults]]`, checked, in file order (none: a perfect aircraft).
+    pub faults: Vec<crate::faults::Fault>,
 }
 
 /// Default VTOL acceptance radius (m).
@@ -342,6 +346,11 @@ impl Mission {
         let (gains, back_transition) =
             check_controller(ctx, &spec.controller, &airframe, opts.gains)?;
         check_sensing(ctx, &spec.sensors, &spec.estimator)?;
+        let faults = faults::check(
+            ctx,
+            &spec.faults,
+            spec.sensors.enabled && spec.actuators.is_empty(),
+        )?;
         let wind_control = match &spec.controller.wind {
             Some(over) => manoeuvre_params(over).map_err(|p| ctx.problem(p))?,
             None => Default::default(),
@@ -351,6 +360,7 @@ impl Mission {
             None => Default::default(),
         };
         Ok(Mission {
+            faults,
             wind_control,
             landing,
             inputs,

@@ -227,6 +227,9 @@ pub struct MissionSpec {
     /// `[estimator]`: its options (used when sensors are on).
     #[serde(default)]
     pub estimator: crate::estimator::EstimatorParams,
+    /// `[[faults]]`: injected sensor and actuator faults (none by default).
+    #[serde(default)]
+    pub faults: Vec<super::FaultSpec>,
 }
 
 /// One `[[inputs]]` entry: a live setpoint change at time `t` (s); the

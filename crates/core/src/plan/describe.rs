@@ -33,6 +33,7 @@ pub fn describe(m: &Mission) -> String {
             m.inputs.len()
         );
     }
+    describe_faults(&mut s, m);
     let _ = writeln!(
         s,
         "  total: ≈ {}, {} flown",
@@ -49,6 +50,25 @@ pub fn describe(m: &Mission) -> String {
         }
     }
     s
+}
+
+/// The injected faults, one line each: when, for how long, what.
+fn describe_faults(s: &mut String, m: &Mission) {
+    if m.faults.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "  faults ({} injected, none detected yet):",
+        m.faults.len()
+    );
+    for f in &m.faults {
+        let until = match f.duration_s {
+            Some(d) => format!("for {}", fmt_s(d)),
+            None => "for good".to_string(),
+        };
+        let _ = writeln!(s, "    t = {} {until}: {}", fmt_s(f.t_s), f.info());
+    }
 }
 
 /// Where and how the flight starts, the air, the gains (and what

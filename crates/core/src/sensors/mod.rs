@@ -320,6 +320,9 @@ pub struct SensorSuite {
     pub baro: Barometer,
     pub gnss: Gnss,
     pub pitot: Pitot,
+    /// Injected faults, applied to each sample as it is delivered (none
+    /// by default: the suite skips them).
+    pub faults: crate::faults::SensorFaults,
 }
 
 impl SensorSuite {
@@ -338,7 +341,14 @@ impl SensorSuite {
             baro: Barometer::new(&cfg.baro, seed),
             gnss: Gnss::new(&cfg.gnss, seed),
             pitot: Pitot::new(&cfg.pitot, seed),
+            faults: Default::default(),
         }
+    }
+
+    /// The suite with `faults` injected into its samples.
+    pub fn with_faults(mut self, faults: crate::faults::SensorFaults) -> Self {
+        self.faults = faults;
+        self
     }
 
     /// The earliest time (s) at which `sample` will have something to do:
@@ -384,7 +394,10 @@ impl SensorSuite {
     /// `f_body` taken as the means over the period; without `imu` (the
     /// first instant, which ends no block) the IMU is left out.
     pub fn sample_block(&mut self, truth: &Truth, imu: bool, out: &mut Readings) {
-        if let Some(s) = imu.then(|| self.imu.sample_block(truth)).flatten() {
+        if let Some(mut s) = imu.then(|| self.imu.sample_block(truth)).flatten() {
+            if !self.faults.is_empty() {
+                self.faults.imu(&mut s);
+            }
             out.imu.push(s);
         }
         self.sample_aiding(truth, out);
@@ -394,7 +407,10 @@ impl SensorSuite {
     /// at every physics substep (times non-decreasing); a sensor whose
     /// instant falls between two calls samples at the later call.
     pub fn sample(&mut self, truth: &Truth, out: &mut Readings) {
-        if let Some(s) = self.imu.sample(truth) {
+        if let Some(mut s) = self.imu.sample(truth) {
+            if !self.faults.is_empty() {
+                self.faults.imu(&mut s);
+            }
             out.imu.push(s);
         }
         self.sample_aiding(truth, out);
@@ -402,16 +418,29 @@ impl SensorSuite {
 
     /// The sensors other than the IMU.
     fn sample_aiding(&mut self, truth: &Truth, out: &mut Readings) {
-        if let Some(s) = self.mag.sample(truth) {
+        let faulty = !self.faults.is_empty();
+        if let Some(mut s) = self.mag.sample(truth) {
+            if faulty {
+                self.faults.mag(&mut s, &truth.q);
+            }
             out.mag = Some(s);
         }
-        if let Some(s) = self.baro.sample(truth) {
+        if let Some(mut s) = self.baro.sample(truth) {
+            if faulty {
+                self.faults.baro(&mut s);
+            }
             out.baro = Some(s);
         }
         if let Some(s) = self.gnss.sample(truth) {
-            out.gnss = Some(s);
+            // A lost fix is not delivered: an earlier one of the period stays.
+            if let Some(s) = if faulty { self.faults.gnss(s) } else { Some(s) } {
+                out.gnss = Some(s);
+            }
         }
-        if let Some(s) = self.pitot.sample(truth) {
+        if let Some(mut s) = self.pitot.sample(truth) {
+            if faulty {
+                self.faults.pitot(&mut s);
+            }
             out.pitot = Some(s);
         }
     }

@@ -95,6 +95,16 @@ pub struct Simulation {
     /// Wind laws: the hover is turning to this transition bearing (rad)
     /// before the transition starts.
     aligning: Option<f64>,
+    /// The injected faults' bookkeeping and actuator effects (`None`
+    /// without `[[faults]]`: nothing runs for them).
+    faults: Option<Box<Faults>>,
+}
+
+/// A flight's injected faults: their start and end for the log, and the
+/// actuator faults between the command and the plant.
+struct Faults {
+    log: crate::faults::FaultLog,
+    actuators: crate::faults::ActuatorFaults,
 }
 
 /// One step's output.
@@ -200,6 +210,12 @@ impl Simulation {
             applied: Vec::new(),
             scripted: Default::default(),
             sensing: None,
+            faults: (!mission.faults.is_empty()).then(|| {
+                Box::new(Faults {
+                    log: crate::faults::FaultLog::new(&mission.faults),
+                    actuators: crate::faults::ActuatorFaults::new(&mission.faults),
+                })
+            }),
             mission,
         };
         if sim.mission.sensors.enabled && sim.mode != Mode::OpenLoop {
@@ -303,6 +319,7 @@ impl Simulation {
             self.apply(c);
         }
         let t = self.time();
+        let active_faults = self.fault_events(t);
         let wind = self.air.update(t, self.ts, &mut self.plant);
         let s = self.plant.state;
         let mut refs_out = References::default();
@@ -375,6 +392,7 @@ impl Simulation {
                 / weight,
             sensed: self.sensing.as_ref().map(|s| Box::new(s.sensed)),
             wind,
+            faults: active_faults,
         };
         if self.outcome.is_none() && t >= self.cap_s - 1e-9 {
             if self.mode == Mode::OpenLoop {
@@ -398,7 +416,14 @@ impl Simulation {
         if self.outcome.is_some() {
             self.final_emitted = true;
         } else {
-            self.integrate(&cmd);
+            // The controller's command as the faulty actuators deliver it.
+            let plant_cmd = match self.faults.as_mut() {
+                Some(f) if !f.actuators.is_empty() => {
+                    f.actuators.apply(t, &cmd, &self.plant.actuators.actual)
+                }
+                _ => cmd,
+            };
+            self.integrate(&plant_cmd);
         }
         self.step += 1;
         StepOutput {
@@ -458,6 +483,22 @@ impl Simulation {
                 return;
             }
         }
+    }
+
+    /// The faults that began or cleared at `t_s` on the event log; the
+    /// kinds active now.
+    fn fault_events(&mut self, t_s: f64) -> crate::faults::FaultSet {
+        let Some(f) = self.faults.as_mut() else {
+            return Default::default();
+        };
+        let (changes, set) = f.log.update(t_s);
+        for (fault, began) in changes {
+            self.emit(EventKind::Fault {
+                fault,
+                cleared: !began,
+            });
+        }
+        set
     }
 
     /// Runs to the end with no sink; returns every sample (for tests).

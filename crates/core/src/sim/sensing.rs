@@ -128,7 +128,14 @@ impl Sensing {
             v_ned: s.v_ned(),
         };
         let est = Estimator::new(&mission.estimator, &init);
-        let suite = SensorSuite::new(&mission.sensors, mission.seed);
+        let mut suite = SensorSuite::new(&mission.sensors, mission.seed);
+        if !mission.faults.is_empty() {
+            suite = suite.with_faults(crate::faults::SensorFaults::new(
+                &mission.faults,
+                mission.estimator.airspeed.rho_kg_m3,
+                mission.sensors.baro.ground_pressure_pa,
+            ));
+        }
         let per_period = suite.samples_per_control_period(mission.timing.control_period_s);
         let e = *est.estimate();
         let truth = Estimate::from_truth(s, &plant.loads().aero, plant.on_ground);
