@@ -787,6 +787,35 @@ mod tests {
     }
 
     #[test]
+    fn a_degraded_motor_gives_its_fraction_of_thrust_and_reaction_torque() {
+        use crate::rotors::RotorLoads;
+        let af = crate::params::Airframe::default();
+        let mut faults = ActuatorFaults::new(&[fault(
+            0.0,
+            None,
+            Effect::MotorDegraded {
+                side: Side::Right,
+                fraction: 0.7,
+            },
+        )]);
+        // The left rotor idle: every load below is the right rotor's.
+        let cmd = Actuators {
+            delta_r: -0.45,
+            delta_l: 0.0,
+            lambda_r: 0.3,
+            lambda_l: 0.0,
+        };
+        let clean = RotorLoads::new(&af, &cmd);
+        let weak = RotorLoads::new(&af, &faults.apply(0.0, &cmd, &cmd));
+        let close = |a: Vector3<f64>, b: Vector3<f64>| (a - b).norm() <= 1e-15 * b.norm();
+        assert!(close(weak.thrust_r_body, 0.7 * clean.thrust_r_body));
+        assert!(close(weak.force_body, 0.7 * clean.force_body));
+        // Thrust moment and reaction torque together.
+        assert!(close(weak.moment_body, 0.7 * clean.moment_body));
+        assert_eq!(weak.thrust_axial_n[0], af.k_thrust_n * (0.7 * -0.45));
+    }
+
+    #[test]
     fn the_log_reports_each_start_and_end_once() {
         let mut log = FaultLog::new(&[fault(1.0, Some(1.0), Effect::GnssLoss)]);
         assert!(log.update(0.5).0.is_empty());
