@@ -279,3 +279,15 @@ fn check_lists_the_faults() {
         "{plan}"
     );
 }
+
+#[test]
+fn a_campaign_edit_moves_a_fault() {
+    use vskye_core::campaign::KeyPath;
+    let mut table: toml::Table = hover(DEGRADED).parse().unwrap();
+    KeyPath::parse("faults[0].t_s")
+        .unwrap()
+        .set(&mut table, toml::Value::Float(7.5))
+        .unwrap();
+    let m = common::mission_str(&toml::to_string(&table).unwrap());
+    assert_eq!(m.faults[0].t_s, 7.5);
+}

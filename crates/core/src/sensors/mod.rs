@@ -9,6 +9,7 @@
 //! (atmosphere-sensors-notes §2.1); bias random walks step `K √Δt n`.
 
 pub mod baro;
+pub mod faults;
 pub mod gnss;
 pub mod imu;
 pub mod mag;
@@ -322,7 +323,7 @@ pub struct SensorSuite {
     pub pitot: Pitot,
     /// Injected faults, applied to each sample as it is delivered (none
     /// by default: the suite skips them).
-    pub faults: crate::faults::SensorFaults,
+    pub faults: faults::SensorFaults,
 }
 
 impl SensorSuite {
@@ -346,7 +347,7 @@ impl SensorSuite {
     }
 
     /// The suite with `faults` injected into its samples.
-    pub fn with_faults(mut self, faults: crate::faults::SensorFaults) -> Self {
+    pub fn with_faults(mut self, faults: faults::SensorFaults) -> Self {
         self.faults = faults;
         self
     }

@@ -130,7 +130,7 @@ impl Sensing {
         let est = Estimator::new(&mission.estimator, &init);
         let mut suite = SensorSuite::new(&mission.sensors, mission.seed);
         if !mission.faults.is_empty() {
-            suite = suite.with_faults(crate::faults::SensorFaults::new(
+            suite = suite.with_faults(crate::sensors::faults::SensorFaults::new(
                 &mission.faults,
                 mission.estimator.airspeed.rho_kg_m3,
                 mission.sensors.baro.ground_pressure_pa,
