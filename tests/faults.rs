@@ -291,3 +291,37 @@ fn a_campaign_edit_moves_a_fault() {
     let m = common::mission_str(&toml::to_string(&table).unwrap());
     assert_eq!(m.faults[0].t_s, 7.5);
 }
+
+#[test]
+fn the_binary_writes_the_same_csv_twice_with_the_active_faults() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("m.toml");
+    std::fs::write(&toml, hover(DEGRADED)).unwrap();
+    let run = |name: &str| {
+        let csv = dir.path().join(name);
+        let out = common::cli::bin()
+            .arg(&toml)
+            .arg("--fast")
+            .arg("--csv")
+            .arg(&csv)
+            .output()
+            .unwrap();
+        common::cli::ok(&out);
+        // The event log is printed on stderr.
+        (
+            common::cli::stderr(&out),
+            std::fs::read_to_string(&csv).unwrap(),
+        )
+    };
+    let ((out, a), (_, b)) = (run("a.csv"), run("b.csv"));
+    assert_eq!(a, b);
+    assert!(
+        out.contains("fault injected: motor_degraded right 0.7"),
+        "{out}"
+    );
+    let lines: Vec<&str> = a.lines().collect();
+    assert!(lines[0].ends_with(",faults"), "{}", lines[0]);
+    // Rows at 4.98 s and 5 s: the fault's column fills from 5 s on.
+    assert!(lines[250].starts_with("4.98,") && lines[250].ends_with(','));
+    assert!(lines[251].starts_with("5,") && lines[251].ends_with(",motor_degraded"));
+}

@@ -1,7 +1,7 @@
 //! The per-control-step CSV (`--csv`): SI units, radians, NED, quaternion
 //! scalar first rotating body vectors into NED.
 //!
-//! Every field is a number or a fixed mode word, so no quoting is needed and
+//! Every field is a number, a fixed mode word or fault kinds joined by `+`, so no quoting is needed and
 //! a plain buffered writer is enough (no CSV crate).
 
 use std::io::{self, Write};
@@ -76,6 +76,7 @@ pub const COLUMNS: &[&str] = &[
     "accel_bias_n",
     "accel_bias_e",
     "accel_bias_d",
+    "faults",
 ];
 
 /// Empty estimate columns (sensors off, or not yet aligned).
@@ -128,7 +129,7 @@ impl<W: Write> CsvWriter<W> {
         let w = s.wind.total_ned();
         writeln!(
             self.out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{},{}",
             s.t,
             st.p_ned.x, st.p_ned.y, st.p_ned.z,
             st.v_body.x, st.v_body.y, st.v_body.z,
@@ -146,6 +147,7 @@ impl<W: Write> CsvWriter<W> {
             w.x, w.y, w.z,
             s.mode.name(), s.phase,
             estimate_columns(s),
+            s.faults,
         )
     }
 
