@@ -148,8 +148,8 @@ pub enum Effect {
     /// The field is turned about the vertical.
     MagDisturbance {
         /// A heading from the field reads this much clockwise of the
-        /// truth (rad).
-        heading_error_rad: f64,
+        /// truth (degrees, as written: the log shows it unrounded).
+        heading_error_deg: f64,
     },
     /// The barometric altitude jumps.
     BaroStep {
@@ -187,8 +187,8 @@ pub enum Effect {
     ServoOffset {
         /// The servo.
         side: Side,
-        /// Added to the commanded tilt (rad).
-        offset_rad: f64,
+        /// Added to the commanded tilt (degrees, as written).
+        offset_deg: f64,
     },
 }
 
@@ -247,9 +247,7 @@ impl Fault {
                 (None, None, None)
             }
             Effect::PitotBlocked { airspeed_m_s } => (None, None, airspeed_m_s),
-            Effect::MagDisturbance { heading_error_rad } => {
-                (None, None, Some(heading_error_rad.to_degrees()))
-            }
+            Effect::MagDisturbance { heading_error_deg } => (None, None, Some(heading_error_deg)),
             Effect::BaroStep { altitude_m } => (None, None, Some(altitude_m)),
             Effect::ImuBiasStep {
                 sensor,
@@ -257,7 +255,7 @@ impl Fault {
                 value,
             } => (Some(sensor), Some(axis), Some(value)),
             Effect::MotorDegraded { fraction, .. } => (None, None, Some(fraction)),
-            Effect::ServoOffset { offset_rad, .. } => (None, None, Some(offset_rad.to_degrees())),
+            Effect::ServoOffset { offset_deg, .. } => (None, None, Some(offset_deg)),
         };
         FaultInfo {
             kind: self.effect.kind(),
@@ -391,7 +389,9 @@ impl ActuatorFaults {
             match f.effect {
                 Effect::MotorDegraded { side, fraction } => *delta(&mut out, side) *= fraction,
                 Effect::MotorOut { side } => *delta(&mut out, side) = 0.0,
-                Effect::ServoOffset { side, offset_rad } => *lambda(&mut out, side) += offset_rad,
+                Effect::ServoOffset { side, offset_deg } => {
+                    *lambda(&mut out, side) += offset_deg.to_radians()
+                }
                 Effect::ServoStuck { side } => stuck[side as usize] = true,
                 _ => {}
             }
@@ -501,7 +501,7 @@ mod tests {
                 None,
                 Effect::ServoOffset {
                     side: Side::Left,
-                    offset_rad: 0.1,
+                    offset_deg: 5.0,
                 },
             ),
         ]);
@@ -520,7 +520,7 @@ mod tests {
         assert_eq!(out.delta_r, -0.4 * 0.7);
         assert_eq!(out.delta_l, 0.0);
         assert_eq!(out.lambda_r, 0.05);
-        assert_eq!(out.lambda_l, -0.3 + 0.1);
+        assert_eq!(out.lambda_l, -0.3 + 5f64.to_radians());
         // The stuck servo keeps the tilt of its onset, not the one now.
         let moved = Actuators {
             lambda_r: 0.3,

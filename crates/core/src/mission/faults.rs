@@ -106,7 +106,7 @@ fn check_one(ctx: &Ctx, i: usize, f: &FaultSpec, sensors_on: bool) -> Result<Fau
             }
         }
         FaultKind::MagDisturbance => Effect::MagDisturbance {
-            heading_error_rad: v().to_radians(),
+            heading_error_deg: v(),
         },
         FaultKind::BaroStep => Effect::BaroStep { altitude_m: v() },
         FaultKind::ImuBiasStep => {
@@ -138,7 +138,7 @@ fn check_one(ctx: &Ctx, i: usize, f: &FaultSpec, sensors_on: bool) -> Result<Fau
         FaultKind::ServoStuck => Effect::ServoStuck { side: side() },
         FaultKind::ServoOffset => Effect::ServoOffset {
             side: side(),
-            offset_rad: v().to_radians(),
+            offset_deg: v(),
         },
     };
     Ok(Fault {

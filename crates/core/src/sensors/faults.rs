@@ -72,11 +72,11 @@ impl SensorFaults {
     /// turned about the vertical through the true attitude `q`.
     pub fn mag(&self, s: &mut MagSample, q: &nalgebra::UnitQuaternion<f64>) {
         for e in self.active(s.t_s) {
-            if let Effect::MagDisturbance { heading_error_rad } = *e {
+            if let Effect::MagDisturbance { heading_error_deg } = *e {
                 // A field turned by −δ about down reads a heading δ clockwise.
                 let turn = nalgebra::UnitQuaternion::from_axis_angle(
                     &nalgebra::Vector3::z_axis(),
-                    -heading_error_rad,
+                    -heading_error_deg.to_radians(),
                 );
                 s.field_body_ut = q.inverse_transform_vector(&(turn * (q * s.field_body_ut)));
             }
@@ -215,7 +215,7 @@ mod tests {
                 0.0,
                 None,
                 Effect::MagDisturbance {
-                    heading_error_rad: 30f64.to_radians(),
+                    heading_error_deg: 30.0,
                 },
             )],
             1.225,
