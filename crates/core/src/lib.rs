@@ -19,6 +19,7 @@ pub mod control;
 pub mod dynamics;
 pub mod estimator;
 mod fastmath;
+pub mod faults;
 pub mod frames;
 pub mod keyboard;
 pub mod linear;
