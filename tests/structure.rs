@@ -124,7 +124,14 @@ fn the_core_crate_depends_on_no_front_end_crate() {
         .flat_map(|t| t.keys())
         .collect();
     assert!(names.len() > 5, "{names:?}");
-    for banned in ["rerun", "clap", "crossterm", "indicatif", "anyhow", "vskye-logger"] {
+    for banned in [
+        "rerun",
+        "clap",
+        "crossterm",
+        "indicatif",
+        "anyhow",
+        "vskye-logger",
+    ] {
         assert!(
             !names.iter().any(|n| n.as_str() == banned),
             "crates/core depends on {banned}"

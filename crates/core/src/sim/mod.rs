@@ -13,7 +13,7 @@ use crate::autopilot::supervisor::Supervisor;
 use crate::autopilot::vtol::{VtolController, VtolRefs};
 use crate::autopilot::Refs;
 use crate::control::Estimate;
-use crate::dynamics::{GroundEvent, Plant};
+use crate::dynamics::Plant;
 use crate::frames::{euler_from_quat, vertical_from_quat};
 use crate::mission::{Mission, PhaseKind, PlannedPhase};
 use crate::rotors::Actuators;
@@ -442,41 +442,10 @@ impl Simulation {
                 self.plant.step_many(cmd, self.dt, left)
             };
             left -= done;
-            match ev {
-                Some(GroundEvent::LiftOff) => {
-                    self.emit(EventKind::LiftOff);
-                    if self.mode == Mode::Ground {
-                        self.set_mode(Mode::Takeoff, "thrust exceeds weight");
-                    }
-                }
-                Some(GroundEvent::Touchdown {
-                    speed_m_s,
-                    tilt_rad,
-                }) => {
-                    self.records.touchdowns.push(speed_m_s);
-                    self.emit(EventKind::Touchdown {
-                        speed_m_s,
-                        tilt_deg: tilt_rad.to_degrees(),
-                    });
-                    // A landing's own detector says when it has landed.
-                    if self.mode != Mode::OpenLoop && !self.supervisor.landing() {
-                        self.set_mode(Mode::Ground, "touchdown");
-                    }
-                }
-                Some(GroundEvent::Crash {
-                    speed_m_s,
-                    tilt_rad,
-                }) => {
-                    let reason = format!(
-                        "ground contact at {speed_m_s:.2} m/s down, nose {:.1}° from vertical (limits {} m/s, {}°)",
-                        tilt_rad.to_degrees(),
-                        self.plant.af.crash_speed_m_s,
-                        self.plant.af.crash_tilt_deg
-                    );
-                    self.crash(reason);
+            if let Some(ev) = ev {
+                if self.ground_event(ev) {
                     return;
                 }
-                None => {}
             }
             if !self.plant.state.is_finite() {
                 self.crash("the state became non-finite (numerical blow-up)".into());

@@ -6,6 +6,7 @@
 use super::guidance::{Guidance, GuidanceStep, GuidanceView, PhaseEnd};
 use super::{tracking, Envelope, Outcome, PhaseReport, Simulation, TURN_DONE_DEG};
 use crate::control::Estimate;
+use crate::dynamics::GroundEvent;
 use crate::frames::wrap_pi;
 use crate::mission::{Phase, PhaseKind, PlannedPhase, TransitionStrategy};
 use crate::telemetry::{EventKind, Level, Mode};
@@ -134,6 +135,47 @@ impl Simulation {
                 self.time_out(message);
             }
         }
+    }
+
+    /// A ground contact between two control steps: the events and the
+    /// mode it changes; true when it was a crash (the flight ends).
+    pub(super) fn ground_event(&mut self, ev: GroundEvent) -> bool {
+        match ev {
+            GroundEvent::LiftOff => {
+                self.emit(EventKind::LiftOff);
+                if self.mode == Mode::Ground {
+                    self.set_mode(Mode::Takeoff, "thrust exceeds weight");
+                }
+            }
+            GroundEvent::Touchdown {
+                speed_m_s,
+                tilt_rad,
+            } => {
+                self.records.touchdowns.push(speed_m_s);
+                self.emit(EventKind::Touchdown {
+                    speed_m_s,
+                    tilt_deg: tilt_rad.to_degrees(),
+                });
+                // A landing's own detector says when it has landed.
+                if self.mode != Mode::OpenLoop && !self.supervisor.landing() {
+                    self.set_mode(Mode::Ground, "touchdown");
+                }
+            }
+            GroundEvent::Crash {
+                speed_m_s,
+                tilt_rad,
+            } => {
+                let reason = format!(
+                    "ground contact at {speed_m_s:.2} m/s down, nose {:.1}° from vertical (limits {} m/s, {}°)",
+                    tilt_rad.to_degrees(),
+                    self.plant.af.crash_speed_m_s,
+                    self.plant.af.crash_tilt_deg
+                );
+                self.crash(reason);
+                return true;
+            }
+        }
+        false
     }
 
     /// A crash: the run ends with its reason.
