@@ -31,6 +31,9 @@ fn malformed() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
         ("take-off without altitude", with("[[phases]]\nkind = \"takeoff\"\nclimb_rate_m_s = 1.0\n"), "6:1", vec!["`phases[0].kind`", "needs `altitude_m`"]),
         ("unknown airframe parameter", hold("[airframe]\nmass = 0.8\n"), "6:1", vec!["`airframe.mass`", "did you mean `mass_kg`?"]),
         ("negative airframe mass", hold("[airframe]\nmass_kg = -0.8\n"), "6:1", vec!["`airframe.mass_kg`", "must be a finite number > 0, got -0.8"]),
+        ("per-rotor parameter of the wrong length", hold("[airframe]\nthrust_scale = [1.0]\n"), "6:1", vec!["`airframe.thrust_scale`", "must have 2 elements, got 1"]),
+        ("zero rotor thrust factor", hold("[airframe]\nthrust_scale = [1.0, 0.0]\n"), "6:22", vec!["`airframe.thrust_scale[1]`", "must be a finite number > 0, got 0"]),
+        ("tilt offset not a number", hold("[airframe]\ntilt_offset_deg = [0.5, \"x\"]\n"), "6:25", vec!["`airframe.tilt_offset_deg[1]`", "must be a number, got a string"]),
         ("unknown VTOL loop", hold("[controller.vtol.thetav]\nkc = 0.1\n"), "5:18", vec!["`controller.vtol.thetav`", "did you mean `theta_v`?"]),
         ("unknown gain", hold("[controller.vtol.theta_v]\nkp = 0.1\n"), "6:1", vec!["`controller.vtol.theta_v.kp`", "unknown gain `kp`", "`kc`"]),
         ("gain limits crossed", hold("[controller.vtol.theta_v]\nmin = 1.0\nmax = -1.0\n"), "5:18", vec!["`controller.vtol.theta_v`", "min (1) must not exceed max (-1)"]),
@@ -275,4 +278,75 @@ fn the_complete_paper_mission_is_the_paper_flight_then_lands() {
         "landed at {:?}",
         last.state.p_ned
     );
+}
+
+/// The documented realistic actuators (`assets/airframe-realistic.toml`:
+/// servo lag 30 ms and 8 rad/s, motor lag 40 ms), loaded as `--airframe`
+/// loads it: the complete paper mission still flies its whole cycle and
+/// touches down softly.
+#[test]
+fn the_complete_paper_mission_flies_on_realistic_actuators() {
+    use vskye_core::mission::LoadOptions;
+    use vskye_core::sim::Outcome;
+    let text =
+        std::fs::read_to_string(common::repo().join("assets/airframe-realistic.toml")).unwrap();
+    let base: toml::Table = text.parse().unwrap();
+    let opts = LoadOptions {
+        airframe_base: Some(&base),
+        gains: None,
+    };
+    let m = Mission::load_with(&common::mission_path("paper-complete.toml"), &opts)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let af = &m.airframe;
+    assert_eq!(
+        (af.servo_tau_s, af.servo_rate_rad_s, af.motor_tau_s),
+        (0.03, 8.0, 0.04)
+    );
+    assert!(!af.ideal_actuators());
+    let r = common::flight::report_of(m);
+    assert_eq!(r.outcome, Outcome::Completed, "{}", r.summary());
+    assert!(r.waypoints.iter().all(|w| w.reached_s.is_some()));
+    assert_eq!(r.touchdowns.len(), 1, "{:?}", r.touchdowns);
+    assert!(r.touchdowns[0] <= 1.5, "{:?}", r.touchdowns);
+}
+
+/// The build imperfections are airframe parameters like the others: a
+/// mission sets them (integers allowed), and a campaign's dotted-key edit
+/// varies one rotor's element once the array is in the mission (or in the
+/// campaign's `[set]`); without it the edit is refused, as it cannot guess
+/// the other element.
+#[test]
+fn build_imperfections_load_and_vary_per_rotor() {
+    use vskye_core::campaign::KeyPath;
+    let src = format!(
+        "name = \"t\"\n{}[airframe]\nthrust_scale = [1, 1]\ntilt_offset_deg = [0.5, -0.25]\ncg_y_m = 0.004\n{}",
+        hover_at(-100.0),
+        common::text::hold(1.0, -100.0)
+    );
+    let m = common::mission_str(&src);
+    assert_eq!(m.airframe.thrust_scale, [1.0, 1.0]);
+    assert_eq!(m.airframe.tilt_offset_deg, [0.5, -0.25]);
+    assert_eq!(m.airframe.cg_y_m, 0.004);
+    let mut table: toml::Table = src.parse().unwrap();
+    for (key, v) in [
+        ("airframe.thrust_scale[0]", 1.04),
+        ("airframe.tilt_offset_deg[1]", 0.9),
+    ] {
+        KeyPath::parse(key)
+            .unwrap()
+            .set(&mut table, toml::Value::Float(v))
+            .unwrap();
+    }
+    let m = common::mission_str(&toml::to_string(&table).unwrap());
+    assert_eq!(m.airframe.thrust_scale, [1.04, 1.0]);
+    assert_eq!(m.airframe.tilt_offset_deg, [0.5, 0.9]);
+    let mut bare: toml::Table = format!("{}{}", hover_at(-100.0), common::text::hold(1.0, -100.0))
+        .parse()
+        .unwrap();
+    let e = KeyPath::parse("airframe.thrust_scale[0]")
+        .unwrap()
+        .set(&mut bare, toml::Value::Float(1.04))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("[set]"), "{e}");
 }

@@ -280,10 +280,24 @@ fn a_fast_impact_is_a_crash() {
 /// states, actuator positions and winds.
 #[test]
 fn the_folded_derivative_is_newton_euler_from_the_loads() {
-    let af = Airframe {
+    let centred = Airframe {
         ixz: 0.004,
         ..Airframe::default()
     };
+    // The build imperfections, the lateral CG's aerodynamic lever included.
+    let imperfect = Airframe {
+        thrust_scale: [1.04, 0.97],
+        tilt_offset_deg: [0.9, -0.7],
+        cg_y_m: 0.008,
+        ..centred.clone()
+    };
+    for af in [centred, imperfect] {
+        folded_derivative_matches_newton_euler(&af);
+    }
+}
+
+fn folded_derivative_matches_newton_euler(af: &Airframe) {
+    let af = af.clone();
     let j: Matrix3<f64> = inertia(&af);
     let j_inv = j.try_inverse().unwrap();
     let h = af.hover_throttle();
@@ -334,4 +348,192 @@ fn the_folded_derivative_is_newton_euler_from_the_loads() {
         worst = worst.max((d.q - q_dot).norm());
     }
     assert!(worst < 1e-12, "worst relative difference {worst:e}");
+}
+
+/// The rotor loads at rest in still air (no aerodynamics, gravity has no
+/// moment): the whole moment is the rotors'.
+fn rotor_moment_and_force(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vector3<f64>) {
+    let (s, _) = hover(af, 0.0);
+    let l = loads(af, &s, act, &Vector3::zeros());
+    let gravity = s.attitude().inverse_transform_vector(&Vector3::new(
+        0.0,
+        0.0,
+        af.mass_kg * af.gravity_m_s2,
+    ));
+    (l.moment_body, l.force_body - gravity)
+}
+
+fn assert_close(what: &str, got: Vector3<f64>, want: Vector3<f64>) {
+    assert!(
+        (got - want).norm() < 1e-12 * (1.0 + want.norm()),
+        "{what}: {got:?}, analytic {want:?}"
+    );
+}
+
+/// `thrust_scale = [s_R, s_L]` at equal throttle δ, untilted: thrust
+/// k_T δ (s_R + s_L) along X_B; the thrust differential about the arms
+/// ±y gives M_z = y k_T δ (s_L − s_R), the reaction torques no longer
+/// cancel: M_x = k_τ δ (s_R − s_L).
+#[test]
+fn thrust_scale_scales_each_rotors_thrust_and_reaction_torque() {
+    let af = Airframe {
+        thrust_scale: [1.05, 0.95],
+        ..Airframe::default()
+    };
+    let d = -af.hover_throttle();
+    let act = Actuators {
+        delta_r: d,
+        delta_l: d,
+        lambda_r: 0.0,
+        lambda_l: 0.0,
+    };
+    let (m, f) = rotor_moment_and_force(&af, &act);
+    let (k, kq, y) = (af.k_thrust_n, af.k_torque_nm, af.rotor_y_m);
+    assert_close("force", f, Vector3::new(k * d * (1.05 + 0.95), 0.0, 0.0));
+    let want = Vector3::new(kq * d * (1.05 - 0.95), 0.0, y * k * d * (0.95 - 1.05));
+    assert_close("moment", m, want);
+    assert!(m.x.abs() > 1e-3 && m.z.abs() > 0.1, "{m:?}");
+    // Balance: the throttles that equalise the thrusts (δ_i s_i equal)
+    // leave no thrust moment, and the torques still cancel.
+    let balanced = Actuators {
+        delta_r: d / 1.05,
+        delta_l: d / 0.95,
+        ..act
+    };
+    let (m, _) = rotor_moment_and_force(&af, &balanced);
+    assert!(m.norm() < 1e-12, "{m:?}");
+}
+
+/// `tilt_offset_deg` adds to the actuated tilt: a collective offset o
+/// turns the thrust vector by exactly o about Y_B and pitches by
+/// M_y = −2 x k_T δ sin o; a differential offset (+o, −o) rolls by
+/// M_x = −2 y k_T δ sin o and yaws through the reaction torques by
+/// M_z = −2 k_τ δ sin o.
+#[test]
+fn tilt_offset_rotates_the_thrust_by_the_offset() {
+    let nominal = Airframe::default();
+    let o_deg: f64 = 0.8;
+    let o = o_deg.to_radians();
+    let d = -nominal.hover_throttle();
+    let lambda = 0.1;
+    let act = Actuators {
+        delta_r: d,
+        delta_l: d,
+        lambda_r: lambda,
+        lambda_l: lambda,
+    };
+    let collective = Airframe {
+        tilt_offset_deg: [o_deg, o_deg],
+        ..nominal.clone()
+    };
+    let (_, f0) = rotor_moment_and_force(&nominal, &act);
+    let (_, f1) = rotor_moment_and_force(&collective, &act);
+    // Angle from f0 to f1 about +Y_B (a positive tilt turns X_B toward −Z_B).
+    let turned = (f0.cross(&f1).y).atan2(f0.dot(&f1));
+    assert!((turned - o).abs() < 1e-12, "turned {turned}, offset {o}");
+    assert!((f1.norm() - f0.norm()).abs() < 1e-12);
+
+    let (k, kq, x, y) = (
+        nominal.k_thrust_n,
+        nominal.k_torque_nm,
+        nominal.rotor_x_m,
+        nominal.rotor_y_m,
+    );
+    let level = Actuators {
+        lambda_r: 0.0,
+        lambda_l: 0.0,
+        ..act
+    };
+    let (m, _) = rotor_moment_and_force(&collective, &level);
+    assert_close(
+        "collective",
+        m,
+        Vector3::new(0.0, -2.0 * x * k * d * o.sin(), 0.0),
+    );
+    let differential = Airframe {
+        tilt_offset_deg: [o_deg, -o_deg],
+        ..nominal.clone()
+    };
+    let (m, _) = rotor_moment_and_force(&differential, &level);
+    let want = Vector3::new(-2.0 * y * k * d * o.sin(), 0.0, -2.0 * kq * d * o.sin());
+    assert_close("differential", m, want);
+}
+
+/// `cg_y_m` = c puts the hubs at y = ±y_m − c: equal thrusts T (total,
+/// along X_B) then have the moment r × F = (0, −c, 0) × (T, 0, 0), i.e.
+/// M_z = c T; the air's force F_a, acting at the aerodynamic centre
+/// (−x_AC, −c, 0), adds (−c F_z, 0, c F_x) to its moment.
+#[test]
+fn lateral_cg_offset_moves_the_moment_of_equal_thrusts() {
+    let nominal = Airframe::default();
+    let c = 0.006;
+    let off = Airframe {
+        cg_y_m: c,
+        ..nominal.clone()
+    };
+    let d = -nominal.hover_throttle();
+    let act = Actuators {
+        delta_r: d,
+        delta_l: d,
+        lambda_r: 0.0,
+        lambda_l: 0.0,
+    };
+    let (m0, f) = rotor_moment_and_force(&nominal, &act);
+    assert!(m0.norm() < 1e-15, "{m0:?}");
+    let (m, _) = rotor_moment_and_force(&off, &act);
+    let t = 2.0 * nominal.k_thrust_n * d;
+    assert!((f.x - t).abs() < 1e-12);
+    assert_close("rotors", m, Vector3::new(0.0, 0.0, c * t));
+
+    // In forward flight with the rotors off, only the air acts.
+    let s = State {
+        p_ned: Vector3::new(0.0, 0.0, -100.0),
+        v_body: Vector3::new(15.0, 0.5, 1.2),
+        q: q_nose_down().into_inner(),
+        w_body: Vector3::zeros(),
+    };
+    let still = Vector3::zeros();
+    let a0 = loads(&nominal, &s, &Actuators::default(), &still).aero;
+    let a1 = loads(&off, &s, &Actuators::default(), &still).aero;
+    assert_eq!(a0.force_body, a1.force_body);
+    let fa = a0.force_body;
+    assert!(fa.z.abs() > 1.0, "{fa:?}");
+    assert_close(
+        "air",
+        a1.moment_body - a0.moment_body,
+        Vector3::new(-c * fa.z, 0.0, c * fa.x),
+    );
+}
+
+/// The nominal build values leave the model exactly as without them, bit
+/// for bit (the shipped missions' goldens rely on it; −0 included).
+#[test]
+fn nominal_build_values_change_no_bit() {
+    let af = Airframe::default();
+    assert_eq!(af.thrust_scale, [1.0, 1.0]);
+    assert_eq!(af.tilt_offset_deg, [0.0, 0.0]);
+    assert_eq!(af.cg_y_m, 0.0);
+    let (s, _) = hover(&af, 0.4);
+    let act = Actuators {
+        delta_r: -0.4,
+        delta_l: 0.3,
+        lambda_r: -0.0,
+        lambda_l: 0.2,
+    };
+    let l = loads(&af, &s, &act, &Vector3::zeros());
+    let bits = |v: Vector3<f64>| v.map(f64::to_bits);
+    // Written out from vskye-model.md §2 in the crate's order of operations.
+    let axis = |lam: f64| Vector3::new(lam.cos(), 0.0, -lam.sin());
+    let (a_r, a_l) = (axis(act.lambda_r), axis(act.lambda_l));
+    let (t_r, t_l) = (
+        af.k_thrust_n * act.delta_r * a_r,
+        af.k_thrust_n * act.delta_l * a_l,
+    );
+    let r_r = Vector3::new(-af.rotor_x_m, af.rotor_y_m, 0.0);
+    let r_l = Vector3::new(-af.rotor_x_m, -af.rotor_y_m, 0.0);
+    let m = r_r.cross(&t_r)
+        + r_l.cross(&t_l)
+        + af.k_torque_nm * act.delta_r * a_r
+        + -af.k_torque_nm * act.delta_l * a_l;
+    assert_eq!(bits(l.moment_body), bits(m + l.aero.moment_body));
 }

@@ -121,3 +121,11 @@ fn open_loop_mission_matches_the_independent_model() {
 fn aggressive_run_in_wind_matches_the_independent_model() {
     compare("tests/reference/aggressive.toml");
 }
+
+/// The build imperfections (per-rotor thrust factors, servo zero errors,
+/// a lateral CG offset) set to non-default values, in wind, with
+/// asymmetric and reversing inputs.
+#[test]
+fn imperfect_airframe_matches_the_independent_model() {
+    compare("tests/reference/imperfect.toml");
+}

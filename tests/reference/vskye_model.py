@@ -56,6 +56,15 @@ CD90 = 1.2             #                          (§3)
 X_AC = 0.008           # m, AC behind the CG      (§3)
 V_AERO_MIN = 0.1       # m/s, F_a = 0 below       (§2 "Below V ≈ 0.1 m/s take F_a = 0")
 
+# Build imperfections (docs/model.md; a mission's [airframe] may set these
+# three and nothing else): per-rotor thrust factor, also scaling that
+# rotor's reaction torque; servo zero error added to the actuated tilt;
+# lateral CG offset, the CG to the right of the midplane (the body frame
+# stays at the CG, so the rotor hubs and the AC move by -CG_Y in y).
+THRUST_SCALE = (1.0, 1.0)      # (right, left)
+TILT_OFFSET = (0.0, 0.0)       # rad, (right, left)
+CG_Y = 0.0                     # m
+
 # §2: C_L = C_Lmax sin(9 α) for |α| <= 10°, slope at zero C_Lα = 9 C_Lmax.
 # Written generally as sin((π/2) α/α_s), which is sin(9α) for α_s = 10°.
 CL_FREQ = (math.pi / 2.0) / ALPHA_S           # = 9 for α_s = 10°
@@ -174,9 +183,10 @@ def drag_coefficient(alpha, cl):
 # ---------------------------------------------------------------------------
 # §2 Forces and moments in body axes, and the state derivative
 # ---------------------------------------------------------------------------
-R_R = (-X_M, +Y_M, 0.0)     # §2 rotor positions (eqs. 37, 39)
-R_L = (-X_M, -Y_M, 0.0)
-R_AC = (-X_AC, 0.0, 0.0)    # §2 aerodynamic centre behind the CG (eqs. 45-46)
+def arms():
+    """§2 rotor positions (eqs. 37, 39) and the aerodynamic centre behind
+    the CG (eqs. 45-46), each shifted by the lateral CG offset."""
+    return ((-X_M, +Y_M - CG_Y, 0.0), (-X_M, -Y_M - CG_Y, 0.0), (-X_AC, -CG_Y, 0.0))
 
 
 def rotor_axis(lam):
@@ -194,20 +204,25 @@ def forces_moments(q_unit_R, v_b, act, wind_ned):
 
     # Rotor thrust, eqs. 11-12, 18-19 (erratum eq. 11 applied: each rotor uses
     # its own tilt): T_i = k_T δ_i a_i
-    a_r = rotor_axis(lam_r)
-    a_l = rotor_axis(lam_l)
-    t_r = (K_T * d_r * a_r[0], K_T * d_r * a_r[1], K_T * d_r * a_r[2])
-    t_l = (K_T * d_l * a_l[0], K_T * d_l * a_l[1], K_T * d_l * a_l[2])
+    # The true tilt is the actuated one plus the servo zero error.
+    a_r = rotor_axis(lam_r + TILT_OFFSET[0])
+    a_l = rotor_axis(lam_l + TILT_OFFSET[1])
+    # Per-rotor build factor s_i on k_T (and on k_τ below).
+    kt_r, kt_l = K_T * THRUST_SCALE[0], K_T * THRUST_SCALE[1]
+    t_r = (kt_r * d_r * a_r[0], kt_r * d_r * a_r[1], kt_r * d_r * a_r[2])
+    t_l = (kt_l * d_l * a_l[0], kt_l * d_l * a_l[1], kt_l * d_l * a_l[2])
 
     # Reaction torques, eqs. 41-42 (counter-rotating):
-    # τ_R = +k_τ δ_R a_R, τ_L = -k_τ δ_L a_L
-    tau_r = (K_TAU * d_r * a_r[0], K_TAU * d_r * a_r[1], K_TAU * d_r * a_r[2])
-    tau_l = (-K_TAU * d_l * a_l[0], -K_TAU * d_l * a_l[1], -K_TAU * d_l * a_l[2])
+    # τ_R = +s_R k_τ δ_R a_R, τ_L = -s_L k_τ δ_L a_L
+    kq_r, kq_l = K_TAU * THRUST_SCALE[0], K_TAU * THRUST_SCALE[1]
+    tau_r = (kq_r * d_r * a_r[0], kq_r * d_r * a_r[1], kq_r * d_r * a_r[2])
+    tau_l = (-kq_l * d_l * a_l[0], -kq_l * d_l * a_l[1], -kq_l * d_l * a_l[2])
+    r_r, r_l, r_ac = arms()
 
     # Thrust moment, eqs. 34-44 (erratum eq. 55 applied by using vector form):
     # M_T = Σ r_i × T_i + τ_R + τ_L
-    m_r = cross(R_R, t_r)
-    m_l = cross(R_L, t_l)
+    m_r = cross(r_r, t_r)
+    m_l = cross(r_l, t_l)
     mt = (m_r[0] + m_l[0] + tau_r[0] + tau_l[0],
           m_r[1] + m_l[1] + tau_r[1] + tau_l[1],
           m_r[2] + m_l[2] + tau_r[2] + tau_l[2])
@@ -236,7 +251,7 @@ def forces_moments(q_unit_R, v_b, act, wind_ned):
               -D * va / V,
               -D * wa / V - L * ca)
     # Aerodynamic moment, §2 (eqs. 45-46 generalised): M_a = r_AC × F_a
-    ma = cross(R_AC, fa)
+    ma = cross(r_ac, fa)
 
     F = (fg[0] + t_r[0] + t_l[0] + fa[0],
          fg[1] + t_r[1] + t_l[1] + fa[1],
@@ -309,9 +324,18 @@ def load_mission(path, dt):
         doc = tomllib.load(f)
     # This model has the V-Skye defaults and 1 ms steps built in: a mission
     # that changes either would be compared against the wrong aircraft.
-    for table in ("airframe", "timing", "controller", "phases"):
+    for table in ("timing", "controller", "phases"):
         if table in doc:
             sys.exit(f"error: mission {path}: [{table}] is not supported by the reference model")
+    global THRUST_SCALE, TILT_OFFSET, CG_Y
+    af = dict(doc.get("airframe", {}))
+    THRUST_SCALE = vec(af.pop("thrust_scale", THRUST_SCALE), 2, "airframe.thrust_scale")
+    TILT_OFFSET = tuple(math.radians(x) for x in
+                        vec(af.pop("tilt_offset_deg", [0.0, 0.0]), 2, "airframe.tilt_offset_deg"))
+    CG_Y = float(af.pop("cg_y_m", CG_Y))
+    if af:
+        sys.exit(f"error: mission {path}: airframe.{next(iter(af))} is not supported "
+                 "by the reference model (only the build imperfections are)")
     duration = float(doc["duration"])
     ini = doc["initial"]
     pos = vec(ini.get("position_ned", [0.0, 0.0, 0.0]), 3, "position_ned")

@@ -47,6 +47,8 @@ pub(crate) struct AeroCoeffs {
     /// ½ ρ S (kg/m).
     half_rho_s: f64,
     x_ac_m: f64,
+    /// Lateral CG offset (m): the aerodynamic centre is at y = −cg_y_m.
+    cg_y_m: f64,
 }
 
 /// Air data and loads of one evaluation (hot path; see `AeroState`).
@@ -81,6 +83,7 @@ impl AeroCoeffs {
             cd90: af.cd90,
             half_rho_s: 0.5 * af.air_density * af.wing_area_m2,
             x_ac_m: af.x_ac_m,
+            cg_y_m: af.cg_y_m,
         }
     }
 
@@ -176,12 +179,17 @@ impl AeroCoeffs {
             -d_per_v * uy,
             -(cl * (qbar_s * cos_a)) - d_per_v * uz,
         ];
-        // r_AC × F with r_AC = (−x_AC, 0, 0).
-        let moment_body = [
+        // r_AC × F with r_AC = (−x_AC, −cg_y, 0); the lateral terms only
+        // when the CG is off the midplane, so the nominal sums keep their bits.
+        let mut moment_body = [
             0.0,
             self.x_ac_m * force_body[2],
             -self.x_ac_m * force_body[1],
         ];
+        if self.cg_y_m != 0.0 {
+            moment_body[0] = -self.cg_y_m * force_body[2];
+            moment_body[2] += self.cg_y_m * force_body[0];
+        }
         AeroPoint {
             airspeed,
             lift_n,

@@ -33,6 +33,19 @@ pub struct Airframe {
     pub k_thrust_n: f64,
     /// Reaction torque per unit throttle, per rotor (N·m).
     pub k_torque_nm: f64,
+    /// Build imperfection: each rotor's thrust, and with it its reaction
+    /// torque, is this factor times the nominal `k_thrust_n`/`k_torque_nm`
+    /// (`[right, left]`; 1 = nominal; props and motors match to ±3–5 %).
+    pub thrust_scale: [f64; 2],
+    /// Build imperfection: servo zero error (deg, `[right, left]`). The
+    /// rotor's true tilt is the actuated λ plus this offset (typically
+    /// ±0.5–1°); the servo limit applies to the actuated λ.
+    pub tilt_offset_deg: [f64; 2],
+    /// Build imperfection: the CG lies this far to the right (+Y_B) of the
+    /// rotors' and the wing's midplane (m). The body frame stays at the
+    /// CG: the rotor hubs sit at y = ±rotor_y_m − cg_y_m and the
+    /// aerodynamic centre at y = −cg_y_m.
+    pub cg_y_m: f64,
     /// Air density (kg/m³). *estimate* (ISA sea level).
     pub air_density: f64,
     /// Wing reference area (m²). *estimate* (1.2 m × 0.5 m triangle).
@@ -83,6 +96,9 @@ impl Default for Airframe {
             rotor_y_m: 0.35,
             k_thrust_n: 9.8,
             k_torque_nm: 0.1585,
+            thrust_scale: [1.0, 1.0],
+            tilt_offset_deg: [0.0, 0.0],
+            cg_y_m: 0.0,
             air_density: 1.225,
             wing_area_m2: 0.30,
             span_m: 1.2,
@@ -152,8 +168,13 @@ impl Validate for Airframe {
         crate::check_fields!(out, path, self;
             non_negative[rotor_x_m, rotor_y_m, k_torque_nm, cl_alpha_per_rad, cd0, k_induced,
                 cd90, servo_tau_s, servo_rate_rad_s, motor_tau_s, reversal_time_s],
-            finite[x_ac_m],
+            finite[x_ac_m, cg_y_m],
         );
+        for i in 0..2 {
+            let field = |name: &str| crate::problem::join(path, &format!("{name}[{i}]"));
+            out.positive(&field("thrust_scale"), self.thrust_scale[i]);
+            out.finite(&field("tilt_offset_deg"), self.tilt_offset_deg[i]);
+        }
         crate::require!(
             out,
             path,

@@ -59,17 +59,31 @@ pub fn rotor_axis_body(lambda: f64) -> Vector3<f64> {
     Vector3::new(lambda.cos(), 0.0, -lambda.sin())
 }
 
-/// Hub positions relative to the CG, body axes: (right, left).
+/// Hub positions relative to the CG, body axes: (right, left). A lateral
+/// CG offset `cg_y_m` shifts both arms by −cg_y_m (subtracting +0 is exact,
+/// so the nominal airframe keeps its bits).
 pub fn rotor_positions_body(af: &Airframe) -> (Vector3<f64>, Vector3<f64>) {
     (
-        Vector3::new(-af.rotor_x_m, af.rotor_y_m, 0.0),
-        Vector3::new(-af.rotor_x_m, -af.rotor_y_m, 0.0),
+        Vector3::new(-af.rotor_x_m, af.rotor_y_m - af.cg_y_m, 0.0),
+        Vector3::new(-af.rotor_x_m, -af.rotor_y_m - af.cg_y_m, 0.0),
     )
+}
+
+/// A rotor's true tilt (rad): the actuated λ plus the servo zero error.
+/// The offset is added only when set, so that a nominal airframe's tilt
+/// keeps its bits (λ + 0 would turn −0 into +0).
+pub fn true_tilt(lambda: f64, offset_deg: f64) -> f64 {
+    if offset_deg == 0.0 {
+        lambda
+    } else {
+        lambda + offset_deg.to_radians()
+    }
 }
 
 /// Total rotor force and moment about the CG in body axes: thrust, thrust
 /// moments and the counter-rotating reaction torques
-/// (`τ_R = +k_τ δ_R a_R`, `τ_L = -k_τ δ_L a_L`).
+/// (`τ_R = +s_R k_τ δ_R a_R`, `τ_L = -s_L k_τ δ_L a_L`, with the build
+/// factors `s = thrust_scale` and each axis `a` at the true tilt).
 pub(crate) fn rotor_loads(af: &Airframe, act: &Actuators) -> (Vector3<f64>, Vector3<f64>) {
     let r = RotorLoads::new(af, act);
     (r.force_body, r.moment_body)
@@ -93,18 +107,23 @@ pub(crate) struct RotorLoads {
 impl RotorLoads {
     /// The rotors' loads with the actuators at `act`.
     pub fn new(af: &Airframe, act: &Actuators) -> Self {
-        let (a_r, a_l) = (rotor_axis_body(act.lambda_r), rotor_axis_body(act.lambda_l));
-        let (t_r, t_l) = (
-            af.k_thrust_n * act.delta_r * a_r,
-            af.k_thrust_n * act.delta_l * a_l,
+        let [off_r, off_l] = af.tilt_offset_deg;
+        let (a_r, a_l) = (
+            rotor_axis_body(true_tilt(act.lambda_r, off_r)),
+            rotor_axis_body(true_tilt(act.lambda_l, off_l)),
         );
+        // Per-rotor build factors fold into the constants (× 1.0 is exact).
+        let [s_r, s_l] = af.thrust_scale;
+        let (kt_r, kt_l) = (af.k_thrust_n * s_r, af.k_thrust_n * s_l);
+        let (kq_r, kq_l) = (af.k_torque_nm * s_r, af.k_torque_nm * s_l);
+        let (t_r, t_l) = (kt_r * act.delta_r * a_r, kt_l * act.delta_l * a_l);
         let (r_r, r_l) = rotor_positions_body(af);
-        let tau_r = af.k_torque_nm * act.delta_r * a_r;
-        let tau_l = -af.k_torque_nm * act.delta_l * a_l;
+        let tau_r = kq_r * act.delta_r * a_r;
+        let tau_l = -kq_l * act.delta_l * a_l;
         Self {
             thrust_r_body: t_r,
             thrust_l_body: t_l,
-            thrust_axial_n: [af.k_thrust_n * act.delta_r, af.k_thrust_n * act.delta_l],
+            thrust_axial_n: [kt_r * act.delta_r, kt_l * act.delta_l],
             force_body: t_r + t_l,
             moment_body: r_r.cross(&t_r) + r_l.cross(&t_l) + tau_r + tau_l,
         }

@@ -29,6 +29,11 @@ pub struct FlightModel {
     /// r_AC × F with r_AC = (−x_AC, 0, 0) (aerodynamics.rs), so m x_AC
     /// (0, a_z, −a_y) gives (ṗ, q̇, ṙ) += (k_p a_y, k_q a_z, k_r a_y).
     aero_rates: [f64; 3],
+    /// With the CG `cg_y` off the midplane, the aerodynamic moment's
+    /// lateral part m cg_y (−a_z, 0, a_x) through J⁻¹:
+    /// (ṗ, ṙ) += (l[0] a_z + l[1] a_x, l[2] a_z + l[3] a_x). `None` on a
+    /// centred CG, so that the nominal derivative is exactly today's sums.
+    aero_rates_lateral: Option<[f64; 4]>,
     /// The aerodynamics scaled to give specific force (N/kg).
     aero: AeroCoeffs,
     /// The held rotors' loads, kept for logging.
@@ -105,6 +110,15 @@ impl FlightModel {
                 (ixx * (ixx - iyy) + ixz * ixz) / gamma,
             ],
             aero_rates: [-inertia.c4 * lever, inertia.c7 * lever, -inertia.c9 * lever],
+            aero_rates_lateral: (af.cg_y_m != 0.0).then(|| {
+                let arm = af.mass_kg * af.cg_y_m;
+                [
+                    -inertia.c3 * arm,
+                    inertia.c4 * arm,
+                    -inertia.c4 * arm,
+                    inertia.c9 * arm,
+                ]
+            }),
             aero: AeroCoeffs::new(af).scaled(1.0 / af.mass_kg),
             rotor: RotorLoads::default(),
             wind_ned: None,
@@ -195,6 +209,10 @@ impl FlightModel {
             // The aerodynamic moment, through its lever arm.
             let [kp, kq, kr] = self.aero_rates;
             w0 = [w0[0] + kp * f[1], w0[1] + kq * f[2], w0[2] + kr * f[1]];
+            if let Some([lpz, lpx, lrz, lrx]) = self.aero_rates_lateral {
+                w0[0] += lpz * f[2] + lpx * f[0];
+                w0[2] += lrz * f[2] + lrx * f[0];
+            }
         }
         let (hp, hq, hr) = (0.5 * p, 0.5 * q, 0.5 * r);
         [

@@ -118,7 +118,7 @@ pub(super) fn explain_serde(msg: &str) -> String {
 }
 
 /// `[airframe]` overrides: every key a known parameter, every value a
-/// finite number.
+/// finite number (an array of them where the parameter is per rotor).
 pub(super) fn check_airframe_keys(ctx: &Ctx, over: &toml::Table) -> Result<(), MissionError> {
     let defaults = toml::Table::try_from(Airframe::default())
         .map_err(|e| ctx.err("airframe", e.to_string()))?;
@@ -131,19 +131,35 @@ pub(super) fn check_airframe_keys(ctx: &Ctx, over: &toml::Table) -> Result<(), M
                 format!("unknown airframe parameter `{k}`{}", suggest(k, &known)),
             ));
         }
-        let x = match v {
-            toml::Value::Float(x) => *x,
-            toml::Value::Integer(i) => *i as f64,
-            other => {
+        if let (toml::Value::Array(xs), Some(toml::Value::Array(d))) = (v, defaults.get(k)) {
+            if xs.len() != d.len() {
                 return Err(ctx.err(
                     field,
-                    format!("must be a number, got a {}", other.type_str()),
-                ))
+                    format!("must have {} elements, got {}", d.len(), xs.len()),
+                ));
             }
-        };
-        finite(ctx, &field, x)?;
+            for (i, x) in xs.iter().enumerate() {
+                airframe_number(ctx, &format!("{field}[{i}]"), x)?;
+            }
+        } else {
+            airframe_number(ctx, &field, v)?;
+        }
     }
     Ok(())
+}
+
+fn airframe_number(ctx: &Ctx, field: &str, v: &toml::Value) -> Result<(), MissionError> {
+    let x = match v {
+        toml::Value::Float(x) => *x,
+        toml::Value::Integer(i) => *i as f64,
+        other => {
+            return Err(ctx.err(
+                field,
+                format!("must be a number, got a {}", other.type_str()),
+            ))
+        }
+    };
+    finite(ctx, field, x).map(|_| ())
 }
 
 /// 1-based line and column of a byte offset.

@@ -209,6 +209,15 @@ pub(super) fn gain_value(
     }
 }
 
+/// An integer written where a real is meant (`thrust_scale = [1, 1]`).
+fn as_float(v: &toml::Value) -> toml::Value {
+    match v {
+        toml::Value::Integer(i) => toml::Value::Float(*i as f64),
+        toml::Value::Array(xs) => toml::Value::Array(xs.iter().map(as_float).collect()),
+        other => other.clone(),
+    }
+}
+
 /// Built-in defaults ← `base` ← `overrides`, then checked by serde (unknown
 /// keys rejected).
 pub fn merge_airframe(
@@ -226,11 +235,7 @@ pub fn merge_airframe(
                     suggest(k, &known)
                 )));
             }
-            let v = match v {
-                toml::Value::Integer(i) => toml::Value::Float(*i as f64),
-                other => other.clone(),
-            };
-            table.insert(k.clone(), v);
+            table.insert(k.clone(), as_float(v));
         }
     }
     toml::Value::Table(table)
