@@ -350,3 +350,43 @@ fn build_imperfections_load_and_vary_per_rotor() {
         .to_string();
     assert!(e.contains("[set]"), "{e}");
 }
+
+/// Pinned gains are pinned: the complete tuned table (`vskye-viz tune`,
+/// `assets/controller-tuned.toml`, designed on the nominal airframe)
+/// pasted into a mission flies as given, without the design running on
+/// the mission's airframe, here one whose aerodynamic centre (16 mm
+/// behind the CG) the fixed-wing design refuses.
+#[test]
+fn pinned_gains_fly_an_airframe_the_design_refuses() {
+    use vskye_core::mission::{GainSet, Gains};
+    use vskye_core::params::Airframe;
+    use vskye_core::sim::Outcome;
+    let paper = std::fs::read_to_string(common::mission_path("paper-complete.toml")).unwrap();
+    let controller = "[controller]\ngains = \"tuned\"                     # or \"published\" (limit-cycles in θ_v)\n";
+    let tuned =
+        std::fs::read_to_string(common::repo().join("assets/controller-tuned.toml")).unwrap();
+    let aft = "[airframe]\nx_ac_m = 0.016\n";
+    let unpinned = common::text::edit(&paper, &[(controller, &format!("{aft}{controller}"))]);
+    // Without the table the design runs on this airframe and fails (the
+    // mission loads; flying its fixed-wing phases would be refused).
+    let e = common::mission_str(&unpinned)
+        .gains
+        .fixed_wing
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("non-ISA"), "{e}");
+
+    let pinned = common::text::edit(&paper, &[(controller, &format!("{aft}{tuned}"))]);
+    let m = common::mission_str(&pinned);
+    assert_eq!(m.airframe.x_ac_m, 0.016);
+    let nominal = Gains::named(&Airframe::default(), GainSet::Tuned).unwrap();
+    assert_eq!(m.gains.vtol, nominal.vtol);
+    assert_eq!(
+        m.gains.fixed_wing.as_ref().ok(),
+        nominal.fixed_wing.as_ref().ok()
+    );
+    let r = common::flight::report_of(m);
+    assert_eq!(r.outcome, Outcome::Completed, "{}", r.summary());
+    assert_eq!(r.touchdowns.len(), 1, "{:?}", r.touchdowns);
+    assert!(r.touchdowns[0] <= 1.5, "{:?}", r.touchdowns);
+}

@@ -324,6 +324,7 @@ def load_mission(path, dt):
         doc = tomllib.load(f)
     # This model has the V-Skye defaults and 1 ms steps built in: a mission
     # that changes either would be compared against the wrong aircraft.
+    # Only the build imperfections may be set in [airframe].
     for table in ("timing", "controller", "phases"):
         if table in doc:
             sys.exit(f"error: mission {path}: [{table}] is not supported by the reference model")

@@ -78,7 +78,8 @@ impl Gains {
         vtol_over: Option<&toml::Table>,
         fixed_wing_over: Option<&toml::Table>,
     ) -> Result<Self, GainsError> {
-        Self::designed(af, set).overlaid(vtol_over, fixed_wing_over)
+        Self::designed_or_pinned(af, set, vtol_over, fixed_wing_over)
+            .overlaid(vtol_over, fixed_wing_over)
     }
 
     /// The named VTOL set and the fixed-wing design of `af`, unchecked and
@@ -86,14 +87,32 @@ impl Gains {
     /// the loop names its overrides may use from the result before
     /// [`Gains::overlaid`] lays them on.
     pub fn designed(af: &Airframe, set: GainSet) -> Self {
-        let vtol = match set {
+        Self::designed_or_pinned(af, set, None, None)
+    }
+
+    /// [`Gains::designed`], except that a `[controller.vtol]` or
+    /// `[controller.fixed_wing]` table complete on its own (every field
+    /// the gains need, as `vskye-viz tune` writes them) is taken as the
+    /// gains and that design is not run: pinned gains fly on an airframe
+    /// the design would refuse, or one it would tune differently.
+    pub fn designed_or_pinned(
+        af: &Airframe,
+        set: GainSet,
+        vtol_over: Option<&toml::Table>,
+        fixed_wing_over: Option<&toml::Table>,
+    ) -> Self {
+        let vtol = pinned(vtol_over).unwrap_or_else(|| match set {
             GainSet::Tuned => VtolGains::tuned(af),
             GainSet::Published => VtolGains::published(af),
+        });
+        let fixed_wing = match pinned(fixed_wing_over) {
+            Some(g) => Ok(g),
+            None => FixedWingGains::tuned(af).map_err(GainsError::from),
         };
         Self {
             set,
             vtol,
-            fixed_wing: FixedWingGains::tuned(af).map_err(GainsError::from),
+            fixed_wing,
         }
     }
 
@@ -155,6 +174,25 @@ where
     toml::Value::Table(merge_tables(table, over, path)?)
         .try_into::<G>()
         .map_err(|e| Problem::new(path, e.message().trim()).into())
+}
+
+/// `over` as gains on its own, when it gives every field they need (a
+/// partial table, or one with a bad value, is an overlay: `None`).
+fn pinned<G: serde::de::DeserializeOwned>(over: Option<&toml::Table>) -> Option<G> {
+    let table = over?.iter().map(|(k, v)| (k.clone(), floats(v))).collect();
+    toml::Value::Table(table).try_into().ok()
+}
+
+/// `v` with its integers, at any depth, turned into floats.
+fn floats(v: &toml::Value) -> toml::Value {
+    match v {
+        toml::Value::Integer(i) => toml::Value::Float(*i as f64),
+        toml::Value::Table(t) => {
+            toml::Value::Table(t.iter().map(|(k, v)| (k.clone(), floats(v))).collect())
+        }
+        toml::Value::Array(xs) => toml::Value::Array(xs.iter().map(floats).collect()),
+        other => other.clone(),
+    }
 }
 
 /// Overlays `over` on `base` one level deep (tables of loop gains), turning

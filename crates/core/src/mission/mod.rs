@@ -382,9 +382,15 @@ fn check_controller(
     airframe: &Airframe,
     gain_set: Option<GainSet>,
 ) -> Result<(Gains, BackTransitionParams), MissionError> {
-    // The designs run once: their loop names check the overrides, then
-    // the overrides are laid over them.
-    let designed = Gains::designed(airframe, gain_set.unwrap_or(spec.gains));
+    // The designs run once (not at all for complete, pinned tables):
+    // their loop names check the overrides, then the overrides are laid
+    // over them.
+    let designed = Gains::designed_or_pinned(
+        airframe,
+        gain_set.unwrap_or(spec.gains),
+        spec.vtol.as_ref(),
+        spec.fixed_wing.as_ref(),
+    );
     if let Some(over) = &spec.vtol {
         let names = vtol_loop_names(&designed.vtol);
         check_gain_overrides(ctx, VTOL_PATH, over, Some(&names))?;
