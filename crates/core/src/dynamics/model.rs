@@ -33,6 +33,8 @@ pub struct FlightModel {
     /// lateral part m cg_y (−a_z, 0, a_x) through J⁻¹:
     /// (ṗ, ṙ) += (l[0] a_z + l[1] a_x, l[2] a_z + l[3] a_x). `None` on a
     /// centred CG, so that the nominal derivative is exactly today's sums.
+    /// The step loop is compiled twice, with and without these terms
+    /// (`LATERAL`), so the nominal loop carries no test for them.
     aero_rates_lateral: Option<[f64; 4]>,
     /// The aerodynamics scaled to give specific force (N/kg).
     aero: AeroCoeffs,
@@ -146,14 +148,18 @@ impl FlightModel {
     /// `q̇ = ½ q ⊗ (0, ω)`, `ṗ = R(q) v_B`.
     #[inline(always)]
     pub fn derivative(&self, x: &FlatState) -> FlatState {
-        self.derivative_of::<false>(x)
+        if self.aero_rates_lateral.is_some() {
+            self.derivative_of::<false, true>(x)
+        } else {
+            self.derivative_of::<false, false>(x)
+        }
     }
 
     /// `derivative`; with `UNIT` the quaternion is known to be unit to
     /// rounding (an RK4 step's first stage, just renormalised), where
     /// 2 (2 − |q|²) equals 2/|q|² to rounding without a division.
     #[inline(always)]
-    fn derivative_of<const UNIT: bool>(&self, x: &FlatState) -> FlatState {
+    fn derivative_of<const UNIT: bool, const LATERAL: bool>(&self, x: &FlatState) -> FlatState {
         let [_, _, _, u, v, w, qw, qx, qy, qz, _, _, _] = *x;
         // Body → NED rotation of a quaternion that need not be exactly unit
         // (RK4 stages drift by O(dt²)): scaled by 1/|q|², which equals
@@ -184,16 +190,17 @@ impl FlightModel {
         // In calm air (much of a hover) the air's terms are left out
         // altogether rather than added as zeros.
         if self.aero.is_calm(v_air_body) {
-            self.rates::<false>(x, &rot, [0.0; 3])
+            self.rates::<false, LATERAL>(x, &rot, [0.0; 3])
         } else {
-            self.rates::<true>(x, &rot, self.aero.loads_moving(v_air_body).force_body)
+            self.rates::<true, LATERAL>(x, &rot, self.aero.loads_moving(v_air_body).force_body)
         }
     }
 
     /// The derivative given the rotation and, with `AIR`, the aerodynamic
-    /// specific force `f` (body axes).
+    /// specific force `f` (body axes); with `LATERAL` the CG is off the
+    /// midplane.
     #[inline(always)]
-    fn rates<const AIR: bool>(&self, x: &FlatState, rot: &[[f64; 3]; 3], f: [f64; 3]) -> FlatState {
+    fn rates<const AIR: bool, const LATERAL: bool>(&self, x: &FlatState, rot: &[[f64; 3]; 3], f: [f64; 3]) -> FlatState {
         let [_, _, _, u, v, w, qw, qx, qy, qz, p, q, r] = *x;
         // Specific forces (N/kg): gravity Rᵀ (0, 0, g) is the third row of R.
         let mut a = [0.0; 3];
@@ -209,9 +216,11 @@ impl FlightModel {
             // The aerodynamic moment, through its lever arm.
             let [kp, kq, kr] = self.aero_rates;
             w0 = [w0[0] + kp * f[1], w0[1] + kq * f[2], w0[2] + kr * f[1]];
-            if let Some([lpz, lpx, lrz, lrx]) = self.aero_rates_lateral {
-                w0[0] += lpz * f[2] + lpx * f[0];
-                w0[2] += lrz * f[2] + lrx * f[0];
+            if LATERAL {
+                if let Some([lpz, lpx, lrz, lrx]) = self.aero_rates_lateral {
+                    w0[0] += lpz * f[2] + lpx * f[0];
+                    w0[2] += lrz * f[2] + lrx * f[0];
+                }
             }
         }
         let (hp, hq, hr) = (0.5 * p, 0.5 * q, 0.5 * r);
@@ -235,8 +244,17 @@ impl FlightModel {
 
     /// One classical RK4 step of `dt` with the inputs held, then the
     /// quaternion renormalised.
-    #[inline(always)]
     pub(crate) fn rk4(&self, x: &FlatState, dt: f64) -> FlatState {
+        if self.aero_rates_lateral.is_some() {
+            self.rk4_of::<true>(x, dt)
+        } else {
+            self.rk4_of::<false>(x, dt)
+        }
+    }
+
+    /// `rk4`, with or without the lateral-CG terms.
+    #[inline(always)]
+    fn rk4_of<const LATERAL: bool>(&self, x: &FlatState, dt: f64) -> FlatState {
         let stage = |k: &FlatState, h: f64| -> FlatState {
             let mut y = *x;
             for i in 0..13 {
@@ -244,16 +262,16 @@ impl FlightModel {
             }
             y
         };
-        let k1 = self.derivative_of::<true>(x);
-        let k2 = self.derivative(&stage(&k1, 0.5 * dt));
-        let k3 = self.derivative(&stage(&k2, 0.5 * dt));
+        let k1 = self.derivative_of::<true, LATERAL>(x);
+        let k2 = self.derivative_of::<false, LATERAL>(&stage(&k1, 0.5 * dt));
+        let k3 = self.derivative_of::<false, LATERAL>(&stage(&k2, 0.5 * dt));
         // k1 + 2 (k2 + k3) before the last stage, so k1..k3 are not kept
         // through it (the same sums in the same order).
         let mut sum = [0.0; 13];
         for i in 0..13 {
             sum[i] = k1[i] + 2.0 * (k2[i] + k3[i]);
         }
-        let k4 = self.derivative(&stage(&k3, dt));
+        let k4 = self.derivative_of::<false, LATERAL>(&stage(&k3, dt));
         let mut next = *x;
         let h6 = dt / 6.0;
         for i in 0..13 {
@@ -300,6 +318,7 @@ impl FlightModel {
         self.steps_above_ground_portable(x, dt, n)
     }
 
+    /// The step loop, monomorphised for a centred or an off-centre CG.
     #[inline(always)]
     pub(super) fn steps_above_ground_portable(
         &self,
@@ -307,10 +326,19 @@ impl FlightModel {
         dt: f64,
         n: u32,
     ) -> (FlatState, u32) {
+        if self.aero_rates_lateral.is_some() {
+            self.steps_loop::<true>(x, dt, n)
+        } else {
+            self.steps_loop::<false>(x, dt, n)
+        }
+    }
+
+    #[inline(always)]
+    fn steps_loop<const LATERAL: bool>(&self, x: &FlatState, dt: f64, n: u32) -> (FlatState, u32) {
         let mut x = *x;
         let mut done = 0;
         while done < n {
-            let next = self.rk4(&x, dt);
+            let next = self.rk4_of::<LATERAL>(&x, dt);
             if next[2] > 0.0 {
                 break;
             }
