@@ -105,7 +105,9 @@ pub(crate) struct RotorLoads {
 }
 
 impl RotorLoads {
-    /// The rotors' loads with the actuators at `act`.
+    /// The rotors' loads with the actuators at `act` (inlined: the
+    /// allocator evaluates it many times per control step).
+    #[inline]
     pub fn new(af: &Airframe, act: &Actuators) -> Self {
         let [off_r, off_l] = af.tilt_offset_deg;
         let (a_r, a_l) = (

@@ -200,7 +200,12 @@ impl FlightModel {
     /// specific force `f` (body axes); with `LATERAL` the CG is off the
     /// midplane.
     #[inline(always)]
-    fn rates<const AIR: bool, const LATERAL: bool>(&self, x: &FlatState, rot: &[[f64; 3]; 3], f: [f64; 3]) -> FlatState {
+    fn rates<const AIR: bool, const LATERAL: bool>(
+        &self,
+        x: &FlatState,
+        rot: &[[f64; 3]; 3],
+        f: [f64; 3],
+    ) -> FlatState {
         let [_, _, _, u, v, w, qw, qx, qy, qz, p, q, r] = *x;
         // Specific forces (N/kg): gravity Rᵀ (0, 0, g) is the third row of R.
         let mut a = [0.0; 3];
