@@ -70,6 +70,37 @@ impl Bp {
         Ok(Node { path, id })
     }
 
+    /// The layout's root: `left` and `right` side by side at `shares`,
+    /// the viewport on it with no automatic views, and the blueprint
+    /// written (`what` names the layout in an error).
+    pub(super) fn root(
+        &mut self,
+        left: &Node,
+        right: &Node,
+        shares: [f32; 2],
+        what: &str,
+    ) -> Result<()> {
+        let root = self.container(
+            bpc::ContainerKind::Horizontal,
+            "root",
+            &[left, right],
+            &shares,
+            None,
+        )?;
+        self.rec.log(
+            "viewport",
+            &bpa::ViewportBlueprint::new()
+                .with_root_container(bpc::RootContainer(root.id.into()))
+                .with_auto_layout(false)
+                .with_auto_views(false),
+        )?;
+        self.rec.flush_blocking().map_err(|source| Error::Finish {
+            what: what.into(),
+            source,
+        })?;
+        Ok(())
+    }
+
     pub(super) fn prop(&self, node: &Node, name: &str, arch: &dyn AsComponents) -> Result<()> {
         self.rec.log(format!("{}/{name}", node.path), arch)?;
         Ok(())
@@ -187,21 +218,6 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Layout> {
 
     let left = left_column(&mut bp, m)?;
     let (right, follow) = right_column(&mut bp, m, store)?;
-    let root = bp.container(
-        bpc::ContainerKind::Horizontal,
-        "root",
-        &[&left, &right],
-        &[0.52, 0.48],
-        None,
-    )?;
-
-    bp.rec.log(
-        "viewport",
-        &bpa::ViewportBlueprint::new()
-            .with_root_container(bpc::RootContainer(root.id.into()))
-            .with_auto_layout(false)
-            .with_auto_views(false),
-    )?;
     for panel in ["blueprint_panel", "selection_panel"] {
         bp.rec.log(
             panel,
@@ -218,10 +234,7 @@ pub(super) fn blueprint(m: &Mission, window: Option<f64>) -> Result<Layout> {
             .with_timeline(TIMELINE)
             .with_play_state(bpc::PlayState::Following),
     )?;
-    bp.rec.flush_blocking().map_err(|source| Error::Finish {
-        what: "building the layout".into(),
-        source,
-    })?;
+    bp.root(&left, &right, [0.52, 0.48], "building the layout")?;
     Ok(Layout {
         msgs: storage.take(),
         follow,

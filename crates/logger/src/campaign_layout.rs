@@ -180,26 +180,7 @@ pub fn send(rec: &RecordingStream, c: &Contents) -> Result<()> {
         &[],
         tab_refs.first().copied(),
     )?;
-    let root = bp.container(
-        bpc::ContainerKind::Horizontal,
-        "root",
-        &[&left, &right],
-        &[0.55, 0.45],
-        None,
-    )?;
-    bp.rec.log(
-        "viewport",
-        &bpa::ViewportBlueprint::new()
-            .with_root_container(bpc::RootContainer(root.id.into()))
-            .with_auto_layout(false)
-            .with_auto_views(false),
-    )?;
-    bp.rec
-        .flush_blocking()
-        .map_err(|source| super::Error::Finish {
-            what: "building the campaign layout".into(),
-            source,
-        })?;
+    bp.root(&left, &right, [0.55, 0.45], "building the campaign layout")?;
     send_blueprint(rec, &storage.take());
     Ok(())
 }

@@ -261,24 +261,12 @@ fn layout(labels: &[&str], sensors: bool) -> Result<Vec<LogMsg>> {
         &[],
         refs.first().copied(),
     )?;
-    let root = bp.container(
-        bpc::ContainerKind::Horizontal,
-        "root",
-        &[&left, &right],
-        &[0.45, 0.55],
-        None,
+    bp.root(
+        &left,
+        &right,
+        [0.45, 0.55],
+        "building the comparison layout",
     )?;
-    bp.rec.log(
-        "viewport",
-        &bpa::ViewportBlueprint::new()
-            .with_root_container(bpc::RootContainer(root.id.into()))
-            .with_auto_layout(false)
-            .with_auto_views(false),
-    )?;
-    bp.rec.flush_blocking().map_err(|source| Error::Finish {
-        what: "building the comparison layout".into(),
-        source,
-    })?;
     Ok(storage.take())
 }
 
