@@ -178,28 +178,13 @@ fn plan(a: &CompareArgs) -> Result<Vec<Planned>> {
     for p in &mut out {
         let mut label = p.label.clone();
         let mut n = 2;
-        while !seen.insert(path_part(&label)) {
+        while !seen.insert(vskye_core::campaign::edit::label_part(&label)) {
             label = format!("{} #{n}", p.label);
             n += 1;
         }
         p.label = label;
     }
     Ok(out)
-}
-
-/// The entity path part of a label, as the logger makes it
-/// (`vskye_logger::compare::label_part`): labels must stay distinct there.
-fn path_part(label: &str) -> String {
-    label
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._=-+,".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
 }
 
 /// The metrics compared, lower is better for all of them: the headline

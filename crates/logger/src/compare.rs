@@ -34,20 +34,7 @@ pub struct CompareTarget {
     pub connect: Option<String>,
 }
 
-/// A label as one entity path part: characters that would split or escape
-/// it (`/`, spaces, quotes, brackets) become `_`.
-pub fn label_part(label: &str) -> String {
-    label
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._=-+,".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
+pub use vskye_core::campaign::edit::label_part;
 
 /// The colour of flight `i`.
 pub fn flight_color(i: usize) -> (u8, u8, u8) {

@@ -241,6 +241,23 @@ fn out_of_range(array: &str, len: usize, index: usize) -> EditError {
     }
 }
 
+/// A flight's label (`key=value`) as one entity path part: characters
+/// that would split or escape it (`/`, spaces, quotes, brackets) become
+/// `_`. The compare command keeps labels distinct under it; the logger
+/// files each flight under it.
+pub fn label_part(label: &str) -> String {
+    label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._=-+,".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
