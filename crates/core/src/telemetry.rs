@@ -240,6 +240,12 @@ pub struct Sensed {
     pub pitot_dp_pa: Option<f64>,
     /// The airspeed the pitot's dynamic pressure gives (m/s).
     pub pitot_airspeed_m_s: Option<f64>,
+    /// The autopilot's wind estimate (m/s toward, NED); `None` while it
+    /// has none (issue 20: wind triangle wing-borne, force observer in hover).
+    pub wind_ned_est: Option<Vector3<f64>>,
+    /// Downward rangefinder distance along the thrust axis (m); `None`: no
+    /// rangefinder, or out of range this period.
+    pub range_m: Option<f64>,
 }
 
 /// Something that happened, with the simulated time it happened at.

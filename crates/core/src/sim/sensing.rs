@@ -275,6 +275,8 @@ fn sensed_of(e: &estimator::Estimate, r: Raw) -> Sensed {
         gnss_t_meas_s: r.gnss.map(|g| g.1),
         pitot_dp_pa: r.pitot.map(|p| p.0),
         pitot_airspeed_m_s: r.pitot.map(|p| p.1),
+        wind_ned_est: None,
+        range_m: None,
     }
 }
 
