@@ -45,10 +45,13 @@
 //!   with their dwell are for an airframe without a switch
 //!   (`contact_switch = false`); `tests/sensors_flight.rs` flies the paper
 //!   mission on sensors that way.
-//! - Near the ground is judged on the estimated height, whose error on
-//!   sensors is the barometer's drift (≈ 0.5 m σ; the seeds of
-//!   `paper-sensors` touch down with the estimate between −0.14 and
-//!   +1.31 m): `near_ground_m` is 2 m, 4 σ. In the calm-air missions the
+//! - Near the ground is judged on the estimated height
+//!   (`Estimate::height_m`): the downward rangefinder's while it has a
+//!   valid reading (centimetres), else the navigation altitude, whose
+//!   error on sensors is the barometer's drift (≈ 0.5 m σ; the seeds of
+//!   `paper-sensors`, flown without the rangefinder, touch down with the
+//!   estimate between −0.14 and +1.31 m): `near_ground_m` is 2 m, 4 σ of
+//!   that fallback. In the calm-air missions the
 //!   steady descent needs less than the weight (the descent's drag helps),
 //!   so the limit never acts there (|u4| ≤ 0.9998 × hover within 2 m).
 //! - In turbulence (`missions/windy-cycle.toml`, 8 m/s, 6 seeds × 8
@@ -236,7 +239,7 @@ impl Controller for LandingController {
             unreachable!("the VTOL cascade logs VTOL steps")
         };
         let mut u = out.u;
-        let height = est.altitude_m();
+        let height = est.height_m;
         let near_ground = height <= p.near_ground_m;
         // Each rotor's axis, tilted by its λ, in the estimated attitude:
         // its upward share, credited `tilt_margin_deg` less tilt.

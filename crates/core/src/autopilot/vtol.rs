@@ -344,7 +344,8 @@ impl VtolController {
         }
         self.last_heading = Some(h);
         let w = self.wind.as_mut().expect("wind laws on");
-        let height = -m.p_ned.z;
+        // The rangefinder's height on sensors (`Estimate::height_m`).
+        let height = m.height_m;
         if height <= 0.01 {
             // On the ground the observer would see the ground's reaction.
             w.observer.restart();

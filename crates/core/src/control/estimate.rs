@@ -43,6 +43,11 @@ pub struct Estimate {
     pub airspeed_valid: bool,
     /// Resting on the ground (touch-down and take-off logic).
     pub on_ground: bool,
+    /// Height above the ground (m) for what acts near it (the landing's
+    /// collective limit and land detector, the wind laws' touch-down lean
+    /// cap): on sensors the rangefinder's while it has a valid reading,
+    /// else the altitude −p_ned.z; on the truth the true height.
+    pub height_m: f64,
 }
 
 impl Estimate {
@@ -62,6 +67,7 @@ impl Estimate {
             sideslip_rad: air.beta,
             airspeed_valid: true,
             on_ground,
+            height_m: -s.p_ned.z,
         }
     }
 

@@ -293,6 +293,7 @@ mod tests {
             gyro_bias_body: Vector3::zeros(),
             accel_bias_ned: Vector3::zeros(),
             gnss_aided: false,
+            height_agl_m: None,
         };
         let ground = ground_flow_angles(&e.v_body());
         let cmd = Actuators::default();
@@ -343,6 +344,7 @@ mod tests {
                 gyro_bias_body: Vector3::zeros(),
                 accel_bias_ned: Vector3::zeros(),
                 gnss_aided: false,
+                height_agl_m: None,
             }
         };
         let cmd = Actuators::default();

@@ -6,7 +6,8 @@
 //! air-relative angle of attack (`flow`: synthetic α from the normal
 //! specific force, the pitot and the airframe model, built by the
 //! simulation's sensing beside the estimator because it needs the
-//! actuator command).
+//! actuator command); the height above the ground (`height`: the
+//! downward rangefinder, tilt-corrected, with a validity flag).
 //!
 //! Use: feed every IMU sample as it comes (`push_imu`) — raw, or the
 //! per-period mean the IMU delivers with `[sensors] imu_average` — then
@@ -64,11 +65,13 @@
 pub mod airspeed;
 pub mod attitude;
 pub mod flow;
+pub mod height;
 pub mod nav;
 
 pub use airspeed::AirspeedParams;
 pub use attitude::{AidedParams, AttitudeFilter, AttitudeFilterKind, PaperParams};
 pub use flow::{FlowFilter, FlowParams};
+pub use height::{HeightFilter, HeightParams};
 pub use nav::{NavFilter, NavParams};
 
 use crate::problem::{Problems, Validate};
@@ -97,6 +100,9 @@ pub struct EstimatorParams {
     /// The air-relative angle of attack (`flow`: synthetic α from the
     /// normal specific force and the pitot).
     pub flow: FlowParams,
+    /// `[estimator.height]`: the height above the ground from the
+    /// rangefinder.
+    pub height: HeightParams,
     /// Reference Earth field, NED (µT) — the autopilot's WMM value; only
     /// its horizontal direction (declination) is used.
     pub mag_field_ned_ut: [f64; 3],
@@ -111,6 +117,7 @@ impl Default for EstimatorParams {
             nav: NavParams::default(),
             airspeed: AirspeedParams::default(),
             flow: FlowParams::default(),
+            height: HeightParams::default(),
             mag_field_ned_ut: crate::sensors::MagParams::default().field_ned_ut,
         }
     }
@@ -145,13 +152,17 @@ impl EstimatorParams {
             "  estimator: attitude {att}\n\
              \x20   nav: GNSS τ {} s (+ velocity gain {} /s), baro τ {} s, assumed GNSS delay {} s\n\
              \x20   airspeed: pitot valid ≥ {} m/s and flow angle ≤ {}°, else ground speed along the nose\n\
-             \x20   flow: {flow}\n",
+             \x20   flow: {flow}\n\
+             \x20   height: rangefinder less {} m clearance, tilt-corrected up to {}°, held {} s without a reading\n",
             self.nav.horizontal_tau_s,
             self.nav.gnss_vel_gain,
             self.nav.vertical_tau_s,
             self.nav.gnss_delay_s,
             self.airspeed.min_valid_m_s,
             self.airspeed.max_flow_angle_deg,
+            self.height.ground_clearance_m,
+            self.height.max_tilt_deg,
+            self.height.hold_s,
         )
     }
 }
@@ -159,7 +170,7 @@ impl EstimatorParams {
 impl Validate for EstimatorParams {
     /// Every bad value as (dotted path, message).
     fn validate(&self, path: &str, out: &mut Problems) {
-        crate::check_fields!(out, path, self; table[paper, aided, nav, airspeed, flow]);
+        crate::check_fields!(out, path, self; table[paper, aided, nav, airspeed, flow, height]);
         crate::require!(
             out,
             path,
@@ -211,6 +222,10 @@ pub struct Estimate {
     pub accel_bias_ned: Vector3<f64>,
     /// The aided filter used the GNSS tilt reference this step.
     pub gnss_aided: bool,
+    /// Height above the ground (m) from the rangefinder, tilt-corrected
+    /// (`height`); `None` (the validity flag) without a usable reading
+    /// for `[estimator.height] hold_s`, or no rangefinder.
+    pub height_agl_m: Option<f64>,
 }
 
 impl Estimate {
@@ -231,6 +246,7 @@ pub struct Estimator {
     p: EstimatorParams,
     att: AttitudeFilter,
     nav: NavFilter,
+    height: HeightFilter,
     initialised: bool,
     /// Sums over the period: gyro·dt, accel·dt, dt.
     sum_gyro: Vector3<f64>,
@@ -261,11 +277,13 @@ impl Estimator {
             gyro_bias_body: Vector3::zeros(),
             accel_bias_ned: Vector3::zeros(),
             gnss_aided: false,
+            height_agl_m: None,
         };
         Self {
             p: p.clone(),
             att,
             nav,
+            height: HeightFilter::new(&p.height),
             initialised: init.attitude.is_some(),
             sum_gyro: Vector3::zeros(),
             sum_accel: Vector3::zeros(),
@@ -297,6 +315,7 @@ impl Estimator {
             self.push_imu(&s);
         }
         let (mag, baro, gnss, pitot) = (r.mag.take(), r.baro.take(), r.gnss.take(), r.pitot.take());
+        let range = r.range.take();
         self.step(
             t_s,
             ts,
@@ -304,7 +323,13 @@ impl Estimator {
             baro.as_ref(),
             gnss.as_ref(),
             pitot.as_ref(),
-        )
+        );
+        if self.est.valid {
+            self.est.height_agl_m =
+                self.height
+                    .update(t_s, range.as_ref(), &self.est.q, &self.est.v_ned);
+        }
+        &self.est
     }
 
     /// The control-step update with the aiding samples that arrived in the
@@ -380,6 +405,7 @@ impl Estimator {
             gyro_bias_body: self.att.gyro_bias,
             accel_bias_ned: self.nav.accel_bias_ned,
             gnss_aided: self.att.gnss_aided,
+            height_agl_m: self.est.height_agl_m,
         };
         &self.est
     }

@@ -11,10 +11,27 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
-/// `[sensors.gnss]`.
+/// The receiver class whose figures are the defaults of `[sensors.gnss]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GnssKind {
+    /// A single-frequency receiver (u-blox M8/M9 class): metres of slow
+    /// wander.
+    #[default]
+    Standard,
+    /// RTK with a fixed solution (u-blox ZED-F9P class, a base station
+    /// within ~10 km): centimetres.
+    Rtk,
+}
+
+/// `[sensors.gnss]`. `kind` picks the defaults of every other key (a key
+/// given overrides its default): the figures below are `standard`'s,
+/// [`GnssParams::rtk`] gives `rtk`'s.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(from = "GnssToml")]
 pub struct GnssParams {
+    /// `standard` (default) or `rtk`.
+    pub kind: GnssKind,
     /// Fix rate (Hz): 5, ArduPilot's SIM_GPS1_HZ (u-blox M8: 10 Hz max
     /// with two constellations).
     pub rate_hz: f64,
@@ -43,6 +60,7 @@ pub struct GnssParams {
 impl Default for GnssParams {
     fn default() -> Self {
         Self {
+            kind: GnssKind::Standard,
             rate_hz: 5.0,
             latency_s: 0.12,
             pos_noise_m: 0.1,
@@ -51,6 +69,69 @@ impl Default for GnssParams {
             pos_markov_tau_s: 60.0,
             vel_noise_h_m_s: 0.05,
             vel_noise_v_m_s: 0.075,
+        }
+    }
+}
+
+impl GnssParams {
+    /// `kind = "rtk"`: a fixed RTK solution of the u-blox ZED-F9P class.
+    /// Horizontal σ 0.02 m: the datasheet's 0.01 m + 1 ppm CEP at a 10 km
+    /// baseline is 2 cm CEP (σ 1.7 cm, rounded up); vertical σ 0.04 m,
+    /// twice the horizontal (the usual ratio for RTK; the F9P gives
+    /// 0.01 m + 1 ppm R50); white jitter 0.005 m and velocity σ
+    /// 0.02 / 0.03 m/s (h/v) are *estimates* (the datasheet's 0.05 m/s is
+    /// a 50 % figure without RTK). Same 5 Hz rate and 0.12 s latency as the
+    /// standard receiver, which the estimator's `gnss_delay_s` assumes.
+    pub fn rtk() -> Self {
+        Self {
+            kind: GnssKind::Rtk,
+            pos_noise_m: 0.005,
+            pos_markov_h_m: 0.02,
+            pos_markov_v_m: 0.04,
+            vel_noise_h_m_s: 0.02,
+            vel_noise_v_m_s: 0.03,
+            ..Self::default()
+        }
+    }
+
+    /// The defaults of receiver class `kind`.
+    pub fn of_kind(kind: GnssKind) -> Self {
+        match kind {
+            GnssKind::Standard => Self::default(),
+            GnssKind::Rtk => Self::rtk(),
+        }
+    }
+}
+
+/// `[sensors.gnss]` as written: every key optional, the missing ones taken
+/// from the defaults of `kind`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct GnssToml {
+    kind: GnssKind,
+    rate_hz: Option<f64>,
+    latency_s: Option<f64>,
+    pos_noise_m: Option<f64>,
+    pos_markov_h_m: Option<f64>,
+    pos_markov_v_m: Option<f64>,
+    pos_markov_tau_s: Option<f64>,
+    vel_noise_h_m_s: Option<f64>,
+    vel_noise_v_m_s: Option<f64>,
+}
+
+impl From<GnssToml> for GnssParams {
+    fn from(t: GnssToml) -> Self {
+        let d = GnssParams::of_kind(t.kind);
+        Self {
+            kind: t.kind,
+            rate_hz: t.rate_hz.unwrap_or(d.rate_hz),
+            latency_s: t.latency_s.unwrap_or(d.latency_s),
+            pos_noise_m: t.pos_noise_m.unwrap_or(d.pos_noise_m),
+            pos_markov_h_m: t.pos_markov_h_m.unwrap_or(d.pos_markov_h_m),
+            pos_markov_v_m: t.pos_markov_v_m.unwrap_or(d.pos_markov_v_m),
+            pos_markov_tau_s: t.pos_markov_tau_s.unwrap_or(d.pos_markov_tau_s),
+            vel_noise_h_m_s: t.vel_noise_h_m_s.unwrap_or(d.vel_noise_h_m_s),
+            vel_noise_v_m_s: t.vel_noise_v_m_s.unwrap_or(d.vel_noise_v_m_s),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Sensor models of a small-UAV autopilot (issue 10): IMU (gyro and
-//! accelerometer), magnetometer, barometer, GNSS with latency and a pitot
-//! along the nose axis, sampled from the true state at their own rates.
+//! accelerometer), magnetometer, barometer, GNSS with latency, a pitot
+//! along the nose axis and a downward rangefinder (issue 20), sampled from
+//! the true state at their own rates.
 //!
 //! Every sensor draws from its own `ChaCha8Rng` stream, seeded with the
 //! mission seed and a fixed stream id (`STREAM_*`), so adding or retuning
@@ -9,17 +10,20 @@
 //! (atmosphere-sensors-notes §2.1); bias random walks step `K √Δt n`.
 
 pub mod baro;
+mod describe;
 pub mod faults;
 pub mod gnss;
 pub mod imu;
 pub mod mag;
 pub mod pitot;
+pub mod rangefinder;
 
 pub use baro::{BaroParams, BaroSample, Barometer};
-pub use gnss::{Gnss, GnssFix, GnssParams};
+pub use gnss::{Gnss, GnssFix, GnssKind, GnssParams};
 pub use imu::{Accel, AccelParams, Gyro, GyroParams, Imu, ImuSample, TriadDefaults, TriadParams};
 pub use mag::{MagParams, MagSample, Magnetometer};
 pub use pitot::{Pitot, PitotParams, PitotSample};
+pub use rangefinder::{RangeSample, Rangefinder, RangefinderParams};
 
 use crate::dynamics::State;
 use crate::problem::{Problems, Validate};
@@ -36,6 +40,7 @@ pub(crate) const STREAM_MAG: u64 = 0x5345_4E53_0003;
 pub(crate) const STREAM_BARO: u64 = 0x5345_4E53_0004;
 pub(crate) const STREAM_GNSS: u64 = 0x5345_4E53_0005;
 pub(crate) const STREAM_PITOT: u64 = 0x5345_4E53_0006;
+pub(crate) const STREAM_RANGE: u64 = 0x5345_4E53_0007;
 
 /// Standard gravity used to express the specific force (m/s²).
 pub const GRAVITY_M_S2: f64 = 9.81;
@@ -118,6 +123,9 @@ pub struct SensorsConfig {
     pub gnss: GnssParams,
     /// `[sensors.pitot]`.
     pub pitot: PitotParams,
+    /// `[sensors.rangefinder]`: on with the set unless it says
+    /// `enabled = false`.
+    pub rangefinder: RangefinderParams,
 }
 
 impl Default for SensorsConfig {
@@ -134,61 +142,8 @@ impl Default for SensorsConfig {
             baro: BaroParams::default(),
             gnss: GnssParams::default(),
             pitot: PitotParams::default(),
+            rangefinder: RangefinderParams::default(),
         }
-    }
-}
-
-impl SensorsConfig {
-    /// The sensor set for `vskye-viz check`.
-    pub fn describe(&self) -> String {
-        if !self.enabled {
-            return "  sensors: off (controllers read the true state)\n".to_string();
-        }
-        let g = &self.gyro;
-        let a = &self.accel;
-        let imu_sigma = |d: f64| d * (self.imu_rate_hz / 2.0).sqrt();
-        format!(
-            "  sensors: on\n\
-             \x20   imu {} Hz, delivered as the mean of {} sample(s)\n\
-             \x20   gyro: noise {:.2e} rad/s/√Hz (σ {:.2e} rad/s per sample), bias σ {:.2e} rad/s, random walk {:.2e} rad/s/√s, scale σ {}\n\
-             \x20   accel: noise {:.2e} m/s²/√Hz (σ {:.2e} m/s² per sample), bias σ {:.2e} m/s², random walk {:.2e} m/s²/√s, scale σ {}\n\
-             \x20   mag {} Hz: field NED {:?} µT, noise σ {} µT, hard iron {:?} µT\n\
-             \x20   baro {} Hz: noise σ {} Pa, drift σ {} Pa (τ {} s), offset {} Pa\n\
-             \x20   gnss {} Hz, latency {} s: position σ {} m white + {} m / {} m (h/v) Gauss-Markov τ {} s; velocity σ {} / {} m/s (h/v)\n\
-             \x20   pitot {} Hz along X_B: noise σ {} Pa, offset {} Pa\n",
-            self.imu_rate_hz,
-            self.imu_average,
-            g.noise_density,
-            imu_sigma(g.noise_density),
-            g.bias_sigma,
-            g.bias_random_walk,
-            g.scale_sigma,
-            a.noise_density,
-            imu_sigma(a.noise_density),
-            a.bias_sigma,
-            a.bias_random_walk,
-            a.scale_sigma,
-            self.mag.rate_hz,
-            self.mag.field_ned_ut,
-            self.mag.noise_ut,
-            self.mag.hard_iron_ut,
-            self.baro.rate_hz,
-            self.baro.noise_pa,
-            self.baro.drift_sigma_pa,
-            self.baro.drift_tau_s,
-            self.baro.offset_pa,
-            self.gnss.rate_hz,
-            self.gnss.latency_s,
-            self.gnss.pos_noise_m,
-            self.gnss.pos_markov_h_m,
-            self.gnss.pos_markov_v_m,
-            self.gnss.pos_markov_tau_s,
-            self.gnss.vel_noise_h_m_s,
-            self.gnss.vel_noise_v_m_s,
-            self.pitot.rate_hz,
-            self.pitot.noise_pa,
-            self.pitot.offset_pa,
-        )
     }
 }
 
@@ -198,7 +153,7 @@ impl Validate for SensorsConfig {
     fn validate(&self, path: &str, out: &mut Problems) {
         crate::check_fields!(out, path, self; positive[imu_rate_hz]);
         crate::require!(out, path, self.imu_average, |n| n >= 1, "must be ≥ 1");
-        crate::check_fields!(out, path, self; table[gyro, accel, mag, baro, gnss, pitot]);
+        crate::check_fields!(out, path, self; table[gyro, accel, mag, baro, gnss, pitot, rangefinder]);
     }
 }
 
@@ -316,6 +271,8 @@ pub struct Readings {
     pub gnss: Option<GnssFix>,
     /// The latest pitot sample.
     pub pitot: Option<PitotSample>,
+    /// The latest rangefinder sample (with or without a return).
+    pub range: Option<RangeSample>,
 }
 
 impl Readings {
@@ -327,6 +284,7 @@ impl Readings {
         self.baro = None;
         self.gnss = None;
         self.pitot = None;
+        self.range = None;
     }
 }
 
@@ -343,6 +301,14 @@ pub struct SensorSuite {
     pub gnss: Gnss,
     /// Pitot along the nose axis.
     pub pitot: Pitot,
+    /// Downward rangefinder, when fitted (`enabled`). Its instants are
+    /// not among the suite's (`next_due_s`, `samples_per_control_period`):
+    /// it is read at the other sensors' instants at or after its own, so
+    /// at the control instants in the per-period mode — the estimator
+    /// takes one reading per control period, and a 100 Hz sensor must not
+    /// cut the plant's integration into pieces nor move the IMU's
+    /// averaging intervals (the flights without it stay bit for bit).
+    pub rangefinder: Option<Rangefinder>,
     /// Injected faults, applied to each sample as it is delivered (none
     /// by default: the suite skips them).
     pub faults: faults::SensorFaults,
@@ -364,6 +330,10 @@ impl SensorSuite {
             baro: Barometer::new(&cfg.baro, seed),
             gnss: Gnss::new(&cfg.gnss, seed),
             pitot: Pitot::new(&cfg.pitot, seed),
+            rangefinder: cfg
+                .rangefinder
+                .enabled
+                .then(|| Rangefinder::new(&cfg.rangefinder, seed)),
             faults: Default::default(),
         }
     }
@@ -465,6 +435,9 @@ impl SensorSuite {
                 self.faults.pitot(&mut s);
             }
             out.pitot = Some(s);
+        }
+        if let Some(s) = self.rangefinder.as_mut().and_then(|r| r.sample(truth)) {
+            out.range = Some(s);
         }
     }
 }

@@ -96,7 +96,8 @@ fn period_truth(plant: &Plant, t_s: f64, last: Option<Instant>) -> Truth {
 
 /// The controllers' view from the estimator's output and the flow
 /// angles (`estimator::flow`); `on_ground` is the contact switch (weight
-/// on the landing feet).
+/// on the landing feet); the height above the ground the rangefinder's
+/// when valid, else the navigation altitude.
 fn control_estimate(e: &estimator::Estimate, flow: &Flow, on_ground: bool) -> Estimate {
     let v_body = e.v_body();
     Estimate {
@@ -112,6 +113,7 @@ fn control_estimate(e: &estimator::Estimate, flow: &Flow, on_ground: bool) -> Es
         sideslip_rad: flow.sideslip_rad,
         airspeed_valid: e.airspeed_valid,
         on_ground,
+        height_m: e.height_agl_m.unwrap_or(-e.p_ned.z),
     }
 }
 
@@ -239,6 +241,7 @@ struct Raw {
     baro_m: Option<f64>,
     gnss: Option<(Vector3<f64>, f64)>,
     pitot: Option<(f64, f64)>,
+    range_m: Option<f64>,
 }
 
 fn raw_of(r: &Readings, rho: f64) -> Raw {
@@ -252,6 +255,7 @@ fn raw_of(r: &Readings, rho: f64) -> Raw {
         baro_m: r.baro.map(|b| b.altitude_m),
         gnss: r.gnss.map(|g| (g.p_ned, g.t_meas_s)),
         pitot: r.pitot.map(|p| (p.dp_pa, p.airspeed_m_s(rho))),
+        range_m: r.range.and_then(|s| s.range_m),
     }
 }
 
@@ -276,7 +280,7 @@ fn sensed_of(e: &estimator::Estimate, r: Raw) -> Sensed {
         pitot_dp_pa: r.pitot.map(|p| p.0),
         pitot_airspeed_m_s: r.pitot.map(|p| p.1),
         wind_ned_est: None,
-        range_m: None,
+        range_m: r.range_m,
     }
 }
 
