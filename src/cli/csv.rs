@@ -77,6 +77,7 @@ pub const COLUMNS: &[&str] = &[
     "accel_bias_e",
     "accel_bias_d",
     "faults",
+    "range_m",
 ];
 
 /// Empty estimate columns (sensors off, or not yet aligned).
@@ -129,7 +130,7 @@ impl<W: Write> CsvWriter<W> {
         let w = s.wind.total_ned();
         writeln!(
             self.out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{},{},{}",
             s.t,
             st.p_ned.x, st.p_ned.y, st.p_ned.z,
             st.v_body.x, st.v_body.y, st.v_body.z,
@@ -148,6 +149,7 @@ impl<W: Write> CsvWriter<W> {
             s.mode.name(), s.phase,
             estimate_columns(s),
             s.faults,
+            opt(s.sensed.as_ref().and_then(|e| e.range_m)),
         )
     }
 

@@ -246,6 +246,10 @@ pub struct Sensed {
     /// Downward rangefinder distance along the thrust axis (m); `None`: no
     /// rangefinder, or out of range this period.
     pub range_m: Option<f64>,
+    /// The estimator's height above the ground from the rangefinder (m,
+    /// tilt-corrected); `None` while it has no valid reading
+    /// (`estimator::Estimate::height_agl_m`).
+    pub height_agl_m: Option<f64>,
 }
 
 /// Something that happened, with the simulated time it happened at.

@@ -281,6 +281,7 @@ fn sensed_of(e: &estimator::Estimate, r: Raw) -> Sensed {
         pitot_airspeed_m_s: r.pitot.map(|p| p.1),
         wind_ned_est: None,
         range_m: r.range_m,
+        height_agl_m: e.height_agl_m,
     }
 }
 
