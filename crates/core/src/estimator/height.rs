@@ -126,7 +126,7 @@ mod tests {
     fn a_tilted_reading_is_corrected_by_the_estimated_attitude() {
         let f = HeightFilter::new(&HeightParams::default());
         let tilt = 30f64.to_radians();
-        let q = q_nose_down() * UnitQuaternion::from_euler_angles(tilt, 0.0, 0.0);
+        let q = q_nose_down() * UnitQuaternion::from_euler_angles(0.0, tilt, 0.0);
         let h = f.of_reading(2.0 / tilt.cos() + 0.25, &q).unwrap();
         assert!((h - 2.0).abs() < 1e-12, "{h}");
         let too_much = q_nose_down() * UnitQuaternion::from_euler_angles(0.0, 0.0, 0.8);
