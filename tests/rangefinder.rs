@@ -378,3 +378,45 @@ fn the_rangefinder_gives_the_landing_its_height_in_wind() {
         assert!(cap > 20.0, "from {from}°: {cap}°");
     }
 }
+
+/// A 3 s hover on sensors at `height_m` over the pad, as a mission file.
+fn hover_file(dir: &std::path::Path, height_m: f64) -> std::path::PathBuf {
+    let path = dir.join(format!("hover-{height_m}.toml"));
+    let src = format!(
+        "duration = 3\n[sensors]\nenabled = true\n{}{}",
+        common::text::hover_at(-height_m),
+        common::text::hold(3.0, -height_m)
+    );
+    std::fs::write(&path, src).unwrap();
+    path
+}
+
+#[test]
+fn the_csv_carries_the_reading_and_check_describes_the_sensor() {
+    let dir = tempfile::tempdir().unwrap();
+    let low = hover_file(dir.path(), 5.0);
+    let check = common::cli::run_ok(common::cli::bin().arg("check").arg(&low));
+    assert!(check.contains("rangefinder 100 Hz along +X_B"), "{check}");
+    assert!(check.contains("height: rangefinder less 0.25 m"), "{check}");
+    let mut cmd = common::cli::bin();
+    cmd.arg(&low).arg("--fast");
+    let (_, csv) = common::cli::with_csv(cmd, &dir.path().join("low.csv"));
+    let c = csv.col("range_m");
+    assert_eq!(c, csv.header.len() - 1, "range_m is the last column");
+    let rows = csv.floats(["z", "q0", "q1", "q2", "q3", "range_m"]);
+    assert_eq!(rows.len(), 151, "a reading every control step");
+    // Hovering about 5 m up: the true height along the beam (its cosine
+    // from down, 2 (q1 q3 − q0 q2), of the true attitude) plus the mount's
+    // 0.25 m, within 4 σ of the noise.
+    for [z, q0, q1, q2, q3, range] in rows {
+        let cos_down = 2.0 * (q1 * q3 - q0 * q2);
+        let want = -z / cos_down + 0.25;
+        assert!((range - want).abs() < 0.08, "{range} against {want}");
+    }
+    // Out of range at 30 m: the column stays empty.
+    let high = hover_file(dir.path(), 30.0);
+    let mut cmd = common::cli::bin();
+    cmd.arg(&high).arg("--fast");
+    let (_, csv) = common::cli::with_csv(cmd, &dir.path().join("high.csv"));
+    assert!(csv.rows.iter().all(|r| r[c].is_empty()));
+}

@@ -393,13 +393,26 @@ impl SensorSuite {
             }
             out.imu.push(s);
         }
+        self.sample_range(truth, out);
         self.sample_aiding(truth, out);
+    }
+
+    /// The rangefinder, when fitted and due.
+    fn sample_range(&mut self, truth: &Truth, out: &mut Readings) {
+        if let Some(s) = self.rangefinder.as_mut().and_then(|r| r.sample(truth)) {
+            out.range = Some(s);
+        }
     }
 
     /// Samples every sensor that is due at `truth.t_s` into `out`. Call it
     /// at every physics substep (times non-decreasing); a sensor whose
     /// instant falls between two calls samples at the later call.
     pub fn sample(&mut self, truth: &Truth, out: &mut Readings) {
+        // The rangefinder is read at the suite's own instants only (the
+        // `next_due_s` contract: nothing arrives before it).
+        if truth.t_s >= self.next_due_s() {
+            self.sample_range(truth, out);
+        }
         if let Some(mut s) = self.imu.sample(truth) {
             if !self.faults.is_empty() {
                 self.faults.imu(&mut s);
@@ -435,9 +448,6 @@ impl SensorSuite {
                 self.faults.pitot(&mut s);
             }
             out.pitot = Some(s);
-        }
-        if let Some(s) = self.rangefinder.as_mut().and_then(|r| r.sample(truth)) {
-            out.range = Some(s);
         }
     }
 }
