@@ -462,6 +462,10 @@ fn campaign_file_errors_are_located() {
         ),
         ("runs = 3\n", "c.toml:1:1: no `mission`"),
         (
+            "mission = \"hop.toml\"\ndesign = \"sometimes\"\n",
+            "c.toml:2:1: `design`: expected \"nominal\" or \"per_run\", got \"sometimes\"",
+        ),
+        (
             "mission = \"nope.toml\"\n",
             "c.toml:1:1: `mission`: cannot read",
         ),
@@ -525,7 +529,7 @@ fn campaign_file_errors_are_located() {
         assert!(err.starts_with(want), "\n{src}\ngave  {err}\nwanted {want}");
     }
     // On the command line: the message and exit status 2.
-    let p = setup(dir.path(), cases[4].0);
+    let p = setup(dir.path(), cases[5].0);
     let out = bin()
         .arg("sweep")
         .arg(&p)
@@ -608,6 +612,7 @@ fn runs_that_cannot_be_flown_are_counted_not_hidden() {
 mission = "t.toml"
 runs = 12
 seed = 4
+design = "per_run"
 [set]
 duration = 20.0
 [vary]
@@ -647,4 +652,49 @@ duration = 20.0
         Some(&n("not_flyable"))
     );
     assert_eq!(s.summary.completed, n("completed"));
+}
+
+#[test]
+fn airframe_dispersions_change_the_aircraft_not_the_autopilots_model() {
+    // The mission's own airframe is the nominal one the autopilot is
+    // designed on; each run flies a dispersed copy of it.
+    let campaign = |design: &str| {
+        format!(
+            "mission = \"hop.toml\"\nruns = 2\nseed = 5\n{design}\n[set]\n\"airframe.izz\" = 0.03\n\
+             [vary]\n\"airframe.mass_kg\" = {{ uniform = [0.80, 0.85] }}\n\
+             \"airframe.x_ac_m\" = {{ uniform = [0.004, 0.012] }}\n"
+        )
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let c = Campaign::load(&setup(dir.path(), &campaign(""))).unwrap();
+    assert_eq!(c.design, vskye_core::campaign::Design::Nominal);
+    let cols = Columns::probe(&c).unwrap();
+    let (row, flight) = fly_run(&c, &cols, 1, &[], |_| {});
+    let r = flight.expect("flown").report;
+    assert_eq!(row.outcome, "completed", "{row:?}");
+    let nominal = vskye_core::params::Airframe {
+        izz: 0.03,
+        ..Default::default()
+    };
+    assert_eq!(r.design_airframe, nominal);
+    assert_eq!(Some(r.airframe.mass_kg), row.values[0].as_float());
+    assert_eq!(Some(r.airframe.x_ac_m), row.values[1].as_float());
+    assert!(r.airframe.mass_kg >= 0.80 && r.airframe.x_ac_m >= 0.004);
+    assert_eq!((r.airframe.izz, r.airframe.cd90), (0.03, nominal.cd90));
+    // The report JSON names every field of both.
+    let json = serde_json::to_value(&r).unwrap();
+    let fields = serde_json::to_value(&nominal).unwrap();
+    for key in ["airframe", "design_airframe"] {
+        let got = json[key].as_object().unwrap();
+        assert_eq!(got.len(), fields.as_object().unwrap().len(), "{key}");
+    }
+    assert_eq!(json["design_airframe"], fields);
+
+    // Designed per run, the autopilot knows each run's aircraft.
+    let per_run = setup(dir.path(), &campaign("design = \"per_run\""));
+    let c = Campaign::load(&per_run).unwrap();
+    let (_, flight) = fly_run(&c, &cols, 1, &[], |_| {});
+    let r = flight.expect("flown").report;
+    assert_eq!(r.design_airframe, r.airframe);
+    assert_eq!(Some(r.airframe.mass_kg), row.values[0].as_float());
 }

@@ -111,6 +111,7 @@ fn the_complete_paper_mission_meets_every_target() {
 fn the_default_transition_meets_its_targets_with_a_0_3_s_reversal_time() {
     let mut m = mission_file("paper.toml");
     m.airframe.reversal_time_s = 0.3;
+    m.design_airframe.reversal_time_s = 0.3;
     let Flight { samples, report } = fly(m);
     assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
     let tr = &report.transitions[0];

@@ -390,3 +390,41 @@ fn pinned_gains_fly_an_airframe_the_design_refuses() {
     assert_eq!(r.touchdowns.len(), 1, "{:?}", r.touchdowns);
     assert!(r.touchdowns[0] <= 1.5, "{:?}", r.touchdowns);
 }
+
+/// `[controller.design_airframe]` is the autopilot's model, laid over the
+/// aircraft's `[airframe]`: its gains follow the model, the plant flies
+/// the aircraft, and its keys are checked like `[airframe]`'s.
+#[test]
+fn the_design_airframe_is_laid_over_the_aircraft_and_designs_the_gains() {
+    use vskye_core::mission::{GainSet, Gains};
+    let body = format!("{}{}", hover_at(-100.0), common::text::hold(1.0, -100.0));
+    let plain = common::mission_str(&format!("name = \"t\"\n[airframe]\nmass_kg = 0.8\n{body}"));
+    assert_eq!(plain.design_airframe, plain.airframe);
+    let src = format!(
+        "name = \"t\"\n[airframe]\nmass_kg = 0.8\nizz = 0.03\n\
+         [controller.design_airframe]\nmass_kg = 0.7\n{body}"
+    );
+    let m = common::mission_str(&src);
+    assert_eq!((m.airframe.mass_kg, m.design_airframe.mass_kg), (0.8, 0.7));
+    assert_eq!((m.airframe.izz, m.design_airframe.izz), (0.03, 0.03));
+    let on_model = Gains::named(&m.design_airframe, GainSet::Tuned).unwrap();
+    assert_eq!(m.gains.vtol, on_model.vtol);
+    assert_ne!(
+        m.gains.vtol,
+        Gains::named(&m.airframe, GainSet::Tuned).unwrap().vtol
+    );
+
+    let bad = src.replace("mass_kg = 0.7", "mas_kg = 0.7");
+    let e = Mission::from_toml(&bad, "t.toml", None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`controller.design_airframe.mas_kg`: unknown airframe parameter"),
+        "{e}"
+    );
+    let bad = src.replace("mass_kg = 0.7", "mass_kg = -0.7");
+    let e = Mission::from_toml(&bad, "t.toml", None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("controller.design_airframe.mass_kg"), "{e}");
+}

@@ -17,6 +17,7 @@
 //! the logger's (`vskye_logger::campaign`); the command line (`sweep`,
 //! `optimize`) is the binary's (`src/cli/campaign.rs`).
 
+mod design;
 pub mod dist;
 pub mod edit;
 mod error;
@@ -27,6 +28,7 @@ pub mod runner;
 pub mod spec;
 mod stats;
 
+pub use design::Design;
 pub use edit::{EditError, KeyPath};
 pub use error::{Error, ShardError};
 pub use output::{merge, quantile, wilson, OutputError, RunsTable, Stats, Summary};

@@ -3,6 +3,7 @@
 //! Every error is located (file:line:col, the key, the reason), including a
 //! varied key the mission loader rejects.
 
+use super::design::{pin_design, Design};
 use super::dist::{run_rng, run_seed, Vary};
 use super::edit::{EditError, KeyPath};
 use crate::mission::{line_col, Mission};
@@ -15,7 +16,7 @@ pub type CampaignError = crate::mission::MissionError;
 
 /// The keys a campaign file may have at the top level.
 const TOP_KEYS: &[&str] = &[
-    "name", "mission", "runs", "seed", "set", "vary", "grid", "optimize",
+    "name", "mission", "runs", "seed", "design", "set", "vary", "grid", "optimize",
 ];
 
 /// A varied key: a distribution (`[vary]`) or a list of grid values.
@@ -59,6 +60,8 @@ pub struct Campaign {
     pub varied: Vec<Varied>,
     /// The rest of the file (e.g. an optimisation study's `[optimize]`).
     pub optimize: Option<toml::Value>,
+    /// Which airframe the runs' autopilot is designed on.
+    pub design: Design,
 }
 
 impl Campaign {
@@ -111,6 +114,7 @@ impl Campaign {
                 .file_stem()
                 .map_or("campaign".into(), |s| s.to_string_lossy().into_owned()),
         };
+        let design = Design::from_toml(root.get("design")).map_err(|m| ctx.err(&["design"], m))?;
         let mission_path = dir.join(&mission_rel);
         let mission_file = mission_path.display().to_string();
         let mut base = ctx.read_mission(&mission_path)?;
@@ -151,6 +155,11 @@ impl Campaign {
                 source: Source::Vary(vary),
             });
         }
+        let airframe_varied = varied.iter().any(|w| w.key.text.starts_with("airframe."));
+        if design == Design::Nominal && airframe_varied {
+            pin_design(&mut base, &mission_file)
+                .map_err(|m| ctx.err(&["design"], m.to_string()))?;
+        }
         ctx.check_varied(&base, &varied, &mission_file)?;
         Ok(Campaign {
             name,
@@ -162,6 +171,7 @@ impl Campaign {
             seed,
             varied,
             optimize: root.get("optimize").cloned(),
+            design,
         })
     }
 

@@ -119,12 +119,18 @@ pub(super) fn explain_serde(msg: &str) -> String {
 
 /// `[airframe]` overrides: every key a known parameter, every value a
 /// finite number (an array of them where the parameter is per rotor).
-pub(super) fn check_airframe_keys(ctx: &Ctx, over: &toml::Table) -> Result<(), MissionError> {
-    let defaults = toml::Table::try_from(Airframe::default())
-        .map_err(|e| ctx.err("airframe", e.to_string()))?;
+/// `section` names the table in messages (`airframe`,
+/// `controller.design_airframe`).
+pub(super) fn check_airframe_keys(
+    ctx: &Ctx,
+    section: &str,
+    over: &toml::Table,
+) -> Result<(), MissionError> {
+    let defaults =
+        toml::Table::try_from(Airframe::default()).map_err(|e| ctx.err(section, e.to_string()))?;
     let known: Vec<&str> = defaults.keys().map(|s| s.as_str()).collect();
     for (k, v) in over {
-        let field = format!("airframe.{k}");
+        let field = format!("{section}.{k}");
         if !defaults.contains_key(k) {
             return Err(ctx.err(
                 field,
@@ -146,6 +152,28 @@ pub(super) fn check_airframe_keys(ctx: &Ctx, over: &toml::Table) -> Result<(), M
         }
     }
     Ok(())
+}
+
+/// The autopilot's airframe: `[controller.design_airframe]` laid over the
+/// aircraft's (without the table, a clone: single flights fly the same
+/// model they design on).
+pub(super) fn design_airframe(
+    ctx: &Ctx,
+    spec: &super::spec::MissionSpec,
+    opts: &super::LoadOptions,
+    airframe: &Airframe,
+) -> Result<Airframe, MissionError> {
+    let Some(over) = &spec.controller.design_airframe else {
+        return Ok(airframe.clone());
+    };
+    const AT: &str = "controller.design_airframe";
+    check_airframe_keys(ctx, AT, over)?;
+    let mut layer = spec.airframe.clone().unwrap_or_default();
+    layer.extend(over.iter().map(|(k, v)| (k.clone(), v.clone())));
+    let design =
+        super::merge_airframe(opts.airframe_base, Some(&layer)).map_err(|p| ctx.problem(p))?;
+    design.check(AT).map_err(|p| ctx.problem(p))?;
+    Ok(design)
 }
 
 fn airframe_number(ctx: &Ctx, field: &str, v: &toml::Value) -> Result<(), MissionError> {

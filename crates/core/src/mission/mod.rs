@@ -165,8 +165,14 @@ pub struct Mission {
     pub duration_s: Option<f64>,
     /// Seeds every random process: same mission, same seed, same flight.
     pub seed: u64,
-    /// The airframe with `[airframe]` applied.
+    /// The aircraft flown: the airframe with `[airframe]` applied.
     pub airframe: Airframe,
+    /// The autopilot's model of it: `airframe` with
+    /// `[controller.design_airframe]` laid over (equal to `airframe` when
+    /// the mission has none). The gains, trims, allocator, synthetic α,
+    /// wind observer and landing are computed on this one; the plant flies
+    /// `airframe`.
+    pub design_airframe: Airframe,
     /// The gain set with `[controller.vtol]` and `[controller.fixed_wing]`
     /// applied.
     pub gains: Gains,
@@ -281,11 +287,12 @@ impl Mission {
 
     fn check(spec: MissionSpec, ctx: &Ctx, opts: &LoadOptions) -> Result<Mission, MissionError> {
         if let Some(over) = &spec.airframe {
-            check_airframe_keys(ctx, over)?;
+            check_airframe_keys(ctx, "airframe", over)?;
         }
         let airframe = merge_airframe(opts.airframe_base, spec.airframe.as_ref())
             .map_err(|p| ctx.problem(p))?;
         airframe.check("airframe").map_err(|p| ctx.problem(p))?;
+        let design_airframe = design_airframe(ctx, &spec, opts, &airframe)?;
         spec.timing.substeps().map_err(|p| ctx.problem(p))?;
         let duration_s = match spec.duration {
             Some(d) => Some(positive(ctx, "duration", d)?),
@@ -334,7 +341,7 @@ impl Mission {
         )?;
         let inputs = check_inputs(ctx, &spec.inputs, spec.timing.control_period_s, duration_s)?;
         let (gains, back_transition) =
-            check_controller(ctx, &spec.controller, &airframe, opts.gains)?;
+            check_controller(ctx, &spec.controller, &design_airframe, opts.gains)?;
         check_sensing(ctx, &spec.sensors, &spec.estimator)?;
         let faults = faults::check(
             ctx,
@@ -362,6 +369,7 @@ impl Mission {
             duration_s,
             seed: spec.seed,
             airframe,
+            design_airframe,
             gains,
             transition,
             back_transition,

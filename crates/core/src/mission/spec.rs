@@ -33,6 +33,10 @@ pub struct ControllerSpec {
     /// Overrides of the landing parameters (`landing::LandingParams`).
     #[serde(default)]
     pub landing: Option<toml::Table>,
+    /// The autopilot's model of the aircraft: airframe fields laid over the
+    /// mission's `[airframe]` (absent: the autopilot knows the aircraft).
+    #[serde(default)]
+    pub design_airframe: Option<toml::Table>,
 }
 
 /// Initial condition kinds.

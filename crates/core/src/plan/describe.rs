@@ -110,7 +110,7 @@ fn describe_setup(s: &mut String, m: &Mission) {
     }
     let _ = writeln!(s, "  air: {}", m.wind.describe());
     let mut overrides = Vec::new();
-    match crate::autopilot::gains::Gains::named(&m.airframe, m.gains.set) {
+    match crate::autopilot::gains::Gains::named(&m.design_airframe, m.gains.set) {
         Ok(named) => {
             let vtol = changed_loops(&named.vtol, &m.gains.vtol);
             if !vtol.is_empty() {
@@ -130,6 +130,9 @@ fn describe_setup(s: &mut String, m: &Mission) {
     }
     if m.airframe != crate::params::Airframe::default() {
         overrides.push("airframe".into());
+    }
+    if m.design_airframe != m.airframe {
+        overrides.push("controller.design_airframe".into());
     }
     let _ = writeln!(
         s,

@@ -27,7 +27,7 @@ impl Simulation {
             self.supervisor.take_cascade_back();
             self.set_mode(Mode::Vtol, "user control: landing abandoned");
         }
-        let stall = self.plant.af.stall_speed_m_s();
+        let stall = self.mission.design_airframe.stall_speed_m_s();
         match cmd {
             SetpointCommand::Move {
                 north_m,

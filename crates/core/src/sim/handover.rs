@@ -83,7 +83,7 @@ impl Simulation {
         let t = self.time();
         let m = self.estimate_now();
         let started = self.supervisor.begin_back_transition(
-            &self.plant.af,
+            &self.mission.design_airframe,
             &self.mission.back_transition,
             &self.mission.wind_control,
             self.ts,
@@ -119,7 +119,9 @@ impl Simulation {
     /// Hover reached (at the estimate `est`): the VTOL cascade takes over
     /// where the aircraft is, and the mission moves on.
     fn finish_back_transition(&mut self, t: f64, u4: f64, est: &Estimate) {
-        let weight = self.plant.af.mass_kg * self.plant.af.gravity_m_s2;
+        // The weight the autopilot believes it holds up.
+        let af = &self.mission.design_airframe;
+        let weight = af.mass_kg * af.gravity_m_s2;
         self.supervisor.finish_back_transition(u4, est, weight);
         let pos = self.seen_p_ned();
         let true_pos = self.plant.state.p_ned;
@@ -164,8 +166,11 @@ impl Simulation {
     /// A land phase or command: the landing takes the VTOL cascade over
     /// (already landing, it flies on).
     pub(super) fn begin_landing(&mut self, reason: &str) {
-        self.supervisor
-            .begin_landing(&self.mission.landing, &self.plant.af, self.ts);
+        self.supervisor.begin_landing(
+            &self.mission.landing,
+            &self.mission.design_airframe,
+            self.ts,
+        );
         self.set_mode(Mode::Landing, reason);
     }
 
@@ -204,9 +209,9 @@ impl Simulation {
             ..base
         };
         let m = self.estimate_now();
-        let started = self
-            .supervisor
-            .begin_transition(&self.plant.af, &params, self.ts, &m);
+        let started =
+            self.supervisor
+                .begin_transition(&self.mission.design_airframe, &params, self.ts, &m);
         if let Err(e) = started {
             self.no_wing_gains("transition", &e);
             return;

@@ -164,8 +164,8 @@ impl Simulation {
         } else {
             Mode::Vtol
         };
-        let vtol =
-            VtolController::new(&gains, ts).with_wind(&mission.wind_control, &mission.airframe);
+        let vtol = VtolController::new(&gains, ts)
+            .with_wind(&mission.wind_control, &mission.design_airframe);
         let supervisor = Supervisor::new(vtol, fw_gains, ic.actuators);
         let heading = vertical_from_quat(&plant.state.attitude()).phi_v;
         let cap_s = mission.duration_s.unwrap_or(DEFAULT_CAP_S);
@@ -230,7 +230,7 @@ impl Simulation {
             sim.refs.fw.airspeed_m_s = aero.airspeed;
             let m = sim.estimate(&sim.truth(&aero));
             sim.supervisor
-                .start_level(&sim.mission.airframe, ts, &m)
+                .start_level(&sim.mission.design_airframe, ts, &m)
                 .map_err(SimError::FixedWingGains)?;
         }
         sim.records.waypoints = WaypointReport::planned(&sim.phases);

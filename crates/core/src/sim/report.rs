@@ -128,6 +128,12 @@ pub struct Report {
     pub source: String,
     /// Which gain set flew (`tuned`, `published`).
     pub gains: &'static str,
+    /// The aircraft flown, every field.
+    pub airframe: crate::params::Airframe,
+    /// The airframe the autopilot was designed on (its gains, trims and
+    /// models), every field: `airframe` unless the mission or campaign
+    /// separates them.
+    pub design_airframe: crate::params::Airframe,
     /// The seed of the seeded models.
     pub seed: u64,
     /// How the run ended.
@@ -195,6 +201,8 @@ impl Simulation {
             mission: self.mission.name.clone(),
             source: self.mission.source.clone(),
             gains: self.mission.gains.set.name(),
+            airframe: self.mission.airframe.clone(),
+            design_airframe: self.mission.design_airframe.clone(),
             seed: self.mission.seed,
             outcome,
             sim_time_s: self.last_sample_t,

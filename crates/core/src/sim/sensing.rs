@@ -146,7 +146,7 @@ impl Sensing {
             last: None,
             per_period,
             airspeed_rho: mission.estimator.airspeed.rho_kg_m3,
-            flow: FlowFilter::new(&mission.estimator.flow, &plant.af),
+            flow: FlowFilter::new(&mission.estimator.flow, &mission.design_airframe),
             cmd: plant.actuators.actual,
             ctl: truth,
             sensed: sensed_of(&e, raw_of(&Readings::default(), 1.0)),
