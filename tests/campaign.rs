@@ -598,7 +598,8 @@ fn runs_that_cannot_be_flown_are_counted_not_hidden() {
     // Choices whose first values are fine (the campaign loads: grid values
     // and typical draws are checked before flying), with a second value the
     // loader rejects (below the stall speed: `invalid`) or for which the
-    // fixed-wing design fails (`not_flyable`, see the example in docs/campaigns.md).
+    // fixed-wing design fails (`not_flyable`: no level trim within the
+    // actuators with the aerodynamic centre 50 mm aft, designed per run).
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(
         common::repo().join("campaigns/transition-mission.toml"),
@@ -617,7 +618,7 @@ design = "per_run"
 duration = 20.0
 [vary]
 "phases[0].airspeed_m_s" = { choice = [15.0, 5.0] }
-"airframe.x_ac_m" = { choice = [0.008, 0.013] }
+"airframe.x_ac_m" = { choice = [0.008, 0.05] }
 "#,
     )
     .unwrap();
@@ -634,7 +635,7 @@ duration = 20.0
         if v == 5.0 {
             assert_eq!(r.outcome, "invalid");
             assert!(err.contains("stall"), "{err}");
-        } else if x_ac == 0.013 {
+        } else if x_ac == 0.05 {
             assert_eq!(r.outcome, "not_flyable");
             assert!(err.contains("fixed-wing gains"), "{err}");
         } else {

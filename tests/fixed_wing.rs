@@ -457,3 +457,43 @@ steps = [ {{ t_s = 0.0, position_ned = [{}, {}, {}] }} ]
         assert!(s.state.v_ned().norm() < 0.05, "t {}: drifting", s.t);
     }
 }
+
+/// Where the pole placement has no ISA PID (the aerodynamic centre 16 mm
+/// behind the CG: the pitch short period, ≈ 12 rad/s, is stiffer than the
+/// 10 rad/s target), the design places the pitch pair faster than the
+/// airframe (`place_pid_or_faster`) and the paper mission flies on it.
+#[test]
+fn the_fallback_design_flies_the_paper_mission_with_the_centre_16_mm_aft() {
+    use vskye_core::autopilot::fixed_wing::{FixedWingGains, FwDesignSpec};
+    let paper = common::mission_text("paper.toml");
+    let src = paper.replace(
+        "[controller]\n",
+        "[airframe]\nx_ac_m = 0.016\n\n[controller]\n",
+    );
+    let m = common::mission_str(&src);
+    assert_eq!(m.design_airframe.x_ac_m, 0.016);
+    let spec = FwDesignSpec::default();
+    let (gains, design) = FixedWingGains::design(&m.design_airframe, &spec).unwrap();
+    let (w, z, a) = design.placed[0];
+    assert!(
+        w > 1.5 * 12.0 && (z, a) == (spec.pitch.1, spec.pitch.2),
+        "{w}"
+    );
+    assert_eq!(design.placed[1..], [spec.roll, spec.yaw]);
+    assert_eq!(m.gains.fixed_wing.as_ref().ok(), Some(&gains));
+    // The nominal airframe keeps the spec's placement.
+    let nominal = FixedWingGains::design(&Default::default(), &spec)
+        .unwrap()
+        .1;
+    assert_eq!(nominal.placed, [spec.pitch, spec.roll, spec.yaw]);
+
+    let Flight { samples, report } = fly(m);
+    assert_eq!(report.outcome, Outcome::Completed, "{}", report.summary());
+    assert!(report.waypoints.iter().all(|w| w.reached_s.is_some()));
+    let tr = &report.transitions[0];
+    assert!(
+        tr.altitude_loss_m <= 5.0 && tr.duration_s.unwrap() <= 4.0,
+        "{tr:?}"
+    );
+    check_fixed_wing_targets(&samples, &report);
+}

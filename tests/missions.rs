@@ -354,10 +354,10 @@ fn build_imperfections_load_and_vary_per_rotor() {
 /// Pinned gains are pinned: the complete tuned table (`vskye-viz tune`,
 /// `assets/controller-tuned.toml`, designed on the nominal airframe)
 /// pasted into a mission flies as given, without the design running on
-/// the mission's airframe, here one whose aerodynamic centre (16 mm
-/// behind the CG) the fixed-wing design refuses.
+/// the mission's airframe, here one whose aerodynamic centre is 16 mm
+/// behind the CG (where the design falls back to a faster pitch placement).
 #[test]
-fn pinned_gains_fly_an_airframe_the_design_refuses() {
+fn pinned_gains_skip_the_design_on_an_aft_centre_airframe() {
     use vskye_core::mission::{GainSet, Gains};
     use vskye_core::params::Airframe;
     use vskye_core::sim::Outcome;
@@ -367,19 +367,16 @@ fn pinned_gains_fly_an_airframe_the_design_refuses() {
         std::fs::read_to_string(common::repo().join("assets/controller-tuned.toml")).unwrap();
     let aft = "[airframe]\nx_ac_m = 0.016\n";
     let unpinned = common::text::edit(&paper, &[(controller, &format!("{aft}{controller}"))]);
-    // Without the table the design runs on this airframe and fails (the
-    // mission loads; flying its fixed-wing phases would be refused).
-    let e = common::mission_str(&unpinned)
-        .gains
-        .fixed_wing
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("non-ISA"), "{e}");
+    // Without the table the design runs on this airframe (placing its
+    // pitch loop faster than the spec's, which has no ISA PID here) and
+    // gives other gains than the pinned ones.
+    let nominal = Gains::named(&Airframe::default(), GainSet::Tuned).unwrap();
+    let designed = common::mission_str(&unpinned).gains.fixed_wing.unwrap();
+    assert_ne!(Some(&designed), nominal.fixed_wing.as_ref().ok());
 
     let pinned = common::text::edit(&paper, &[(controller, &format!("{aft}{tuned}"))]);
     let m = common::mission_str(&pinned);
     assert_eq!(m.airframe.x_ac_m, 0.016);
-    let nominal = Gains::named(&Airframe::default(), GainSet::Tuned).unwrap();
     assert_eq!(m.gains.vtol, nominal.vtol);
     assert_eq!(
         m.gains.fixed_wing.as_ref().ok(),

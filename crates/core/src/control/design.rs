@@ -88,6 +88,48 @@ pub fn place_pid(
     })
 }
 
+/// How many faster placements [`place_pid_or_faster`] tries (×1.5 each).
+const FASTER_STEPS: i32 = 3;
+
+/// [`place_pid`] at `target` (ω, ζ, a); where that has no ISA solution, the
+/// pair placed faster than the plant's fastest open-loop mode: ω = 1.5ᵏ ·
+/// max(ω, ω_n) for k = 1, 2, 3 (ω_n the largest pole magnitude, the short
+/// period in pitch), ζ and a kept, the first ISA PID with a stable closed
+/// loop. Returns it and the (ω, ζ, a) placed.
+///
+/// Why faster and not slower: the placement fails when the target pair is
+/// slower than the aircraft's own stiffness (an aerodynamic centre aft of
+/// the CG is an aerodynamic spring, ω_n ≈ 12 rad/s at x_AC = 16 mm against
+/// the 10 rad/s target): reaching it would take a negative proportional
+/// gain that cancels the spring. Placed above ω_n the loop adds damping and
+/// integral action to a stiff airframe, with gains of the size the nominal
+/// design flies (x_AC = 16 mm: K_c 132, T_i 0.80 s, T_d 0.10 s against 136,
+/// 0.45 s, 0.11 s at x_AC = 0). Slower placements of the integral pole do
+/// not help (the pair is what cannot be reached), an LQR would need a new
+/// realisation in the PID's terms; this keeps the controller and its
+/// tuning rule and engages only where the spec's design has no solution,
+/// so every airframe that designed before designs the same.
+pub fn place_pid_or_faster(
+    tf: &TransferFunction,
+    target: (f64, f64, f64),
+) -> Result<(PlacedPid, (f64, f64, f64)), PlacementError> {
+    let (omega, zeta, a) = target;
+    let first = match place_pid(tf, omega, zeta, a) {
+        Ok(p) => return Ok((p, target)),
+        Err(e) => e,
+    };
+    let omega_n = tf.poles.iter().map(|p| p.norm()).fold(omega, f64::max);
+    (1..=FASTER_STEPS)
+        .map(|k| 1.5f64.powi(k) * omega_n)
+        .find_map(|w| {
+            place_pid(tf, w, zeta, a)
+                .ok()
+                .filter(|p| p.poles.iter().all(|q| q.re < 0.0))
+                .map(|p| (p, (w, zeta, a)))
+        })
+        .ok_or(first)
+}
+
 /// Result of [`place_pid`]: ISA gains (Ti = ∞ when no integral is needed)
 /// and all closed-loop poles of the continuous-time loop.
 #[derive(Debug, Clone, PartialEq)]
@@ -135,4 +177,45 @@ fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tf(den: Vec<f64>) -> TransferFunction {
+        TransferFunction {
+            name: "y/u".into(),
+            label: "y".into(),
+            num: vec![1.0],
+            poles: poly_roots(&den),
+            den,
+            zeros: Vec::new(),
+        }
+    }
+
+    /// A stiff plant 1/(s² + 12 s + 144): the 10 rad/s pair would need
+    /// Kp = −8 (s³ + (12 + kd)s² + (144 + kp)s + ki against
+    /// (s² + 12 s + 100)(s + 3)); the fallback places it at 1.5 · 12 rad/s,
+    /// where the gains are the closed forms kd = 12.6, kp = 244.8, ki = 972.
+    #[test]
+    fn a_target_slower_than_the_plant_is_placed_faster_than_it() {
+        let tf = tf(vec![1.0, 12.0, 144.0]);
+        let target = (10.0, 0.6, 3.0);
+        assert!(matches!(
+            place_pid(&tf, 10.0, 0.6, 3.0),
+            Err(PlacementError::NonIsa { kp, .. }) if (kp + 8.0).abs() < 1e-9
+        ));
+        let (p, placed) = place_pid_or_faster(&tf, target).unwrap();
+        assert_eq!(placed, (18.0, 0.6, 3.0));
+        let (kp, ki, kd) = (p.kc, p.kc / p.ti, p.kc * p.td);
+        for (got, want) in [(kd, 12.6), (kp, 244.8), (ki, 972.0)] {
+            assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+        }
+        assert!(p.poles.iter().all(|q| q.re < 0.0));
+        assert!(p.poles.iter().any(|q| (q.re + 3.0).abs() < 1e-6));
+        // A target the plant allows is placed as asked.
+        let slow = self::tf(vec![1.0, 0.0, 0.0]);
+        assert_eq!(place_pid_or_faster(&slow, target).unwrap().1, target);
+    }
 }

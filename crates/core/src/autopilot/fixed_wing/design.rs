@@ -2,7 +2,7 @@
 //! linearised level-flight models (see `FixedWingGains::design`).
 
 use super::*;
-use crate::control::design::{place_pid, PlacementError};
+use crate::control::design::{place_pid_or_faster, PlacementError};
 use crate::control::Allocator;
 use crate::problem::{Problems, Validate};
 use crate::trim::TrimError;
@@ -178,6 +178,10 @@ pub struct FwDesignReport {
     pub roll_poles: Vec<Complex<f64>>,
     /// The yaw loop's poles.
     pub yaw_poles: Vec<Complex<f64>>,
+    /// The (ω, ζ, real pole) placed in pitch, roll and yaw: the spec's, or
+    /// the faster placement where the spec's has no ISA PID
+    /// (`control::design::place_pid_or_faster`).
+    pub placed: [(f64, f64, f64); 3],
 }
 
 /// Why the fixed-wing design cannot run on an airframe.
@@ -225,7 +229,10 @@ impl FixedWingGains {
     /// 2. attitude plants seen through the allocation (a unit acceleration
     ///    demand about one body axis): θ/a_q, φ/a_p and −β/a_r (the yaw loop
     ///    regulates the sideslip); on each, a PID by exact placement of a
-    ///    pair (ω, ζ) and a real pole ([`place_pid`]);
+    ///    pair (ω, ζ) and a real pole, or where that pair is slower than the
+    ///    airframe's own short period (an aerodynamic centre ≳ 10 mm behind
+    ///    the CG stiffens it past the 10 rad/s pitch target), the faster
+    ///    placement of [`place_pid_or_faster`];
     /// 3. airspeed: PI on the first-order speed model V̇ = b·u4 − a·ΔV
     ///    taken from the linearisation along the trim velocity, closed-loop
     ///    s² + 2ζω s + ω²;
@@ -256,13 +263,15 @@ impl FixedWingGains {
         // rad/s² in pitch): the allocation's actuator limits bind first, the
         // PID limit only bounds the integrals.
         let acc_lim = 200.0;
-        let att = |tf: &TransferFunction, (w, z, a): (f64, f64, f64)| {
-            place_pid(tf, w, z, a)
-                .map(|p| (PidGains::new(p.kc, p.ti, p.td, -acc_lim, acc_lim), p.poles))
+        let att = |tf: &TransferFunction, target: (f64, f64, f64)| {
+            place_pid_or_faster(tf, target).map(|(p, placed)| {
+                let g = PidGains::new(p.kc, p.ti, p.td, -acc_lim, acc_lim);
+                (g, p.poles, placed)
+            })
         };
-        let (pitch, pitch_poles) = att(&pitch_plant, spec.pitch)?;
-        let (roll, roll_poles) = att(&roll_plant, spec.roll)?;
-        let (yaw, yaw_poles) = att(&yaw_plant, spec.yaw)?;
+        let (pitch, pitch_poles, pitch_placed) = att(&pitch_plant, spec.pitch)?;
+        let (roll, roll_poles, roll_placed) = att(&roll_plant, spec.roll)?;
+        let (yaw, yaw_poles, yaw_placed) = att(&yaw_plant, spec.yaw)?;
 
         // Speed model along the trim velocity direction v̂ (attitude held).
         let v0 = trim.state.v_body;
@@ -325,6 +334,7 @@ impl FixedWingGains {
             pitch_poles,
             roll_poles,
             yaw_poles,
+            placed: [pitch_placed, roll_placed, yaw_placed],
         };
         Ok((gains, report))
     }
