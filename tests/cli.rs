@@ -292,3 +292,26 @@ fn a_closed_stdout_is_not_a_panic() {
     assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
     ok(&out);
 }
+
+/// `tune --margins`: a header and one row per loop, each with its design
+/// point's margins and their worst over the box (never better).
+#[test]
+fn tune_prints_every_loops_margins() {
+    let out = ok(&bin().args(["tune", "--margins"]).output().unwrap());
+    let rows: Vec<&str> = out
+        .lines()
+        .filter(|l| l.starts_with("vtol.") || l.starts_with("fixed_wing."))
+        .collect();
+    assert_eq!(rows.len(), 12, "{out}");
+    for r in rows {
+        // GM+, GM− ("-": none), PM, ωc, DM at the design point; GM+, GM−, PM, DM over the box.
+        let x: Vec<f64> = r
+            .split('|')
+            .skip(1)
+            .flat_map(|part| part.split_whitespace())
+            .map(|w| w.parse().unwrap_or(f64::NAN))
+            .collect();
+        assert_eq!(x.len(), 9, "{r}");
+        assert!(x[2] > 30.0 && x[7] <= x[2] && x[8] <= x[4], "{r}");
+    }
+}

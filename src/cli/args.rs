@@ -30,6 +30,11 @@ pub enum Command {
     Tune {
         #[arg(long)]
         airframe: Option<PathBuf>,
+        /// Print each loop's gain, phase and delay margins at the design
+        /// point and their worst over a box of airframe dispersions
+        /// instead of the gains.
+        #[arg(long)]
+        margins: bool,
     },
     /// Measure simulation speed (simulated seconds per wall second).
     Bench {

@@ -76,8 +76,12 @@ pub fn main(cli: Cli) -> Result<i32> {
             out!("{text}");
             Ok(0)
         }
-        Some(Command::Tune { airframe }) => {
+        Some(Command::Tune { airframe, margins }) => {
             let af = load_airframe(airframe.as_deref())?;
+            if margins {
+                out!("{}", margins_text(&af)?);
+                return Ok(0);
+            }
             out!(
                 "{}",
                 vskye_core::sim::tuned_controller_toml(&af).map_err(|e| anyhow::anyhow!(e))?
@@ -86,6 +90,33 @@ pub fn main(cli: Cli) -> Result<i32> {
         }
         Some(Command::Bench { mission, repeat }) => bench::main(mission.as_deref(), repeat),
     }
+}
+
+/// `tune --margins`: the tuned gains of `af` flown on it and on the
+/// corners of the robust campaign's dispersion box.
+fn margins_text(af: &vskye_core::params::Airframe) -> Result<String> {
+    use vskye_core::autopilot::{fixed_wing::FixedWingGains, margins, vtol::VtolGains};
+    let fw =
+        FixedWingGains::tuned(af).map_err(|e| anyhow::anyhow!("the fixed-wing design: {e}"))?;
+    let ts = vskye_core::params::Timing::default().control_period_s;
+    let b = margins::DispersionBox::default();
+    let rows = margins::margins(&VtolGains::tuned(af), &fw, af, &b, ts)
+        .map_err(|e| anyhow::anyhow!("the design point: {e}"))?;
+    let ((s_lo, s_hi), (m_lo, m_hi)) = b.lags_s;
+    Ok(format!(
+        "Margins of the tuned loops (each broken at its controller's output, inner loops\n\
+         closed: docs/control.md#margins). Box: mass ±{:.0} %, x_ac ±{} mm, inertia\n\
+         ±{:.0} %, lift slope ±{:.0} %, servo lag {}-{} ms with motor lag {}-{} ms (32 corners).\n\n{}",
+        100.0 * b.mass,
+        1e3 * b.x_ac_m,
+        100.0 * b.inertia,
+        100.0 * b.cl_alpha,
+        1e3 * s_lo,
+        1e3 * s_hi,
+        1e3 * m_lo,
+        1e3 * m_hi,
+        margins::margins_table(&rows)
+    ))
 }
 
 /// `--airframe FILE.toml` over the default airframe.

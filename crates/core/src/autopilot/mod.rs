@@ -16,6 +16,7 @@ pub mod back_transition;
 pub mod fixed_wing;
 pub mod gains;
 pub mod landing;
+pub mod margins;
 pub(crate) mod supervisor;
 pub mod transition;
 pub mod vtol;

@@ -10,6 +10,7 @@ pub(crate) mod allocator;
 pub mod attitude;
 pub mod design;
 pub mod estimate;
+pub mod margins;
 pub(crate) mod mixer;
 pub mod pid;
 pub(crate) mod rotor_hold;

@@ -215,6 +215,42 @@ fn allocated_column(
     Ok(b3 * du)
 }
 
+/// The level trim of `af` at `airspeed` (m/s), its linearisation, and the
+/// attitude plants θ/a_q, φ/a_p, −β/a_r seen through the allocation
+/// `alloc` (the autopilot's: its model's effectiveness inverted at the
+/// trim), as the design and `autopilot::margins` use them.
+pub fn attitude_plants(
+    af: &Airframe,
+    alloc: &Allocator,
+    airspeed: f64,
+) -> Result<(crate::trim::TrimPoint, Linearisation, [TransferFunction; 3]), FwDesignError> {
+    let trim = level_trim(af, airspeed)?;
+    let lin = linearise(af, &trim);
+    let plant = |out: Output, k: usize, label: &str| -> Result<TransferFunction, FwDesignError> {
+        let col = allocated_column(&lin, alloc, k)?;
+        Ok(lin.siso_with_input(af, out, &col, label))
+    };
+    let pitch_plant = plant(Output::Pitch, 1, "a_q")?;
+    let roll_plant = plant(Output::Roll, 0, "a_p")?;
+    let mut yaw_plant = plant(Output::Sideslip, 2, "a_r")?;
+    // y = −β so that the loop error 0 − y = β asks for +r.
+    yaw_plant.num.iter_mut().for_each(|c| *c = -*c);
+    yaw_plant.name = "-beta/a_r".into();
+    yaw_plant.label = "-beta".into();
+    Ok((trim, lin, [pitch_plant, roll_plant, yaw_plant]))
+}
+
+/// The speed model V̇ = b·u4 − a·ΔV along the trim velocity (attitude
+/// held): (b, a).
+pub fn speed_model(trim: &crate::trim::TrimPoint, lin: &Linearisation) -> (f64, f64) {
+    let v0 = trim.state.v_body;
+    let vhat = v0 / v0.norm();
+    let a_vv = lin.a.fixed_view::<3, 3>(3, 3);
+    let b_v = vhat.dot(&lin.b.fixed_view::<3, 1>(3, 3).into_owned());
+    let a_v = -vhat.dot(&(a_vv * vhat));
+    (b_v, a_v)
+}
+
 impl FixedWingGains {
     /// This project's default: [`FixedWingGains::design`] with
     /// [`FwDesignSpec::default`] (15 m/s trim).
@@ -243,21 +279,9 @@ impl FixedWingGains {
         af: &Airframe,
         spec: &FwDesignSpec,
     ) -> Result<(Self, FwDesignReport), FwDesignError> {
-        let trim = level_trim(af, spec.airspeed_m_s)?;
-        let lin = linearise(af, &trim);
         let alloc = Allocator::new(af);
-        let plant =
-            |out: Output, k: usize, label: &str| -> Result<TransferFunction, FwDesignError> {
-                let col = allocated_column(&lin, &alloc, k)?;
-                Ok(lin.siso_with_input(af, out, &col, label))
-            };
-        let pitch_plant = plant(Output::Pitch, 1, "a_q")?;
-        let roll_plant = plant(Output::Roll, 0, "a_p")?;
-        let mut yaw_plant = plant(Output::Sideslip, 2, "a_r")?;
-        // y = −β so that the loop error 0 − y = β asks for +r.
-        yaw_plant.num.iter_mut().for_each(|c| *c = -*c);
-        yaw_plant.name = "-beta/a_r".into();
-        yaw_plant.label = "-beta".into();
+        let (trim, lin, [pitch_plant, roll_plant, yaw_plant]) =
+            attitude_plants(af, &alloc, spec.airspeed_m_s)?;
 
         // Demand limit far above what the rotors can give at cruise (≈ 16
         // rad/s² in pitch): the allocation's actuator limits bind first, the
@@ -274,11 +298,7 @@ impl FixedWingGains {
         let (yaw, yaw_poles, yaw_placed) = att(&yaw_plant, spec.yaw)?;
 
         // Speed model along the trim velocity direction v̂ (attitude held).
-        let v0 = trim.state.v_body;
-        let vhat = v0 / v0.norm();
-        let a_vv = lin.a.fixed_view::<3, 3>(3, 3);
-        let b_v = vhat.dot(&lin.b.fixed_view::<3, 1>(3, 3).into_owned());
-        let a_v = -vhat.dot(&(a_vv * vhat));
+        let (b_v, a_v) = speed_model(&trim, &lin);
         let (w, z) = spec.airspeed;
         let kc = (2.0 * z * w - a_v) / b_v;
         let ti = b_v * kc / (w * w);

@@ -77,7 +77,9 @@ use serde::{Deserialize, Serialize};
 
 mod design;
 
-pub use design::{FixedWingGains, FwDesignError, FwDesignReport, FwDesignSpec};
+pub use design::{
+    attitude_plants, speed_model, FixedWingGains, FwDesignError, FwDesignReport, FwDesignSpec,
+};
 
 // ---------------------------------------------------------------------------
 // The controller
