@@ -9,7 +9,9 @@
 
 use crate::autopilot::wind_laws::{weathervane_rate, WindHover, WindParams};
 use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
-pub use crate::control::design::{pi_for_integrator, pid_for_double_integrator};
+pub use crate::control::design::{
+    pi_for_integrator, pid_for_double_integrator, pid_for_lagged_double_integrator,
+};
 use crate::control::{Estimate, Pid, PidGains, Virtual};
 use crate::frames::wrap_pi;
 use crate::params::Airframe;
@@ -89,7 +91,9 @@ impl VtolGains {
     /// hover model of `af` (so it follows airframe overrides):
     ///
     /// - θ_v and ψ_v (double integrators): PID, ω 8 rad/s, ζ 0.7, third pole
-    ///   at −3 rad/s;
+    ///   at −3 rad/s, placed exactly behind the servo (θ_v) and motor (ψ_v)
+    ///   lags of `af` ([`pid_for_lagged_double_integrator`]; ideal
+    ///   actuators: the closed forms);
     /// - heading rate p and vertical speed (integrators): PI, ω 10 and
     ///   5 rad/s, ζ 0.8 and 0.9;
     /// - x, y (ẍ = ∓g·angle): PD, ω 2.2 rad/s, ζ 0.8, derivative on the
@@ -105,9 +109,12 @@ impl VtolGains {
         let e = HoverEffectiveness::of(af);
         let g = af.gravity_m_s2;
         let deg10 = 10f64.to_radians();
-        let (kc, ti, td) = pid_for_double_integrator(e.q_dot_u2, 8.0, 0.7, 3.0);
+        // θ_v tilts the rotors (servo lag), ψ_v splits the thrust (motor lag).
+        let (kc, ti, td) =
+            pid_for_lagged_double_integrator(e.q_dot_u2, af.servo_tau_s, 8.0, 0.7, 3.0);
         let theta_v = PidGains::new(kc, ti, td, -0.6, 0.6);
-        let (kc, ti, td) = pid_for_double_integrator(e.r_dot_u1, 8.0, 0.7, 3.0);
+        let (kc, ti, td) =
+            pid_for_lagged_double_integrator(e.r_dot_u1, af.motor_tau_s, 8.0, 0.7, 3.0);
         let psi_v = PidGains::new(kc, ti, td, -0.3, 0.3);
         let (kc, ti) = pi_for_integrator(e.p_dot_u3, 10.0, 0.8);
         let rate_p = PidGains::new(kc, ti, 0.0, -0.8, 0.8);

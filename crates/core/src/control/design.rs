@@ -15,6 +15,38 @@ pub fn pid_for_double_integrator(b: f64, omega: f64, zeta: f64, a: f64) -> (f64,
     (kc, ti, td)
 }
 
+/// [`pid_for_double_integrator`] on `ÿ = b·u` behind a first-order
+/// actuator lag τ (s): the same three poles placed exactly on
+/// `b/(s²(τs + 1))` ([`place_pid`]; the fourth, at −1/τ + 2ζω + a, stays
+/// real and stable while τ < 1/(2ζω + a)), so that the lag costs the loop
+/// no damping. τ = 0, or a lag too slow for that, gives the lag-free
+/// closed forms.
+pub fn pid_for_lagged_double_integrator(
+    b: f64,
+    tau: f64,
+    omega: f64,
+    zeta: f64,
+    a: f64,
+) -> (f64, f64, f64) {
+    if tau <= 0.0 || tau * (2.0 * zeta * omega + a) >= 1.0 {
+        return pid_for_double_integrator(b, omega, zeta, a);
+    }
+    let den = vec![1.0, 1.0 / tau, 0.0, 0.0];
+    let tf = TransferFunction {
+        name: "lagged double integrator".into(),
+        label: "y".into(),
+        // Placed on |b| (an ISA PID has positive gains), signed after.
+        num: vec![b.abs() / tau],
+        poles: poly_roots(&den),
+        den,
+        zeros: Vec::new(),
+    };
+    match place_pid(&tf, omega, zeta, a) {
+        Ok(p) => (p.kc * b.signum(), p.ti, p.td),
+        Err(_) => pid_for_double_integrator(b, omega, zeta, a),
+    }
+}
+
 /// Pole placement of a PI on `ẏ = b·u`: closed loop `s² + 2ζω s + ω²`.
 pub fn pi_for_integrator(b: f64, omega: f64, zeta: f64) -> (f64, f64) {
     let bkc = 2.0 * zeta * omega;
@@ -192,6 +224,42 @@ mod tests {
             den,
             zeros: Vec::new(),
         }
+    }
+
+    /// Behind a 30 ms lag the three poles are placed exactly, the fourth
+    /// is where the coefficient of s³ puts it; without a lag, the closed
+    /// forms bit for bit.
+    #[test]
+    fn a_lagged_double_integrator_keeps_the_placed_poles() {
+        let (b, tau, w, z, a) = (-40.0, 0.03, 8.0, 0.7, 3.0);
+        let (kc, ti, td) = pid_for_lagged_double_integrator(b, tau, w, z, a);
+        assert!(kc < 0.0 && ti > 0.0 && td > 0.0);
+        // τ s⁴ + s³ + b(kd s² + kp s + ki) over τ.
+        let p = [
+            1.0,
+            1.0 / tau,
+            b * kc * td / tau,
+            b * kc / tau,
+            b * kc / ti / tau,
+        ];
+        let roots = poly_roots(&p);
+        let pair = Complex::new(-z * w, w * (1.0 - z * z).sqrt());
+        let fourth = -1.0 / tau + 2.0 * z * w + a;
+        for want in [
+            pair,
+            pair.conj(),
+            Complex::new(-a, 0.0),
+            Complex::new(fourth, 0.0),
+        ] {
+            assert!(
+                roots.iter().any(|r| (r - want).norm() < 1e-6),
+                "{want} in {roots:?}"
+            );
+        }
+        assert_eq!(
+            pid_for_lagged_double_integrator(b, 0.0, w, z, a),
+            pid_for_double_integrator(b, w, z, a)
+        );
     }
 
     /// A stiff plant 1/(s² + 12 s + 144): the 10 rad/s pair would need
