@@ -2,7 +2,7 @@
 //! linearised level-flight models (see `FixedWingGains::design`).
 
 use super::*;
-use crate::control::design::{place_pid, PlacementError};
+use crate::control::design::{place_pid_or_faster, PlacementError};
 use crate::control::Allocator;
 use crate::problem::{Problems, Validate};
 use crate::trim::TrimError;
@@ -178,6 +178,10 @@ pub struct FwDesignReport {
     pub roll_poles: Vec<Complex<f64>>,
     /// The yaw loop's poles.
     pub yaw_poles: Vec<Complex<f64>>,
+    /// The (ω, ζ, real pole) placed in pitch, roll and yaw: the spec's, or
+    /// the faster placement where the spec's has no ISA PID
+    /// (`control::design::place_pid_or_faster`).
+    pub placed: [(f64, f64, f64); 3],
 }
 
 /// Why the fixed-wing design cannot run on an airframe.
@@ -211,6 +215,42 @@ fn allocated_column(
     Ok(b3 * du)
 }
 
+/// The level trim of `af` at `airspeed` (m/s), its linearisation, and the
+/// attitude plants θ/a_q, φ/a_p, −β/a_r seen through the allocation
+/// `alloc` (the autopilot's: its model's effectiveness inverted at the
+/// trim), as the design and `autopilot::margins` use them.
+pub fn attitude_plants(
+    af: &Airframe,
+    alloc: &Allocator,
+    airspeed: f64,
+) -> Result<(crate::trim::TrimPoint, Linearisation, [TransferFunction; 3]), FwDesignError> {
+    let trim = level_trim(af, airspeed)?;
+    let lin = linearise(af, &trim);
+    let plant = |out: Output, k: usize, label: &str| -> Result<TransferFunction, FwDesignError> {
+        let col = allocated_column(&lin, alloc, k)?;
+        Ok(lin.siso_with_input(af, out, &col, label))
+    };
+    let pitch_plant = plant(Output::Pitch, 1, "a_q")?;
+    let roll_plant = plant(Output::Roll, 0, "a_p")?;
+    let mut yaw_plant = plant(Output::Sideslip, 2, "a_r")?;
+    // y = −β so that the loop error 0 − y = β asks for +r.
+    yaw_plant.num.iter_mut().for_each(|c| *c = -*c);
+    yaw_plant.name = "-beta/a_r".into();
+    yaw_plant.label = "-beta".into();
+    Ok((trim, lin, [pitch_plant, roll_plant, yaw_plant]))
+}
+
+/// The speed model V̇ = b·u4 − a·ΔV along the trim velocity (attitude
+/// held): (b, a).
+pub fn speed_model(trim: &crate::trim::TrimPoint, lin: &Linearisation) -> (f64, f64) {
+    let v0 = trim.state.v_body;
+    let vhat = v0 / v0.norm();
+    let a_vv = lin.a.fixed_view::<3, 3>(3, 3);
+    let b_v = vhat.dot(&lin.b.fixed_view::<3, 1>(3, 3).into_owned());
+    let a_v = -vhat.dot(&(a_vv * vhat));
+    (b_v, a_v)
+}
+
 impl FixedWingGains {
     /// This project's default: [`FixedWingGains::design`] with
     /// [`FwDesignSpec::default`] (15 m/s trim).
@@ -225,7 +265,10 @@ impl FixedWingGains {
     /// 2. attitude plants seen through the allocation (a unit acceleration
     ///    demand about one body axis): θ/a_q, φ/a_p and −β/a_r (the yaw loop
     ///    regulates the sideslip); on each, a PID by exact placement of a
-    ///    pair (ω, ζ) and a real pole ([`place_pid`]);
+    ///    pair (ω, ζ) and a real pole, or where that pair is slower than the
+    ///    airframe's own short period (an aerodynamic centre ≳ 10 mm behind
+    ///    the CG stiffens it past the 10 rad/s pitch target), the faster
+    ///    placement of [`place_pid_or_faster`];
     /// 3. airspeed: PI on the first-order speed model V̇ = b·u4 − a·ΔV
     ///    taken from the linearisation along the trim velocity, closed-loop
     ///    s² + 2ζω s + ω²;
@@ -236,40 +279,26 @@ impl FixedWingGains {
         af: &Airframe,
         spec: &FwDesignSpec,
     ) -> Result<(Self, FwDesignReport), FwDesignError> {
-        let trim = level_trim(af, spec.airspeed_m_s)?;
-        let lin = linearise(af, &trim);
         let alloc = Allocator::new(af);
-        let plant =
-            |out: Output, k: usize, label: &str| -> Result<TransferFunction, FwDesignError> {
-                let col = allocated_column(&lin, &alloc, k)?;
-                Ok(lin.siso_with_input(af, out, &col, label))
-            };
-        let pitch_plant = plant(Output::Pitch, 1, "a_q")?;
-        let roll_plant = plant(Output::Roll, 0, "a_p")?;
-        let mut yaw_plant = plant(Output::Sideslip, 2, "a_r")?;
-        // y = −β so that the loop error 0 − y = β asks for +r.
-        yaw_plant.num.iter_mut().for_each(|c| *c = -*c);
-        yaw_plant.name = "-beta/a_r".into();
-        yaw_plant.label = "-beta".into();
+        let (trim, lin, [pitch_plant, roll_plant, yaw_plant]) =
+            attitude_plants(af, &alloc, spec.airspeed_m_s)?;
 
         // Demand limit far above what the rotors can give at cruise (≈ 16
         // rad/s² in pitch): the allocation's actuator limits bind first, the
         // PID limit only bounds the integrals.
         let acc_lim = 200.0;
-        let att = |tf: &TransferFunction, (w, z, a): (f64, f64, f64)| {
-            place_pid(tf, w, z, a)
-                .map(|p| (PidGains::new(p.kc, p.ti, p.td, -acc_lim, acc_lim), p.poles))
+        let att = |tf: &TransferFunction, target: (f64, f64, f64)| {
+            place_pid_or_faster(tf, target).map(|(p, placed)| {
+                let g = PidGains::new(p.kc, p.ti, p.td, -acc_lim, acc_lim);
+                (g, p.poles, placed)
+            })
         };
-        let (pitch, pitch_poles) = att(&pitch_plant, spec.pitch)?;
-        let (roll, roll_poles) = att(&roll_plant, spec.roll)?;
-        let (yaw, yaw_poles) = att(&yaw_plant, spec.yaw)?;
+        let (pitch, pitch_poles, pitch_placed) = att(&pitch_plant, spec.pitch)?;
+        let (roll, roll_poles, roll_placed) = att(&roll_plant, spec.roll)?;
+        let (yaw, yaw_poles, yaw_placed) = att(&yaw_plant, spec.yaw)?;
 
         // Speed model along the trim velocity direction v̂ (attitude held).
-        let v0 = trim.state.v_body;
-        let vhat = v0 / v0.norm();
-        let a_vv = lin.a.fixed_view::<3, 3>(3, 3);
-        let b_v = vhat.dot(&lin.b.fixed_view::<3, 1>(3, 3).into_owned());
-        let a_v = -vhat.dot(&(a_vv * vhat));
+        let (b_v, a_v) = speed_model(&trim, &lin);
         let (w, z) = spec.airspeed;
         let kc = (2.0 * z * w - a_v) / b_v;
         let ti = b_v * kc / (w * w);
@@ -325,6 +354,7 @@ impl FixedWingGains {
             pitch_poles,
             roll_poles,
             yaw_poles,
+            placed: [pitch_placed, roll_placed, yaw_placed],
         };
         Ok((gains, report))
     }
