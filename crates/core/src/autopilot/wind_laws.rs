@@ -70,7 +70,7 @@ pub struct WindParams {
 impl Default for WindParams {
     fn default() -> Self {
         Self {
-            enabled: false,
+            enabled: true,
             weathervane: true,
             observer_tau_s: 0.5,
             weathervane_gain_per_s: 3.0,
