@@ -391,7 +391,7 @@ impl VtolController {
             };
         let u = self.inner(theta_v_ref, psi_v_ref, p_ref, vz_ref, m);
         let w = self.wind.as_mut().expect("wind laws on");
-        w.observer.update(&m.v_ned, &m.q, &u);
+        w.observer.update(&m.v_ned, &m.q, &u, m.f_body.as_ref());
         VtolOutput {
             u,
             theta_v_ref,

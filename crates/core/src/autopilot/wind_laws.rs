@@ -165,20 +165,29 @@ impl AeroForceObserver {
     }
 
     /// One control step: `v_ned` and `q` measured now, `u` the virtual
-    /// inputs that will be held until the next step.
+    /// inputs that will be held until the next step; `f_body` the
+    /// accelerometer's mean specific force over the period just ended (on
+    /// sensors: the measurement, instead of the estimated velocity's
+    /// difference, which the GNSS corrections step).
     pub fn update(
         &mut self,
         v_ned: &Vector3<f64>,
         q: &UnitQuaternion<f64>,
         u: &Virtual,
+        f_body: Option<&Vector3<f64>>,
     ) -> Vector3<f64> {
         let af = &self.af;
         if let Some((v0, q0, t_body)) = self.last {
             let m = af.mass_kg;
-            let accel = (v_ned - v0) / self.ts;
             // Attitude over the period: the mean of its ends' rotations.
             let thrust = 0.5 * (q0 * t_body + q * t_body);
-            let raw = m * accel - Vector3::new(0.0, 0.0, m * af.gravity_m_s2) - thrust;
+            let raw = match f_body {
+                Some(f) => m * (0.5 * (q0 * f + q * f)) - thrust,
+                None => {
+                    let accel = (v_ned - v0) / self.ts;
+                    m * accel - Vector3::new(0.0, 0.0, m * af.gravity_m_s2) - thrust
+                }
+            };
             let k = self.ts / (self.tau + self.ts);
             self.estimate += k * (raw - self.estimate);
         }
@@ -278,7 +287,7 @@ mod tests {
         let m = af.mass_kg;
         let mut v = Vector3::new(0.5, -0.2, 0.1);
         for _ in 0..500 {
-            obs.update(&v, &q, &u);
+            obs.update(&v, &q, &u, None);
             v += ts * (f + Vector3::new(0.0, 0.0, m * af.gravity_m_s2) + thrust) / m;
         }
         // 10 s = 20 τ: the low-pass has converged.

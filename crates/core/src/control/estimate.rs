@@ -43,6 +43,10 @@ pub struct Estimate {
     pub airspeed_valid: bool,
     /// Resting on the ground (touch-down and take-off logic).
     pub on_ground: bool,
+    /// The accelerometer's mean specific force over the period just
+    /// ended, body axes (m/s²), on sensors; `None` on the true state (the
+    /// wind laws' force observer then differentiates the velocity).
+    pub f_body: Option<Vector3<f64>>,
 }
 
 impl Estimate {
@@ -62,6 +66,7 @@ impl Estimate {
             sideslip_rad: air.beta,
             airspeed_valid: true,
             on_ground,
+            f_body: None,
         }
     }
 

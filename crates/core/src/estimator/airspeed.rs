@@ -2,14 +2,22 @@
 //!
 //! The probe reads only the air-velocity component along X_B (see
 //! `sensors::pitot`). It is trusted when it reads at least
-//! `min_valid_m_s` and the flow angle — estimated as the angle between
-//! the nose and the estimated ground velocity, i.e. assuming no wind — is
-//! within `max_flow_angle_deg`. Otherwise (hover, climbing tail-first,
-//! the start of the transition dive) the estimate falls back to the
-//! estimated ground velocity along the nose, clipped at 0: what the probe
-//! would read in still air, so there is no jump when it becomes valid,
-//! and `valid` is false. Controllers that need airspeed (fixed wing,
-//! transition completion) must check the flag.
+//! `min_valid_m_s` and the flow angle — the angle between the nose and
+//! the estimated air-relative velocity: the ground velocity less the wind
+//! estimate (`estimator::wind`) when the autopilot has one, else the
+//! ground velocity, i.e. assuming no wind — is within
+//! `max_flow_angle_deg`. Otherwise (hover, climbing tail-first, the start
+//! of the transition dive) the estimate falls back to that air-relative
+//! velocity along the nose, clipped at 0: what the probe would read, so
+//! there is no jump when it becomes valid, and `valid` is false.
+//! Controllers that need airspeed (fixed wing, transition completion)
+//! must check the flag.
+//!
+//! Issue 20: judged on the ground velocity, a 9-11 m/s crosswind on the
+//! fixed-wing legs put the flow angle past 20° with the pitot reading
+//! 18.5 m/s of good air: the pitot was rejected, the airspeed fell back to
+//! the ground speed along the nose, α read 20° and the stall guard dived
+//! the aircraft into the ground.
 
 use crate::problem::{Problems, Validate};
 use crate::sensors::PitotSample;
@@ -46,18 +54,23 @@ impl Validate for AirspeedParams {
     }
 }
 
-/// (airspeed m/s, valid) from the latest pitot sample and the estimated
-/// attitude and ground velocity.
+/// (airspeed m/s, valid) from the latest pitot sample, the estimated
+/// attitude and ground velocity, and the wind estimate (m/s, NED) if any.
 pub fn airspeed(
     p: &AirspeedParams,
     pitot: Option<&PitotSample>,
     q: &UnitQuaternion<f64>,
     v_ned: &Vector3<f64>,
+    wind_ned: Option<&Vector3<f64>>,
 ) -> (f64, bool) {
+    let v_air = match wind_ned {
+        Some(w) => v_ned - w,
+        None => *v_ned,
+    };
     let nose_ned = q * Vector3::x();
-    let along = v_ned.dot(&nose_ned);
-    let speed = v_ned.norm();
-    // cos(flow angle) from the ground velocity; at low ground speed the
+    let along = v_air.dot(&nose_ned);
+    let speed = v_air.norm();
+    // cos(flow angle) from the air-relative velocity; at low speed the
     // direction is noise, so only the pitot threshold decides.
     let flow_ok =
         speed < p.min_valid_m_s || along >= speed * p.max_flow_angle_deg.to_radians().cos();

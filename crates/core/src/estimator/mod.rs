@@ -65,11 +65,13 @@ pub mod airspeed;
 pub mod attitude;
 pub mod flow;
 pub mod nav;
+pub mod wind;
 
 pub use airspeed::AirspeedParams;
 pub use attitude::{AidedParams, AttitudeFilter, AttitudeFilterKind, PaperParams};
 pub use flow::{FlowFilter, FlowParams};
 pub use nav::{NavFilter, NavParams};
+pub use wind::{WindEstimateParams, WindEstimator};
 
 use crate::problem::{Problems, Validate};
 use crate::sensors::{
@@ -97,6 +99,9 @@ pub struct EstimatorParams {
     /// The air-relative angle of attack (`flow`: synthetic α from the
     /// normal specific force and the pitot).
     pub flow: FlowParams,
+    /// `[estimator.wind]`: the wind estimate (wind triangle wing-borne,
+    /// aerodynamic force in hover), flown on when the wind laws are on.
+    pub wind: WindEstimateParams,
     /// Reference Earth field, NED (µT) — the autopilot's WMM value; only
     /// its horizontal direction (declination) is used.
     pub mag_field_ned_ut: [f64; 3],
@@ -111,6 +116,7 @@ impl Default for EstimatorParams {
             nav: NavParams::default(),
             airspeed: AirspeedParams::default(),
             flow: FlowParams::default(),
+            wind: WindEstimateParams::default(),
             mag_field_ned_ut: crate::sensors::MagParams::default().field_ned_ut,
         }
     }
@@ -159,7 +165,7 @@ impl EstimatorParams {
 impl Validate for EstimatorParams {
     /// Every bad value as (dotted path, message).
     fn validate(&self, path: &str, out: &mut Problems) {
-        crate::check_fields!(out, path, self; table[paper, aided, nav, airspeed, flow]);
+        crate::check_fields!(out, path, self; table[paper, aided, nav, airspeed, flow, wind]);
         crate::require!(
             out,
             path,
@@ -238,6 +244,9 @@ pub struct Estimator {
     sum_dt: f64,
     last_pitot: Option<PitotSample>,
     last_mag: Option<MagSample>,
+    /// The wind estimate the pitot's flow angle is judged against (m/s,
+    /// NED; `set_wind`), none without the wind laws.
+    wind_ned: Option<Vector3<f64>>,
     est: Estimate,
 }
 
@@ -272,8 +281,15 @@ impl Estimator {
             sum_dt: 0.0,
             last_pitot: None,
             last_mag: None,
+            wind_ned: None,
             est,
         }
+    }
+
+    /// The wind estimate (m/s, NED) the next updates judge the pitot's
+    /// flow angle against (`None`: the ground velocity's, still air).
+    pub fn set_wind(&mut self, wind_ned: Option<Vector3<f64>>) {
+        self.wind_ned = wind_ned;
     }
 
     /// Integrates one IMU sample (raw, or pre-averaged over `dt_s`).
@@ -366,6 +382,7 @@ impl Estimator {
             self.last_pitot.as_ref(),
             &self.att.q,
             &self.nav.v_ned,
+            self.wind_ned.as_ref(),
         );
         self.est = Estimate {
             t_s,

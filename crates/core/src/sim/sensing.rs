@@ -10,7 +10,8 @@ use super::Simulation;
 use crate::control::Estimate;
 use crate::dynamics::{GroundEvent, Plant};
 use crate::estimator::flow::Flow;
-use crate::estimator::{self, Estimator, FlowFilter, Init};
+use crate::estimator::wind::WindInputs;
+use crate::estimator::{self, Estimator, FlowFilter, Init, WindEstimator};
 use crate::frames::{euler_from_quat, vertical_from_quat, wrap_pi};
 use crate::metrics::RmsMax;
 use crate::mission::Mission;
@@ -40,6 +41,9 @@ pub(super) struct Sensing {
     /// The actuator command flown since the last control step (what the
     /// autopilot sent: `commanded`).
     cmd: Actuators,
+    /// The wind estimate (`estimator::wind`), with the wind laws only: the
+    /// paper's bare loops fly an estimator that knows no wind.
+    wind: Option<WindEstimator>,
     /// What the controllers read (valid once `sensed.valid`).
     pub(super) ctl: Estimate,
     pub(super) sensed: Sensed,
@@ -112,6 +116,7 @@ fn control_estimate(e: &estimator::Estimate, flow: &Flow, on_ground: bool) -> Es
         sideslip_rad: flow.sideslip_rad,
         airspeed_valid: e.airspeed_valid,
         on_ground,
+        f_body: Some(e.f_body),
     }
 }
 
@@ -148,6 +153,10 @@ impl Sensing {
             airspeed_rho: mission.estimator.airspeed.rho_kg_m3,
             flow: FlowFilter::new(&mission.estimator.flow, &plant.af),
             cmd: plant.actuators.actual,
+            wind: mission
+                .wind_control
+                .enabled
+                .then(|| WindEstimator::new(&mission.estimator.wind, &plant.af)),
             ctl: truth,
             sensed: sensed_of(&e, raw_of(&Readings::default(), 1.0)),
             fly_on: true,
@@ -201,6 +210,9 @@ impl Sensing {
             self.sample(t_s, plant);
         }
         let raw = raw_of(&self.readings, self.airspeed_rho);
+        if let Some(w) = &self.wind {
+            self.est.set_wind(w.wind_ned());
+        }
         let e = *self.est.update(t_s, ts, &mut self.readings);
         self.readings.clear();
         self.sensed = sensed_of(&e, raw);
@@ -208,6 +220,15 @@ impl Sensing {
             let flow = self.flow.update(ts, &e, plant.on_ground, &self.cmd);
             self.ctl = control_estimate(&e, &flow, plant.on_ground);
             self.sensed.alpha_rad = self.ctl.alpha_rad;
+            if let Some(w) = &mut self.wind {
+                let inputs = WindInputs {
+                    est: &e,
+                    alpha_air_rad: flow.air_relative.then_some(flow.alpha_rad),
+                    on_ground: plant.on_ground,
+                    cmd: &self.cmd,
+                };
+                self.sensed.wind_ned_est = w.update(ts, &inputs);
+            }
             let i = match self.errors.iter().position(|(m, _)| *m == mode) {
                 Some(i) => i,
                 None => {
