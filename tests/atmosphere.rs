@@ -176,7 +176,12 @@ fn csv_wind_is_mean_plus_turbulence_plus_gust_and_shows_the_one_minus_cosine() {
     // Gust alone: every row is the mean, plus ½ v (1 − cos) inside the
     // window, exactly.
     let (h, rows) = csv_of(
-        &hover(5, 10.0, &format!("velocity_ned = [0.5, 1.0, 0.0]\n{gust}")),
+        // The paper's loops: the wind laws' lean would hold the point.
+        &hover(
+            5,
+            10.0,
+            &format!("velocity_ned = [0.5, 1.0, 0.0]\n{gust}[controller.wind]\nenabled = false\n"),
+        ),
         dir.path(),
     );
     let col = |n: &str| {

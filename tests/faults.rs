@@ -320,8 +320,12 @@ fn the_binary_writes_the_same_csv_twice_with_the_active_faults() {
         "{out}"
     );
     let lines: Vec<&str> = a.lines().collect();
-    assert!(lines[0].ends_with(",faults"), "{}", lines[0]);
+    let col = lines[0]
+        .split(',')
+        .position(|c| c == "faults")
+        .unwrap_or_else(|| panic!("{}", lines[0]));
+    let faults = |row: &str| row.split(',').nth(col).unwrap().to_string();
     // Rows at 4.98 s and 5 s: the fault's column fills from 5 s on.
-    assert!(lines[250].starts_with("4.98,") && lines[250].ends_with(','));
-    assert!(lines[251].starts_with("5,") && lines[251].ends_with(",motor_degraded"));
+    assert!(lines[250].starts_with("4.98,") && faults(lines[250]).is_empty());
+    assert!(lines[251].starts_with("5,") && faults(lines[251]) == "motor_degraded");
 }

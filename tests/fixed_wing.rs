@@ -399,6 +399,8 @@ heading_deg = -90.0
 airspeed_m_s = 15.0
 [wind]
 velocity_ned = [0.0, 4.0, 0.0]
+[controller.wind]
+enabled = false
 {extra}
 [[phases]]
 kind = "fixed_wing"

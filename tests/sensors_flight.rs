@@ -493,8 +493,8 @@ fn with_the_wind_laws_the_paper_mission_on_sensors_completes_in_moderate_turbule
                     &[
                         ("seed = 1\n", &format!("seed = {seed}\n")),
                         (
-                            "(limit-cycles in θ_v)\n",
-                            "(limit-cycles in θ_v)\n\n[controller.wind]\nenabled = true\n",
+                            "[controller.wind]\nenabled = false",
+                            "[controller.wind]\nenabled = true",
                         ),
                     ],
                 ));

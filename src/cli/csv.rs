@@ -77,6 +77,9 @@ pub const COLUMNS: &[&str] = &[
     "accel_bias_e",
     "accel_bias_d",
     "faults",
+    "wind_n_est",
+    "wind_e_est",
+    "wind_d_est",
 ];
 
 /// Empty estimate columns (sensors off, or not yet aligned).
@@ -109,6 +112,15 @@ fn estimate_columns(s: &Sample) -> String {
     }
 }
 
+/// The wind estimate's columns (empty without one: sensors off, the
+/// wind laws off, or before the first estimate).
+fn wind_estimate_columns(s: &Sample) -> String {
+    match s.sensed.as_ref().and_then(|e| e.wind_ned_est) {
+        Some(w) => format!("{},{},{}", w.x, w.y, w.z),
+        None => ",,".to_string(),
+    }
+}
+
 pub struct CsvWriter<W: Write> {
     out: W,
 }
@@ -129,7 +141,7 @@ impl<W: Write> CsvWriter<W> {
         let w = s.wind.total_ned();
         writeln!(
             self.out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{},{},{}",
             s.t,
             st.p_ned.x, st.p_ned.y, st.p_ned.z,
             st.v_body.x, st.v_body.y, st.v_body.z,
@@ -148,6 +160,7 @@ impl<W: Write> CsvWriter<W> {
             s.mode.name(), s.phase,
             estimate_columns(s),
             s.faults,
+            wind_estimate_columns(s),
         )
     }
 

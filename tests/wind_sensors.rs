@@ -1,0 +1,127 @@
+//! Issue 20: the whole cycle of `missions/windy-cycle.toml` flown on
+//! sensors (`[sensors] enabled = true`) by the default autopilot (the
+//! mission's `[controller.wind]` table removed: the wind laws are the
+//! default), in 8 m/s of mean wind from 8 directions with Dryden
+//! turbulence, seeds 1 and 2.
+
+mod common;
+
+use common::flight::{fly as fly_to_end, Flight};
+use common::text::edit;
+use vskye_core::mission::Mission;
+use vskye_core::sim::Outcome;
+use vskye_core::telemetry::Mode;
+
+/// The shipped cycle with `speed` m/s from `from_deg`, turbulence
+/// `level`, `seed`, on sensors, with no `[controller.wind]` table.
+fn cycle(speed: f64, from_deg: f64, level: &str, seed: u64) -> Mission {
+    let src = common::mission_text("windy-cycle.toml");
+    // The table and its line, up to the blank line that ends it.
+    let start = src
+        .find("[controller.wind]")
+        .expect("the mission's wind table");
+    let len = src[start..].find("\n\n").expect("a blank line after it");
+    let table = src[start..start + len].to_string();
+    let (s, c) = from_deg.to_radians().sin_cos();
+    let wind = format!("velocity_ned = [{}, {}, 0.0]", -speed * c, -speed * s);
+    let turbulence = format!("turbulence = \"{level}\"");
+    let src = edit(
+        &src,
+        &[
+            (&table, ""),
+            ("velocity_ned = [-4.0, 6.928, 0.0]", &wind),
+            ("turbulence = \"light\"", &turbulence),
+            ("[initial]", "[sensors]\nenabled = true\n\n[initial]"),
+        ],
+    );
+    assert!(!src.contains("[controller"), "the default autopilot flies");
+    let src = format!("seed = {seed}\n{src}");
+    Mission::from_toml(&src, "windy-cycle.toml", None).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// One flight's result.
+struct Landed {
+    what: String,
+    outcome: Outcome,
+    crashed: bool,
+    /// Touch-down speed (m/s), distance from the pad at the end (m).
+    td: f64,
+    off: f64,
+    /// The fixed-wing square was flown to its end (no post-transition dive).
+    square_done: bool,
+}
+
+fn fly(speed: f64, from: f64, level: &str, seed: u64) -> Landed {
+    let Flight { samples, report: r } = fly_to_end(cycle(speed, from, level, seed));
+    let p = samples.last().unwrap().state.p_ned;
+    Landed {
+        what: format!("{speed} m/s from {from}°, {level}, seed {seed}"),
+        outcome: r.outcome,
+        crashed: r.crash.is_some(),
+        td: r.touchdowns.last().copied().unwrap_or(f64::INFINITY),
+        off: p.xy().norm(),
+        square_done: samples.iter().any(|s| s.mode == Mode::BackTransition),
+    }
+}
+
+/// The 16 flights (8 directions × seeds 1-2), on two threads.
+fn sixteen(speed: f64, level: &str) -> Vec<Landed> {
+    let runs: Vec<(f64, u64)> = (0..8)
+        .flat_map(|k| [1, 2].map(|s| (45.0 * k as f64, s)))
+        .collect();
+    std::thread::scope(|sc| {
+        let (a, b) = runs.split_at(8);
+        let h: Vec<_> = [a, b]
+            .map(|part| {
+                sc.spawn(move || {
+                    part.iter()
+                        .map(|&(f, s)| fly(speed, f, level, s))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .into_iter()
+            .collect();
+        h.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    })
+}
+
+#[test]
+fn cycle_on_sensors_in_8_m_s_light_turbulence_flies_the_square_without_a_dive() {
+    // Before issue 20 the pitot, judged on the ground velocity, was
+    // rejected in a 9-11 m/s crosswind and the stall guard dived into the
+    // ground after the transition (2 of 16).
+    for l in sixteen(8.0, "light") {
+        assert!(
+            l.square_done,
+            "{}: no back-transition ({:?})",
+            l.what, l.outcome
+        );
+    }
+}
+
+#[test]
+#[ignore = "issue 20 target, 14/16 today (one tip-over at touch-down, one 5.4 m off): the height and position for the landing wait for the rangefinder and RTK (branch wsen)"]
+fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_every_flight_on_the_pad() {
+    for l in sixteen(8.0, "light") {
+        assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
+        assert!(!l.crashed, "{}", l.what);
+        assert!(l.td <= 1.5, "{}: touch-down at {} m/s", l.what, l.td);
+        assert!(l.off <= 5.0, "{}: {} m from the pad", l.what, l.off);
+    }
+}
+
+#[test]
+#[ignore = "issue 20 target, 9/16 today: seed 2 tips over or drifts at touch-down from 5 directions"]
+fn cycle_on_sensors_in_8_m_s_moderate_turbulence_mostly_lands_without_a_crash() {
+    let all = sixteen(8.0, "moderate");
+    let good: Vec<&Landed> = all
+        .iter()
+        .filter(|l| l.outcome == Outcome::Completed && !l.crashed)
+        .collect();
+    let bad: Vec<&str> = all
+        .iter()
+        .filter(|l| l.outcome != Outcome::Completed || l.crashed)
+        .map(|l| l.what.as_str())
+        .collect();
+    assert!(good.len() >= 14, "{} of 16; failed: {bad:?}", good.len());
+}
