@@ -4,7 +4,8 @@
 //! mission's `[controller.wind]` table removed), and what held:
 //! `cargo run --no-default-features --example wind_sensors -- SPEEDS SEEDS
 //! [sensors|truth] [light|moderate] [CSV_DIR]` (speeds comma-separated,
-//! m/s; seeds 1..=SEEDS). A flight counts when it completes without a
+//! m/s; seeds 1..=SEEDS; the environment's `EXTRA` is appended to each
+//! mission, e.g. `EXTRA=$'[controller.wind]\ntouchdown_height_m = 1.5'`). A flight counts when it completes without a
 //! crash, touches down at ≤ 1.5 m/s, within 5 m of the pad. With CSV_DIR
 //! each flight's samples go to `CSV_DIR/w<speed>-d<from>-s<seed>.csv`
 //! (a subset of the CLI's columns: enough to read a failure).
@@ -39,7 +40,9 @@ fn cycle(speed: f64, from_deg: f64, seed: u64, sensors: bool, level: &str) -> Mi
     // `[sensors]` table after every top-level key (before `[initial]`).
     let at = src.find("[initial]").expect("an [initial] table");
     src.insert_str(at, &head[head.find('[').unwrap_or(head.len())..]);
-    let src = format!("seed = {seed}\n{src}");
+    // `EXTRA`: TOML tables appended to every mission (experiments).
+    let extra = std::env::var("EXTRA").unwrap_or_default();
+    let src = format!("seed = {seed}\n{src}\n{extra}\n");
     Mission::from_toml(&src, "windy-cycle.toml", None).unwrap_or_else(|e| panic!("{e}"))
 }
 

@@ -353,7 +353,12 @@ impl VtolController {
         let (th_w, ps_w) = w.wind_lean(h);
         // Near the ground the lean is capped at what a touch-down survives:
         // the aircraft may drift a little, but lands upright.
-        let lim = if height < w.params.touchdown_height_m {
+        // On sensors (a measured specific force) the height is estimated.
+        let cap_height = match m.f_body {
+            Some(_) => w.params.touchdown_height_m + w.params.estimated_height_margin_m,
+            None => w.params.touchdown_height_m,
+        };
+        let lim = if height < cap_height {
             w.lean_limit
                 .min(w.params.touchdown_max_lean_deg.to_radians())
         } else {

@@ -59,6 +59,11 @@ pub struct WindParams {
     pub touchdown_height_m: f64,
     /// The lean cap near the ground (deg).
     pub touchdown_max_lean_deg: f64,
+    /// Flying on an estimated height (sensors: baro and GNSS, errors of
+    /// ~0.5-1 m near the ground), the cap starts this much higher (m): at
+    /// 0.5 m of estimated height the aircraft could already be on the
+    /// ground, and 4 of 16 windy cycles tipped over there.
+    pub estimated_height_margin_m: f64,
     /// Back-transition backstop: after braking this long (s) at no more
     /// than `back_transition_backstop_speed_m_s`, hand over to the VTOL
     /// cascade anyway.
@@ -81,6 +86,7 @@ impl Default for WindParams {
             thrust_margin: 0.7,
             touchdown_height_m: 0.5,
             touchdown_max_lean_deg: 20.0,
+            estimated_height_margin_m: 0.5,
             back_transition_max_brake_s: 10.0,
             back_transition_backstop_speed_m_s: 6.0,
         }
@@ -93,7 +99,7 @@ impl Validate for WindParams {
             positive[observer_tau_s, weathervane_max_rate_deg_s, max_lean_deg, thrust_margin,
                 back_transition_max_brake_s, back_transition_backstop_speed_m_s],
             non_negative[weathervane_gain_per_s, weathervane_dead_zone_deg,
-                weathervane_min_height_m, touchdown_height_m],
+                weathervane_min_height_m, touchdown_height_m, estimated_height_margin_m],
         );
         crate::require!(
             out,

@@ -186,14 +186,24 @@ impl FlowFilter {
     /// The flow angles for a control step of `dt_s`: the synthetic α where
     /// it is meaningful (pitot valid and ≥ `min_airspeed_m_s`), else the
     /// ground velocity's; the sideslip is always the ground velocity's.
+    ///
+    /// `wind_ned`: the autopilot's wind estimate (m/s, NED), if it has one;
+    /// the fallback flow angles are then those of the ground velocity less
+    /// it (in a crosswind the ground velocity's α read 20° on a wing at 1°,
+    /// and the stall guard dived).
     pub fn update(
         &mut self,
         dt_s: f64,
         e: &super::Estimate,
         on_ground: bool,
         cmd: &Actuators,
+        wind_ned: Option<&Vector3<f64>>,
     ) -> Flow {
-        let (alpha_ground, sideslip_rad) = ground_flow_angles(&e.v_body());
+        let v_body = match wind_ned {
+            Some(w) => e.q.inverse_transform_vector(&(e.v_ned - w)),
+            None => e.v_body(),
+        };
+        let (alpha_ground, sideslip_rad) = ground_flow_angles(&v_body);
         let usable = self.p.synthetic_alpha
             && !on_ground
             && e.airspeed_valid
@@ -298,24 +308,24 @@ mod tests {
         let cmd = Actuators::default();
         let mut f = FlowFilter::new(&FlowParams::default(), &af);
         // Too slow for the wing, then the pitot not valid, then disabled.
-        let slow = f.update(0.02, &e, false, &cmd);
+        let slow = f.update(0.02, &e, false, &cmd, None);
         assert!(!slow.air_relative);
         assert_eq!((slow.alpha_rad, slow.sideslip_rad), ground);
         e.airspeed_m_s = 15.0;
-        assert!(f.update(0.02, &e, false, &cmd).air_relative);
+        assert!(f.update(0.02, &e, false, &cmd, None).air_relative);
         assert!(
-            !f.update(0.02, &e, true, &cmd).air_relative,
+            !f.update(0.02, &e, true, &cmd, None).air_relative,
             "on the ground"
         );
         e.airspeed_valid = false;
-        assert!(!f.update(0.02, &e, false, &cmd).air_relative);
+        assert!(!f.update(0.02, &e, false, &cmd, None).air_relative);
         e.airspeed_valid = true;
         let off = FlowParams {
             synthetic_alpha: false,
             ..FlowParams::default()
         };
         let mut f = FlowFilter::new(&off, &af);
-        assert!(!f.update(0.02, &e, false, &cmd).air_relative);
+        assert!(!f.update(0.02, &e, false, &cmd, None).air_relative);
     }
 
     #[test]
@@ -347,9 +357,9 @@ mod tests {
         };
         let cmd = Actuators::default();
         let mut f = FlowFilter::new(&p, &af);
-        let low = f.update(0.02, &e_at(2.0), false, &cmd);
+        let low = f.update(0.02, &e_at(2.0), false, &cmd, None);
         assert!(low.air_relative && (low.alpha_rad - s).abs() < 1e-12);
-        let high = f.update(0.02, &e_at(25.0), false, &cmd);
+        let high = f.update(0.02, &e_at(25.0), false, &cmd, None);
         assert!((high.alpha_rad - 25f64.to_radians()).abs() < 1e-9);
     }
 }

@@ -217,7 +217,10 @@ impl Sensing {
         self.readings.clear();
         self.sensed = sensed_of(&e, raw);
         if e.valid {
-            let flow = self.flow.update(ts, &e, plant.on_ground, &self.cmd);
+            let wind = self.wind.as_ref().and_then(|w| w.wind_ned());
+            let flow = self
+                .flow
+                .update(ts, &e, plant.on_ground, &self.cmd, wind.as_ref());
             self.ctl = control_estimate(&e, &flow, plant.on_ground);
             self.sensed.alpha_rad = self.ctl.alpha_rad;
             if let Some(w) = &mut self.wind {
