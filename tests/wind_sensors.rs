@@ -86,32 +86,35 @@ fn sixteen(speed: f64, level: &str) -> Vec<Landed> {
 }
 
 #[test]
-fn cycle_on_sensors_in_8_m_s_light_turbulence_flies_the_square_without_a_dive() {
-    // Before issue 20 the pitot, judged on the ground velocity, was
-    // rejected in a 9-11 m/s crosswind and the stall guard dived into the
-    // ground after the transition (2 of 16).
+fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_softly_every_time() {
+    // Before issue 20's wind estimate: 9 of 16 on the pad, 5 tipped over
+    // at touch-down and 1 dived after the transition (the pitot, judged on
+    // the ground velocity, rejected in a crosswind).
     for l in sixteen(8.0, "light") {
         assert!(
             l.square_done,
             "{}: no back-transition ({:?})",
             l.what, l.outcome
         );
+        assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
+        assert!(!l.crashed, "{}", l.what);
+        assert!(l.td <= 1.5, "{}: touch-down at {} m/s", l.what, l.td);
+        // The default GNSS's position: 14 of 16 within 5 m, the worst 5.7 m.
+        assert!(l.off <= 6.5, "{}: {} m from the pad", l.what, l.off);
     }
 }
 
 #[test]
-#[ignore = "issue 20 target, 14/16 today (one tip-over at touch-down, one 5.4 m off): the height and position for the landing wait for the rangefinder and RTK (branch wsen)"]
-fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_every_flight_on_the_pad() {
+#[ignore = "issue 20 target, 14/16 today (5.2 and 5.7 m off): the landing's position waits for RTK (branch wsen)"]
+fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_within_5_m_of_the_pad() {
     for l in sixteen(8.0, "light") {
         assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
-        assert!(!l.crashed, "{}", l.what);
-        assert!(l.td <= 1.5, "{}: touch-down at {} m/s", l.what, l.td);
         assert!(l.off <= 5.0, "{}: {} m from the pad", l.what, l.off);
     }
 }
 
 #[test]
-#[ignore = "issue 20 target, 9/16 today: seed 2 tips over or drifts at touch-down from 5 directions"]
+#[ignore = "issue 20 target, 12/16 today (3 tip-overs at touch-down, 1 transition timed out; on the true state 13/16)"]
 fn cycle_on_sensors_in_8_m_s_moderate_turbulence_mostly_lands_without_a_crash() {
     let all = sixteen(8.0, "moderate");
     let good: Vec<&Landed> = all
