@@ -204,36 +204,55 @@ impl WindEstimator {
     }
 
     /// The horizontal air velocity (m/s, NED) whose model force is the
-    /// horizontal part of `f_ned`: three damped Gauss-Newton steps from
-    /// `guess`, each step bounded to 2 m/s.
+    /// horizontal part of `f_ned`: damped Gauss-Newton from `guess` and
+    /// from the two drag-only readings of the force (broadside, C_D 1.23,
+    /// and edge-on, C_D 0.03, along the force: the air moves over the
+    /// airframe along −a), the one whose force fits best. Edge-on the
+    /// force is flat in the speed, so a start from the broadside reading
+    /// alone stalled at 1.2 m/s of an 8 m/s wind.
     fn air_velocity_for(
         &self,
         f_ned: &Vector3<f64>,
         e: &super::Estimate,
         guess: Vector2<f64>,
     ) -> Vector2<f64> {
+        let target = f_ned.xy();
+        let half_rho_s = 0.5 * self.af.air_density * self.af.wing_area_m2;
+        let along = |cd: f64| -target.normalize() * (target.norm() / (half_rho_s * cd)).sqrt();
+        let fit = |a: &Vector2<f64>| (self.model_force(a, e) - target).norm();
+        let mut best = self.refine(&target, e, guess);
+        let mut best_fit = fit(&best);
+        for start in [along(1.23), along(self.af.cd0)] {
+            if !start.iter().all(|x| x.is_finite()) {
+                continue;
+            }
+            let a = self.refine(&target, e, start);
+            let f = fit(&a);
+            // A clearly better fit only: where both fit, stay near the last.
+            if f < 0.5 * best_fit {
+                best = a;
+                best_fit = f;
+            }
+        }
+        best
+    }
+
+    /// Five damped Gauss-Newton steps from `a` toward the model force
+    /// `target` (N, horizontal NED), each bounded to 2 m/s.
+    fn refine(
+        &self,
+        target: &Vector2<f64>,
+        e: &super::Estimate,
+        mut a: Vector2<f64>,
+    ) -> Vector2<f64> {
         const H: f64 = 0.05;
-        // Damping (N²/(m/s)²): about the Jacobian's square broadside at
-        // 2 m/s, so along the edge-on direction (3 % of it) a step barely
-        // moves.
+        // Damping (N²/(m/s)²): 5 % of the Jacobian's square broadside at
+        // 2 m/s, so steps along directions the force hardly sees stay short.
         let lambda = {
             let j = 2.0 * (0.5 * self.af.air_density * self.af.wing_area_m2 * 1.23) * 2.0;
             0.05 * j * j
         };
-        let target = f_ned.xy();
-        // At rest in the air the force is quadratic in the air velocity,
-        // flat at zero: start near zero from the broadside drag instead
-        // (the force is along the air's motion over the airframe, −a).
-        let k = 0.5 * self.af.air_density * self.af.wing_area_m2 * 1.23;
-        let mut a = if guess.norm() < 1.0 {
-            -target.normalize() * (target.norm() / k).sqrt()
-        } else {
-            guess
-        };
-        if !a.iter().all(|x| x.is_finite()) {
-            a = guess;
-        }
-        for _ in 0..3 {
+        for _ in 0..5 {
             let r = self.model_force(&a, e) - target;
             let dx = Vector2::new(H, 0.0);
             let dy = Vector2::new(0.0, H);
@@ -318,13 +337,22 @@ mod tests {
     }
 
     #[test]
-    fn the_hover_force_inverts_to_the_wind_broadside_and_quartering() {
+    fn the_hover_force_inverts_to_the_wind_from_every_side() {
         // A hovering aircraft at rest, leaned a little, in a horizontal
         // wind; the accelerometer reads (aero + thrust) / m exactly.
         let af = Airframe::default();
         let cmd = Actuators::default();
         let thrust = RotorLoads::new(&af, &cmd).force_body;
-        for (from_deg, speed) in [(0.0f64, 6.0), (30.0, 8.0), (200.0, 4.0)] {
+        // (from, speed, tolerance as a share of the speed): broadside and
+        // quartering 5 %; near edge-on (90°, 275°: the span in the wind) the
+        // force is flat in the speed and 15 % is what the inversion gives.
+        for (from_deg, speed, tol) in [
+            (0.0f64, 6.0, 0.05),
+            (30.0, 8.0, 0.05),
+            (200.0, 4.0, 0.05),
+            (90.0, 8.0, 0.15),
+            (275.0, 8.0, 0.15),
+        ] {
             let q = quat_from_vertical(VerticalEuler {
                 phi_v: 0.0,
                 theta_v: 0.1,
@@ -348,7 +376,7 @@ mod tests {
             }
             assert_eq!(w.source, WindSource::Force);
             assert!(
-                (got - wind).norm() < 0.05 * speed,
+                (got - wind).norm() < tol * speed,
                 "from {from_deg}°: {got} against {wind}"
             );
         }
