@@ -114,7 +114,7 @@ fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_within_5_m_of_the_pad() {
 }
 
 #[test]
-#[ignore = "issue 20 target, 12/16 today (3 tip-overs at touch-down, 1 transition timed out; on the true state 13/16)"]
+#[ignore = "issue 20 target, 11/16 today (2 tip-overs at touch-down, 3 transitions timed out wing-borne: the 0.5 s level window; on the true state 13/16)"]
 fn cycle_on_sensors_in_8_m_s_moderate_turbulence_mostly_lands_without_a_crash() {
     let all = sixteen(8.0, "moderate");
     let good: Vec<&Landed> = all
