@@ -361,7 +361,16 @@ impl VtolController {
         let (th_w, ps_w) = w.wind_lean(h);
         // Near the ground the lean is capped at what a touch-down survives:
         // the aircraft may drift a little, but lands upright.
-        let lim = if height < w.params.touchdown_height_m {
+        // On sensors without a rangefinder reading (a measured specific
+        // force, the navigation altitude) the height is uncertain by about
+        // the margin: the cap starts that much higher.
+        let cap_height = match m.f_body {
+            Some(_) if !m.height_ranged => {
+                w.params.touchdown_height_m + w.params.estimated_height_margin_m
+            }
+            _ => w.params.touchdown_height_m,
+        };
+        let lim = if height < cap_height {
             w.lean_limit
                 .min(w.params.touchdown_max_lean_deg.to_radians())
         } else {
@@ -399,7 +408,7 @@ impl VtolController {
             };
         let u = self.inner(theta_v_ref, psi_v_ref, p_ref, vz_ref, m);
         let w = self.wind.as_mut().expect("wind laws on");
-        w.observer.update(&m.v_ned, &m.q, &u);
+        w.observer.update(&m.v_ned, &m.q, &u, m.f_body.as_ref());
         VtolOutput {
             u,
             theta_v_ref,

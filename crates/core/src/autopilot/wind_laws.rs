@@ -59,6 +59,12 @@ pub struct WindParams {
     pub touchdown_height_m: f64,
     /// The lean cap near the ground (deg).
     pub touchdown_max_lean_deg: f64,
+    /// Flying on an estimated height without a rangefinder reading
+    /// (sensors: baro and GNSS, errors of ~0.5-1 m near the ground), the
+    /// cap starts this much higher (m): at 0.5 m of estimated height the
+    /// aircraft could already be on the ground, and 4 of 16 windy cycles
+    /// tipped over there.
+    pub estimated_height_margin_m: f64,
     /// Back-transition backstop: after braking this long (s) at no more
     /// than `back_transition_backstop_speed_m_s`, hand over to the VTOL
     /// cascade anyway.
@@ -70,7 +76,7 @@ pub struct WindParams {
 impl Default for WindParams {
     fn default() -> Self {
         Self {
-            enabled: false,
+            enabled: true,
             weathervane: true,
             observer_tau_s: 0.5,
             weathervane_gain_per_s: 3.0,
@@ -81,6 +87,7 @@ impl Default for WindParams {
             thrust_margin: 0.7,
             touchdown_height_m: 0.5,
             touchdown_max_lean_deg: 20.0,
+            estimated_height_margin_m: 0.5,
             back_transition_max_brake_s: 10.0,
             back_transition_backstop_speed_m_s: 6.0,
         }
@@ -93,7 +100,7 @@ impl Validate for WindParams {
             positive[observer_tau_s, weathervane_max_rate_deg_s, max_lean_deg, thrust_margin,
                 back_transition_max_brake_s, back_transition_backstop_speed_m_s],
             non_negative[weathervane_gain_per_s, weathervane_dead_zone_deg,
-                weathervane_min_height_m, touchdown_height_m],
+                weathervane_min_height_m, touchdown_height_m, estimated_height_margin_m],
         );
         crate::require!(
             out,
@@ -165,20 +172,29 @@ impl AeroForceObserver {
     }
 
     /// One control step: `v_ned` and `q` measured now, `u` the virtual
-    /// inputs that will be held until the next step.
+    /// inputs that will be held until the next step; `f_body` the
+    /// accelerometer's mean specific force over the period just ended (on
+    /// sensors: the measurement, instead of the estimated velocity's
+    /// difference, which the GNSS corrections step).
     pub fn update(
         &mut self,
         v_ned: &Vector3<f64>,
         q: &UnitQuaternion<f64>,
         u: &Virtual,
+        f_body: Option<&Vector3<f64>>,
     ) -> Vector3<f64> {
         let af = &self.af;
         if let Some((v0, q0, t_body)) = self.last {
             let m = af.mass_kg;
-            let accel = (v_ned - v0) / self.ts;
             // Attitude over the period: the mean of its ends' rotations.
             let thrust = 0.5 * (q0 * t_body + q * t_body);
-            let raw = m * accel - Vector3::new(0.0, 0.0, m * af.gravity_m_s2) - thrust;
+            let raw = match f_body {
+                Some(f) => m * (0.5 * (q0 * f + q * f)) - thrust,
+                None => {
+                    let accel = (v_ned - v0) / self.ts;
+                    m * accel - Vector3::new(0.0, 0.0, m * af.gravity_m_s2) - thrust
+                }
+            };
             let k = self.ts / (self.tau + self.ts);
             self.estimate += k * (raw - self.estimate);
         }
@@ -278,7 +294,7 @@ mod tests {
         let m = af.mass_kg;
         let mut v = Vector3::new(0.5, -0.2, 0.1);
         for _ in 0..500 {
-            obs.update(&v, &q, &u);
+            obs.update(&v, &q, &u, None);
             v += ts * (f + Vector3::new(0.0, 0.0, m * af.gravity_m_s2) + thrust) / m;
         }
         // 10 s = 20 τ: the low-pass has converged.

@@ -48,6 +48,13 @@ pub struct Estimate {
     /// cap): on sensors the rangefinder's while it has a valid reading,
     /// else the altitude −p_ned.z; on the truth the true height.
     pub height_m: f64,
+    /// `height_m` is a rangefinder's measurement (false: the navigation
+    /// altitude or the truth).
+    pub height_ranged: bool,
+    /// The accelerometer's mean specific force over the period just
+    /// ended, body axes (m/s²), on sensors; `None` on the true state (the
+    /// wind laws' force observer then differentiates the velocity).
+    pub f_body: Option<Vector3<f64>>,
 }
 
 impl Estimate {
@@ -68,6 +75,8 @@ impl Estimate {
             airspeed_valid: true,
             on_ground,
             height_m: -s.p_ned.z,
+            height_ranged: false,
+            f_body: None,
         }
     }
 
