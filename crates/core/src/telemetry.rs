@@ -281,6 +281,7 @@ impl EventKind {
         match self {
             EventKind::Crash { .. } => Level::Critical,
             EventKind::Fault { cleared: false, .. } => Level::Warning,
+            EventKind::FaultDetected { detection } if !detection.cleared => Level::Warning,
             EventKind::SetpointChange { .. } => Level::Debug,
             _ => Level::Info,
         }
@@ -344,6 +345,13 @@ pub enum EventKind {
         /// False when it begins, true when its `duration_s` is over.
         cleared: bool,
     },
+    /// The autopilot noticed a fault from what it measures (or saw it
+    /// clear), and the failsafe it took.
+    FaultDetected {
+        /// What, where, how large, the failsafe.
+        #[serde(flatten)]
+        detection: crate::autopilot::failsafe::Detection,
+    },
     /// A free-form notice.
     Info {
         /// The notice.
@@ -382,6 +390,7 @@ impl fmt::Display for EventKind {
                 let what = if *cleared { "cleared" } else { "injected" };
                 write!(f, "fault {what}: {fault}")
             }
+            EventKind::FaultDetected { detection } => write!(f, "fault detected: {detection}"),
             EventKind::Info { message } => f.write_str(message),
         }
     }

@@ -13,6 +13,7 @@
 //! | [`LandingController`](landing::LandingController) | the descent and touch-down (the VTOL cascade taken over, lift held to the weight near the ground) | landed: contact switch, or at rest near the ground for a dwell (its module doc) |
 
 pub mod back_transition;
+pub mod failsafe;
 pub mod fixed_wing;
 pub mod gains;
 pub mod landing;

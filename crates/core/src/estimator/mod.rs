@@ -64,6 +64,7 @@
 pub mod airspeed;
 pub mod attitude;
 pub mod flow;
+pub mod health;
 pub mod nav;
 
 pub use airspeed::AirspeedParams;
@@ -239,6 +240,9 @@ pub struct Estimator {
     last_pitot: Option<PitotSample>,
     last_mag: Option<MagSample>,
     est: Estimate,
+    /// A dead-reckoned position and velocity (NED) the navigation filter
+    /// fuses with the next fix instead of the fix's own (`aid_nav`).
+    nav_aid: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl Estimator {
@@ -273,6 +277,7 @@ impl Estimator {
             last_pitot: None,
             last_mag: None,
             est,
+            nav_aid: None,
         }
     }
 
@@ -359,6 +364,8 @@ impl Estimator {
         }
         if let Some(g) = gnss {
             self.nav.fuse_gnss(g.t_s, &g.p_ned, &g.v_ned);
+        } else if let Some((p, v)) = self.nav_aid.take() {
+            self.nav.fuse_gnss(t_s + self.p.nav.gnss_delay_s, &p, &v);
         }
         self.nav.keep(t_s);
         let (airspeed_m_s, airspeed_valid) = airspeed::airspeed(
@@ -382,6 +389,15 @@ impl Estimator {
             gnss_aided: self.att.gnss_aided,
         };
         &self.est
+    }
+
+    /// At the next update without a fix, the navigation filter fuses
+    /// `p_ned`, `v_ned` (valid now) as it would a fix: a dead reckoning
+    /// standing in for a lost receiver (issue 21). The attitude filter
+    /// does not see it: a velocity built on the estimated heading would
+    /// feed the attitude's error back into its own tilt reference.
+    pub fn aid_nav(&mut self, p_ned: Vector3<f64>, v_ned: Vector3<f64>) {
+        self.nav_aid = Some((p_ned, v_ned));
     }
 
     /// The estimate of the last update.

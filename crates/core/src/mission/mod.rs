@@ -177,6 +177,8 @@ pub struct Mission {
     pub back_transition: BackTransitionParams,
     /// The wind-aware laws with `[controller.wind]` applied.
     pub wind_control: crate::autopilot::wind_laws::WindParams,
+    /// Fault detection and failsafes with `[controller.failsafe]` applied.
+    pub failsafe: crate::autopilot::failsafe::FailsafeParams,
     /// The landing parameters with `[controller.landing]` applied.
     pub landing: crate::autopilot::landing::LandingParams,
     /// Physics and control periods (s).
@@ -349,7 +351,12 @@ impl Mission {
             Some(over) => manoeuvre_params(over).map_err(|p| ctx.problem(p))?,
             None => Default::default(),
         };
+        let failsafe = match &spec.controller.failsafe {
+            Some(over) => manoeuvre_params(over).map_err(|p| ctx.problem(p))?,
+            None => Default::default(),
+        };
         Ok(Mission {
+            failsafe,
             faults,
             wind_control,
             landing,

@@ -33,6 +33,10 @@ impl ManoeuvreParams for crate::autopilot::landing::LandingParams {
     const SECTION: &'static str = "landing";
 }
 
+impl ManoeuvreParams for crate::autopilot::failsafe::FailsafeParams {
+    const SECTION: &'static str = "failsafe";
+}
+
 impl ManoeuvreParams for crate::autopilot::wind_laws::WindParams {
     const SECTION: &'static str = "wind";
 }

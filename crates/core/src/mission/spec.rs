@@ -33,6 +33,9 @@ pub struct ControllerSpec {
     /// Overrides of the landing parameters (`landing::LandingParams`).
     #[serde(default)]
     pub landing: Option<toml::Table>,
+    /// Fault detection and failsafes (`failsafe::FailsafeParams`).
+    #[serde(default)]
+    pub failsafe: Option<toml::Table>,
 }
 
 /// Initial condition kinds.

@@ -22,6 +22,7 @@ use nalgebra::Vector3;
 
 mod air;
 mod commands;
+mod failsafe;
 mod guidance;
 mod handover;
 mod phases;
@@ -98,6 +99,9 @@ pub struct Simulation {
     /// The injected faults' bookkeeping and actuator effects (`None`
     /// without `[[faults]]`: nothing runs for them).
     faults: Option<Box<Faults>>,
+    /// The actuator fault checks and the allocation's compensation
+    /// (`[controller.failsafe] enabled`; `failsafe`).
+    actuator_checks: Option<Box<crate::autopilot::failsafe::ActuatorMonitor>>,
 }
 
 /// A flight's injected faults: their start and end for the log, and the
@@ -216,6 +220,7 @@ impl Simulation {
                     actuators: crate::faults::ActuatorFaults::new(&mission.faults),
                 })
             }),
+            actuator_checks: failsafe::actuator_checks(&mission),
             mission,
         };
         if sim.mission.sensors.enabled && sim.mode != Mode::OpenLoop {
@@ -356,7 +361,8 @@ impl Simulation {
             self.guide(t, &est);
             self.control(t, &truth, &est, &mut refs_out, &mut flying)
         };
-        let cmd = cmd.clamped(&self.plant.af);
+        let w_body = self.flying_on().map_or(truth.w_body, |s| s.ctl.w_body);
+        let cmd = self.failsafes(cmd, w_body).clamped(&self.plant.af);
         if let Some(sn) = self.sensing.as_mut() {
             sn.commanded(&cmd);
         }

@@ -48,6 +48,9 @@ pub(super) struct Sensing {
     /// time them apart from how the flight changes).
     pub(super) fly_on: bool,
     errors: Vec<(Mode, ErrorSums)>,
+    /// Sensor health checks and the failsafes on the estimate
+    /// (`[controller.failsafe] enabled`; `sim::failsafe`).
+    pub(super) health: Option<Box<super::failsafe::SensorFailsafes>>,
 }
 
 /// A sensor instant: time (s), true velocity (m/s, NED), true attitude.
@@ -152,6 +155,10 @@ impl Sensing {
             sensed: sensed_of(&e, raw_of(&Readings::default(), 1.0)),
             fly_on: true,
             errors: Vec::new(),
+            health: mission
+                .failsafe
+                .enabled
+                .then(|| Box::new(super::failsafe::SensorFailsafes::new(mission))),
         }
     }
 
@@ -201,7 +208,13 @@ impl Sensing {
             self.sample(t_s, plant);
         }
         let raw = raw_of(&self.readings, self.airspeed_rho);
-        let e = *self.est.update(t_s, ts, &mut self.readings);
+        if let Some(h) = self.health.as_mut() {
+            h.before(t_s, ts, &mut self.est, mode, &mut self.readings);
+        }
+        let mut e = *self.est.update(t_s, ts, &mut self.readings);
+        if let Some(h) = self.health.as_mut() {
+            h.after(ts, &mut e, mode);
+        }
         self.readings.clear();
         self.sensed = sensed_of(&e, raw);
         if e.valid {

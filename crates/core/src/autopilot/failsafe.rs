@@ -1,0 +1,582 @@
+//! Fault detection and failsafes (issue 21, second layer): what the
+//! autopilot notices from what it measures — never from the mission's
+//! `[[faults]]` — and what it does about it.
+//!
+//! The sensor checks (GNSS fixes, pitot, magnetometer, barometer) live in
+//! `estimator::health`, beside the estimator whose inputs they gate; this
+//! module holds the parameters (`[controller.failsafe]`), the names of what
+//! is detected and of the failsafes, and the actuator checks, which read
+//! only the controller's own command and the measured body rates:
+//!
+//! - **Weak motor**: in steady flight the loops' integrators settle where
+//!   the two rotors give equal thrust, so the low-passed ratio of the two
+//!   throttle commands is the weak rotor's thrust fraction (healthy
+//!   flights stay within 0.94–1.06 outside the lift-off). Below
+//!   `weak_motor_ratio` for `weak_motor_persist_s`: detected.
+//! - **Motor out**: the yaw-axis rate (the differential-thrust axis,
+//!   body z) beyond `motor_out_rate_rad_s` and still growing while the
+//!   controller already commands a differential of at least
+//!   `motor_out_differential` against it, for `motor_out_persist_s`: a
+//!   rotor gives nothing. A healthy rotor pair decelerates such a rate.
+//! - **Servo stuck or offset**: the low-passed difference of the two tilt
+//!   commands beyond `servo_differential_deg` for `servo_persist_s`: the
+//!   integrators hold one servo away from the other to make up for it.
+
+use crate::faults::Side;
+use crate::problem::{Problems, Validate};
+use crate::rotors::Actuators;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Steady flight this long before the throttle ratio is read (s): the
+/// loops settle after a mode change.
+const STEADY_SETTLE_S: f64 = 5.0;
+/// Body rates above this (rad/s): manoeuvring, the ratio is not read.
+const STEADY_RATE_RAD_S: f64 = 0.5;
+
+/// `[controller.failsafe]`: the detection thresholds and the failsafe
+/// limits. Times in seconds, angles in degrees.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FailsafeParams {
+    /// Detection and failsafes run (off: faults are flown as the loops
+    /// manage, as before detection existed).
+    pub enabled: bool,
+    /// No GNSS fix for this long: GNSS lost (s; fixes come at 5–10 Hz).
+    pub gnss_timeout_s: f64,
+    /// GNSS lost this long in rotor-borne flight: land where it is (s).
+    pub gnss_land_after_s: f64,
+    /// GNSS lost this long in wing-borne flight: head home on the dead
+    /// reckoning (s).
+    pub gnss_return_after_s: f64,
+    /// Identical pitot readings for this long in wing-borne flight: the
+    /// reading is frozen (s; a live sensor's noise never repeats).
+    pub pitot_frozen_s: f64,
+    /// |pitot airspeed − (ground velocity − wind estimate)| beyond this
+    /// (m/s) ...
+    pub pitot_innovation_m_s: f64,
+    /// ... integrated for this long (s): the pitot disagrees.
+    pub pitot_innovation_s: f64,
+    /// Time constant of the autopilot's own wind estimate from the pitot
+    /// and the ground velocity, while both are trusted (s).
+    pub wind_tau_s: f64,
+    /// |heading of the field − gyro-propagated heading| beyond this (°) ...
+    pub mag_innovation_deg: f64,
+    /// ... for this long (s): magnetic disturbance.
+    pub mag_persist_s: f64,
+    /// How fast the gyro-propagated reference follows the estimator (s).
+    pub mag_reference_tau_s: f64,
+    /// |baro step against the GNSS altitude| beyond this (m) ...
+    pub baro_step_m: f64,
+    /// ... for this long (s): baro step.
+    pub baro_persist_s: f64,
+    /// Time constant of the throttle ratio (s).
+    pub motor_ratio_tau_s: f64,
+    /// Throttle ratio below this (weak/strong): weak motor.
+    pub weak_motor_ratio: f64,
+    /// ... for this long (s).
+    pub weak_motor_persist_s: f64,
+    /// A weak motor giving at least this fraction: the mission continues;
+    /// below it, rotor-borne flight lands at once (the transition needs
+    /// full thrust on both rotors).
+    pub weak_motor_continue: f64,
+    /// Motor out: yaw-axis rate beyond this (rad/s) ...
+    pub motor_out_rate_rad_s: f64,
+    /// ... against a throttle differential at least this ...
+    pub motor_out_differential: f64,
+    /// ... for this long (s).
+    pub motor_out_persist_s: f64,
+    /// Servo fault: low-passed tilt-command difference beyond this (°) ...
+    pub servo_differential_deg: f64,
+    /// ... for this long (s), low-passed with this time constant (s).
+    pub servo_persist_s: f64,
+}
+
+impl Default for FailsafeParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            gnss_timeout_s: 1.0,
+            gnss_land_after_s: 45.0,
+            gnss_return_after_s: 90.0,
+            pitot_frozen_s: 0.5,
+            pitot_innovation_m_s: 5.0,
+            pitot_innovation_s: 2.0,
+            wind_tau_s: 20.0,
+            mag_innovation_deg: 12.0,
+            mag_persist_s: 0.5,
+            mag_reference_tau_s: 30.0,
+            baro_step_m: 5.0,
+            baro_persist_s: 1.0,
+            motor_ratio_tau_s: 1.0,
+            weak_motor_ratio: 0.85,
+            weak_motor_persist_s: 1.5,
+            weak_motor_continue: 0.6,
+            motor_out_rate_rad_s: 1.5,
+            motor_out_differential: 0.4,
+            motor_out_persist_s: 0.1,
+            servo_differential_deg: 4.0,
+            servo_persist_s: 3.0,
+        }
+    }
+}
+
+impl Validate for FailsafeParams {
+    fn validate(&self, path: &str, out: &mut Problems) {
+        crate::check_fields!(out, path, self;
+            positive[gnss_timeout_s, gnss_land_after_s, gnss_return_after_s, pitot_frozen_s,
+                pitot_innovation_m_s, pitot_innovation_s, wind_tau_s, mag_innovation_deg,
+                mag_persist_s, mag_reference_tau_s, baro_step_m, baro_persist_s,
+                motor_ratio_tau_s, weak_motor_persist_s, motor_out_rate_rad_s,
+                motor_out_differential, motor_out_persist_s, servo_differential_deg,
+                servo_persist_s],
+        );
+        for (name, v) in [
+            ("weak_motor_ratio", self.weak_motor_ratio),
+            ("weak_motor_continue", self.weak_motor_continue),
+        ] {
+            if !(v > 0.0 && v < 1.0) {
+                out.push(
+                    crate::problem::join(path, name),
+                    format!("must be in (0, 1), got {v}"),
+                );
+            }
+        }
+    }
+}
+
+/// What the autopilot noticed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Detected {
+    /// No GNSS fix for `gnss_timeout_s`.
+    GnssLost,
+    /// The pitot reading is frozen or disagrees with the ground speed and
+    /// the wind estimate.
+    PitotBlocked,
+    /// The field's heading disagrees with the gyro-propagated heading.
+    MagDisturbance,
+    /// The baro altitude jumped against the GNSS altitude.
+    BaroStep,
+    /// A rotor gives less thrust than commanded.
+    WeakMotor,
+    /// A rotor gives no thrust.
+    MotorOut,
+    /// A tilt servo is stuck or off its command.
+    ServoFault,
+}
+
+impl Detected {
+    /// The event log's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Detected::GnssLost => "gnss_lost",
+            Detected::PitotBlocked => "pitot_blocked",
+            Detected::MagDisturbance => "mag_disturbance",
+            Detected::BaroStep => "baro_step",
+            Detected::WeakMotor => "weak_motor",
+            Detected::MotorOut => "motor_out",
+            Detected::ServoFault => "servo_fault",
+        }
+    }
+}
+
+/// What the autopilot does about it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Failsafe {
+    /// Rotor-borne without GNSS: attitude and baro altitude held, the
+    /// position loop on the inertial dead reckoning.
+    HoldOnBaro,
+    /// Wing-borne without GNSS: position from airspeed, heading and the
+    /// last wind estimate.
+    DeadReckon,
+    /// Head home (the mission's last fixed-wing waypoint) on the dead
+    /// reckoning.
+    Return,
+    /// Land where it is.
+    Land,
+    /// Airspeed from the ground velocity less the wind estimate.
+    SyntheticAirspeed,
+    /// The magnetometer is not fused; heading on the gyros (and GNSS).
+    MagIgnored,
+    /// The weak rotor's command is scaled up by the missing fraction; the
+    /// mission goes on.
+    Compensate,
+    /// Compensated, and too little margin for the mission: land.
+    CompensateAndLand,
+    /// Both motors cut: nothing can hold a bi-rotor's attitude on one.
+    CutMotors,
+    /// The loops fly on; nothing else to do.
+    FlyOn,
+    /// The fault is gone: the mission resumes.
+    Resume,
+}
+
+impl Failsafe {
+    /// The event log's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Failsafe::HoldOnBaro => "hold_on_baro",
+            Failsafe::DeadReckon => "dead_reckon",
+            Failsafe::Return => "return",
+            Failsafe::Land => "land",
+            Failsafe::SyntheticAirspeed => "synthetic_airspeed",
+            Failsafe::MagIgnored => "mag_ignored",
+            Failsafe::Compensate => "compensate",
+            Failsafe::CompensateAndLand => "compensate_and_land",
+            Failsafe::CutMotors => "cut_motors",
+            Failsafe::FlyOn => "fly_on",
+            Failsafe::Resume => "resume",
+        }
+    }
+}
+
+/// One detection for the event log: what, where, its measured size, the
+/// failsafe taken, and whether it is the end of the fault.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Detection {
+    /// What was noticed.
+    pub detected: Detected,
+    /// The rotor or servo, for actuator faults.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub side: Option<Side>,
+    /// The measured size: thrust fraction, innovation (m/s, °, m), tilt
+    /// difference (°).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+    /// The failsafe taken.
+    pub failsafe: Failsafe,
+    /// The fault is no longer seen (e.g. fixes again).
+    pub cleared: bool,
+}
+
+impl Detection {
+    /// A detection of `detected` with `failsafe`.
+    pub fn new(detected: Detected, failsafe: Failsafe) -> Self {
+        Self {
+            detected,
+            side: None,
+            value: None,
+            failsafe,
+            cleared: false,
+        }
+    }
+}
+
+impl fmt::Display for Detection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.detected.name())?;
+        if let Some(s) = self.side {
+            f.write_str(if s == Side::Right { " right" } else { " left" })?;
+        }
+        if let Some(v) = self.value {
+            write!(f, " {v:.3}")?;
+        }
+        if self.cleared {
+            f.write_str(" cleared")?;
+        }
+        write!(f, " → {}", self.failsafe.name())
+    }
+}
+
+/// What the actuator checks see at one control step.
+#[derive(Debug, Clone, Copy)]
+pub struct ActuatorInput {
+    /// The controller's command (before any compensation).
+    pub cmd: Actuators,
+    /// Measured (estimated) body rates (rad/s).
+    pub w_body: Vector3<f64>,
+    /// Rotors spinning in flight (not on the ground, not idle).
+    pub flying: bool,
+    /// Steady flight (hover or cruise, not a manoeuvre), where the loops
+    /// settle and the throttle ratio means the thrust ratio.
+    pub steady: bool,
+}
+
+/// The actuator checks' state: low-passed commands and persistence timers.
+#[derive(Debug, Clone)]
+pub struct ActuatorMonitor {
+    p: FailsafeParams,
+    /// Low-passed throttle commands: right, left.
+    lp_delta: Option<[f64; 2]>,
+    /// Low-passed tilt-command difference right − left (rad).
+    lp_tilt_diff: f64,
+    weak_s: f64,
+    out_s: f64,
+    servo_s: f64,
+    last_r: f64,
+    steady_s: f64,
+    /// The compensation applied: the thrust fraction believed per side.
+    pub fraction: [f64; 2],
+    /// Motors cut after a motor out.
+    pub cut: bool,
+    servo_seen: bool,
+}
+
+impl ActuatorMonitor {
+    /// Checks with `p`, nothing seen yet.
+    pub fn new(p: &FailsafeParams) -> Self {
+        Self {
+            p: p.clone(),
+            lp_delta: None,
+            lp_tilt_diff: 0.0,
+            weak_s: 0.0,
+            out_s: 0.0,
+            servo_s: 0.0,
+            last_r: 0.0,
+            steady_s: 0.0,
+            fraction: [1.0; 2],
+            cut: false,
+            servo_seen: false,
+        }
+    }
+
+    /// One control step of `ts` seconds; a new detection, if any.
+    /// `rotor_borne`: hover-type flight, where a weak motor below
+    /// `weak_motor_continue` means landing.
+    pub fn update(&mut self, ts: f64, x: &ActuatorInput, rotor_borne: bool) -> Option<Detection> {
+        if self.cut || !x.flying {
+            self.lp_delta = None;
+            self.weak_s = 0.0;
+            self.out_s = 0.0;
+            return None;
+        }
+        let d = [x.cmd.delta_r, x.cmd.delta_l];
+        let k = (ts / self.p.motor_ratio_tau_s).min(1.0);
+        let lp = self.lp_delta.get_or_insert(d);
+        for i in 0..2 {
+            lp[i] += k * (d[i] - lp[i]);
+        }
+        let lp = *lp;
+        // Motor out: the yaw-axis rate grows against a saturated
+        // differential (moment about z ∝ δ_L − δ_R).
+        let r = x.w_body.z;
+        let diff = d[1] - d[0];
+        let diverging = r.abs() > self.p.motor_out_rate_rad_s
+            && diff * r < 0.0
+            && diff.abs() >= self.p.motor_out_differential
+            && (r - self.last_r) * r > 0.0;
+        self.last_r = r;
+        self.out_s = if diverging { self.out_s + ts } else { 0.0 };
+        if self.out_s >= self.p.motor_out_persist_s - 1e-9 {
+            self.cut = true;
+            // The controller asks the most of the rotor that fails it.
+            let side = if d[0].abs() > d[1].abs() {
+                Side::Right
+            } else {
+                Side::Left
+            };
+            return Some(Detection {
+                side: Some(side),
+                ..Detection::new(Detected::MotorOut, Failsafe::CutMotors)
+            });
+        }
+        // The ratio means the thrust ratio only once the loops have settled
+        // in steady flight and while nothing turns (a heading change in
+        // hover is flown on the differential).
+        self.steady_s = if x.steady { self.steady_s + ts } else { 0.0 };
+        if self.steady_s < STEADY_SETTLE_S {
+            self.weak_s = 0.0;
+            return self.servo(ts, &x.cmd);
+        }
+        // Turning: the persistence pauses.
+        if x.w_body.norm() > STEADY_RATE_RAD_S {
+            return self.servo(ts, &x.cmd);
+        }
+        if let Some(det) = self.weak(ts, lp, rotor_borne) {
+            return Some(det);
+        }
+        self.servo(ts, &x.cmd)
+    }
+
+    fn weak(&mut self, ts: f64, lp: [f64; 2], rotor_borne: bool) -> Option<Detection> {
+        let (big, small) = if lp[0].abs() >= lp[1].abs() {
+            (0, 1)
+        } else {
+            (1, 0)
+        };
+        // Too little throttle for the ratio to mean anything.
+        if lp[big].abs() < 0.1 || lp[0] * lp[1] <= 0.0 {
+            self.weak_s = 0.0;
+            return None;
+        }
+        let ratio = lp[small] / lp[big];
+        self.weak_s = if ratio < self.p.weak_motor_ratio {
+            self.weak_s + ts
+        } else {
+            0.0
+        };
+        if self.weak_s < self.p.weak_motor_persist_s - 1e-9 {
+            return None;
+        }
+        self.weak_s = 0.0;
+        if self.fraction[small] < 1.0 {
+            // The other rotor was found weak before: the ratios contradict
+            // each other, so neither is believed any longer.
+            self.fraction = [1.0; 2];
+            self.lp_delta = None;
+            return None;
+        }
+        self.fraction[big] = (self.fraction[big] * ratio).max(0.2);
+        // The commands' ratio starts again from the compensated command.
+        self.lp_delta = None;
+        let f = self.fraction[big];
+        let failsafe = if rotor_borne && f < self.p.weak_motor_continue {
+            Failsafe::CompensateAndLand
+        } else {
+            Failsafe::Compensate
+        };
+        Some(Detection {
+            side: Some(if big == 0 { Side::Right } else { Side::Left }),
+            value: Some(f),
+            ..Detection::new(Detected::WeakMotor, failsafe)
+        })
+    }
+
+    fn servo(&mut self, ts: f64, cmd: &Actuators) -> Option<Detection> {
+        let k = (ts / self.p.servo_persist_s).min(1.0);
+        self.lp_tilt_diff += k * ((cmd.lambda_r - cmd.lambda_l) - self.lp_tilt_diff);
+        let off = self.lp_tilt_diff.to_degrees();
+        self.servo_s = if off.abs() > self.p.servo_differential_deg {
+            self.servo_s + ts
+        } else {
+            0.0
+        };
+        if self.servo_seen || self.servo_s < self.p.servo_persist_s - 1e-9 {
+            return None;
+        }
+        self.servo_seen = true;
+        // Which servo is ambiguous from the commands alone: a right servo
+        // off by +x and a left one off by −x need the same difference.
+        Some(Detection {
+            value: Some(off),
+            ..Detection::new(Detected::ServoFault, Failsafe::FlyOn)
+        })
+    }
+
+    /// The controller's command as the allocation sends it: a weak
+    /// rotor's throttle divided by its believed fraction (clamped), both
+    /// throttles 0 once the motors are cut.
+    pub fn allocate(&self, cmd: &Actuators) -> Actuators {
+        let mut out = *cmd;
+        if self.cut {
+            out.delta_r = 0.0;
+            out.delta_l = 0.0;
+            return out;
+        }
+        if self.fraction == [1.0; 2] {
+            return out;
+        }
+        // Thrusts in units of a healthy rotor's full thrust, as the
+        // controller asked them; a rotor gives at most its fraction. When
+        // one asks more, both give up the excess: the differential (the
+        // moment) is kept, the collective pays.
+        let mut t = [cmd.delta_r, cmd.delta_l];
+        let excess = (0..2)
+            .map(|i| t[i].abs() - self.fraction[i])
+            .fold(0.0, f64::max);
+        if excess > 0.0 {
+            for (i, ti) in t.iter_mut().enumerate() {
+                let s = [cmd.delta_r, cmd.delta_l][i].signum();
+                *ti -= s * excess;
+            }
+        }
+        out.delta_r = (t[0] / self.fraction[0]).clamp(-1.0, 1.0);
+        out.delta_l = (t[1] / self.fraction[1]).clamp(-1.0, 1.0);
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input(dr: f64, dl: f64, r: f64) -> ActuatorInput {
+        ActuatorInput {
+            cmd: Actuators {
+                delta_r: dr,
+                delta_l: dl,
+                lambda_r: 0.0,
+                lambda_l: 0.0,
+            },
+            w_body: Vector3::new(0.0, 0.0, r),
+            flying: true,
+            steady: true,
+        }
+    }
+
+    #[test]
+    fn defaults_validate_and_bad_values_are_located() {
+        assert!(FailsafeParams::default().problems("f").is_empty());
+        let p = FailsafeParams {
+            weak_motor_ratio: 1.2,
+            gnss_timeout_s: 0.0,
+            ..Default::default()
+        };
+        let probs = p.problems("controller.failsafe");
+        let text = format!("{probs:?}");
+        assert!(
+            text.contains("controller.failsafe.weak_motor_ratio"),
+            "{text}"
+        );
+        assert!(
+            text.contains("controller.failsafe.gnss_timeout_s"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_steady_ratio_of_commands_is_a_weak_motor_and_its_fraction() {
+        let mut m = ActuatorMonitor::new(&FailsafeParams::default());
+        let mut seen = None;
+        for k in 0..900 {
+            // Hover: the right rotor at 70 %, so the loops command 1/0.7.
+            let det = m.update(0.02, &input(-0.4 / 0.7, -0.4, 0.0), true);
+            if let Some(d) = det {
+                seen = Some((k, d));
+                break;
+            }
+        }
+        let (k, d) = seen.expect("detected");
+        // 5 s of settling in steady flight, then the ratio (low-passed
+        // with τ = 1 s from the start) is below 0.85: 1.5 s of persistence.
+        assert!((320..340).contains(&k), "{k}");
+        assert_eq!(d.side, Some(Side::Right));
+        assert_eq!(d.failsafe, Failsafe::CompensateAndLand);
+        let f = d.value.unwrap();
+        assert!((f - 0.7).abs() < 0.05, "{f}");
+        let a = m.allocate(&input(-0.4, -0.4, 0.0).cmd);
+        assert!((a.delta_r - (-0.4 / f)).abs() < 1e-12);
+        assert_eq!(a.delta_l, -0.4);
+        // Asked more than it has: both give up the excess, the
+        // differential stays.
+        let a = m.allocate(&input(-0.9, -0.8, 0.0).cmd);
+        assert!((a.delta_r * f - (-f)).abs() < 1e-12, "{a:?}");
+        assert!((a.delta_l - (-f + 0.1)).abs() < 1e-12, "{a:?}");
+    }
+
+    #[test]
+    fn equal_commands_are_healthy_and_a_rate_against_a_saturated_differential_is_a_motor_out() {
+        let mut m = ActuatorMonitor::new(&FailsafeParams::default());
+        for _ in 0..1000 {
+            assert!(m.update(0.02, &input(-0.4, -0.41, 0.2), true).is_none());
+        }
+        let mut r = -1.0;
+        let mut t = 0.0;
+        let det = loop {
+            r -= 0.2;
+            t += 0.02;
+            if let Some(d) = m.update(0.02, &input(-1.0, -0.5, r), true) {
+                break d;
+            }
+            assert!(t < 1.0);
+        };
+        assert_eq!(det.detected, Detected::MotorOut);
+        assert_eq!(det.side, Some(Side::Right));
+        assert!(t <= 0.2, "{t}");
+        assert!(m.cut);
+        assert_eq!(m.allocate(&input(-1.0, -0.5, 0.0).cmd).delta_l, 0.0);
+    }
+}
