@@ -104,7 +104,7 @@ impl Default for FailsafeParams {
             pitot_innovation_m_s: 5.0,
             pitot_innovation_s: 2.0,
             wind_tau_s: 20.0,
-            mag_innovation_deg: 12.0,
+            mag_innovation_deg: 15.0,
             mag_persist_s: 0.5,
             mag_reference_tau_s: 30.0,
             baro_step_m: 5.0,
@@ -113,7 +113,7 @@ impl Default for FailsafeParams {
             weak_motor_ratio: 0.85,
             weak_motor_persist_s: 1.5,
             weak_motor_continue: 0.6,
-            motor_out_rate_rad_s: 1.5,
+            motor_out_rate_rad_s: 2.5,
             motor_out_differential: 0.4,
             motor_out_persist_s: 0.1,
             servo_differential_deg: 4.0,
@@ -379,11 +379,13 @@ impl ActuatorMonitor {
         self.steady_s = if x.steady { self.steady_s + ts } else { 0.0 };
         if self.steady_s < STEADY_SETTLE_S {
             self.weak_s = 0.0;
-            return self.servo(ts, &x.cmd);
+            self.servo_s = 0.0;
+            self.lp_tilt_diff = x.cmd.lambda_r - x.cmd.lambda_l;
+            return None;
         }
-        // Turning: the persistence pauses.
+        // Turning: the persistences pause.
         if x.w_body.norm() > STEADY_RATE_RAD_S {
-            return self.servo(ts, &x.cmd);
+            return None;
         }
         if let Some(det) = self.weak(ts, lp, rotor_borne) {
             return Some(det);
@@ -563,7 +565,7 @@ mod tests {
         for _ in 0..1000 {
             assert!(m.update(0.02, &input(-0.4, -0.41, 0.2), true).is_none());
         }
-        let mut r = -1.0;
+        let mut r = -2.0;
         let mut t = 0.0;
         let det = loop {
             r -= 0.2;

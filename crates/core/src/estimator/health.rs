@@ -54,6 +54,7 @@ pub struct Health {
     /// The magnetometer is ignored.
     pub mag_disturbed: bool,
     gnss_alt_m: Option<f64>,
+    baro_last_s: Option<f64>,
     baro_fast: Option<f64>,
     baro_slow: Option<f64>,
     baro_s: f64,
@@ -97,6 +98,7 @@ impl Health {
             mag_ok_s: 0.0,
             mag_disturbed: false,
             gnss_alt_m: None,
+            baro_last_s: None,
             baro_fast: None,
             baro_slow: None,
             baro_s: 0.0,
@@ -251,16 +253,20 @@ impl Health {
         let (Some(b), Some(g)) = (&r.baro, self.gnss_alt_m) else {
             return;
         };
+        // The baro comes slower than the control steps: filter over the
+        // time since its last sample.
+        let dt = self.baro_last_s.map_or(x.ts, |t0| (b.t_s - t0).max(0.0));
+        self.baro_last_s = Some(b.t_s);
         let d = b.altitude_m - g;
         let fast = self.baro_fast.get_or_insert(d);
-        *fast += (d - *fast) * (x.ts / BARO_FAST_TAU_S).min(1.0);
+        *fast += (d - *fast) * (dt / BARO_FAST_TAU_S).min(1.0);
         let slow = self.baro_slow.get_or_insert(d);
         let step = *fast - *slow;
         if step.abs() <= self.p.baro_step_m {
-            *slow += (d - *slow) * (x.ts / self.p.wind_tau_s).min(1.0);
+            *slow += (d - *slow) * (dt / self.p.wind_tau_s).min(1.0);
         }
         self.baro_s = if step.abs() > self.p.baro_step_m {
-            self.baro_s + x.ts
+            self.baro_s + dt
         } else {
             0.0
         };

@@ -176,6 +176,36 @@ impl Simulation {
         out
     }
 
+    /// GNSS is lost in a hover: guidance holds the references (no phase
+    /// advances, no transition starts on an inertial position) until the
+    /// fixes return or the loss lasts `gnss_land_after_s`.
+    pub(super) fn holding_without_gnss(&self) -> bool {
+        matches!(self.mode, Mode::Vtol | Mode::FixedWing)
+            && self
+                .sensing
+                .as_ref()
+                .and_then(|s| s.health.as_ref())
+                .is_some_and(|h| h.health.gnss_lost_since.is_some())
+    }
+
+    /// Hovering without GNSS the inertial position runs away within
+    /// seconds (an accelerometer in hover sees the thrust, not the tilt):
+    /// the position loop is opened — the controllers see the aircraft on
+    /// its reference and at rest horizontally, so they hold the attitude
+    /// their integrators had (the lean the wind wanted) and the baro
+    /// altitude, and it drifts only as the air and the attitude error
+    /// move it (ArduPilot's AltHold; PX4's altitude mode).
+    pub(super) fn hover_blind(&self, est: &mut crate::control::Estimate) {
+        if self.mode != Mode::Vtol {
+            return;
+        }
+        est.p_ned.x = self.refs.vtol.p_ned.x;
+        est.p_ned.y = self.refs.vtol.p_ned.y;
+        est.v_ned.x = 0.0;
+        est.v_ned.y = 0.0;
+        est.v_body = est.q.inverse_transform_vector(&est.v_ned);
+    }
+
     fn take_failsafe(&mut self, d: &Detection) {
         match d.failsafe {
             Failsafe::Land | Failsafe::CompensateAndLand

@@ -357,8 +357,12 @@ impl Simulation {
                 lambda_l: e.lambda_l,
             })
         } else {
-            let est = self.estimate(&truth);
-            self.guide(t, &est);
+            let mut est = self.estimate(&truth);
+            if self.holding_without_gnss() {
+                self.hover_blind(&mut est);
+            } else {
+                self.guide(t, &est);
+            }
             self.control(t, &truth, &est, &mut refs_out, &mut flying)
         };
         let w_body = self.flying_on().map_or(truth.w_body, |s| s.ctl.w_body);
