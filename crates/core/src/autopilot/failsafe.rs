@@ -546,7 +546,8 @@ mod tests {
         // with τ = 1 s from the start) is below 0.85: 1.5 s of persistence.
         assert!((320..340).contains(&k), "{k}");
         assert_eq!(d.side, Some(Side::Right));
-        assert_eq!(d.failsafe, Failsafe::CompensateAndLand);
+        // 70 % is above `weak_motor_continue`: the mission goes on.
+        assert_eq!(d.failsafe, Failsafe::Compensate);
         let f = d.value.unwrap();
         assert!((f - 0.7).abs() < 0.05, "{f}");
         let a = m.allocate(&input(-0.4, -0.4, 0.0).cmd);
@@ -557,6 +558,18 @@ mod tests {
         let a = m.allocate(&input(-0.9, -0.8, 0.0).cmd);
         assert!((a.delta_r * f - (-f)).abs() < 1e-12, "{a:?}");
         assert!((a.delta_l - (-f + 0.1)).abs() < 1e-12, "{a:?}");
+        // At half thrust a hover lands.
+        let mut m = ActuatorMonitor::new(&FailsafeParams::default());
+        let d = (0..900)
+            .find_map(|_| m.update(0.02, &input(-0.4 / 0.5, -0.4, 0.0), true))
+            .expect("detected");
+        assert_eq!(d.failsafe, Failsafe::CompensateAndLand);
+        // Wing-borne it flies on.
+        let mut m = ActuatorMonitor::new(&FailsafeParams::default());
+        let d = (0..900)
+            .find_map(|_| m.update(0.02, &input(0.4 / 0.5, 0.4, 0.0), false))
+            .expect("detected");
+        assert_eq!(d.failsafe, Failsafe::Compensate);
     }
 
     #[test]
