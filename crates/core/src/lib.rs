@@ -16,6 +16,7 @@ pub mod atmosphere;
 pub mod autopilot;
 pub mod campaign;
 pub mod control;
+pub mod detection;
 pub mod dynamics;
 pub mod estimator;
 mod fastmath;

@@ -350,7 +350,7 @@ pub enum EventKind {
     FaultDetected {
         /// What, where, how large, the failsafe.
         #[serde(flatten)]
-        detection: crate::autopilot::failsafe::Detection,
+        detection: crate::detection::Detection,
     },
     /// A free-form notice.
     Info {

@@ -23,7 +23,8 @@
 //!   real step to correct the baro on it.
 
 use super::Estimate;
-use crate::autopilot::failsafe::{Detected, Detection, Failsafe, FailsafeParams};
+use crate::autopilot::failsafe::FailsafeParams;
+use crate::detection::{Detected, Detection, Failsafe};
 use crate::frames::wrap_pi;
 use crate::sensors::Readings;
 use nalgebra::{UnitQuaternion, Vector3};

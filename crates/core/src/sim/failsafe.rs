@@ -147,7 +147,13 @@ impl Simulation {
     /// and the allocation; the detections of the sensor checks and the
     /// actuator checks on the event log, and the mode changes they call
     /// for. Without `[controller.failsafe] enabled`: `cmd`.
-    pub(super) fn failsafes(&mut self, cmd: Actuators, w_body: Vector3<f64>) -> Actuators {
+    /// `truth` stands in for the estimate without sensors.
+    pub(super) fn failsafes(
+        &mut self,
+        cmd: Actuators,
+        truth: &crate::control::Estimate,
+    ) -> Actuators {
+        let w_body = self.flying_on().map_or(truth.w_body, |s| s.ctl.w_body);
         let mut found = self
             .sensing
             .as_mut()
@@ -176,10 +182,20 @@ impl Simulation {
         out
     }
 
+    /// Phase guidance at `t` on `est`, or, without GNSS, the hold: the
+    /// references kept and, hovering, the position loop opened.
+    pub(super) fn guide_or_hold(&mut self, t: f64, est: &mut crate::control::Estimate) {
+        if self.holding_without_gnss() {
+            self.hover_blind(est);
+        } else {
+            self.guide(t, est);
+        }
+    }
+
     /// GNSS is lost in a hover: guidance holds the references (no phase
     /// advances, no transition starts on an inertial position) until the
     /// fixes return or the loss lasts `gnss_land_after_s`.
-    pub(super) fn holding_without_gnss(&self) -> bool {
+    fn holding_without_gnss(&self) -> bool {
         matches!(self.mode, Mode::Vtol | Mode::FixedWing)
             && self
                 .sensing
@@ -195,7 +211,7 @@ impl Simulation {
     /// their integrators had (the lean the wind wanted) and the baro
     /// altitude, and it drifts only as the air and the attitude error
     /// move it (ArduPilot's AltHold; PX4's altitude mode).
-    pub(super) fn hover_blind(&self, est: &mut crate::control::Estimate) {
+    fn hover_blind(&self, est: &mut crate::control::Estimate) {
         if self.mode != Mode::Vtol {
             return;
         }

@@ -358,15 +358,10 @@ impl Simulation {
             })
         } else {
             let mut est = self.estimate(&truth);
-            if self.holding_without_gnss() {
-                self.hover_blind(&mut est);
-            } else {
-                self.guide(t, &est);
-            }
+            self.guide_or_hold(t, &mut est);
             self.control(t, &truth, &est, &mut refs_out, &mut flying)
         };
-        let w_body = self.flying_on().map_or(truth.w_body, |s| s.ctl.w_body);
-        let cmd = self.failsafes(cmd, w_body).clamped(&self.plant.af);
+        let cmd = self.failsafes(cmd, &truth).clamped(&self.plant.af);
         if let Some(sn) = self.sensing.as_mut() {
             sn.commanded(&cmd);
         }
