@@ -135,7 +135,9 @@ impl Health {
                 });
             }
         } else if let (Some(t0), None) = (self.last_fix_s, self.gnss_lost_since) {
-            if x.t_s - t0 > self.p.gnss_timeout_s {
+            // Past the timeout by more than the tolerance on instants
+            // (times are sums of steps).
+            if x.t_s - t0 > self.p.gnss_timeout_s + crate::faults::TIME_EPS_S {
                 self.gnss_lost_since = Some(x.t_s);
                 let fs = if x.wing_borne {
                     Failsafe::DeadReckon
@@ -281,5 +283,127 @@ impl Health {
                 ..Detection::new(Detected::BaroStep, Failsafe::FlyOn)
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::{GnssFix, PitotSample};
+
+    /// Level cruise north at 15 m/s in still air.
+    fn cruise() -> Estimate {
+        Estimate {
+            t_s: 0.0,
+            valid: true,
+            q: UnitQuaternion::identity(),
+            w_body: Vector3::zeros(),
+            p_ned: Vector3::new(0.0, 0.0, -60.0),
+            v_ned: Vector3::new(15.0, 0.0, 0.0),
+            airspeed_m_s: 15.0,
+            airspeed_valid: true,
+            f_body: Vector3::zeros(),
+            gyro_bias_body: Vector3::zeros(),
+            accel_bias_ned: Vector3::zeros(),
+            gnss_aided: true,
+        }
+    }
+
+    fn fix(t_s: f64) -> GnssFix {
+        GnssFix {
+            t_s,
+            t_meas_s: t_s,
+            p_ned: Vector3::new(15.0 * t_s, 0.0, -60.0),
+            v_ned: Vector3::new(15.0, 0.0, 0.0),
+            eph_m: 1.0,
+            epv_m: 1.0,
+        }
+    }
+
+    /// Flies `steps` periods of 20 ms; `pitot(k)` the Δp of step k,
+    /// `gnss(k)` whether a fix comes. The detections with their times.
+    fn fly(
+        steps: u32,
+        pitot: impl Fn(u32) -> f64,
+        gnss: impl Fn(u32) -> bool,
+    ) -> Vec<(f64, Detection)> {
+        let mut h = Health::new(&FailsafeParams::default(), &[20.0, 0.0, 40.0]);
+        let est = cruise();
+        let mut out = Vec::new();
+        for k in 0..steps {
+            let t_s = k as f64 * 0.02;
+            let mut r = Readings {
+                pitot: Some(PitotSample {
+                    t_s,
+                    dp_pa: pitot(k),
+                }),
+                gnss: gnss(k).then(|| fix(t_s)),
+                ..Default::default()
+            };
+            let x = HealthInput {
+                t_s,
+                ts: 0.02,
+                est: &est,
+                wing_borne: true,
+                rho: 1.225,
+                wind_ned: None,
+            };
+            out.extend(h.check(&x, &mut r).into_iter().map(|d| (t_s, d)));
+        }
+        out
+    }
+
+    /// ½ ρ v² at 15 m/s with a little noise that never repeats.
+    fn live(k: u32) -> f64 {
+        137.8 + 0.3 * ((k as f64) * 0.7).sin()
+    }
+
+    #[test]
+    fn fixes_at_5_hz_and_a_live_pitot_are_healthy() {
+        assert!(fly(1000, live, |k| k % 10 == 0).is_empty());
+    }
+
+    #[test]
+    fn missing_fixes_are_gnss_lost_after_the_timeout_and_the_next_fix_ends_it() {
+        // Fixes until 2 s, none to 5 s.
+        let d = fly(400, live, |k| k % 10 == 0 && !(100..250).contains(&k));
+        assert_eq!(d.len(), 2, "{d:?}");
+        let (t, lost) = d[0];
+        assert_eq!(
+            (lost.detected, lost.failsafe),
+            (Detected::GnssLost, Failsafe::DeadReckon)
+        );
+        // The last fix at 1.8 s, the timeout 1 s: the first step past 2.8 s.
+        assert!((t - 2.82).abs() < 1e-9, "{t}");
+        let (t, back) = d[1];
+        assert!(back.cleared && (t - 5.0).abs() < 1e-9, "{t}");
+    }
+
+    #[test]
+    fn a_frozen_pitot_is_blocked_after_half_a_second() {
+        let d = fly(
+            300,
+            |k| if k < 100 { live(k) } else { live(100) },
+            |k| k % 10 == 0,
+        );
+        assert_eq!(d.len(), 1, "{d:?}");
+        let (t, det) = d[0];
+        assert_eq!(det.detected, Detected::PitotBlocked);
+        assert!((t - 2.5).abs() < 0.03, "{t}");
+    }
+
+    #[test]
+    fn a_pitot_off_the_ground_speed_less_the_wind_is_blocked() {
+        // Reads 8 m/s (39 Pa, live) in a 15 m/s cruise in still air from
+        // 10 s: 7 m/s off, integrated for 2 s.
+        let d = fly(
+            800,
+            |k| if k < 500 { live(k) } else { live(k) - 98.6 },
+            |k| k % 10 == 0,
+        );
+        assert_eq!(d.len(), 1, "{d:?}");
+        let (t, det) = d[0];
+        assert_eq!(det.failsafe, Failsafe::SyntheticAirspeed);
+        assert!((t - 12.0).abs() < 0.05, "{t}");
     }
 }
