@@ -66,6 +66,7 @@ pub mod airspeed;
 pub mod attitude;
 pub mod flow;
 pub mod height;
+pub mod health;
 pub mod nav;
 pub mod wind;
 
@@ -264,6 +265,9 @@ pub struct Estimator {
     /// NED; `set_wind`), none without the wind laws.
     wind_ned: Option<Vector3<f64>>,
     est: Estimate,
+    /// A dead-reckoned position and velocity (NED) the navigation filter
+    /// fuses with the next fix instead of the fix's own (`aid_nav`).
+    nav_aid: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl Estimator {
@@ -301,6 +305,7 @@ impl Estimator {
             last_mag: None,
             wind_ned: None,
             est,
+            nav_aid: None,
         }
     }
 
@@ -400,6 +405,8 @@ impl Estimator {
         }
         if let Some(g) = gnss {
             self.nav.fuse_gnss(g.t_s, &g.p_ned, &g.v_ned);
+        } else if let Some((p, v)) = self.nav_aid.take() {
+            self.nav.fuse_gnss(t_s + self.p.nav.gnss_delay_s, &p, &v);
         }
         self.nav.keep(t_s);
         let (airspeed_m_s, airspeed_valid) = airspeed::airspeed(
@@ -425,6 +432,15 @@ impl Estimator {
             height_agl_m: self.est.height_agl_m,
         };
         &self.est
+    }
+
+    /// At the next update without a fix, the navigation filter fuses
+    /// `p_ned`, `v_ned` (valid now) as it would a fix: a dead reckoning
+    /// standing in for a lost receiver (issue 21). The attitude filter
+    /// does not see it: a velocity built on the estimated heading would
+    /// feed the attitude's error back into its own tilt reference.
+    pub fn aid_nav(&mut self, p_ned: Vector3<f64>, v_ned: Vector3<f64>) {
+        self.nav_aid = Some((p_ned, v_ned));
     }
 
     /// The estimate of the last update.

@@ -37,6 +37,9 @@ pub struct ControllerSpec {
     /// mission's `[airframe]` (absent: the autopilot knows the aircraft).
     #[serde(default)]
     pub design_airframe: Option<toml::Table>,
+    /// Fault detection and failsafes (`failsafe::FailsafeParams`).
+    #[serde(default)]
+    pub failsafe: Option<toml::Table>,
 }
 
 /// Initial condition kinds.
