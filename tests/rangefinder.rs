@@ -401,8 +401,8 @@ fn the_csv_carries_the_reading_and_check_describes_the_sensor() {
     let mut cmd = common::cli::bin();
     cmd.arg(&low).arg("--fast");
     let (_, csv) = common::cli::with_csv(cmd, &dir.path().join("low.csv"));
-    let c = csv.col("range_m");
-    assert_eq!(c, csv.header.len() - 1, "range_m is the last column");
+    // Appended after `faults`: the columns before it keep their places.
+    assert_eq!(csv.col("range_m"), csv.col("faults") + 1);
     let rows = csv.floats(["z", "q0", "q1", "q2", "q3", "range_m"]);
     assert_eq!(rows.len(), 151, "a reading every control step");
     // Hovering about 5 m up: the true height along the beam (its cosine
