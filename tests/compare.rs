@@ -66,7 +66,13 @@ fn vary_flies_each_value_and_the_report_names_the_key() {
         .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let r = report(&json);
-    assert_eq!(differing(&r), ["controller.gains"]);
+    // The set's name, then the loop gains it resolves to (nothing else).
+    let keys = differing(&r);
+    assert_eq!(keys[0], "controller.gains", "{keys:?}");
+    assert!(
+        keys[1..].iter().all(|k| k.starts_with("controller.vtol.")),
+        "{keys:?}"
+    );
     let f = r["flights"].as_array().unwrap();
     let labels: Vec<&str> = f.iter().map(|x| x["label"].as_str().unwrap()).collect();
     assert_eq!(

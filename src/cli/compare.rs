@@ -17,6 +17,8 @@ use vskye_core::mission::Mission;
 use vskye_core::sim::Report;
 use vskye_core::telemetry::Sample;
 
+use super::compare_keys::resolved_keys;
+
 #[derive(Args, Debug)]
 pub struct CompareArgs {
     /// Mission files (TOML) to compare.
@@ -29,15 +31,25 @@ pub struct CompareArgs {
     /// Write the recording to this .rrd file.
     #[arg(long)]
     pub save: Option<PathBuf>,
-    /// Send the recording to a viewer (started if none listens).
+    /// Send the recording to a viewer (started if none listens on --grpc-port).
     #[arg(long)]
     pub spawn: bool,
-    /// Send the recording to a running viewer (gRPC URL).
-    #[arg(long)]
+    /// Send the recording to a running viewer [default: rerun+http://127.0.0.1:9876/proxy].
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = super::args::DEFAULT_CONNECT_URL)]
     pub connect: Option<String>,
-    /// Serve the web viewer (not supported by `compare` yet: use --save).
+    /// Serve the web viewer and the recording to a browser; keeps serving
+    /// after the flights until Ctrl-C.
     #[arg(long)]
     pub serve: bool,
+    /// Address --serve listens on (0.0.0.0 for other machines).
+    #[arg(long, value_name = "IP", default_value = "127.0.0.1")]
+    pub bind: String,
+    /// gRPC port of the viewer for --spawn and --serve.
+    #[arg(long, value_name = "PORT", default_value_t = 9876)]
+    pub grpc_port: u16,
+    /// HTTP port of the web viewer for --serve.
+    #[arg(long, value_name = "PORT", default_value_t = 9090)]
+    pub web_port: u16,
     /// Write the differing keys and the metrics as JSON.
     #[arg(long)]
     pub report: Option<PathBuf>,
@@ -46,7 +58,7 @@ pub struct CompareArgs {
     pub quiet: bool,
 }
 
-/// One flight to fly: its label, the mission table as edited, the mission.
+/// One flight to fly: its label, its resolved mission keys, the mission.
 struct Planned {
     label: String,
     flat: BTreeMap<String, String>,
@@ -83,30 +95,6 @@ fn show(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => s.clone(),
         other => other.to_string(),
-    }
-}
-
-/// The table's leaves as dotted keys (`phases[1].speed_m_s`).
-fn flatten(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) {
-    match v {
-        toml::Value::Table(t) => {
-            for (k, v) in t {
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten(&key, v, out);
-            }
-        }
-        toml::Value::Array(a) if a.iter().any(|x| x.is_table()) => {
-            for (i, v) in a.iter().enumerate() {
-                flatten(&format!("{prefix}[{i}]"), v, out);
-            }
-        }
-        other => {
-            out.insert(prefix.to_string(), other.to_string());
-        }
     }
 }
 
@@ -160,13 +148,7 @@ fn plan(a: &CompareArgs) -> Result<Vec<Planned>> {
             let label = parts.join(" ");
             let file = path.to_string_lossy();
             let mission = load_table(&t, &file).map_err(|e| anyhow!("{label}: {e}"))?;
-            let mut flat = BTreeMap::new();
-            flatten("", &toml::Value::Table(t), &mut flat);
-            // Resolved: the gain set flown, whether said or the default.
-            flat.insert(
-                "controller.gains".into(),
-                format!("\"{}\"", mission.gains.set.name()),
-            );
+            let flat = resolved_keys(&mission, &t).with_context(|| label.clone())?;
             out.push(Planned {
                 label,
                 flat,
@@ -219,28 +201,10 @@ fn metrics_of(flight: &vskye_core::campaign::runner::Flight) -> Vec<(String, Opt
     out
 }
 
-/// The keys whose values differ between the flights (missing: `(default)`).
+/// The keys whose values differ between the flights, resolved.
 fn differing(flights: &[Flown]) -> Vec<(String, Vec<String>)> {
-    let mut keys: Vec<&String> = flights.iter().flat_map(|f| f.planned.flat.keys()).collect();
-    keys.sort();
-    keys.dedup();
-    keys.into_iter()
-        .filter_map(|k| {
-            let vals: Vec<String> = flights
-                .iter()
-                .map(|f| {
-                    f.planned
-                        .flat
-                        .get(k)
-                        .cloned()
-                        .unwrap_or_else(|| "(default)".into())
-                })
-                .collect();
-            vals.iter()
-                .any(|v| *v != vals[0])
-                .then(|| (k.clone(), vals))
-        })
-        .collect()
+    let maps: Vec<&BTreeMap<String, String>> = flights.iter().map(|f| &f.planned.flat).collect();
+    super::compare_keys::differing(&maps)
 }
 
 /// The index of the best (lowest) value of a metric, when they differ.
@@ -319,9 +283,6 @@ fn report_json(flights: &[Flown], diff: &[(String, Vec<String>)]) -> serde_json:
 }
 
 pub fn main(a: CompareArgs) -> Result<i32> {
-    if a.serve {
-        bail!("compare --serve is not supported yet: --save a file (or --spawn, --connect)");
-    }
     let planned = plan(&a)?;
     // In parallel, one thread per flight: as a sweep flies its runs.
     let flown: Vec<Flown> = std::thread::scope(|scope| {
@@ -380,16 +341,36 @@ fn write(p: &Path, text: &str) -> Result<()> {
     std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))
 }
 
+/// Whether a viewer or a file was asked for.
+fn recorded(a: &CompareArgs) -> bool {
+    a.save.is_some() || a.spawn || a.connect.is_some() || a.serve
+}
+
+/// Logs the comparison; with `--serve`, serves it until Ctrl-C.
 #[cfg(feature = "viz")]
 fn log(a: &CompareArgs, flown: &[Flown], md: &str) -> Result<()> {
     use vskye_logger::compare::{save, CompareTarget, Compared};
-    if a.save.is_none() && !a.spawn && a.connect.is_none() {
+    use vskye_logger::LiveTarget;
+    if !recorded(a) {
         return Ok(());
+    }
+    let mut live = Vec::new();
+    if a.spawn {
+        live.push(LiveTarget::Spawn { port: a.grpc_port });
+    }
+    if let Some(url) = &a.connect {
+        live.push(LiveTarget::Connect { url: url.clone() });
+    }
+    if a.serve {
+        live.push(LiveTarget::Serve {
+            bind: a.bind.clone(),
+            grpc_port: a.grpc_port,
+            web_port: a.web_port,
+        });
     }
     let target = CompareTarget {
         save: a.save.clone(),
-        spawn: a.spawn,
-        connect: a.connect.clone(),
+        live,
     };
     let flights: Vec<Compared> = flown
         .iter()
@@ -400,13 +381,29 @@ fn log(a: &CompareArgs, flown: &[Flown], md: &str) -> Result<()> {
             report: &f.report,
         })
         .collect();
-    save(&target, &flights, md).context("writing the comparison")?;
+    let logged = save(&target, &flights, md).map_err(super::fly::viewer_error)?;
+    if !a.quiet {
+        for line in &logged.banner {
+            eprintln!("{line}");
+        }
+    }
+    if let Some(s) = logged.serving {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = stop.clone();
+        ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst))
+            .context("installing the Ctrl-C/SIGTERM handler")?;
+        eprintln!(
+            "the comparison is logged; serving {} (Ctrl-C to stop)",
+            s.viewer_url
+        );
+        s.wait(&stop);
+    }
     Ok(())
 }
 
 #[cfg(not(feature = "viz"))]
 fn log(a: &CompareArgs, _: &[Flown], _: &str) -> Result<()> {
-    if a.save.is_some() || a.spawn || a.connect.is_some() {
+    if recorded(a) {
         bail!("this build has no Rerun logger (the `viz` feature is off): use --report");
     }
     Ok(())

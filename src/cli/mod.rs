@@ -30,6 +30,7 @@ mod args;
 mod bench;
 mod campaign;
 mod compare;
+mod compare_keys;
 mod csv;
 mod fly;
 mod keys;

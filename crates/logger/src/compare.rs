@@ -25,13 +25,20 @@ pub struct Compared<'a> {
     pub report: &'a Report,
 }
 
-/// Where the comparison goes.
+/// Where the comparison goes: a file and any live viewers (spawned,
+/// connected, or served to a browser).
 #[derive(Debug, Clone, Default)]
 pub struct CompareTarget {
     pub save: Option<PathBuf>,
-    /// Start a viewer (or use the one listening on the default port).
-    pub spawn: bool,
-    pub connect: Option<String>,
+    pub live: Vec<LiveTarget>,
+}
+
+/// The comparison once logged: what the user is told, and the served web
+/// viewer to keep up (`LiveTarget::Serve`) until they stop it.
+pub struct Logged {
+    /// One line per destination.
+    pub banner: Vec<String>,
+    pub serving: Option<Serving>,
 }
 
 pub use vskye_core::campaign::edit::label_part;
@@ -55,7 +62,11 @@ fn pale(c: (u8, u8, u8)) -> (u8, u8, u8) {
     (m(c.0), m(c.1), m(c.2))
 }
 
-fn streams(target: &CompareTarget, name: &str) -> Result<Vec<RecordingStream>> {
+/// One stream per destination (all with one recording id), with the URL
+/// of the web viewer it serves, if it does; the banner.
+type Streams = (Vec<(RecordingStream, Option<String>)>, Vec<String>);
+
+fn streams(target: &CompareTarget, name: &str) -> Result<Streams> {
     let id = new_recording_id();
     let builder = || {
         RecordingStreamBuilder::new(APP_ID)
@@ -63,40 +74,36 @@ fn streams(target: &CompareTarget, name: &str) -> Result<Vec<RecordingStream>> {
             .recording_name(name)
     };
     let mut out = Vec::new();
+    let mut banner = Vec::new();
+    let stats = Arc::new(LiveStats::default());
+    for t in &target.live {
+        let (fw, url) = open_live(t, &stats, &mut banner)?;
+        let (_, store_info, props, batcher, hooks, _) = builder().into_args();
+        out.push((
+            RecordingStream::new(store_info, props, batcher, hooks, Box::new(fw))?,
+            url,
+        ));
+    }
+    // The file last: a viewer that cannot be opened leaves no stray file.
     if let Some(p) = &target.save {
-        out.push(builder().save(p).map_err(|source| Error::Create {
+        let rec = builder().save(p).map_err(|source| Error::Create {
             path: p.clone(),
             source,
-        })?);
+        })?;
+        out.push((rec, None));
+        banner.push(format!("saving the comparison to {}", p.display()));
     }
-    let mut live = Vec::new();
-    let stats = Arc::new(LiveStats::default());
-    let mut banner = Vec::new();
-    if target.spawn {
-        live.push(LiveTarget::Spawn {
-            port: DEFAULT_GRPC_PORT,
-        });
-    }
-    if let Some(url) = &target.connect {
-        live.push(LiveTarget::Connect { url: url.clone() });
-    }
-    for t in &live {
-        let (fw, _) = open_live(t, &stats, &mut banner)?;
-        let (_, store_info, props, batcher, hooks, _) = builder().into_args();
-        out.push(RecordingStream::new(
-            store_info,
-            props,
-            batcher,
-            hooks,
-            Box::new(fw),
-        )?);
-    }
-    Ok(out)
+    Ok((out, banner))
 }
 
 /// Logs the flights, the diff document and the layout to every target.
-pub fn save(target: &CompareTarget, flights: &[Compared], diff_markdown: &str) -> Result<()> {
-    for rec in streams(target, "comparison")? {
+/// A served viewer's stream is kept in the [`Logged`] returned (the
+/// browser may connect after the logging is over: the server holds the
+/// recording for it).
+pub fn save(target: &CompareTarget, flights: &[Compared], diff_markdown: &str) -> Result<Logged> {
+    let (recs, banner) = streams(target, "comparison")?;
+    let mut serving = None;
+    for (rec, served) in recs {
         rec.set_log_tick_enabled(false);
         rec.set_log_time_enabled(false);
         rec.log_static(FLIGHTS, &ViewCoordinates::FRD())?;
@@ -111,8 +118,11 @@ pub fn save(target: &CompareTarget, flights: &[Compared], diff_markdown: &str) -
             what: "writing the comparison".into(),
             source,
         })?;
+        if let Some(url) = served {
+            serving = Some(Serving::new(url, rec));
+        }
     }
-    Ok(())
+    Ok(Logged { banner, serving })
 }
 
 fn log_flight(rec: &RecordingStream, f: &Compared, color: (u8, u8, u8)) -> Result<()> {

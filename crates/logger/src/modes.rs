@@ -61,9 +61,12 @@ impl Gate {
 
 /// Keeps the row just pushed to `buf` (at time `t`) if `gate` is open;
 /// otherwise empties it (a clear: the line breaks) when the gate has just
-/// closed, and drops it while the gate stays closed.
+/// closed, and drops it while the gate stays closed. An absent reading
+/// (`ScalarBuf::push_absent`) closes it too, but breaks the line only
+/// after values: a reading never given logs no row at all.
 pub(super) fn gate_row(buf: &mut ScalarBuf, t: f64, gate: Gate, flying: Flying) {
-    let open = gate.open(flying);
+    let present = !std::mem::take(&mut buf.absent);
+    let open = present && gate.open(flying);
     let was_open = buf.open.replace(open);
     if open {
         buf.t.push(t);
@@ -71,7 +74,12 @@ pub(super) fn gate_row(buf: &mut ScalarBuf, t: f64, gate: Gate, flying: Flying) 
     }
     let n = buf.lengths.pop().unwrap_or(0);
     buf.values.truncate(buf.values.len() - n);
-    if was_open != Some(false) {
+    let breaks = if present {
+        was_open != Some(false)
+    } else {
+        was_open == Some(true)
+    };
+    if breaks {
         buf.t.push(t);
         buf.lengths.push(0);
     }
@@ -98,6 +106,31 @@ mod tests {
         assert_eq!(buf.t, [0.0, 1.0, 2.0, 4.0]);
         assert_eq!(buf.lengths, [2, 2, 0, 2]);
         assert_eq!(buf.values, [0.0, 10.0, 1.0, 11.0, 4.0, 14.0]);
+    }
+
+    #[test]
+    fn an_absent_reading_logs_nothing_until_it_has_been_given() {
+        let mut buf = ScalarBuf::default();
+        // None, None, Some, Some, None, None, Some.
+        for (k, v) in [None, None, Some(1.0), Some(2.0), None, None, Some(3.0)]
+            .into_iter()
+            .enumerate()
+        {
+            match v {
+                Some(x) => buf.push(&[x]),
+                None => buf.push_absent(),
+            }
+            gate_row(&mut buf, k as f64, Gate::Always, Flying::Vtol);
+        }
+        assert_eq!(buf.t, [2.0, 3.0, 4.0, 6.0]);
+        assert_eq!(buf.lengths, [1, 1, 0, 1]);
+        assert_eq!(buf.values, [1.0, 2.0, 3.0]);
+        let mut never = ScalarBuf::default();
+        for k in 0..5 {
+            never.push_absent();
+            gate_row(&mut never, k as f64, Gate::Always, Flying::Vtol);
+        }
+        assert!(never.t.is_empty() && never.lengths.is_empty());
     }
 
     #[test]

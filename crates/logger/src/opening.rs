@@ -55,6 +55,14 @@ pub struct Serving {
 }
 
 impl Serving {
+    /// Serves the recording `rec` streams to, at `viewer_url`.
+    pub(super) fn new(viewer_url: String, rec: RecordingStream) -> Self {
+        Self {
+            viewer_url,
+            rec: Some(rec),
+        }
+    }
+
     /// Keeps serving until `stop` is set (Ctrl-C).
     pub fn wait(mut self, stop: &AtomicBool) {
         while !stop.load(Ordering::SeqCst) {

@@ -93,6 +93,8 @@ pub(super) mod ix {
     pub const EST_BIAS: usize = 22;
     pub const WIND: usize = 23;
     pub const EST_ALPHA: usize = 24;
+    pub const EST_WIND: usize = 25;
+    pub const RANGE: usize = 26;
 }
 
 /// True / estimated / raw colours of the sensor plots.
@@ -317,5 +319,25 @@ pub(super) const PLOTS: &[PlotDef] = &[
         "plots/estimate/alpha",
         "angle of attack: true vs the controllers' estimate (deg)",
         &[("α (deg)", TRUE_C), ("α^ (deg)", EST_C)],
+    ),
+    // Only while the autopilot has a wind estimate (`Sensed::wind_ned_est`):
+    // the true air velocity per axis, then the estimate's.
+    p(
+        "plots/estimate/wind",
+        "wind, NED: true vs the autopilot's estimate (m/s)",
+        &[
+            ("wind N (m/s)", AX_X),
+            ("wind E (m/s)", AX_Y),
+            ("wind D (m/s)", AX_Z),
+            ("wind^ N (m/s)", (250, 170, 170)),
+            ("wind^ E (m/s)", (170, 235, 180)),
+            ("wind^ D (m/s)", (170, 195, 255)),
+        ],
+    ),
+    // Only while the rangefinder reads (`Sensed::range_m`).
+    p(
+        "plots/sensors/range",
+        "rangefinder along x_B: true distance to the ground vs the reading (m)",
+        &[("true (m)", TRUE_C), ("range (m)", RAW_C)],
     ),
 ];

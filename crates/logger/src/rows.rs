@@ -25,6 +25,8 @@ pub(super) struct ScalarBuf {
     pub(super) lengths: Vec<usize>,
     /// Whether the last row was logged (its gate open).
     pub(super) open: Option<bool>,
+    /// The row just pushed has no value to show ([`Self::push_absent`]).
+    pub(super) absent: bool,
 }
 
 impl ScalarBuf {
@@ -48,6 +50,11 @@ impl ScalarBuf {
             (Some(ra), None) => self.push(&[a, b, ra]),
             (ra, Some(rb)) => self.push(&[a, b, ra.unwrap_or(f64::NAN), rb]),
         }
+    }
+    /// No reading this sample: no row (see `modes::gate_row`).
+    pub(super) fn push_absent(&mut self) {
+        self.lengths.push(0);
+        self.absent = true;
     }
     pub(super) fn clear(&mut self) {
         self.t.clear();

@@ -2,8 +2,9 @@
 //! translucent aircraft with its axes (`world/estimate`), GNSS fixes as
 //! points where and when they were measured (`world/sensors/gnss`), and the
 //! true-vs-estimated and raw-sensor plots (`plots/estimate/*`,
-//! `plots/sensors/*`, defined in `plots::PLOTS`). Nothing is logged with
-//! sensors off.
+//! `plots/sensors/*`, defined in `plots::PLOTS`), with the autopilot's
+//! wind estimate and the rangefinder's reading while it has them. Nothing
+//! is logged with sensors off.
 
 use super::*;
 
@@ -14,7 +15,7 @@ pub(super) const ESTIMATE_AXES: &str = "world/estimate/axes";
 pub(super) const GNSS: &str = "world/sensors/gnss";
 
 /// The true-vs-estimated plots (`plots/estimate/*`, tab "estimate vs truth").
-pub(super) const ESTIMATE_PLOTS: [usize; 7] = [
+pub(super) const ESTIMATE_PLOTS: [usize; 8] = [
     ix::EST_ATT_V,
     ix::EST_ATT_E,
     ix::EST_ATT_ERR,
@@ -22,9 +23,20 @@ pub(super) const ESTIMATE_PLOTS: [usize; 7] = [
     ix::EST_POS,
     ix::EST_AIRSPEED,
     ix::EST_ALPHA,
+    ix::EST_WIND,
 ];
 /// The raw sensors and the bias estimate (tab "sensors").
-pub(super) const SENSOR_PLOTS: [usize; 3] = [ix::SENS_GYRO, ix::SENS_ACCEL, ix::EST_BIAS];
+pub(super) const SENSOR_PLOTS: [usize; 4] =
+    [ix::SENS_GYRO, ix::SENS_ACCEL, ix::EST_BIAS, ix::RANGE];
+/// Plots of readings the autopilot may not have (an estimate not yet
+/// formed, a rangefinder out of range or not fitted): no row at all while
+/// there is none, so a flight without them logs nothing, and a break in
+/// the line where they stop.
+const WHEN_GIVEN: [usize; 2] = [ix::EST_WIND, ix::RANGE];
+
+/// Below this cosine of the angle between x_B and straight down, the
+/// rangefinder's axis sees no ground: its true distance is not plotted.
+const RANGE_MIN_COS_DOWN: f64 = 0.05;
 
 /// GNSS fixes per point batch: each batch entity holds its fixes so far,
 /// logged again at every fix (at its time of validity), so the 3D view
@@ -113,7 +125,11 @@ pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], angles: &mut Angles, s: 
     use ix::*;
     let Some(e) = s.sensed.as_deref().filter(|e| e.valid) else {
         for i in ESTIMATE_PLOTS.into_iter().chain(SENSOR_PLOTS) {
-            bufs[i].push(&[]);
+            if WHEN_GIVEN.contains(&i) {
+                bufs[i].push_absent();
+            } else {
+                bufs[i].push(&[]);
+            }
         }
         return;
     };
@@ -171,4 +187,28 @@ pub(super) fn push_sensed_plots(bufs: &mut [ScalarBuf], angles: &mut Angles, s: 
     bufs[SENS_ACCEL].push(&ac);
     let b = e.gyro_bias_body;
     bufs[EST_BIAS].push(&[deg(b.x), deg(b.y), deg(b.z)]);
+    match e.wind_ned_est {
+        Some(w) => {
+            let t = s.wind.total_ned();
+            bufs[EST_WIND].push(&[t.x, t.y, t.z, w.x, w.y, w.z]);
+        }
+        None => bufs[EST_WIND].push_absent(),
+    }
+    match e.range_m {
+        Some(r) => bufs[RANGE].push(&[true_range_m(s), r]),
+        None => bufs[RANGE].push_absent(),
+    }
+}
+
+/// The true distance from the CG to the ground (z = 0) along +x_B, the
+/// axis a downward rangefinder looks along in the nose-down hover (the
+/// rotors' thrust axis at zero tilt); NaN when that axis does not point
+/// at the ground.
+pub(super) fn true_range_m(s: &Sample) -> f64 {
+    let x_down = (s.state.attitude() * nalgebra::Vector3::x()).z;
+    if x_down > RANGE_MIN_COS_DOWN {
+        -s.state.p_ned.z / x_down
+    } else {
+        f64::NAN
+    }
 }
