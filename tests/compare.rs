@@ -222,4 +222,100 @@ mod recording {
             );
         }
     }
+
+    fn free_port() -> u16 {
+        std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port()
+    }
+
+    /// `compare --serve`, headless: the web viewer's page is served over
+    /// HTTP, a client pulling from the gRPC server gets both flights after
+    /// the logging is over, and Ctrl-C ends it cleanly.
+    #[cfg(feature = "serve")]
+    #[test]
+    fn serve_holds_the_comparison_for_a_browser() {
+        use std::io::{Read as _, Write as _};
+        use std::process::Stdio;
+        use std::time::{Duration, Instant};
+        if !reader_available("serve_holds_the_comparison_for_a_browser") {
+            return;
+        }
+        let Some(rerun) = Command::new("python3")
+            .args(["-c", "import os, rerun_cli; print(os.path.join(os.path.dirname(rerun_cli.__file__), 'rerun'))"])
+            .output()
+            .ok()
+            .map(|o| std::path::PathBuf::from(String::from_utf8_lossy(&o.stdout).trim()))
+            .filter(|p| p.is_file())
+        else {
+            eprintln!("SKIPPED: no `rerun` CLI to pull from the server");
+            return;
+        };
+        let (grpc, web, own) = (free_port(), free_port(), free_port());
+        let mut served = bin()
+            .arg("compare")
+            .arg(mission("vtol-steps.toml"))
+            .args(["--vary", GAINS, "-q", "--serve"])
+            .args([
+                "--grpc-port",
+                &grpc.to_string(),
+                "--web-port",
+                &web.to_string(),
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut err = served.stderr.take().unwrap();
+        let mut text = String::new();
+        let start = Instant::now();
+        while !text.contains("Ctrl-C to stop") {
+            let mut buf = [0u8; 512];
+            let n = err.read(&mut buf).unwrap();
+            assert!(
+                n > 0 && start.elapsed() < Duration::from_secs(120),
+                "{text}"
+            );
+            text.push_str(&String::from_utf8_lossy(&buf[..n]));
+        }
+        let url = format!("http://127.0.0.1:{web}/?url=rerun%2Bhttp://127.0.0.1:{grpc}/proxy");
+        assert!(text.contains(&url), "{text}");
+        let mut http = std::net::TcpStream::connect(("127.0.0.1", web)).unwrap();
+        write!(http, "GET / HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n").unwrap();
+        let mut page = String::new();
+        http.read_to_string(&mut page).unwrap();
+        assert!(
+            page.starts_with("HTTP/1.1 200") || page.starts_with("HTTP/1.0 200"),
+            "{page}"
+        );
+        assert!(page.contains("<html"), "{page}");
+        // A client pulling what the server holds, after the logging is over.
+        let dir = tempfile::tempdir().unwrap();
+        let pulled = dir.path().join("pulled.rrd");
+        let mut client = Command::new(rerun)
+            .arg("--save")
+            .arg(&pulled)
+            .args(["--port", &own.to_string()])
+            .arg(format!("rerun+http://127.0.0.1:{grpc}/proxy"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_secs(8));
+        let _ = client.kill();
+        let _ = client.wait();
+        let _ = Command::new("kill")
+            .args(["-s", "INT", "--"])
+            .arg(served.id().to_string())
+            .status();
+        let status = served.wait().unwrap();
+        assert!(status.success(), "{status:?}");
+        let s = summary(&pulled);
+        for f in ["controller.gains\\=tuned", "controller.gains\\=published"] {
+            let e = format!("/flights/{f}/plots/vtol/altitude");
+            assert!(s["entities"].get(&e).is_some(), "{e} not served");
+        }
+    }
 }

@@ -877,3 +877,179 @@ fn turbulent_recording_has_the_wind_arrow_plot_and_level() {
     );
     assert!(doc.contains("wind arrow"), "{doc}");
 }
+
+/// The rows of one entity (tests/helpers/rrd_scalars.py): `[t_ns, values]`.
+fn entity_rows(rrd: &Path, entity: &str) -> Vec<(i64, Vec<Value>)> {
+    let out = Command::new("python3")
+        .arg(common::repo().join("tests/helpers/rrd_scalars.py"))
+        .arg(rrd)
+        .arg(entity)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rows: Vec<Value> = serde_json::from_slice(&out.stdout).unwrap();
+    rows.iter()
+        .map(|r| (r[0].as_i64().unwrap(), r[1].as_array().unwrap().clone()))
+        .collect()
+}
+
+/// Flying on sensors, the autopilot's wind estimate is plotted against the
+/// true wind per axis and the rangefinder against the true distance along
+/// x_B, only while they are given (`Sensed::wind_ned_est`, `range_m`;
+/// hand-set here on a real flight's samples from 2 s to 4 s): no row
+/// before, one empty row (a break in the line) at 4 s, none after.
+#[test]
+fn the_wind_estimate_and_the_range_are_plotted_only_while_given() {
+    use vskye_core::run::Sink as _;
+    if !reader_available("the_wind_estimate_and_the_range_are_plotted_only_while_given") {
+        return;
+    }
+    let text = r#"
+duration = 6.0
+[sensors]
+enabled = true
+[wind]
+velocity_ned = [3.0, -1.0, 0.0]
+[initial]
+kind = "hover"
+position_ned = [0.0, 0.0, -20.0]
+[[phases]]
+kind = "setpoints"
+duration_s = 6.0
+steps = [{ t_s = 0.0, position_ned = [0.0, 0.0, -20.0] }]
+"#;
+    let m = vskye_core::mission::Mission::from_toml(text, "given.toml", None).unwrap();
+    let mut sim = vskye_core::sim::Simulation::new(m.clone()).unwrap();
+    let dir = tempdir();
+    let rrd = dir.path().join("given.rrd");
+    let cfg = vskye_logger::RerunConfig {
+        save: Some(rrd.clone()),
+        live: Vec::new(),
+        log_rate_hz: 50.0,
+        quiet: true,
+        notice: |_| {},
+        live_plot_window_s: None,
+    };
+    let mut sink = vskye_logger::open(&cfg, &m).unwrap().sink;
+    // The estimate 0.5 m/s north of the truth, the reading 0.2 m long.
+    let mut heights = Vec::new();
+    while !sim.finished() {
+        let mut out = sim.step();
+        let s = &mut out.sample;
+        let given = (2.0 - 1e-9..4.0 - 1e-9).contains(&s.t);
+        let wind = s.wind.total_ned();
+        let h = -s.state.p_ned.z;
+        // x_B's cosine with straight down: the range is h over it.
+        let down = (s.state.attitude() * nalgebra::Vector3::x()).z;
+        let e = s.sensed.as_deref_mut().expect("sensors on");
+        if given {
+            e.wind_ned_est = Some(wind + nalgebra::Vector3::new(0.5, 0.0, 0.0));
+            e.range_m = Some(h + 0.2);
+            heights.push((h, down));
+        }
+        sink.sample(&out).unwrap();
+    }
+    let report = sim.report(0.0);
+    sink.finish(&report, 0).unwrap();
+    drop(sink);
+    assert_eq!(heights.len(), 100);
+    let (from, to) = (2_000_000_000, 4_000_000_000);
+    let wind = entity_rows(&rrd, "/plots/estimate/wind");
+    let range = entity_rows(&rrd, "/plots/sensors/range");
+    for (name, rows) in [("wind", &wind), ("range", &range)] {
+        assert_eq!(rows.len(), 101, "{name}: 100 values and the break");
+        assert_eq!(rows[0].0, from, "{name}: nothing before it is given");
+        assert_eq!(rows[100], (to, vec![]), "{name}: the line breaks at 4 s");
+        assert!(rows[..100].iter().all(|r| r.0 < to && !r.1.is_empty()));
+    }
+    let f = |v: &Value| v.as_f64().unwrap();
+    for (k, (_, v)) in wind[..100].iter().enumerate() {
+        assert_eq!(v.len(), 6, "true N E D, estimated N E D");
+        // The constant 3, -1, 0 m/s wind; the estimate 0.5 m/s north of it.
+        for (i, w) in [3.0, -1.0, 0.0].into_iter().enumerate() {
+            assert!((f(&v[i]) - w).abs() < 1e-6, "row {k} axis {i}: {v:?}");
+        }
+        assert!((f(&v[3]) - f(&v[0]) - 0.5).abs() < 1e-5, "row {k}: {v:?}");
+        assert!((f(&v[4]) - f(&v[1])).abs() < 1e-6, "row {k}: {v:?}");
+    }
+    for (k, (_, v)) in range[..100].iter().enumerate() {
+        // Hovering nose down, leaning into the wind by some degrees: the
+        // distance along x_B is the height, a little longer.
+        let (truth, read) = (f(&v[0]), f(&v[1]));
+        let (h, down) = heights[k];
+        assert!(down > 0.95 && down < 1.0, "row {k}: cos {down}");
+        assert!(
+            (truth - h / down).abs() < 1e-4 * h,
+            "row {k}: {truth} vs h {h}"
+        );
+        assert!(
+            (read - (h + 0.2)).abs() < 1e-4 * h,
+            "row {k}: {read} vs h {h}"
+        );
+    }
+}
+
+/// An injected fault marks the aircraft in 3D while it is active: a box
+/// labelled with its kind from its start, cleared at its end; nothing in a
+/// flight without faults. A compared flight carries its own marker.
+#[test]
+fn an_active_fault_is_marked_on_the_aircraft() {
+    if !reader_available("an_active_fault_is_marked_on_the_aircraft") {
+        return;
+    }
+    let dir = tempdir();
+    let toml = dir.path().join("fault.toml");
+    std::fs::write(
+        &toml,
+        r#"
+name = "degraded"
+duration = 6.0
+[initial]
+kind = "hover"
+position_ned = [0.0, 0.0, -100.0]
+[[phases]]
+kind = "setpoints"
+duration_s = 6.0
+steps = [{ t_s = 0.0, position_ned = [0.0, 0.0, -100.0] }]
+[[faults]]
+t_s = 2.0
+duration_s = 2.0
+kind = "motor_degraded"
+side = "right"
+value = 0.8
+"#,
+    )
+    .unwrap();
+    let mut cmd = bin();
+    cmd.arg(&toml).arg("-q");
+    let rec = Recording::run(cmd, false).ok();
+    rec.complete();
+    let marks = entity_rows(&rec.rrd(), "/world/aircraft/fault");
+    assert_eq!(
+        marks,
+        [
+            (2_000_000_000, vec![Value::from("FAULT: motor_degraded")]),
+            (4_000_000_000, vec![]),
+        ],
+        "marked from 2 s, cleared at 4 s"
+    );
+    let cmp = dir.path().join("cmp.rrd");
+    let out = bin()
+        .arg("compare")
+        .arg(&toml)
+        .arg(mission("vtol-steps.toml"))
+        .args(["-q", "--save"])
+        .arg(&cmp)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let compared = entity_rows(&cmp, "/flights/degraded/world/aircraft/fault");
+    assert_eq!(compared, marks, "the compared flight is marked alike");
+    let s = summary(&cmp);
+    assert!(
+        s["entities"]
+            .get("/flights/vtol-steps/world/aircraft/fault")
+            .is_none(),
+        "no marker without faults"
+    );
+}

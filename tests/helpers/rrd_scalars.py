@@ -9,7 +9,9 @@ read back with the real Rerun reader.
 Used by tests/rrd.rs; needs `pip install rerun-sdk==0.36.3`. Exit status 3:
 the reader is not installed. The output: [[t_ns, [value, ...]], ...] sorted
 by time, an empty list for a row that breaks the line; for a text
-document (`TextDocument`), [[t_ns or null when static, text], ...].
+document (`TextDocument`), [[t_ns or null when static, text], ...]; for
+3D boxes (`Boxes3D`, the fault marker), [[t_ns, [label, ...]], ...], an
+empty list where they are cleared.
 """
 
 import json
@@ -37,6 +39,13 @@ def main():
             t = rb.column("sim_time").cast(pa.int64()).to_pylist() if "sim_time" in rb.column_names else None
             for k, v in enumerate(rb.column("TextDocument:text").to_pylist()):
                 rows.append([t[k] if t else None, (v or [""])[0]])
+            continue
+        if not c.is_static and "Boxes3D:half_sizes" in rb.column_names:
+            # A marker box: its labels ([] when cleared).
+            t = rb.column("sim_time").cast(pa.int64()).to_pylist()
+            labels = rb.column("Boxes3D:labels").to_pylist() if "Boxes3D:labels" in rb.column_names else None
+            for k in range(rb.num_rows):
+                rows.append([t[k], (labels[k] if labels else None) or []])
             continue
         if c.is_static or "Scalars:scalars" not in rb.column_names:
             continue

@@ -43,8 +43,8 @@ use rerun::external::re_sdk_types::blueprint::components as bpc;
 use rerun::external::re_uri;
 use rerun::sink::{GrpcSink, GrpcSinkConnectionState, LogSink, SinkFlushError};
 use rerun::{
-    Arrows3D, AsComponents, Asset3D, BarChart, Color, LineStrips2D, LineStrips3D, Mesh3D, Points2D,
-    Points3D, Quaternion, RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines,
+    Arrows3D, AsComponents, Asset3D, BarChart, Boxes3D, Color, LineStrips2D, LineStrips3D, Mesh3D,
+    Points2D, Points3D, Quaternion, RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines,
     StateChange, StateConfiguration, TextDocument, TextLog, TextLogLevel, TimeColumn, Transform3D,
     ViewCoordinates,
 };

@@ -25,6 +25,8 @@ pub const AIRCRAFT: &str = "world/aircraft";
 pub const MODEL: &str = "world/aircraft/model";
 /// Invisible points around the CG that the 3D view's eye tracks.
 pub const CAMERA_TARGET: &str = "world/aircraft/camera_target";
+/// Injected faults active: a red box around the airframe, labelled.
+pub const FAULT: &str = "world/aircraft/fault";
 /// Body axes (hidden in the default layout; toggle them in the blueprint panel).
 pub const BODY_AXES: &str = "world/aircraft/body_axes";
 /// Rotor hubs (static translation in body axes).

@@ -160,6 +160,7 @@ pub(super) struct Rows {
     pub(super) setpoint_len: Vec<usize>,
     pub(super) plots: Vec<ScalarBuf>,
     pub(super) sensed: super::sensed::SensedRows,
+    pub(super) faults: FaultMark,
     pub(super) gates: Vec<Gate>,
     pub(super) angles: Angles,
     /// Prefix of every entity path ("" for a single flight).
@@ -216,6 +217,7 @@ impl Rows {
             .push(f3(&(s.wind.total_ned() * f64::from(WIND_M_PER_M_S))));
         push_plots(&mut self.plots, &mut self.angles, s);
         self.sensed.push(s);
+        self.faults.push(s);
         for (buf, gate) in self.plots.iter_mut().zip(&self.gates) {
             gate_row(buf, s.t, *gate, s.flying);
         }
@@ -286,7 +288,51 @@ impl Rows {
             buf.clear();
         }
         self.sensed.send(rec, &pre)?;
+        self.faults.send(rec, &at(paths::FAULT))?;
         self.t.clear();
+        Ok(())
+    }
+}
+
+/// The injected faults active (`Sample::faults`), marked on the aircraft
+/// in 3D while there are any: a red box around the airframe labelled with
+/// their kinds. Logged only when the set changes; nothing without faults.
+#[derive(Default)]
+pub(super) struct FaultMark {
+    last: Option<vskye_core::faults::FaultSet>,
+    /// Changes not yet sent: (time, the set from then on).
+    changes: Vec<(f64, vskye_core::faults::FaultSet)>,
+}
+
+impl FaultMark {
+    /// Body axes: the 1.2 m wing and the rotors behind it.
+    const CENTER: [f32; 3] = [-0.05, 0.0, 0.0];
+    const HALF_SIZE: [f32; 3] = [0.4, 0.75, 0.3];
+
+    fn push(&mut self, s: &Sample) {
+        let was = self.last.replace(s.faults);
+        if was.unwrap_or_default() != s.faults {
+            self.changes.push((s.t, s.faults));
+        }
+    }
+
+    fn send(&mut self, rec: &RecordingStream, path: &str) -> Result<()> {
+        for (t, set) in self.changes.drain(..) {
+            rec.set_duration_secs(TIMELINE, t);
+            if set.is_empty() {
+                rec.log(path, &Boxes3D::clear_fields())?;
+                continue;
+            }
+            let names: Vec<&str> = set.kinds().map(|k| k.name()).collect();
+            rec.log(
+                path,
+                &Boxes3D::from_centers_and_half_sizes([Self::CENTER], [Self::HALF_SIZE])
+                    .with_colors([rgb(255, 40, 40)])
+                    .with_radii([0.015_f32])
+                    .with_labels([format!("FAULT: {}", names.join(", "))])
+                    .with_show_labels(true),
+            )?;
+        }
         Ok(())
     }
 }
