@@ -108,9 +108,22 @@ pub fn save(target: &CompareTarget, flights: &[Compared], diff_markdown: &str) -
         rec.set_log_time_enabled(false);
         rec.log_static(FLIGHTS, &ViewCoordinates::FRD())?;
         rec.log_static(DIFF, &TextDocument::from_markdown(diff_markdown))?;
-        for (i, f) in flights.iter().enumerate() {
-            log_flight(&rec, f, flight_color(i))?;
-        }
+        // One thread per flight (as they were flown): building the columns
+        // is most of the cost, and a stream takes rows from any thread
+        // (each thread has its own time cursor).
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = flights
+                .iter()
+                .enumerate()
+                .map(|(i, f)| {
+                    let rec = &rec;
+                    scope.spawn(move || log_flight(rec, f, flight_color(i)))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .try_for_each(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+        })?;
         let labels: Vec<&str> = flights.iter().map(|f| f.label.as_str()).collect();
         let sensors = flights.iter().any(|f| f.mission.sensors.enabled);
         send_blueprint(&rec, &layout(&labels, sensors)?);
