@@ -1,9 +1,10 @@
 //! `vskye-viz compare`: flies several missions (and, with `--vary`, each
 //! value of a dotted mission key, as a campaign's `[grid]` would) in
 //! parallel, and writes one recording with every flight (`--save`,
-//! `--spawn`, `--connect`) and a JSON report (`--report`): the mission
-//! keys whose values differ between the flights, and their metrics side by
-//! side with the better one marked.
+//! `--spawn`, `--connect`, `--serve`) and a JSON report (`--report`): the
+//! mission keys whose values differ between the flights once the defaults
+//! are resolved (`compare_keys`), and their metrics side by side with the
+//! better one marked.
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;

@@ -241,6 +241,7 @@ fn layout(labels: &[&str], sensors: bool) -> Result<Vec<LogMsg>> {
     ];
     if sensors {
         groups.push(("estimate vs truth", sensed::ESTIMATE_PLOTS.to_vec()));
+        groups.push(("sensors", sensed::SENSOR_PLOTS.to_vec()));
     }
     let mut tabs = Vec::new();
     for (name, items) in groups {
