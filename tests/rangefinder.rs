@@ -418,5 +418,5 @@ fn the_csv_carries_the_reading_and_check_describes_the_sensor() {
     let mut cmd = common::cli::bin();
     cmd.arg(&high).arg("--fast");
     let (_, csv) = common::cli::with_csv(cmd, &dir.path().join("high.csv"));
-    assert!(csv.rows.iter().all(|r| r[c].is_empty()));
+    assert!(csv.rows.iter().all(|r| r[csv.col("range_m")].is_empty()));
 }

@@ -13,8 +13,9 @@ use vskye_core::sim::Outcome;
 use vskye_core::telemetry::Mode;
 
 /// The shipped cycle with `speed` m/s from `from_deg`, turbulence
-/// `level`, `seed`, on sensors, with no `[controller.wind]` table.
-fn cycle(speed: f64, from_deg: f64, level: &str, seed: u64) -> Mission {
+/// `level`, `seed`, on sensors (the default GNSS receiver, or an RTK one),
+/// with no `[controller.wind]` table.
+fn cycle(speed: f64, from_deg: f64, level: &str, seed: u64, rtk: bool) -> Mission {
     let src = common::mission_text("windy-cycle.toml");
     // The table and its line, up to the blank line that ends it.
     let start = src
@@ -34,6 +35,14 @@ fn cycle(speed: f64, from_deg: f64, level: &str, seed: u64) -> Mission {
             ("[initial]", "[sensors]\nenabled = true\n\n[initial]"),
         ],
     );
+    let src = if rtk {
+        edit(
+            &src,
+            &[("[initial]", "[sensors.gnss]\nkind = \"rtk\"\n\n[initial]")],
+        )
+    } else {
+        src
+    };
     assert!(!src.contains("[controller"), "the default autopilot flies");
     let src = format!("seed = {seed}\n{src}");
     Mission::from_toml(&src, "windy-cycle.toml", None).unwrap_or_else(|e| panic!("{e}"))
@@ -51,11 +60,11 @@ struct Landed {
     square_done: bool,
 }
 
-fn fly(speed: f64, from: f64, level: &str, seed: u64) -> Landed {
-    let Flight { samples, report: r } = fly_to_end(cycle(speed, from, level, seed));
+fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool) -> Landed {
+    let Flight { samples, report: r } = fly_to_end(cycle(speed, from, level, seed, rtk));
     let p = samples.last().unwrap().state.p_ned;
     Landed {
-        what: format!("{speed} m/s from {from}°, {level}, seed {seed}"),
+        what: format!("{speed} m/s from {from}°, {level}, seed {seed}, rtk {rtk}"),
         outcome: r.outcome,
         crashed: r.crash.is_some(),
         td: r.touchdowns.last().copied().unwrap_or(f64::INFINITY),
@@ -65,7 +74,7 @@ fn fly(speed: f64, from: f64, level: &str, seed: u64) -> Landed {
 }
 
 /// The 16 flights (8 directions × seeds 1-2), on two threads.
-fn sixteen(speed: f64, level: &str) -> Vec<Landed> {
+fn sixteen(speed: f64, level: &str, rtk: bool) -> Vec<Landed> {
     let runs: Vec<(f64, u64)> = (0..8)
         .flat_map(|k| [1, 2].map(|s| (45.0 * k as f64, s)))
         .collect();
@@ -75,7 +84,7 @@ fn sixteen(speed: f64, level: &str) -> Vec<Landed> {
             .map(|part| {
                 sc.spawn(move || {
                     part.iter()
-                        .map(|&(f, s)| fly(speed, f, level, s))
+                        .map(|&(f, s)| fly(speed, f, level, s, rtk))
                         .collect::<Vec<_>>()
                 })
             })
@@ -90,7 +99,7 @@ fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_softly_every_time() {
     // Before issue 20's wind estimate: 9 of 16 on the pad, 5 tipped over
     // at touch-down and 1 dived after the transition (the pitot, judged on
     // the ground velocity, rejected in a crosswind).
-    for l in sixteen(8.0, "light") {
+    for l in sixteen(8.0, "light", false) {
         assert!(
             l.square_done,
             "{}: no back-transition ({:?})",
@@ -107,7 +116,7 @@ fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_softly_every_time() {
 #[test]
 #[ignore = "issue 20 target, 14/16 today (5.2 and 5.7 m off): the landing's position waits for RTK (branch wsen)"]
 fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_within_5_m_of_the_pad() {
-    for l in sixteen(8.0, "light") {
+    for l in sixteen(8.0, "light", false) {
         assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
         assert!(l.off <= 5.0, "{}: {} m from the pad", l.what, l.off);
     }
@@ -116,7 +125,7 @@ fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_within_5_m_of_the_pad() {
 #[test]
 #[ignore = "issue 20 target, 11/16 today (2 tip-overs at touch-down, 3 transitions timed out wing-borne: the 0.5 s level window; on the true state 13/16)"]
 fn cycle_on_sensors_in_8_m_s_moderate_turbulence_mostly_lands_without_a_crash() {
-    let all = sixteen(8.0, "moderate");
+    let all = sixteen(8.0, "moderate", false);
     let good: Vec<&Landed> = all
         .iter()
         .filter(|l| l.outcome == Outcome::Completed && !l.crashed)
@@ -127,4 +136,16 @@ fn cycle_on_sensors_in_8_m_s_moderate_turbulence_mostly_lands_without_a_crash() 
         .map(|l| l.what.as_str())
         .collect();
     assert!(good.len() >= 14, "{} of 16; failed: {bad:?}", good.len());
+}
+
+#[test]
+fn cycle_on_rtk_in_8_m_s_light_turbulence_lands_within_2_m_of_the_pad() {
+    // With the position known to centimetres the landing's miss is what
+    // the gusts leave of the position hold near the ground.
+    for l in sixteen(8.0, "light", true) {
+        assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
+        assert!(!l.crashed, "{}", l.what);
+        assert!(l.td <= 1.5, "{}: touch-down at {} m/s", l.what, l.td);
+        assert!(l.off <= 2.0, "{}: {} m from the pad", l.what, l.off);
+    }
 }

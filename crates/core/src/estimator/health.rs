@@ -306,6 +306,7 @@ mod tests {
             gyro_bias_body: Vector3::zeros(),
             accel_bias_ned: Vector3::zeros(),
             gnss_aided: true,
+            height_agl_m: None,
         }
     }
 

@@ -65,8 +65,8 @@
 pub mod airspeed;
 pub mod attitude;
 pub mod flow;
-pub mod height;
 pub mod health;
+pub mod height;
 pub mod nav;
 pub mod wind;
 
