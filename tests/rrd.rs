@@ -904,10 +904,14 @@ fn the_wind_estimate_and_the_range_are_plotted_only_while_given() {
     if !reader_available("the_wind_estimate_and_the_range_are_plotted_only_while_given") {
         return;
     }
+    // The wind laws off: no wind estimate of the autopilot's own; 20 m is
+    // out of the rangefinder's reach. Only the values set here are given.
     let text = r#"
 duration = 6.0
 [sensors]
 enabled = true
+[controller.wind]
+enabled = false
 [wind]
 velocity_ned = [3.0, -1.0, 0.0]
 [initial]
