@@ -22,6 +22,7 @@ use nalgebra::Vector3;
 
 mod air;
 mod commands;
+mod estimation_errors;
 mod failsafe;
 mod guidance;
 mod handover;
@@ -33,13 +34,13 @@ mod tracking;
 pub use crate::autopilot::gains::tuned_controller_toml;
 pub use crate::mission::FW_MIN_ALTITUDE_M;
 pub use crate::setpoint::SetpointCommand;
+pub use estimation_errors::EstimationErrors;
 use guidance::Guidance;
 pub use guidance::{TRANSITION_TIMEOUT_S, VTOL_ACCEL_M_S2};
 pub use report::Envelope;
 use report::Records;
 pub use report::TransitionReport;
 pub use report::{Outcome, PhaseReport, Report, WaypointReport};
-pub use sensing::EstimationErrors;
 
 /// Flight-time cap (s) when a mission gives no `duration`.
 pub const DEFAULT_CAP_S: f64 = 3600.0;
