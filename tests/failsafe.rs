@@ -213,14 +213,27 @@ fn a_motor_out_in_hover_is_found_within_a_third_of_a_second_and_both_motors_are_
 }
 
 #[test]
-fn gnss_lost_in_cruise_is_dead_reckoned() {
-    // Detection and failsafe only: the flight itself is not yet survived
-    // (docs/faults.md, "Not yet done").
-    let f = fly(cycle(1, &fault(80.0, "gnss_loss", "duration_s = 60.0")));
-    let d = detections(&f);
-    let (t, what, _, _, fs, _) = d[0];
-    assert_eq!((what, fs), (Detected::GnssLost, Failsafe::DeadReckon));
-    assert!((80.0..=81.2).contains(&t), "{t}");
+fn gnss_lost_60_s_in_cruise_is_dead_reckoned_and_the_cycle_resumes() {
+    for f in both_seeds(&fault(80.0, "gnss_loss", "duration_s = 60.0")) {
+        let all = detections(&f);
+        let d: Vec<_> = all
+            .iter()
+            .filter(|d| d.1 == Detected::GnssLost)
+            .copied()
+            .collect();
+        assert_eq!(d.len(), 2, "{all:?}");
+        let (t, what, _, _, fs, cleared) = d[0];
+        assert_eq!(
+            (what, fs, cleared),
+            (Detected::GnssLost, Failsafe::DeadReckon, false)
+        );
+        assert!((80.0..=81.2).contains(&t), "{t}");
+        // The first fix after the loss ends it: the mission resumes.
+        let (t, _, _, _, fs, cleared) = d[1];
+        assert_eq!((fs, cleared), (Failsafe::Resume, true));
+        assert!((140.0..=140.3).contains(&t), "{t}");
+        completed_on_the_pad(&f, "gnss cruise");
+    }
 }
 
 #[test]

@@ -217,6 +217,12 @@ pub struct AttitudeFilter {
     last_gnss_corr_s: Option<f64>,
     /// Whether the last control step used the GNSS tilt reference.
     pub gnss_aided: bool,
+    /// The airspeed along the nose (m/s) while the estimator dead-reckons
+    /// wing-borne without GNSS: the gravity fallback then levels on the
+    /// accelerometer less the centripetal ω × V (the "airspeed-aided"
+    /// reference of PX4/ArduPilot), which in a turn is what the
+    /// accelerometer reads on top of gravity. `None` otherwise.
+    pub airspeed_aid_m_s: Option<f64>,
 }
 
 impl AttitudeFilter {
@@ -242,6 +248,7 @@ impl AttitudeFilter {
             v_hist: VecDeque::with_capacity(16),
             last_gnss_corr_s: None,
             gnss_aided: false,
+            airspeed_aid_m_s: None,
         }
     }
 
@@ -320,6 +327,10 @@ impl AttitudeFilter {
                     .is_some_and(|t0| t_s - t0 <= self.aided.gnss_timeout_s);
                 if !self.gnss_aided {
                     if let Some(f) = f_mean_body {
+                        let f = match self.airspeed_aid_m_s {
+                            Some(v) => f - w_body.cross(&Vector3::new(v, 0.0, 0.0)),
+                            None => *f,
+                        };
                         let dev = (f.norm() - GRAVITY_M_S2).abs() / GRAVITY_M_S2;
                         let w = (1.0 - dev / self.aided.gravity_gate).clamp(0.0, 1.0);
                         let e = tilt_error(&(self.q * f), &up);

@@ -268,6 +268,9 @@ pub struct Estimator {
     /// A dead-reckoned position and velocity (NED) the navigation filter
     /// fuses with the next fix instead of the fix's own (`aid_nav`).
     nav_aid: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// Whether dead reckoning stood in for the receiver since the last fix:
+    /// the first fix after it resets the horizontal state (`NavFilter::reset_to_fix`).
+    dead_reckoning: bool,
 }
 
 impl Estimator {
@@ -306,6 +309,7 @@ impl Estimator {
             wind_ned: None,
             est,
             nav_aid: None,
+            dead_reckoning: false,
         }
     }
 
@@ -392,6 +396,9 @@ impl Estimator {
             None => (self.est.w_body, None),
         };
         let gnss_vel = gnss.map(|g| (g.t_s - self.p.nav.gnss_delay_s, g.v_ned));
+        self.att.airspeed_aid_m_s =
+            (self.dead_reckoning && gnss.is_none() && self.est.airspeed_valid)
+                .then_some(self.est.airspeed_m_s);
         self.att.correct(
             t_s,
             ts,
@@ -404,6 +411,9 @@ impl Estimator {
             self.nav.fuse_baro(b.t_s, b.altitude_m);
         }
         if let Some(g) = gnss {
+            if std::mem::take(&mut self.dead_reckoning) {
+                self.nav.reset_to_fix(g.t_s, &g.p_ned, &g.v_ned);
+            }
             self.nav.fuse_gnss(g.t_s, &g.p_ned, &g.v_ned);
         } else if let Some((p, v)) = self.nav_aid.take() {
             self.nav.fuse_gnss(t_s + self.p.nav.gnss_delay_s, &p, &v);
@@ -441,6 +451,7 @@ impl Estimator {
     /// feed the attitude's error back into its own tilt reference.
     pub fn aid_nav(&mut self, p_ned: Vector3<f64>, v_ned: Vector3<f64>) {
         self.nav_aid = Some((p_ned, v_ned));
+        self.dead_reckoning = true;
     }
 
     /// The estimate of the last update.

@@ -153,6 +153,18 @@ impl NavFilter {
         self.shift_v += dv;
     }
 
+    /// Moves the horizontal position and velocity onto a fix delivered at
+    /// `t_arrival_s` (taken at its time of validity, as `fuse_gnss` does),
+    /// the accelerometer bias kept: after a dead reckoning the error is
+    /// tens to hundreds of metres, which the loop's gains would fly off as
+    /// a jump in velocity (ArduPilot's and PX4's EKFs reset the same way
+    /// when GNSS returns).
+    pub fn reset_to_fix(&mut self, t_arrival_s: f64, p_meas: &Vector3<f64>, v_meas: &Vector3<f64>) {
+        let (p_then, v_then) = self.at(t_arrival_s - self.p.gnss_delay_s);
+        let (ep, ev) = (p_meas - p_then, v_meas - v_then);
+        self.apply(Vector3::new(ep.x, ep.y, 0.0), Vector3::new(ev.x, ev.y, 0.0));
+    }
+
     /// Fuses a GNSS fix delivered at `t_arrival_s`.
     pub fn fuse_gnss(&mut self, t_arrival_s: f64, p_meas: &Vector3<f64>, v_meas: &Vector3<f64>) {
         let t_m = t_arrival_s - self.p.gnss_delay_s;
