@@ -418,4 +418,32 @@ mod tests {
         let turned = UnitQuaternion::from_scaled_axis(e * 0.5) * est;
         assert!(turned.x.abs() < est.x.abs());
     }
+
+    /// A coordinated 15° banked turn at 20 m/s, nose north, the estimate
+    /// right: the plain gravity fallback pulls it toward the level (the
+    /// accelerometer also reads the centripetal acceleration), the
+    /// airspeed-aided one leaves it where it is.
+    #[test]
+    fn the_airspeed_aided_fallback_holds_a_right_attitude_in_a_turn() {
+        let (v, bank) = (20.0, 15.0_f64.to_radians());
+        let omega = GRAVITY_M_S2 * bank.tan() / v;
+        let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), bank);
+        let f_ned = Vector3::new(0.0, omega * v, -GRAVITY_M_S2);
+        let f_body = q.inverse_transform_vector(&f_ned);
+        let w_body = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, omega));
+        let moved = |aid: Option<f64>| {
+            let mut a = AttitudeFilter::new(
+                AttitudeFilterKind::Aided,
+                &PaperParams::default(),
+                &AidedParams::default(),
+                &Vector3::new(25.5, 0.5, 36.5),
+                q,
+            );
+            a.airspeed_aid_m_s = aid;
+            a.correct(0.01, 0.01, Some(&f_body), None, None, &w_body);
+            a.q.angle_to(&q)
+        };
+        assert!(moved(None) > 1e-4, "{}", moved(None));
+        assert!(moved(Some(v)) < 1e-12, "{}", moved(Some(v)));
+    }
 }

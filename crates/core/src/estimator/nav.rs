@@ -213,3 +213,26 @@ impl NavFilter {
         );
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_reset_lands_the_horizontal_state_on_the_fix_and_keeps_the_rest() {
+        let mut n = NavFilter::new(
+            &NavParams::default(),
+            Vector3::new(0.0, 0.0, -50.0),
+            Vector3::new(20.0, 0.0, 0.5),
+        );
+        n.accel_bias_ned = Vector3::new(0.01, 0.02, 0.03);
+        n.reset_to_fix(
+            1.0,
+            &Vector3::new(300.0, -40.0, -10.0),
+            &Vector3::new(18.0, 3.0, 9.0),
+        );
+        assert_eq!(n.p_ned, Vector3::new(300.0, -40.0, -50.0));
+        assert_eq!(n.v_ned, Vector3::new(18.0, 3.0, 0.5));
+        assert_eq!(n.accel_bias_ned, Vector3::new(0.01, 0.02, 0.03));
+    }
+}
