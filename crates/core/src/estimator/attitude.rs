@@ -217,6 +217,12 @@ pub struct AttitudeFilter {
     last_gnss_corr_s: Option<f64>,
     /// Whether the last control step used the GNSS tilt reference.
     pub gnss_aided: bool,
+    /// The airspeed along the nose (m/s) while the estimator dead-reckons
+    /// wing-borne without GNSS: the gravity fallback then levels on the
+    /// accelerometer less the centripetal ω × V (the "airspeed-aided"
+    /// reference of PX4/ArduPilot), which in a turn is what the
+    /// accelerometer reads on top of gravity. `None` otherwise.
+    pub airspeed_aid_m_s: Option<f64>,
 }
 
 impl AttitudeFilter {
@@ -242,6 +248,7 @@ impl AttitudeFilter {
             v_hist: VecDeque::with_capacity(16),
             last_gnss_corr_s: None,
             gnss_aided: false,
+            airspeed_aid_m_s: None,
         }
     }
 
@@ -320,6 +327,10 @@ impl AttitudeFilter {
                     .is_some_and(|t0| t_s - t0 <= self.aided.gnss_timeout_s);
                 if !self.gnss_aided {
                     if let Some(f) = f_mean_body {
+                        let f = match self.airspeed_aid_m_s {
+                            Some(v) => f - w_body.cross(&Vector3::new(v, 0.0, 0.0)),
+                            None => *f,
+                        };
                         let dev = (f.norm() - GRAVITY_M_S2).abs() / GRAVITY_M_S2;
                         let w = (1.0 - dev / self.aided.gravity_gate).clamp(0.0, 1.0);
                         let e = tilt_error(&(self.q * f), &up);
@@ -406,5 +417,33 @@ mod tests {
         let e = tilt_error(&est, &r);
         let turned = UnitQuaternion::from_scaled_axis(e * 0.5) * est;
         assert!(turned.x.abs() < est.x.abs());
+    }
+
+    /// A coordinated 15° banked turn at 20 m/s, nose north, the estimate
+    /// right: the plain gravity fallback pulls it toward the level (the
+    /// accelerometer also reads the centripetal acceleration), the
+    /// airspeed-aided one leaves it where it is.
+    #[test]
+    fn the_airspeed_aided_fallback_holds_a_right_attitude_in_a_turn() {
+        let (v, bank) = (20.0, 15.0_f64.to_radians());
+        let omega = GRAVITY_M_S2 * bank.tan() / v;
+        let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), bank);
+        let f_ned = Vector3::new(0.0, omega * v, -GRAVITY_M_S2);
+        let f_body = q.inverse_transform_vector(&f_ned);
+        let w_body = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, omega));
+        let moved = |aid: Option<f64>| {
+            let mut a = AttitudeFilter::new(
+                AttitudeFilterKind::Aided,
+                &PaperParams::default(),
+                &AidedParams::default(),
+                &Vector3::new(25.5, 0.5, 36.5),
+                q,
+            );
+            a.airspeed_aid_m_s = aid;
+            a.correct(0.01, 0.01, Some(&f_body), None, None, &w_body);
+            a.q.angle_to(&q)
+        };
+        assert!(moved(None) > 1e-4, "{}", moved(None));
+        assert!(moved(Some(v)) < 1e-12, "{}", moved(Some(v)));
     }
 }
