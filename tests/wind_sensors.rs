@@ -123,8 +123,14 @@ fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_within_5_m_of_the_pad() {
 }
 
 #[test]
-#[ignore = "issue 20 target, 11/16 today (2 tip-overs at touch-down, 3 transitions timed out wing-borne: the 0.5 s level window; on the true state 13/16)"]
 fn cycle_on_sensors_in_8_m_s_moderate_turbulence_mostly_lands_without_a_crash() {
+    // 15 of 16, none crashed. Before the wind laws' transition backstop
+    // (`transition_max_wingborne_s`) 13: two transitions flew wing-borne
+    // to the 30 s phase limit, γ from the ground velocity swinging ±30-60°
+    // in a gusting headwind. The one left: the health monitor declares
+    // the pitot blocked in a long gust (a false alarm), the synthetic
+    // airspeed reads 15 m/s at a true 10, and the back-transition brakes
+    // from there and never settles.
     let all = sixteen(8.0, "moderate", false);
     let good: Vec<&Landed> = all
         .iter()

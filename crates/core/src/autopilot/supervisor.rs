@@ -189,18 +189,20 @@ impl Supervisor {
     }
 
     /// The transition takes over (a landing given up for it), started at
-    /// the applied command and the estimate `est`; an error when there
+    /// the applied command and the estimate `est`, with the wind laws'
+    /// completion backstop when `wind` has them on; an error when there
     /// are no fixed-wing gains (nothing changes then).
     pub fn begin_transition(
         &mut self,
         af: &Airframe,
         params: &TransitionParams,
+        wind: &WindParams,
         ts: f64,
         est: &Estimate,
     ) -> Result<(), GainsError> {
         let gains = self.fw_gains.clone()?;
         self.take_cascade_back();
-        let mut tc = TransitionController::new(af, params, &gains, ts);
+        let mut tc = TransitionController::new(af, params, &gains, ts).with_wind(wind);
         tc.start(&unmix(&self.applied), est);
         self.active = Active::Transition(Box::new(tc));
         Ok(())
@@ -341,9 +343,9 @@ mod tests {
         let mut s = supervisor(Err(failed()));
         let af = Airframe::default();
         let e = at_rest(30.0, false);
-        let tp = TransitionParams::default();
-        assert_eq!(s.begin_transition(&af, &tp, TS, &e), Err(failed()));
-        let (bp, wind) = (BackTransitionParams::default(), WindParams::default());
+        let (tp, wind) = (TransitionParams::default(), WindParams::default());
+        assert_eq!(s.begin_transition(&af, &tp, &wind, TS, &e), Err(failed()));
+        let bp = BackTransitionParams::default();
         assert!(s.begin_back_transition(&af, &bp, &wind, TS, &e).is_err());
         assert!(s.rotor_borne() && !s.fixed_wing());
     }
@@ -354,8 +356,14 @@ mod tests {
         let af = Airframe::default();
         s.begin_landing(&LandingParams::default(), &af, TS);
         let e = at_rest(30.0, false);
-        s.begin_transition(&af, &TransitionParams::default(), TS, &e)
-            .expect("tuned wing gains");
+        s.begin_transition(
+            &af,
+            &TransitionParams::default(),
+            &WindParams::default(),
+            TS,
+            &e,
+        )
+        .expect("tuned wing gains");
         assert!(!s.rotor_borne() && !s.landing());
         assert!(s.finish_transition());
         assert!(s.fixed_wing());

@@ -32,8 +32,21 @@
 //! held continuously for `hold_s` (0.5 s) — with PitchUp, while the
 //! fixed-wing controller is flying. "Level flight" is reached at the start
 //! of that window.
+//!
+//! With the wind laws on ([`TransitionController::with_wind`]) a backstop
+//! follows: after `transition_max_wingborne_s` (5 s) of fixed-wing loops
+//! without that window, the transition is done at the first step with a
+//! valid airspeed at or above the hand-over speed and |θ|, |φ| within
+//! `max_pitch_deg` (no γ, no hold). Measured on sensors in 8 m/s and
+//! moderate turbulence: γ, taken from the ground velocity, swings ±30-60°
+//! when a gusting headwind leaves 1-2 m/s of ground speed at 15 m/s of
+//! airspeed, and the roll ±25° as the course loop chases that slow ground
+//! track, so 2 of 16 cycles flew wing-borne to the 30 s phase limit. The
+//! loops flying after the transition are the ones flying now, so the
+//! backstop only ends the phase; `level_at_s` stays the strict window's.
 
 use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
+use crate::autopilot::wind_laws::WindParams;
 use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
@@ -201,6 +214,10 @@ pub struct TransitionController {
     pitch: PitchRamp,
     level: Dwell,
     u_prev: Virtual,
+    /// The wind laws' backstop (s of fixed-wing loops), `None` without them.
+    backstop_s: Option<f64>,
+    /// When the fixed-wing loops took over (s from the start).
+    wingborne_at: Option<f64>,
 }
 
 impl TransitionController {
@@ -234,7 +251,18 @@ impl TransitionController {
             pitch: PitchRamp::default(),
             level: Dwell::default(),
             u_prev: Virtual::default(),
+            backstop_s: None,
+            wingborne_at: None,
         }
+    }
+
+    /// The wind-aware autopilot's completion backstop (see the module
+    /// doc); nothing changes when the wind laws are off.
+    pub fn with_wind(mut self, p: &WindParams) -> Self {
+        if p.enabled {
+            self.backstop_s = Some(p.transition_max_wingborne_s);
+        }
+        self
     }
 
     /// Where the transition is.
@@ -329,6 +357,7 @@ impl TransitionController {
                 m,
             );
             self.phase = TransitionPhase::FixedWing;
+            self.wingborne_at = Some(self.t);
         }
         u
     }
@@ -344,9 +373,11 @@ impl Controller for TransitionController {
         self.level.reset();
         self.pitch.reset();
         self.hold.reset();
+        self.wingborne_at = None;
         match self.params.strategy {
             Strategy::Paper => {
                 self.phase = TransitionPhase::FixedWing;
+                self.wingborne_at = Some(0.0);
                 // Integrators of the fixed-wing loops as the paper's: the
                 // altitude/pitch ones at the measured attitude, the throttle held.
                 self.fw.preload(u_now, m);
@@ -410,6 +441,19 @@ impl Controller for TransitionController {
         if self.phase != TransitionPhase::Done && self.level.held(level, self.t, p.hold_s) {
             self.phase = TransitionPhase::Done;
             self.fw.set_throttle_override(None);
+        }
+        if let (TransitionPhase::FixedWing, Some(limit), Some(t0)) =
+            (self.phase, self.backstop_s, self.wingborne_at)
+        {
+            if self.t - t0 >= limit - 1e-9
+                && m.airspeed_valid
+                && m.airspeed_m_s >= p.handover_airspeed_m_s
+                && e.pitch.abs() < max_att
+                && e.roll.abs() < max_att
+            {
+                self.phase = TransitionPhase::Done;
+                self.fw.set_throttle_override(None);
+            }
         }
         log.level = level;
         log.phase = self.phase;

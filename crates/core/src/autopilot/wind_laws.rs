@@ -71,6 +71,13 @@ pub struct WindParams {
     pub back_transition_max_brake_s: f64,
     /// The backstop's ground-speed bound (m/s).
     pub back_transition_backstop_speed_m_s: f64,
+    /// Transition backstop: after the fixed-wing loops have flown this
+    /// long (s) without the level window holding, the transition is done
+    /// at the first step wing-borne (valid airspeed at or above the
+    /// hand-over speed) with |θ|, |φ| within the level limits. Moderate
+    /// turbulence can deny the 0.5 s window for the whole 30 s phase
+    /// limit; the same loops fly on after, so only the label changes.
+    pub transition_max_wingborne_s: f64,
 }
 
 impl Default for WindParams {
@@ -90,6 +97,7 @@ impl Default for WindParams {
             estimated_height_margin_m: 0.5,
             back_transition_max_brake_s: 10.0,
             back_transition_backstop_speed_m_s: 6.0,
+            transition_max_wingborne_s: 5.0,
         }
     }
 }
@@ -98,7 +106,8 @@ impl Validate for WindParams {
     fn validate(&self, path: &str, out: &mut Problems) {
         crate::check_fields!(out, path, self;
             positive[observer_tau_s, weathervane_max_rate_deg_s, max_lean_deg, thrust_margin,
-                back_transition_max_brake_s, back_transition_backstop_speed_m_s],
+                back_transition_max_brake_s, back_transition_backstop_speed_m_s,
+                transition_max_wingborne_s],
             non_negative[weathervane_gain_per_s, weathervane_dead_zone_deg,
                 weathervane_min_height_m, touchdown_height_m, estimated_height_margin_m],
         );

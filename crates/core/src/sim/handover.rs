@@ -209,9 +209,13 @@ impl Simulation {
             ..base
         };
         let m = self.estimate_now();
-        let started =
-            self.supervisor
-                .begin_transition(&self.mission.design_airframe, &params, self.ts, &m);
+        let started = self.supervisor.begin_transition(
+            &self.mission.design_airframe,
+            &params,
+            &self.mission.wind_control,
+            self.ts,
+            &m,
+        );
         if let Err(e) = started {
             self.no_wing_gains("transition", &e);
             return;
