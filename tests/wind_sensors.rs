@@ -114,7 +114,7 @@ fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_softly_every_time() {
 }
 
 #[test]
-#[ignore = "issue 20 target, 14/16 today (5.2 and 5.7 m off): the landing's position waits for RTK (branch wsen)"]
+#[ignore = "issue 20 target, 14/16 (5.8 and 5.5 m off): the default GNSS's error (estimate 2.6-5.0 m from the truth at the end; the estimated position 0.2-1.9 m from the pad)"]
 fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_within_5_m_of_the_pad() {
     for l in sixteen(8.0, "light", false) {
         assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
