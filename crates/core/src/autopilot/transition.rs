@@ -747,6 +747,61 @@ mod tests {
         assert!(o.alt_loss > 100.0 && o.done_at.is_none(), "{o:?}");
     }
 
+    /// The wind laws' backstop: with a γ limit no flight meets the level
+    /// window never holds; without the laws the transition never ends,
+    /// with them it ends 5 s after the hand-over to the fixed-wing loops
+    /// (calm air: the attitude is level then).
+    #[test]
+    fn with_the_wind_laws_a_window_that_never_holds_ends_at_the_backstop() {
+        let af = Airframe::default();
+        let gains = FixedWingGains::tuned(&af).unwrap();
+        let params = TransitionParams {
+            max_gamma_deg: 1e-9,
+            ..Default::default()
+        };
+        let fly = |wind: &WindParams| {
+            let hover = Actuators::hover(&af);
+            let state = State {
+                p_ned: Vector3::new(0.0, 0.0, -200.0),
+                v_body: Vector3::zeros(),
+                q: quat_from_vertical(VerticalEuler::default()).into_inner(),
+                w_body: Vector3::zeros(),
+            };
+            let mut plant = Plant::new(af.clone(), state, false, hover);
+            let mut tc = TransitionController::new(&af, &params, &gains, 0.02).with_wind(wind);
+            tc.start(&unmix(&hover), &Estimate::of_plant(&plant));
+            let refs = Refs {
+                fw: FwRefs {
+                    altitude_m: 200.0,
+                    airspeed_m_s: 15.0,
+                    bearing_rad: 0.0,
+                },
+                ..Default::default()
+            };
+            let (mut handover, mut done) = (None, None);
+            for k in 0..periods(12.0) {
+                let t = k as f64 * 0.02;
+                let step = tc.update(&refs, &Estimate::of_plant(&plant));
+                if handover.is_none() && tc.phase() == TransitionPhase::FixedWing {
+                    handover = Some(t);
+                }
+                if step.done && done.is_none() {
+                    done = Some(t);
+                }
+                fly_period(&mut plant, &step.u, t);
+            }
+            (handover, done)
+        };
+        let off = fly(&WindParams {
+            enabled: false,
+            ..Default::default()
+        });
+        assert!(off.0.is_some() && off.1.is_none(), "{off:?}");
+        let (handover, done) = fly(&WindParams::default());
+        let (h, d) = (handover.unwrap(), done.expect("the backstop ends it"));
+        assert!((d - h - 5.0).abs() < 0.021, "hand-over {h} s, done {d} s");
+    }
+
     #[test]
     fn params_round_trip_validate_and_reject_unknown_keys() {
         crate::params::test_support::assert_table_round_trips::<TransitionParams>();
