@@ -33,8 +33,8 @@
 //! fixed-wing controller is flying. "Level flight" is reached at the start
 //! of that window.
 //!
-//! With the wind laws on ([`TransitionController::with_wind`]) a backstop
-//! follows: after `transition_max_wingborne_s` (5 s) of fixed-wing loops
+//! With the wind laws on ([`TransitionController::with_wind`]) PitchUp has
+//! a backstop (the paper's recipe is flown as the paper flew it): after `transition_max_wingborne_s` (5 s) of fixed-wing loops
 //! without that window, the transition is done at the first step with a
 //! valid airspeed at or above the hand-over speed and |θ|, |φ| within
 //! `max_pitch_deg` (no γ, no hold). Measured on sensors in 8 m/s and
@@ -216,7 +216,7 @@ pub struct TransitionController {
     u_prev: Virtual,
     /// The wind laws' backstop (s of fixed-wing loops), `None` without them.
     backstop_s: Option<f64>,
-    /// When the fixed-wing loops took over (s from the start).
+    /// When PitchUp handed over to the fixed-wing loops (s from the start).
     wingborne_at: Option<f64>,
 }
 
@@ -377,7 +377,6 @@ impl Controller for TransitionController {
         match self.params.strategy {
             Strategy::Paper => {
                 self.phase = TransitionPhase::FixedWing;
-                self.wingborne_at = Some(0.0);
                 // Integrators of the fixed-wing loops as the paper's: the
                 // altitude/pitch ones at the measured attitude, the throttle held.
                 self.fw.preload(u_now, m);

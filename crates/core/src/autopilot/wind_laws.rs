@@ -71,7 +71,7 @@ pub struct WindParams {
     pub back_transition_max_brake_s: f64,
     /// The backstop's ground-speed bound (m/s).
     pub back_transition_backstop_speed_m_s: f64,
-    /// Transition backstop: after the fixed-wing loops have flown this
+    /// Transition backstop (PitchUp): after the fixed-wing loops have flown this
     /// long (s) without the level window holding, the transition is done
     /// at the first step wing-borne (valid airspeed at or above the
     /// hand-over speed) with |θ|, |φ| within the level limits. Moderate
