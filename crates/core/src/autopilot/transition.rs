@@ -32,8 +32,21 @@
 //! held continuously for `hold_s` (0.5 s) — with PitchUp, while the
 //! fixed-wing controller is flying. "Level flight" is reached at the start
 //! of that window.
+//!
+//! With the wind laws on ([`TransitionController::with_wind`]) PitchUp has
+//! a backstop (the paper's recipe is flown as the paper flew it): after `transition_max_wingborne_s` (5 s) of fixed-wing loops
+//! without that window, the transition is done at the first step with a
+//! valid airspeed at or above the hand-over speed and |θ|, |φ| within
+//! `max_pitch_deg` (no γ, no hold). Measured on sensors in 8 m/s and
+//! moderate turbulence: γ, taken from the ground velocity, swings ±30-60°
+//! when a gusting headwind leaves 1-2 m/s of ground speed at 15 m/s of
+//! airspeed, and the roll ±25° as the course loop chases that slow ground
+//! track, so 2 of 16 cycles flew wing-borne to the 30 s phase limit. The
+//! loops flying after the transition are the ones flying now, so the
+//! backstop only ends the phase; `level_at_s` stays the strict window's.
 
 use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
+use crate::autopilot::wind_laws::WindParams;
 use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::{Dwell, PitchRamp};
 use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
@@ -201,6 +214,10 @@ pub struct TransitionController {
     pitch: PitchRamp,
     level: Dwell,
     u_prev: Virtual,
+    /// The wind laws' backstop (s of fixed-wing loops), `None` without them.
+    backstop_s: Option<f64>,
+    /// When PitchUp handed over to the fixed-wing loops (s from the start).
+    wingborne_at: Option<f64>,
 }
 
 impl TransitionController {
@@ -234,7 +251,18 @@ impl TransitionController {
             pitch: PitchRamp::default(),
             level: Dwell::default(),
             u_prev: Virtual::default(),
+            backstop_s: None,
+            wingborne_at: None,
         }
+    }
+
+    /// The wind-aware autopilot's completion backstop (see the module
+    /// doc); nothing changes when the wind laws are off.
+    pub fn with_wind(mut self, p: &WindParams) -> Self {
+        if p.enabled {
+            self.backstop_s = Some(p.transition_max_wingborne_s);
+        }
+        self
     }
 
     /// Where the transition is.
@@ -329,6 +357,7 @@ impl TransitionController {
                 m,
             );
             self.phase = TransitionPhase::FixedWing;
+            self.wingborne_at = Some(self.t);
         }
         u
     }
@@ -344,6 +373,7 @@ impl Controller for TransitionController {
         self.level.reset();
         self.pitch.reset();
         self.hold.reset();
+        self.wingborne_at = None;
         match self.params.strategy {
             Strategy::Paper => {
                 self.phase = TransitionPhase::FixedWing;
@@ -410,6 +440,19 @@ impl Controller for TransitionController {
         if self.phase != TransitionPhase::Done && self.level.held(level, self.t, p.hold_s) {
             self.phase = TransitionPhase::Done;
             self.fw.set_throttle_override(None);
+        }
+        if let (TransitionPhase::FixedWing, Some(limit), Some(t0)) =
+            (self.phase, self.backstop_s, self.wingborne_at)
+        {
+            if self.t - t0 >= limit - 1e-9
+                && m.airspeed_valid
+                && m.airspeed_m_s >= p.handover_airspeed_m_s
+                && e.pitch.abs() < max_att
+                && e.roll.abs() < max_att
+            {
+                self.phase = TransitionPhase::Done;
+                self.fw.set_throttle_override(None);
+            }
         }
         log.level = level;
         log.phase = self.phase;
@@ -701,6 +744,61 @@ mod tests {
         assert!((o.final_alpha.to_degrees() - 97.0).abs() < 10.0, "{o:?}");
         assert!((o.final_sink - 5.7).abs() < 1.0, "{o:?}");
         assert!(o.alt_loss > 100.0 && o.done_at.is_none(), "{o:?}");
+    }
+
+    /// The wind laws' backstop: with a γ limit no flight meets the level
+    /// window never holds; without the laws the transition never ends,
+    /// with them it ends 5 s after the hand-over to the fixed-wing loops
+    /// (calm air: the attitude is level then).
+    #[test]
+    fn with_the_wind_laws_a_window_that_never_holds_ends_at_the_backstop() {
+        let af = Airframe::default();
+        let gains = FixedWingGains::tuned(&af).unwrap();
+        let params = TransitionParams {
+            max_gamma_deg: 1e-9,
+            ..Default::default()
+        };
+        let fly = |wind: &WindParams| {
+            let hover = Actuators::hover(&af);
+            let state = State {
+                p_ned: Vector3::new(0.0, 0.0, -200.0),
+                v_body: Vector3::zeros(),
+                q: quat_from_vertical(VerticalEuler::default()).into_inner(),
+                w_body: Vector3::zeros(),
+            };
+            let mut plant = Plant::new(af.clone(), state, false, hover);
+            let mut tc = TransitionController::new(&af, &params, &gains, 0.02).with_wind(wind);
+            tc.start(&unmix(&hover), &Estimate::of_plant(&plant));
+            let refs = Refs {
+                fw: FwRefs {
+                    altitude_m: 200.0,
+                    airspeed_m_s: 15.0,
+                    bearing_rad: 0.0,
+                },
+                ..Default::default()
+            };
+            let (mut handover, mut done) = (None, None);
+            for k in 0..periods(12.0) {
+                let t = k as f64 * 0.02;
+                let step = tc.update(&refs, &Estimate::of_plant(&plant));
+                if handover.is_none() && tc.phase() == TransitionPhase::FixedWing {
+                    handover = Some(t);
+                }
+                if step.done && done.is_none() {
+                    done = Some(t);
+                }
+                fly_period(&mut plant, &step.u, t);
+            }
+            (handover, done)
+        };
+        let off = fly(&WindParams {
+            enabled: false,
+            ..Default::default()
+        });
+        assert!(off.0.is_some() && off.1.is_none(), "{off:?}");
+        let (handover, done) = fly(&WindParams::default());
+        let (h, d) = (handover.unwrap(), done.expect("the backstop ends it"));
+        assert!((d - h - 5.0).abs() < 0.021, "hand-over {h} s, done {d} s");
     }
 
     #[test]
