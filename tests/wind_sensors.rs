@@ -56,14 +56,23 @@ struct Landed {
     /// Touch-down speed (m/s), distance from the pad at the end (m).
     td: f64,
     off: f64,
+    /// Distance of the autopilot's own position estimate from the pad at
+    /// the end (m): where it believes it landed.
+    est_off: f64,
     /// The fixed-wing square was flown to its end (no post-transition dive).
     square_done: bool,
 }
 
 fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool) -> Landed {
     let Flight { samples, report: r } = fly_to_end(cycle(speed, from, level, seed, rtk));
-    let p = samples.last().unwrap().state.p_ned;
+    let last = samples.last().unwrap();
+    let p = last.state.p_ned;
+    let est_off = last
+        .sensed
+        .as_ref()
+        .map_or(f64::INFINITY, |e| e.p_ned.xy().norm());
     Landed {
+        est_off,
         what: format!("{speed} m/s from {from}°, {level}, seed {seed}, rtk {rtk}"),
         outcome: r.outcome,
         crashed: r.crash.is_some(),
@@ -108,8 +117,15 @@ fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_softly_every_time() {
         assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
         assert!(!l.crashed, "{}", l.what);
         assert!(l.td <= 1.5, "{}: touch-down at {} m/s", l.what, l.td);
-        // The default GNSS's position: 14 of 16 within 5 m, the worst 5.7 m.
-        assert!(l.off <= 6.5, "{}: {} m from the pad", l.what, l.off);
+        // Where the autopilot believes it landed: the pad within the 3 m
+        // the same cycles meet on the true state (tests/wind.rs). The true
+        // miss adds the receiver's own error (the 5 m test below).
+        assert!(
+            l.est_off <= 3.0,
+            "{}: landed {} m from the pad by its own estimate",
+            l.what,
+            l.est_off
+        );
     }
 }
 
