@@ -556,7 +556,9 @@ fn a_live_viewer_gets_every_sample_at_8x() {
         err.contains("live viewer: 0 samples dropped before logging, 0 chunks (0 rows) dropped"),
         "{err}"
     );
-    std::thread::sleep(Duration::from_millis(500));
+    // The stand-in viewer writes what it received after the sender has
+    // gone: give it time on a loaded machine (500 ms once left 15 rows out).
+    std::thread::sleep(Duration::from_secs(3));
     proxy.interrupt();
     let s = summary(&received);
     assert_eq!(
