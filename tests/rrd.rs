@@ -478,6 +478,25 @@ impl Proxy {
     }
 }
 
+/// Waits until `path` has not changed size for 2 s (at least 3 s in all,
+/// at most 30 s): a loaded machine can take seconds to write what arrived.
+fn wait_until_settled(path: &Path) {
+    let size = || std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    let start = Instant::now();
+    let (mut last, mut since) = (size(), Instant::now());
+    while start.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(100));
+        let now = size();
+        if now != last {
+            (last, since) = (now, Instant::now());
+        } else if since.elapsed() >= Duration::from_secs(2)
+            && start.elapsed() >= Duration::from_secs(3)
+        {
+            return;
+        }
+    }
+}
+
 impl Drop for Proxy {
     fn drop(&mut self) {
         self.stop();
@@ -558,7 +577,7 @@ fn a_live_viewer_gets_every_sample_at_8x() {
     );
     // The stand-in viewer writes what it received after the sender has
     // gone: give it time on a loaded machine (500 ms once left 15 rows out).
-    std::thread::sleep(Duration::from_secs(3));
+    wait_until_settled(&received);
     proxy.interrupt();
     let s = summary(&received);
     assert_eq!(
