@@ -161,10 +161,13 @@ fn cycle_on_sensors_in_8_m_s_moderate_turbulence_mostly_lands_without_a_crash() 
 }
 
 #[test]
-#[ignore = "issue 20 target, 15/16 today (from 180°, seed 1: 2.19 m, drifted 2.3 m in the last 1.5 s of the descent, leaning at the 20° touch-down cap); the other 15 land 0.10-1.86 m off"]
 fn cycle_on_rtk_in_8_m_s_light_turbulence_lands_within_2_m_of_the_pad() {
     // With the position known to centimetres the landing's miss is what
-    // the gusts leave of the position hold near the ground.
+    // the gusts leave of the position hold near the ground: 0.05-1.41 m
+    // (seeds 1-8: at most 1.41 m). Before the landing's final descent on
+    // the rangefinder (the weathervane on to 0.15 m, 1 m/s over the last
+    // 0.5 m) 15 of 16: 2.19 m from 180°, seed 1, a 2.3 m drift downwind in
+    // the last 1.5 s at the 20° touch-down lean cap.
     let all = sixteen(8.0, "light", true);
     let misses: Vec<String> = all
         .iter()

@@ -251,6 +251,12 @@ impl VtolController {
         self.wind.as_ref()
     }
 
+    /// The wind laws' state, if on, to change their settings in flight
+    /// (the landing's weathervane floor on a rangefinder reading).
+    pub fn wind_mut(&mut self) -> Option<&mut WindHover> {
+        self.wind.as_mut()
+    }
+
     /// Starts the aero-force estimate at `f_ned` (N), e.g. at a hand-over.
     pub fn preload_wind_force(&mut self, f_ned: Vector3<f64>) {
         if let Some(w) = &mut self.wind {
