@@ -130,7 +130,7 @@ fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_softly_every_time() {
 }
 
 #[test]
-#[ignore = "issue 20 target, 14/16 (5.8 and 5.5 m off): the default GNSS's error (estimate 2.6-5.0 m from the truth at the end; the estimated position 0.2-1.9 m from the pad)"]
+#[ignore = "issue 20 target, 13/16 (5.52, 5.28, 5.01 m off): the default GNSS's own error (the estimate 2.5-4.95 m from the truth at touch-down, 4.2-4.35 m in those three; the estimated position 0.13-1.40 m from the pad); docs/wind-laws.md, On sensors"]
 fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_within_5_m_of_the_pad() {
     for l in sixteen(8.0, "light", false) {
         assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);

@@ -361,6 +361,7 @@ mod tests {
     use super::*;
     use crate::aerodynamics::AeroState;
     use crate::autopilot::vtol::{VtolGains, VtolRefs};
+    use crate::autopilot::wind_laws::WindParams;
     use crate::control::Virtual;
     use crate::dynamics::State;
     use crate::frames::q_nose_down;
@@ -525,6 +526,67 @@ mod tests {
             fly(&mut c, &hold_at(1.0), &estimate(1.0, 0.0, false), 100),
             None
         );
+    }
+
+    /// A landing controller on the tuned cascade with the wind laws.
+    fn controller_in_wind() -> LandingController {
+        let af = Airframe::default();
+        let mut vtol =
+            VtolController::new(&VtolGains::tuned(&af), TS).with_wind(&WindParams::default(), &af);
+        vtol.preload_collective(-af.hover_throttle());
+        let p = LandingParams {
+            contact_switch: false,
+            ..Default::default()
+        };
+        LandingController::take_over(vtol, &p, &af, TS)
+    }
+
+    /// `estimate(h, vz, false)` with the rangefinder's reading or without.
+    fn ranged(h: f64, vz: f64, reading: bool) -> Estimate {
+        Estimate {
+            height_ranged: reading,
+            ..estimate(h, vz, false)
+        }
+    }
+
+    #[test]
+    fn the_final_descent_flies_its_rate_on_a_rangefinder_reading_only() {
+        let p = LandingParams::default();
+        // The descent's reference 1.3 m below the aircraft at 0.3 m: the
+        // altitude loop alone would ask 1.2 /s × 1.3 m + 0.8 m/s.
+        let vz_ref =
+            |c: &mut LandingController, e: &Estimate| step(c, &descending(), e).2.vtol.vz_ref;
+        let by_phase = 1.2 * 1.3 + 0.8;
+        let mut c = controller_in_wind();
+        assert!((vz_ref(&mut c, &ranged(0.3, 0.8, true)) - p.final_descent_m_s).abs() < 1e-12);
+        // Above `final_height_m`, on the navigation altitude, or without
+        // the wind laws: the phase's descent.
+        let mut c = controller_in_wind();
+        let above = ranged(p.final_height_m + 0.2, 0.8, true);
+        let by_phase_above = 1.2 * (1.2 + p.final_height_m) + 0.8;
+        assert!((vz_ref(&mut c, &above) - by_phase_above).abs() < 1e-9);
+        let mut c = controller_in_wind();
+        assert!((vz_ref(&mut c, &ranged(0.3, 0.8, false)) - by_phase).abs() < 1e-9);
+        let mut c = controller(false);
+        assert!((vz_ref(&mut c, &ranged(0.3, 0.8, true)) - by_phase).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_weathervane_floor_follows_the_reading_and_is_handed_back() {
+        let floor =
+            |c: &LandingController| c.cascade().wind().unwrap().params.weathervane_min_height_m;
+        let own = WindParams::default().weathervane_min_height_m;
+        let mut c = controller_in_wind();
+        step(&mut c, &descending(), &ranged(3.0, 0.8, true));
+        assert_eq!(
+            floor(&c),
+            LandingParams::default().ranged_weathervane_min_height_m
+        );
+        step(&mut c, &descending(), &ranged(3.0, 0.8, false));
+        assert_eq!(floor(&c), own);
+        step(&mut c, &descending(), &ranged(3.0, 0.8, true));
+        let cascade = c.into_cascade();
+        assert_eq!(cascade.wind().unwrap().params.weathervane_min_height_m, own);
     }
 
     #[test]
