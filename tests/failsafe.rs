@@ -143,6 +143,81 @@ fn a_blocked_pitot_mid_cruise_is_found_frozen_and_flown_on_a_synthetic_airspeed(
     }
 }
 
+/// The cycle with its duration cap at `cap_s` (the flights below end
+/// 20 s after their fault).
+fn capped(seed: u64, cap_s: f64, extra: &str) -> Mission {
+    let text = cycle_text(seed, extra);
+    assert!(text.contains("duration = 600"), "the cycle's cap moved");
+    common::mission_str(&text.replace("duration = 600", &format!("duration = {cap_s}")))
+}
+
+#[test]
+fn a_5_m_baro_step_in_hover_or_cruise_is_taken_off_at_once_and_the_height_stays() {
+    // Hover at 32 s, cruise at 100 s; each against the same flight
+    // without the fault, identical up to the step.
+    let missions: Vec<Mission> = [32.0, 100.0]
+        .into_iter()
+        .flat_map(|t0| {
+            [
+                capped(1, t0 + 20.0, ""),
+                capped(1, t0 + 20.0, &fault(t0, "baro_step", "value = 5.0")),
+            ]
+        })
+        .collect();
+    let flights: Vec<Flight> = thread::scope(|s| {
+        let hs: Vec<_> = missions
+            .into_iter()
+            .map(|m| s.spawn(move || fly(m)))
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (pair, t0) in flights.chunks(2).zip([32.0, 100.0]) {
+        let (clean, faulty) = (&pair[0], &pair[1]);
+        let d = detections(faulty);
+        assert_eq!(d.len(), 1, "{t0}: {d:?}");
+        let (t, what, _, value, fs, _) = d[0];
+        assert_eq!((what, fs), (Detected::BaroStep, Failsafe::Rebias), "{t0}");
+        // The first baro sample of the step (50 Hz).
+        assert!(t >= t0 && t - t0 <= 0.05, "{t0}: {t}");
+        assert!((value.unwrap() - 5.0).abs() < 0.5, "{t0}: {value:?}");
+        // The true height over the 20 s after the step: within 0.5 m of
+        // the flight without it (unrebiased, the loop would fly 5 m lower).
+        let worst = clean
+            .samples
+            .iter()
+            .zip(&faulty.samples)
+            .filter(|(a, _)| a.t >= t0)
+            .map(|(a, b)| (a.state.p_ned.z - b.state.p_ned.z).abs())
+            .fold(0.0, f64::max);
+        assert!(worst <= 0.5, "{t0}: the height moved {worst:.3} m");
+        assert!(faulty.samples.last().unwrap().t >= t0 + 19.9);
+    }
+}
+
+#[test]
+fn gnss_lost_in_the_landing_lands_where_it_is() {
+    // Seed 1 is landing at 245 s; seed 2 still in the hover over the pad,
+    // which holds until the fixes return. Before the tilt was held on the
+    // gyros seed 1 followed its own lean for the wind off to 251 m.
+    for (seed, f) in
+        [1, 2]
+            .into_iter()
+            .zip(both_seeds(&fault(245.0, "gnss_loss", "duration_s = 30.0")))
+    {
+        let d = detections(&f);
+        let (t, what, _, _, fs, _) = d[0];
+        assert_eq!((what, fs), (Detected::GnssLost, Failsafe::HoldOnBaro));
+        assert!((245.0..=246.2).contains(&t), "{t}");
+        assert_eq!(f.report.outcome, Outcome::Completed, "seed {seed}");
+        let last = f.samples.last().unwrap();
+        let off = last.state.p_ned.xy().norm();
+        // Measured 17.3 / 3.3 m: the drift a held attitude leaves in 20 s
+        // of light turbulence without a position.
+        assert!(off < 20.0, "seed {seed}: landed {off:.1} m from the pad");
+        assert!(last.on_ground, "seed {seed}");
+    }
+}
+
 #[test]
 fn a_motor_at_70_percent_from_the_hover_or_the_cruise_is_measured_and_compensated() {
     for (t0, side, within) in [(35.0, "right", 6.0), (100.0, "left", 4.0)] {
@@ -252,10 +327,11 @@ fn a_baro_step_and_a_servo_offset_in_cruise_are_reported() {
             .collect();
         hs.into_iter().map(|h| h.join().unwrap()).collect()
     });
-    let (t, what, _, value, _, _) = detections(&flights[0])[0];
-    assert_eq!(what, Detected::BaroStep);
-    assert!(t > 100.0 && t - 100.0 <= 15.0, "{t}");
-    assert!((value.unwrap() - 8.0).abs() < 3.0, "{value:?}");
+    let (t, what, _, value, fs, _) = detections(&flights[0])[0];
+    assert_eq!((what, fs), (Detected::BaroStep, Failsafe::Rebias));
+    // At the step's first sample (50 Hz), the jump as the sample shows it.
+    assert!(t >= 100.0 && t - 100.0 <= 0.05, "{t}");
+    assert!((value.unwrap() - 8.0).abs() < 0.5, "{value:?}");
     completed_on_the_pad(&flights[0], "baro");
     let (t, what, _, value, fs, _) = detections(&flights[1])[0];
     assert_eq!((what, fs), (Detected::ServoFault, Failsafe::FlyOn));

@@ -18,7 +18,8 @@ pub enum Detected {
     PitotBlocked,
     /// The field's heading disagrees with the gyro-propagated heading.
     MagDisturbance,
-    /// The baro altitude jumped against the GNSS altitude.
+    /// The baro altitude jumped (against its own last sample and the
+    /// vertical speed, or slowly against the GNSS altitude).
     BaroStep,
     /// A rotor gives less thrust than commanded.
     WeakMotor,
@@ -62,6 +63,8 @@ pub enum Failsafe {
     SyntheticAirspeed,
     /// The magnetometer is not fused; heading on the gyros (and GNSS).
     MagIgnored,
+    /// The sensor's step is taken off its later readings.
+    Rebias,
     /// The weak rotor's command is scaled up by the missing fraction; the
     /// mission goes on.
     Compensate,
@@ -85,6 +88,7 @@ impl Failsafe {
             Failsafe::Land => "land",
             Failsafe::SyntheticAirspeed => "synthetic_airspeed",
             Failsafe::MagIgnored => "mag_ignored",
+            Failsafe::Rebias => "rebias",
             Failsafe::Compensate => "compensate",
             Failsafe::CompensateAndLand => "compensate_and_land",
             Failsafe::CutMotors => "cut_motors",

@@ -59,16 +59,25 @@ pub struct FailsafeParams {
     pub pitot_innovation_m_s: f64,
     /// ... integrated for this long (s): the pitot disagrees.
     pub pitot_innovation_s: f64,
+    /// The pitot gate widens to this many RMS of the innovation seen while
+    /// the pitot agreed, when that is more (turbulence: the innovation is
+    /// the gust along the path).
+    pub pitot_innovation_sigmas: f64,
     /// Time constant of the autopilot's own wind estimate from the pitot
     /// and the ground velocity, while both are trusted (s).
     pub wind_tau_s: f64,
-    /// |heading of the field − gyro-propagated heading| beyond this (°) ...
+    /// Angle between the measured field and the one expected through the
+    /// gyro-propagated attitude beyond this (°; a 30° heading disturbance
+    /// at 55° inclination is 17°) ...
     pub mag_innovation_deg: f64,
     /// ... for this long (s): magnetic disturbance.
     pub mag_persist_s: f64,
     /// How fast the gyro-propagated reference follows the estimator (s).
     pub mag_reference_tau_s: f64,
-    /// |baro step against the GNSS altitude| beyond this (m) ...
+    /// A jump between two baro samples the estimated vertical speed does
+    /// not explain beyond this (m): a step, taken off the later samples.
+    pub baro_jump_m: f64,
+    /// |baro offset against the GNSS altitude| beyond this (m) ...
     pub baro_step_m: f64,
     /// ... for this long (s): baro step.
     pub baro_persist_s: f64,
@@ -104,10 +113,12 @@ impl Default for FailsafeParams {
             pitot_frozen_s: 0.5,
             pitot_innovation_m_s: 5.0,
             pitot_innovation_s: 2.0,
+            pitot_innovation_sigmas: 3.5,
             wind_tau_s: 20.0,
-            mag_innovation_deg: 15.0,
+            mag_innovation_deg: 10.0,
             mag_persist_s: 0.5,
-            mag_reference_tau_s: 30.0,
+            mag_reference_tau_s: 5.0,
+            baro_jump_m: 2.0,
             baro_step_m: 5.0,
             baro_persist_s: 1.0,
             motor_ratio_tau_s: 1.0,
@@ -132,6 +143,9 @@ impl Validate for FailsafeParams {
                 motor_ratio_tau_s, weak_motor_persist_s, motor_out_rate_rad_s,
                 motor_out_differential, motor_out_persist_s, servo_differential_deg,
                 servo_persist_s],
+        );
+        crate::check_fields!(out, path, self;
+            positive[pitot_innovation_sigmas, baro_jump_m],
         );
         for (name, v) in [
             ("weak_motor_ratio", self.weak_motor_ratio),

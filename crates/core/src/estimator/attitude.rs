@@ -223,6 +223,9 @@ pub struct AttitudeFilter {
     /// reference of PX4/ArduPilot), which in a turn is what the
     /// accelerometer reads on top of gravity. `None` otherwise.
     pub airspeed_aid_m_s: Option<f64>,
+    /// No GNSS rotor-borne: the tilt is held on the gyros, the
+    /// accelerometer not fused (`Estimator::hold_tilt_on_gyros`).
+    pub gyro_tilt: bool,
 }
 
 impl AttitudeFilter {
@@ -249,6 +252,7 @@ impl AttitudeFilter {
             last_gnss_corr_s: None,
             gnss_aided: false,
             airspeed_aid_m_s: None,
+            gyro_tilt: false,
         }
     }
 
@@ -325,7 +329,7 @@ impl AttitudeFilter {
                 self.gnss_aided = self
                     .last_gnss_corr_s
                     .is_some_and(|t0| t_s - t0 <= self.aided.gnss_timeout_s);
-                if !self.gnss_aided {
+                if !self.gnss_aided && !self.gyro_tilt {
                     if let Some(f) = f_mean_body {
                         let f = match self.airspeed_aid_m_s {
                             Some(v) => f - w_body.cross(&Vector3::new(v, 0.0, 0.0)),

@@ -7,27 +7,34 @@
 //! - **Pitot blocked**: in wing-borne flight, the reading frozen
 //!   (bit-identical Δp for `pitot_frozen_s`: a live sensor's noise never
 //!   repeats), or its airspeed off the ground velocity less the wind
-//!   estimate by more than `pitot_innovation_m_s`, integrated over
-//!   `pitot_innovation_s`. The wind is an argument: the monitor's own
-//!   estimate (ground velocity − pitot airspeed along the nose, low-passed
-//!   while the pitot is trusted) unless the estimator gives one.
-//! - **Magnetic disturbance**: the heading of the measured field, through
-//!   a reference attitude propagated on the bias-corrected gyros and only
-//!   slowly pulled to the estimator's (`mag_reference_tau_s`), off by more
-//!   than `mag_innovation_deg` for `mag_persist_s`; the samples are then
-//!   dropped until the innovation is back under half the gate for 2 s.
-//! - **Baro step**: baro − GNSS altitude, fast (2 s) against slow
-//!   (`wind_tau_s`) low-pass, beyond `baro_step_m` for `baro_persist_s`;
-//!   reported only (the altitude loop flies the step): the GNSS altitude's
-//!   own slow error reaches ~5 m in long sensor flights, too close to a
-//!   real step to correct the baro on it.
+//!   estimate by more than the gate, integrated over `pitot_innovation_s`.
+//!   The gate is `pitot_innovation_m_s`, or `pitot_innovation_sigmas` ×
+//!   the innovation's RMS while trusted when that is more: in turbulence
+//!   the innovation is the gust along the path (the wind estimate is a
+//!   20 s mean), σ 2–3 m/s in moderate turbulence, and a fixed 5 m/s gate
+//!   declared a live pitot blocked in most moderate flights. The wind is
+//!   an argument: the monitor's own estimate (ground velocity − pitot
+//!   airspeed along the nose, low-passed while the pitot is trusted)
+//!   unless the estimator gives one.
+//! - **Magnetic disturbance**: the measured field against the expected
+//!   one through a gyro-propagated reference attitude, as a whole vector
+//!   (angle beyond `mag_innovation_deg`, or the norm 20 % off) for
+//!   `mag_persist_s`; the samples are then dropped until the angle is back
+//!   under half the gate for 2 s (`estimator::sensor_checks`).
+//! - **Baro step**: a jump between two samples the estimated vertical
+//!   speed cannot explain, beyond `baro_jump_m`: its size is taken off the
+//!   later samples (`rebias`, `estimator::sensor_checks`). Slower offsets:
+//!   baro − GNSS altitude, fast (2 s) against slow (`wind_tau_s`)
+//!   low-pass, beyond `baro_step_m` for `baro_persist_s`, reported only:
+//!   the GNSS altitude's own slow error reaches ~5 m in long sensor
+//!   flights, too close to such an offset to correct the baro on it.
 
+use super::sensor_checks::{BaroJump, MagReference, MAG_NORM_TOLERANCE, MAG_RATE_RAD_S};
 use super::Estimate;
 use crate::autopilot::failsafe::FailsafeParams;
 use crate::detection::{Detected, Detection, Failsafe};
-use crate::frames::wrap_pi;
 use crate::sensors::Readings;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
 /// Time the magnetic innovation must stay under half its gate to clear (s).
 const MAG_CLEAR_S: f64 = 2.0;
@@ -38,18 +45,19 @@ const BARO_FAST_TAU_S: f64 = 2.0;
 #[derive(Debug, Clone)]
 pub struct Health {
     p: FailsafeParams,
-    field_h: f64,
     last_fix_s: Option<f64>,
     /// GNSS lost since (s).
     pub gnss_lost_since: Option<f64>,
     last_dp: Option<f64>,
     frozen_s: f64,
     innov_s: f64,
+    /// Mean square of the pitot innovation while trusted ((m/s)²).
+    innov_ms: Option<f64>,
     /// The pitot is blocked: fly on the synthetic airspeed.
     pub pitot_blocked: bool,
     /// The monitor's wind estimate (m/s, NED), from the pitot while trusted.
     pub wind_ned: Option<Vector3<f64>>,
-    q_ref: Option<UnitQuaternion<f64>>,
+    mag_ref: MagReference,
     mag_s: f64,
     mag_ok_s: f64,
     /// The magnetometer is ignored.
@@ -59,8 +67,10 @@ pub struct Health {
     baro_fast: Option<f64>,
     baro_slow: Option<f64>,
     baro_s: f64,
-    /// The baro step measured (m), once detected.
+    /// The baro offset against GNSS measured (m), once detected.
     pub baro_offset_m: Option<f64>,
+    /// The baro's jump check and the offset it takes off.
+    pub baro_jump: BaroJump,
 }
 
 /// What the checks need beside the readings.
@@ -86,15 +96,15 @@ impl Health {
     pub fn new(p: &FailsafeParams, field_ned_ut: &[f64; 3]) -> Self {
         Self {
             p: p.clone(),
-            field_h: field_ned_ut[1].atan2(field_ned_ut[0]),
             last_fix_s: None,
             gnss_lost_since: None,
             last_dp: None,
             frozen_s: 0.0,
             innov_s: 0.0,
+            innov_ms: None,
             pitot_blocked: false,
             wind_ned: None,
-            q_ref: None,
+            mag_ref: MagReference::new(field_ned_ut),
             mag_s: 0.0,
             mag_ok_s: 0.0,
             mag_disturbed: false,
@@ -104,6 +114,7 @@ impl Health {
             baro_slow: None,
             baro_s: 0.0,
             baro_offset_m: None,
+            baro_jump: BaroJump::default(),
         }
     }
 
@@ -120,6 +131,9 @@ impl Health {
         if x.est.valid {
             self.pitot(x, r, &mut out);
             self.mag(x, r, &mut out);
+        }
+        if x.est.valid {
+            self.baro_jump(x, r, &mut out);
         }
         self.baro(x, r, &mut out);
         out
@@ -171,10 +185,18 @@ impl Health {
             .filter(|_| self.gnss_lost_since.is_none())
             .map(|w| v_air - (v_ned - w).norm());
         self.frozen_s = if frozen { self.frozen_s + x.ts } else { 0.0 };
+        let gate = self.pitot_gate();
         self.innov_s = match innovation {
-            Some(i) if i.abs() > self.p.pitot_innovation_m_s => self.innov_s + x.ts,
+            Some(i) if i.abs() > gate => self.innov_s + x.ts,
             _ => (self.innov_s - x.ts).max(0.0),
         };
+        // The turbulence the innovation has while the pitot agrees (under
+        // the gate: a failing pitot does not widen its own gate).
+        if let Some(i) = innovation.filter(|i| i.abs() <= gate) {
+            let k = (x.ts / self.p.wind_tau_s).min(1.0);
+            let ms = self.innov_ms.get_or_insert(i * i);
+            *ms += (i * i - *ms) * k;
+        }
         let is_frozen = self.frozen_s >= self.p.pitot_frozen_s - 1e-9;
         if is_frozen || self.innov_s >= self.p.pitot_innovation_s - 1e-9 {
             self.pitot_blocked = true;
@@ -194,22 +216,31 @@ impl Health {
         }
     }
 
+    /// The pitot innovation's gate (m/s): the fixed one, or the
+    /// turbulence's multiple when that is wider.
+    fn pitot_gate(&self) -> f64 {
+        let rms = self.innov_ms.map_or(0.0, f64::sqrt);
+        self.p
+            .pitot_innovation_m_s
+            .max(self.p.pitot_innovation_sigmas * rms)
+    }
+
     fn mag(&mut self, x: &HealthInput, r: &mut Readings, out: &mut Vec<Detection>) {
-        let q_est = x.est.q;
-        let q = self.q_ref.get_or_insert(q_est);
-        *q *= UnitQuaternion::from_scaled_axis(x.est.w_body * x.ts);
-        let k = (x.ts / self.p.mag_reference_tau_s).min(1.0);
-        *q = q.nlerp(&q_est, k);
-        let q = *q;
-        let Some(m) = &r.mag else { return };
-        let f = q * m.field_body_ut;
-        if f.xy().norm() < 1e-6 {
+        self.mag_ref.propagate(
+            &x.est.q,
+            self.p.mag_reference_tau_s,
+            self.mag_disturbed,
+            &r.imu,
+            &x.est.gyro_bias_body,
+            &x.est.w_body,
+            x.ts,
+        );
+        let Some(i) = r.mag.as_ref().and_then(|m| self.mag_ref.innovation(m)) else {
             return;
-        }
-        let innov = wrap_pi(f.y.atan2(f.x) - self.field_h).to_degrees();
+        };
         let gate = self.p.mag_innovation_deg;
         if self.mag_disturbed {
-            self.mag_ok_s = if innov.abs() < 0.5 * gate {
+            self.mag_ok_s = if i.angle_deg < 0.5 * gate && i.norm_error.abs() < MAG_NORM_TOLERANCE {
                 self.mag_ok_s + x.ts
             } else {
                 0.0
@@ -218,7 +249,7 @@ impl Health {
                 self.mag_disturbed = false;
                 self.mag_s = 0.0;
                 out.push(Detection {
-                    value: Some(innov),
+                    value: Some(i.heading_deg),
                     cleared: true,
                     ..Detection::new(Detected::MagDisturbance, Failsafe::Resume)
                 });
@@ -227,20 +258,44 @@ impl Health {
             }
             return;
         }
-        self.mag_s = if innov.abs() > gate {
-            self.mag_s + x.ts
-        } else {
-            0.0
-        };
+        // Turning fast the sample's instant and the period's end differ by
+        // degrees: the persistence holds.
+        if self.mag_ref.rate_rad_s > MAG_RATE_RAD_S {
+            return;
+        }
+        let off = i.angle_deg > gate || i.norm_error.abs() > MAG_NORM_TOLERANCE;
+        self.mag_s = if off { self.mag_s + x.ts } else { 0.0 };
         if self.mag_s >= self.p.mag_persist_s - 1e-9 {
             self.mag_disturbed = true;
             self.mag_ok_s = 0.0;
             r.mag = None;
             out.push(Detection {
-                value: Some(innov),
+                value: Some(i.heading_deg),
                 ..Detection::new(Detected::MagDisturbance, Failsafe::MagIgnored)
             });
         }
+    }
+
+    /// A baro jump the vertical speed cannot explain is taken off this and
+    /// every later sample.
+    fn baro_jump(&mut self, x: &HealthInput, r: &mut Readings, out: &mut Vec<Detection>) {
+        let Some(b) = r.baro.as_mut() else { return };
+        let Some(d) = self.baro_jump.check(b, -x.est.v_ned.z, self.p.baro_jump_m) else {
+            return;
+        };
+        let cleared = self.baro_jump.offset_m.abs() < self.p.baro_jump_m;
+        out.push(Detection {
+            value: Some(d),
+            cleared,
+            ..Detection::new(
+                Detected::BaroStep,
+                if cleared {
+                    Failsafe::Resume
+                } else {
+                    Failsafe::Rebias
+                },
+            )
+        });
     }
 
     fn baro(&mut self, x: &HealthInput, r: &Readings, out: &mut Vec<Detection>) {
@@ -290,6 +345,7 @@ impl Health {
 mod tests {
     use super::*;
     use crate::sensors::{GnssFix, PitotSample};
+    use nalgebra::UnitQuaternion;
 
     /// Level cruise north at 15 m/s in still air.
     fn cruise() -> Estimate {

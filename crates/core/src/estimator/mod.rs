@@ -69,6 +69,7 @@ pub mod flow;
 pub mod health;
 pub mod height;
 pub mod nav;
+pub mod sensor_checks;
 pub mod wind;
 
 pub use airspeed::AirspeedParams;
@@ -453,6 +454,13 @@ impl Estimator {
     pub fn aid_nav(&mut self, p_ned: Vector3<f64>, v_ned: Vector3<f64>) {
         self.nav_aid = Some((p_ned, v_ned));
         self.dead_reckoning = true;
+    }
+
+    /// Without GNSS in rotor-borne flight (issue 21): `true` holds the tilt
+    /// on the gyros alone, the accelerometer not fused (it reads the
+    /// thrust there, not the tilt), until called with `false`.
+    pub fn hold_tilt_on_gyros(&mut self, hold: bool) {
+        self.att.gyro_tilt = hold;
     }
 
     /// The estimate of the last update.

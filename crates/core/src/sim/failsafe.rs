@@ -83,6 +83,7 @@ impl SensorFailsafes {
         let found = self.health.check(&x, r);
         self.detections.extend(found);
         let Some(since) = self.health.gnss_lost_since else {
+            est.hold_tilt_on_gyros(false);
             self.dr_p = None;
             self.long_loss_done = false;
             return;
@@ -104,6 +105,11 @@ impl SensorFailsafes {
                 ..Detection::new(Detected::GnssLost, fs)
             });
         }
+        // Rotor-borne the accelerometer reads the thrust, not the tilt:
+        // levelling on it would take the lean the loops hold for the wind
+        // for level and lean further, and fly off. The tilt is held on the
+        // gyros (their bias learnt while GNSS aided) until fixes return.
+        est.hold_tilt_on_gyros(!wing_borne);
         if !(wing_borne && prev.airspeed_valid) {
             self.dr_p = None;
             return;
@@ -184,24 +190,34 @@ impl Simulation {
 
     /// Phase guidance at `t` on `est`, or, without GNSS, the hold: the
     /// references kept and, hovering, the position loop opened.
+    /// Landing without GNSS the descent goes on (the height is the baro's
+    /// and the rangefinder's), the position loop opened as in the blind
+    /// hover: it lands where it is instead of chasing the drifting
+    /// inertial position back to the pad.
     pub(super) fn guide_or_hold(&mut self, t: f64, est: &mut crate::control::Estimate) {
         if self.holding_without_gnss() {
             self.hover_blind(est);
         } else {
             self.guide(t, est);
+            if self.mode == Mode::Landing && self.gnss_lost() {
+                self.hover_blind(est);
+            }
         }
+    }
+
+    /// The sensor checks find GNSS lost.
+    fn gnss_lost(&self) -> bool {
+        self.sensing
+            .as_ref()
+            .and_then(|s| s.health.as_ref())
+            .is_some_and(|h| h.health.gnss_lost_since.is_some())
     }
 
     /// GNSS is lost in a hover: guidance holds the references (no phase
     /// advances, no transition starts on an inertial position) until the
     /// fixes return or the loss lasts `gnss_land_after_s`.
     fn holding_without_gnss(&self) -> bool {
-        matches!(self.mode, Mode::Vtol | Mode::FixedWing)
-            && self
-                .sensing
-                .as_ref()
-                .and_then(|s| s.health.as_ref())
-                .is_some_and(|h| h.health.gnss_lost_since.is_some())
+        matches!(self.mode, Mode::Vtol | Mode::FixedWing) && self.gnss_lost()
     }
 
     /// Hovering without GNSS the inertial position runs away within
@@ -212,7 +228,7 @@ impl Simulation {
     /// altitude, and it drifts only as the air and the attitude error
     /// move it (ArduPilot's AltHold; PX4's altitude mode).
     fn hover_blind(&self, est: &mut crate::control::Estimate) {
-        if self.mode != Mode::Vtol {
+        if !matches!(self.mode, Mode::Vtol | Mode::Landing) {
             return;
         }
         est.p_ned.x = self.refs.vtol.p_ned.x;
