@@ -8,9 +8,10 @@ mod common;
 
 use common::flight::{fly as fly_to_end, Flight};
 use common::text::edit;
+use vskye_core::detection::Detected;
 use vskye_core::mission::Mission;
 use vskye_core::sim::Outcome;
-use vskye_core::telemetry::Mode;
+use vskye_core::telemetry::{EventKind, Mode};
 
 /// The shipped cycle with `speed` m/s from `from_deg`, turbulence
 /// `level`, `seed`, on sensors (the default GNSS receiver, or an RTK one),
@@ -61,6 +62,9 @@ struct Landed {
     est_off: f64,
     /// The fixed-wing square was flown to its end (no post-transition dive).
     square_done: bool,
+    /// When the failsafes declared the pitot blocked (none is: it is
+    /// healthy), with the innovation (m/s).
+    pitot_alarms: Vec<(f64, Option<f64>)>,
 }
 
 fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool) -> Landed {
@@ -79,6 +83,18 @@ fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool) -> Landed {
         td: r.touchdowns.last().copied().unwrap_or(f64::INFINITY),
         off: p.xy().norm(),
         square_done: samples.iter().any(|s| s.mode == Mode::BackTransition),
+        pitot_alarms: r
+            .events
+            .iter()
+            .filter_map(|e| match &e.kind {
+                EventKind::FaultDetected { detection: d }
+                    if d.detected == Detected::PitotBlocked =>
+                {
+                    Some((e.t, d.value))
+                }
+                _ => None,
+            })
+            .collect(),
     }
 }
 
@@ -143,11 +159,18 @@ fn cycle_on_sensors_in_8_m_s_moderate_turbulence_mostly_lands_without_a_crash() 
     // 15 of 16, none crashed. Before the wind laws' transition backstop
     // (`transition_max_wingborne_s`) 13: two transitions flew wing-borne
     // to the 30 s phase limit, γ from the ground velocity swinging ±30-60°
-    // in a gusting headwind. The one left: the health monitor declares
-    // the pitot blocked in a long gust (a false alarm), the synthetic
-    // airspeed reads 15 m/s at a true 10, and the back-transition brakes
-    // from there and never settles.
+    // in a gusting headwind. Before the pitot gate was scaled by the
+    // turbulence the innovation shows (`pitot_innovation_sigmas`), 11 of
+    // the 16 declared a live pitot blocked in a long gust, and one of them
+    // failed: the synthetic airspeed read 15 m/s at a true 10, and the
+    // back-transition braked from there and never settled.
     let all = sixteen(8.0, "moderate", false);
+    let alarms: Vec<String> = all
+        .iter()
+        .filter(|l| !l.pitot_alarms.is_empty())
+        .map(|l| format!("{}: {:?}", l.what, l.pitot_alarms))
+        .collect();
+    assert!(alarms.is_empty(), "pitot declared blocked: {alarms:?}");
     let good: Vec<&Landed> = all
         .iter()
         .filter(|l| l.outcome == Outcome::Completed && !l.crashed)

@@ -53,6 +53,8 @@ pub struct Health {
     innov_s: f64,
     /// Mean square of the pitot innovation while trusted ((m/s)²).
     innov_ms: Option<f64>,
+    /// Wing-borne time the monitor's wind estimate has averaged (s).
+    wind_age_s: f64,
     /// The pitot is blocked: fly on the synthetic airspeed.
     pub pitot_blocked: bool,
     /// The monitor's wind estimate (m/s, NED), from the pitot while trusted.
@@ -102,6 +104,7 @@ impl Health {
             frozen_s: 0.0,
             innov_s: 0.0,
             innov_ms: None,
+            wind_age_s: 0.0,
             pitot_blocked: false,
             wind_ned: None,
             mag_ref: MagReference::new(field_ned_ut),
@@ -178,12 +181,19 @@ impl Health {
         let v_air = p.airspeed_m_s(x.rho);
         let nose = x.est.q * Vector3::x();
         let v_ned = x.est.v_ned;
-        let wind = x.wind_ned.or(self.wind_ned);
         // Without GNSS the ground velocity is the dead reckoning's, which
         // rests on the pitot itself: only the frozen check is meaningful.
-        let innovation = wind
+        let raw = x
+            .wind_ned
+            .or(self.wind_ned)
             .filter(|_| self.gnss_lost_since.is_none())
             .map(|w| v_air - (v_ned - w).norm());
+        // Tested on the monitor's own wind only once it has averaged
+        // `wind_tau_s` of flight: started on one sample it is that
+        // instant's gust (two false alarms just after moderate-turbulence
+        // transitions). The turbulence is measured from the start.
+        let aged = x.wind_ned.is_some() || self.wind_age_s >= self.p.wind_tau_s - 1e-9;
+        let innovation = raw.filter(|_| aged);
         self.frozen_s = if frozen { self.frozen_s + x.ts } else { 0.0 };
         let gate = self.pitot_gate();
         self.innov_s = match innovation {
@@ -192,7 +202,7 @@ impl Health {
         };
         // The turbulence the innovation has while the pitot agrees (under
         // the gate: a failing pitot does not widen its own gate).
-        if let Some(i) = innovation.filter(|i| i.abs() <= gate) {
+        if let Some(i) = raw.filter(|i| i.abs() <= gate) {
             let k = (x.ts / self.p.wind_tau_s).min(1.0);
             let ms = self.innov_ms.get_or_insert(i * i);
             *ms += (i * i - *ms) * k;
@@ -213,6 +223,7 @@ impl Health {
             let k = (x.ts / self.p.wind_tau_s).min(1.0);
             let e = self.wind_ned.get_or_insert(w);
             *e += (w - *e) * k;
+            self.wind_age_s += x.ts;
         }
     }
 
@@ -452,15 +463,16 @@ mod tests {
     #[test]
     fn a_pitot_off_the_ground_speed_less_the_wind_is_blocked() {
         // Reads 8 m/s (39 Pa, live) in a 15 m/s cruise in still air from
-        // 10 s: 7 m/s off, integrated for 2 s.
+        // 25 s, once the monitor's wind has averaged its 20 s: 7 m/s off,
+        // integrated for 2 s.
         let d = fly(
-            800,
-            |k| if k < 500 { live(k) } else { live(k) - 98.6 },
+            1600,
+            |k| if k < 1250 { live(k) } else { live(k) - 98.6 },
             |k| k % 10 == 0,
         );
         assert_eq!(d.len(), 1, "{d:?}");
         let (t, det) = d[0];
         assert_eq!(det.failsafe, Failsafe::SyntheticAirspeed);
-        assert!((t - 12.0).abs() < 0.05, "{t}");
+        assert!((t - 27.0).abs() < 0.05, "{t}");
     }
 }
