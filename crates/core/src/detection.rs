@@ -24,8 +24,10 @@ pub enum Detected {
     WeakMotor,
     /// A rotor gives no thrust.
     MotorOut,
-    /// A tilt servo is stuck or off its command.
+    /// A tilt servo is off its command (found from the tilt commands).
     ServoFault,
+    /// A tilt servo does not move (found from its reported position).
+    ServoStuck,
 }
 
 impl Detected {
@@ -39,6 +41,7 @@ impl Detected {
             Detected::WeakMotor => "weak_motor",
             Detected::MotorOut => "motor_out",
             Detected::ServoFault => "servo_fault",
+            Detected::ServoStuck => "servo_stuck",
         }
     }
 }
@@ -69,6 +72,11 @@ pub enum Failsafe {
     CompensateAndLand,
     /// Both motors cut: nothing can hold a bi-rotor's attitude on one.
     CutMotors,
+    /// One servo stuck: the other flies the collective tilt (rotor-borne)
+    /// or the differential tilt (wing-borne).
+    OneServo,
+    /// One servo, rotor-borne: and land where it is.
+    OneServoLand,
     /// The loops fly on; nothing else to do.
     FlyOn,
     /// The fault is gone: the mission resumes.
@@ -88,6 +96,8 @@ impl Failsafe {
             Failsafe::Compensate => "compensate",
             Failsafe::CompensateAndLand => "compensate_and_land",
             Failsafe::CutMotors => "cut_motors",
+            Failsafe::OneServo => "one_servo",
+            Failsafe::OneServoLand => "one_servo_land",
             Failsafe::FlyOn => "fly_on",
             Failsafe::Resume => "resume",
         }

@@ -13,18 +13,22 @@
 //!   throttle commands is the weak rotor's thrust fraction (healthy
 //!   flights stay within 0.94–1.06 outside the lift-off). Below
 //!   `weak_motor_ratio` for `weak_motor_persist_s`: detected.
-//! - **Motor out**: the yaw-axis rate (the differential-thrust axis,
-//!   body z) beyond `motor_out_rate_rad_s` and still growing while the
-//!   controller already commands a differential of at least
-//!   `motor_out_differential` against it, for `motor_out_persist_s`: a
-//!   rotor gives nothing. A healthy rotor pair decelerates such a rate.
-//! - **Servo stuck or offset**: the low-passed difference of the two tilt
+//! - **Motor out**: the yaw-moment residual against the design airframe's
+//!   rotor model says a rotor gives less than `1 − motor_out_missing` of
+//!   its thrust, for `motor_out_persist_s`, in steady flight
+//!   (`autopilot::actuator_health`).
+//! - **Servo stuck**: a servo's reported position has not moved while its
+//!   command ranged over `servo_stuck_range_deg` (the servos report their
+//!   position: `autopilot::actuator_health`); flown on the other servo.
+//! - **Servo offset**: the low-passed difference of the two tilt
 //!   commands beyond `servo_differential_deg` for `servo_persist_s`: the
 //!   integrators hold one servo away from the other to make up for it.
 
 pub use crate::detection::{Detected, Detection, Failsafe};
 
+use super::actuator_health::{one_servo, MotorResidual, ServoWatch};
 use crate::faults::Side;
+use crate::params::Airframe;
 use crate::problem::{Problems, Validate};
 use crate::rotors::Actuators;
 use nalgebra::Vector3;
@@ -82,16 +86,18 @@ pub struct FailsafeParams {
     /// below it, rotor-borne flight lands at once (the transition needs
     /// full thrust on both rotors).
     pub weak_motor_continue: f64,
-    /// Motor out: yaw-axis rate beyond this (rad/s) ...
-    pub motor_out_rate_rad_s: f64,
-    /// ... against a throttle differential at least this ...
-    pub motor_out_differential: f64,
+    /// Motor out: a rotor missing more than this fraction of its thrust
+    /// by the yaw-moment residual (a motor at 70 % misses 0.3) ...
+    pub motor_out_missing: f64,
     /// ... for this long (s).
     pub motor_out_persist_s: f64,
     /// Servo fault: low-passed tilt-command difference beyond this (°) ...
     pub servo_differential_deg: f64,
     /// ... for this long (s), low-passed with this time constant (s).
     pub servo_persist_s: f64,
+    /// Servo stuck: its reported position still while its command ranged
+    /// over more than this (°).
+    pub servo_stuck_range_deg: f64,
 }
 
 impl Default for FailsafeParams {
@@ -114,11 +120,11 @@ impl Default for FailsafeParams {
             weak_motor_ratio: 0.85,
             weak_motor_persist_s: 1.5,
             weak_motor_continue: 0.6,
-            motor_out_rate_rad_s: 2.5,
-            motor_out_differential: 0.4,
+            motor_out_missing: 0.6,
             motor_out_persist_s: 0.1,
             servo_differential_deg: 4.0,
             servo_persist_s: 3.0,
+            servo_stuck_range_deg: 3.0,
         }
     }
 }
@@ -129,13 +135,13 @@ impl Validate for FailsafeParams {
             positive[gnss_timeout_s, gnss_land_after_s, gnss_return_after_s, pitot_frozen_s,
                 pitot_innovation_m_s, pitot_innovation_s, wind_tau_s, mag_innovation_deg,
                 mag_persist_s, mag_reference_tau_s, baro_step_m, baro_persist_s,
-                motor_ratio_tau_s, weak_motor_persist_s, motor_out_rate_rad_s,
-                motor_out_differential, motor_out_persist_s, servo_differential_deg,
-                servo_persist_s],
+                motor_ratio_tau_s, weak_motor_persist_s, motor_out_persist_s,
+                servo_differential_deg, servo_persist_s, servo_stuck_range_deg],
         );
         for (name, v) in [
             ("weak_motor_ratio", self.weak_motor_ratio),
             ("weak_motor_continue", self.weak_motor_continue),
+            ("motor_out_missing", self.motor_out_missing),
         ] {
             if !(v > 0.0 && v < 1.0) {
                 out.push(
@@ -159,6 +165,8 @@ pub struct ActuatorInput {
     /// Steady flight (hover or cruise, not a manoeuvre), where the loops
     /// settle and the throttle ratio means the thrust ratio.
     pub steady: bool,
+    /// The tilts the servos report (rad): right, left.
+    pub reported: [f64; 2],
 }
 
 /// The actuator checks' state: low-passed commands and persistence timers.
@@ -167,12 +175,17 @@ pub struct ActuatorMonitor {
     p: FailsafeParams,
     /// Low-passed throttle commands: right, left.
     lp_delta: Option<[f64; 2]>,
+    residual: MotorResidual,
+    servos: ServoWatch,
+    /// A servo found stuck, and where (rad).
+    pub stuck: Option<(Side, f64)>,
+    /// Rotor-borne at the last step: one servo keeps the collective tilt.
+    rotor_borne: bool,
+    tilt_limit_rad: f64,
     /// Low-passed tilt-command difference right − left (rad).
     lp_tilt_diff: f64,
     weak_s: f64,
-    out_s: f64,
     servo_s: f64,
-    last_r: f64,
     steady_s: f64,
     /// The compensation applied: the thrust fraction believed per side.
     pub fraction: [f64; 2],
@@ -182,16 +195,20 @@ pub struct ActuatorMonitor {
 }
 
 impl ActuatorMonitor {
-    /// Checks with `p`, nothing seen yet.
-    pub fn new(p: &FailsafeParams) -> Self {
+    /// Checks with `p` against the `design` airframe (the autopilot's),
+    /// nothing seen yet.
+    pub fn new(p: &FailsafeParams, design: &Airframe) -> Self {
         Self {
             p: p.clone(),
             lp_delta: None,
+            residual: MotorResidual::new(design),
+            servos: ServoWatch::default(),
+            stuck: None,
+            rotor_borne: true,
+            tilt_limit_rad: design.tilt_limit_rad,
             lp_tilt_diff: 0.0,
             weak_s: 0.0,
-            out_s: 0.0,
             servo_s: 0.0,
-            last_r: 0.0,
             steady_s: 0.0,
             fraction: [1.0; 2],
             cut: false,
@@ -203,10 +220,11 @@ impl ActuatorMonitor {
     /// `rotor_borne`: hover-type flight, where a weak motor below
     /// `weak_motor_continue` means landing.
     pub fn update(&mut self, ts: f64, x: &ActuatorInput, rotor_borne: bool) -> Option<Detection> {
+        self.rotor_borne = rotor_borne;
         if self.cut || !x.flying {
             self.lp_delta = None;
             self.weak_s = 0.0;
-            self.out_s = 0.0;
+            self.residual.reset();
             return None;
         }
         let d = [x.cmd.delta_r, x.cmd.delta_l];
@@ -216,28 +234,11 @@ impl ActuatorMonitor {
             lp[i] += k * (d[i] - lp[i]);
         }
         let lp = *lp;
-        // Motor out: the yaw-axis rate grows against a saturated
-        // differential (moment about z ∝ δ_L − δ_R).
-        let r = x.w_body.z;
-        let diff = d[1] - d[0];
-        let diverging = r.abs() > self.p.motor_out_rate_rad_s
-            && diff * r < 0.0
-            && diff.abs() >= self.p.motor_out_differential
-            && (r - self.last_r) * r > 0.0;
-        self.last_r = r;
-        self.out_s = if diverging { self.out_s + ts } else { 0.0 };
-        if self.out_s >= self.p.motor_out_persist_s - 1e-9 {
-            self.cut = true;
-            // The controller asks the most of the rotor that fails it.
-            let side = if d[0].abs() > d[1].abs() {
-                Side::Right
-            } else {
-                Side::Left
-            };
-            return Some(Detection {
-                side: Some(side),
-                ..Detection::new(Detected::MotorOut, Failsafe::CutMotors)
-            });
+        if let Some(det) = self.motor_out(ts, x) {
+            return Some(det);
+        }
+        if let Some(det) = self.servo_stuck(x) {
+            return Some(det);
         }
         // The ratio means the thrust ratio only once the loops have settled
         // in steady flight and while nothing turns (a heading change in
@@ -257,6 +258,55 @@ impl ActuatorMonitor {
             return Some(det);
         }
         self.servo(ts, &x.cmd)
+    }
+
+    /// Motor out from the yaw-moment residual of the command as sent (the
+    /// believed fractions and a stuck servo included).
+    fn motor_out(&mut self, ts: f64, x: &ActuatorInput) -> Option<Detection> {
+        let mut sent = self.allocate(&x.cmd);
+        sent.delta_r *= self.fraction[0];
+        sent.delta_l *= self.fraction[1];
+        let seen = self.residual.update(
+            ts,
+            &sent,
+            x.w_body,
+            x.steady,
+            self.p.motor_out_missing,
+            self.p.motor_out_persist_s,
+        )?;
+        self.cut = true;
+        Some(Detection {
+            side: Some(seen.side),
+            value: Some(seen.missing),
+            ..Detection::new(Detected::MotorOut, Failsafe::CutMotors)
+        })
+    }
+
+    /// A servo stuck: flown on the other one from now on; rotor-borne it
+    /// lands.
+    fn servo_stuck(&mut self, x: &ActuatorInput) -> Option<Detection> {
+        if self.stuck.is_some() {
+            return None;
+        }
+        // The tilts the servos are sent: within their range.
+        let l = self.tilt_limit_rad;
+        let cmd = [x.cmd.lambda_r.clamp(-l, l), x.cmd.lambda_l.clamp(-l, l)];
+        let (side, at) = self
+            .servos
+            .update(cmd, x.reported, self.p.servo_stuck_range_deg)?;
+        self.stuck = Some((side, at));
+        // The tilt-difference check would only find it again.
+        self.servo_seen = true;
+        let failsafe = if self.rotor_borne {
+            Failsafe::OneServoLand
+        } else {
+            Failsafe::OneServo
+        };
+        Some(Detection {
+            side: Some(side),
+            value: Some(at.to_degrees()),
+            ..Detection::new(Detected::ServoStuck, failsafe)
+        })
     }
 
     fn weak(&mut self, ts: f64, lp: [f64; 2], rotor_borne: bool) -> Option<Detection> {
@@ -326,9 +376,13 @@ impl ActuatorMonitor {
 
     /// The controller's command as the allocation sends it: a weak
     /// rotor's throttle divided by its believed fraction (clamped), both
-    /// throttles 0 once the motors are cut.
+    /// throttles 0 once the motors are cut, the tilts on one servo when
+    /// the other is stuck.
     pub fn allocate(&self, cmd: &Actuators) -> Actuators {
-        let mut out = *cmd;
+        let mut out = match self.stuck {
+            Some((side, at)) => one_servo(cmd, side, at, self.rotor_borne),
+            None => *cmd,
+        };
         if self.cut {
             out.delta_r = 0.0;
             out.delta_l = 0.0;
@@ -372,7 +426,12 @@ mod tests {
             w_body: Vector3::new(0.0, 0.0, r),
             flying: true,
             steady: true,
+            reported: [0.0; 2],
         }
+    }
+
+    fn monitor() -> ActuatorMonitor {
+        ActuatorMonitor::new(&FailsafeParams::default(), &Airframe::default())
     }
 
     #[test]
@@ -397,7 +456,7 @@ mod tests {
 
     #[test]
     fn a_steady_ratio_of_commands_is_a_weak_motor_and_its_fraction() {
-        let mut m = ActuatorMonitor::new(&FailsafeParams::default());
+        let mut m = monitor();
         let mut seen = None;
         for k in 0..900 {
             // Hover: the right rotor at 70 %, so the loops command 1/0.7.
@@ -425,13 +484,13 @@ mod tests {
         assert!((a.delta_r * f - (-f)).abs() < 1e-12, "{a:?}");
         assert!((a.delta_l - (-f + 0.1)).abs() < 1e-12, "{a:?}");
         // At half thrust a hover lands.
-        let mut m = ActuatorMonitor::new(&FailsafeParams::default());
+        let mut m = monitor();
         let d = (0..900)
             .find_map(|_| m.update(0.02, &input(-0.4 / 0.5, -0.4, 0.0), true))
             .expect("detected");
         assert_eq!(d.failsafe, Failsafe::CompensateAndLand);
         // Wing-borne it flies on.
-        let mut m = ActuatorMonitor::new(&FailsafeParams::default());
+        let mut m = monitor();
         let d = (0..900)
             .find_map(|_| m.update(0.02, &input(0.4 / 0.5, 0.4, 0.0), false))
             .expect("detected");
@@ -439,25 +498,60 @@ mod tests {
     }
 
     #[test]
-    fn equal_commands_are_healthy_and_a_rate_against_a_saturated_differential_is_a_motor_out() {
-        let mut m = ActuatorMonitor::new(&FailsafeParams::default());
-        for _ in 0..1000 {
-            assert!(m.update(0.02, &input(-0.4, -0.41, 0.2), true).is_none());
-        }
-        let mut r = -2.0;
+    fn equal_commands_are_healthy_and_a_rotor_missing_its_yaw_moment_is_a_motor_out() {
+        let af = Airframe::default();
+        let mut m = ActuatorMonitor::new(&FailsafeParams::default(), &af);
+        // The rates follow the rotors' yaw moment (right rotor out from
+        // 20 s); the controller keeps sending the hover command.
+        let cmd = input(-0.4, -0.4, 0.0).cmd;
+        let mut r = 0.0;
         let mut t = 0.0;
         let det = loop {
-            r -= 0.2;
-            t += 0.02;
-            if let Some(d) = m.update(0.02, &input(-1.0, -0.5, r), true) {
+            let x = input(cmd.delta_r, cmd.delta_l, r);
+            if let Some(d) = m.update(0.02, &x, true) {
                 break d;
             }
-            assert!(t < 1.0);
+            let mut act = m.allocate(&cmd);
+            if t >= 20.0 {
+                act.delta_r = 0.0;
+            }
+            r += crate::rotors::RotorLoads::new(&af, &act).moment_body.z / af.izz * 0.02;
+            t += 0.02;
+            assert!(t < 25.0);
         };
         assert_eq!(det.detected, Detected::MotorOut);
         assert_eq!(det.side, Some(Side::Right));
-        assert!(t <= 0.2, "{t}");
+        assert!(t > 20.0 && t - 20.0 <= 0.25, "{t}");
         assert!(m.cut);
-        assert_eq!(m.allocate(&input(-1.0, -0.5, 0.0).cmd).delta_l, 0.0);
+        assert_eq!(m.allocate(&cmd).delta_l, 0.0);
+    }
+
+    #[test]
+    fn a_stuck_servo_is_found_by_its_feedback_and_flown_on_the_other() {
+        let mut m = monitor();
+        let mut found = None;
+        for k in 0..200 {
+            // The controller works the tilts; the right servo reports 0.05.
+            let c = 0.1 * (k as f64 * 0.1).sin();
+            let mut x = input(-0.4, -0.4, 0.0);
+            x.cmd.lambda_r = c;
+            x.cmd.lambda_l = -c;
+            x.reported = [0.05, -c];
+            if let Some(d) = m.update(0.02, &x, true) {
+                found = Some(d);
+                break;
+            }
+        }
+        let d = found.expect("found");
+        assert_eq!(
+            (d.detected, d.side, d.failsafe),
+            (Detected::ServoStuck, Some(Side::Right), Failsafe::OneServoLand)
+        );
+        assert!((d.value.unwrap() - 0.05f64.to_degrees()).abs() < 1e-9);
+        // Rotor-borne the free servo keeps the collective tilt.
+        let mut cmd = input(-0.4, -0.4, 0.0).cmd;
+        cmd.lambda_r = 0.1;
+        let a = m.allocate(&cmd);
+        assert_eq!((a.lambda_r, a.lambda_l), (0.05, 0.1 - 0.05));
     }
 }

@@ -12,6 +12,7 @@
 //! | [`BackTransitionController`](back_transition::BackTransitionController) | wing-borne → hover | hover held (its module doc) |
 //! | [`LandingController`](landing::LandingController) | the descent and touch-down (the VTOL cascade taken over, lift held to the weight near the ground) | landed: contact switch, or at rest near the ground for a dwell (its module doc) |
 
+pub mod actuator_health;
 pub mod back_transition;
 pub mod failsafe;
 pub mod fixed_wing;

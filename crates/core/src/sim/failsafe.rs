@@ -172,6 +172,10 @@ impl Simulation {
             w_body,
             flying,
             steady: matches!(self.mode, Mode::Vtol | Mode::FixedWing),
+            reported: [
+                self.plant.actuators.actual.lambda_r,
+                self.plant.actuators.actual.lambda_l,
+            ],
         };
         found.extend(m.update(self.ts, &x, rotor_borne));
         let out = m.allocate(&cmd);
@@ -224,7 +228,7 @@ impl Simulation {
 
     fn take_failsafe(&mut self, d: &Detection) {
         match d.failsafe {
-            Failsafe::Land | Failsafe::CompensateAndLand
+            Failsafe::Land | Failsafe::CompensateAndLand | Failsafe::OneServoLand
                 if self.supervisor.rotor_borne() && !self.supervisor.landing() =>
             {
                 let here = self.seen_p_ned();
@@ -252,5 +256,10 @@ pub(super) fn actuator_checks(mission: &Mission) -> Option<Box<ActuatorMonitor>>
     mission
         .failsafe
         .enabled
-        .then(|| Box::new(ActuatorMonitor::new(&mission.failsafe)))
+        .then(|| {
+            Box::new(ActuatorMonitor::new(
+                &mission.failsafe,
+                &mission.design_airframe,
+            ))
+        })
 }
