@@ -39,12 +39,25 @@ const MOMENT_MIN_NM: f64 = 0.1;
 /// Steady flight this long before the motor check is armed (s): the
 /// transient of a mode change (a thrust reversal, the pull-out) is over.
 const ARM_SETTLE_S: f64 = 2.0;
-/// Body rates under this (rad/s) arm the motor check ...
-const ARM_RATE_RAD_S: f64 = 1.0;
+/// Body rates under this (rad/s) ...
+const ARM_RATE_RAD_S: f64 = 1.5;
+/// ... for this long (s) arm the motor check (an aircraft that wobbles,
+/// e.g. a slow-servo build in a gusty hover, is never calm that long: the
+/// rotor model's lag and inertia errors are largest there) ...
+const ARM_CALM_S: f64 = 0.5;
 /// ... and it stays armed this long after they were last under it (s): a
 /// rotor failing makes the rates grow, a tumble that began elsewhere does
 /// not arm it.
 const ARM_HOLD_S: f64 = 1.0;
+/// The build's uncertainty the residual must exceed (the robust
+/// campaign's spread about the design): inertia ±20 % (a moment of the
+/// rates' change read 1/0.8 − 1 off), the motors' lag ±0.02 s (the
+/// predicted moment that far behind or ahead), thrust ±5 %.
+const INERTIA_UNCERTAINTY: f64 = 0.25;
+/// See [`INERTIA_UNCERTAINTY`] (s).
+const MOTOR_TAU_UNCERTAINTY_S: f64 = 0.02;
+/// See [`INERTIA_UNCERTAINTY`].
+const THRUST_UNCERTAINTY: f64 = 0.05;
 /// A servo whose reported position moved less than this (°) ...
 const STUCK_MOVE_DEG: f64 = 0.25;
 
@@ -58,10 +71,12 @@ pub struct MotorResidual {
     predicted: Option<[f64; 2]>,
     last_w: Option<Vector3<f64>>,
     /// Low-passed residual and rotor moments (N·m).
-    lp: [f64; 3],
+    lp: [f64; 5],
     steady_s: f64,
+    calm_s: f64,
     since_calm_s: f64,
     persist_s: f64,
+    last_side: Option<Side>,
 }
 
 /// What the residual check saw at one step.
@@ -81,11 +96,18 @@ impl MotorResidual {
             lag: None,
             predicted: None,
             last_w: None,
-            lp: [0.0; 3],
+            lp: [0.0; 5],
             steady_s: 0.0,
+            calm_s: 0.0,
             since_calm_s: f64::INFINITY,
             persist_s: 0.0,
+            last_side: None,
         }
+    }
+
+    /// The airframe the rotor model is of.
+    pub fn design(&self) -> &Airframe {
+        &self.design
     }
 
     /// Forgets the history (on the ground, motors idle).
@@ -93,8 +115,10 @@ impl MotorResidual {
         self.lag = None;
         self.predicted = None;
         self.last_w = None;
-        self.lp = [0.0; 3];
+        self.lp = [0.0; 5];
         self.steady_s = 0.0;
+        self.calm_s = 0.0;
+        self.since_calm_s = f64::INFINITY;
         self.persist_s = 0.0;
     }
 
@@ -112,7 +136,12 @@ impl MotorResidual {
         persist_s: f64,
     ) -> Option<MotorOutSeen> {
         self.steady_s = if steady { self.steady_s + ts } else { 0.0 };
-        self.since_calm_s = if w_body.norm() < ARM_RATE_RAD_S {
+        if w_body.norm() < ARM_RATE_RAD_S {
+            self.calm_s += ts;
+        } else {
+            self.calm_s = 0.0;
+        }
+        self.since_calm_s = if self.calm_s >= ARM_CALM_S {
             0.0
         } else {
             self.since_calm_s + ts
@@ -150,11 +179,19 @@ impl MotorResidual {
         let (Some(e), Some([m_r, m_l])) = (residual, before) else {
             return None;
         };
+        // The net moment asked and how fast it changes: what the design's
+        // inertia and motor-lag errors make of it.
+        let net = m_r + m_l;
+        let net_rate = (moments[0] + moments[1] - net) / ts;
         let k = (ts / MOMENT_TAU_S).min(1.0);
-        for (lp, x) in self.lp.iter_mut().zip([e, m_r, m_l]) {
+        let now = [e, m_r, m_l, net.abs(), net_rate.abs()];
+        for (lp, x) in self.lp.iter_mut().zip(now) {
             *lp += k * (x - *lp);
         }
-        let [e, m_r, m_l] = self.lp;
+        let [e, m_r, m_l, net, net_rate] = self.lp;
+        let unknown = INERTIA_UNCERTAINTY * net
+            + MOTOR_TAU_UNCERTAINTY_S * net_rate
+            + THRUST_UNCERTAINTY * (m_r.abs() + m_l.abs());
         // The rotor whose missing moment the residual is: the one whose
         // moment has the residual's opposite sign.
         let (side, m) = if e * m_r < 0.0 {
@@ -162,8 +199,16 @@ impl MotorResidual {
         } else {
             (Side::Left, m_l)
         };
-        let missing = if m.abs() >= MOMENT_MIN_NM { -e / m } else { 0.0 };
-        self.persist_s = if armed && missing > missing_min {
+        // Beyond what the build's uncertainty explains.
+        let missing = if m.abs() >= MOMENT_MIN_NM {
+            (-e - unknown * (-e).signum()) / m
+        } else {
+            0.0
+        };
+        // The same rotor all along: a residual that changes sides is the
+        // model's lag, not a rotor.
+        let same = self.last_side.replace(side) == Some(side);
+        self.persist_s = if armed && same && missing > missing_min {
             self.persist_s + ts
         } else {
             0.0
@@ -176,7 +221,7 @@ impl MotorResidual {
 #[derive(Debug, Clone, Default)]
 pub struct ServoWatch {
     /// Per servo (right, left): the reported position when it last moved
-    /// and the range of commands since (rad).
+    /// and the range of the commands sent after that (rad).
     anchor: [Option<(f64, f64, f64)>; 2],
     /// The commands of the last step: what the reported positions answer.
     last_cmd: Option<[f64; 2]>,
@@ -185,21 +230,26 @@ pub struct ServoWatch {
 impl ServoWatch {
     /// One control step: `cmd` the tilts commanded now, `reported` the
     /// positions the servos report (after the last step's command). A
-    /// servo that has not moved while the commands it has had time to
-    /// follow ranged over `range_deg`: (side, the position it is stuck at,
-    /// rad).
+    /// servo that has not moved while the commands sent since it last did
+    /// ranged over `range_deg`, the last one still half that away: (side,
+    /// the position it is stuck at, rad). A healthy servo on its way to
+    /// a command that comes back to it stops without being stuck: the
+    /// commands it was chasing when it last moved do not count.
     pub fn update(&mut self, cmd: [f64; 2], reported: [f64; 2], range_deg: f64) -> Option<(Side, f64)> {
         let last = self.last_cmd.replace(cmd)?;
+        let range = range_deg.to_radians();
         let mut out = None;
         for i in 0..2 {
-            let a = self.anchor[i].get_or_insert((reported[i], last[i], last[i]));
+            let fresh = (reported[i], f64::INFINITY, f64::NEG_INFINITY);
+            let a = self.anchor[i].get_or_insert(fresh);
             if (reported[i] - a.0).abs() > STUCK_MOVE_DEG.to_radians() {
-                *a = (reported[i], last[i], last[i]);
+                *a = fresh;
                 continue;
             }
             a.1 = a.1.min(last[i]);
             a.2 = a.2.max(last[i]);
-            if out.is_none() && (a.2 - a.1).to_degrees() > range_deg {
+            let away = (last[i] - reported[i]).abs();
+            if out.is_none() && a.2 - a.1 > range && away > 0.5 * range {
                 let side = if i == 0 { Side::Right } else { Side::Left };
                 out = Some((side, reported[i]));
             }
@@ -234,6 +284,65 @@ pub fn one_servo(cmd: &Actuators, side: Side, stuck: f64, keep_pitch: bool) -> A
         }
     }
     out
+}
+
+/// Wing-borne with the `side` servo stuck at `stuck` (rad): the three
+/// moments the controller's `cmd` asks of the `design` rotors, from the
+/// free servo and both throttles (the rotor moments are linear in each
+/// rotor's thrust along and across the body x axis, and the stuck rotor's
+/// two are in the ratio of its tilt), the collective thrust given up: the
+/// wing glides on it. `None` where that needs a reversed or saturated
+/// rotor (a stuck tilt near zero leaves the pitch and roll moments to the
+/// free rotor alone).
+pub fn three_moments(af: &Airframe, cmd: &Actuators, side: Side, stuck: f64) -> Option<Actuators> {
+    let m = RotorLoads::new(af, cmd).moment_body;
+    let (k_t, k_q) = (af.k_thrust_n, af.k_torque_nm);
+    let (x, y) = (af.rotor_x_m, af.rotor_y_m);
+    // Unknowns: the stuck rotor's thrust along x (its z part is that ×
+    // tan λ), the free rotor's along x and z; for the left rotor stuck the
+    // roles of the y arm and of the reaction torque's sense swap.
+    let s = if side == Side::Right { 1.0 } else { -1.0 };
+    let t = stuck.tan();
+    // Mx = y k_T (b_L − b_R) + k_Q (a_R − a_L)
+    // My = −x k_T (b_R + b_L)
+    // Mz = y k_T (a_L − a_R) − k_Q (b_R − b_L)
+    // with (stuck, free) = (R, L) for s = +1; mirrored (y → −y, k_Q → −k_Q)
+    // for s = −1.
+    let a = nalgebra::Matrix3::new(
+        s * (-y * k_t * t + k_q),
+        -s * k_q,
+        s * y * k_t,
+        -x * k_t * t,
+        0.0,
+        -x * k_t,
+        s * (-y * k_t - k_q * t),
+        s * y * k_t,
+        s * k_q,
+    );
+    let sol = a.lu().solve(&Vector3::new(m.x, m.y, m.z))?;
+    let (a_stuck, a_free, b_free) = (sol[0], sol[1], sol[2]);
+    let sense = (cmd.delta_r + cmd.delta_l).signum();
+    let d_stuck = a_stuck / stuck.cos();
+    let d_free = a_free.signum() * a_free.hypot(b_free);
+    let l_free = (b_free / a_free).atan();
+    let ok = |d: f64| d * sense > 0.0 && d.abs() <= 1.0;
+    if !(ok(d_stuck) && ok(d_free) && l_free.abs() <= af.tilt_limit_rad) {
+        return None;
+    }
+    Some(match side {
+        Side::Right => Actuators {
+            delta_r: d_stuck,
+            delta_l: d_free,
+            lambda_r: stuck,
+            lambda_l: l_free,
+        },
+        Side::Left => Actuators {
+            delta_r: d_free,
+            delta_l: d_stuck,
+            lambda_r: l_free,
+            lambda_l: stuck,
+        },
+    })
 }
 
 #[cfg(test)]
@@ -296,7 +405,7 @@ mod tests {
         let (k, s) = seen.expect("seen");
         assert_eq!(s.side, Side::Right);
         // The low-passed fraction when the persistence ends.
-        assert!(s.missing > 0.8 && s.missing < 1.05, "{s:?}");
+        assert!(s.missing > 0.7 && s.missing < 1.05, "{s:?}");
         // The residual's low-pass (0.1 s) reaches 0.6 within ~0.1 s, then
         // 0.1 s of persistence.
         assert!((150..=165).contains(&k), "{k}");
@@ -345,5 +454,26 @@ mod tests {
         let a = one_servo(&cmd, Side::Left, -0.1, false);
         assert_eq!(a.lambda_l, -0.1);
         assert!((unmix(&a).u3 - want.u3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn one_servo_and_both_throttles_give_the_three_moments_asked() {
+        let af = Airframe::default();
+        // A cruise command (pushing rotors, tilted 8° down) and one a
+        // little off it.
+        for (side, stuck) in [(Side::Right, -0.14), (Side::Left, -0.12)] {
+            let cmd = Actuators {
+                delta_r: 0.08,
+                delta_l: 0.07,
+                lambda_r: -0.15,
+                lambda_l: -0.12,
+            };
+            let a = three_moments(&af, &cmd, side, stuck).expect("solvable");
+            let want = RotorLoads::new(&af, &cmd).moment_body;
+            let got = RotorLoads::new(&af, &a).moment_body;
+            assert!((got - want).norm() < 1e-9, "{side:?}: {got} vs {want}");
+            let l = if side == Side::Right { a.lambda_r } else { a.lambda_l };
+            assert_eq!(l, stuck);
+        }
     }
 }

@@ -26,7 +26,7 @@
 
 pub use crate::detection::{Detected, Detection, Failsafe};
 
-use super::actuator_health::{one_servo, MotorResidual, ServoWatch};
+use super::actuator_health::{one_servo, three_moments, MotorResidual, ServoWatch};
 use crate::faults::Side;
 use crate::params::Airframe;
 use crate::problem::{Problems, Validate};
@@ -120,7 +120,7 @@ impl Default for FailsafeParams {
             weak_motor_ratio: 0.85,
             weak_motor_persist_s: 1.5,
             weak_motor_continue: 0.6,
-            motor_out_missing: 0.6,
+            motor_out_missing: 0.5,
             motor_out_persist_s: 0.1,
             servo_differential_deg: 4.0,
             servo_persist_s: 3.0,
@@ -167,6 +167,10 @@ pub struct ActuatorInput {
     pub steady: bool,
     /// The tilts the servos report (rad): right, left.
     pub reported: [f64; 2],
+    /// Hover, cruise or the landing's descent: flight the motor check's
+    /// rotor model holds in (not the transitions, with their thrust
+    /// reversals and large flow angles).
+    pub rotor_model_holds: bool,
 }
 
 /// The actuator checks' state: low-passed commands and persistence timers.
@@ -270,7 +274,7 @@ impl ActuatorMonitor {
             ts,
             &sent,
             x.w_body,
-            x.steady,
+            x.rotor_model_holds,
             self.p.motor_out_missing,
             self.p.motor_out_persist_s,
         )?;
@@ -380,7 +384,12 @@ impl ActuatorMonitor {
     /// the other is stuck.
     pub fn allocate(&self, cmd: &Actuators) -> Actuators {
         let mut out = match self.stuck {
-            Some((side, at)) => one_servo(cmd, side, at, self.rotor_borne),
+            // Wing-borne the thrust can be given up to the moments.
+            Some((side, at)) if !self.rotor_borne => {
+                three_moments(self.residual.design(), cmd, side, at)
+                    .unwrap_or_else(|| one_servo(cmd, side, at, false))
+            }
+            Some((side, at)) => one_servo(cmd, side, at, true),
             None => *cmd,
         };
         if self.cut {
@@ -427,6 +436,7 @@ mod tests {
             flying: true,
             steady: true,
             reported: [0.0; 2],
+            rotor_model_holds: true,
         }
     }
 

@@ -176,6 +176,7 @@ impl Simulation {
                 self.plant.actuators.actual.lambda_r,
                 self.plant.actuators.actual.lambda_l,
             ],
+            rotor_model_holds: matches!(self.mode, Mode::Vtol | Mode::FixedWing | Mode::Landing),
         };
         found.extend(m.update(self.ts, &x, rotor_borne));
         let out = m.allocate(&cmd);
