@@ -188,16 +188,51 @@ fn a_30_degree_magnetic_disturbance_is_ignored_while_it_lasts() {
     }
 }
 
+/// Flies `missions` in parallel.
+fn fly_all(missions: Vec<Mission>) -> Vec<Flight> {
+    thread::scope(|s| {
+        let hs: Vec<_> = missions
+            .into_iter()
+            .map(|m| s.spawn(move || fly(m)))
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    })
+}
+
 #[test]
-fn a_motor_out_in_hover_is_found_within_a_third_of_a_second_and_both_motors_are_cut() {
-    let f = fly(cycle(1, &fault(35.0, "motor_out", "side = \"right\"")));
-    let d = detections(&f);
-    let (t, what, side, _, fs, _) = d[0];
+fn a_motor_out_in_hover_or_cruise_is_found_within_a_third_of_a_second_and_both_motors_are_cut() {
+    let cases = [(35.0, "right"), (100.0, "left")];
+    let missions = cases
+        .iter()
+        .flat_map(|&(t0, side)| {
+            [1, 2].map(|seed| cycle(seed, &fault(t0, "motor_out", &format!("side = \"{side}\""))))
+        })
+        .collect();
+    let flights = fly_all(missions);
+    for (k, f) in flights.iter().enumerate() {
+        let (t0, side) = cases[k / 2];
+        let side = if side == "right" {
+            Side::Right
+        } else {
+            Side::Left
+        };
+        motor_out_cut(f, t0, side);
+    }
+}
+
+/// Found within 0.3 s of `t0` on `side`, both motors cut to the end, every
+/// sample finite, and the fall ends the flight.
+fn motor_out_cut(f: &Flight, t0: f64, side: Side) {
+    let d = detections(f);
+    let &(t, what, s, _, fs, _) = d
+        .iter()
+        .find(|d| d.1 == Detected::MotorOut)
+        .unwrap_or_else(|| panic!("{t0}: {d:?}"));
     assert_eq!(
-        (what, side, fs),
-        (Detected::MotorOut, Some(Side::Right), Failsafe::CutMotors)
+        (what, s, fs),
+        (Detected::MotorOut, Some(side), Failsafe::CutMotors)
     );
-    assert!(t > 35.0 && t - 35.0 <= 0.3, "{t}");
+    assert!(t > t0 && t - t0 <= 0.3, "{t0}: {t}");
     // Cut from the detection on, to the end of the flight, and every
     // sample finite (the CSV writes exactly these fields).
     for s in f.samples.iter().filter(|s| s.t > t + 1e-9) {
@@ -209,7 +244,102 @@ fn a_motor_out_in_hover_is_found_within_a_third_of_a_second_and_both_motors_are_
             .all(|x| x.is_finite())));
     // A bi-rotor on one rotor has no attitude control: it falls.
     assert_eq!(f.report.outcome, Outcome::Crashed);
-    assert!(f.samples.last().unwrap().t < 45.0);
+    assert!(f.samples.last().unwrap().t < t0 + 10.0);
+}
+
+#[test]
+fn a_stuck_servo_is_found_by_its_feedback_and_flown_on_the_other() {
+    let cases = [(35.0, Failsafe::OneServoLand), (100.0, Failsafe::OneServo)];
+    let missions = cases
+        .iter()
+        .flat_map(|&(t0, _)| {
+            [1, 2].map(|seed| cycle(seed, &fault(t0, "servo_stuck", "side = \"right\"")))
+        })
+        .collect();
+    let flights = fly_all(missions);
+    for (k, f) in flights.iter().enumerate() {
+        let (t0, failsafe) = cases[k / 2];
+        let d = detections(f);
+        let (t, what, side, value, fs, _) = d[0];
+        assert_eq!(
+            (what, side, fs),
+            (Detected::ServoStuck, Some(Side::Right), failsafe),
+            "{t0}"
+        );
+        // The controller's tilts range over 3° within a few tenths of a
+        // second in light turbulence.
+        assert!(t > t0 && t - t0 <= 0.5, "{t0}: {t}");
+        // Where it stuck: the position it had reached at the fault.
+        let at = f.samples.iter().find(|s| s.t >= t0 - 1e-9).unwrap();
+        let stuck = value.unwrap().to_radians();
+        assert!((stuck - at.actual.lambda_r).abs() < 1e-12, "{t0}");
+        // From then on it is sent where it is; the other one flies.
+        for s in f.samples.iter().filter(|s| s.t > t + 1e-9) {
+            assert!((s.cmd.lambda_r - stuck).abs() < 1e-12, "{}", s.t);
+            assert!(s.state.is_finite() && s.cmd.is_finite(), "{}", s.t);
+        }
+    }
+}
+
+/// The robust campaign's box (`campaigns/robust-cycle.toml`) at its
+/// corners, the autopilot designed on the nominal aircraft: the actuator
+/// checks' model is off by the whole build spread (thrust ±5 %, inertia
+/// ±20 %, mass ±10 %, servos 10–50 ms and 6–12 rad/s, motors 20–60 ms,
+/// servo zero errors ±1°), and must not call a healthy rotor or servo
+/// failed.
+#[test]
+fn a_dispersed_healthy_aircraft_at_the_box_corners_detects_no_actuator_fault() {
+    let nominal = "[controller.design_airframe]\nmass_kg = 0.74843\nx_ac_m = 0.008\n\
+        ixx = 0.033418\niyy = 0.016478\nizz = 0.049882\ncl_alpha_per_rad = 4.0\ncd0 = 0.03\n\
+        cd90 = 1.2\nthrust_scale = [1.0, 1.0]\ntilt_offset_deg = [0.0, 0.0]\nservo_tau_s = 0.03\n\
+        servo_rate_rad_s = 9.0\nmotor_tau_s = 0.04\n";
+    // (heavy, aft AC, low inertia, right rotor weak, slow actuators) and
+    // its opposite, and the two mixed ones.
+    let heavy_slow = "mass_kg = 0.82327\nx_ac_m = 0.016\nixx = 0.026734\niyy = 0.013182\n\
+        izz = 0.039906\nthrust_scale = [0.95, 1.05]\ntilt_offset_deg = [1.0, -1.0]\n\
+        servo_tau_s = 0.05\nservo_rate_rad_s = 6.0\nmotor_tau_s = 0.06\n";
+    let light_fast = "mass_kg = 0.67359\nx_ac_m = 0.0\nixx = 0.040102\niyy = 0.019774\n\
+        izz = 0.059858\nthrust_scale = [1.05, 0.95]\ntilt_offset_deg = [-1.0, 1.0]\n\
+        servo_tau_s = 0.01\nservo_rate_rad_s = 12.0\nmotor_tau_s = 0.02\n";
+    let heavy_slow_stiff = "mass_kg = 0.82327\nx_ac_m = 0.0\nixx = 0.040102\niyy = 0.019774\n\
+        izz = 0.059858\nthrust_scale = [1.05, 0.95]\ntilt_offset_deg = [1.0, 1.0]\n\
+        servo_tau_s = 0.05\nservo_rate_rad_s = 6.0\nmotor_tau_s = 0.06\n";
+    let light_fast_soft = "mass_kg = 0.67359\nx_ac_m = 0.016\nixx = 0.026734\niyy = 0.013182\n\
+        izz = 0.039906\nthrust_scale = [0.95, 1.05]\ntilt_offset_deg = [-1.0, -1.0]\n\
+        servo_tau_s = 0.01\nservo_rate_rad_s = 12.0\nmotor_tau_s = 0.02\n";
+    // The light corners fly the whole cycle on both seeds; the heavy slow
+    // ones wobble (the worst case for a check on the rotor model) and do
+    // not all finish, which is the campaign's business, not this check's.
+    let cases = [
+        (light_fast, 1, true),
+        (light_fast, 2, true),
+        (light_fast_soft, 1, true),
+        (light_fast_soft, 2, true),
+        (heavy_slow, 1, false),
+        (heavy_slow_stiff, 1, false),
+    ];
+    let missions = cases
+        .iter()
+        .map(|&(af, seed, _)| cycle(seed, &format!("[airframe]\n{af}\n{nominal}")))
+        .collect();
+    for (f, (_, seed, completes)) in fly_all(missions).iter().zip(cases) {
+        let d: Vec<_> = detections(f)
+            .into_iter()
+            .filter(|d| {
+                matches!(
+                    d.1,
+                    Detected::MotorOut
+                        | Detected::WeakMotor
+                        | Detected::ServoStuck
+                        | Detected::ServoFault
+                )
+            })
+            .collect();
+        assert_eq!(d, vec![], "seed {seed}");
+        if completes {
+            completed_on_the_pad(f, "corner");
+        }
+    }
 }
 
 #[test]
@@ -257,11 +387,31 @@ fn a_baro_step_and_a_servo_offset_in_cruise_are_reported() {
     assert!(t > 100.0 && t - 100.0 <= 15.0, "{t}");
     assert!((value.unwrap() - 8.0).abs() < 3.0, "{value:?}");
     completed_on_the_pad(&flights[0], "baro");
-    let (t, what, _, value, fs, _) = detections(&flights[1])[0];
-    assert_eq!((what, fs), (Detected::ServoFault, Failsafe::FlyOn));
-    assert!(t > 100.0 && t - 100.0 <= 10.0, "{t}");
-    // The loops hold the two tilts about 5° apart to make up for it.
-    assert!((value.unwrap().abs() - 5.0).abs() < 1.5, "{value:?}");
+    let d = detections(&flights[1]);
+    assert_eq!(d.len(), 1, "{d:?}");
+    let (t, what, side, value, fs, _) = d[0];
+    assert_eq!(
+        (what, side, fs),
+        (
+            Detected::ServoFault,
+            Some(Side::Right),
+            Failsafe::Compensate
+        )
+    );
+    // The servo's reported position, low-passed over 1 s, 2° off for 3 s.
+    assert!(t > 100.0 && t - 100.0 <= 4.0, "{t}");
+    assert!((value.unwrap() - 5.0).abs() < 0.5, "{value:?}");
+    // Compensated: from then on the servo is sent 5° less than the
+    // controller asks, and so reaches what it asks (on average over the
+    // cruise: the servo's lag is the rest).
+    let off: Vec<f64> = flights[1]
+        .samples
+        .iter()
+        .filter(|s| s.t > t && s.mode == vskye_core::telemetry::Mode::FixedWing)
+        .map(|s| (s.actual.lambda_r - s.cmd.lambda_r).to_degrees())
+        .collect();
+    let mean = off.iter().sum::<f64>() / off.len() as f64;
+    assert!((mean - 5.0).abs() < 0.5, "{mean}");
     completed_on_the_pad(&flights[1], "servo");
 }
 

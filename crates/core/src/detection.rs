@@ -24,7 +24,8 @@ pub enum Detected {
     WeakMotor,
     /// A rotor gives no thrust.
     MotorOut,
-    /// A tilt servo is off its command (found from the tilt commands).
+    /// A tilt servo sits off its command (found from its reported
+    /// position).
     ServoFault,
     /// A tilt servo does not move (found from its reported position).
     ServoStuck,
@@ -65,8 +66,8 @@ pub enum Failsafe {
     SyntheticAirspeed,
     /// The magnetometer is not fused; heading on the gyros (and GNSS).
     MagIgnored,
-    /// The weak rotor's command is scaled up by the missing fraction; the
-    /// mission goes on.
+    /// The weak rotor's command is scaled up by the missing fraction, or
+    /// the offset servo's shifted by its offset; the mission goes on.
     Compensate,
     /// Compensated, and too little margin for the mission: land.
     CompensateAndLand,

@@ -235,7 +235,12 @@ impl ServoWatch {
     /// the position it is stuck at, rad). A healthy servo on its way to
     /// a command that comes back to it stops without being stuck: the
     /// commands it was chasing when it last moved do not count.
-    pub fn update(&mut self, cmd: [f64; 2], reported: [f64; 2], range_deg: f64) -> Option<(Side, f64)> {
+    pub fn update(
+        &mut self,
+        cmd: [f64; 2],
+        reported: [f64; 2],
+        range_deg: f64,
+    ) -> Option<(Side, f64)> {
         let last = self.last_cmd.replace(cmd)?;
         let range = range_deg.to_radians();
         let mut out = None;
@@ -272,7 +277,11 @@ pub fn one_servo(cmd: &Actuators, side: Side, stuck: f64, keep_pitch: bool) -> A
     // What the stuck servo fails to give, made up on the free one: the sum
     // of the tilts (collective) or their difference (differential).
     let short = want_stuck - stuck;
-    let free = if keep_pitch { free + short } else { free - short };
+    let free = if keep_pitch {
+        free + short
+    } else {
+        free - short
+    };
     match side {
         Side::Right => {
             out.lambda_r = stuck;
@@ -472,7 +481,11 @@ mod tests {
             let want = RotorLoads::new(&af, &cmd).moment_body;
             let got = RotorLoads::new(&af, &a).moment_body;
             assert!((got - want).norm() < 1e-9, "{side:?}: {got} vs {want}");
-            let l = if side == Side::Right { a.lambda_r } else { a.lambda_l };
+            let l = if side == Side::Right {
+                a.lambda_r
+            } else {
+                a.lambda_l
+            };
             assert_eq!(l, stuck);
         }
     }

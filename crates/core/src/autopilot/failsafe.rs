@@ -20,9 +20,12 @@
 //! - **Servo stuck**: a servo's reported position has not moved while its
 //!   command ranged over `servo_stuck_range_deg` (the servos report their
 //!   position: `autopilot::actuator_health`); flown on the other servo.
-//! - **Servo offset**: the low-passed difference of the two tilt
-//!   commands beyond `servo_differential_deg` for `servo_persist_s`: the
-//!   integrators hold one servo away from the other to make up for it.
+//! - **Servo offset**: a servo's reported position, low-passed over 1 s,
+//!   off the tilt it was sent by more than `servo_offset_deg` for
+//!   `servo_persist_s` in steady flight: its command is shifted by the
+//!   offset from then on. (A build's zero error, a horn off its spline, is
+//!   after the feedback: the servo cannot see it, the loops' integrators
+//!   make up for it.)
 
 pub use crate::detection::{Detected, Detection, Failsafe};
 
@@ -37,6 +40,9 @@ use serde::{Deserialize, Serialize};
 /// Steady flight this long before the throttle ratio is read (s): the
 /// loops settle after a mode change.
 const STEADY_SETTLE_S: f64 = 5.0;
+/// Time constant of the servos' reported − sent tilt (s): their lag
+/// (10–50 ms) averages out over it.
+const SERVO_OFFSET_TAU_S: f64 = 1.0;
 /// Body rates above this (rad/s): manoeuvring, the ratio is not read.
 const STEADY_RATE_RAD_S: f64 = 0.5;
 
@@ -91,8 +97,9 @@ pub struct FailsafeParams {
     pub motor_out_missing: f64,
     /// ... for this long (s).
     pub motor_out_persist_s: f64,
-    /// Servo fault: low-passed tilt-command difference beyond this (°) ...
-    pub servo_differential_deg: f64,
+    /// Servo offset: the reported position off the tilt sent, low-passed,
+    /// by more than this (°) ...
+    pub servo_offset_deg: f64,
     /// ... for this long (s), low-passed with this time constant (s).
     pub servo_persist_s: f64,
     /// Servo stuck: its reported position still while its command ranged
@@ -122,7 +129,7 @@ impl Default for FailsafeParams {
             weak_motor_continue: 0.6,
             motor_out_missing: 0.5,
             motor_out_persist_s: 0.1,
-            servo_differential_deg: 4.0,
+            servo_offset_deg: 2.0,
             servo_persist_s: 3.0,
             servo_stuck_range_deg: 3.0,
         }
@@ -136,7 +143,7 @@ impl Validate for FailsafeParams {
                 pitot_innovation_m_s, pitot_innovation_s, wind_tau_s, mag_innovation_deg,
                 mag_persist_s, mag_reference_tau_s, baro_step_m, baro_persist_s,
                 motor_ratio_tau_s, weak_motor_persist_s, motor_out_persist_s,
-                servo_differential_deg, servo_persist_s, servo_stuck_range_deg],
+                servo_offset_deg, servo_persist_s, servo_stuck_range_deg],
         );
         for (name, v) in [
             ("weak_motor_ratio", self.weak_motor_ratio),
@@ -187,7 +194,12 @@ pub struct ActuatorMonitor {
     rotor_borne: bool,
     tilt_limit_rad: f64,
     /// Low-passed tilt-command difference right − left (rad).
-    lp_tilt_diff: f64,
+    /// Low-passed reported − sent tilt per servo (rad), and the tilts sent
+    /// at the last step.
+    lp_offset: [f64; 2],
+    last_sent_tilt: Option<[f64; 2]>,
+    /// The servo offsets compensated (rad): right, left.
+    pub offset: [f64; 2],
     weak_s: f64,
     servo_s: f64,
     steady_s: f64,
@@ -210,7 +222,9 @@ impl ActuatorMonitor {
             stuck: None,
             rotor_borne: true,
             tilt_limit_rad: design.tilt_limit_rad,
-            lp_tilt_diff: 0.0,
+            lp_offset: [0.0; 2],
+            last_sent_tilt: None,
+            offset: [0.0; 2],
             weak_s: 0.0,
             servo_s: 0.0,
             steady_s: 0.0,
@@ -244,6 +258,7 @@ impl ActuatorMonitor {
         if let Some(det) = self.servo_stuck(x) {
             return Some(det);
         }
+        self.servo_offsets(ts, x);
         // The ratio means the thrust ratio only once the loops have settled
         // in steady flight and while nothing turns (a heading change in
         // hover is flown on the differential).
@@ -251,7 +266,6 @@ impl ActuatorMonitor {
         if self.steady_s < STEADY_SETTLE_S {
             self.weak_s = 0.0;
             self.servo_s = 0.0;
-            self.lp_tilt_diff = x.cmd.lambda_r - x.cmd.lambda_l;
             return None;
         }
         // Turning: the persistences pause.
@@ -261,7 +275,7 @@ impl ActuatorMonitor {
         if let Some(det) = self.weak(ts, lp, rotor_borne) {
             return Some(det);
         }
-        self.servo(ts, &x.cmd)
+        self.servo(ts)
     }
 
     /// Motor out from the yaw-moment residual of the command as sent (the
@@ -357,11 +371,26 @@ impl ActuatorMonitor {
         })
     }
 
-    fn servo(&mut self, ts: f64, cmd: &Actuators) -> Option<Detection> {
-        let k = (ts / self.p.servo_persist_s).min(1.0);
-        self.lp_tilt_diff += k * ((cmd.lambda_r - cmd.lambda_l) - self.lp_tilt_diff);
-        let off = self.lp_tilt_diff.to_degrees();
-        self.servo_s = if off.abs() > self.p.servo_differential_deg {
+    /// The reported positions against the tilts sent a step before (what
+    /// they answer), low-passed over `SERVO_OFFSET_TAU_S`: a servo's lag
+    /// averages out, an offset stays.
+    fn servo_offsets(&mut self, ts: f64, x: &ActuatorInput) {
+        let l = self.tilt_limit_rad;
+        let sent = self.allocate(&x.cmd);
+        let sent = [sent.lambda_r.clamp(-l, l), sent.lambda_l.clamp(-l, l)];
+        if let Some(last) = self.last_sent_tilt.replace(sent) {
+            let k = (ts / SERVO_OFFSET_TAU_S).min(1.0);
+            for i in 0..2 {
+                self.lp_offset[i] += k * ((x.reported[i] - last[i]) - self.lp_offset[i]);
+            }
+        }
+    }
+
+    /// A servo off what it is sent, in steady flight: compensated.
+    fn servo(&mut self, ts: f64) -> Option<Detection> {
+        let [r, l] = self.lp_offset;
+        let (i, off) = if r.abs() >= l.abs() { (0, r) } else { (1, l) };
+        self.servo_s = if off.abs().to_degrees() > self.p.servo_offset_deg {
             self.servo_s + ts
         } else {
             0.0
@@ -370,11 +399,11 @@ impl ActuatorMonitor {
             return None;
         }
         self.servo_seen = true;
-        // Which servo is ambiguous from the commands alone: a right servo
-        // off by +x and a left one off by −x need the same difference.
+        self.offset[i] = off;
         Some(Detection {
-            value: Some(off),
-            ..Detection::new(Detected::ServoFault, Failsafe::FlyOn)
+            side: Some(if i == 0 { Side::Right } else { Side::Left }),
+            value: Some(off.to_degrees()),
+            ..Detection::new(Detected::ServoFault, Failsafe::Compensate)
         })
     }
 
@@ -383,6 +412,17 @@ impl ActuatorMonitor {
     /// throttles 0 once the motors are cut, the tilts on one servo when
     /// the other is stuck.
     pub fn allocate(&self, cmd: &Actuators) -> Actuators {
+        let shifted;
+        let cmd = if self.offset == [0.0; 2] {
+            cmd
+        } else {
+            shifted = Actuators {
+                lambda_r: cmd.lambda_r - self.offset[0],
+                lambda_l: cmd.lambda_l - self.offset[1],
+                ..*cmd
+            };
+            &shifted
+        };
         let mut out = match self.stuck {
             // Wing-borne the thrust can be given up to the moments.
             Some((side, at)) if !self.rotor_borne => {
@@ -555,7 +595,11 @@ mod tests {
         let d = found.expect("found");
         assert_eq!(
             (d.detected, d.side, d.failsafe),
-            (Detected::ServoStuck, Some(Side::Right), Failsafe::OneServoLand)
+            (
+                Detected::ServoStuck,
+                Some(Side::Right),
+                Failsafe::OneServoLand
+            )
         );
         assert!((d.value.unwrap() - 0.05f64.to_degrees()).abs() < 1e-9);
         // Rotor-borne the free servo keeps the collective tilt.

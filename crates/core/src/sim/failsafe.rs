@@ -254,13 +254,10 @@ impl Simulation {
 
 /// The actuator checks of `mission`, when its failsafes are on.
 pub(super) fn actuator_checks(mission: &Mission) -> Option<Box<ActuatorMonitor>> {
-    mission
-        .failsafe
-        .enabled
-        .then(|| {
-            Box::new(ActuatorMonitor::new(
-                &mission.failsafe,
-                &mission.design_airframe,
-            ))
-        })
+    mission.failsafe.enabled.then(|| {
+        Box::new(ActuatorMonitor::new(
+            &mission.failsafe,
+            &mission.design_airframe,
+        ))
+    })
 }
