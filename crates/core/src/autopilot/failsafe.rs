@@ -380,8 +380,8 @@ impl ActuatorMonitor {
         let sent = [sent.lambda_r.clamp(-l, l), sent.lambda_l.clamp(-l, l)];
         if let Some(last) = self.last_sent_tilt.replace(sent) {
             let k = (ts / SERVO_OFFSET_TAU_S).min(1.0);
-            for i in 0..2 {
-                self.lp_offset[i] += k * ((x.reported[i] - last[i]) - self.lp_offset[i]);
+            for ((lp, reported), sent) in self.lp_offset.iter_mut().zip(x.reported).zip(last) {
+                *lp += k * ((reported - sent) - *lp);
             }
         }
     }
