@@ -12,19 +12,25 @@
 //!   missing: the residual is minus that rotor's predicted moment, so
 //!   `ρ = −residual / moment_i` is the fraction of rotor i's thrust
 //!   missing (1 out, 0.3 for a motor at 70 %, ≤ 0.05 for the ±5 % build
-//!   spread). The yaw axis is the differential-thrust axis in every mode
-//!   and the airframe has almost no aerodynamic yaw moment there, so the
-//!   model holds in hover and in cruise alike; it does not in the
-//!   transitions (thrust reversal, large flow angles), on the ground or in
-//!   a tumble: the check runs only in steady flight (see [`MotorResidual`]).
+//!   spread). The fraction is read beyond what the design's known
+//!   uncertainty explains (`INERTIA_UNCERTAINTY` and the others: the
+//!   robust campaign's build spread). The yaw axis is the
+//!   differential-thrust axis in every mode and the airframe has almost no
+//!   aerodynamic yaw moment there, so the model holds in hover, cruise and
+//!   the landing alike; it does not in the transitions (thrust reversal,
+//!   large flow angles), on the ground or in a wobble: the check is armed
+//!   only after a calm in steady flight (see [`MotorResidual::update`]).
 //! - **Servo stuck**: the tilt servos are read back (digital servos with
 //!   position feedback, as Volz's or DroneCAN actuators report it to
 //!   ArduPilot and PX4): a servo whose reported position has not moved by
-//!   `STUCK_MOVE_DEG` while its command ranged over
-//!   `servo_stuck_range_deg` is stuck, at the position it reports. A
-//!   healthy servo follows within its lag (10–50 ms); an offset servo
-//!   moves with its command; a servo against its stop gets a clamped
-//!   command that does not range.
+//!   `STUCK_MOVE_DEG` while the commands sent since it last moved ranged
+//!   over `servo_stuck_range_deg` is stuck, at the position it reports
+//!   ([`ServoWatch`]). A healthy servo follows within its lag (10–50 ms);
+//!   an offset servo moves with its command; a servo against its stop gets
+//!   a clamped command that does not range.
+//! - **One servo**: rotor-borne, [`one_servo`] keeps the collective tilt;
+//!   wing-borne, [`three_moments`] gives the three moments asked from the
+//!   free servo and both throttles.
 
 use crate::faults::Side;
 use crate::params::Airframe;
@@ -124,8 +130,11 @@ impl MotorResidual {
 
     /// One control step of `ts`: `sent` is the command the motors get
     /// from now (after the allocation), `w_body` the measured rates,
-    /// `steady` hover or cruise. A rotor missing more than `missing_min`
-    /// of its thrust for `persist_s`: seen.
+    /// `steady` flight the rotor model holds in. Armed after
+    /// `ARM_SETTLE_S` of it and `ARM_CALM_S` of rates under
+    /// `ARM_RATE_RAD_S`, for `ARM_HOLD_S` after that calm. A rotor missing
+    /// more than `missing_min` of its thrust (the same rotor) for
+    /// `persist_s`: seen.
     pub fn update(
         &mut self,
         ts: f64,
@@ -446,6 +455,21 @@ mod tests {
         // 3° at 0.2° a step, less what the command moved in the last
         // 0.25° the servo moved before it stopped.
         assert!((13..=17).contains(&k), "{k}");
+    }
+
+    #[test]
+    fn a_slow_servo_chasing_a_command_that_comes_back_is_not_stuck() {
+        // A 50 ms servo at 6 rad/s, the command jumping 6° away and back
+        // every few steps (a take-off's first corrections): it stops short
+        // of commands it no longer needs to reach, without being stuck.
+        let mut w = ServoWatch::default();
+        let mut pos = 0.0;
+        for k in 0..500u32 {
+            let c = if k % 7 < 2 { 0.1 } else { 0.0 };
+            assert_eq!(w.update([c, c], [pos, pos], 3.0), None, "{k}");
+            let next: f64 = pos + (c - pos) * (1.0 - (-0.02f64 / 0.05).exp());
+            pos += (next - pos).clamp(-6.0 * 0.02, 6.0 * 0.02);
+        }
     }
 
     #[test]
