@@ -46,7 +46,7 @@ const MOMENT_MIN_NM: f64 = 0.1;
 /// transient of a mode change (a thrust reversal, the pull-out) is over.
 const ARM_SETTLE_S: f64 = 2.0;
 /// Body rates under this (rad/s) ...
-const ARM_RATE_RAD_S: f64 = 1.5;
+const ARM_RATE_RAD_S: f64 = 2.5;
 /// ... for this long (s) arm the motor check (an aircraft that wobbles,
 /// e.g. a slow-servo build in a gusty hover, is never calm that long: the
 /// rotor model's lag and inertia errors are largest there) ...
