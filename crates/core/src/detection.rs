@@ -25,8 +25,11 @@ pub enum Detected {
     WeakMotor,
     /// A rotor gives no thrust.
     MotorOut,
-    /// A tilt servo is stuck or off its command.
+    /// A tilt servo sits off its command (found from its reported
+    /// position).
     ServoFault,
+    /// A tilt servo does not move (found from its reported position).
+    ServoStuck,
 }
 
 impl Detected {
@@ -40,6 +43,7 @@ impl Detected {
             Detected::WeakMotor => "weak_motor",
             Detected::MotorOut => "motor_out",
             Detected::ServoFault => "servo_fault",
+            Detected::ServoStuck => "servo_stuck",
         }
     }
 }
@@ -65,13 +69,18 @@ pub enum Failsafe {
     MagIgnored,
     /// The sensor's step is taken off its later readings.
     Rebias,
-    /// The weak rotor's command is scaled up by the missing fraction; the
-    /// mission goes on.
+    /// The weak rotor's command is scaled up by the missing fraction, or
+    /// the offset servo's shifted by its offset; the mission goes on.
     Compensate,
     /// Compensated, and too little margin for the mission: land.
     CompensateAndLand,
     /// Both motors cut: nothing can hold a bi-rotor's attitude on one.
     CutMotors,
+    /// One servo stuck: the other flies the collective tilt (rotor-borne)
+    /// or the differential tilt (wing-borne).
+    OneServo,
+    /// One servo, rotor-borne: and land where it is.
+    OneServoLand,
     /// The loops fly on; nothing else to do.
     FlyOn,
     /// The fault is gone: the mission resumes.
@@ -92,6 +101,8 @@ impl Failsafe {
             Failsafe::Compensate => "compensate",
             Failsafe::CompensateAndLand => "compensate_and_land",
             Failsafe::CutMotors => "cut_motors",
+            Failsafe::OneServo => "one_servo",
+            Failsafe::OneServoLand => "one_servo_land",
             Failsafe::FlyOn => "fly_on",
             Failsafe::Resume => "resume",
         }
