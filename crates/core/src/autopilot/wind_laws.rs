@@ -78,6 +78,16 @@ pub struct WindParams {
     /// turbulence can deny the 0.5 s window for the whole 30 s phase
     /// limit; the same loops fly on after, so only the label changes.
     pub transition_max_wingborne_s: f64,
+    /// Behind actuator lags the back-transition's rotor-borne attitude
+    /// loops (`[controller.back_transition] attitude_omega_rad_s`, a PD on
+    /// the allocated double integrator) are slowed to at most this over
+    /// the design airframe's servo + motor time constants (rad): each lag τ
+    /// costs the loop ω_c·τ of phase at its crossover ω_c ≈ 1.7 ω. At
+    /// 0.525 the nominal robust-cycle airframe (30 + 40 ms) brakes at
+    /// ω 7.5 rad/s instead of 10, where the slow servos and motors of the
+    /// dispersed aircraft made the nose-down pitch tumble (13 of 200 runs
+    /// lost in the brake, docs/control.md). Ideal actuators: no cap.
+    pub brake_omega_lag_rad: f64,
 }
 
 impl Default for WindParams {
@@ -98,6 +108,7 @@ impl Default for WindParams {
             back_transition_max_brake_s: 10.0,
             back_transition_backstop_speed_m_s: 6.0,
             transition_max_wingborne_s: 5.0,
+            brake_omega_lag_rad: 0.525,
         }
     }
 }
@@ -107,7 +118,7 @@ impl Validate for WindParams {
         crate::check_fields!(out, path, self;
             positive[observer_tau_s, weathervane_max_rate_deg_s, max_lean_deg, thrust_margin,
                 back_transition_max_brake_s, back_transition_backstop_speed_m_s,
-                transition_max_wingborne_s],
+                transition_max_wingborne_s, brake_omega_lag_rad],
             non_negative[weathervane_gain_per_s, weathervane_dead_zone_deg,
                 weathervane_min_height_m, touchdown_height_m, estimated_height_margin_m],
         );

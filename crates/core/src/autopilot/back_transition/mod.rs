@@ -192,13 +192,25 @@ impl BackTransitionController {
     /// attitude is within `max_tilt_deg` of the brake's own reference, i.e.
     /// of the lean that holds the aircraft still in the wind, not of the
     /// vertical; after `back_transition_max_brake_s` slow enough, the VTOL
-    /// cascade (which leans for the wind itself) takes over anyway.
+    /// cascade (which leans for the wind itself) takes over anyway. Behind
+    /// actuator lags the attitude loops are slowed
+    /// ([`WindParams::brake_omega_lag_rad`]).
     pub fn with_wind(mut self, p: &WindParams) -> Self {
         if p.enabled {
             let tilt = p.lean_limit(&self.af);
             for pid in &mut self.vel {
                 pid.gains.min = -tilt;
                 pid.gains.max = tilt;
+            }
+            let lag = self.af.servo_tau_s + self.af.motor_tau_s;
+            let omega = self.params.attitude_omega_rad_s;
+            if lag > 0.0 && p.brake_omega_lag_rad / lag < omega {
+                self.hold = RotorHold::new(
+                    &self.af,
+                    (p.brake_omega_lag_rad / lag, self.params.attitude_zeta),
+                    (self.params.altitude_omega_rad_s, self.params.altitude_zeta),
+                    self.ts,
+                );
             }
             self.wind = Some(p.clone());
         }
