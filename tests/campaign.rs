@@ -10,7 +10,7 @@ use std::path::Path;
 use std::process::Command;
 use vskye_core::campaign::optimize::{self, Study};
 use vskye_core::campaign::{
-    fly_run, quantile, sweep, wilson, Campaign, Columns, NoProgress, RunsTable, Summary,
+    fly_run, quantile, sweep, wilson, Campaign, Columns, KeyPath, NoProgress, RunsTable, Summary,
 };
 
 /// A short flight with a touchdown: take off to 5 m, 3 m north, land (≈ 16 s).
@@ -698,4 +698,32 @@ fn airframe_dispersions_change_the_aircraft_not_the_autopilots_model() {
     let r = flight.expect("flown").report;
     assert_eq!(r.design_airframe, r.airframe);
     assert_eq!(Some(r.airframe.mass_kg), row.values[0].as_float());
+}
+
+/// Issue 19: runs of `campaigns/robust-cycle.toml` with the failsafes off
+/// (the control failures alone): three dispersed aircraft (slow servos
+/// 6-8 rad/s or motors ≥ 40 ms, 4-6 m/s of wind) whose back-transition
+/// brake tumbled and crashed while its attitude loops ran at 10 rad/s
+/// behind those lags; slowed to 0.525/(τ_servo + τ_motor) of the design
+/// airframe they fly the whole cycle and land softly.
+#[test]
+fn robust_cycle_slow_actuator_back_transitions_reach_the_hover() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/robust-cycle.toml");
+    let c = Campaign::load(&file).unwrap();
+    let cols = Columns::probe(&c).unwrap();
+    let td = cols
+        .metrics
+        .iter()
+        .position(|m| m == "touchdown.speed_m_s")
+        .expect("a touch-down speed column");
+    let off = [(
+        KeyPath::parse("controller.failsafe.enabled").unwrap(),
+        toml::Value::Boolean(false),
+    )];
+    for run in [26, 82, 134] {
+        let (row, _) = fly_run(&c, &cols, run, &off, |_| {});
+        assert_eq!(row.outcome, "completed", "run {run}: {row:?}");
+        let speed = row.metrics[td].expect("touched down");
+        assert!(speed <= 1.5, "run {run}: touch-down at {speed} m/s");
+    }
 }
