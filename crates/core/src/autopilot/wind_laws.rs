@@ -88,6 +88,16 @@ pub struct WindParams {
     /// dispersed aircraft made the nose-down pitch tumble (13 of 200 runs
     /// lost in the brake, docs/control.md). Ideal actuators: no cap.
     pub brake_omega_lag_rad: f64,
+    /// The observer's time constant (s) when the design airframe has
+    /// actuator lags (`servo_tau_s` or `motor_tau_s` > 0), if longer than
+    /// `observer_tau_s`. The observer takes the commanded thrust as
+    /// delivered; behind the lags the thrust it assumes leads the real one,
+    /// and the difference (the loops' own transients, large in gusts) is
+    /// read as aerodynamic force and fed back as lean: at 0.5 s that second
+    /// path swung the leaned hover of slow-servo aircraft in 7-8 m/s from
+    /// one lean limit to the other. Measured on the robust campaign
+    /// (docs/control.md): 1 s and 2 s both 195 of 200 against 191.
+    pub observer_tau_lagged_s: f64,
 }
 
 impl Default for WindParams {
@@ -109,6 +119,7 @@ impl Default for WindParams {
             back_transition_backstop_speed_m_s: 6.0,
             transition_max_wingborne_s: 5.0,
             brake_omega_lag_rad: 0.525,
+            observer_tau_lagged_s: 2.0,
         }
     }
 }
@@ -118,7 +129,7 @@ impl Validate for WindParams {
         crate::check_fields!(out, path, self;
             positive[observer_tau_s, weathervane_max_rate_deg_s, max_lean_deg, thrust_margin,
                 back_transition_max_brake_s, back_transition_backstop_speed_m_s,
-                transition_max_wingborne_s, brake_omega_lag_rad],
+                transition_max_wingborne_s, brake_omega_lag_rad, observer_tau_lagged_s],
             non_negative[weathervane_gain_per_s, weathervane_dead_zone_deg,
                 weathervane_min_height_m, touchdown_height_m, estimated_height_margin_m],
         );
@@ -269,10 +280,15 @@ pub struct WindHover {
 impl WindHover {
     /// The wind laws `params` for airframe `af` at control period `ts`.
     pub fn new(params: &WindParams, af: &Airframe, ts: f64) -> Self {
+        let tau = if af.servo_tau_s > 0.0 || af.motor_tau_s > 0.0 {
+            params.observer_tau_s.max(params.observer_tau_lagged_s)
+        } else {
+            params.observer_tau_s
+        };
         Self {
             params: params.clone(),
             af: af.clone(),
-            observer: AeroForceObserver::new(af, params.observer_tau_s, ts),
+            observer: AeroForceObserver::new(af, tau, ts),
             weathervane: false,
             heading_ref: None,
             lean_limit: params.lean_limit(af),
