@@ -704,7 +704,7 @@ fn airframe_dispersions_change_the_aircraft_not_the_autopilots_model() {
 /// (the control failures alone): three dispersed aircraft (slow servos
 /// 6-8 rad/s or motors ≥ 40 ms, 4-6 m/s of wind) whose back-transition
 /// brake tumbled and crashed while its attitude loops ran at 10 rad/s
-/// behind those lags; slowed to 0.525/(τ_servo + τ_motor) of the design
+/// behind those lags; slowed to 0.4/(τ_servo + τ_motor) of the design
 /// airframe they fly the whole cycle and land softly.
 #[test]
 fn robust_cycle_slow_actuator_back_transitions_reach_the_hover() {

@@ -83,10 +83,13 @@ pub struct WindParams {
     /// the allocated double integrator) are slowed to at most this over
     /// the design airframe's servo + motor time constants (rad): each lag τ
     /// costs the loop ω_c·τ of phase at its crossover ω_c ≈ 1.7 ω. At
-    /// 0.525 the nominal robust-cycle airframe (30 + 40 ms) brakes at
-    /// ω 7.5 rad/s instead of 10, where the slow servos and motors of the
+    /// 0.4 the nominal robust-cycle airframe (30 + 40 ms) brakes at
+    /// ω 5.7 rad/s instead of 10, where the slow servos and motors of the
     /// dispersed aircraft made the nose-down pitch tumble (13 of 200 runs
-    /// lost in the brake, docs/control.md). Ideal actuators: no cap.
+    /// lost in the brake, docs/control.md). The real aircraft's lags may
+    /// be half as long again as the design's: the cap is set for those
+    /// (measured 0.525 → 195, 0.45 → 197, 0.4 → 198, 0.35 → 198 of 200).
+    /// Ideal actuators: no cap.
     pub brake_omega_lag_rad: f64,
     /// The observer's time constant (s) when the design airframe has
     /// actuator lags (`servo_tau_s` or `motor_tau_s` > 0), if longer than
@@ -118,7 +121,7 @@ impl Default for WindParams {
             back_transition_max_brake_s: 10.0,
             back_transition_backstop_speed_m_s: 6.0,
             transition_max_wingborne_s: 5.0,
-            brake_omega_lag_rad: 0.525,
+            brake_omega_lag_rad: 0.4,
             observer_tau_lagged_s: 2.0,
         }
     }
