@@ -49,7 +49,7 @@ use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::autopilot::wind_laws::WindParams;
 use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::{Dwell, PitchRamp};
-use crate::control::{AttitudeLoops, Estimate, RotorHold, Virtual};
+use crate::control::{lag_limited_omega, AttitudeLoops, Estimate, RotorHold, Virtual};
 use crate::frames::{quat_from_euler, Euler};
 use crate::params::Airframe;
 use crate::problem::{Problems, Validate};
@@ -209,6 +209,8 @@ pub struct TransitionController {
     fw: FixedWingController,
     ts: f64,
     hold: RotorHold,
+    /// The design airframe's servo + motor time constants (s).
+    lag_s: f64,
     phase: TransitionPhase,
     t: f64,
     pitch: PitchRamp,
@@ -243,6 +245,7 @@ impl TransitionController {
                 (params.altitude_omega_rad_s, params.altitude_zeta),
                 ts,
             ),
+            lag_s: af.servo_tau_s + af.motor_tau_s,
             phase: match params.strategy {
                 Strategy::Paper => TransitionPhase::FixedWing,
                 Strategy::PitchUp => TransitionPhase::Rotate,
@@ -257,10 +260,17 @@ impl TransitionController {
     }
 
     /// The wind-aware autopilot's completion backstop (see the module
-    /// doc); nothing changes when the wind laws are off.
+    /// doc), and the rotation's attitude loops slowed behind the actuator
+    /// lags ([`WindParams::rotor_hold_omega_lag_rad`]); nothing changes
+    /// when the wind laws are off.
     pub fn with_wind(mut self, p: &WindParams) -> Self {
         if p.enabled {
             self.backstop_s = Some(p.transition_max_wingborne_s);
+            let omega = self.params.attitude_omega_rad_s;
+            if let Some(w) = lag_limited_omega(omega, p.rotor_hold_omega_lag_rad, self.lag_s) {
+                self.hold
+                    .set_attitude((w, self.params.attitude_zeta), self.ts);
+            }
         }
         self
     }

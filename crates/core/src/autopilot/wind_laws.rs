@@ -78,9 +78,10 @@ pub struct WindParams {
     /// turbulence can deny the 0.5 s window for the whole 30 s phase
     /// limit; the same loops fly on after, so only the label changes.
     pub transition_max_wingborne_s: f64,
-    /// Behind actuator lags the back-transition's rotor-borne attitude
-    /// loops (`[controller.back_transition] attitude_omega_rad_s`, a PD on
-    /// the allocated double integrator) are slowed to at most this over
+    /// Behind actuator lags the rotor-borne attitude loops of the
+    /// back-transition's brake and the transition's rotation (`[controller.
+    /// back_transition]` and `[controller.transition] attitude_omega_rad_s`,
+    /// a PD on the allocated double integrator) are slowed to at most this over
     /// the design airframe's servo + motor time constants (rad): each lag τ
     /// costs the loop ω_c·τ of phase at its crossover ω_c ≈ 1.7 ω. At
     /// 0.4 the nominal robust-cycle airframe (30 + 40 ms) brakes at
@@ -90,7 +91,7 @@ pub struct WindParams {
     /// be half as long again as the design's: the cap is set for those
     /// (measured 0.525 → 195, 0.45 → 197, 0.4 → 198, 0.35 → 198 of 200).
     /// Ideal actuators: no cap.
-    pub brake_omega_lag_rad: f64,
+    pub rotor_hold_omega_lag_rad: f64,
     /// The observer's time constant (s) when the design airframe has
     /// actuator lags (`servo_tau_s` or `motor_tau_s` > 0), if longer than
     /// `observer_tau_s`. The observer takes the commanded thrust as
@@ -121,7 +122,7 @@ impl Default for WindParams {
             back_transition_max_brake_s: 10.0,
             back_transition_backstop_speed_m_s: 6.0,
             transition_max_wingborne_s: 5.0,
-            brake_omega_lag_rad: 0.4,
+            rotor_hold_omega_lag_rad: 0.4,
             observer_tau_lagged_s: 2.0,
         }
     }
@@ -132,7 +133,7 @@ impl Validate for WindParams {
         crate::check_fields!(out, path, self;
             positive[observer_tau_s, weathervane_max_rate_deg_s, max_lean_deg, thrust_margin,
                 back_transition_max_brake_s, back_transition_backstop_speed_m_s,
-                transition_max_wingborne_s, brake_omega_lag_rad, observer_tau_lagged_s],
+                transition_max_wingborne_s, rotor_hold_omega_lag_rad, observer_tau_lagged_s],
             non_negative[weathervane_gain_per_s, weathervane_dead_zone_deg,
                 weathervane_min_height_m, touchdown_height_m, estimated_height_margin_m],
         );

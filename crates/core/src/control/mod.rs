@@ -22,4 +22,4 @@ pub use estimate::Estimate;
 pub(crate) use mixer::unmix;
 pub use mixer::{mix, Virtual};
 pub use pid::{Pid, PidGains};
-pub(crate) use rotor_hold::RotorHold;
+pub(crate) use rotor_hold::{lag_limited_omega, RotorHold};

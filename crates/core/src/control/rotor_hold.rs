@@ -34,12 +34,7 @@ impl RotorHold {
         (alt_omega, alt_zeta): (f64, f64),
         ts: f64,
     ) -> Self {
-        let (w, z) = (att_omega, att_zeta);
-        // PD on the allocated double integrator: s² + 2ζω s + ω². The limit
-        // is above the rotors' authority (≈ 80 rad/s² in pitch in hover):
-        // the allocation's actuator limits bind first.
-        let lim = 400.0;
-        let att = PidGains::new(w * w, 0.0, 2.0 * z / w, -lim, lim);
+        let att = attitude_gains(att_omega, att_zeta);
         let (w, z) = (alt_omega, alt_zeta);
         // Altitude PD → upward acceleration demand (m/s²), derivative on the
         // measurement so that the hold does not kick.
@@ -53,6 +48,13 @@ impl RotorHold {
             mass_kg: af.mass_kg,
             gravity_m_s2: af.gravity_m_s2,
         }
+    }
+
+    /// The attitude loops placed anew at natural frequency `att_omega`
+    /// (rad/s) and damping `att_zeta`, memories cleared; the altitude loop
+    /// and the allocation are kept.
+    pub fn set_attitude(&mut self, (att_omega, att_zeta): (f64, f64), ts: f64) {
+        self.att = AttitudePids::new([attitude_gains(att_omega, att_zeta); 3], ts);
     }
 
     /// Forgets the loop memories (a new manoeuvre or phase starts).
@@ -112,6 +114,21 @@ impl RotorHold {
         let axis_ned = q * rotor_axis_body(-u_prev.u2 / 2.0);
         2.0 * self.k_thrust_n * axis_ned.z
     }
+}
+
+/// PD on the allocated double integrator: s² + 2ζω s + ω². The limit is
+/// above the rotors' authority (≈ 80 rad/s² in pitch in hover): the
+/// allocation's actuator limits bind first.
+fn attitude_gains(w: f64, z: f64) -> PidGains {
+    let lim = 400.0;
+    PidGains::new(w * w, 0.0, 2.0 * z / w, -lim, lim)
+}
+
+/// The attitude loops' ω (rad/s) behind actuator lags: `omega`, or less
+/// where `omega_lag` (rad) over the lags `lag_s` (s) is slower; `None`
+/// while `omega` stands (no lag, or the cap above it).
+pub(crate) fn lag_limited_omega(omega: f64, omega_lag: f64, lag_s: f64) -> Option<f64> {
+    (lag_s > 0.0 && omega_lag / lag_s < omega).then(|| omega_lag / lag_s)
 }
 
 #[cfg(test)]

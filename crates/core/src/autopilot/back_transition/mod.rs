@@ -74,7 +74,9 @@ use crate::autopilot::fixed_wing::{FixedWingController, FixedWingGains, FwRefs};
 use crate::autopilot::wind_laws::WindParams;
 use crate::autopilot::{ControlLog, ControlStep, Controller, Refs};
 use crate::control::shaping::{Dwell, PitchRamp};
-use crate::control::{AttitudeLoops, Estimate, Pid, PidGains, RotorHold, Virtual};
+use crate::control::{
+    lag_limited_omega, AttitudeLoops, Estimate, Pid, PidGains, RotorHold, Virtual,
+};
 use crate::frames::{euler_from_quat, nose_tilt_from_down, quat_from_vertical, VerticalEuler};
 use crate::params::Airframe;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -194,7 +196,7 @@ impl BackTransitionController {
     /// vertical; after `back_transition_max_brake_s` slow enough, the VTOL
     /// cascade (which leans for the wind itself) takes over anyway. Behind
     /// actuator lags the attitude loops are slowed
-    /// ([`WindParams::brake_omega_lag_rad`]).
+    /// ([`WindParams::rotor_hold_omega_lag_rad`]).
     pub fn with_wind(mut self, p: &WindParams) -> Self {
         if p.enabled {
             let tilt = p.lean_limit(&self.af);
@@ -204,13 +206,9 @@ impl BackTransitionController {
             }
             let lag = self.af.servo_tau_s + self.af.motor_tau_s;
             let omega = self.params.attitude_omega_rad_s;
-            if lag > 0.0 && p.brake_omega_lag_rad / lag < omega {
-                self.hold = RotorHold::new(
-                    &self.af,
-                    (p.brake_omega_lag_rad / lag, self.params.attitude_zeta),
-                    (self.params.altitude_omega_rad_s, self.params.altitude_zeta),
-                    self.ts,
-                );
+            if let Some(w) = lag_limited_omega(omega, p.rotor_hold_omega_lag_rad, lag) {
+                self.hold
+                    .set_attitude((w, self.params.attitude_zeta), self.ts);
             }
             self.wind = Some(p.clone());
         }
