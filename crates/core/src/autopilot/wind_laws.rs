@@ -78,6 +78,30 @@ pub struct WindParams {
     /// turbulence can deny the 0.5 s window for the whole 30 s phase
     /// limit; the same loops fly on after, so only the label changes.
     pub transition_max_wingborne_s: f64,
+    /// Behind actuator lags the rotor-borne attitude loops of the
+    /// back-transition's brake and the transition's rotation (`[controller.
+    /// back_transition]` and `[controller.transition] attitude_omega_rad_s`,
+    /// a PD on the allocated double integrator) are slowed to at most this over
+    /// the design airframe's servo + motor time constants (rad): each lag τ
+    /// costs the loop ω_c·τ of phase at its crossover ω_c ≈ 1.7 ω. At
+    /// 0.4 the nominal robust-cycle airframe (30 + 40 ms) brakes at
+    /// ω 5.7 rad/s instead of 10, where the slow servos and motors of the
+    /// dispersed aircraft made the nose-down pitch tumble (13 of 200 runs
+    /// lost in the brake, docs/control.md). The real aircraft's lags may
+    /// be half as long again as the design's: the cap is set for those
+    /// (measured 0.525 → 195, 0.45 → 197, 0.4 → 198, 0.35 → 198 of 200).
+    /// Ideal actuators: no cap.
+    pub rotor_hold_omega_lag_rad: f64,
+    /// The observer's time constant (s) when the design airframe has
+    /// actuator lags (`servo_tau_s` or `motor_tau_s` > 0), if longer than
+    /// `observer_tau_s`. The observer takes the commanded thrust as
+    /// delivered; behind the lags the thrust it assumes leads the real one,
+    /// and the difference (the loops' own transients, large in gusts) is
+    /// read as aerodynamic force and fed back as lean: at 0.5 s that second
+    /// path swung the leaned hover of slow-servo aircraft in 7-8 m/s from
+    /// one lean limit to the other. Measured on the robust campaign
+    /// (docs/control.md): 1 s and 2 s both 195 of 200 against 191.
+    pub observer_tau_lagged_s: f64,
 }
 
 impl Default for WindParams {
@@ -98,6 +122,8 @@ impl Default for WindParams {
             back_transition_max_brake_s: 10.0,
             back_transition_backstop_speed_m_s: 6.0,
             transition_max_wingborne_s: 5.0,
+            rotor_hold_omega_lag_rad: 0.4,
+            observer_tau_lagged_s: 2.0,
         }
     }
 }
@@ -107,7 +133,7 @@ impl Validate for WindParams {
         crate::check_fields!(out, path, self;
             positive[observer_tau_s, weathervane_max_rate_deg_s, max_lean_deg, thrust_margin,
                 back_transition_max_brake_s, back_transition_backstop_speed_m_s,
-                transition_max_wingborne_s],
+                transition_max_wingborne_s, rotor_hold_omega_lag_rad, observer_tau_lagged_s],
             non_negative[weathervane_gain_per_s, weathervane_dead_zone_deg,
                 weathervane_min_height_m, touchdown_height_m, estimated_height_margin_m],
         );
@@ -258,10 +284,15 @@ pub struct WindHover {
 impl WindHover {
     /// The wind laws `params` for airframe `af` at control period `ts`.
     pub fn new(params: &WindParams, af: &Airframe, ts: f64) -> Self {
+        let tau = if af.servo_tau_s > 0.0 || af.motor_tau_s > 0.0 {
+            params.observer_tau_s.max(params.observer_tau_lagged_s)
+        } else {
+            params.observer_tau_s
+        };
         Self {
             params: params.clone(),
             af: af.clone(),
-            observer: AeroForceObserver::new(af, params.observer_tau_s, ts),
+            observer: AeroForceObserver::new(af, tau, ts),
             weathervane: false,
             heading_ref: None,
             lean_limit: params.lean_limit(af),
