@@ -14,8 +14,17 @@ use vskye_core::telemetry::Mode;
 
 /// The shipped cycle with `speed` m/s from `from_deg`, turbulence
 /// `level`, `seed`, on sensors (the default GNSS receiver, or an RTK one),
-/// with no `[controller.wind]` table.
-fn cycle(speed: f64, from_deg: f64, level: &str, seed: u64, rtk: bool) -> Mission {
+/// with no `[controller.wind]` table; with `receiver_error`, the
+/// navigation filter that models the receiver's position error
+/// (`[estimator.nav] horizontal = "receiver_error"`).
+fn cycle(
+    speed: f64,
+    from_deg: f64,
+    level: &str,
+    seed: u64,
+    rtk: bool,
+    receiver_error: bool,
+) -> Mission {
     let src = common::mission_text("windy-cycle.toml");
     // The table and its line, up to the blank line that ends it.
     let start = src
@@ -43,6 +52,17 @@ fn cycle(speed: f64, from_deg: f64, level: &str, seed: u64, rtk: bool) -> Missio
     } else {
         src
     };
+    let src = if receiver_error {
+        edit(
+            &src,
+            &[(
+                "[initial]",
+                "[estimator.nav]\nhorizontal = \"receiver_error\"\n\n[initial]",
+            )],
+        )
+    } else {
+        src
+    };
     assert!(!src.contains("[controller"), "the default autopilot flies");
     let src = format!("seed = {seed}\n{src}");
     Mission::from_toml(&src, "windy-cycle.toml", None).unwrap_or_else(|e| panic!("{e}"))
@@ -61,19 +81,44 @@ struct Landed {
     est_off: f64,
     /// The fixed-wing square was flown to its end (no post-transition dive).
     square_done: bool,
+    /// At the end: the estimate's horizontal distance from the truth, and
+    /// the receiver's (its last fix against the truth at that fix's
+    /// instant) (m).
+    est_err: f64,
+    rx_err: f64,
 }
 
-fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool) -> Landed {
-    let Flight { samples, report: r } = fly_to_end(cycle(speed, from, level, seed, rtk));
+fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool, rx: bool) -> Landed {
+    let Flight { samples, report: r } = fly_to_end(cycle(speed, from, level, seed, rtk, rx));
     let last = samples.last().unwrap();
     let p = last.state.p_ned;
     let est_off = last
         .sensed
         .as_ref()
         .map_or(f64::INFINITY, |e| e.p_ned.xy().norm());
+    let est_err = last
+        .sensed
+        .as_ref()
+        .map_or(f64::INFINITY, |e| (e.p_ned - p).xy().norm());
+    let rx_err = samples
+        .iter()
+        .rev()
+        .find_map(|s| {
+            let e = s.sensed.as_ref()?;
+            let (fix, t) = (e.gnss_p_ned?, e.gnss_t_meas_s?);
+            let then = samples
+                .iter()
+                .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))?;
+            Some((fix - then.state.p_ned).xy().norm())
+        })
+        .unwrap_or(f64::INFINITY);
     Landed {
         est_off,
-        what: format!("{speed} m/s from {from}°, {level}, seed {seed}, rtk {rtk}"),
+        est_err,
+        rx_err,
+        what: format!(
+            "{speed} m/s from {from}°, {level}, seed {seed}, rtk {rtk}, receiver-error filter {rx}"
+        ),
         outcome: r.outcome,
         crashed: r.crash.is_some(),
         td: r.touchdowns.last().copied().unwrap_or(f64::INFINITY),
@@ -82,8 +127,15 @@ fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool) -> Landed {
     }
 }
 
-/// The 16 flights (8 directions × seeds 1-2), on two threads.
+/// The 16 flights (8 directions × seeds 1-2), on two threads, with the
+/// default navigation filter.
 fn sixteen(speed: f64, level: &str, rtk: bool) -> Vec<Landed> {
+    sixteen_with(speed, level, rtk, false)
+}
+
+/// The 16 flights, the navigation filter modelling the receiver's error
+/// with `rx`.
+fn sixteen_with(speed: f64, level: &str, rtk: bool, rx: bool) -> Vec<Landed> {
     let runs: Vec<(f64, u64)> = (0..8)
         .flat_map(|k| [1, 2].map(|s| (45.0 * k as f64, s)))
         .collect();
@@ -93,7 +145,7 @@ fn sixteen(speed: f64, level: &str, rtk: bool) -> Vec<Landed> {
             .map(|part| {
                 sc.spawn(move || {
                     part.iter()
-                        .map(|&(f, s)| fly(speed, f, level, s, rtk))
+                        .map(|&(f, s)| fly(speed, f, level, s, rtk, rx))
                         .collect::<Vec<_>>()
                 })
             })
@@ -129,13 +181,51 @@ fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_softly_every_time() {
     }
 }
 
+/// Per cycle: the receiver's error, the estimate's, and where estimate
+/// and truth ended against the pad (m).
+fn table(all: &[Landed]) -> Vec<String> {
+    all.iter()
+        .map(|l| {
+            format!(
+                "{}: receiver {:.2} m, estimate − truth {:.2} m, estimate to pad {:.2} m, truth to pad {:.2} m",
+                l.what, l.rx_err, l.est_err, l.est_off, l.off
+            )
+        })
+        .collect()
+}
+
 #[test]
-#[ignore = "issue 20 target, 13/16 (5.52, 5.28, 5.01 m off): the default GNSS's own error (the estimate 2.5-4.95 m from the truth at touch-down, 4.2-4.35 m in those three; the estimated position 0.13-1.40 m from the pad); docs/wind-laws.md, On sensors"]
+#[ignore = "issue 20 target, 13/16 (5.52, 5.28, 5.01 m off): the default GNSS's own error (the estimate 2.5-4.95 m from the truth at touch-down, 4.2-4.35 m in those three; the estimated position 0.13-1.40 m from the pad); the receiver-error filter meets it (next test) but is not the default yet; docs/wind-laws.md, On sensors"]
 fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_within_5_m_of_the_pad() {
-    for l in sixteen(8.0, "light", false) {
+    let all = sixteen(8.0, "light", false);
+    let t = table(&all);
+    for l in &all {
         assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
-        assert!(l.off <= 5.0, "{}: {} m from the pad", l.what, l.off);
+        assert!(l.off <= 5.0, "{}: {} m from the pad\n{t:#?}", l.what, l.off);
     }
+}
+
+#[test]
+fn with_the_receiver_error_filter_the_cycle_lands_within_2_m_of_the_pad() {
+    // The navigation filter that integrates the velocity and models the
+    // receiver's position wander (crates/core/src/estimator/nav.rs): at
+    // touch-down the estimate is 0.08-0.49 m from the truth where the
+    // receiver is 2.5-4.9 m off, and the cycles land 0.14-1.54 m from the
+    // pad (the default filter: 2.55-5.52 m, 13/16 within 5 m).
+    let all = sixteen_with(8.0, "light", false, true);
+    let t = table(&all);
+    for l in &all {
+        assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
+        assert!(!l.crashed && l.td <= 1.5, "{}: {} m/s", l.what, l.td);
+        assert!(
+            l.est_err <= 1.0,
+            "{}: estimate {} m from the truth\n{t:#?}",
+            l.what,
+            l.est_err
+        );
+        assert!(l.off <= 2.0, "{}: {} m from the pad\n{t:#?}", l.what, l.off);
+    }
+    eprintln!("{t:#?}");
 }
 
 #[test]

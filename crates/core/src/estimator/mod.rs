@@ -76,7 +76,7 @@ pub use attitude::{AidedParams, AttitudeFilter, AttitudeFilterKind, PaperParams}
 pub use cost::control_period_cost_ns;
 pub use flow::{FlowFilter, FlowParams};
 pub use height::{HeightFilter, HeightParams};
-pub use nav::{NavFilter, NavParams};
+pub use nav::{HorizontalNav, NavFilter, NavParams, ReceiverModel};
 pub use wind::{WindEstimateParams, WindEstimator};
 
 use crate::problem::{Problems, Validate};
@@ -156,13 +156,22 @@ impl EstimatorParams {
         } else {
             "α and sideslip from the ground velocity (no wind estimate)".to_string()
         };
+        let horizontal = match (self.nav.horizontal, self.nav.receiver) {
+            (HorizontalNav::Complementary, _) => format!("GNSS τ {} s", self.nav.horizontal_tau_s),
+            (HorizontalNav::ReceiverError, Some(r)) => format!(
+                "velocity integrated, receiver error modelled (σ {} m, τ {} s)",
+                r.sigma_m, r.tau_s
+            ),
+            (HorizontalNav::ReceiverError, None) => {
+                "velocity integrated, receiver error modelled".to_string()
+            }
+        };
         format!(
             "  estimator: attitude {att}\n\
-             \x20   nav: GNSS τ {} s (+ velocity gain {} /s), baro τ {} s, assumed GNSS delay {} s\n\
+             \x20   nav: {horizontal} (+ velocity gain {} /s), baro τ {} s, assumed GNSS delay {} s\n\
              \x20   airspeed: pitot valid ≥ {} m/s and flow angle ≤ {}°, else ground speed along the nose\n\
              \x20   flow: {flow}\n\
              \x20   height: rangefinder less {} m clearance, tilt-corrected up to {}°, held {} s without a reading\n",
-            self.nav.horizontal_tau_s,
             self.nav.gnss_vel_gain,
             self.nav.vertical_tau_s,
             self.nav.gnss_delay_s,
@@ -417,7 +426,7 @@ impl Estimator {
             }
             self.nav.fuse_gnss(g.t_s, &g.p_ned, &g.v_ned);
         } else if let Some((p, v)) = self.nav_aid.take() {
-            self.nav.fuse_gnss(t_s + self.p.nav.gnss_delay_s, &p, &v);
+            self.nav.fuse_aid(t_s + self.p.nav.gnss_delay_s, &p, &v);
         }
         self.nav.keep(t_s);
         let (airspeed_m_s, airspeed_valid) = airspeed::airspeed(

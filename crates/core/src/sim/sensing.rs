@@ -137,7 +137,17 @@ impl Sensing {
             p_ned: s.p_ned,
             v_ned: s.v_ned(),
         };
-        let est = Estimator::new(&mission.estimator, &init);
+        // The navigation filter models the receiver it is flown with
+        // unless the mission gives it another model.
+        let mut est_params = mission.estimator.clone();
+        est_params.nav.receiver =
+            est_params
+                .nav
+                .receiver
+                .or(Some(crate::estimator::ReceiverModel::of(
+                    &mission.sensors.gnss,
+                )));
+        let est = Estimator::new(&est_params, &init);
         let mut suite = SensorSuite::new(&mission.sensors, mission.seed);
         if !mission.faults.is_empty() {
             suite = suite.with_faults(crate::sensors::faults::SensorFaults::new(
