@@ -611,6 +611,21 @@ mod tests {
     }
 
     #[test]
+    fn the_receiver_model_and_the_new_keys_are_checked_where_they_are() {
+        let toml = "horizontal = \"receiver_error\"\ngate_sigma = 0.0\n[receiver]\nsigma_m = 2.1\ntau_s = 0.0\nnoise_m = 0.1\n";
+        let p: NavParams = toml::from_str(toml).unwrap();
+        assert_eq!(p.horizontal, HorizontalNav::ReceiverError);
+        let mut out = Problems::new();
+        p.validate("estimator.nav", &mut out);
+        let paths: Vec<&str> = out.iter().map(|x| x.path.as_str()).collect();
+        assert_eq!(
+            paths,
+            ["estimator.nav.receiver.tau_s", "estimator.nav.gate_sigma"]
+        );
+        assert!(toml::from_str::<NavParams>("horizontal = \"kalman\"").is_err());
+    }
+
+    #[test]
     fn a_reset_lands_the_horizontal_state_on_the_fix_and_keeps_the_rest() {
         let mut n = NavFilter::new(
             &NavParams::default(),
