@@ -7,7 +7,7 @@
 //! singularity). Run with `--nocapture` to see the measured figures.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use vskye_core::estimator::{AttitudeFilterKind, Estimator, EstimatorParams, Init};
+use vskye_core::estimator::{AttitudeFilterKind, Estimator, EstimatorParams, HorizontalNav, Init};
 use vskye_core::frames::q_nose_down;
 use vskye_core::sensors::{Readings, SensorSuite, SensorsConfig, Truth, GRAVITY_M_S2};
 
@@ -437,16 +437,17 @@ fn raw_imu_samples_give_the_same_accuracy() {
 #[test]
 fn gnss_latency_is_compensated() {
     // 15 m/s straight and level; the receiver delivers 0.12 s late.
-    let with = run(
-        straight_level,
-        &Run {
-            score_from_s: 5.0,
-            ..base(AttitudeFilterKind::Aided, 15.0)
-        },
-    );
-    let mut r = base(AttitudeFilterKind::Aided, 15.0);
+    // On the filter that follows the receiver's position, where a late fix
+    // costs most (the default integrates the velocity: 0.12 m either way).
+    let complementary = || {
+        let mut r = base(AttitudeFilterKind::Aided, 15.0);
+        r.est.nav.horizontal = HorizontalNav::Complementary;
+        r.score_from_s = 5.0;
+        r
+    };
+    let with = run(straight_level, &complementary());
+    let mut r = complementary();
     r.est.nav.gnss_delay_s = 0.0;
-    r.score_from_s = 5.0;
     let without = run(straight_level, &r);
     show("latency compensated", &with);
     show("latency ignored", &without);

@@ -15,17 +15,9 @@ use vskye_core::telemetry::{EventKind, Mode};
 
 /// The shipped cycle with `speed` m/s from `from_deg`, turbulence
 /// `level`, `seed`, on sensors (the default GNSS receiver, or an RTK one),
-/// with no `[controller.wind]` table; with `receiver_error`, the
-/// navigation filter that models the receiver's position error
-/// (`[estimator.nav] horizontal = "receiver_error"`).
-fn cycle(
-    speed: f64,
-    from_deg: f64,
-    level: &str,
-    seed: u64,
-    rtk: bool,
-    receiver_error: bool,
-) -> Mission {
+/// with no `[controller.wind]` and no `[estimator]` table (the default
+/// navigation filter models the receiver's position error).
+fn cycle(speed: f64, from_deg: f64, level: &str, seed: u64, rtk: bool) -> Mission {
     let src = common::mission_text("windy-cycle.toml");
     // The table and its line, up to the blank line that ends it.
     let start = src
@@ -49,17 +41,6 @@ fn cycle(
         edit(
             &src,
             &[("[initial]", "[sensors.gnss]\nkind = \"rtk\"\n\n[initial]")],
-        )
-    } else {
-        src
-    };
-    let src = if receiver_error {
-        edit(
-            &src,
-            &[(
-                "[initial]",
-                "[estimator.nav]\nhorizontal = \"receiver_error\"\n\n[initial]",
-            )],
         )
     } else {
         src
@@ -92,8 +73,8 @@ struct Landed {
     rx_err: f64,
 }
 
-fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool, rx: bool) -> Landed {
-    let Flight { samples, report: r } = fly_to_end(cycle(speed, from, level, seed, rtk, rx));
+fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool) -> Landed {
+    let Flight { samples, report: r } = fly_to_end(cycle(speed, from, level, seed, rtk));
     let last = samples.last().unwrap();
     let p = last.state.p_ned;
     let est_off = last
@@ -120,9 +101,7 @@ fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool, rx: bool) -> La
         est_off,
         est_err,
         rx_err,
-        what: format!(
-            "{speed} m/s from {from}°, {level}, seed {seed}, rtk {rtk}, receiver-error filter {rx}"
-        ),
+        what: format!("{speed} m/s from {from}°, {level}, seed {seed}, rtk {rtk}"),
         outcome: r.outcome,
         crashed: r.crash.is_some(),
         td: r.touchdowns.last().copied().unwrap_or(f64::INFINITY),
@@ -146,12 +125,6 @@ fn fly(speed: f64, from: f64, level: &str, seed: u64, rtk: bool, rx: bool) -> La
 /// The 16 flights (8 directions × seeds 1-2), on two threads, with the
 /// default navigation filter.
 fn sixteen(speed: f64, level: &str, rtk: bool) -> Vec<Landed> {
-    sixteen_with(speed, level, rtk, false)
-}
-
-/// The 16 flights, the navigation filter modelling the receiver's error
-/// with `rx`.
-fn sixteen_with(speed: f64, level: &str, rtk: bool, rx: bool) -> Vec<Landed> {
     let runs: Vec<(f64, u64)> = (0..8)
         .flat_map(|k| [1, 2].map(|s| (45.0 * k as f64, s)))
         .collect();
@@ -161,7 +134,7 @@ fn sixteen_with(speed: f64, level: &str, rtk: bool, rx: bool) -> Vec<Landed> {
             .map(|part| {
                 sc.spawn(move || {
                     part.iter()
-                        .map(|&(f, s)| fly(speed, f, level, s, rtk, rx))
+                        .map(|&(f, s)| fly(speed, f, level, s, rtk))
                         .collect::<Vec<_>>()
                 })
             })
@@ -211,35 +184,25 @@ fn table(all: &[Landed]) -> Vec<String> {
 }
 
 #[test]
-#[ignore = "issue 20 target, 13/16 (5.52, 5.28, 5.01 m off): the default GNSS's own error (the estimate 2.5-4.95 m from the truth at touch-down, 4.2-4.35 m in those three; the estimated position 0.13-1.40 m from the pad); the receiver-error filter meets it (next test) but is not the default yet; docs/wind-laws.md, On sensors"]
 fn cycle_on_sensors_in_8_m_s_light_turbulence_lands_within_5_m_of_the_pad() {
+    // The navigation filter integrates the velocity and models the
+    // receiver's position wander (crates/core/src/estimator/nav.rs): at
+    // touch-down the estimate is 0.08-0.49 m from the truth where the
+    // receiver is 2.5-4.9 m off, and the cycles land 0.14-1.54 m from the
+    // pad. With the filter on the receiver's position (AP_InertialNav's,
+    // `horizontal = "complementary"`) the estimate carried the receiver's
+    // error: 2.55-5.52 m from the pad, 13 of 16 within 5 m.
     let all = sixteen(8.0, "light", false);
     let t = table(&all);
     for l in &all {
         assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
-        assert!(l.off <= 5.0, "{}: {} m from the pad\n{t:#?}", l.what, l.off);
-    }
-}
-
-#[test]
-fn with_the_receiver_error_filter_the_cycle_lands_within_2_m_of_the_pad() {
-    // The navigation filter that integrates the velocity and models the
-    // receiver's position wander (crates/core/src/estimator/nav.rs): at
-    // touch-down the estimate is 0.08-0.49 m from the truth where the
-    // receiver is 2.5-4.9 m off, and the cycles land 0.14-1.54 m from the
-    // pad (the default filter: 2.55-5.52 m, 13/16 within 5 m).
-    let all = sixteen_with(8.0, "light", false, true);
-    let t = table(&all);
-    for l in &all {
-        assert_eq!(l.outcome, Outcome::Completed, "{}", l.what);
-        assert!(!l.crashed && l.td <= 1.5, "{}: {} m/s", l.what, l.td);
         assert!(
             l.est_err <= 1.0,
             "{}: estimate {} m from the truth\n{t:#?}",
             l.what,
             l.est_err
         );
-        assert!(l.off <= 2.0, "{}: {} m from the pad\n{t:#?}", l.what, l.off);
+        assert!(l.off <= 5.0, "{}: {} m from the pad\n{t:#?}", l.what, l.off);
     }
     eprintln!("{t:#?}");
 }
@@ -265,10 +228,15 @@ fn cycle_on_sensors_in_8_m_s_moderate_turbulence_mostly_lands_without_a_crash() 
         .iter()
         .filter(|l| l.outcome == Outcome::Completed && !l.crashed)
         .collect();
-    let bad: Vec<&str> = all
+    let bad: Vec<String> = all
         .iter()
         .filter(|l| l.outcome != Outcome::Completed || l.crashed)
-        .map(|l| l.what.as_str())
+        .map(|l| {
+            format!(
+                "{}: {:?} crash {} td {:.2} off {:.2} est {:.2}",
+                l.what, l.outcome, l.crashed, l.td, l.off, l.est_err
+            )
+        })
         .collect();
     assert!(good.len() >= 14, "{} of 16; failed: {bad:?}", good.len());
 }

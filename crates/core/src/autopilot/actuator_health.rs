@@ -20,6 +20,9 @@
 //!   the landing alike; it does not in the transitions (thrust reversal,
 //!   large flow angles), on the ground or in a wobble: the check is armed
 //!   only after a calm in steady flight (see [`MotorResidual::update`]).
+//!   On sensors the accelerometer confirms it: a rotor giving nothing also
+//!   leaves its thrust missing from the specific force, where a gust's yaw
+//!   moment (moderate turbulence in a hover) leaves the thrust as it is.
 //! - **Servo stuck**: the tilt servos are read back (digital servos with
 //!   position feedback, as Volz's or DroneCAN actuators report it to
 //!   ArduPilot and PX4): a servo whose reported position has not moved by
@@ -64,6 +67,11 @@ const INERTIA_UNCERTAINTY: f64 = 0.25;
 const MOTOR_TAU_UNCERTAINTY_S: f64 = 0.02;
 /// See [`INERTIA_UNCERTAINTY`].
 const THRUST_UNCERTAINTY: f64 = 0.05;
+/// The share of the missing fraction the accelerometer must confirm: the
+/// specific force along the rotor short by at least this × `missing_min`
+/// of its predicted thrust (the design mass ±10 % reads ±0.2 of one
+/// rotor's thrust in a hover; a rotor giving nothing reads ≈ 1).
+const THRUST_CONFIRM: f64 = 0.7;
 /// A servo whose reported position moved less than this (°) ...
 const STUCK_MOVE_DEG: f64 = 0.25;
 
@@ -78,6 +86,9 @@ pub struct MotorResidual {
     last_w: Option<Vector3<f64>>,
     /// Low-passed residual and rotor moments (N·m).
     lp: [f64; 5],
+    /// Low-passed fraction of each rotor's predicted thrust the measured
+    /// specific force is short of: right, left.
+    lp_short: [f64; 2],
     steady_s: f64,
     calm_s: f64,
     since_calm_s: f64,
@@ -103,6 +114,7 @@ impl MotorResidual {
             predicted: None,
             last_w: None,
             lp: [0.0; 5],
+            lp_short: [0.0; 2],
             steady_s: 0.0,
             calm_s: 0.0,
             since_calm_s: f64::INFINITY,
@@ -122,6 +134,7 @@ impl MotorResidual {
         self.predicted = None;
         self.last_w = None;
         self.lp = [0.0; 5];
+        self.lp_short = [0.0; 2];
         self.steady_s = 0.0;
         self.calm_s = 0.0;
         self.since_calm_s = f64::INFINITY;
@@ -134,12 +147,16 @@ impl MotorResidual {
     /// `ARM_SETTLE_S` of it and `ARM_CALM_S` of rates under
     /// `ARM_RATE_RAD_S`, for `ARM_HOLD_S` after that calm. A rotor missing
     /// more than `missing_min` of its thrust (the same rotor) for
-    /// `persist_s`: seen.
+    /// `persist_s`: seen. With the measured specific force `f_body`
+    /// (m/s², body), only if it is short of that rotor's thrust too
+    /// (`THRUST_CONFIRM`).
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         ts: f64,
         sent: &Actuators,
         w_body: Vector3<f64>,
+        f_body: Option<Vector3<f64>>,
         steady: bool,
         missing_min: f64,
         persist_s: f64,
@@ -184,6 +201,24 @@ impl MotorResidual {
             RotorLoads::new(af, &a).moment_body.z
         };
         let moments = [one(lag[0], 0.0), one(0.0, lag[1])];
+        let k = (ts / MOMENT_TAU_S).min(1.0);
+        if let Some(f) = f_body {
+            let force = |delta_r: f64, delta_l: f64| {
+                let a = Actuators {
+                    delta_r,
+                    delta_l,
+                    ..*sent
+                };
+                RotorLoads::new(af, &a).force_body
+            };
+            let each = [force(lag[0], 0.0), force(0.0, lag[1])];
+            let short = each[0] + each[1] - f * af.mass_kg;
+            for (lp, fi) in self.lp_short.iter_mut().zip(each) {
+                let n2 = fi.norm_squared();
+                let x = if n2 > 0.0 { short.dot(&fi) / n2 } else { 0.0 };
+                *lp += k * (x - *lp);
+            }
+        }
         let before = self.predicted.replace(moments);
         let (Some(e), Some([m_r, m_l])) = (residual, before) else {
             return None;
@@ -192,7 +227,6 @@ impl MotorResidual {
         // inertia and motor-lag errors make of it.
         let net = m_r + m_l;
         let net_rate = (moments[0] + moments[1] - net) / ts;
-        let k = (ts / MOMENT_TAU_S).min(1.0);
         let now = [e, m_r, m_l, net.abs(), net_rate.abs()];
         for (lp, x) in self.lp.iter_mut().zip(now) {
             *lp += k * (x - *lp);
@@ -217,7 +251,9 @@ impl MotorResidual {
         // The same rotor all along: a residual that changes sides is the
         // model's lag, not a rotor.
         let same = self.last_side.replace(side) == Some(side);
-        self.persist_s = if armed && same && missing > missing_min {
+        let i = usize::from(side == Side::Left);
+        let confirmed = f_body.is_none() || self.lp_short[i] >= THRUST_CONFIRM * missing_min;
+        self.persist_s = if armed && same && confirmed && missing > missing_min {
             self.persist_s + ts
         } else {
             0.0
@@ -380,7 +416,7 @@ mod tests {
         let mut w = Vector3::zeros();
         let sent = hover(&af);
         for k in 0..steps {
-            if let Some(s) = m.update(0.02, &sent, w, true, 0.6, 0.1) {
+            if let Some(s) = m.update(0.02, &sent, w, None, true, 0.6, 0.1) {
                 return Some((k, s));
             }
             let mz = RotorLoads::new(&af, &plant(&sent)).moment_body.z;
@@ -412,7 +448,7 @@ mod tests {
         let mut w = Vector3::zeros();
         let mut seen = None;
         for k in 0..400 {
-            if let Some(s) = m.update(0.02, &sent, w, true, 0.6, 0.1) {
+            if let Some(s) = m.update(0.02, &sent, w, None, true, 0.6, 0.1) {
                 seen = Some((k, s));
                 break;
             }

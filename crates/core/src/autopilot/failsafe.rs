@@ -181,6 +181,9 @@ pub struct ActuatorInput {
     pub cmd: Actuators,
     /// Measured (estimated) body rates (rad/s).
     pub w_body: Vector3<f64>,
+    /// Measured specific force (m/s², body), on sensors: the motor check's
+    /// confirmation (none on the true state).
+    pub f_body: Option<Vector3<f64>>,
     /// Rotors spinning in flight (not on the ground, not idle).
     pub flying: bool,
     /// Steady flight (hover or cruise, not a manoeuvre), where the loops
@@ -302,6 +305,7 @@ impl ActuatorMonitor {
             ts,
             &sent,
             x.w_body,
+            x.f_body,
             x.rotor_model_holds,
             self.p.motor_out_missing,
             self.p.motor_out_persist_s,
@@ -487,6 +491,7 @@ mod tests {
                 lambda_l: 0.0,
             },
             w_body: Vector3::new(0.0, 0.0, r),
+            f_body: None,
             flying: true,
             steady: true,
             reported: [0.0; 2],

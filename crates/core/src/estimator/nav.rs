@@ -99,9 +99,10 @@ pub struct NavParams {
 #[serde(rename_all = "snake_case")]
 pub enum HorizontalNav {
     /// AP_InertialNav's third-order filter on the GNSS position.
-    #[default]
     Complementary,
-    /// The integrated velocity, the receiver's position error modelled.
+    /// The integrated velocity, the receiver's position error modelled:
+    /// the default, it lands within 5 m on a 2.5 m-CEP receiver.
+    #[default]
     ReceiverError,
 }
 
@@ -138,7 +139,7 @@ impl Validate for ReceiverModel {
 impl Default for NavParams {
     fn default() -> Self {
         Self {
-            horizontal: HorizontalNav::Complementary,
+            horizontal: HorizontalNav::ReceiverError,
             horizontal_tau_s: 2.5,
             receiver: None,
             walk_m_per_sqrt_s: 0.05,

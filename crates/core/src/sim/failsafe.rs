@@ -160,6 +160,7 @@ impl Simulation {
         truth: &crate::control::Estimate,
     ) -> Actuators {
         let w_body = self.flying_on().map_or(truth.w_body, |s| s.ctl.w_body);
+        let f_body = self.flying_on().and_then(|s| s.ctl.f_body);
         let mut found = self
             .sensing
             .as_mut()
@@ -176,6 +177,7 @@ impl Simulation {
         let x = ActuatorInput {
             cmd,
             w_body,
+            f_body,
             flying,
             steady: matches!(self.mode, Mode::Vtol | Mode::FixedWing),
             reported: [
