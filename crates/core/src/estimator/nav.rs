@@ -3,7 +3,7 @@
 //! barometer (down axis).
 //!
 //! Horizontal, two laws (`[estimator.nav] horizontal`):
-//! - **The complementary filter** (`"complementary"`, the default): per
+//! - **The complementary filter** (`"complementary"`; the paper-sensors missions name it): per
 //!   axis the third-order filter of the legacy ArduPilot AP_InertialNav
 //!   (states p, v and an accelerometer bias b in NED, triple pole at −1/τ
 //!   on the position error: k1 = 3/τ, k2 = 3/τ², k3 = 1/τ³,
@@ -12,7 +12,7 @@
 //!   τ = 2.5 s (AP_InertialNav TC_XY) it follows the receiver's position
 //!   wander: on the default receiver the estimate is 2.5-5 m from the
 //!   truth at the end of the windy cycle (docs/wind-laws.md).
-//! - **The receiver-error filter** (`"receiver_error"`, opt-in): the
+//! - **The receiver-error filter** (`"receiver_error"`, the default): the
 //!   position is the integral of the velocity, which the GNSS velocity
 //!   corrects (the same PI), and the GNSS position is taken for what a
 //!   single-frequency receiver's is: the truth plus a slowly wandering
@@ -35,10 +35,9 @@
 //!   prediction (a filter started in the wrong place, a GNSS back after a
 //!   loss flown on a drifting attitude) resets position and velocity onto
 //!   it (`reset_to_fix`), as a fix after a dead reckoning does, with δp
-//!   and b re-initialised as the gap left them. Not the default: see
-//!   docs/wind-laws.md (it lands the 8 m/s windy cycle 16/16 within 1.6 m
-//!   of the pad, but the moderate-turbulence cycles and one fault test
-//!   trip detectors that are being reworked).
+//!   and b re-initialised as the gap left them. It lands the 8 m/s windy
+//!   cycle 16/16 within 1.6 m of the pad on the default receiver, where
+//!   the complementary filter lands 13/16 within 5 m (docs/wind-laws.md).
 //!
 //! Down: always the third-order filter on the baro (`vertical_tau_s`)
 //! and the GNSS vertical velocity.
