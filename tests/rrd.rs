@@ -1014,6 +1014,69 @@ steps = [{ t_s = 0.0, position_ned = [0.0, 0.0, -20.0] }]
     }
 }
 
+/// Issue 21: a motor out in hover is found, both motors are cut and the
+/// flight ends in a crash with every CSV value finite and the recording
+/// complete and verified.
+#[test]
+fn a_motor_out_in_hover_ends_with_the_motors_cut_and_a_complete_recording() {
+    if !reader_available("a_motor_out_in_hover_ends_with_the_motors_cut_and_a_complete_recording") {
+        return;
+    }
+    let dir = tempdir();
+    let toml = dir.path().join("out.toml");
+    std::fs::write(
+        &toml,
+        r#"
+name = "motor-out"
+duration = 30.0
+[initial]
+kind = "hover"
+position_ned = [0.0, 0.0, -100.0]
+[[phases]]
+kind = "setpoints"
+duration_s = 30.0
+steps = [{ t_s = 0.0, position_ned = [0.0, 0.0, -100.0] }]
+[[faults]]
+t_s = 5.0
+kind = "motor_out"
+side = "left"
+"#,
+    )
+    .unwrap();
+    let json = dir.path().join("f.json");
+    let mut cmd = bin();
+    cmd.arg(&toml).arg("-q").arg("--report").arg(&json);
+    let rec = Recording::run(cmd, true).ok();
+    let s = rec.verified();
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["outcome"], "crashed");
+    let cut = report["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["event"] == "fault_detected" && e["detected"] == "motor_out")
+        .unwrap_or_else(|| panic!("no motor_out detected: {report}"));
+    assert_eq!(cut["failsafe"], "cut_motors");
+    let t_cut = cut["t"].as_f64().unwrap();
+    assert!((5.0..5.5).contains(&t_cut), "found at {t_cut} s");
+    let csv = Csv::read(&rec.csv());
+    for (k, row) in csv.rows.iter().enumerate() {
+        for (name, v) in csv.header.iter().zip(row) {
+            if let Ok(x) = v.parse::<f64>() {
+                assert!(x.is_finite(), "row {k}: {name} = {v}");
+            }
+        }
+    }
+    let motors = csv.floats(["t", "delta_r_actual", "delta_l_actual"]);
+    let after: Vec<_> = motors.iter().filter(|m| m[0] > t_cut + 0.05).collect();
+    assert!(after.len() > 10, "the flight goes on after the cut");
+    for m in after {
+        assert_eq!((m[1], m[2]), (0.0, 0.0), "motors at t = {} s", m[0]);
+    }
+    let ev = events(&s);
+    assert!(ev.iter().any(|e| e.starts_with("CRASH")), "{ev:?}");
+}
+
 /// An injected fault marks the aircraft in 3D while it is active: a box
 /// labelled with its kind from its start, cleared at its end; nothing in a
 /// flight without faults. A compared flight carries its own marker.
