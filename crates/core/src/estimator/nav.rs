@@ -385,6 +385,23 @@ impl NavFilter {
         self.fuse_complementary(self.p.horizontal_tau_s, t_arrival_s, p_meas, v_meas);
     }
 
+    /// The fix's interval since the last one (s) and its position and
+    /// velocity innovations against the state at its time of validity.
+    fn innovations(
+        &mut self,
+        t_arrival_s: f64,
+        p_meas: &Vector3<f64>,
+        v_meas: &Vector3<f64>,
+    ) -> (f64, Vector3<f64>, Vector3<f64>) {
+        let t_m = t_arrival_s - self.p.gnss_delay_s;
+        let dt = self
+            .last_gnss_s
+            .map_or(0.2, |t0| (t_arrival_s - t0).clamp(1e-3, 1.0));
+        self.last_gnss_s = Some(t_arrival_s);
+        let (p_then, v_then) = self.at(t_m);
+        (dt, p_meas - p_then, v_meas - v_then)
+    }
+
     fn fuse_complementary(
         &mut self,
         tau: f64,
@@ -392,14 +409,7 @@ impl NavFilter {
         p_meas: &Vector3<f64>,
         v_meas: &Vector3<f64>,
     ) {
-        let t_m = t_arrival_s - self.p.gnss_delay_s;
-        let dt = self
-            .last_gnss_s
-            .map_or(0.2, |t0| (t_arrival_s - t0).clamp(1e-3, 1.0));
-        self.last_gnss_s = Some(t_arrival_s);
-        let (p_then, v_then) = self.at(t_m);
-        let ep = p_meas - p_then;
-        let ev = v_meas - v_then;
+        let (dt, ep, ev) = self.innovations(t_arrival_s, p_meas, v_meas);
         let (k1, k2, k3) = (3.0 / tau, 3.0 / (tau * tau), 1.0 / (tau * tau * tau));
         let (kv, kvb) = (self.p.gnss_vel_gain, self.p.gnss_vel_bias_gain);
         // Horizontal: position and velocity; down: velocity only (the baro
@@ -418,14 +428,8 @@ impl NavFilter {
         p_meas: &Vector3<f64>,
         v_meas: &Vector3<f64>,
     ) {
-        let t_m = t_arrival_s - self.p.gnss_delay_s;
-        let dt = self
-            .last_gnss_s
-            .map_or(0.2, |t0| (t_arrival_s - t0).clamp(1e-3, 1.0));
-        self.last_gnss_s = Some(t_arrival_s);
-        let (p_then, v_then) = self.at(t_m);
-        let ep = p_meas - p_then;
-        let ev_h = self.velocity_innovation(&(v_meas - v_then));
+        let (dt, ep, ev) = self.innovations(t_arrival_s, p_meas, v_meas);
+        let ev_h = self.velocity_innovation(&ev);
         let (walk, gate) = (self.p.walk_m_per_sqrt_s, self.p.gate_sigma);
         let Some(rx) = self.rx.as_mut() else {
             return;
