@@ -370,9 +370,7 @@ impl NavFilter {
     /// Fuses a GNSS fix delivered at `t_arrival_s`.
     pub fn fuse_gnss(&mut self, t_arrival_s: f64, p_meas: &Vector3<f64>, v_meas: &Vector3<f64>) {
         match self.p.horizontal {
-            HorizontalNav::Complementary => {
-                self.fuse_complementary(self.p.horizontal_tau_s, t_arrival_s, p_meas, v_meas)
-            }
+            HorizontalNav::Complementary => self.fuse_complementary(t_arrival_s, p_meas, v_meas),
             HorizontalNav::ReceiverError => self.fuse_receiver_error(t_arrival_s, p_meas, v_meas),
         }
     }
@@ -382,7 +380,7 @@ impl NavFilter {
     /// `horizontal_tau_s` with either horizontal law (the stand-in has no
     /// receiver error to model).
     pub fn fuse_aid(&mut self, t_arrival_s: f64, p_meas: &Vector3<f64>, v_meas: &Vector3<f64>) {
-        self.fuse_complementary(self.p.horizontal_tau_s, t_arrival_s, p_meas, v_meas);
+        self.fuse_complementary(t_arrival_s, p_meas, v_meas);
     }
 
     /// The fix's interval since the last one (s) and its position and
@@ -404,12 +402,12 @@ impl NavFilter {
 
     fn fuse_complementary(
         &mut self,
-        tau: f64,
         t_arrival_s: f64,
         p_meas: &Vector3<f64>,
         v_meas: &Vector3<f64>,
     ) {
         let (dt, ep, ev) = self.innovations(t_arrival_s, p_meas, v_meas);
+        let tau = self.p.horizontal_tau_s;
         let (k1, k2, k3) = (3.0 / tau, 3.0 / (tau * tau), 1.0 / (tau * tau * tau));
         let (kv, kvb) = (self.p.gnss_vel_gain, self.p.gnss_vel_bias_gain);
         // Horizontal: position and velocity; down: velocity only (the baro
